@@ -1,0 +1,17 @@
+//! `reachplan bench …`: whole-stage figures a user can rerun.
+
+use clap::Subcommand;
+
+/// The benchmarks.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Inverse kinematics per call, for every preset.
+    Ik(super::ik::BenchArgs),
+}
+
+/// Runs a benchmark.
+pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
+    match cmd {
+        BenchCommand::Ik(a) => super::ik::bench(a),
+    }
+}

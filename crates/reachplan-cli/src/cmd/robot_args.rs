@@ -1,0 +1,63 @@
+//! The robot-selecting options shared by several commands.
+
+use anyhow::Context;
+use reachplan::robot::{self, IkChoice, Robot};
+use std::path::PathBuf;
+
+/// `--robot NAME | --urdf FILE | --robot-file FILE.toml`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RobotArgs {
+    /// A preset (see `reachplan robots`).
+    #[arg(long, conflicts_with_all = ["urdf", "robot_file"])]
+    pub robot: Option<String>,
+    /// An arm from a URDF file (fixed arm, no tool).
+    #[arg(long, conflicts_with = "robot_file")]
+    pub urdf: Option<PathBuf>,
+    /// The URDF's tip link (default `tool0`, else `flange`).
+    #[arg(long, requires = "urdf")]
+    pub tip_link: Option<String>,
+    /// A robot description file (TOML; `reachplan init` writes an annotated one).
+    #[arg(long)]
+    pub robot_file: Option<PathBuf>,
+}
+
+impl RobotArgs {
+    /// Loads the robot, `default` when nothing is given.
+    pub fn load(&self, default: &str) -> anyhow::Result<Robot> {
+        if let Some(path) = &self.urdf {
+            let chain = robot::SerialChain::from_urdf_file(path, self.tip_link.as_deref())?;
+            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+            let vel = std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0));
+            let arm = robot::Arm::new(
+                name.clone(),
+                chain,
+                vel,
+                [robot::presets::DEFAULT_ACCELERATION_RAD_S2; 6],
+                IkChoice::Auto,
+            )?;
+            return Ok(Robot {
+                name,
+                arm,
+                mount: robot::Iso3::IDENTITY,
+                tool: robot::Iso3::IDENTITY,
+                base: None,
+                home: robot::Home { base: robot::BasePose::default(), arm: [0.0; 6] },
+            });
+        }
+        if let Some(path) = &self.robot_file {
+            return robot::description::load(path).with_context(|| format!("robot file {}", path.display()));
+        }
+        Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
+    }
+}
+
+/// Parses `N` comma-separated finite numbers.
+pub fn parse_list<const N: usize>(s: &str, what: &str) -> anyhow::Result<[f64; N]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>().with_context(|| format!("{what}: `{t}` is not a number")))
+        .collect::<anyhow::Result<_>>()?;
+    anyhow::ensure!(v.len() == N, "{what}: expected {N} comma-separated numbers, got {}", v.len());
+    anyhow::ensure!(v.iter().all(|x| x.is_finite()), "{what}: values must be finite");
+    Ok(std::array::from_fn(|i| v[i]))
+}

@@ -1,0 +1,67 @@
+//! The `reachplan` command: argument parsing, progress display and files. No algorithms live
+//! here; every command calls the library.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod cmd;
+
+/// `print!` to stdout; a closed pipe (`reachplan … | head`) ends the program quietly.
+macro_rules! out {
+    ($($t:tt)*) => { $crate::write_stdout(format_args!($($t)*), false) };
+}
+/// `println!` to stdout, as [`out!`].
+macro_rules! outln {
+    ($($t:tt)*) => { $crate::write_stdout(format_args!($($t)*), true) };
+}
+pub(crate) use {out, outln};
+
+pub(crate) fn write_stdout(args: std::fmt::Arguments, newline: bool) {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    let r = o.write_fmt(args).and_then(|_| if newline { o.write_all(b"\n") } else { Ok(()) });
+    if let Err(e) = r {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// Base placement, sequencing and motion planning for mobile manipulators.
+#[derive(Debug, Parser)]
+#[command(name = "reachplan", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List the robot presets.
+    Robots(cmd::robots::Args),
+    /// Inverse kinematics: every configuration for a flange pose or a 5-D target.
+    Ik(cmd::ik::Args),
+    /// Benchmarks that print tables (with published or measured anchors beside them).
+    #[command(subcommand)]
+    Bench(cmd::bench::BenchCommand),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Robots(a) => cmd::robots::run(a),
+        Command::Ik(a) => cmd::ik::run(a),
+        Command::Bench(b) => cmd::bench::run(b),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the library's errors already name the file, line and field.
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}

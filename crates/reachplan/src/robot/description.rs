@@ -1,0 +1,252 @@
+//! Robot description files (TOML) for users' own robots.
+//!
+//! See `examples/robot.toml` in the repository for an annotated file. Lengths are metres;
+//! `xyz`/`rpy` follow URDF conventions (radians, `R = Rz(yaw)·Ry(pitch)·Rx(roll)`); joint
+//! quantities carry their unit in the key (`_deg`, `_deg_s`, `_deg_s2`).
+
+use serde::Deserialize;
+use std::path::Path;
+
+use super::{
+    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot, SerialChain,
+    XyzRpy, presets,
+};
+use crate::error::{Error, Location, Result};
+
+/// The top level of a robot description file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Robot name.
+    pub name: String,
+    /// The arm.
+    pub arm: ArmSpec,
+    /// Arm root frame in the base frame.
+    #[serde(default)]
+    pub mount: XyzRpy,
+    /// Tool tip in the arm's tip frame.
+    #[serde(default)]
+    pub tool: XyzRpy,
+    /// The mobile base; absent for a fixed arm.
+    pub base: Option<BaseSpec>,
+    /// Home pose.
+    #[serde(default)]
+    pub home: HomeSpec,
+}
+
+/// How the arm is given: exactly one of `preset`, `urdf` or `opw`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ArmSpec {
+    /// A preset arm (`vs087`, `kr6r900sixx`, `irb2400`, `ur5e`).
+    pub preset: Option<String>,
+    /// A URDF file, relative to the description file.
+    pub urdf: Option<String>,
+    /// The tip link of the URDF (default `tool0`, else `flange`).
+    pub tip_link: Option<String>,
+    /// OPW parameters (then `joint_limits_deg` is required).
+    pub opw: Option<OpwParams>,
+    /// IK back-end: `auto` (default), `opw` (error if the chain is not OPW) or `numeric`.
+    #[serde(default)]
+    pub ik: IkChoice,
+    /// Joint position limits, degrees, `[[lo, hi]; 6]` (overrides the URDF's).
+    pub joint_limits_deg: Option<[[f64; 2]; 6]>,
+    /// Joint velocity limits, degrees/s.
+    pub velocity_limits_deg_s: Option<[f64; 6]>,
+    /// Joint acceleration limits, degrees/s².
+    pub acceleration_limits_deg_s2: Option<[f64; 6]>,
+    /// Scale applied to the position limits, in (0, 1] (the paper uses 0.95).
+    pub limit_scale: Option<f64>,
+}
+
+/// The mobile base.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSpec {
+    /// Footprint along the base's x, `[min, max]` m.
+    pub footprint_x_m: [f64; 2],
+    /// Footprint along the base's y, `[min, max]` m.
+    pub footprint_y_m: [f64; 2],
+    /// Body height, m.
+    #[serde(default = "default_height")]
+    pub height_m: f64,
+    /// Linear velocity limit, m/s.
+    pub linear_velocity_m_s: f64,
+    /// Linear acceleration limit, m/s².
+    pub linear_acceleration_m_s2: f64,
+    /// Angular velocity limit, rad/s.
+    pub angular_velocity_rad_s: f64,
+    /// Angular acceleration limit, rad/s².
+    pub angular_acceleration_rad_s2: f64,
+}
+
+fn default_height() -> f64 {
+    0.3
+}
+
+/// The home pose.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct HomeSpec {
+    /// Base `[x_m, y_m, yaw_deg]`.
+    #[serde(default)]
+    pub base: [f64; 3],
+    /// Arm joints, degrees.
+    #[serde(default)]
+    pub arm_deg: [f64; 6],
+}
+
+fn loc(file: &str, field: &str) -> Location {
+    Location::file(file).with_field(field)
+}
+
+impl RobotFile {
+    /// Parses the TOML text of a description (`source` names it in errors).
+    pub fn parse(text: &str, source: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let mut l = Location::file(source);
+            l.line = line;
+            Error::parse(l, e.message().to_string())
+        })
+    }
+
+    /// Builds the robot; `dir` resolves relative paths.
+    pub fn build(&self, source: &str, dir: &Path) -> Result<Robot> {
+        let a = &self.arm;
+        let given = [a.preset.is_some(), a.urdf.is_some(), a.opw.is_some()].iter().filter(|b| **b).count();
+        if given != 1 {
+            return Err(Error::parse(loc(source, "arm"), "give exactly one of `preset`, `urdf` or `opw`"));
+        }
+        let deg = |v: f64| v.to_radians();
+        let mut arm = if let Some(p) = &a.preset {
+            let mut arm = presets::arm(p)?;
+            if a.ik == IkChoice::Numeric {
+                arm = Arm::new(
+                    arm.name,
+                    arm.chain,
+                    arm.velocity_limits,
+                    arm.acceleration_limits,
+                    IkChoice::Numeric,
+                )?;
+            }
+            arm
+        } else {
+            let chain = if let Some(u) = &a.urdf {
+                SerialChain::from_urdf_file(&dir.join(u), a.tip_link.as_deref())?
+            } else {
+                let opw = a.opw.as_ref().expect("one of three is given");
+                opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
+                let limits = a.joint_limits_deg.ok_or_else(|| {
+                    Error::parse(loc(source, "arm.joint_limits_deg"), "required with `opw`")
+                })?;
+                opw.chain(limits.map(|l| l.map(deg)), [None; 6])
+            };
+            let vel = match a.velocity_limits_deg_s {
+                Some(v) => v.map(deg),
+                None => std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0)),
+            };
+            let acc = a
+                .acceleration_limits_deg_s2
+                .map(|v| v.map(deg))
+                .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
+            Arm::new(self.name.clone(), chain, vel, acc, a.ik)?
+        };
+        if let Some(l) = a.joint_limits_deg {
+            for (i, lim) in l.iter().enumerate() {
+                arm.set_limits(i, lim.map(deg))
+                    .map_err(|e| Error::parse(loc(source, "arm.joint_limits_deg"), e.to_string()))?;
+            }
+        }
+        if let Some(v) = a.velocity_limits_deg_s {
+            arm.velocity_limits = v.map(deg);
+        }
+        if let Some(v) = a.acceleration_limits_deg_s2 {
+            arm.acceleration_limits = v.map(deg);
+        }
+        if let Some(s) = a.limit_scale {
+            arm.scale_limits(s).map_err(|e| Error::parse(loc(source, "arm.limit_scale"), e.to_string()))?;
+        }
+        // Re-check after the overrides (inverted limits, non-positive velocities).
+        arm.validate().map_err(|e| match e {
+            Error::InvalidRobot { message, .. } => Error::parse(loc(source, "arm"), message),
+            other => other,
+        })?;
+        let base = self.base.as_ref().map(|b| b.build(source)).transpose()?;
+        let finite = |v: &[f64], field: &str| {
+            if v.iter().all(|x| x.is_finite()) {
+                Ok(())
+            } else {
+                Err(Error::parse(loc(source, field), "values must be finite"))
+            }
+        };
+        finite(&self.mount.xyz, "mount.xyz")?;
+        finite(&self.mount.rpy, "mount.rpy")?;
+        finite(&self.tool.xyz, "tool.xyz")?;
+        finite(&self.tool.rpy, "tool.rpy")?;
+        finite(&self.home.base, "home.base")?;
+        finite(&self.home.arm_deg, "home.arm_deg")?;
+        let home = Home {
+            base: BasePose::new(self.home.base[0], self.home.base[1], deg(self.home.base[2])),
+            arm: self.home.arm_deg.map(deg),
+        };
+        if !arm.within_limits(&home.arm) {
+            return Err(Error::parse(
+                loc(source, "home.arm_deg"),
+                "the home configuration is outside the joint limits",
+            ));
+        }
+        Ok(Robot {
+            name: self.name.clone(),
+            arm,
+            mount: Iso3::from(self.mount),
+            tool: Iso3::from(self.tool),
+            base,
+            home,
+        })
+    }
+}
+
+impl BaseSpec {
+    fn build(&self, source: &str) -> Result<MobileBase> {
+        for (name, [lo, hi]) in
+            [("base.footprint_x_m", self.footprint_x_m), ("base.footprint_y_m", self.footprint_y_m)]
+        {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::parse(
+                    loc(source, name),
+                    format!("[{lo}, {hi}] is not an increasing range"),
+                ));
+            }
+        }
+        for (name, v) in [
+            ("base.height_m", self.height_m),
+            ("base.linear_velocity_m_s", self.linear_velocity_m_s),
+            ("base.linear_acceleration_m_s2", self.linear_acceleration_m_s2),
+            ("base.angular_velocity_rad_s", self.angular_velocity_rad_s),
+            ("base.angular_acceleration_rad_s2", self.angular_acceleration_rad_s2),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::parse(loc(source, name), format!("must be positive, got {v}")));
+            }
+        }
+        Ok(MobileBase {
+            footprint: Footprint { x_m: self.footprint_x_m, y_m: self.footprint_y_m },
+            height_m: self.height_m,
+            limits: BaseLimits {
+                linear_velocity_m_s: self.linear_velocity_m_s,
+                linear_acceleration_m_s2: self.linear_acceleration_m_s2,
+                angular_velocity_rad_s: self.angular_velocity_rad_s,
+                angular_acceleration_rad_s2: self.angular_acceleration_rad_s2,
+            },
+        })
+    }
+}
+
+/// Loads a robot description file.
+pub fn load(path: &Path) -> Result<Robot> {
+    let text = crate::error::read_text(path)?;
+    let source = path.display().to_string();
+    let file = RobotFile::parse(&text, &source)?;
+    file.build(&source, path.parent().unwrap_or(Path::new(".")))
+}

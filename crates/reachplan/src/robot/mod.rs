@@ -1,0 +1,422 @@
+//! ① The robot model: arm kinematics, tool, mobile base, presets and robot description files.
+//!
+//! - **Input**: a preset name, a URDF, OPW parameters, or a robot description file (TOML).
+//! - **Output**: a [`Robot`]: an [`Arm`] (a [`SerialChain`] for forward kinematics and an
+//!   [`IkBackend`] for inverse kinematics), the arm's mount on the base, the tool, the mobile base
+//!   and the home pose.
+//! - **Guarantees**: forward kinematics is a pure function of (chain, joints); every IK solution
+//!   is within the joint limits (other turns q ± 2π included where the range allows them) and
+//!   reproduces the asked pose (OPW: to ~1e-13 m; numeric: to 1e-10).
+//! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); numeric IK ≈ 32 Levenberg–Marquardt
+//!   descents, a few hundred µs.
+//! - **Failure**: malformed files name the file, line and field; inconsistent robots are
+//!   [`Error::InvalidRobot`]; a chain claimed to be OPW that is not is [`Error::NotOpw`].
+//!
+//! Frames: the arm's root link frame sits at `mount` in the mobile base frame; the base frame is
+//! at floor level under the base centre, x forward, z up. The world pose of the tool for joints
+//! `q` at base pose `b` is `b · mount · FK(q) · tool`; the tool's z axis is the approach direction.
+
+pub mod chain;
+pub mod description;
+pub mod numeric;
+pub mod opw;
+pub mod presets;
+pub mod transform;
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{PI, TAU};
+
+pub use chain::{Joint, Joints, SerialChain};
+pub use numeric::NumericIk;
+pub use opw::{OpwIk, OpwParams};
+pub use transform::{Iso3, XyzRpy};
+
+use crate::error::{Error, Result};
+
+/// An inverse-kinematics solver for a [`SerialChain`]: every solution within the chain's limits.
+pub trait IkSolver {
+    /// All joint vectors within the limits whose tip frame is `tip` (in the chain's root frame),
+    /// each distinct one once (the other turns of wide joints count as distinct).
+    fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints>;
+}
+
+/// The IK back-ends reachplan ships.
+#[derive(Debug, Clone)]
+pub enum IkBackend {
+    /// Analytic OPW.
+    Opw(Box<OpwIk>),
+    /// Damped least squares from several seeds.
+    Numeric(NumericIk),
+}
+
+impl IkSolver for IkBackend {
+    fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        match self {
+            IkBackend::Opw(s) => s.solve(chain, tip),
+            IkBackend::Numeric(s) => s.solve(chain, tip),
+        }
+    }
+}
+
+impl IkBackend {
+    /// `"opw"` or `"numeric"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            IkBackend::Opw(_) => "opw",
+            IkBackend::Numeric(_) => "numeric",
+        }
+    }
+}
+
+const LIMIT_EPS: f64 = 1e-12;
+
+/// Appends to `out` every joint vector equal to `q` modulo 2π per joint that lies within `limits`.
+pub fn expand_turns(q: &Joints, limits: &[[f64; 2]; 6], out: &mut Vec<Joints>) {
+    let mut options: [[f64; 4]; 6] = [[0.0; 4]; 6];
+    let mut counts = [0usize; 6];
+    for i in 0..6 {
+        let [lo, hi] = limits[i];
+        let mut v = q[i] - TAU * ((q[i] - lo + LIMIT_EPS) / TAU).floor();
+        while v <= hi + LIMIT_EPS && counts[i] < 4 {
+            options[i][counts[i]] = v.clamp(lo, hi);
+            counts[i] += 1;
+            v += TAU;
+        }
+        if counts[i] == 0 {
+            return;
+        }
+    }
+    let mut idx = [0usize; 6];
+    loop {
+        out.push(std::array::from_fn(|i| options[i][idx[i]]));
+        let mut k = 0;
+        while k < 6 {
+            idx[k] += 1;
+            if idx[k] < counts[k] {
+                break;
+            }
+            idx[k] = 0;
+            k += 1;
+        }
+        if k == 6 {
+            return;
+        }
+    }
+}
+
+/// Sorts solutions and removes those within 1e-9 rad (every joint) of an earlier one.
+pub fn dedup_solutions(v: &mut Vec<Joints>) {
+    v.sort_by(|a, b| {
+        a.iter().zip(b).map(|(x, y)| x.total_cmp(y)).find(|o| o.is_ne()).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut out: Vec<Joints> = Vec::with_capacity(v.len());
+    for q in v.drain(..) {
+        if !out.iter().any(|p| p.iter().zip(&q).all(|(a, b)| (a - b).abs() < 1e-9)) {
+            out.push(q);
+        }
+    }
+    *v = out;
+}
+
+/// A six-joint arm: its chain, limits and IK back-end.
+#[derive(Debug, Clone)]
+pub struct Arm {
+    /// Arm name (from the URDF or preset).
+    pub name: String,
+    /// The kinematic chain (joint limits included).
+    pub chain: SerialChain,
+    /// Joint velocity limits, rad/s.
+    pub velocity_limits: [f64; 6],
+    /// Joint acceleration limits, rad/s².
+    pub acceleration_limits: [f64; 6],
+    /// The IK back-end.
+    pub ik: IkBackend,
+}
+
+/// Which IK back-end to use for an arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum IkChoice {
+    /// OPW when the chain passes the OPW test, numeric otherwise.
+    #[default]
+    Auto,
+    /// OPW; an error when the chain is not OPW.
+    Opw,
+    /// Numeric, even for OPW arms.
+    Numeric,
+}
+
+impl Arm {
+    /// An arm from a chain. Velocities default to the chain's, then to `fallback_velocity`.
+    pub fn new(
+        name: impl Into<String>,
+        chain: SerialChain,
+        velocity_limits: [f64; 6],
+        acceleration_limits: [f64; 6],
+        choice: IkChoice,
+    ) -> Result<Self> {
+        let name = name.into();
+        validate_limits(&name, &chain.limits(), &velocity_limits, &acceleration_limits)?;
+        let ik = match choice {
+            IkChoice::Numeric => IkBackend::Numeric(NumericIk::default()),
+            IkChoice::Opw => IkBackend::Opw(Box::new(
+                OpwIk::detect(&chain).map_err(|reason| Error::NotOpw { robot: name.clone(), reason })?,
+            )),
+            IkChoice::Auto => match OpwIk::detect(&chain) {
+                Ok(s) => IkBackend::Opw(Box::new(s)),
+                Err(_) => IkBackend::Numeric(NumericIk::default()),
+            },
+        };
+        Ok(Self { name, chain, velocity_limits, acceleration_limits, ik })
+    }
+
+    /// Checks that every limit is finite and ordered, velocities and accelerations positive.
+    pub fn validate(&self) -> Result<()> {
+        validate_limits(&self.name, &self.limits(), &self.velocity_limits, &self.acceleration_limits)
+    }
+
+    /// Forward kinematics of the tip (flange / tool0) in the arm's root frame.
+    pub fn fk(&self, q: &Joints) -> Iso3 {
+        self.chain.fk(q)
+    }
+
+    /// The six joint frames and the tip frame in the arm's root frame.
+    pub fn link_frames(&self, q: &Joints) -> [Iso3; 7] {
+        self.chain.link_frames(q)
+    }
+
+    /// Every IK solution within the limits for a tip pose in the arm's root frame.
+    pub fn ik(&self, tip: &Iso3) -> Vec<Joints> {
+        self.ik.solve(&self.chain, tip)
+    }
+
+    /// Joint position limits.
+    pub fn limits(&self) -> [[f64; 2]; 6] {
+        self.chain.limits()
+    }
+
+    /// Whether `q` lies within the position limits (with 1e-12 rad of slack).
+    pub fn within_limits(&self, q: &Joints) -> bool {
+        q.iter().zip(self.limits()).all(|(v, [lo, hi])| *v >= lo - 1e-12 && *v <= hi + 1e-12)
+    }
+
+    /// Scales every position limit by `factor` (e.g. 0.95 for 95 % of the hardware range).
+    pub fn scale_limits(&mut self, factor: f64) -> Result<()> {
+        if !(factor > 0.0 && factor <= 1.0) {
+            return Err(Error::param("limit_scale", format!("must be in (0, 1], got {factor}")));
+        }
+        for j in &mut self.chain.joints {
+            j.limits = [j.limits[0] * factor, j.limits[1] * factor];
+        }
+        Ok(())
+    }
+
+    /// Sets joint `i`'s limits (radians).
+    pub fn set_limits(&mut self, i: usize, limits: [f64; 2]) -> Result<()> {
+        if i >= 6 || limits[0] > limits[1] || !limits.iter().all(|v| v.is_finite()) {
+            return Err(Error::InvalidRobot {
+                robot: self.name.clone(),
+                message: format!("joint {} limits {:?} are not a finite, ordered range", i + 1, limits),
+            });
+        }
+        self.chain.joints[i].limits = limits;
+        Ok(())
+    }
+}
+
+fn validate_limits(name: &str, pos: &[[f64; 2]; 6], vel: &[f64; 6], acc: &[f64; 6]) -> Result<()> {
+    for i in 0..6 {
+        let [lo, hi] = pos[i];
+        let bad = |message: String| Err(Error::InvalidRobot { robot: name.into(), message });
+        if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+            return bad(format!("joint {} has limits [{lo}, {hi}]: lower must not exceed upper", i + 1));
+        }
+        if !(vel[i].is_finite() && vel[i] > 0.0) {
+            return bad(format!("joint {} velocity limit {} must be positive", i + 1, vel[i]));
+        }
+        if !(acc[i].is_finite() && acc[i] > 0.0) {
+            return bad(format!("joint {} acceleration limit {} must be positive", i + 1, acc[i]));
+        }
+    }
+    Ok(())
+}
+
+/// A planar base pose: position (m) and heading (rad) in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct BasePose {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Heading about +z, rad.
+    pub yaw: f64,
+}
+
+impl BasePose {
+    /// A pose from its parts.
+    pub fn new(x: f64, y: f64, yaw: f64) -> Self {
+        Self { x, y, yaw }
+    }
+
+    /// The base frame in the world: translate by (x, y, 0), then rotate yaw about z.
+    pub fn iso(&self) -> Iso3 {
+        Iso3::new(DQuat::from_rotation_z(self.yaw), DVec3::new(self.x, self.y, 0.0))
+    }
+}
+
+/// The rectangle the base occupies on the floor, in the base frame, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Footprint {
+    /// `[min, max]` along the base's x.
+    pub x_m: [f64; 2],
+    /// `[min, max]` along the base's y.
+    pub y_m: [f64; 2],
+}
+
+impl Footprint {
+    /// The four corners in the world frame for a base pose, counter-clockwise.
+    pub fn corners(&self, pose: &BasePose) -> [[f64; 2]; 4] {
+        let (s, c) = pose.yaw.sin_cos();
+        let pts = [
+            [self.x_m[0], self.y_m[0]],
+            [self.x_m[1], self.y_m[0]],
+            [self.x_m[1], self.y_m[1]],
+            [self.x_m[0], self.y_m[1]],
+        ];
+        pts.map(|[x, y]| [pose.x + c * x - s * y, pose.y + s * x + c * y])
+    }
+}
+
+/// Velocity and acceleration limits of the base.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BaseLimits {
+    /// Linear velocity, m/s.
+    pub linear_velocity_m_s: f64,
+    /// Linear acceleration, m/s².
+    pub linear_acceleration_m_s2: f64,
+    /// Angular velocity, rad/s.
+    pub angular_velocity_rad_s: f64,
+    /// Angular acceleration, rad/s².
+    pub angular_acceleration_rad_s2: f64,
+}
+
+/// A mobile base: its footprint, height (for collision checking) and limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MobileBase {
+    /// Footprint rectangle in the base frame.
+    pub footprint: Footprint,
+    /// Height of the base body above the floor, m.
+    pub height_m: f64,
+    /// Motion limits.
+    pub limits: BaseLimits,
+}
+
+/// Where the robot starts and returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Home {
+    /// Base pose.
+    pub base: BasePose,
+    /// Arm joints, radians.
+    pub arm: Joints,
+}
+
+/// One IK configuration for a 5-D target, with the roll angle that produced it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Configuration {
+    /// Joint values, radians.
+    pub joints: Joints,
+    /// Roll about the tool axis, radians in [0, 2π).
+    pub roll: f64,
+}
+
+/// A mobile manipulator: arm, mount, tool, base and home.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Robot name.
+    pub name: String,
+    /// The arm.
+    pub arm: Arm,
+    /// The arm's root frame in the base frame.
+    pub mount: Iso3,
+    /// The tool tip frame in the arm's tip (flange / tool0) frame; z is the approach direction.
+    pub tool: Iso3,
+    /// The mobile base (`None` for an arm on a fixed stand).
+    pub base: Option<MobileBase>,
+    /// The home pose.
+    pub home: Home,
+}
+
+impl Robot {
+    /// The arm's root frame in the world for a base pose.
+    pub fn arm_base(&self, base: &BasePose) -> Iso3 {
+        base.iso() * self.mount
+    }
+
+    /// The world pose of the tool tip for joints `q` at base pose `base`.
+    pub fn tool_pose(&self, base: &BasePose, q: &Joints) -> Iso3 {
+        self.arm_base(base) * self.arm.fk(q) * self.tool
+    }
+
+    /// Every configuration placing the tool tip frame at `tool` (world frame), base at `base`.
+    pub fn ik_tool(&self, base: &BasePose, tool: &Iso3) -> Vec<Joints> {
+        let tip = self.arm_base(base).inverse() * *tool * self.tool.inverse();
+        self.arm.ik(&tip)
+    }
+
+    /// Every configuration reaching the 5-D target (tip at `point`, tool z along `direction`)
+    /// from base pose `base`, the free roll about the tool axis sampled every `roll_step` rad.
+    pub fn ik_target(
+        &self,
+        base: &BasePose,
+        point: DVec3,
+        direction: DVec3,
+        roll_step: f64,
+    ) -> Result<Vec<Configuration>> {
+        let steps = roll_steps(roll_step)?;
+        let frame = transform::frame_with_z(direction);
+        let mut out = Vec::new();
+        for k in 0..steps {
+            let roll = k as f64 * TAU / steps as f64;
+            let tool = Iso3::new(frame * DQuat::from_rotation_z(roll), point);
+            out.extend(self.ik_tool(base, &tool).into_iter().map(|joints| Configuration { joints, roll }));
+        }
+        Ok(out)
+    }
+}
+
+/// The number of roll samples for a step (the step is rounded so that the samples divide 2π).
+pub fn roll_steps(roll_step: f64) -> Result<usize> {
+    if !(roll_step.is_finite() && roll_step > 0.0 && roll_step <= TAU) {
+        return Err(Error::param(
+            "roll_step",
+            format!("must be in (0, 360] degrees, got {:.3}°", roll_step.to_degrees()),
+        ));
+    }
+    Ok(((TAU / roll_step).round() as usize).clamp(1, 3600))
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut a = a % TAU;
+    if a > PI {
+        a -= TAU;
+    } else if a <= -PI {
+        a += TAU;
+    }
+    a
+}
+
+/// Seeded uniform joint vectors within an arm's limits (joints wider than a full turn sampled in
+/// (−π, π]).
+pub fn random_joints(arm: &Arm, n: usize, seed: u64) -> Vec<Joints> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let limits = arm.limits();
+    (0..n).map(|_| std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]))).collect()
+}
+
+/// Tip poses of [`random_joints`]: poses the arm certainly reaches (for tests and benchmarks).
+pub fn random_reachable_poses(arm: &Arm, n: usize, seed: u64) -> Vec<Iso3> {
+    random_joints(arm, n, seed).iter().map(|q| arm.fk(q)).collect()
+}

@@ -1,0 +1,342 @@
+//! Analytic inverse kinematics for OPW arms (Brandstötter, Angerer, Hofbaur 2014), on top of
+//! `rs-opw-kinematics`, plus the detection of OPW structure in an arbitrary serial chain.
+//!
+//! The OPW joint angles are `θ = sign ∘ q − offset`. The OPW flange frame (z along J6) may differ
+//! from the chain's tip frame by a constant transform `post`: `tip = opw_flange · post`.
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rs_opw_kinematics::kinematic_traits::{Kinematics as _, Pose};
+use rs_opw_kinematics::kinematics_impl::OPWKinematics;
+use rs_opw_kinematics::parameters::opw_kinematics::Parameters;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use super::chain::{Joint, Joints, SerialChain};
+use super::transform::Iso3;
+use super::{IkSolver, expand_turns, wrap_angle};
+
+/// The seven OPW lengths with joint offsets and sign corrections.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpwParams {
+    /// Offset of J2 from J1 along x, m.
+    pub a1: f64,
+    /// Offset of the wrist from J3 perpendicular to the forearm, m.
+    pub a2: f64,
+    /// Lateral offset, m.
+    pub b: f64,
+    /// Height of J2 above the base, m.
+    pub c1: f64,
+    /// Upper arm length J2 → J3, m.
+    pub c2: f64,
+    /// Forearm length J3 → wrist centre, m.
+    pub c3: f64,
+    /// Wrist centre → flange, m.
+    pub c4: f64,
+    /// Joint offsets, radians (`θ = sign·q − offset`).
+    #[serde(default)]
+    pub offsets: [f64; 6],
+    /// Sign corrections, ±1.
+    #[serde(default = "ones")]
+    pub sign_corrections: [i8; 6],
+}
+
+fn ones() -> [i8; 6] {
+    [1; 6]
+}
+
+impl OpwParams {
+    fn to_rs(self) -> Parameters {
+        Parameters {
+            a1: self.a1,
+            a2: self.a2,
+            b: self.b,
+            c1: self.c1,
+            c2: self.c2,
+            c3: self.c3,
+            c4: self.c4,
+            offsets: self.offsets,
+            sign_corrections: self.sign_corrections,
+            dof: 6,
+        }
+    }
+
+    /// Checks the values are usable (finite lengths, signs ±1, offsets within ±2π).
+    pub fn validate(&self) -> Result<(), String> {
+        let lengths = [self.a1, self.a2, self.b, self.c1, self.c2, self.c3, self.c4];
+        if lengths.iter().any(|v| !v.is_finite()) {
+            return Err("OPW lengths must be finite".into());
+        }
+        if self.c2 <= 0.0 || self.c3 <= 0.0 {
+            return Err(format!("c2 and c3 must be positive (c2 = {}, c3 = {})", self.c2, self.c3));
+        }
+        if self.sign_corrections.iter().any(|s| *s != 1 && *s != -1) {
+            return Err("sign_corrections must be 1 or -1".into());
+        }
+        if self.offsets.iter().any(|o| !o.is_finite() || o.abs() > TAU) {
+            return Err("offsets must be finite and within ±2π".into());
+        }
+        Ok(())
+    }
+
+    /// A serial chain with these OPW parameters (joint frames at J1, J2, J3, the wrist centre
+    /// for J4..J6, and the flange `c4` beyond it), given joint limits and velocities.
+    pub fn chain(&self, limits: [[f64; 2]; 6], velocity: [Option<f64>; 6]) -> SerialChain {
+        let y = DVec3::Y;
+        let z = DVec3::Z;
+        let spec: [(DVec3, DVec3); 6] = [
+            (DVec3::ZERO, z),
+            (DVec3::new(self.a1, self.b, self.c1), y),
+            (DVec3::new(0.0, 0.0, self.c2), y),
+            (DVec3::new(self.a2, 0.0, self.c3), z),
+            (DVec3::ZERO, y),
+            (DVec3::ZERO, z),
+        ];
+        let joints = spec
+            .iter()
+            .enumerate()
+            .map(|(i, &(t, axis))| {
+                let s = f64::from(self.sign_corrections[i]);
+                // Rot(axis, s·q − o) = Rot(axis, −o) · Rot(s·axis, q)
+                let pre = glam::DQuat::from_axis_angle(axis, -self.offsets[i]);
+                Joint {
+                    name: format!("joint_{}", i + 1),
+                    origin: Iso3::new(pre, t),
+                    axis: axis * s,
+                    limits: limits[i],
+                    velocity: velocity[i],
+                }
+            })
+            .collect();
+        SerialChain {
+            joints,
+            tip: Iso3::from_translation(DVec3::new(0.0, 0.0, self.c4)),
+            root_link: "base_link".into(),
+            tip_link: "flange".into(),
+        }
+    }
+}
+
+/// Analytic OPW inverse kinematics for one chain.
+#[derive(Debug, Clone)]
+pub struct OpwIk {
+    params: OpwParams,
+    post: Iso3,
+    post_inv: Iso3,
+    solver: OPWKinematics,
+}
+
+impl OpwIk {
+    /// From parameters and the constant transform `tip = opw_flange · post`.
+    pub fn new(params: OpwParams, post: Iso3) -> Self {
+        Self { params, post, post_inv: post.inverse(), solver: OPWKinematics::new(params.to_rs()) }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &OpwParams {
+        &self.params
+    }
+
+    /// The transform from the OPW flange to the chain's tip.
+    pub fn post(&self) -> Iso3 {
+        self.post
+    }
+
+    /// Forward kinematics through the OPW formulas (the chain's FK is the reference).
+    pub fn opw_fk(&self, q: &Joints) -> Iso3 {
+        let p = self.solver.forward(q);
+        Iso3::new(p.rotation, p.translation) * self.post
+    }
+
+    /// The analytic branches, angles as the crate returns them (within (−π, π]), limits ignored.
+    pub fn branches(&self, tip: &Iso3) -> Vec<Joints> {
+        let f = *tip * self.post_inv;
+        if !f.translation.is_finite() || !f.rotation.is_finite() {
+            return Vec::new();
+        }
+        self.solver.inverse(&Pose::from_parts(f.translation, f.rotation))
+    }
+
+    /// Fits OPW parameters to a chain from its geometry at q = 0, then proves them by comparing
+    /// forward kinematics at 200 seeded random joint vectors within the limits (1e-9 m / rad).
+    ///
+    /// Returns the reason when the chain is not OPW.
+    pub fn detect(chain: &SerialChain) -> Result<Self, String> {
+        let (params, post) = fit_opw(chain)?;
+        params.validate()?;
+        let ik = OpwIk::new(params, post);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0b3e_7a11);
+        let limits = chain.limits();
+        for _ in 0..200 {
+            let q: Joints = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            let (dp, dr) = chain.fk(&q).distance(&ik.opw_fk(&q));
+            if dp > 1e-9 || dr > 1e-9 {
+                return Err(format!(
+                    "fitted OPW parameters differ from the chain's FK by {dp:.2e} m / {dr:.2e} rad at q = {q:?}"
+                ));
+            }
+        }
+        Ok(ik)
+    }
+}
+
+impl IkSolver for OpwIk {
+    fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        // Distinct branches expand into distinct joint vectors, so only the (at most 8) branches
+        // need deduplicating: the crate repeats some at singularities.
+        let mut branches = self.branches(tip);
+        super::dedup_solutions(&mut branches);
+        let limits = chain.limits();
+        let mut out = Vec::with_capacity(2 * branches.len());
+        for q in &branches {
+            expand_turns(q, &limits, &mut out);
+        }
+        out
+    }
+}
+
+const TOL: f64 = 1e-6;
+
+fn axis_state(chain: &SerialChain, q: &Joints) -> [(DVec3, DVec3); 6] {
+    chain.axes(q)
+}
+
+/// Rotation about ±z (given as sign `s`) by `q` equals `Rz(s·q)`; returns the joint value turning
+/// the planar angle `from` to `to`.
+fn joint_turn(s: f64, from: f64, to: f64) -> f64 {
+    wrap_angle(s * (to - from))
+}
+
+fn sign(v: f64) -> f64 {
+    if v < 0.0 { -1.0 } else { 1.0 }
+}
+
+/// Closest points of two lines (point, unit direction); `None` when parallel.
+fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, DVec3)> {
+    let r = p1 - p2;
+    let b = d1.dot(d2);
+    let denom = 1.0 - b * b;
+    if denom < 1e-12 {
+        return None;
+    }
+    let (d, e) = (d1.dot(r), d2.dot(r));
+    let s = (b * e - d) / denom;
+    let t = (e - b * d) / denom;
+    Some((p1 + d1 * s, p2 + d2 * t))
+}
+
+fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
+    let mut q = [0.0; 6];
+    let mut s = [1.0f64; 6];
+    // J1: along ±z through the origin.
+    let ax = axis_state(chain, &q);
+    let (a1d, p1) = ax[0];
+    if a1d.cross(DVec3::Z).length() > TOL {
+        return Err("joint 1 is not along the root frame's z axis".into());
+    }
+    if p1.truncate().length() > TOL {
+        return Err("joint 1's axis does not pass through the root frame's origin".into());
+    }
+    s[0] = sign(a1d.z);
+    // J2: horizontal; turn J1 so that the offset of J2's axis from J1 points along +x (or, with no
+    // offset, J2's axis along +y).
+    let (a2d, p2) = ax[1];
+    if a2d.z.abs() > TOL {
+        return Err("joint 2 is not perpendicular to joint 1".into());
+    }
+    let h = a2d.truncate().normalize();
+    let p2h = p2.truncate();
+    let foot = p2h - h * p2h.dot(h);
+    q[0] = if foot.length() > TOL {
+        joint_turn(s[0], foot.y.atan2(foot.x), 0.0)
+    } else {
+        joint_turn(s[0], h.y.atan2(h.x), FRAC_PI_2)
+    };
+    let ax = axis_state(chain, &q);
+    let (a2d, p2) = ax[1];
+    let a1 = p2.x;
+    let c1 = p2.z;
+    s[1] = sign(a2d.y);
+    // J3: parallel to J2; turn J2 so that J3's axis is straight above it.
+    let (a3d, p3) = ax[2];
+    if a3d.cross(a2d).length() > TOL {
+        return Err("joint 3 is not parallel to joint 2".into());
+    }
+    let d = (p3 - p2) - a2d * (p3 - p2).dot(a2d);
+    let c2 = d.length();
+    if c2 < TOL {
+        return Err("joints 2 and 3 coincide".into());
+    }
+    // Rotation about +y by β turns the xz-angle atan2(x, z) by +β.
+    q[1] = joint_turn(s[1], d.x.atan2(d.z), 0.0);
+    let ax = axis_state(chain, &q);
+    let (a3d, p3) = ax[2];
+    s[2] = sign(a3d.y);
+    // Spherical wrist: J4, J5, J6 meet at one point, J4 ⟂ J3, J5 ⟂ J4, J6 ⟂ J5.
+    let ((a4d, p4), (a5d, p5), (a6d, p6)) = (ax[3], ax[4], ax[5]);
+    if a4d.dot(a3d).abs() > TOL {
+        return Err("joint 4 is not perpendicular to joint 3".into());
+    }
+    if a5d.dot(a4d).abs() > TOL || a6d.dot(a5d).abs() > TOL {
+        return Err("the wrist axes are not mutually perpendicular (J5 ⟂ J4, J6 ⟂ J5)".into());
+    }
+    let (w4, w5) = closest_points(p4, a4d, p5, a5d).ok_or("joints 4 and 5 are parallel")?;
+    if (w4 - w5).length() > TOL {
+        return Err(format!(
+            "joints 4 and 5 do not intersect (offset {:.4} m): the wrist is not spherical",
+            (w4 - w5).length()
+        ));
+    }
+    let w = w4;
+    let off6 = (w - p6) - a6d * (w - p6).dot(a6d);
+    if off6.length() > TOL {
+        return Err(format!(
+            "joint 6 misses the wrist centre by {:.4} m: the wrist is not spherical",
+            off6.length()
+        ));
+    }
+    // Turn J3 so that the forearm (J4's axis, pointing from J3 towards the wrist) is vertical.
+    let v = (w - p3) - a3d * (w - p3).dot(a3d);
+    let u = a4d * sign(v.dot(a4d));
+    q[2] = joint_turn(s[2], u.x.atan2(u.z), 0.0);
+    let ax = axis_state(chain, &q);
+    let (a3d, p3) = ax[2];
+    let (a4d, p4) = ax[3];
+    let (a5d, p5) = ax[4];
+    let w = closest_points(p4, a4d, p5, a5d).map(|(a, _)| a).ok_or("joints 4 and 5 are parallel")?;
+    let v = (w - p3) - a3d * (w - p3).dot(a3d);
+    let (a2, c3, b) = (v.x, v.z, w.y);
+    s[3] = sign(a4d.z);
+    // J4: turn so that J5's axis is +y.
+    q[3] = joint_turn(s[3], a5d.y.atan2(a5d.x), FRAC_PI_2);
+    let ax = axis_state(chain, &q);
+    let (a5d, _) = ax[4];
+    s[4] = sign(a5d.y);
+    // J5: turn so that J6's axis points up, away from the wrist towards the flange.
+    let (a6d, _) = ax[5];
+    let e = chain.fk(&q).translation;
+    let along = (e - w).dot(a6d);
+    let u6 = if along.abs() > TOL { a6d * sign(along) } else { a6d };
+    q[4] = joint_turn(s[4], u6.x.atan2(u6.z), 0.0);
+    let ax = axis_state(chain, &q);
+    let (a6d, _) = ax[5];
+    s[5] = sign(a6d.z);
+    let tip = chain.fk(&q);
+    let c4 = (tip.translation - w).dot(DVec3::Z);
+    let offsets: [f64; 6] = std::array::from_fn(|i| wrap_angle(s[i] * q[i]));
+    let params = OpwParams {
+        a1,
+        a2,
+        b,
+        c1,
+        c2,
+        c3,
+        c4,
+        offsets: offsets.map(|o| if o.abs() < 1e-14 { 0.0 } else { o }),
+        sign_corrections: s.map(|v| v as i8),
+    };
+    let flange0 = Iso3::from_translation(DVec3::new(a1 + a2, b, c1 + c2 + c3 + c4));
+    let post = flange0.inverse() * tip;
+    Ok((params, post))
+}

@@ -1,0 +1,130 @@
+//! Named robot presets. Their URDFs (kinematics only) are built into the library.
+
+use glam::DVec3;
+
+use super::{Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, Robot, SerialChain};
+use crate::error::{Error, Result};
+
+/// Built-in URDF of the DENSO VS-087 (tip link `flange`).
+pub const VS087_URDF: &str = include_str!("../../data/robots/denso_vs087.urdf");
+/// Built-in URDF of the KUKA KR 6 R900 sixx (tip link `tool0`).
+pub const KR6R900SIXX_URDF: &str = include_str!("../../data/robots/kuka_kr6r900sixx.urdf");
+/// Built-in URDF of the ABB IRB 2400 (tip link `tool0`).
+pub const IRB2400_URDF: &str = include_str!("../../data/robots/abb_irb2400.urdf");
+/// Built-in URDF of the Universal Robots UR5e (tip link `tool0`; not OPW).
+pub const UR5E_URDF: &str = include_str!("../../data/robots/ur5e.urdf");
+
+/// Acceleration limit used where the arm's sources publish none, rad/s².
+pub const DEFAULT_ACCELERATION_RAD_S2: f64 = 5.0;
+
+/// The presets: name and one-line description.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("vs087", "DENSO VS-087 arm alone, tip = flange (OPW, 8 branches)"),
+    ("kr6r900sixx", "KUKA KR 6 R900 sixx arm alone, tip = tool0 (OPW with offsets and sign flips)"),
+    ("irb2400", "ABB IRB 2400 arm alone, tip = tool0 (OPW, J3 offset, tool0 rotated from the OPW flange)"),
+    ("ur5e", "Universal Robots UR5e arm alone, tip = tool0 (not OPW: numeric IK)"),
+    (
+        "vs087-ridgeback-drill",
+        "the paper's robot: VS-087 on a Clearpath Ridgeback with an offset drill, limits at 95 %",
+    ),
+];
+
+/// The names of the presets.
+pub fn names() -> Vec<String> {
+    PRESETS.iter().map(|(n, _)| n.to_string()).collect()
+}
+
+/// The built-in URDF of an arm preset and its tip link.
+pub fn builtin_urdf(arm: &str) -> Option<(&'static str, &'static str)> {
+    match arm {
+        "vs087" | "vs087-ridgeback-drill" => Some((VS087_URDF, "flange")),
+        "kr6r900sixx" => Some((KR6R900SIXX_URDF, "tool0")),
+        "irb2400" => Some((IRB2400_URDF, "tool0")),
+        "ur5e" => Some((UR5E_URDF, "tool0")),
+        _ => None,
+    }
+}
+
+/// A preset by name.
+pub fn preset(name: &str) -> Result<Robot> {
+    match name {
+        "vs087" | "kr6r900sixx" | "irb2400" | "ur5e" => arm_alone(name),
+        "vs087-ridgeback-drill" => vs087_ridgeback_drill(),
+        _ => Err(Error::UnknownName { kind: "robot", name: name.into(), known: names() }),
+    }
+}
+
+/// The arm of a preset: its built-in chain, velocities from the URDF, accelerations from the
+/// robots' sources where published.
+pub fn arm(name: &str) -> Result<Arm> {
+    let (urdf, tip) = builtin_urdf(name).ok_or_else(|| Error::UnknownName {
+        kind: "arm",
+        name: name.into(),
+        known: names(),
+    })?;
+    let chain = SerialChain::from_urdf_str(urdf, &format!("<built-in {name} URDF>"), Some(tip))?;
+    let velocity = std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0));
+    let acceleration = match name {
+        // denso_robot_moveit_config joint_limits.yaml (see data/robots/README.md)
+        "vs087" | "vs087-ridgeback-drill" => [
+            11.4043303983813,
+            9.70403064108847,
+            10.9706160792608,
+            11.8366484541003,
+            11.1404366154798,
+            14.0368105091644,
+        ],
+        _ => [DEFAULT_ACCELERATION_RAD_S2; 6],
+    };
+    let arm_name = match name {
+        "vs087-ridgeback-drill" => "vs087",
+        n => n,
+    };
+    Arm::new(arm_name, chain, velocity, acceleration, IkChoice::Auto)
+}
+
+fn arm_alone(name: &str) -> Result<Robot> {
+    Ok(Robot {
+        name: name.into(),
+        arm: arm(name)?,
+        mount: Iso3::IDENTITY,
+        tool: Iso3::IDENTITY,
+        base: None,
+        home: Home { base: BasePose::default(), arm: [0.0; 6] },
+    })
+}
+
+/// The Clearpath Ridgeback (footprint ±0.48 × ±0.40 m, body 0.32 m high with the riser, limits
+/// from `ridgeback_control/config/control.yaml`).
+pub fn ridgeback() -> MobileBase {
+    MobileBase {
+        footprint: Footprint { x_m: [-0.48, 0.48], y_m: [-0.40, 0.40] },
+        height_m: 0.32,
+        limits: BaseLimits {
+            linear_velocity_m_s: 1.1,
+            linear_acceleration_m_s2: 2.5,
+            angular_velocity_rad_s: 2.0,
+            angular_acceleration_rad_s2: 1.0,
+        },
+    }
+}
+
+/// The paper's robot: a DENSO VS-087 on a Clearpath Ridgeback, arm base at (0.2115, 0, 0.32) m
+/// in the base frame, drill tip at flange · translate(−0.08485, 0.08485, 0.15155) m with the
+/// tool z along the flange z, arm joint limits narrowed to 95 % of the hardware limits.
+pub fn vs087_ridgeback_drill() -> Result<Robot> {
+    let mut arm = arm("vs087-ridgeback-drill")?;
+    arm.scale_limits(0.95)?;
+    let deg = f64::to_radians;
+    Ok(Robot {
+        name: "vs087-ridgeback-drill".into(),
+        arm,
+        mount: Iso3::from_translation(DVec3::new(0.2115, 0.0, 0.32)),
+        tool: Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155)),
+        base: Some(ridgeback()),
+        home: Home {
+            base: BasePose::new(0.0, -2.0, deg(90.0)),
+            arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg),
+        },
+    })
+}

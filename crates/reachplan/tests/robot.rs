@@ -1,0 +1,237 @@
+//! ① Robot model: FK against pinocchio, OPW detection, IK round trips, numeric IK, 5-D targets.
+
+use proptest::prelude::*;
+use reachplan::glam::{DQuat, DVec3};
+use reachplan::robot::{IkBackend, Iso3, Joints, Robot, presets};
+
+use crate::common::{read_numeric_csv, shared_or_skip};
+
+const ROBOTS: [(&str, &str); 4] = [
+    ("vs087", "denso_vs087"),
+    ("kr6r900sixx", "kuka_kr6r900sixx"),
+    ("irb2400", "abb_irb2400"),
+    ("ur5e", "ur5e"),
+];
+
+fn reference(file: &str) -> Option<Vec<(Joints, Iso3)>> {
+    let dir = shared_or_skip(&format!("robot::reference({file})"))?;
+    let rows = read_numeric_csv(&dir.join(format!("robots/fk_reference_{file}.csv")));
+    Some(
+        rows.iter()
+            .map(|r| {
+                let q: Joints = std::array::from_fn(|i| r[i]);
+                let rot = DQuat::from_xyzw(r[10], r[11], r[12], r[9]);
+                (q, Iso3::new(rot, DVec3::new(r[6], r[7], r[8])))
+            })
+            .collect(),
+    )
+}
+
+#[test]
+fn fk_matches_pinocchio_for_all_four_robots() {
+    for (preset, file) in ROBOTS {
+        let Some(rows) = reference(file) else { return };
+        assert_eq!(rows.len(), 200);
+        let arm = presets::arm(preset).unwrap();
+        let mut worst = (0.0f64, 0.0f64);
+        for (q, pose) in &rows {
+            let (dp, dr) = arm.fk(q).distance(pose);
+            worst = (worst.0.max(dp), worst.1.max(dr));
+        }
+        assert!(worst.0 < 1e-9 && worst.1 < 1e-9, "{preset}: FK off by {worst:?}");
+    }
+}
+
+#[test]
+fn opw_is_detected_with_the_documented_lengths() {
+    // (preset, a1, a2, b, c1, c2, c3, c4) from ../shared/data/robots/README.md
+    let expected = [
+        ("vs087", [0.030, -0.020, 0.0, 0.395, 0.445, 0.430, 0.080]),
+        ("kr6r900sixx", [0.025, -0.035, 0.0, 0.400, 0.455, 0.420, 0.080]),
+        ("irb2400", [0.100, -0.135, 0.0, 0.615, 0.705, 0.755, 0.085]),
+    ];
+    for (name, lengths) in expected {
+        let arm = presets::arm(name).unwrap();
+        let IkBackend::Opw(ik) = &arm.ik else { panic!("{name} was not detected as OPW") };
+        let p = ik.params();
+        let got = [p.a1, p.a2, p.b, p.c1, p.c2, p.c3, p.c4];
+        for (g, e) in got.iter().zip(lengths) {
+            assert!((g - e).abs() < 1e-9, "{name}: {got:?} vs {lengths:?}");
+        }
+    }
+    let ur = presets::arm("ur5e").unwrap();
+    assert_eq!(ur.ik.kind(), "numeric", "the UR5e has an offset wrist and must not pass as OPW");
+}
+
+fn contains(sols: &[Joints], q: &Joints, tol: f64) -> bool {
+    sols.iter().any(|s| s.iter().zip(q).all(|(a, b)| (a - b).abs() < tol))
+}
+
+#[test]
+fn ik_round_trip_on_reference_poses() {
+    for (preset, file) in ROBOTS {
+        let Some(rows) = reference(file) else { return };
+        let arm = presets::arm(preset).unwrap();
+        let mut found = 0;
+        for (q, pose) in &rows {
+            let sols = arm.ik(pose);
+            for s in &sols {
+                assert!(arm.within_limits(s), "{preset}: solution outside limits {s:?}");
+                let (dp, dr) = arm.fk(s).distance(pose);
+                assert!(
+                    dp < 1e-9 && dr < 1e-9,
+                    "{preset}: solution {s:?} misses the pose by {dp:.1e} m {dr:.1e} rad"
+                );
+            }
+            if contains(&sols, q, 1e-6) {
+                found += 1;
+            }
+        }
+        if arm.ik.kind() == "opw" {
+            assert_eq!(found, rows.len(), "{preset}: the listed joints must be among the IK solutions");
+        } else {
+            // Numeric IK need not find every branch; it must find most of the listed ones.
+            assert!(
+                found * 100 >= rows.len() * 60,
+                "{preset}: only {found}/{} listed solutions found",
+                rows.len()
+            );
+        }
+    }
+}
+
+fn opw_round_trip(arm: &reachplan::robot::Arm, q: &Joints) -> Result<(), TestCaseError> {
+    let pose = arm.fk(q);
+    let sols = arm.ik(&pose);
+    prop_assert!(contains(&sols, q, 1e-7), "{}: {q:?} not among {} solutions", arm.name, sols.len());
+    for s in &sols {
+        prop_assert!(arm.within_limits(s));
+        let (dp, dr) = arm.fk(s).distance(&pose);
+        prop_assert!(dp < 1e-9 && dr < 1e-9, "{}: {s:?} off by {dp:.1e} m / {dr:.1e} rad", arm.name);
+    }
+    Ok(())
+}
+
+fn joints_within(arm: &reachplan::robot::Arm) -> impl Strategy<Value = Joints> {
+    let l = arm.limits();
+    // Stay 1e-6 rad inside the limits: a turn variant exactly at a limit is a rounding question.
+    let r = |i: usize| (l[i][0] + 1e-6)..(l[i][1] - 1e-6);
+    (r(0), r(1), r(2), r(3), r(4), r(5)).prop_map(|(a, b, c, d, e, f)| [a, b, c, d, e, f])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+    #[test]
+    fn vs087_ik_returns_every_joint_vector(q in joints_within(&presets::arm("vs087").unwrap())) {
+        opw_round_trip(&presets::arm("vs087").unwrap(), &q)?;
+    }
+    #[test]
+    fn kr6_ik_returns_every_joint_vector(q in joints_within(&presets::arm("kr6r900sixx").unwrap())) {
+        opw_round_trip(&presets::arm("kr6r900sixx").unwrap(), &q)?;
+    }
+    #[test]
+    fn irb2400_ik_returns_every_joint_vector(q in joints_within(&presets::arm("irb2400").unwrap())) {
+        opw_round_trip(&presets::arm("irb2400").unwrap(), &q)?;
+    }
+    #[test]
+    fn paper_robot_ik_returns_every_joint_vector(q in joints_within(&presets::preset("vs087-ridgeback-drill").unwrap().arm)) {
+        opw_round_trip(&presets::preset("vs087-ridgeback-drill").unwrap().arm, &q)?;
+    }
+}
+
+#[test]
+fn wide_joints_get_their_other_turns() {
+    // VS-087: J4 ±270°, J6 ±360°. q4 = 10° also exists as 10° − 360° = −350°? No: −350° < −270°.
+    // q4 = 100° has the twin −260°; q6 = 30° has −330°.
+    let arm = presets::arm("vs087").unwrap();
+    let q = [0.3, 0.2, 0.9, 100f64.to_radians(), 0.7, 30f64.to_radians()];
+    let sols = arm.ik(&arm.fk(&q));
+    let tau = std::f64::consts::TAU;
+    for twin in [
+        [q[0], q[1], q[2], q[3] - tau, q[4], q[5]],
+        [q[0], q[1], q[2], q[3], q[4], q[5] - tau],
+        [q[0], q[1], q[2], q[3] - tau, q[4], q[5] - tau],
+    ] {
+        assert!(contains(&sols, &twin, 1e-7), "missing turn variant {twin:?}");
+    }
+    let q4_small = [0.3, 0.2, 0.9, 10f64.to_radians(), 0.7, 30f64.to_radians()];
+    let sols = arm.ik(&arm.fk(&q4_small));
+    assert!(
+        !sols.iter().any(|s| (s[3] - (10f64.to_radians() - tau)).abs() < 1e-6),
+        "−350° is outside J4's range"
+    );
+}
+
+#[test]
+fn numeric_ik_solves_95_percent_of_random_ur5e_poses() {
+    let arm = presets::arm("ur5e").unwrap();
+    let poses = reachplan::robot::random_reachable_poses(&arm, 300, 2026);
+    let mut solved = 0;
+    for pose in &poses {
+        let sols = arm.ik(pose);
+        assert!(sols.iter().all(|s| {
+            let (dp, dr) = arm.fk(s).distance(pose);
+            dp < 1e-9 && dr < 1e-9 && arm.within_limits(s)
+        }));
+        if !sols.is_empty() {
+            solved += 1;
+        }
+    }
+    assert!(solved * 100 >= poses.len() * 95, "numeric IK solved {solved}/{}", poses.len());
+}
+
+#[test]
+fn numeric_ik_agrees_with_opw_on_the_vs087() {
+    // The same trait, two back-ends: every numeric solution must be one of the analytic ones.
+    let arm = presets::arm("vs087").unwrap();
+    let numeric = reachplan::robot::Arm::new(
+        "vs087-numeric",
+        arm.chain.clone(),
+        arm.velocity_limits,
+        arm.acceleration_limits,
+        reachplan::robot::IkChoice::Numeric,
+    )
+    .unwrap();
+    for pose in reachplan::robot::random_reachable_poses(&arm, 40, 5) {
+        let exact = arm.ik(&pose);
+        let approx = numeric.ik(&pose);
+        assert!(!approx.is_empty());
+        for s in &approx {
+            assert!(contains(&exact, s, 1e-6), "numeric solution {s:?} is not an analytic one");
+        }
+    }
+}
+
+#[test]
+fn five_d_targets_reach_point_and_direction_for_every_roll() {
+    let robot: Robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let base = reachplan::robot::BasePose::new(-0.7, 0.1, 0.2);
+    let frame = robot.arm_base(&base);
+    let point = frame.transform_point(DVec3::new(0.62, 0.05, 0.55));
+    let dir = frame.transform_vector(DVec3::new(0.6, 0.1, -0.79)).normalize();
+    let configs = robot.ik_target(&base, point, dir, 30f64.to_radians()).unwrap();
+    assert!(configs.len() > 12, "only {} configurations", configs.len());
+    let rolls: std::collections::BTreeSet<i64> =
+        configs.iter().map(|c| (c.roll.to_degrees().round()) as i64).collect();
+    assert!(rolls.len() >= 6, "rolls sampled: {rolls:?}");
+    for c in &configs {
+        let tool = robot.tool_pose(&base, &c.joints);
+        assert!((tool.translation - point).length() < 1e-9);
+        assert!(tool.z_axis().angle_between(dir) < 1e-8);
+        assert!(robot.arm.within_limits(&c.joints));
+    }
+    // Out of reach: no configuration, and no error.
+    let far = frame.transform_point(DVec3::new(3.0, 0.0, 0.5));
+    assert!(robot.ik_target(&base, far, dir, 30f64.to_radians()).unwrap().is_empty());
+}
+
+#[test]
+fn paper_robot_limits_are_95_percent_of_the_hardware() {
+    let hw = presets::arm("vs087").unwrap().limits();
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    for (a, b) in robot.arm.limits().iter().zip(hw) {
+        assert!((a[0] - 0.95 * b[0]).abs() < 1e-12 && (a[1] - 0.95 * b[1]).abs() < 1e-12);
+    }
+    assert!((robot.arm.limits()[0][1].to_degrees() - 161.5).abs() < 1e-3);
+    assert!(robot.arm.within_limits(&robot.home.arm));
+}
