@@ -1,1 +1,56 @@
-fn main() {}
+//! ① Kinematics: FK and IK per call on seeded random reachable poses.
+
+use reachplan::robot::{self, Iso3, presets};
+
+fn main() {
+    divan::main();
+}
+
+fn poses(name: &str) -> (robot::Arm, Vec<Iso3>) {
+    let arm = presets::arm(name).unwrap();
+    let poses = robot::random_reachable_poses(&arm, 1024, 42);
+    (arm, poses)
+}
+
+#[divan::bench(args = ["vs087", "kr6r900sixx", "irb2400"])]
+fn ik_opw(bencher: divan::Bencher, name: &str) {
+    let (arm, poses) = poses(name);
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % poses.len();
+        arm.ik(divan::black_box(&poses[i])).len()
+    });
+}
+
+/// The raw analytic branches (no limit filtering or turn expansion): the crate's own cost.
+#[divan::bench]
+fn ik_opw_branches_only(bencher: divan::Bencher) {
+    let (arm, poses) = poses("vs087");
+    let robot::IkBackend::Opw(ik) = &arm.ik else { unreachable!() };
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % poses.len();
+        ik.branches(divan::black_box(&poses[i])).len()
+    });
+}
+
+#[divan::bench(sample_count = 20)]
+fn ik_numeric_ur5e(bencher: divan::Bencher) {
+    let (arm, poses) = poses("ur5e");
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % 64;
+        arm.ik(divan::black_box(&poses[i])).len()
+    });
+}
+
+#[divan::bench]
+fn fk_chain(bencher: divan::Bencher) {
+    let arm = presets::arm("vs087").unwrap();
+    let qs = robot::random_joints(&arm, 1024, 1);
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % qs.len();
+        arm.fk(divan::black_box(&qs[i]))
+    });
+}

@@ -235,3 +235,75 @@ fn paper_robot_limits_are_95_percent_of_the_hardware() {
     assert!((robot.arm.limits()[0][1].to_degrees() - 161.5).abs() < 1e-3);
     assert!(robot.arm.within_limits(&robot.home.arm));
 }
+
+fn example_file() -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples/robot.toml")
+}
+
+#[test]
+fn the_annotated_robot_file_builds_the_papers_robot() {
+    let from_file = reachplan::robot::description::load(&example_file()).unwrap();
+    let preset = presets::preset("vs087-ridgeback-drill").unwrap();
+    assert_eq!(from_file.arm.ik.kind(), "opw");
+    for (a, b) in from_file.arm.limits().iter().zip(preset.arm.limits()) {
+        assert!((a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4, "{a:?} vs {b:?}");
+    }
+    for (a, b) in from_file.arm.acceleration_limits.iter().zip(preset.arm.acceleration_limits) {
+        assert!((a - b).abs() < 1e-3);
+    }
+    let base = reachplan::robot::BasePose::new(0.3, -0.2, 0.4);
+    for q in reachplan::robot::random_joints(&preset.arm, 100, 11) {
+        let (dp, dr) = from_file.tool_pose(&base, &q).distance(&preset.tool_pose(&base, &q));
+        assert!(dp < 1e-12 && dr < 1e-12);
+    }
+    assert_eq!(from_file.home.arm, preset.home.arm);
+    assert_eq!(from_file.base, preset.base);
+}
+
+fn robot_file_error(edit: impl Fn(String) -> String) -> String {
+    let text = edit(std::fs::read_to_string(example_file()).unwrap());
+    let dir = example_file().parent().unwrap().to_path_buf();
+    match reachplan::robot::description::RobotFile::parse(&text, "r.toml")
+        .and_then(|f| f.build("r.toml", &dir))
+    {
+        Ok(_) => panic!("accepted a bad robot file"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_robot_files_are_refused_with_the_field() {
+    let e = robot_file_error(|t| t.replace("[-100, 135]", "[135, -100]"));
+    assert!(e.contains("joint 2") && e.contains("lower must not exceed upper"), "{e}");
+    let e = robot_file_error(|t| t.replace("a2 = -0.020", "a2 = -0.020\nd7 = 1"));
+    assert!(e.starts_with("r.toml:") && e.contains("d7"), "{e}");
+    let e = robot_file_error(|t| t.replace("limit_scale = 0.95", "limit_scale = 1.5"));
+    assert!(e.contains("arm.limit_scale"), "{e}");
+    let e = robot_file_error(|t| t.replace("footprint_x_m = [-0.48, 0.48]", "footprint_x_m = [0.48, -0.48]"));
+    assert!(e.contains("base.footprint_x_m"), "{e}");
+    let e = robot_file_error(|t| {
+        t.replace("arm_deg = [0, -20, 130, 0, 70, -45]", "arm_deg = [0, -20, 170, 0, 70, -45]")
+    });
+    assert!(e.contains("home.arm_deg"), "{e}");
+    let e = robot_file_error(|t| t.replace("ik = \"opw\"", "preset = \"vs087\"\nik = \"opw\""));
+    assert!(e.contains("exactly one of"), "{e}");
+    let e =
+        robot_file_error(|t| t.replace("ik = \"opw\"", "preset = \"nope\"").replace("[arm.opw]", "[unused]"));
+    assert!(e.contains("unknown field") || e.contains("unknown"), "{e}");
+}
+
+#[test]
+fn a_non_opw_urdf_claimed_as_opw_is_refused() {
+    let Some(dir) = shared_or_skip("robot::a_non_opw_urdf_claimed_as_opw_is_refused") else { return };
+    let text = format!(
+        "name = \"ur\"\n[arm]\nurdf = \"{}\"\nik = \"opw\"\n",
+        dir.join("robots/ur5e.urdf").display()
+    );
+    let f = reachplan::robot::description::RobotFile::parse(&text, "ur.toml").unwrap();
+    let e = f.build("ur.toml", std::path::Path::new(".")).unwrap_err().to_string();
+    assert!(e.contains("not an OPW arm") && e.contains("joint 4 is not perpendicular to joint 3"), "{e}");
+    // Without the claim, the same file works with numeric IK.
+    let f = reachplan::robot::description::RobotFile::parse(&text.replace("ik = \"opw\"", ""), "ur.toml")
+        .unwrap();
+    assert_eq!(f.build("ur.toml", std::path::Path::new(".")).unwrap().arm.ik.kind(), "numeric");
+}

@@ -1,0 +1,96 @@
+//! The `reachplan` binary as a user runs it: exit codes, JSON output, one-line errors.
+
+use std::process::{Command, Output};
+
+fn reachplan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_reachplan")).args(args).output().expect("the binary runs")
+}
+
+fn stdout_json(out: &Output) -> serde_json::Value {
+    assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("stdout is JSON")
+}
+
+/// Exit code 2, one line on stderr that contains `needle`, and no panic.
+fn assert_user_error(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line expected: {err}");
+    assert!(err.contains(needle), "expected `{needle}` in: {err}");
+}
+
+#[test]
+fn robots_lists_every_preset() {
+    let v = stdout_json(&reachplan(&["robots", "--json"]));
+    let names: Vec<&str> =
+        v["robots"].as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["vs087", "kr6r900sixx", "irb2400", "ur5e", "vs087-ridgeback-drill"]);
+}
+
+#[test]
+fn ik_pose_json_solutions_reproduce_the_pose() {
+    // Flange at (0.5, 0.1, 0.6) pointing straight down (180° about x: qw = 0, qx = 1).
+    let v = stdout_json(&reachplan(&["ik", "--robot", "vs087", "--pose", "0.5,0.1,0.6,0,1,0,0", "--json"]));
+    assert_eq!(v["ik"], "opw");
+    let sols = v["solutions"].as_array().unwrap();
+    assert!(sols.len() >= 4, "{} solutions", sols.len());
+    let arm = reachplan::robot::presets::arm("vs087").unwrap();
+    let want = reachplan::robot::Iso3::new(
+        reachplan::glam::DQuat::from_xyzw(1.0, 0.0, 0.0, 0.0),
+        reachplan::glam::DVec3::new(0.5, 0.1, 0.6),
+    );
+    for s in sols {
+        let q: Vec<f64> = s.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let (dp, dr) = arm.fk(&std::array::from_fn(|i| q[i])).distance(&want);
+        assert!(dp < 1e-9 && dr < 1e-9, "{q:?}");
+    }
+}
+
+#[test]
+fn ik_target_out_of_reach_is_an_empty_list_not_an_error() {
+    let v = stdout_json(&reachplan(&[
+        "ik",
+        "--robot",
+        "vs087-ridgeback-drill",
+        "--target",
+        "9,0,1,1,0,0",
+        "--json",
+    ]));
+    assert_eq!(v["solutions"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn ik_target_table_in_degrees() {
+    let out = reachplan(&[
+        "ik",
+        "--robot",
+        "vs087-ridgeback-drill",
+        "--target",
+        "0.6,0,0.8,1,0,-1",
+        "--base",
+        "0,0,0",
+    ]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("solution(s) for vs087-ridgeback-drill (opw IK)"), "{text}");
+    assert!(text.contains("roll°"));
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_code_2() {
+    assert_user_error(
+        &reachplan(&["ik", "--robot", "nope", "--pose", "0,0,1,1,0,0,0"]),
+        "unknown robot `nope`",
+    );
+    assert_user_error(&reachplan(&["ik", "--robot", "vs087", "--pose", "0,0,1,1,0,0"]), "--pose: expected 7");
+    assert_user_error(
+        &reachplan(&["ik", "--robot", "vs087", "--target", "0,0,1,0,0,0"]),
+        "direction (dx,dy,dz) is zero",
+    );
+    assert_user_error(&reachplan(&["ik", "--robot", "vs087", "--pose", "0,0,1,nan,0,0,0"]), "finite");
+    assert_user_error(
+        &reachplan(&["ik", "--robot-file", "/nonexistent/r.toml", "--pose", "0,0,1,1,0,0,0"]),
+        "/nonexistent/r.toml",
+    );
+}

@@ -1,0 +1,330 @@
+//! Scenes: the floor region the base may stand on (and its grid), obstacle boxes, the workpiece
+//! mesh, and the home pose.
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use super::stl::{TriMesh, parse_stl};
+use crate::error::{Error, Location, Result};
+use crate::robot::{BasePose, Iso3, Joints, XyzRpy};
+
+/// A rectangle of the floor and the grid spacing of candidate base positions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FloorRegion {
+    /// `[min, max]` in x, m.
+    pub x_m: [f64; 2],
+    /// `[min, max]` in y, m.
+    pub y_m: [f64; 2],
+    /// Grid spacing, m.
+    pub grid_m: f64,
+}
+
+/// The largest floor grid reachplan builds (points); larger ones are refused.
+pub const MAX_FLOOR_POINTS: u64 = 50_000_000;
+
+impl FloorRegion {
+    /// Number of grid points along x and y (a point on each bound when the spacing divides).
+    pub fn grid_dims(&self) -> (u64, u64) {
+        let n = |[lo, hi]: [f64; 2]| ((hi - lo) / self.grid_m + 1e-9).floor() as u64 + 1;
+        (n(self.x_m), n(self.y_m))
+    }
+
+    /// Checks that the region is a finite, non-empty rectangle and the grid fits in memory.
+    pub fn validate(&self, source: &str) -> Result<()> {
+        let loc = |f: &str| Location::file(source).with_field(f);
+        for (name, [lo, hi]) in [("floor_region.x", self.x_m), ("floor_region.y", self.y_m)] {
+            if !(lo.is_finite() && hi.is_finite()) {
+                return Err(Error::parse(loc(name), "bounds must be finite"));
+            }
+            if lo > hi {
+                return Err(Error::parse(loc(name), format!("[{lo}, {hi}] is inverted (min > max)")));
+            }
+        }
+        if !(self.grid_m.is_finite() && self.grid_m > 0.0) {
+            return Err(Error::parse(
+                loc("floor_region.grid_m"),
+                format!("must be positive, got {}", self.grid_m),
+            ));
+        }
+        let (nx, ny) = self.grid_dims();
+        let total = nx.saturating_mul(ny);
+        if total > MAX_FLOOR_POINTS {
+            return Err(Error::parse(
+                loc("floor_region.grid_m"),
+                format!(
+                    "a {} m grid gives {nx} × {ny} = {total} floor points (about {:.1} GiB for the bigraph); \
+                     the limit is {MAX_FLOOR_POINTS}: use a coarser grid or a smaller region",
+                    self.grid_m,
+                    total as f64 * 64.0 / (1u64 << 30) as f64
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The grid point `(i, j)`.
+    pub fn point(&self, i: u64, j: u64) -> [f64; 2] {
+        [self.x_m[0] + i as f64 * self.grid_m, self.y_m[0] + j as f64 * self.grid_m]
+    }
+}
+
+/// An axis-aligned box obstacle, m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoxObstacle {
+    /// Name.
+    pub name: String,
+    /// Minimum corner.
+    pub min: DVec3,
+    /// Maximum corner.
+    pub max: DVec3,
+}
+
+/// The workpiece: a mesh in the world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Workpiece {
+    /// Where it came from (file name or `built-in …`).
+    pub source: String,
+    /// The mesh, world frame, m.
+    pub mesh: TriMesh,
+}
+
+/// A scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Where the base may stand.
+    pub floor: FloorRegion,
+    /// Obstacle boxes.
+    pub obstacles: Vec<BoxObstacle>,
+    /// The workpiece mesh, if any.
+    pub workpiece: Option<Workpiece>,
+    /// Home pose of the base, if the scene sets one.
+    pub base_home: Option<BasePose>,
+    /// Home configuration of the arm, radians, if the scene sets one.
+    pub arm_home: Option<Joints>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    #[serde(default)]
+    #[allow(dead_code)]
+    units: Option<String>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: Option<String>,
+    floor_region: FloorFile,
+    #[serde(default)]
+    base_home: Option<BasePose>,
+    #[serde(default)]
+    arm_home_deg: Option<[f64; 6]>,
+    #[serde(default)]
+    obstacles_boxes: Vec<BoxObstacle>,
+    #[serde(default)]
+    workpiece_mesh: Option<MeshFile>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FloorFile {
+    x: [f64; 2],
+    y: [f64; 2],
+    grid_m: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MeshFile {
+    file: String,
+    #[serde(default)]
+    #[allow(dead_code)]
+    stl_units: Option<String>,
+    #[serde(default = "one")]
+    scale: f64,
+    #[serde(default)]
+    transform: Option<TransformSpec>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum TransformSpec {
+    Text(String),
+    XyzRpy(XyzRpy),
+}
+
+/// Parses a transform written as steps, e.g. `rotate 90 deg about z, then translate (0.2, -0.5,
+/// 0.75)`. Steps apply in order (each to the result of the previous); `rotate A deg|rad about
+/// x|y|z` and `translate (x, y, z)` are the step kinds.
+pub fn parse_transform_text(text: &str) -> std::result::Result<Iso3, String> {
+    let mut t = Iso3::IDENTITY;
+    let normalised = text.replace("then", ";");
+    // Split on ';' and on commas outside parentheses.
+    let mut steps = Vec::new();
+    let (mut depth, mut cur) = (0i32, String::new());
+    for ch in normalised.chars() {
+        match ch {
+            '(' => depth += 1,
+            ')' => depth -= 1,
+            _ => {}
+        }
+        if (ch == ';' || ch == ',') && depth == 0 {
+            steps.push(std::mem::take(&mut cur));
+        } else {
+            cur.push(ch);
+        }
+    }
+    steps.push(cur);
+    for step in steps.iter().map(|s| s.trim()).filter(|s| !s.is_empty()) {
+        let words: Vec<&str> = step.split_whitespace().collect();
+        let step_t = match words.first().copied() {
+            Some("rotate") => {
+                let [_, angle, unit, about, axis] = words.as_slice() else {
+                    return Err(format!("`{step}`: expected `rotate ANGLE deg|rad about x|y|z`"));
+                };
+                let a: f64 = angle.parse().map_err(|_| format!("`{angle}` is not a number"))?;
+                let a = match *unit {
+                    "deg" | "degrees" => a.to_radians(),
+                    "rad" | "radians" => a,
+                    u => return Err(format!("`{u}`: the unit must be deg or rad")),
+                };
+                if *about != "about" {
+                    return Err(format!("`{step}`: expected `about`"));
+                }
+                let axis = match *axis {
+                    "x" => DVec3::X,
+                    "y" => DVec3::Y,
+                    "z" => DVec3::Z,
+                    other => return Err(format!("`{other}`: the axis must be x, y or z")),
+                };
+                Iso3::from_rotation(DQuat::from_axis_angle(axis, a))
+            }
+            Some("translate") => {
+                let rest = step["translate".len()..].trim().trim_start_matches('(').trim_end_matches(')');
+                let v: Vec<f64> = rest
+                    .split(|c: char| c == ',' || c.is_whitespace())
+                    .filter(|s| !s.is_empty())
+                    .map(|s| s.parse::<f64>().map_err(|_| format!("`{s}` is not a number")))
+                    .collect::<std::result::Result<_, _>>()?;
+                let [x, y, z] = v.as_slice() else {
+                    return Err(format!("`{step}`: translate needs three numbers"));
+                };
+                Iso3::from_translation(DVec3::new(*x, *y, *z))
+            }
+            _ => return Err(format!("`{step}`: a step starts with `rotate` or `translate`")),
+        };
+        if !step_t.translation.is_finite() || !step_t.rotation.is_finite() {
+            return Err(format!("`{step}`: values must be finite"));
+        }
+        t = step_t * t;
+    }
+    Ok(t)
+}
+
+impl Scene {
+    /// Reads a scene JSON file (relative mesh paths resolve against its folder).
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = crate::error::read_text(path)?;
+        Self::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// Parses scene JSON (`source` names it in errors; `dir` resolves the mesh file).
+    pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
+        let f: SceneFile = serde_json::from_str(text)
+            .map_err(|e| Error::parse(Location::file(source).at_line(e.line()), e.to_string()))?;
+        let floor =
+            FloorRegion { x_m: f.floor_region.x, y_m: f.floor_region.y, grid_m: f.floor_region.grid_m };
+        floor.validate(source)?;
+        for (i, b) in f.obstacles_boxes.iter().enumerate() {
+            let loc = Location::file(source).with_field(format!("obstacles_boxes[{i}] ({})", b.name));
+            if !(b.min.is_finite() && b.max.is_finite()) {
+                return Err(Error::parse(loc, "corners must be finite"));
+            }
+            if b.min.cmpgt(b.max).any() {
+                return Err(Error::parse(loc, "min exceeds max"));
+            }
+        }
+        if let Some(h) = &f.base_home
+            && !(h.x.is_finite() && h.y.is_finite() && h.yaw.is_finite())
+        {
+            return Err(Error::parse(
+                Location::file(source).with_field("base_home"),
+                "values must be finite",
+            ));
+        }
+        if let Some(a) = &f.arm_home_deg
+            && a.iter().any(|v| !v.is_finite())
+        {
+            return Err(Error::parse(
+                Location::file(source).with_field("arm_home_deg"),
+                "values must be finite",
+            ));
+        }
+        let workpiece = match f.workpiece_mesh {
+            None => None,
+            Some(m) => {
+                let loc = |fld: &str| Location::file(source).with_field(format!("workpiece_mesh.{fld}"));
+                if !(m.scale.is_finite() && m.scale > 0.0) {
+                    return Err(Error::parse(loc("scale"), format!("must be positive, got {}", m.scale)));
+                }
+                let t = match m.transform {
+                    None => Iso3::IDENTITY,
+                    Some(TransformSpec::Text(s)) => {
+                        parse_transform_text(&s).map_err(|e| Error::parse(loc("transform"), e))?
+                    }
+                    Some(TransformSpec::XyzRpy(x)) => Iso3::from(x),
+                };
+                let path = dir.join(&m.file);
+                let bytes = crate::error::read_bytes(&path)?;
+                let mesh = parse_stl(&bytes, &path.display().to_string())?.transformed(m.scale, &t);
+                Some(Workpiece { source: m.file, mesh })
+            }
+        };
+        Ok(Scene {
+            floor,
+            obstacles: f.obstacles_boxes,
+            workpiece,
+            base_home: f.base_home,
+            arm_home: f.arm_home_deg.map(|a| a.map(f64::to_radians)),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transform_text_applies_steps_in_order() {
+        let t =
+            parse_transform_text("rotate 90 deg about z, then translate (0.2275, -0.500, 0.750)").unwrap();
+        let p = t.transform_point(DVec3::X);
+        assert!((p - DVec3::new(0.2275, 0.5, 0.75)).length() < 1e-12, "{p}");
+        assert!(parse_transform_text("spin 3").is_err());
+        assert!(parse_transform_text("translate (1, 2)").is_err());
+    }
+
+    #[test]
+    fn bad_floor_regions_are_refused() {
+        let scene =
+            |floor: &str| Scene::parse(&format!(r#"{{"floor_region": {floor}}}"#), "s.json", Path::new("."));
+        assert!(
+            scene(r#"{"x": [1, -1], "y": [0, 1], "grid_m": 0.1}"#)
+                .unwrap_err()
+                .to_string()
+                .contains("inverted")
+        );
+        assert!(
+            scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0}"#)
+                .unwrap_err()
+                .to_string()
+                .contains("must be positive")
+        );
+        let e = scene(r#"{"x": [0, 100], "y": [0, 100], "grid_m": 0.001}"#).unwrap_err().to_string();
+        assert!(e.contains("100001 × 100001") && e.contains("GiB"), "{e}");
+        assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
+    }
+}

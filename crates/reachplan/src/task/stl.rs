@@ -1,0 +1,179 @@
+//! Triangle meshes and the STL reader (binary and ASCII).
+
+use glam::DVec3;
+use std::collections::HashMap;
+
+use crate::error::{Error, Location, Result};
+use crate::robot::Iso3;
+
+/// An indexed triangle mesh, metres.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TriMesh {
+    /// Vertices.
+    pub vertices: Vec<DVec3>,
+    /// Triangles as indices into `vertices`, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Builds an indexed mesh from triangle corner triples, merging bit-identical vertices.
+    pub fn from_triangles(tris: &[[DVec3; 3]]) -> Self {
+        let mut index: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut mesh = TriMesh::default();
+        for t in tris {
+            let ids = t.map(|v| {
+                let key = [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+                *index.entry(key).or_insert_with(|| {
+                    mesh.vertices.push(v);
+                    (mesh.vertices.len() - 1) as u32
+                })
+            });
+            mesh.triangles.push(ids);
+        }
+        mesh
+    }
+
+    /// Scales every vertex, then applies a rigid transform.
+    pub fn transformed(&self, scale: f64, t: &Iso3) -> Self {
+        TriMesh {
+            vertices: self.vertices.iter().map(|v| t.transform_point(*v * scale)).collect(),
+            triangles: self.triangles.clone(),
+        }
+    }
+
+    /// Axis-aligned bounds `(min, max)`; `None` for an empty mesh.
+    pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
+        let first = *self.vertices.first()?;
+        Some(self.vertices.iter().fold((first, first), |(lo, hi), v| (lo.min(*v), hi.max(*v))))
+    }
+}
+
+/// Parses STL bytes, binary or ASCII (`source` names the file in errors).
+pub fn parse_stl(bytes: &[u8], source: &str) -> Result<TriMesh> {
+    let loc = || Location::file(source);
+    if bytes.len() >= 84 {
+        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
+        if n.checked_mul(50).and_then(|b| b.checked_add(84)) == Some(bytes.len()) {
+            return parse_binary(bytes, n, source);
+        }
+    }
+    let text = std::str::from_utf8(bytes).map_err(|_| {
+        Error::parse(loc(), "neither a binary STL (size does not match its triangle count) nor ASCII text")
+    })?;
+    if !text.trim_start().starts_with("solid") {
+        return Err(Error::parse(
+            loc(),
+            "neither a binary STL (size does not match its triangle count) nor an ASCII STL (no `solid`)",
+        ));
+    }
+    parse_ascii(text, source)
+}
+
+fn parse_binary(bytes: &[u8], n: usize, source: &str) -> Result<TriMesh> {
+    if n == 0 {
+        return Err(Error::parse(Location::file(source), "the STL has no triangles"));
+    }
+    let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+    let mut tris = Vec::with_capacity(n);
+    for i in 0..n {
+        let base = 84 + 50 * i + 12; // skip the facet normal
+        let t: [DVec3; 3] = std::array::from_fn(|k| {
+            let o = base + 12 * k;
+            DVec3::new(f(o), f(o + 4), f(o + 8))
+        });
+        if t.iter().any(|v| !v.is_finite()) {
+            return Err(Error::parse(
+                Location::file(source).with_field(format!("triangle {}", i + 1)),
+                "non-finite vertex",
+            ));
+        }
+        tris.push(t);
+    }
+    Ok(TriMesh::from_triangles(&tris))
+}
+
+fn parse_ascii(text: &str, source: &str) -> Result<TriMesh> {
+    let mut tris = Vec::new();
+    let mut corners: Vec<DVec3> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let loc = || Location::file(source).at_line(i + 1);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("vertex") => {
+                let v: Vec<f64> = words
+                    .map(|w| {
+                        w.parse::<f64>().map_err(|_| Error::parse(loc(), format!("`{w}` is not a number")))
+                    })
+                    .collect::<Result<_>>()?;
+                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                    return Err(Error::parse(loc(), "a vertex needs three finite coordinates"));
+                }
+                corners.push(DVec3::new(v[0], v[1], v[2]));
+            }
+            Some("endfacet") => {
+                if corners.len() != 3 {
+                    return Err(Error::parse(
+                        loc(),
+                        format!("a facet has {} vertices, not 3", corners.len()),
+                    ));
+                }
+                tris.push([corners[0], corners[1], corners[2]]);
+                corners.clear();
+            }
+            Some("solid" | "facet" | "outer" | "endloop" | "endsolid") | None => {}
+            Some(w) => return Err(Error::parse(loc(), format!("unexpected `{w}`"))),
+        }
+    }
+    if !corners.is_empty() {
+        return Err(Error::parse(
+            Location::file(source),
+            "the last facet is not closed (`endfacet` missing)",
+        ));
+    }
+    if tris.is_empty() {
+        return Err(Error::parse(Location::file(source), "the STL has no triangles"));
+    }
+    Ok(TriMesh::from_triangles(&tris))
+}
+
+/// Writes a mesh as binary STL (for users' viewers and the tests).
+pub fn to_binary_stl(mesh: &TriMesh) -> Vec<u8> {
+    let mut out = vec![0u8; 80];
+    out.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        for v in [n, a, b, c] {
+            for x in [v.x, v.y, v.z] {
+                out.extend_from_slice(&(x as f32).to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ascii_and_binary_agree() {
+        let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
+        let m = parse_stl(ascii.as_bytes(), "t.stl").unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        let b = parse_stl(&to_binary_stl(&m), "t.stl").unwrap();
+        assert_eq!(m, b);
+    }
+
+    #[test]
+    fn damaged_files_are_errors() {
+        let m = TriMesh::from_triangles(&[[DVec3::ZERO, DVec3::X, DVec3::Y]]);
+        let mut bin = to_binary_stl(&m);
+        bin.pop();
+        assert!(parse_stl(&bin, "t.stl").unwrap_err().to_string().contains("neither a binary STL"));
+        let e = parse_stl(b"solid x\nvertex 0 0\n", "t.stl").unwrap_err().to_string();
+        assert_eq!(e, "t.stl:2: a vertex needs three finite coordinates");
+        assert!(parse_stl(b"solid x\nendsolid\n", "t.stl").unwrap_err().to_string().contains("no triangles"));
+    }
+}

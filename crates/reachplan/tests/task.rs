@@ -1,0 +1,73 @@
+//! Targets and scenes: the built-in scenarios against the paper's files, readers, STL.
+
+use reachplan::glam::DVec3;
+use reachplan::task::{Scene, scenarios, targets};
+
+use crate::common::shared_or_skip;
+
+fn compare_with_csv(task: &scenarios::Task, file: &str) {
+    let Some(dir) = shared_or_skip(&format!("task::compare_with_csv({file})")) else { return };
+    let path = dir.join("mobotscp-wing").join(file);
+    let from_file = targets::load(&path).unwrap();
+    assert_eq!(task.targets.len(), from_file.len());
+    for (a, b) in task.targets.iter().zip(&from_file) {
+        assert_eq!(a.name, b.name);
+        assert!((a.position - b.position).length() < 1e-6, "{}: {} vs {}", a.name, a.position, b.position);
+        // The CSV carries 6 decimals: its directions are unit to ~1e-6.
+        assert!(a.direction.angle_between(b.direction) < 1e-6, "{}: direction off", a.name);
+    }
+}
+
+#[test]
+fn wing_matches_the_papers_targets() {
+    let t = scenarios::wing();
+    assert_eq!(t.targets.len(), 336);
+    compare_with_csv(&t, "targets.csv");
+}
+
+#[test]
+fn wing_one_side_matches_table_two() {
+    let t = scenarios::wing_one_side();
+    assert_eq!(t.targets.len(), 264);
+    assert!(t.targets.iter().all(|x| x.azimuth().unwrap().abs() < 1e-12));
+    compare_with_csv(&t, "targets_264_one_side.csv");
+}
+
+#[test]
+fn wing_scene_matches_the_papers_scene_and_its_mesh_loads() {
+    let Some(dir) = shared_or_skip("task::wing_scene") else { return };
+    let s = Scene::load(&dir.join("mobotscp-wing/scene.json")).unwrap();
+    let built_in = scenarios::wing_scene();
+    assert_eq!(s.floor, built_in.floor);
+    assert_eq!(s.obstacles, built_in.obstacles);
+    assert!((s.base_home.unwrap().yaw - built_in.base_home.unwrap().yaw).abs() < 1e-6);
+    for (a, b) in s.arm_home.unwrap().iter().zip(built_in.arm_home.unwrap()) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    // The README: placed by its transform the wing spans x ∈ [0, 0.30], y ∈ [−0.5, 0.5], z ∈ [0.75, 1.11].
+    let mesh = &s.workpiece.unwrap().mesh;
+    let (lo, hi) = mesh.bounds().unwrap();
+    assert!((lo - DVec3::new(0.0, -0.5, 0.75)).abs().max_element() < 0.01, "min {lo}");
+    assert!((hi - DVec3::new(0.30, 0.5, 1.11)).abs().max_element() < 0.01, "max {hi}");
+    assert_eq!(mesh.triangles.len(), 334);
+}
+
+#[test]
+fn panel_has_n_targets_in_the_papers_polar_band() {
+    for n in [1, 11, 12, 1000, 12_345] {
+        let t = scenarios::panel(n).unwrap();
+        assert_eq!(t.targets.len(), n);
+        for x in &t.targets {
+            let polar = x.polar().to_degrees();
+            assert!((110.0..=150.0).contains(&polar), "polar {polar}");
+            assert!((x.direction.length() - 1.0).abs() < 1e-12);
+            assert!(x.position.z > 0.75 && x.position.z < 1.25);
+        }
+        let (lo, hi) = (t.scene.floor.y_m[0], t.scene.floor.y_m[1]);
+        assert!(t.targets.iter().all(|x| x.position.y > lo && x.position.y < hi));
+    }
+    assert!(scenarios::panel(0).is_err());
+    assert!(
+        scenarios::scenario("nope").unwrap_err().to_string().contains("known: wing, wing-one-side, panel")
+    );
+}
