@@ -43,6 +43,9 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Inverse kinematics: every configuration for a flange pose or a 5-D target.
     Ik(cmd::ik::Args),
+    /// The reachability database and its fitted region.
+    #[command(subcommand)]
+    Reach(cmd::reach::ReachCommand),
     /// Benchmarks that print tables (with published or measured anchors beside them).
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),
+        Command::Reach(c) => cmd::reach::run(c),
         Command::Bench(b) => cmd::bench::run(b),
     };
     match result {

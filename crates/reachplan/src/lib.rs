@@ -31,6 +31,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod reach;
 pub mod robot;
 pub mod task;
 

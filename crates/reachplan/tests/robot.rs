@@ -307,3 +307,40 @@ fn a_non_opw_urdf_claimed_as_opw_is_refused() {
         .unwrap();
     assert_eq!(f.build("ur.toml", std::path::Path::new(".")).unwrap().arm.ik.kind(), "numeric");
 }
+
+#[test]
+fn lean_opw_branches_agree_with_the_full_solver() {
+    use reachplan::robot::{turn_within, wrap_angle};
+    for name in ["vs087", "kr6r900sixx", "irb2400"] {
+        let arm = presets::arm(name).unwrap();
+        let IkBackend::Opw(ik) = &arm.ik else { unreachable!() };
+        let limits = arm.limits();
+        let mut same_count = 0;
+        let poses = reachplan::robot::random_reachable_poses(&arm, 2000, 77);
+        for pose in &poses {
+            let flange = *pose * ik.post().inverse();
+            let wrist = flange.translation - ik.params().c4 * flange.z_axis();
+            let mut lean = Vec::new();
+            ik.lean_branches(&flange.matrix(), wrist, |q| {
+                if q.iter().zip(&limits).all(|(v, l)| turn_within(*v, *l)) {
+                    lean.push(q.map(wrap_angle));
+                }
+            });
+            for q in &lean {
+                let (dp, dr) = arm.fk(q).distance(pose);
+                assert!(dp < 1e-9 && dr < 1e-9, "{name}: lean branch {q:?} off by {dp:.1e} / {dr:.1e}");
+            }
+            let mut full: Vec<Joints> = arm.ik(pose).iter().map(|q| q.map(wrap_angle)).collect();
+            reachplan::robot::dedup_solutions(&mut full);
+            reachplan::robot::dedup_solutions(&mut lean);
+            if full.len() == lean.len() {
+                same_count += 1;
+            }
+        }
+        assert!(
+            same_count * 1000 >= poses.len() * 995,
+            "{name}: branch counts agree on {same_count}/{}",
+            poses.len()
+        );
+    }
+}

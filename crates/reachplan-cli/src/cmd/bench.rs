@@ -7,11 +7,14 @@ use clap::Subcommand;
 pub enum BenchCommand {
     /// Inverse kinematics per call, for every preset.
     Ik(super::ik::BenchArgs),
+    /// The paper's Table I: database build time and voxel count per voxel size.
+    Reach(super::reach::BenchArgs),
 }
 
 /// Runs a benchmark.
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ik(a) => super::ik::bench(a),
+        BenchCommand::Reach(a) => super::reach::bench(a),
     }
 }

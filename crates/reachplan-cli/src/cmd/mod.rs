@@ -2,5 +2,7 @@
 
 pub mod bench;
 pub mod ik;
+pub mod progress;
+pub mod reach;
 pub mod robot_args;
 pub mod robots;

@@ -420,3 +420,9 @@ pub fn random_joints(arm: &Arm, n: usize, seed: u64) -> Vec<Joints> {
 pub fn random_reachable_poses(arm: &Arm, n: usize, seed: u64) -> Vec<Iso3> {
     random_joints(arm, n, seed).iter().map(|q| arm.fk(q)).collect()
 }
+
+/// Whether some turn `q + 2πk` of a joint value lies within `[lo, hi]`.
+pub fn turn_within(q: f64, [lo, hi]: [f64; 2]) -> bool {
+    let v = q - TAU * ((q - lo + LIMIT_EPS) / TAU).floor();
+    v <= hi + LIMIT_EPS
+}

@@ -4,13 +4,13 @@
 //! The OPW joint angles are `θ = sign ∘ q − offset`. The OPW flange frame (z along J6) may differ
 //! from the chain's tip frame by a constant transform `post`: `tip = opw_flange · post`.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 use rand::{Rng, SeedableRng};
 use rs_opw_kinematics::kinematic_traits::{Kinematics as _, Pose};
 use rs_opw_kinematics::kinematics_impl::OPWKinematics;
 use rs_opw_kinematics::parameters::opw_kinematics::Parameters;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::{FRAC_PI_2, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::chain::{Joint, Joints, SerialChain};
 use super::transform::Iso3;
@@ -156,6 +156,58 @@ impl OpwIk {
             return Vec::new();
         }
         self.solver.inverse(&Pose::from_parts(f.translation, f.rotation))
+    }
+
+    /// The analytic branches without the crate's singularity handling and FK cross-check, for
+    /// hot loops (the reachability database). `rot` is the OPW flange rotation and `wrist` the
+    /// wrist centre (`flange − c4·z`), both in the arm's root frame; `emit` receives each of the up
+    /// to 8 branches in public joint coordinates (not wrapped, limits not applied). At a wrist
+    /// singularity (q5 = 0) one of the infinitely many (q4, q6) pairs is given.
+    pub fn lean_branches(&self, rot: &DMat3, wrist: DVec3, mut emit: impl FnMut(Joints)) {
+        let p = &self.params;
+        let c = wrist;
+        let radial2 = c.x * c.x + c.y * c.y - p.b * p.b;
+        if radial2.is_nan() || radial2 < 0.0 {
+            return;
+        }
+        let radial = radial2.sqrt();
+        let tmp1 = c.y.atan2(c.x);
+        let tmp2 = p.b.atan2(radial);
+        let tmp3 = c.z - p.c1;
+        let kappa_2 = p.a2 * p.a2 + p.c3 * p.c3;
+        let c2_2 = p.c2 * p.c2;
+        let tmp9 = 2.0 * p.c2 * kappa_2.sqrt();
+        let tmp10 = p.a2.atan2(p.c3);
+        let m = |i: usize, j: usize| rot.col(j)[i];
+        // Front (J1 towards the wrist) and back (J1 turned by π) triangles.
+        for (q1, x, side) in [(tmp1 - tmp2, radial - p.a1, 1.0), (tmp1 + tmp2 - PI, radial + p.a1, -1.0)] {
+            let s_2 = x * x + tmp3 * tmp3;
+            let ca = (s_2 + c2_2 - kappa_2) / (2.0 * s_2.sqrt() * p.c2);
+            let cb = (s_2 - c2_2 - kappa_2) / tmp9;
+            // A hair of slack for points exactly on the reach boundary.
+            if !(ca.abs() <= 1.0 + 1e-12 && cb.abs() <= 1.0 + 1e-12) {
+                continue;
+            }
+            let (a, b) = (ca.clamp(-1.0, 1.0).acos(), cb.clamp(-1.0, 1.0).acos());
+            let base2 = side * x.atan2(tmp3);
+            let (s1, c1) = q1.sin_cos();
+            for (q2, q3) in [(-a + base2, b - tmp10), (a + base2, -b - tmp10)] {
+                let (s23, c23) = (q2 + q3).sin_cos();
+                let mm = m(0, 2) * s23 * c1 + m(1, 2) * s23 * s1 + m(2, 2) * c23;
+                let q4y = m(1, 2) * c1 - m(0, 2) * s1;
+                let q4x = m(0, 2) * c23 * c1 + m(1, 2) * c23 * s1 - m(2, 2) * s23;
+                let q6y = m(0, 1) * s23 * c1 + m(1, 1) * s23 * s1 + m(2, 1) * c23;
+                let q6x = -m(0, 0) * s23 * c1 - m(1, 0) * s23 * s1 - m(2, 0) * c23;
+                let q5 = q4x.hypot(q4y).atan2(mm);
+                let q4 = q4y.atan2(q4x);
+                let q6 = q6y.atan2(q6x);
+                for theta in [[q1, q2, q3, q4, q5, q6], [q1, q2, q3, q4 + PI, -q5, q6 - PI]] {
+                    emit(std::array::from_fn(|i| {
+                        f64::from(p.sign_corrections[i]) * (theta[i] + p.offsets[i])
+                    }));
+                }
+            }
+        }
     }
 
     /// Fits OPW parameters to a chain from its geometry at q = 0, then proves them by comparing
