@@ -30,6 +30,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod bigraph;
 pub mod error;
 pub mod reach;
 pub mod robot;

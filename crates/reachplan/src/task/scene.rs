@@ -328,3 +328,51 @@ mod tests {
         assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
     }
 }
+
+/// Whether two convex polygons (counter-clockwise or clockwise) overlap, by separating axes.
+fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
+    for poly in [a, b] {
+        for k in 0..poly.len() {
+            let p = poly[k];
+            let q = poly[(k + 1) % poly.len()];
+            let n = [q[1] - p[1], p[0] - q[0]];
+            let proj = |s: &[[f64; 2]]| {
+                s.iter().map(|v| v[0] * n[0] + v[1] * n[1]).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                    (lo.min(x), hi.max(x))
+                })
+            };
+            let (a0, a1) = proj(a);
+            let (b0, b1) = proj(b);
+            if a1 <= b0 || b1 <= a0 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+impl Scene {
+    /// The name of the first obstacle (or the workpiece) that a base footprint overlaps, given its
+    /// corners on the floor and the base height: boxes count when they reach below the base's top.
+    pub fn footprint_collision(&self, corners: &[[f64; 2]; 4], height_m: f64) -> Option<&str> {
+        for b in &self.obstacles {
+            if b.min.z >= height_m || b.max.z <= 0.0 {
+                continue;
+            }
+            let rect = [[b.min.x, b.min.y], [b.max.x, b.min.y], [b.max.x, b.max.y], [b.min.x, b.max.y]];
+            if convex_overlap(corners, &rect) {
+                return Some(&b.name);
+            }
+        }
+        if let Some(w) = &self.workpiece
+            && let Some((lo, hi)) = w.mesh.bounds()
+            && lo.z < height_m
+        {
+            let rect = [[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]];
+            if convex_overlap(corners, &rect) {
+                return Some("workpiece");
+            }
+        }
+        None
+    }
+}
