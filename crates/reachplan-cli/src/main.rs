@@ -43,6 +43,8 @@ enum Command {
     Robots(cmd::robots::Args),
     /// Inverse kinematics: every configuration for a flange pose or a 5-D target.
     Ik(cmd::ik::Args),
+    /// Set cover on an OR-Library file: greedy, LP rounding, Lagrangian (default) or exact.
+    Cover(cmd::cover::Args),
     /// Benchmarks that print tables (with published or measured anchors beside them).
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),
+        Command::Cover(a) => cmd::cover::run(a),
         Command::Bench(b) => cmd::bench::run(b),
     };
     match result {

@@ -30,6 +30,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod cover;
 pub mod error;
 pub mod robot;
 pub mod task;

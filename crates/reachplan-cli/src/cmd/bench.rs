@@ -7,11 +7,14 @@ use clap::Subcommand;
 pub enum BenchCommand {
     /// Inverse kinematics per call, for every preset.
     Ik(super::ik::BenchArgs),
+    /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
+    Cover(super::cover::BenchArgs),
 }
 
 /// Runs a benchmark.
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ik(a) => super::ik::bench(a),
+        BenchCommand::Cover(a) => super::cover::bench(a),
     }
 }

@@ -1,0 +1,361 @@
+//! `reachplan cover` and `reachplan bench cover`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use reachplan::cover::{self, CoverProblem, CoverResult, Limits, Status, orlib};
+
+use crate::{out, outln};
+
+/// Arguments of `reachplan cover`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// An OR-Library set-cover file.
+    file: PathBuf,
+    /// File format: `scp` (row-wise) or `rail` (column-wise).
+    #[arg(long, default_value = "scp")]
+    format: String,
+    /// Solver: greedy, lpr, lrg or exact.
+    #[arg(long, default_value = "lrg")]
+    solver: String,
+    /// Replace every cost by 1.
+    #[arg(long)]
+    unicost: bool,
+    /// Wall-clock limit, seconds (default: lrg 2, exact 60, others 10).
+    #[arg(long)]
+    time_limit_s: Option<f64>,
+    /// Iteration limit (subgradient steps; nodes for exact).
+    #[arg(long)]
+    iteration_limit: Option<u64>,
+    /// Seed of the random choices.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON: `{"cost", "lower_bound", "gap", "status", "columns" (1-based), "time_s", …}`.
+    #[arg(long)]
+    json: bool,
+}
+
+fn default_time(solver: &str) -> f64 {
+    match solver {
+        "lrg" => 2.0,
+        "exact" => 60.0,
+        _ => 10.0,
+    }
+}
+
+fn limits(
+    solver: &str,
+    time_limit_s: Option<f64>,
+    iteration_limit: Option<u64>,
+    seed: u64,
+) -> anyhow::Result<Limits> {
+    let mut l =
+        Limits::default().with_time_limit_s(time_limit_s.unwrap_or(default_time(solver)))?.with_seed(seed);
+    if let Some(n) = iteration_limit {
+        l = l.with_iteration_limit(n)?;
+    }
+    Ok(l)
+}
+
+fn load(file: &Path, format: &str, unicost: bool) -> anyhow::Result<CoverProblem> {
+    let format: orlib::Format = format.parse()?;
+    let p = orlib::read(file, format)?;
+    Ok(if unicost { p.with_unit_costs() } else { p })
+}
+
+/// Runs `reachplan cover`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let limits = limits(&args.solver, args.time_limit_s, args.iteration_limit, args.seed)?;
+    let solver = cover::solver_by_name(&args.solver, limits)?;
+    let p = load(&args.file, &args.format, args.unicost)?;
+    let r = solver.solve(&p);
+    let one_based: Vec<usize> = r.columns.iter().map(|j| j + 1).collect();
+    if args.json {
+        let mut v = serde_json::json!({
+            "file": args.file.display().to_string(),
+            "solver": solver.name(),
+            "rows": p.n_rows(),
+            "cols": p.n_cols(),
+            "cost": r.cost,
+            "lower_bound": r.lower_bound,
+            "gap": r.gap,
+            "status": r.status.name(),
+            "iterations": r.iterations,
+            "time_s": r.time_s,
+            "columns": one_based,
+        });
+        if let Status::Infeasible { rows } = &r.status {
+            v["uncoverable_rows"] = serde_json::json!(rows.iter().map(|i| i + 1).collect::<Vec<_>>());
+        }
+        outln!("{}", serde_json::to_string(&v)?);
+        return Ok(());
+    }
+    outln!(
+        "{}: {} rows × {} columns, {} nonzeros{}",
+        args.file.display(),
+        p.n_rows(),
+        p.n_cols(),
+        p.nnz(),
+        if args.unicost { ", unit costs" } else { "" }
+    );
+    outln!("solver       {}", solver.name());
+    outln!("status       {}", r.status.name());
+    if let Status::Infeasible { rows } = &r.status {
+        let names: Vec<String> = rows.iter().map(|i| (i + 1).to_string()).collect();
+        outln!("uncoverable  rows {} (1-based)", names.join(" "));
+    }
+    outln!("cost         {}", r.cost);
+    outln!("lower bound  {}", r.lower_bound);
+    outln!("gap          {:.3} %", 100.0 * r.gap);
+    outln!("iterations   {}", r.iterations);
+    outln!("time         {:.3} s", r.time_s);
+    out!("columns ({}):", one_based.len());
+    for j in &one_based {
+        out!(" {j}");
+    }
+    outln!("");
+    Ok(())
+}
+
+/// Arguments of `reachplan bench cover`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// The folder with the OR-Library `scp*.txt` files and `anchors.csv`.
+    dir: PathBuf,
+    /// Every cost 1 (the unicost variant).
+    #[arg(long)]
+    unicost: bool,
+    /// Comma-separated solvers to run.
+    #[arg(long, default_value = "greedy,lpr,lrg,exact")]
+    solvers: String,
+    /// Only instances whose name contains this.
+    #[arg(long)]
+    only: Option<String>,
+    /// Time limit per instance for lrg (s).
+    #[arg(long, default_value_t = 2.0)]
+    lrg_time_s: f64,
+    /// Time limit per instance for exact (s).
+    #[arg(long, default_value_t = 60.0)]
+    exact_time_s: f64,
+    /// Run exact on the NRE–NRH sets too (it does not prove them; default: sets 4–6, A–D only).
+    #[arg(long)]
+    exact_all: bool,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// One anchor measurement.
+#[derive(Debug, Clone)]
+struct Anchor {
+    cost: f64,
+    gap_pct: f64,
+    cpu_s: f64,
+}
+
+#[derive(Debug, Default)]
+struct Anchors {
+    best: BTreeMap<String, f64>,
+    by: BTreeMap<(String, String), Anchor>,
+}
+
+fn read_anchors(path: &Path, variant: &str) -> anyhow::Result<Anchors> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().context("anchors.csv is empty")?.split(',').collect();
+    let col = |name: &str| {
+        header.iter().position(|h| *h == name).with_context(|| format!("anchors.csv: no `{name}` column"))
+    };
+    let (ci, cv, cs, cb, cc, cg, ct) = (
+        col("instance")?,
+        col("variant")?,
+        col("solver")?,
+        col("best_known")?,
+        col("cost")?,
+        col("gap_pct")?,
+        col("cpu_s")?,
+    );
+    let mut a = Anchors::default();
+    for (k, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |c: usize| f.get(c).copied().unwrap_or("");
+        if get(cv) != variant {
+            continue;
+        }
+        let num = |c: usize| -> anyhow::Result<f64> {
+            get(c)
+                .parse::<f64>()
+                .with_context(|| format!("{}:{}: bad number `{}`", path.display(), k + 2, get(c)))
+        };
+        a.best.insert(get(ci).to_string(), num(cb)?);
+        let anchor = Anchor { cost: num(cc)?, gap_pct: num(cg)?, cpu_s: num(ct).unwrap_or(f64::NAN) };
+        a.by.insert((get(ci).to_string(), get(cs).to_string()), anchor);
+    }
+    Ok(a)
+}
+
+/// `scp41` → ("4", 1); `scpnrh5` → ("NRH", 5).
+fn family(name: &str) -> (String, u32) {
+    let rest = name.trim_start_matches("scp");
+    let letters: String = rest.chars().take_while(|c| c.is_ascii_alphabetic()).collect();
+    let digits = &rest[letters.len()..];
+    if letters.is_empty() {
+        let (f, n) = digits.split_at(1.min(digits.len()));
+        (f.to_string(), n.parse().unwrap_or(0))
+    } else {
+        (letters.to_uppercase(), digits.parse().unwrap_or(0))
+    }
+}
+
+const FAMILY_ORDER: [&str; 11] = ["4", "5", "6", "A", "B", "C", "D", "NRE", "NRF", "NRG", "NRH"];
+
+fn family_rank(f: &str) -> usize {
+    FAMILY_ORDER.iter().position(|x| *x == f).unwrap_or(FAMILY_ORDER.len())
+}
+
+const ANCHORS: [(&str, &str); 4] =
+    [("setcoverpy", "scpy"), ("pycft", "cft"), ("highs", "highs"), ("greedy_rr", "gr_rr")];
+
+/// Runs `reachplan bench cover DIR`.
+pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
+    let variant = if args.unicost { "unicost" } else { "weighted" };
+    let anchors = read_anchors(&args.dir.join("anchors.csv"), variant)?;
+    let solvers: Vec<String> =
+        args.solvers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    for s in &solvers {
+        anyhow::ensure!(cover::SOLVER_NAMES.contains(&s.as_str()), "--solvers: unknown solver `{s}`");
+    }
+    let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(&args.dir)
+        .with_context(|| format!("reading {}", args.dir.display()))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "txt"))
+        .filter_map(|p| Some((p.file_stem()?.to_str()?.to_string(), p.clone())))
+        .filter(|(n, _)| n.starts_with("scp"))
+        .filter(|(n, _)| args.only.as_ref().is_none_or(|o| n.contains(o.as_str())))
+        .collect();
+    files.sort_by_key(|(n, _)| {
+        let (f, k) = family(n);
+        (family_rank(&f), k)
+    });
+    anyhow::ensure!(!files.is_empty(), "no scp*.txt files in {}", args.dir.display());
+
+    outln!(
+        "set cover, {variant}: cost, gap to best known (%) and wall time (s); anchors from anchors.csv (cost, CPU s)"
+    );
+    out!("{:<9} {:>10} {:>5}", "instance", "rows×cols", "best");
+    for s in &solvers {
+        out!(" | {:>6} {:>6} {:>6}", s, "gap%", "s");
+        if s == "exact" {
+            out!(" {:>4}", "opt");
+        }
+    }
+    for (_, short) in ANCHORS {
+        out!(" | {:>6} {:>6}", short, "s");
+    }
+    outln!("");
+    // family → solver → (gaps, times, proven)
+    let mut stats: BTreeMap<(usize, String), BTreeMap<String, (Vec<f64>, Vec<f64>, usize)>> = BTreeMap::new();
+    for (name, path) in &files {
+        let p = load(path, "scp", args.unicost)?;
+        let best = anchors.best.get(name).copied();
+        let (fam, _) = family(name);
+        let is_nr = fam.starts_with("NR");
+        out!(
+            "{:<9} {:>10} {:>5}",
+            name,
+            format!("{}×{}", p.n_rows(), p.n_cols()),
+            best.map_or("?".into(), |b| b.to_string())
+        );
+        let fam_stats = stats.entry((family_rank(&fam), fam.clone())).or_default();
+        for s in &solvers {
+            if s == "exact" && is_nr && !args.exact_all {
+                out!(" | {:>6} {:>6} {:>6} {:>4}", "-", "-", "-", "-");
+                continue;
+            }
+            let t = match s.as_str() {
+                "lrg" => args.lrg_time_s,
+                "exact" => args.exact_time_s,
+                _ => 60.0,
+            };
+            let solver = cover::solver_by_name(s, limits(s, Some(t), None, args.seed)?)?;
+            let r: CoverResult = solver.solve(&p);
+            anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
+            let g = best.map_or(f64::NAN, |b| 100.0 * (r.cost - b) / b);
+            out!(" | {:>6} {:>6.2} {:>6.2}", r.cost, g, r.time_s);
+            let e = fam_stats.entry(s.clone()).or_default();
+            e.0.push(g);
+            e.1.push(r.time_s);
+            if s == "exact" {
+                let proven = r.status == Status::Optimal;
+                out!(" {:>4}", if proven { "yes" } else { "no" });
+                e.2 += proven as usize;
+            }
+        }
+        for (a, short) in ANCHORS {
+            match anchors.by.get(&(name.clone(), a.to_string())) {
+                Some(x) => {
+                    out!(" | {:>6} {:>6.2}", x.cost, x.cpu_s);
+                    let e = fam_stats.entry(short.to_string()).or_default();
+                    e.0.push(x.gap_pct);
+                    e.1.push(x.cpu_s);
+                }
+                None => out!(" | {:>6} {:>6}", "-", "-"),
+            }
+        }
+        outln!("");
+    }
+    outln!("");
+    outln!("mean gap to best known (%) / mean time (s) per family; `exact` also: proven optimal / instances");
+    out!("{:<7} {:>4}", "family", "n");
+    let names: Vec<String> = solvers.iter().cloned().chain(ANCHORS.iter().map(|a| a.1.to_string())).collect();
+    for s in &names {
+        out!(" | {:>15}", s);
+    }
+    outln!("");
+    let mut overall: BTreeMap<String, (Vec<f64>, Vec<f64>, usize)> = BTreeMap::new();
+    let mut total_n = 0;
+    for ((_, fam), m) in &stats {
+        let n = m.values().map(|v| v.0.len()).max().unwrap_or(0);
+        total_n += n;
+        out!("{:<7} {:>4}", fam, n);
+        for s in &names {
+            match m.get(s) {
+                Some((g, t, proven)) => {
+                    let o = overall.entry(s.clone()).or_default();
+                    o.0.extend(g);
+                    o.1.extend(t);
+                    o.2 += proven;
+                    if s == "exact" {
+                        out!(" | {:>6.3} {:>4.2} {:>2}/{}", mean(g), mean(t), proven, g.len());
+                    } else {
+                        out!(" | {:>7.3} {:>7.3}", mean(g), mean(t));
+                    }
+                }
+                None => out!(" | {:>15}", "-"),
+            }
+        }
+        outln!("");
+    }
+    out!("{:<7} {:>4}", "all", total_n);
+    for s in &names {
+        match overall.get(s) {
+            Some((g, t, proven)) if s == "exact" => {
+                out!(" | {:>6.3} {:>4.2} {:>2}/{}", mean(g), mean(t), proven, g.len())
+            }
+            Some((g, t, _)) => out!(" | {:>7.3} {:>7.3}", mean(g), mean(t)),
+            None => out!(" | {:>15}", "-"),
+        }
+    }
+    outln!("");
+    Ok(())
+}
+
+fn mean(v: &[f64]) -> f64 {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+}

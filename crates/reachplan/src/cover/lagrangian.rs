@@ -1,0 +1,461 @@
+//! `lrg`: Lagrangian relaxation, subgradient optimisation and Lagrangian-cost greedy, with
+//! Caprara–Fischetti–Toth column fixing and refinement, a priced core on large problems, and a
+//! row-weighting local search on the incumbent.
+//!
+//! The schedule:
+//! 1. a greedy cover; subgradient optimisation from `u_i = min_{j ∋ i} c_j/|I_j|` on the whole
+//!    problem (or its core), giving the lower bound `L(u*)`;
+//! 2. CFT's three phases on the residual problem until it is empty: subgradient phase, heuristic
+//!    phase (more subgradient steps, a Lagrangian-cost greedy every few of them), then fixing the
+//!    columns the greedy picks first under the best multipliers (`max(1, m/200)` of them);
+//! 3. refinement: fix the columns of the best cover with the smallest
+//!    `δ_j = max(c̃_j, 0) + Σ_{i ∈ I_j} u*_i (q_i − 1)/q_i` (`q_i` = how often the cover covers
+//!    row `i`) until they cover a fraction `π` of the rows, `π = 0.3, 0.33, …, 1`, and redo 2 on
+//!    the rest; then restart from perturbed multipliers;
+//! 4. a row-weighting local search (RWLS, Gao et al. 2015) from the best cover, run on the second
+//!    core (rayon) while 1–3 run on the first, and again at the end.
+//!
+//! Every cover found has its redundant columns removed. The greedy scores a column by
+//! `γ_j / μ_j` if `γ_j > 0` and `γ_j μ_j` otherwise, `γ_j = c_j − Σ u_i` over its `μ_j` still
+//! uncovered rows. The result's bound is the best `L(u)` priced over all columns, rounded up for
+//! integral costs.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::subgradient::{self, Core, SgOptions};
+use super::{
+    CoverProblem, CoverResult, CoverSolver, Deadline, Limits, Status, gap, local_search, remove_redundant,
+    solve_coverable,
+};
+use crate::error::{Error, Result};
+
+/// The Lagrangian heuristic (`lrg`).
+#[derive(Debug, Clone, Copy)]
+pub struct Lagrangian {
+    limits: Limits,
+    restarts: u32,
+    local_search_steps: u64,
+}
+
+impl Default for Lagrangian {
+    fn default() -> Self {
+        Self::new(Limits { time_limit_s: 2.0, ..Limits::default() })
+    }
+}
+
+impl Lagrangian {
+    /// With the given limits and default schedule (2 restarts, local search on).
+    pub fn new(limits: Limits) -> Self {
+        Self { limits, restarts: 2, local_search_steps: 200_000 }
+    }
+
+    /// How often to restart the refinement from perturbed multipliers after the first pass
+    /// (default 2).
+    pub fn with_restarts(mut self, n: u32) -> Self {
+        self.restarts = n;
+        self
+    }
+
+    /// Steps of the row-weighting local search per run (default 200 000; 0 turns it off).
+    pub fn with_local_search_steps(mut self, n: u64) -> Self {
+        self.local_search_steps = n;
+        self
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// Checks parameters (the setters cannot produce invalid ones; kept for symmetry with the
+    /// other solvers).
+    pub fn validate(&self) -> Result<()> {
+        if self.limits.time_limit_s.is_nan() || self.limits.time_limit_s <= 0.0 {
+            return Err(Error::param("time_limit_s", "must be > 0"));
+        }
+        Ok(())
+    }
+}
+
+impl CoverSolver for Lagrangian {
+    fn name(&self) -> &'static str {
+        "lrg"
+    }
+
+    fn solve(&self, problem: &CoverProblem) -> CoverResult {
+        let start = Instant::now();
+        solve_coverable(problem, |p| {
+            let out = run(p, self, start);
+            CoverResult::new(p, out.cols, out.lb, out.iters, start, out.status)
+        })
+    }
+}
+
+/// What a run found.
+pub(crate) struct LrgOutcome {
+    pub cols: Vec<usize>,
+    pub lb: f64,
+    pub u: Vec<f64>,
+    pub iters: u64,
+    pub status: Status,
+}
+
+/// The best cover so far, in the full problem's indices.
+struct Incumbent {
+    cols: Vec<usize>,
+    cost: f64,
+}
+
+impl Incumbent {
+    fn offer(&mut self, p: &CoverProblem, mut cols: Vec<usize>) -> bool {
+        remove_redundant(p, &mut cols);
+        let cost = p.cover_cost(&cols);
+        if cost < self.cost - 1e-9 {
+            self.cols = cols;
+            self.cost = cost;
+            true
+        } else {
+            false
+        }
+    }
+}
+
+struct Ctx<'a> {
+    p: &'a CoverProblem,
+    deadline: Deadline,
+    limits: Limits,
+    iters: u64,
+    lb: f64,
+    stop: Option<Status>,
+}
+
+impl Ctx<'_> {
+    fn check(&mut self, inc: &Incumbent) -> bool {
+        if self.stop.is_some() {
+            return true;
+        }
+        let lb = self.p.round_bound(self.lb);
+        if inc.cost - lb <= 1e-9 * inc.cost.max(1.0) {
+            self.stop = Some(Status::Optimal);
+        } else if gap(inc.cost, lb) <= self.limits.relative_gap {
+            self.stop = Some(Status::GapReached);
+        } else if self.deadline.passed() {
+            self.stop = Some(Status::TimeLimit);
+        } else if self.iters >= self.limits.iteration_limit {
+            self.stop = Some(Status::IterationLimit);
+        }
+        self.stop.is_some()
+    }
+
+    fn budget(&self, want: u64) -> u64 {
+        want.min(self.limits.iteration_limit.saturating_sub(self.iters)).max(1)
+    }
+}
+
+/// The whole `lrg` schedule on a coverable problem.
+pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgOutcome {
+    let limits = solver.limits;
+    let deadline = Deadline::after(start, limits.time_limit_s);
+    let mut rng = ChaCha8Rng::seed_from_u64(limits.seed);
+    let mut g = super::greedy::greedy_cover(p, p.costs());
+    remove_redundant(p, &mut g);
+    let mut inc = Incumbent { cost: p.cover_cost(&g), cols: g };
+    let mut ctx = Ctx { p, deadline, limits, iters: 0, lb: 0.0, stop: None };
+    if p.n_rows() == 0 {
+        return LrgOutcome { cols: Vec::new(), lb: 0.0, u: Vec::new(), iters: 0, status: Status::Optimal };
+    }
+
+    // Local search on the other core while the Lagrangian schedule runs, from the greedy cover.
+    let ls_seed = rng.random::<u64>();
+    let (lagr, ls) = rayon::join(
+        || {
+            let u = root_and_refine(&mut ctx, &mut inc, solver, &mut rng);
+            (ctx.iters, ctx.lb, ctx.stop.clone(), u, inc)
+        },
+        || {
+            if solver.local_search_steps == 0 {
+                return None;
+            }
+            let start_cols = {
+                let mut g = super::greedy::greedy_cover(p, p.costs());
+                remove_redundant(p, &mut g);
+                g
+            };
+            Some(local_search::rwls(p, &start_cols, solver.local_search_steps, ls_seed, &deadline))
+        },
+    );
+    let (iters, lb, stop, u, mut inc) = lagr;
+    if let Some(cols) = ls {
+        inc.offer(p, cols);
+    }
+    let lb_r = p.round_bound(lb);
+    let mut status = stop.unwrap_or(Status::Completed);
+    if inc.cost - lb_r > 1e-9 * inc.cost.max(1.0) && solver.local_search_steps > 0 && !deadline.passed() {
+        // Polish the final incumbent.
+        let cols = local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, ls_seed ^ 1, &deadline);
+        inc.offer(p, cols);
+        if deadline.passed() && status == Status::Completed {
+            status = Status::TimeLimit;
+        }
+    }
+    LrgOutcome { cols: inc.cols, lb, u, iters, status }
+}
+
+fn root_and_refine(
+    ctx: &mut Ctx,
+    inc: &mut Incumbent,
+    solver: &Lagrangian,
+    rng: &mut ChaCha8Rng,
+) -> Vec<f64> {
+    let p = ctx.p;
+    let u0 = subgradient::initial_multipliers(p);
+    let opts = SgOptions { max_iter: ctx.budget(1500), ..SgOptions::default() };
+    let mut calls = 0u64;
+    let root = subgradient::optimize(p, &u0, inc.cost, &opts, &ctx.deadline, |core, u, it| {
+        if it > 50 && it % 10 == 0 {
+            calls += 1;
+            let cols: Vec<usize> = lagr_greedy(&core.problem, u).into_iter().map(|j| core.cols[j]).collect();
+            if inc.offer(p, cols) {
+                return Some(inc.cost);
+            }
+        }
+        None
+    });
+    ctx.iters += root.iters;
+    ctx.lb = ctx.lb.max(root.lb);
+    let u_star = root.u.clone();
+    if ctx.check(inc) {
+        return u_star;
+    }
+    let mut rc = Vec::new();
+    subgradient::lagrangian(p, &u_star, &mut rc);
+    for round in 0..=solver.restarts {
+        let u_start: Vec<f64> = if round == 0 {
+            u_star.clone()
+        } else {
+            u_star.iter().map(|&v| v * rng.random_range(0.9..1.1)).collect()
+        };
+        let mut pi = 0.0f64;
+        loop {
+            let fixed = if pi == 0.0 { Vec::new() } else { refine_fixing(p, &inc.cols, &u_star, &rc, pi) };
+            three_phase(ctx, inc, fixed, &u_start);
+            if ctx.check(inc) {
+                return u_star;
+            }
+            pi = if pi == 0.0 { 0.3 } else { pi * 1.1 };
+            if pi > 1.0 {
+                break;
+            }
+        }
+    }
+    u_star
+}
+
+/// CFT's refinement: the columns of the cover with the smallest δ, until they cover `pi · m` rows.
+fn refine_fixing(p: &CoverProblem, cover: &[usize], u: &[f64], rc: &[f64], pi: f64) -> Vec<usize> {
+    let mut q = vec![0u32; p.n_rows()];
+    for &j in cover {
+        for &i in p.column(j) {
+            q[i as usize] += 1;
+        }
+    }
+    let delta = |j: usize| -> f64 {
+        rc[j].max(0.0)
+            + p.column(j)
+                .iter()
+                .map(|&i| {
+                    let qi = q[i as usize] as f64;
+                    u[i as usize] * (qi - 1.0) / qi
+                })
+                .sum::<f64>()
+    };
+    let mut order: Vec<(f64, usize)> = cover.iter().map(|&j| (delta(j), j)).collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let target = (pi * p.n_rows() as f64).ceil() as usize;
+    let mut covered = vec![false; p.n_rows()];
+    let mut n = 0usize;
+    let mut fixed = Vec::new();
+    for (_, j) in order {
+        if n >= target {
+            break;
+        }
+        fixed.push(j);
+        for &i in p.column(j) {
+            if !covered[i as usize] {
+                covered[i as usize] = true;
+                n += 1;
+            }
+        }
+    }
+    fixed
+}
+
+/// CFT's three phases on the problem left after fixing `fixed`, until nothing is left.
+fn three_phase(ctx: &mut Ctx, inc: &mut Incumbent, mut fixed: Vec<usize>, u_full: &[f64]) {
+    let p = ctx.p;
+    let mut u_full = u_full.to_vec();
+    loop {
+        if ctx.check(inc) {
+            return;
+        }
+        let mut covered = vec![false; p.n_rows()];
+        let mut is_fixed = vec![false; p.n_cols()];
+        for &j in &fixed {
+            is_fixed[j] = true;
+            for &i in p.column(j) {
+                covered[i as usize] = true;
+            }
+        }
+        let rows: Vec<usize> = (0..p.n_rows()).filter(|&i| !covered[i]).collect();
+        if rows.is_empty() {
+            inc.offer(p, fixed);
+            return;
+        }
+        let fixed_cost = p.cover_cost(&fixed);
+        if fixed_cost >= inc.cost - 1e-9 {
+            return;
+        }
+        let cols: Vec<usize> = (0..p.n_cols())
+            .filter(|&j| !is_fixed[j] && p.column(j).iter().any(|&i| !covered[i as usize]))
+            .collect();
+        let r = p.restrict(&rows, &cols);
+        let u_r: Vec<f64> = rows.iter().map(|&i| u_full[i]).collect();
+        let ub_r = inc.cost - fixed_cost;
+        // Subgradient phase.
+        let opts = SgOptions { max_iter: ctx.budget(600), ..SgOptions::default() };
+        let sg = subgradient::optimize(&r, &u_r, ub_r, &opts, &ctx.deadline, |_, _, _| None);
+        ctx.iters += sg.iters;
+        if fixed_cost + r.round_bound(sg.lb) >= inc.cost - 1e-9 {
+            return;
+        }
+        // Heuristic phase.
+        let heur_every = if r.nnz() > 60_000 { 10 } else { 3 };
+        let opts = SgOptions {
+            max_iter: ctx.budget(250),
+            stall_iter: u64::MAX,
+            lambda: sg.lambda.max(1e-3),
+            ..SgOptions::default()
+        };
+        let mut best_sub = f64::INFINITY;
+        let offer = |core: &Core, u: &[f64], inc: &mut Incumbent, best_sub: &mut f64| -> Option<f64> {
+            let sub: Vec<usize> =
+                lagr_greedy(&core.problem, u).into_iter().map(|j| cols[core.cols[j]]).collect();
+            let mut all = fixed.clone();
+            all.extend(sub);
+            let before = inc.cost;
+            inc.offer(p, all);
+            *best_sub = best_sub.min(inc.cost);
+            (inc.cost < before).then_some(inc.cost - fixed_cost)
+        };
+        let heur = subgradient::optimize(&r, &sg.u, ub_r, &opts, &ctx.deadline, |core, u, it| {
+            if it == 1 || it % heur_every == 0 { offer(core, u, inc, &mut best_sub) } else { None }
+        });
+        ctx.iters += heur.iters;
+        // Column fixing: disjoint columns of negative reduced cost, then greedy's first picks.
+        let mut rc = Vec::new();
+        subgradient::lagrangian(&r, &sg.u, &mut rc);
+        let mut newly = Vec::new();
+        let mut taken = vec![false; r.n_rows()];
+        let mut neg: Vec<usize> = (0..r.n_cols()).filter(|&j| rc[j] < -1e-3).collect();
+        neg.sort_by(|&a, &b| rc[a].total_cmp(&rc[b]).then(a.cmp(&b)));
+        for j in neg {
+            if r.column(j).iter().all(|&i| !taken[i as usize]) {
+                for &i in r.column(j) {
+                    taken[i as usize] = true;
+                }
+                newly.push(j);
+            }
+        }
+        let k = (r.n_rows() / 200).max(1);
+        let mut extra = 0;
+        for j in lagr_greedy(&r, &sg.u) {
+            if extra >= k {
+                break;
+            }
+            if !newly.contains(&j) {
+                newly.push(j);
+                extra += 1;
+            }
+        }
+        for (k, &i) in rows.iter().enumerate() {
+            u_full[i] = sg.u[k];
+        }
+        fixed.extend(newly.into_iter().map(|j| cols[j]));
+    }
+}
+
+/// Heap entry for the Lagrangian greedy: smaller score first, then smaller column.
+#[derive(Debug, PartialEq)]
+struct Entry {
+    key: f64,
+    col: u32,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.key.total_cmp(&self.key).then(other.col.cmp(&self.col))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+fn score(gamma: f64, mu: usize) -> f64 {
+    if gamma > 0.0 { gamma / mu as f64 } else { gamma * mu as f64 }
+}
+
+/// Greedy cover of `q` by CFT's Lagrangian score under multipliers `u` (lazy heap: scores only
+/// grow as rows get covered). Returns the columns in the order chosen; `q` must be coverable.
+pub(crate) fn lagr_greedy(q: &CoverProblem, u: &[f64]) -> Vec<usize> {
+    let mut covered = vec![false; q.n_rows()];
+    let mut left = q.n_rows();
+    let eval = |j: usize, covered: &[bool]| -> (f64, usize) {
+        let mut gamma = q.cost(j);
+        let mut mu = 0;
+        for &i in q.column(j) {
+            if !covered[i as usize] {
+                gamma -= u[i as usize];
+                mu += 1;
+            }
+        }
+        (gamma, mu)
+    };
+    let mut heap: BinaryHeap<Entry> = (0..q.n_cols())
+        .filter_map(|j| {
+            let (g, mu) = eval(j, &covered);
+            (mu > 0).then(|| Entry { key: score(g, mu), col: j as u32 })
+        })
+        .collect();
+    let mut out = Vec::new();
+    while left > 0 {
+        let Some(e) = heap.pop() else { break };
+        let j = e.col as usize;
+        let (g, mu) = eval(j, &covered);
+        if mu == 0 {
+            continue;
+        }
+        let key = score(g, mu);
+        if key > e.key + 1e-12 && heap.peek().is_some_and(|t| t.key < key) {
+            heap.push(Entry { key, col: e.col });
+            continue;
+        }
+        out.push(j);
+        for &i in q.column(j) {
+            if !covered[i as usize] {
+                covered[i as usize] = true;
+                left -= 1;
+            }
+        }
+    }
+    out
+}
