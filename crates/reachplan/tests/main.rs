@@ -1,4 +1,5 @@
 //! Integration tests: one binary, one module per stage.
 
 mod common;
+mod cover;
 mod robot;

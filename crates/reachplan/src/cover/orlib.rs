@@ -245,9 +245,13 @@ mod tests {
 
     #[test]
     fn scp_replaced_cost_section_is_caught() {
-        // The rows of a valid file after a cost section one number short: every later number
-        // shifts, and the reader must not accept the result.
-        assert!(parse_scp(" 3 4 \n 1 2 3 \n 2 1 2\n 1 3\n 3 2 3 4 \n", "t").is_err());
+        // The rows of a valid file after a cost section with two numbers too many: every later
+        // number shifts, and the reader must not accept the result.
+        let (line, _) =
+            line_of(parse_scp(" 3 4 \n 1 2 3 4 5 6 \n 2 1 2\n 1 3\n 3 2 3 4 \n", "t").unwrap_err());
+        assert_eq!(line, Some(2));
+        // One number short: here the shifted stream ends early.
+        assert!(parse_scp(" 3 4 \n 1 2 3 \n 2 1 2\n 1 3\n 3 2 3 \n", "t").is_err());
     }
 
     #[test]
