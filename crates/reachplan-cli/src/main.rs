@@ -46,6 +46,8 @@ enum Command {
     /// The reachability database and its fitted region.
     #[command(subcommand)]
     Reach(cmd::reach::ReachCommand),
+    /// Set cover on an OR-Library file: greedy, LP rounding, Lagrangian (default) or exact.
+    Cover(cmd::cover::Args),
     /// Benchmarks that print tables (with published or measured anchors beside them).
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),
         Command::Reach(c) => cmd::reach::run(c),
+        Command::Cover(a) => cmd::cover::run(a),
         Command::Bench(b) => cmd::bench::run(b),
     };
     match result {

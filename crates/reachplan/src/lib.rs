@@ -31,6 +31,7 @@
 #![deny(missing_docs)]
 
 pub mod bigraph;
+pub mod cover;
 pub mod error;
 pub mod reach;
 pub mod robot;

@@ -2,5 +2,6 @@
 
 mod common;
 mod reach;
+mod cover;
 mod robot;
 mod task;

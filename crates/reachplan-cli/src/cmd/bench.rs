@@ -9,6 +9,8 @@ pub enum BenchCommand {
     Ik(super::ik::BenchArgs),
     /// The paper's Table I: database build time and voxel count per voxel size.
     Reach(super::reach::BenchArgs),
+    /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
+    Cover(super::cover::BenchArgs),
 }
 
 /// Runs a benchmark.
@@ -16,5 +18,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ik(a) => super::ik::bench(a),
         BenchCommand::Reach(a) => super::reach::bench(a),
+        BenchCommand::Cover(a) => super::cover::bench(a),
     }
 }
