@@ -39,6 +39,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Plan a task: reachability, bigraph, cover, clusters and base poses (default: the paper's wing).
+    Plan(cmd::plan::Args),
     /// List the robot presets.
     Robots(cmd::robots::Args),
     /// Inverse kinematics: every configuration for a flange pose or a 5-D target.
@@ -56,6 +58,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Plan(a) => cmd::plan::run(a),
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),
         Command::Reach(c) => cmd::reach::run(c),

@@ -108,7 +108,11 @@ impl std::fmt::Display for Unreachable {
                 write!(f, "polar angle {polar_deg:.1}° is outside every database band")
             }
             Unreachable::HeightOutsideRegion { z_m, range_m } => {
-                write!(f, "height {z_m:.3} m is outside the region's [{:.3}, {:.3}] m", range_m[0], range_m[1])
+                write!(
+                    f,
+                    "height {z_m:.3} m is outside the region's [{:.3}, {:.3}] m",
+                    range_m[0], range_m[1]
+                )
             }
             Unreachable::NoFloorPoint => write!(f, "no free floor point of the grid reaches it"),
             Unreachable::NoIkSolution => write!(f, "no IK solution from any candidate base pose"),
@@ -151,8 +155,10 @@ impl FloorGrid {
         scene.floor.validate("scene")?;
         let (nx, ny) = scene.floor.grid_dims();
         let (nx, ny) = (nx as usize, ny as usize);
-        let cells: Vec<[f64; 2]> =
-            (0..ny).flat_map(|j| (0..nx).map(move |i| (i, j))).map(|(i, j)| scene.floor.point(i as u64, j as u64)).collect();
+        let cells: Vec<[f64; 2]> = (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| (i, j)))
+            .map(|(i, j)| scene.floor.point(i as u64, j as u64))
+            .collect();
         let free: Vec<bool> = cells
             .par_iter()
             .map(|p| match base {
@@ -220,6 +226,9 @@ pub struct Bigraph {
     pub unreachable: Vec<(usize, Unreachable)>,
 }
 
+/// One target's edges, band, azimuth and (if any) why it is unreachable.
+type TargetRow = (Vec<u32>, Option<u32>, Option<f64>, Option<Unreachable>);
+
 /// Everything the bigraph needs to know about the robot's reach.
 #[derive(Debug, Clone, Copy)]
 pub struct Reach<'a> {
@@ -233,21 +242,32 @@ pub struct Reach<'a> {
 
 impl Bigraph {
     /// Builds the bigraph for tool-tip points `tips` (world frame) and their targets.
-    pub fn build(targets: &[Target], tips: &[DVec3], floor: FloorGrid, reach: Reach, mode: BigraphMode) -> Result<Self> {
+    pub fn build(
+        targets: &[Target],
+        tips: &[DVec3],
+        floor: FloorGrid,
+        reach: Reach,
+        mode: BigraphMode,
+    ) -> Result<Self> {
         if reach.regions.is_empty() {
             return Err(Error::param("reach regions", "at least one band is needed"));
         }
         if mode == BigraphMode::Exact && reach.databases.len() != reach.regions.len() {
             return Err(Error::param("reach databases", "exact mode needs one database per region"));
         }
-        let rows: Vec<(Vec<u32>, Option<u32>, Option<f64>, Option<Unreachable>)> = targets
+        let rows: Vec<TargetRow> = targets
             .par_iter()
             .zip(tips)
             .map(|(t, tip)| {
                 let polar = t.polar();
                 let azimuth = t.azimuth();
                 let Some(band) = reach.regions.iter().position(|r| r.holds_polar(polar)) else {
-                    return (Vec::new(), None, azimuth, Some(Unreachable::PolarOutsideBands { polar_deg: polar.to_degrees() }));
+                    return (
+                        Vec::new(),
+                        None,
+                        azimuth,
+                        Some(Unreachable::PolarOutsideBands { polar_deg: polar.to_degrees() }),
+                    );
                 };
                 let r = &reach.regions[band];
                 if tip.z < r.z_min - 1e-12 || tip.z > r.z_max + 1e-12 {

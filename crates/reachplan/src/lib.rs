@@ -31,9 +31,12 @@
 #![deny(missing_docs)]
 
 pub mod bigraph;
+pub mod cluster;
 pub mod cover;
 pub mod error;
+pub mod plan;
 pub mod reach;
+pub mod report;
 pub mod robot;
 pub mod task;
 

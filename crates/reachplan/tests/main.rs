@@ -1,7 +1,8 @@
 //! Integration tests: one binary, one module per stage.
 
+mod cluster;
 mod common;
-mod reach;
 mod cover;
+mod reach;
 mod robot;
 mod task;

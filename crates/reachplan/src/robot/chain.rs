@@ -309,3 +309,48 @@ fn parse_urdf(text: &str, source: &str, tip: Option<&str>) -> Result<SerialChain
     }
     Ok(SerialChain { joints: out, tip: pending, root_link, tip_link })
 }
+
+impl SerialChain {
+    /// The chain as URDF text (kinematics only): root link, six revolute joints with their
+    /// limits, and the tip link. Reading it back gives the same forward kinematics.
+    pub fn to_urdf(&self, robot_name: &str, velocity: &[f64; 6]) -> String {
+        let f = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
+        let mut s = format!(
+            "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
+            xml_escape(robot_name)
+        );
+        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("link_{i}") };
+        for i in 0..=6 {
+            s += &format!("  <link name=\"{}\"/>\n", xml_escape(&link(i)));
+        }
+        s += &format!("  <link name=\"{}\"/>\n", xml_escape(&self.tip_link));
+        for (i, j) in self.joints.iter().enumerate() {
+            s += &format!(
+                "  <joint name=\"{}\" type=\"revolute\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
+                 <origin xyz=\"{}\" rpy=\"{}\"/>\n    <axis xyz=\"{}\"/>\n    \
+                 <limit lower=\"{}\" upper=\"{}\" velocity=\"{}\" effort=\"0\"/>\n  </joint>\n",
+                xml_escape(&j.name),
+                xml_escape(&link(i)),
+                xml_escape(&link(i + 1)),
+                f(j.origin.xyz()),
+                f(j.origin.rpy()),
+                f(j.axis.to_array()),
+                j.limits[0],
+                j.limits[1],
+                velocity[i]
+            );
+        }
+        s += &format!(
+            "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"link_6\"/>\n    <child link=\"{}\"/>\n    \
+             <origin xyz=\"{}\" rpy=\"{}\"/>\n  </joint>\n</robot>\n",
+            xml_escape(&self.tip_link),
+            f(self.tip.xyz()),
+            f(self.tip.rpy())
+        );
+        s
+    }
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}

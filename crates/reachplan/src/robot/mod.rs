@@ -385,6 +385,18 @@ impl Robot {
     }
 }
 
+impl Robot {
+    /// Whether some sampled roll reaches the 5-D target from `base` (stops at the first one).
+    pub fn reaches(&self, base: &BasePose, point: DVec3, direction: DVec3, roll_step: f64) -> Result<bool> {
+        let steps = roll_steps(roll_step)?;
+        let frame = transform::frame_with_z(direction);
+        Ok((0..steps).any(|k| {
+            let roll = k as f64 * TAU / steps as f64;
+            !self.ik_tool(base, &Iso3::new(frame * DQuat::from_rotation_z(roll), point)).is_empty()
+        }))
+    }
+}
+
 /// The number of roll samples for a step (the step is rounded so that the samples divide 2π).
 pub fn roll_steps(roll_step: f64) -> Result<usize> {
     if !(roll_step.is_finite() && roll_step > 0.0 && roll_step <= TAU) {

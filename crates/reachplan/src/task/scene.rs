@@ -337,9 +337,9 @@ fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
             let q = poly[(k + 1) % poly.len()];
             let n = [q[1] - p[1], p[0] - q[0]];
             let proj = |s: &[[f64; 2]]| {
-                s.iter().map(|v| v[0] * n[0] + v[1] * n[1]).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-                    (lo.min(x), hi.max(x))
-                })
+                s.iter()
+                    .map(|v| v[0] * n[0] + v[1] * n[1])
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
             };
             let (a0, a1) = proj(a);
             let (b0, b1) = proj(b);

@@ -1,0 +1,188 @@
+//! `reachplan plan`: the whole pipeline on a built-in scenario or your own files.
+
+use anyhow::Context;
+use reachplan::bigraph::BigraphMode;
+use reachplan::plan::{self, PlanConfig};
+use reachplan::task::{Task, scenarios};
+use std::path::PathBuf;
+
+use super::progress::Bar;
+use super::reach::DbArgs;
+use super::robot_args::RobotArgs;
+use crate::outln;
+
+/// Stages that can end a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Stage {
+    /// Bigraph, cover, azimuth split and base poses.
+    Cluster,
+}
+
+/// Arguments of `reachplan plan`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// A built-in scenario (default `wing`).
+    #[arg(long, conflicts_with_all = ["targets", "scene"])]
+    scenario: Option<String>,
+    /// Number of targets of the `panel` scenario.
+    #[arg(long, default_value_t = 10_000)]
+    panel_targets: usize,
+    /// Targets file (CSV or JSON).
+    #[arg(long, requires = "scene")]
+    targets: Option<PathBuf>,
+    /// Scene file (JSON).
+    #[arg(long, requires = "targets")]
+    scene: Option<PathBuf>,
+    #[command(flatten)]
+    robot: RobotArgs,
+    #[command(flatten)]
+    db: DbArgs,
+    /// Split polar ranges wider than this into bands, degrees.
+    #[arg(long, default_value_t = 40.0)]
+    band_width_deg: f64,
+    /// Lowest target height of the region, m (default: the targets').
+    #[arg(long, allow_hyphen_values = true)]
+    z_min_m: Option<f64>,
+    /// Highest target height of the region, m (default: the targets').
+    #[arg(long, allow_hyphen_values = true)]
+    z_max_m: Option<f64>,
+    /// Safety distance in front of joint 1, m.
+    #[arg(long, default_value_t = 0.40)]
+    x_min_m: f64,
+    /// Floor grid spacing, m (default: the scene's).
+    #[arg(long)]
+    grid_m: Option<f64>,
+    /// Decide reach by the database's voxels instead of the fitted region.
+    #[arg(long)]
+    exact_bigraph: bool,
+    /// Set-cover solver.
+    #[arg(long, default_value = "lrg", value_parser = ["greedy", "lpr", "lrg", "exact"])]
+    solver: String,
+    /// Set-cover time limit, s.
+    #[arg(long, default_value_t = 10.0)]
+    cover_time_limit_s: f64,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Roll step of the IK checks, degrees.
+    #[arg(long, default_value_t = 30.0)]
+    ik_roll_step_deg: f64,
+    /// Tool-tip standoff from the target along the direction, m.
+    #[arg(long, default_value_t = 0.0)]
+    standoff_m: f64,
+    /// Plan the reachable targets when some are unreachable.
+    #[arg(long)]
+    allow_unreachable: bool,
+    /// Stop after this stage (default: every stage that exists).
+    #[arg(long, value_enum)]
+    stage: Option<Stage>,
+    /// Output folder.
+    #[arg(long, default_value = "reachplan-out")]
+    out: PathBuf,
+    /// Print a JSON summary instead of text.
+    #[arg(long)]
+    json: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn load_task(a: &Args) -> anyhow::Result<Task> {
+    if let (Some(t), Some(s)) = (&a.targets, &a.scene) {
+        return Ok(Task::from_files(t, s)?);
+    }
+    Ok(match a.scenario.as_deref().unwrap_or("wing") {
+        "panel" => scenarios::panel(a.panel_targets)?,
+        name => scenarios::scenario(name)?,
+    })
+}
+
+/// Runs `reachplan plan`.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let robot = a.robot.load("vs087-ridgeback-drill")?;
+    let task = load_task(&a)?;
+    let config = PlanConfig {
+        reach: a.db.params()?,
+        band_width_deg: a.band_width_deg,
+        z_min_m: a.z_min_m,
+        z_max_m: a.z_max_m,
+        x_min_m: a.x_min_m,
+        grid_m: a.grid_m,
+        bigraph: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
+        solver: a.solver.clone(),
+        cover_time_limit_s: a.cover_time_limit_s,
+        seed: a.seed,
+        ik_roll_step_deg: a.ik_roll_step_deg,
+        standoff_m: a.standoff_m,
+        allow_unreachable: a.allow_unreachable,
+        cache_dir: None,
+    };
+    let _ = a.stage;
+    let bar = Bar::new("reachability", a.quiet || a.json);
+    let outcome = plan::run(&robot, &task, &config, &|_, d, n| bar.update(d, n))?;
+    bar.finish();
+    // Everything is computed: now write, each file atomically.
+    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
+        let path = a.out.join(name);
+        reachplan::error::write_atomic(&path, bytes).with_context(|| format!("writing {}", path.display()))
+    };
+    let p = &outcome.plan;
+    write("robot.urdf", robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).as_bytes())?;
+    write("plan.json", p.to_json().as_bytes())?;
+    write("timing.json", (serde_json::to_string_pretty(&outcome.timing)? + "\n").as_bytes())?;
+    write("clusters.svg", reachplan::report::svg::clusters_svg(&outcome, &task, &robot).as_bytes())?;
+    if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
+        write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
+    }
+    let t = &outcome.timing;
+    if a.json {
+        outln!(
+            "{}",
+            serde_json::json!({
+                "out": a.out, "targets": p.targets.len(), "unreachable": p.unreachable.len(),
+                "clusters": p.clusters.len(), "cover": p.cover, "metrics": p.metrics, "timing": t,
+            })
+        );
+        return Ok(());
+    }
+    outln!(
+        "task         {} on {}: {} targets, {} unreachable",
+        p.task,
+        p.robot.name,
+        p.targets.len(),
+        p.unreachable.len()
+    );
+    outln!(
+        "clusters     {} base poses (cover: {} floor points by {}, lower bound {}, {})",
+        p.clusters.len(),
+        p.cover.cost,
+        p.cover.solver,
+        p.cover.lower_bound,
+        p.cover.status
+    );
+    for (k, c) in p.clusters.iter().enumerate() {
+        outln!(
+            "  {:>2}. base ({:+.2}, {:+.2}) m, yaw {:+6.1}°, {} targets",
+            k + 1,
+            c.base.x,
+            c.base.y,
+            c.base.yaw.to_degrees(),
+            c.targets.len()
+        );
+    }
+    outln!(
+        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1})",
+        t.database_s,
+        if t.database_cached { " (cached)" } else { " (built)" },
+        t.planning_s * 1e3,
+        t.bigraph_s * 1e3,
+        t.cover_s * 1e3,
+        t.azimuth_split_s * 1e3,
+        t.ik_check_s * 1e3
+    );
+    outln!(
+        "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf}}",
+        a.out.display()
+    );
+    Ok(())
+}

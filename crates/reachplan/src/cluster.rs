@@ -1,0 +1,390 @@
+//! ⑤ Clusters: the set cover over the bigraph, the azimuth split, one base pose per cluster,
+//! footprint repair and the IK post-check (paper section IV.C).
+//!
+//! - **Input**: a [`Bigraph`], the targets' tool-tip points, the robot and the scene.
+//! - **Output**: [`Clusters`]: each a floor point, a base pose (x, y, yaw) and its targets, with
+//!   the cover's certified lower bound.
+//! - **Steps**: (1) unit-cost set cover, rows = reachable targets, columns = floor points;
+//!   (2) for every chosen set, the circular azimuth range `Δφ = 2π − largest gap`; a set with
+//!   `Δφ ≤ Δφ_max` becomes a cluster whose yaw is the middle of its arc, and its targets leave
+//!   every other set; when no set fits, the widest-populated arc of width `Δφ_max` among the sets
+//!   becomes a cluster; repeat; (3) the base pose puts joint 1's axis on the floor point with x′
+//!   at the yaw; (4) a footprint that overlaps an obstacle is turned to another yaw that keeps
+//!   every azimuth within reach, or the floor point is banned and the cover solved again;
+//!   (5) every target is checked by IK from its cluster's base (roll sampled); a failure moves
+//!   the target to a cluster that reaches it or opens a new cluster, and is counted.
+//! - **Guarantees**: every reachable target is in exactly one cluster and has an IK solution from
+//!   its base pose; no base footprint overlaps an obstacle; deterministic for a given seed.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+use crate::bigraph::{Bigraph, Unreachable, effective_azimuth};
+use crate::cover::{CoverProblem, CoverResult, Limits, solver_by_name};
+use crate::error::{Error, Result};
+use crate::reach::RobotFrame;
+use crate::robot::{BasePose, Robot, wrap_angle};
+use crate::task::{Scene, Target};
+
+/// One cluster: a base pose and the targets served from it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cluster {
+    /// The base pose.
+    pub base: BasePose,
+    /// Joint 1's axis on the floor, m.
+    pub floor_point: [f64; 2],
+    /// The target indices, ascending.
+    pub targets: Vec<usize>,
+}
+
+/// What the cover said.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoverSummary {
+    /// Solver name.
+    pub solver: String,
+    /// Number of floor points chosen.
+    pub cost: f64,
+    /// Certified lower bound on the number of floor points.
+    pub lower_bound: f64,
+    /// `optimal`, `completed`, `time_limit`, ….
+    pub status: String,
+}
+
+/// The clusters and how they came about.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Clusters {
+    /// The clusters, in the order they were formed.
+    pub clusters: Vec<Cluster>,
+    /// The cover of the last solve.
+    pub cover: CoverSummary,
+    /// Targets that passed the bigraph but failed the IK post-check and were moved or given a
+    /// new cluster.
+    pub ik_repairs: usize,
+    /// Clusters turned to another yaw because the footprint collided.
+    pub yaw_repairs: usize,
+    /// Floor points banned because no allowed yaw cleared the footprint.
+    pub banned_floor_points: usize,
+    /// Targets lost in the post-check (no IK solution from any candidate base).
+    pub unreachable: Vec<(usize, Unreachable)>,
+}
+
+/// Wall time of the cluster stage's steps, seconds (reported in `timing.json`, never in the plan).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ClusterTimings {
+    /// Set cover (all solves).
+    pub cover_s: f64,
+    /// Azimuth split, base poses and footprint repair.
+    pub split_s: f64,
+    /// IK post-check and repairs.
+    pub ik_check_s: f64,
+}
+
+/// Parameters of the cluster stage.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClusterParams {
+    /// `greedy`, `lpr`, `lrg` or `exact`.
+    pub solver: String,
+    /// The cover solver's limits and seed.
+    pub limits: Limits,
+    /// Roll step of the IK post-check, rad.
+    pub roll_step: f64,
+    /// Reachable azimuth width per base pose `Δφ_max`, rad.
+    pub azimuth_width: f64,
+}
+
+/// The circular range of a set of angles: `(start, width)`, the arc running counter-clockwise
+/// from `start` over `width = 2π − largest gap`.
+pub fn circular_range(angles: &[f64]) -> (f64, f64) {
+    if angles.is_empty() {
+        return (0.0, 0.0);
+    }
+    let mut a: Vec<f64> = angles.iter().map(|x| x.rem_euclid(TAU)).collect();
+    a.sort_by(f64::total_cmp);
+    let mut best = (a[0] + TAU - a[a.len() - 1], 0usize); // the gap wrapping past 2π
+    for k in 1..a.len() {
+        let g = a[k] - a[k - 1];
+        if g > best.0 {
+            best = (g, k);
+        }
+    }
+    (a[best.1], TAU - best.0)
+}
+
+/// The arc of width `w` holding the most of `angles`: `(start, members)` with member indices
+/// into `angles`.
+pub fn best_window(angles: &[f64], w: f64) -> (f64, Vec<usize>) {
+    let mut order: Vec<usize> = (0..angles.len()).collect();
+    let norm: Vec<f64> = angles.iter().map(|x| x.rem_euclid(TAU)).collect();
+    order.sort_by(|&i, &j| norm[i].total_cmp(&norm[j]).then(i.cmp(&j)));
+    let n = order.len();
+    let at = |k: usize| norm[order[k % n]] + if k >= n { TAU } else { 0.0 };
+    let (mut best, mut best_start, mut hi) = (0usize, 0usize, 0usize);
+    for lo in 0..n {
+        hi = hi.max(lo);
+        while hi + 1 < lo + n && at(hi + 1) - at(lo) <= w + 1e-12 {
+            hi += 1;
+        }
+        if hi - lo + 1 > best {
+            best = hi - lo + 1;
+            best_start = lo;
+        }
+    }
+    let members = (best_start..best_start + best).map(|k| order[k % n]).collect();
+    (at(best_start), members)
+}
+
+struct Context<'a> {
+    bigraph: &'a Bigraph,
+    targets: &'a [Target],
+    tips: &'a [DVec3],
+    robot: &'a Robot,
+    scene: &'a Scene,
+    frame: &'a RobotFrame,
+    params: &'a ClusterParams,
+}
+
+impl Context<'_> {
+    fn azimuth(&self, t: usize, f: u32) -> f64 {
+        effective_azimuth(self.bigraph.azimuth[t], self.bigraph.floor.points[f as usize], self.tips[t])
+    }
+
+    fn collides(&self, pose: &BasePose) -> bool {
+        self.robot
+            .base
+            .as_ref()
+            .is_some_and(|b| self.scene.footprint_collision(&b.footprint.corners(pose), b.height_m).is_some())
+    }
+
+    /// A collision-free yaw for floor point `f` whose reach holds every azimuth of an arc
+    /// `(start, width)`; the middle first, then steps of 1° outwards.
+    fn free_yaw(&self, f: u32, start: f64, width: f64) -> Option<(f64, bool)> {
+        let mid = start + 0.5 * width;
+        let slack = 0.5 * (self.params.azimuth_width - width).max(0.0);
+        let step = 1f64.to_radians();
+        let n = (slack / step).floor() as i64;
+        let p = self.bigraph.floor.points[f as usize];
+        for k in std::iter::once(0).chain((1..=n).flat_map(|k| [k, -k])) {
+            let yaw = wrap_angle(mid + k as f64 * step);
+            if !self.collides(&self.frame.base_pose_for(p, yaw)) {
+                return Some((yaw, k != 0));
+            }
+        }
+        None
+    }
+
+    fn reaches(&self, pose: &BasePose, t: usize) -> bool {
+        self.robot
+            .reaches(pose, self.tips[t], self.targets[t].direction, self.params.roll_step)
+            .unwrap_or(false)
+    }
+}
+
+/// Solves the cover and forms the clusters.
+pub fn assign(
+    bigraph: &Bigraph,
+    targets: &[Target],
+    tips: &[DVec3],
+    robot: &Robot,
+    scene: &Scene,
+    frame: &RobotFrame,
+    params: &ClusterParams,
+) -> Result<(Clusters, ClusterTimings)> {
+    let mut timings = ClusterTimings::default();
+    let cx = Context { bigraph, targets, tips, robot, scene, frame, params };
+    let n = targets.len();
+    let reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
+    let mut banned = vec![false; bigraph.floor.points.len()];
+    let (mut yaw_repairs, mut banned_count) = (0usize, 0usize);
+    let (mut clusters, summary) = loop {
+        let t = std::time::Instant::now();
+        let (cover, cols) = solve_cover(&cx, &reachable, &banned)?;
+        timings.cover_s += t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        let split =
+            split_by_azimuth(&cx, &cover.columns.iter().map(|&c| cols[c]).collect::<Vec<_>>(), &reachable);
+        timings.split_s += t.elapsed().as_secs_f64();
+        match split {
+            Ok((clusters, repairs)) => {
+                yaw_repairs += repairs;
+                let summary = CoverSummary {
+                    solver: params.solver.clone(),
+                    cost: cover.cost,
+                    lower_bound: cover.lower_bound,
+                    status: cover.status.name().to_string(),
+                };
+                break (clusters, summary);
+            }
+            Err(f) => {
+                banned[f as usize] = true;
+                banned_count += 1;
+            }
+        }
+    };
+    // IK post-check.
+    let t = std::time::Instant::now();
+    let failing: Vec<(usize, usize)> = clusters
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(c, cl)| {
+            cl.targets.iter().filter(|&&t| !cx.reaches(&cl.base, t)).map(move |&t| (c, t)).collect::<Vec<_>>()
+        })
+        .collect();
+    let mut ik_repairs = 0;
+    let mut lost = Vec::new();
+    for &(c, t) in &failing {
+        clusters[c].targets.retain(|&x| x != t);
+        ik_repairs += 1;
+        if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches(&clusters[o].base, t)) {
+            clusters[other].targets.push(t);
+            continue;
+        }
+        // A new cluster at a floor point of the bigraph, facing the target.
+        let placed = bigraph.target_points.row(t).iter().filter(|&&f| !banned[f as usize]).find_map(|&f| {
+            let p = bigraph.floor.points[f as usize];
+            let (yaw, _) = cx.free_yaw(f, cx.azimuth(t, f), 0.0)?;
+            let base = frame.base_pose_for(p, yaw);
+            cx.reaches(&base, t).then_some(Cluster { base, floor_point: p, targets: vec![t] })
+        });
+        match placed {
+            Some(cl) => clusters.push(cl),
+            None => lost.push((t, Unreachable::NoIkSolution)),
+        }
+    }
+    clusters.retain(|c| !c.targets.is_empty());
+    for c in &mut clusters {
+        c.targets.sort_unstable();
+    }
+    timings.ik_check_s = t.elapsed().as_secs_f64();
+    let clusters = Clusters {
+        clusters,
+        cover: summary,
+        ik_repairs,
+        yaw_repairs,
+        banned_floor_points: banned_count,
+        unreachable: lost,
+    };
+    Ok((clusters, timings))
+}
+
+/// The unit-cost cover over the reachable targets and the free, unbanned floor points; returns
+/// the result and the floor point of each column.
+fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(CoverResult, Vec<u32>)> {
+    let bg = cx.bigraph;
+    let mut row_of = vec![usize::MAX; reachable.len()];
+    let mut rows = 0;
+    for (t, r) in reachable.iter().enumerate() {
+        if *r {
+            row_of[t] = rows;
+            rows += 1;
+        }
+    }
+    let mut cols = Vec::new();
+    let mut sets: Vec<Vec<usize>> = Vec::new();
+    for (f, _) in banned.iter().enumerate().filter(|(_, b)| !**b) {
+        let set: Vec<usize> = bg
+            .point_targets
+            .row(f)
+            .iter()
+            .map(|&t| row_of[t as usize])
+            .filter(|&r| r != usize::MAX)
+            .collect();
+        if !set.is_empty() {
+            cols.push(f as u32);
+            sets.push(set);
+        }
+    }
+    let problem = CoverProblem::from_columns_unicost(rows, &sets)?;
+    let solver = solver_by_name(&cx.params.solver, cx.params.limits)?;
+    let result = solver.solve(&problem);
+    if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
+        // Only banning can make rows uncoverable; report them.
+        let names: Vec<String> = bad
+            .iter()
+            .filter_map(|&r| row_of.iter().position(|&x| x == r))
+            .map(|t| cx.targets[t].name.clone())
+            .collect();
+        return Err(Error::param(
+            "floor grid",
+            format!(
+                "after banning floor points whose footprint collides, no floor point reaches: {}",
+                names.join(", ")
+            ),
+        ));
+    }
+    Ok((result, cols))
+}
+
+/// Splits the chosen sets into clusters of azimuth width ≤ Δφ_max; `Err(floor point)` when a
+/// cluster's footprint collides at every allowed yaw (the caller bans it and solves again).
+fn split_by_azimuth(
+    cx: &Context,
+    chosen: &[u32],
+    reachable: &[bool],
+) -> std::result::Result<(Vec<Cluster>, usize), u32> {
+    let w = cx.params.azimuth_width;
+    let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();
+    let mut sets: Vec<(u32, Vec<usize>)> = chosen
+        .iter()
+        .map(|&f| {
+            (
+                f,
+                cx.bigraph
+                    .point_targets
+                    .row(f as usize)
+                    .iter()
+                    .map(|&t| t as usize)
+                    .filter(|&t| reachable[t])
+                    .collect(),
+            )
+        })
+        .collect();
+    let mut clusters = Vec::new();
+    let mut repairs = 0;
+    loop {
+        for (_, s) in &mut sets {
+            s.retain(|&t| !assigned[t]);
+        }
+        sets.retain(|(_, s)| !s.is_empty());
+        if sets.is_empty() {
+            break;
+        }
+        // A whole set that fits, the largest first (ties: the lower floor index).
+        let fitting = sets
+            .iter()
+            .map(|(f, s)| {
+                let az: Vec<f64> = s.iter().map(|&t| cx.azimuth(t, *f)).collect();
+                let (start, width) = circular_range(&az);
+                (*f, s.clone(), start, width)
+            })
+            .filter(|(_, _, _, width)| *width <= w + 1e-12)
+            .max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(&a.0)));
+        let (f, members, start, width) = match fitting {
+            Some(x) => x,
+            None => {
+                // No set fits whole: the fullest arc of width Δφ_max among all sets.
+                let (f, members) = sets
+                    .iter()
+                    .map(|(f, s)| {
+                        let az: Vec<f64> = s.iter().map(|&t| cx.azimuth(t, *f)).collect();
+                        let (_, idx) = best_window(&az, w);
+                        (*f, idx.iter().map(|&i| s[i]).collect::<Vec<usize>>())
+                    })
+                    .max_by(|a, b| a.1.len().cmp(&b.1.len()).then(b.0.cmp(&a.0)))
+                    .expect("sets is not empty");
+                let az: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
+                let (start, width) = circular_range(&az);
+                (f, members, start, width)
+            }
+        };
+        let Some((yaw, turned)) = cx.free_yaw(f, start, width) else { return Err(f) };
+        repairs += usize::from(turned);
+        for &t in &members {
+            assigned[t] = true;
+        }
+        let p = cx.bigraph.floor.points[f as usize];
+        clusters.push(Cluster { base: cx.frame.base_pose_for(p, yaw), floor_point: p, targets: members });
+    }
+    Ok((clusters, repairs))
+}

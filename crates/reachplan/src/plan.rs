@@ -1,0 +1,379 @@
+//! The pipeline: the one place that knows the order of the stages, and the [`Plan`] it returns.
+//!
+//! `robot + task → reachability databases (cached) → regions → bigraph → clusters → Plan`.
+//! Later stages (sequencing, motion) extend the plan; the plan file never renames a field.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::bigraph::{Bigraph, BigraphMode, FloorGrid, Reach, Unreachable};
+use crate::cluster::{self, ClusterParams, Clusters};
+use crate::cover::Limits;
+use crate::error::{Error, Result};
+use crate::reach::{
+    self, ReachDatabase, ReachParams, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome,
+};
+use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
+use crate::task::{Target, Task};
+
+/// Every parameter of the pipeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanConfig {
+    /// Reachability database parameters (its polar band may be wider than `band_width_deg`).
+    pub reach: ReachParams,
+    /// Polar ranges wider than this are split into bands, one database each, degrees.
+    pub band_width_deg: f64,
+    /// Lowest target height of the region, m (default: the lowest target of the band).
+    pub z_min_m: Option<f64>,
+    /// Highest target height of the region, m (default: the highest target of the band).
+    pub z_max_m: Option<f64>,
+    /// Safety distance in front of joint 1, m.
+    pub x_min_m: f64,
+    /// Floor grid spacing, m (default: the scene's).
+    pub grid_m: Option<f64>,
+    /// How the bigraph decides reach.
+    pub bigraph: BigraphMode,
+    /// Set-cover solver: `greedy`, `lpr`, `lrg` or `exact`.
+    pub solver: String,
+    /// Set-cover time limit, s.
+    pub cover_time_limit_s: f64,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Roll step of the IK checks, degrees.
+    pub ik_roll_step_deg: f64,
+    /// The tool tip goes to `target − standoff·direction`, m.
+    pub standoff_m: f64,
+    /// Plan the reachable targets when some are unreachable (otherwise an error lists them).
+    pub allow_unreachable: bool,
+    /// The database cache folder (default: [`reach::file::cache_dir`]).
+    #[serde(skip)]
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        Self {
+            reach: ReachParams::default(),
+            band_width_deg: 40.0,
+            z_min_m: None,
+            z_max_m: None,
+            x_min_m: 0.40,
+            grid_m: None,
+            bigraph: BigraphMode::Geometric,
+            solver: "lrg".into(),
+            cover_time_limit_s: 10.0,
+            seed: 0,
+            ik_roll_step_deg: 30.0,
+            standoff_m: 0.0,
+            allow_unreachable: false,
+            cache_dir: None,
+        }
+    }
+}
+
+/// The robot as the plan file describes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRobot {
+    /// Name.
+    pub name: String,
+    /// A URDF of the arm (root = arm base link, tip = flange/tool0), next to the plan file.
+    pub urdf: String,
+    /// Arm root in the base frame.
+    pub mount: XyzRpy,
+    /// Tool tip in the arm's tip frame.
+    pub tool: XyzRpy,
+    /// Joint position limits, rad.
+    pub joint_limits: Vec<[f64; 2]>,
+    /// Joint velocity limits, rad/s.
+    pub velocity_limits: Vec<f64>,
+    /// Joint acceleration limits, rad/s².
+    pub acceleration_limits: Vec<f64>,
+    /// Base footprint.
+    pub footprint: Option<Footprint>,
+    /// Base limits.
+    pub base_limits: Option<BaseLimits>,
+}
+
+/// A target as the plan file lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanTarget {
+    /// Name.
+    pub name: String,
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Unit approach direction.
+    pub direction: [f64; 3],
+}
+
+/// One unreachable target and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnreachableTarget {
+    /// Target index.
+    pub target: usize,
+    /// Target name.
+    pub name: String,
+    /// Why.
+    #[serde(flatten)]
+    pub why: Unreachable,
+}
+
+/// Numbers about the plan (no wall-clock times: those go to [`Timing`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Number of clusters (base poses).
+    pub clusters: usize,
+    /// Floor points of the grid, and those left after the footprint filter.
+    pub floor_points: usize,
+    /// Floor points dropped because the footprint collides at every yaw.
+    pub floor_points_blocked: usize,
+    /// Edges of the bigraph.
+    pub bigraph_edges: usize,
+    /// Targets moved or given a new cluster by the IK post-check.
+    pub ik_repairs: usize,
+    /// Clusters turned to another yaw to clear the footprint.
+    pub yaw_repairs: usize,
+    /// Floor points banned (footprint) and the cover solved again.
+    pub banned_floor_points: usize,
+}
+
+/// The plan file (`plan.json`, format `reachplan.plan/1`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// `reachplan.plan/1`.
+    pub format: String,
+    /// Task name.
+    pub task: String,
+    /// The robot.
+    pub robot: PlanRobot,
+    /// Standoff, m.
+    pub standoff_m: f64,
+    /// The targets in input order.
+    pub targets: Vec<PlanTarget>,
+    /// Unreachable target indices.
+    pub unreachable: Vec<usize>,
+    /// Why each is unreachable.
+    pub unreachable_reasons: Vec<UnreachableTarget>,
+    /// The fitted regions, one per band (robot frame).
+    pub regions: Vec<ReachRegion>,
+    /// The clusters.
+    pub clusters: Vec<cluster::Cluster>,
+    /// The cover.
+    pub cover: cluster::CoverSummary,
+    /// Numbers.
+    pub metrics: Metrics,
+}
+
+/// Wall time per stage, seconds (`timing.json`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Timing {
+    /// Database load or build.
+    pub database_s: f64,
+    /// Whether every database came from the cache.
+    pub database_cached: bool,
+    /// Region fits.
+    pub region_s: f64,
+    /// Floor grid and footprint filter.
+    pub floor_s: f64,
+    /// Bigraph.
+    pub bigraph_s: f64,
+    /// Set cover.
+    pub cover_s: f64,
+    /// Azimuth split and base poses.
+    pub azimuth_split_s: f64,
+    /// IK post-check.
+    pub ik_check_s: f64,
+    /// Everything after the database.
+    pub planning_s: f64,
+    /// Everything.
+    pub total_s: f64,
+}
+
+/// Everything the pipeline produced (the plan plus what plots need).
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The plan file's content.
+    pub plan: Plan,
+    /// Stage times.
+    pub timing: Timing,
+    /// The databases, one per band.
+    pub databases: Vec<ReachDatabase>,
+    /// The bigraph.
+    pub bigraph: Bigraph,
+    /// The clusters (with repair counts).
+    pub clusters: Clusters,
+}
+
+/// Progress reports: `(stage, done, total)`.
+pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+
+/// The tool-tip points of the targets for a standoff.
+pub fn tool_tips(targets: &[Target], standoff_m: f64) -> Vec<DVec3> {
+    targets.iter().map(|t| t.position - standoff_m * t.direction).collect()
+}
+
+/// Runs every stage that exists on a task.
+pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) -> Result<Outcome> {
+    let t_all = Instant::now();
+    let mut timing = Timing::default();
+    if !(config.standoff_m.is_finite() && config.standoff_m >= 0.0) {
+        return Err(Error::param("standoff_m", format!("must be ≥ 0, got {}", config.standoff_m)));
+    }
+    if !(config.cover_time_limit_s > 0.0) {
+        return Err(Error::param(
+            "cover_time_limit_s",
+            format!("must be > 0, got {}", config.cover_time_limit_s),
+        ));
+    }
+    let frame = RobotFrame::of(robot)?;
+    // ② databases, one per band, from the cache.
+    let t = Instant::now();
+    let cache = config.cache_dir.clone().unwrap_or_else(reach::file::cache_dir);
+    let mut databases = Vec::new();
+    let mut cached = true;
+    for band in config.reach.bands(config.band_width_deg) {
+        let (db, outcome) =
+            reach::file::load_or_build(robot, &band, &cache, &|d, n| progress("reachability", d, n))?;
+        cached &= outcome == CacheOutcome::Hit;
+        databases.push(db);
+    }
+    timing.database_s = t.elapsed().as_secs_f64();
+    timing.database_cached = cached;
+    let t_plan = Instant::now();
+    let tips = tool_tips(&task.targets, config.standoff_m);
+    // Regions: Z range from the targets of each band unless given.
+    let t = Instant::now();
+    let mut regions = Vec::new();
+    for db in &databases {
+        let band = db.params.polar_deg.map(f64::to_radians);
+        let zs: Vec<f64> = task
+            .targets
+            .iter()
+            .zip(&tips)
+            .filter(|(t, _)| t.polar() >= band[0] - 1e-9 && t.polar() <= band[1] + 1e-9)
+            .map(|(_, p)| p.z)
+            .collect();
+        let lo = config.z_min_m.unwrap_or_else(|| zs.iter().copied().fold(f64::INFINITY, f64::min));
+        let hi = config.z_max_m.unwrap_or_else(|| zs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.4, 1.2) };
+        regions.push(reach::region::fit(
+            db,
+            &RegionParams { z_min_m: lo, z_max_m: hi, x_min_m: config.x_min_m },
+        )?);
+    }
+    timing.region_s = t.elapsed().as_secs_f64();
+    // ③ floor grid and bigraph.
+    let t = Instant::now();
+    let mut scene = task.scene.clone();
+    if let Some(g) = config.grid_m {
+        scene.floor.grid_m = g;
+    }
+    let floor = FloorGrid::new(&scene, &frame, robot.base.as_ref())?;
+    timing.floor_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let db_refs: Vec<&ReachDatabase> = databases.iter().collect();
+    let reach = Reach { regions: &regions, databases: &db_refs, frame: &frame };
+    let bigraph = Bigraph::build(&task.targets, &tips, floor, reach, config.bigraph)?;
+    timing.bigraph_s = t.elapsed().as_secs_f64();
+    if !bigraph.unreachable.is_empty() && !config.allow_unreachable {
+        return Err(unreachable_error(task, &bigraph.unreachable));
+    }
+    // ④ ⑤ cover, azimuth split, base poses, IK post-check.
+    let limits = Limits::default().with_time_limit_s(config.cover_time_limit_s)?.with_seed(config.seed);
+    let params = ClusterParams {
+        solver: config.solver.clone(),
+        limits,
+        roll_step: config.ik_roll_step_deg.to_radians(),
+        azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
+    };
+    let (clusters, ct) = cluster::assign(&bigraph, &task.targets, &tips, robot, &scene, &frame, &params)?;
+    timing.cover_s = ct.cover_s;
+    timing.azimuth_split_s = ct.split_s;
+    timing.ik_check_s = ct.ik_check_s;
+    let mut unreachable: Vec<(usize, Unreachable)> = bigraph.unreachable.clone();
+    unreachable.extend(clusters.unreachable.iter().cloned());
+    unreachable.sort_by_key(|(t, _)| *t);
+    if !clusters.unreachable.is_empty() && !config.allow_unreachable {
+        return Err(unreachable_error(task, &clusters.unreachable));
+    }
+    let plan = Plan {
+        format: "reachplan.plan/1".into(),
+        task: task.name.clone(),
+        robot: plan_robot(robot),
+        standoff_m: config.standoff_m,
+        targets: task
+            .targets
+            .iter()
+            .map(|t| PlanTarget {
+                name: t.name.clone(),
+                position: t.position.to_array(),
+                direction: t.direction.to_array(),
+            })
+            .collect(),
+        unreachable: unreachable.iter().map(|(t, _)| *t).collect(),
+        unreachable_reasons: unreachable
+            .iter()
+            .map(|(t, why)| UnreachableTarget {
+                target: *t,
+                name: task.targets[*t].name.clone(),
+                why: why.clone(),
+            })
+            .collect(),
+        regions,
+        clusters: clusters.clusters.clone(),
+        cover: clusters.cover.clone(),
+        metrics: Metrics {
+            clusters: clusters.clusters.len(),
+            floor_points: bigraph.floor.points.len() + bigraph.floor.dropped,
+            floor_points_blocked: bigraph.floor.dropped,
+            bigraph_edges: bigraph.edges(),
+            ik_repairs: clusters.ik_repairs,
+            yaw_repairs: clusters.yaw_repairs,
+            banned_floor_points: clusters.banned_floor_points,
+        },
+    };
+    timing.planning_s = t_plan.elapsed().as_secs_f64();
+    timing.total_s = t_all.elapsed().as_secs_f64();
+    Ok(Outcome { plan, timing, databases, bigraph, clusters })
+}
+
+fn unreachable_error(task: &Task, list: &[(usize, Unreachable)]) -> Error {
+    let shown: Vec<String> =
+        list.iter().take(20).map(|(t, why)| format!("{} ({why})", task.targets[*t].name)).collect();
+    let more = if list.len() > 20 { format!(" and {} more", list.len() - 20) } else { String::new() };
+    Error::param(
+        "targets",
+        format!(
+            "{} of {} targets cannot be reached: {}{more}; pass --allow-unreachable to plan the rest",
+            list.len(),
+            task.targets.len(),
+            shown.join(", ")
+        ),
+    )
+}
+
+/// The plan file's robot section.
+pub fn plan_robot(robot: &Robot) -> PlanRobot {
+    PlanRobot {
+        name: robot.name.clone(),
+        urdf: "robot.urdf".into(),
+        mount: robot.mount.into(),
+        tool: robot.tool.into(),
+        joint_limits: robot.arm.limits().to_vec(),
+        velocity_limits: robot.arm.velocity_limits.to_vec(),
+        acceleration_limits: robot.arm.acceleration_limits.to_vec(),
+        footprint: robot.base.map(|b| b.footprint),
+        base_limits: robot.base.map(|b| b.limits),
+    }
+}
+
+impl Plan {
+    /// The plan as pretty JSON (deterministic: equal inputs give equal bytes).
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("the plan serialises");
+        s.push('\n');
+        s
+    }
+}

@@ -1,0 +1,3 @@
+//! ⑧ What a person looks at: SVG plots (and, later, the HTML report).
+
+pub mod svg;

@@ -1,0 +1,194 @@
+//! ③ ⑤ Bigraph and clusters: every plan checked against its own promises.
+
+use reachplan::bigraph::{BigraphMode, Unreachable};
+use reachplan::cluster::{best_window, circular_range};
+use reachplan::glam::DVec3;
+use reachplan::plan::{self, Outcome, PlanConfig};
+use reachplan::reach::RobotFrame;
+use reachplan::robot::{Robot, presets, wrap_angle};
+use reachplan::task::{Target, Task, scenarios};
+
+fn robot() -> Robot {
+    presets::preset("vs087-ridgeback-drill").unwrap()
+}
+
+fn config() -> PlanConfig {
+    PlanConfig {
+        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
+        ..PlanConfig::default()
+    }
+}
+
+fn run(task: &Task, config: &PlanConfig) -> Outcome {
+    plan::run(&robot(), task, config, &|_, _, _| {}).unwrap()
+}
+
+/// Everything a plan promises, checked independently of how it was made.
+fn check_plan(task: &Task, o: &Outcome) {
+    let robot = robot();
+    let frame = RobotFrame::of(&robot).unwrap();
+    let p = &o.plan;
+    let mut seen = vec![0usize; task.targets.len()];
+    for c in &p.clusters {
+        for &t in &c.targets {
+            seen[t] += 1;
+        }
+    }
+    for (t, n) in seen.iter().enumerate() {
+        let expected = usize::from(!p.unreachable.contains(&t));
+        assert_eq!(*n, expected, "target {t} is in {n} clusters");
+    }
+    let width = p.regions[0].azimuth_width;
+    let base = robot.base.unwrap();
+    for (k, c) in p.clusters.iter().enumerate() {
+        // The base pose puts joint 1's axis on the floor point.
+        let j1 = (c.base.iso() * frame.in_base()).translation;
+        assert!((j1 - DVec3::new(c.floor_point[0], c.floor_point[1], 0.0)).length() < 1e-9);
+        assert!(
+            task.scene.footprint_collision(&base.footprint.corners(&c.base), base.height_m).is_none(),
+            "cluster {k} collides"
+        );
+        for &t in &c.targets {
+            let target = &task.targets[t];
+            if let Some(az) = target.azimuth() {
+                assert!(
+                    wrap_angle(az - c.base.yaw).abs() <= 0.5 * width + 1e-9,
+                    "cluster {k}: target {t} outside the azimuth reach"
+                );
+            }
+            let configs =
+                robot.ik_target(&c.base, target.position, target.direction, 30f64.to_radians()).unwrap();
+            assert!(
+                !configs.is_empty(),
+                "cluster {k}: target {} has no IK solution from its base",
+                target.name
+            );
+            for q in &configs {
+                let tool = robot.tool_pose(&c.base, &q.joints);
+                assert!((tool.translation - target.position).length() < 1e-9);
+                assert!(robot.arm.within_limits(&q.joints));
+            }
+        }
+    }
+    assert!(p.cover.lower_bound <= p.cover.cost + 1e-9);
+    assert!(p.cover.lower_bound <= p.clusters.len() as f64 + 1e-9);
+}
+
+#[test]
+fn the_wing_task_needs_no_more_base_poses_than_the_paper() {
+    let task = scenarios::wing();
+    let o = run(&task, &config());
+    check_plan(&task, &o);
+    assert!(o.plan.unreachable.is_empty());
+    // The paper reports 4 base poses for this task (LRg, 0.10 m grid, 0.05 m voxels).
+    assert!(o.plan.clusters.len() <= 4, "{} clusters", o.plan.clusters.len());
+}
+
+#[test]
+fn the_one_sided_task_needs_no_more_base_poses_than_the_paper() {
+    let task = scenarios::wing_one_side();
+    let o = run(&task, &config());
+    check_plan(&task, &o);
+    // The paper's Table II: 2 base poses.
+    assert!(o.plan.clusters.len() <= 2, "{} clusters", o.plan.clusters.len());
+}
+
+#[test]
+fn every_solver_and_both_bigraph_modes_give_valid_plans() {
+    let task = scenarios::wing();
+    for solver in ["greedy", "lpr", "lrg", "exact"] {
+        for mode in [BigraphMode::Geometric, BigraphMode::Exact] {
+            let o = run(&task, &PlanConfig { solver: solver.into(), bigraph: mode, ..config() });
+            check_plan(&task, &o);
+        }
+    }
+}
+
+#[test]
+fn the_exact_bigraph_contains_the_geometric_one() {
+    let task = scenarios::wing();
+    let geo = run(&task, &config()).bigraph;
+    let exact = run(&task, &PlanConfig { bigraph: BigraphMode::Exact, ..config() }).bigraph;
+    assert!(exact.edges() > geo.edges());
+    for t in 0..task.targets.len() {
+        let e = exact.target_points.row(t);
+        for f in geo.target_points.row(t) {
+            assert!(
+                e.contains(f),
+                "target {t}: geometric edge to floor point {f} missing from the exact bigraph"
+            );
+        }
+    }
+}
+
+#[test]
+fn plans_are_deterministic() {
+    let task = scenarios::wing();
+    let a = run(&task, &config()).plan.to_json();
+    let b = run(&task, &config()).plan.to_json();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn unreachable_targets_are_listed_and_refused_unless_allowed() {
+    let mut task = scenarios::wing();
+    task.targets.push(Target {
+        name: "far".into(),
+        position: DVec3::new(5.0, 5.0, 0.9),
+        direction: task.targets[0].direction,
+    });
+    task.targets.push(Target { name: "up".into(), position: DVec3::new(0.1, 0.0, 0.9), direction: DVec3::Z });
+    let e = plan::run(&robot(), &task, &config(), &|_, _, _| {}).unwrap_err().to_string();
+    assert!(
+        e.contains("2 of 338 targets cannot be reached")
+            && e.contains("far (no free floor point")
+            && e.contains("up (polar angle 0.0°"),
+        "{e}"
+    );
+    let o = run(&task, &PlanConfig { allow_unreachable: true, ..config() });
+    assert_eq!(o.plan.unreachable, vec![336, 337]);
+    assert_eq!(o.plan.unreachable_reasons[0].why, Unreachable::NoFloorPoint);
+    check_plan(&task, &o);
+}
+
+#[test]
+fn the_bigraph_enumeration_matches_a_brute_force_scan() {
+    let task = scenarios::wing();
+    let o = run(&task, &config());
+    let bg = &o.bigraph;
+    let r = &o.plan.regions[0];
+    for (t, target) in task.targets.iter().enumerate() {
+        let phi = target.azimuth().unwrap();
+        let u = DVec3::new(phi.cos(), phi.sin(), 0.0);
+        let (inner, outer) = r.annulus_at(target.position.z).unwrap();
+        let brute: Vec<u32> = (0..bg.floor.points.len() as u32)
+            .filter(|&f| {
+                let p = bg.floor.points[f as usize];
+                let d = target.position - DVec3::new(p[0], p[1], target.position.z);
+                let rho = (d - u * r.x_s).length();
+                d.dot(u) >= r.x_min - 1e-9 && rho >= inner - 1e-9 && rho <= outer + 1e-9
+            })
+            .collect();
+        assert_eq!(bg.target_points.row(t), brute.as_slice(), "target {t}");
+    }
+}
+
+#[test]
+fn circular_ranges_straddle_the_half_turn() {
+    let deg = |v: &[f64]| v.iter().map(|d: &f64| d.to_radians()).collect::<Vec<_>>();
+    let (start, width) = circular_range(&deg(&[170.0, -170.0, 175.0]));
+    assert!((width.to_degrees() - 20.0).abs() < 1e-9);
+    assert!((start.to_degrees() - 170.0).abs() < 1e-9);
+    let (_, width) = circular_range(&deg(&[10.0, -10.0]));
+    assert!((width.to_degrees() - 20.0).abs() < 1e-9);
+    let (start, members) = best_window(&deg(&[0.0, 5.0, 90.0, 178.0, -178.0, -175.0]), 10f64.to_radians());
+    assert_eq!(members.len(), 3);
+    assert!((start.to_degrees() - 178.0).abs() < 1e-9);
+}
+
+#[test]
+fn a_finer_grid_never_needs_more_clusters_than_the_lower_bound_allows() {
+    let task = scenarios::wing();
+    let o = run(&task, &PlanConfig { grid_m: Some(0.05), ..config() });
+    check_plan(&task, &o);
+}
