@@ -8,9 +8,10 @@
 //!   the unreachable targets with their reasons.
 //! - **Rule** (geometric mode): with `u = (cos φ, sin φ)` the target's azimuth, floor point `f`
 //!   reaches target `t` when `(t − f)·u ≥ X_min`, `r_min(z) ≤ |t − f − X_s·u| ≤ r_max(z)` (the
-//!   region's annulus at the target's height) and `Z_min ≤ z ≤ Z_max`. Exact mode instead asks the
-//!   database whether the target, seen from `f` in the robot frame turned to `φ`, lies in a valid
-//!   voxel. A vertical direction has no azimuth: the robot may face the target from anywhere, so
+//!   region's annulus at the target's height) and `Z_min ≤ z ≤ Z_max`. Exact mode instead asks IK:
+//!   the base at `f` turned to `φ` reaches the target with |q1| ≤ j1_res (then any base yaw within
+//!   `Δφ_max / 2` of `φ` reaches it too, J1 taking up the difference); the database prunes the
+//!   candidates first (the target's voxel must have reached at least one sampled direction). A vertical direction has no azimuth: the robot may face the target from anywhere, so
 //!   `u` is the bearing from `f` to the target.
 //! - **Footprint**: floor points whose base footprint overlaps an obstacle at every yaw (sampled
 //!   every 5°) are dropped before anything else.
@@ -238,6 +239,10 @@ pub struct Reach<'a> {
     pub databases: &'a [&'a ReachDatabase],
     /// The robot frame.
     pub frame: &'a RobotFrame,
+    /// The robot (exact mode's IK).
+    pub robot: &'a crate::robot::Robot,
+    /// Roll step of exact mode's IK, rad.
+    pub roll_step: f64,
 }
 
 impl Bigraph {
@@ -277,7 +282,7 @@ impl Bigraph {
                 let mut pts = Vec::new();
                 match mode {
                     BigraphMode::Geometric => geometric_edges(&floor, r, *tip, azimuth, &mut pts),
-                    BigraphMode::Exact => exact_edges(&floor, reach.databases[band], *tip, azimuth, &mut pts),
+                    BigraphMode::Exact => exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts),
                 }
                 let why = pts.is_empty().then_some(Unreachable::NoFloorPoint);
                 (pts, Some(band as u32), azimuth, why)
@@ -342,14 +347,22 @@ fn geometric_edges(floor: &FloorGrid, r: &ReachRegion, tip: DVec3, azimuth: Opti
     }
 }
 
-fn exact_edges(floor: &FloorGrid, db: &ReachDatabase, tip: DVec3, azimuth: Option<f64>, out: &mut Vec<u32>) {
-    let reach = db.frame.j2_m[0].abs() + db.frame.reach_bound_m;
-    floor.in_box([tip.x - reach, tip.y - reach], [tip.x + reach, tip.y + reach], |k, f| {
+fn exact_edges(floor: &FloorGrid, reach: &Reach, db: &ReachDatabase, t: &Target, tip: DVec3, out: &mut Vec<u32>) {
+    let bound = db.frame.j2_m[0].abs() + db.frame.reach_bound_m;
+    let j1_res = db.params.j1_res_deg.to_radians();
+    let azimuth = t.azimuth();
+    floor.in_box([tip.x - bound, tip.y - bound], [tip.x + bound, tip.y + bound], |k, f| {
         let phi = effective_azimuth(azimuth, f, tip);
         let (s, c) = phi.sin_cos();
         let (dx, dy) = (tip.x - f[0], tip.y - f[1]);
         let local = DVec3::new(c * dx + s * dy, -s * dx + c * dy, tip.z);
-        if db.valid_at(local) {
+        let promising = db.grid.locate(local).is_some_and(|(i, j, kk)| db.reached[db.grid.index(i, j, kk)] > 0);
+        if !promising {
+            return;
+        }
+        let base = reach.frame.base_pose_for(f, phi);
+        let ok = reach.robot.reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12);
+        if ok.unwrap_or(false) {
             out.push(k);
         }
     });

@@ -81,9 +81,25 @@ pub struct ClusterTimings {
     pub ik_check_s: f64,
 }
 
+/// How the cover and the azimuth constraint are combined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterMethod {
+    /// One cover column per floor point and maximal azimuth window of width `Δφ_max` whose
+    /// footprint clears the obstacles at some allowed yaw: the cover's result is a clustering,
+    /// and its lower bound bounds the number of base poses.
+    #[default]
+    AzimuthColumns,
+    /// The paper's: cover with one column per floor point, then split the chosen sets by azimuth
+    /// (the bound then bounds floor points, not base poses).
+    CoverThenSplit,
+}
+
 /// Parameters of the cluster stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClusterParams {
+    /// How cover and azimuth split combine.
+    pub method: ClusterMethod,
     /// `greedy`, `lpr`, `lrg` or `exact`.
     pub solver: String,
     /// The cover solver's limits and seed.
@@ -197,30 +213,40 @@ pub fn assign(
     let reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
     let mut banned = vec![false; bigraph.floor.points.len()];
     let (mut yaw_repairs, mut banned_count) = (0usize, 0usize);
-    let (mut clusters, summary) = loop {
-        let t = std::time::Instant::now();
-        let (cover, cols) = solve_cover(&cx, &reachable, &banned)?;
-        timings.cover_s += t.elapsed().as_secs_f64();
-        let t = std::time::Instant::now();
-        let split =
-            split_by_azimuth(&cx, &cover.columns.iter().map(|&c| cols[c]).collect::<Vec<_>>(), &reachable);
-        timings.split_s += t.elapsed().as_secs_f64();
-        match split {
-            Ok((clusters, repairs)) => {
-                yaw_repairs += repairs;
-                let summary = CoverSummary {
-                    solver: params.solver.clone(),
-                    cost: cover.cost,
-                    lower_bound: cover.lower_bound,
-                    status: cover.status.name().to_string(),
-                };
-                break (clusters, summary);
-            }
-            Err(f) => {
-                banned[f as usize] = true;
-                banned_count += 1;
-            }
+    let (mut clusters, summary) = match params.method {
+        ClusterMethod::AzimuthColumns => {
+            let t = std::time::Instant::now();
+            let columns = azimuth_columns(&cx, &reachable);
+            timings.split_s += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let sets: Vec<Vec<usize>> = columns.iter().map(|(_, c)| c.targets.clone()).collect();
+            let cover = solve_sets(&cx, &sets, &reachable)?;
+            timings.cover_s += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let (clusters, repairs) = assign_chosen(&cx, &columns, &cover.columns, &reachable);
+            yaw_repairs += repairs;
+            timings.split_s += t.elapsed().as_secs_f64();
+            (clusters, summarize(params, &cover))
         }
+        ClusterMethod::CoverThenSplit => loop {
+            let t = std::time::Instant::now();
+            let (cover, cols) = solve_cover(&cx, &reachable, &banned)?;
+            timings.cover_s += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
+            let chosen: Vec<u32> = cover.columns.iter().map(|&c| cols[c]).collect();
+            let split = split_by_azimuth(&cx, &chosen, &reachable);
+            timings.split_s += t.elapsed().as_secs_f64();
+            match split {
+                Ok((clusters, repairs)) => {
+                    yaw_repairs += repairs;
+                    break (clusters, summarize(params, &cover));
+                }
+                Err(f) => {
+                    banned[f as usize] = true;
+                    banned_count += 1;
+                }
+            }
+        },
     };
     // IK post-check.
     let t = std::time::Instant::now();
@@ -268,10 +294,17 @@ pub fn assign(
     Ok((clusters, timings))
 }
 
-/// The unit-cost cover over the reachable targets and the free, unbanned floor points; returns
-/// the result and the floor point of each column.
-fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(CoverResult, Vec<u32>)> {
-    let bg = cx.bigraph;
+fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {
+    CoverSummary {
+        solver: params.solver.clone(),
+        cost: cover.cost,
+        lower_bound: cover.lower_bound,
+        status: cover.status.name().to_string(),
+    }
+}
+
+/// The unit-cost cover of the reachable targets by `sets` (lists of target indices).
+fn solve_sets(cx: &Context, sets: &[Vec<usize>], reachable: &[bool]) -> Result<CoverResult> {
     let mut row_of = vec![usize::MAX; reachable.len()];
     let mut rows = 0;
     for (t, r) in reachable.iter().enumerate() {
@@ -280,26 +313,12 @@ fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(Cov
             rows += 1;
         }
     }
-    let mut cols = Vec::new();
-    let mut sets: Vec<Vec<usize>> = Vec::new();
-    for (f, _) in banned.iter().enumerate().filter(|(_, b)| !**b) {
-        let set: Vec<usize> = bg
-            .point_targets
-            .row(f)
-            .iter()
-            .map(|&t| row_of[t as usize])
-            .filter(|&r| r != usize::MAX)
-            .collect();
-        if !set.is_empty() {
-            cols.push(f as u32);
-            sets.push(set);
-        }
-    }
-    let problem = CoverProblem::from_columns_unicost(rows, &sets)?;
-    let solver = solver_by_name(&cx.params.solver, cx.params.limits)?;
-    let result = solver.solve(&problem);
+    let columns: Vec<Vec<usize>> =
+        sets.iter().map(|s| s.iter().map(|&t| row_of[t]).filter(|&r| r != usize::MAX).collect()).collect();
+    let problem = CoverProblem::from_columns_unicost(rows, &columns)?;
+    let result = solver_by_name(&cx.params.solver, cx.params.limits)?.solve(&problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
-        // Only banning can make rows uncoverable; report them.
+        // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad
             .iter()
             .filter_map(|&r| row_of.iter().position(|&x| x == r))
@@ -307,13 +326,118 @@ fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(Cov
             .collect();
         return Err(Error::param(
             "floor grid",
-            format!(
-                "after banning floor points whose footprint collides, no floor point reaches: {}",
-                names.join(", ")
-            ),
+            format!("where the footprint clears the obstacles, no floor point reaches: {}", names.join(", ")),
         ));
     }
-    Ok((result, cols))
+    Ok(result)
+}
+
+/// The unit-cost cover over the free, unbanned floor points; returns the result and the floor
+/// point of each column.
+fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(CoverResult, Vec<u32>)> {
+    let bg = cx.bigraph;
+    let mut cols = Vec::new();
+    let mut sets: Vec<Vec<usize>> = Vec::new();
+    for (f, _) in banned.iter().enumerate().filter(|(_, b)| !**b) {
+        let set: Vec<usize> = bg.point_targets.row(f).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
+        if !set.is_empty() {
+            cols.push(f as u32);
+            sets.push(set);
+        }
+    }
+    Ok((solve_sets(cx, &sets, reachable)?, cols))
+}
+
+/// Every floor point's maximal azimuth windows of width `Δφ_max` that have a collision-free yaw,
+/// as candidate clusters (targets ascending).
+fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
+    let w = cx.params.azimuth_width;
+    let per_point: Vec<Vec<(u32, Cluster)>> = (0..cx.bigraph.point_targets.rows())
+        .into_par_iter()
+        .map(|f| {
+            let f = f as u32;
+            let set: Vec<usize> =
+                cx.bigraph.point_targets.row(f as usize).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
+            let mut out = Vec::new();
+            if set.is_empty() {
+                return out;
+            }
+            let az: Vec<f64> = set.iter().map(|&t| cx.azimuth(t, f).rem_euclid(TAU)).collect();
+            let mut windows: Vec<Vec<usize>> = Vec::new();
+            let (_, width) = circular_range(&az);
+            if width <= w + 1e-12 {
+                windows.push(set.clone());
+            } else {
+                let mut order: Vec<usize> = (0..set.len()).collect();
+                order.sort_by(|&i, &j| az[i].total_cmp(&az[j]).then(i.cmp(&j)));
+                let n = order.len();
+                // end[i]: how many consecutive angles from position i fit in the window.
+                let at = |k: usize| az[order[k % n]] + if k >= n { TAU } else { 0.0 };
+                let mut ends = vec![0usize; n];
+                let mut hi = 0usize;
+                for (lo, end) in ends.iter_mut().enumerate() {
+                    hi = hi.max(lo);
+                    while hi + 1 < lo + n && at(hi + 1) - at(lo) <= w + 1e-12 {
+                        hi += 1;
+                    }
+                    *end = hi;
+                }
+                for lo in 0..n {
+                    // Window `lo` is not maximal when the previous start's window reaches as far.
+                    let dominated = if lo == 0 { ends[n - 1] >= ends[0] + n } else { ends[lo - 1] >= ends[lo] };
+                    if dominated {
+                        continue;
+                    }
+                    let mut members: Vec<usize> = (lo..=ends[lo]).map(|k| set[order[k % n]]).collect();
+                    members.sort_unstable();
+                    windows.push(members);
+                }
+                windows.sort();
+                windows.dedup();
+            }
+            for members in windows {
+                let a: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
+                let (start, width) = circular_range(&a);
+                if let Some((yaw, _)) = cx.free_yaw(f, start, width) {
+                    let p = cx.bigraph.floor.points[f as usize];
+                    out.push((f, Cluster { base: cx.frame.base_pose_for(p, yaw), floor_point: p, targets: members }));
+                }
+            }
+            out
+        })
+        .collect();
+    per_point.into_iter().flatten().collect()
+}
+
+/// Turns the chosen columns into clusters: the largest first takes its targets, the next its
+/// remaining ones, …; each cluster's yaw is re-centred on the targets it kept.
+fn assign_chosen(cx: &Context, columns: &[(u32, Cluster)], chosen: &[usize], reachable: &[bool]) -> (Vec<Cluster>, usize) {
+    let mut order: Vec<usize> = chosen.to_vec();
+    order.sort_by(|&a, &b| columns[b].1.targets.len().cmp(&columns[a].1.targets.len()).then(a.cmp(&b)));
+    let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();
+    let mut out = Vec::new();
+    let mut repairs = 0;
+    for c in order {
+        let (f, col) = (columns[c].0, &columns[c].1);
+        let members: Vec<usize> = col.targets.iter().copied().filter(|&t| !assigned[t]).collect();
+        if members.is_empty() {
+            continue;
+        }
+        let a: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
+        let (start, width) = circular_range(&a);
+        let base = match cx.free_yaw(f, start, width) {
+            Some((yaw, turned)) => {
+                repairs += usize::from(turned);
+                cx.frame.base_pose_for(col.floor_point, yaw)
+            }
+            None => col.base,
+        };
+        for &t in &members {
+            assigned[t] = true;
+        }
+        out.push(Cluster { base, floor_point: col.floor_point, targets: members });
+    }
+    (out, repairs)
 }
 
 /// Splits the chosen sets into clusters of azimuth width ≤ Δφ_max; `Err(floor point)` when a

@@ -38,6 +38,8 @@ pub struct PlanConfig {
     pub bigraph: BigraphMode,
     /// Set-cover solver: `greedy`, `lpr`, `lrg` or `exact`.
     pub solver: String,
+    /// How cover and azimuth split combine.
+    pub cluster_method: cluster::ClusterMethod,
     /// Set-cover time limit, s.
     pub cover_time_limit_s: f64,
     /// Seed of every random choice.
@@ -64,6 +66,7 @@ impl Default for PlanConfig {
             grid_m: None,
             bigraph: BigraphMode::Geometric,
             solver: "lrg".into(),
+            cluster_method: cluster::ClusterMethod::AzimuthColumns,
             cover_time_limit_s: 10.0,
             seed: 0,
             ik_roll_step_deg: 30.0,
@@ -221,7 +224,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     if !(config.standoff_m.is_finite() && config.standoff_m >= 0.0) {
         return Err(Error::param("standoff_m", format!("must be ≥ 0, got {}", config.standoff_m)));
     }
-    if !(config.cover_time_limit_s > 0.0) {
+    if config.cover_time_limit_s.is_nan() || config.cover_time_limit_s <= 0.0 {
         return Err(Error::param(
             "cover_time_limit_s",
             format!("must be > 0, got {}", config.cover_time_limit_s),
@@ -274,7 +277,13 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     timing.floor_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let db_refs: Vec<&ReachDatabase> = databases.iter().collect();
-    let reach = Reach { regions: &regions, databases: &db_refs, frame: &frame };
+    let reach = Reach {
+        regions: &regions,
+        databases: &db_refs,
+        frame: &frame,
+        robot,
+        roll_step: config.ik_roll_step_deg.to_radians(),
+    };
     let bigraph = Bigraph::build(&task.targets, &tips, floor, reach, config.bigraph)?;
     timing.bigraph_s = t.elapsed().as_secs_f64();
     if !bigraph.unreachable.is_empty() && !config.allow_unreachable {
@@ -283,6 +292,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     // ④ ⑤ cover, azimuth split, base poses, IK post-check.
     let limits = Limits::default().with_time_limit_s(config.cover_time_limit_s)?.with_seed(config.seed);
     let params = ClusterParams {
+        method: config.cluster_method,
         solver: config.solver.clone(),
         limits,
         roll_step: config.ik_roll_step_deg.to_radians(),

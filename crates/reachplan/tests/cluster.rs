@@ -100,8 +100,18 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
         for mode in [BigraphMode::Geometric, BigraphMode::Exact] {
             let o = run(&task, &PlanConfig { solver: solver.into(), bigraph: mode, ..config() });
             check_plan(&task, &o);
+            if mode == BigraphMode::Exact {
+                // Exact edges are IK-verified: the post-check has nothing to repair.
+                assert_eq!(o.plan.metrics.ik_repairs, 0, "{solver}");
+            }
+            if o.plan.metrics.ik_repairs == 0 {
+                // With azimuth-window columns the cover is the clustering.
+                assert_eq!(o.plan.cover.cost, o.plan.clusters.len() as f64, "{solver} {mode:?}");
+            }
         }
     }
+    let o = run(&task, &PlanConfig { cluster_method: reachplan::cluster::ClusterMethod::CoverThenSplit, ..config() });
+    check_plan(&task, &o);
 }
 
 #[test]

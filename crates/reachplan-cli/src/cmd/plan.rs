@@ -2,6 +2,7 @@
 
 use anyhow::Context;
 use reachplan::bigraph::BigraphMode;
+use reachplan::cluster::ClusterMethod;
 use reachplan::plan::{self, PlanConfig};
 use reachplan::task::{Task, scenarios};
 use std::path::PathBuf;
@@ -61,6 +62,10 @@ pub struct Args {
     /// Set-cover time limit, s.
     #[arg(long, default_value_t = 10.0)]
     cover_time_limit_s: f64,
+    /// Split sets by azimuth after the cover, as the paper does, instead of covering with
+    /// (floor point, azimuth window) columns.
+    #[arg(long)]
+    paper_split: bool,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -110,6 +115,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         grid_m: a.grid_m,
         bigraph: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
         solver: a.solver.clone(),
+        cluster_method: if a.paper_split { ClusterMethod::CoverThenSplit } else { ClusterMethod::AzimuthColumns },
         cover_time_limit_s: a.cover_time_limit_s,
         seed: a.seed,
         ik_roll_step_deg: a.ik_roll_step_deg,
@@ -184,5 +190,57 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf}}",
         a.out.display()
     );
+    Ok(())
+}
+
+/// Arguments of `reachplan bench cluster`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Floor grid sizes, m.
+    #[arg(long, default_value = "0.10,0.05", value_delimiter = ',')]
+    grid_m: Vec<f64>,
+    /// Solvers.
+    #[arg(long, default_value = "greedy,lpr,lrg,exact", value_delimiter = ',')]
+    solvers: Vec<String>,
+}
+
+/// Clusters, bound and time for every solver and both bigraph modes on the paper's two tasks.
+pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
+    outln!("Clusters on the paper's tasks (vs087-ridgeback-drill, voxel 0.05 m; paper: wing 4, one-sided 2)");
+    outln!("| task | grid (m) | bigraph | edges | solver | clusters | cover | lower bound | status | planning (ms) | cover (ms) |");
+    outln!("|---|---:|---|---:|---|---:|---:|---:|---|---:|---:|");
+    for task in [scenarios::wing(), scenarios::wing_one_side()] {
+        for &g in &a.grid_m {
+            for mode in [BigraphMode::Geometric, BigraphMode::Exact] {
+                for (method, solver) in a.solvers.iter().map(|s| (ClusterMethod::AzimuthColumns, s)).chain(
+                    a.solvers.iter().filter(|s| *s == "lrg").map(|s| (ClusterMethod::CoverThenSplit, s)),
+                ) {
+                    let config = PlanConfig {
+                        grid_m: Some(g),
+                        bigraph: mode,
+                        solver: solver.clone(),
+                        cluster_method: method,
+                        ..PlanConfig::default()
+                    };
+                    let o = plan::run(&robot, &task, &config, &|_, _, _| {})?;
+                    let p = &o.plan;
+                    outln!(
+                        "| {} | {g} | {} | {} | {solver}{} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                        task.name,
+                        if mode == BigraphMode::Exact { "exact" } else { "geometric" },
+                        p.metrics.bigraph_edges,
+                        if method == ClusterMethod::CoverThenSplit { " (paper split)" } else { "" },
+                        p.clusters.len(),
+                        p.cover.cost,
+                        p.cover.lower_bound,
+                        p.cover.status,
+                        o.timing.planning_s * 1e3,
+                        o.timing.cover_s * 1e3
+                    );
+                }
+            }
+        }
+    }
     Ok(())
 }

@@ -388,11 +388,23 @@ impl Robot {
 impl Robot {
     /// Whether some sampled roll reaches the 5-D target from `base` (stops at the first one).
     pub fn reaches(&self, base: &BasePose, point: DVec3, direction: DVec3, roll_step: f64) -> Result<bool> {
+        self.reaches_with(base, point, direction, roll_step, |_| true)
+    }
+
+    /// As [`Robot::reaches`], counting only configurations that `accept` (e.g. a J1 restriction).
+    pub fn reaches_with(
+        &self,
+        base: &BasePose,
+        point: DVec3,
+        direction: DVec3,
+        roll_step: f64,
+        accept: impl Fn(&Joints) -> bool,
+    ) -> Result<bool> {
         let steps = roll_steps(roll_step)?;
         let frame = transform::frame_with_z(direction);
         Ok((0..steps).any(|k| {
             let roll = k as f64 * TAU / steps as f64;
-            !self.ik_tool(base, &Iso3::new(frame * DQuat::from_rotation_z(roll), point)).is_empty()
+            self.ik_tool(base, &Iso3::new(frame * DQuat::from_rotation_z(roll), point)).iter().any(&accept)
         }))
     }
 }

@@ -293,42 +293,6 @@ impl Scene {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn transform_text_applies_steps_in_order() {
-        let t =
-            parse_transform_text("rotate 90 deg about z, then translate (0.2275, -0.500, 0.750)").unwrap();
-        let p = t.transform_point(DVec3::X);
-        assert!((p - DVec3::new(0.2275, 0.5, 0.75)).length() < 1e-12, "{p}");
-        assert!(parse_transform_text("spin 3").is_err());
-        assert!(parse_transform_text("translate (1, 2)").is_err());
-    }
-
-    #[test]
-    fn bad_floor_regions_are_refused() {
-        let scene =
-            |floor: &str| Scene::parse(&format!(r#"{{"floor_region": {floor}}}"#), "s.json", Path::new("."));
-        assert!(
-            scene(r#"{"x": [1, -1], "y": [0, 1], "grid_m": 0.1}"#)
-                .unwrap_err()
-                .to_string()
-                .contains("inverted")
-        );
-        assert!(
-            scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0}"#)
-                .unwrap_err()
-                .to_string()
-                .contains("must be positive")
-        );
-        let e = scene(r#"{"x": [0, 100], "y": [0, 100], "grid_m": 0.001}"#).unwrap_err().to_string();
-        assert!(e.contains("100001 × 100001") && e.contains("GiB"), "{e}");
-        assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
-    }
-}
-
 /// Whether two convex polygons (counter-clockwise or clockwise) overlap, by separating axes.
 fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
     for poly in [a, b] {
@@ -374,5 +338,41 @@ impl Scene {
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn transform_text_applies_steps_in_order() {
+        let t =
+            parse_transform_text("rotate 90 deg about z, then translate (0.2275, -0.500, 0.750)").unwrap();
+        let p = t.transform_point(DVec3::X);
+        assert!((p - DVec3::new(0.2275, 0.5, 0.75)).length() < 1e-12, "{p}");
+        assert!(parse_transform_text("spin 3").is_err());
+        assert!(parse_transform_text("translate (1, 2)").is_err());
+    }
+
+    #[test]
+    fn bad_floor_regions_are_refused() {
+        let scene =
+            |floor: &str| Scene::parse(&format!(r#"{{"floor_region": {floor}}}"#), "s.json", Path::new("."));
+        assert!(
+            scene(r#"{"x": [1, -1], "y": [0, 1], "grid_m": 0.1}"#)
+                .unwrap_err()
+                .to_string()
+                .contains("inverted")
+        );
+        assert!(
+            scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0}"#)
+                .unwrap_err()
+                .to_string()
+                .contains("must be positive")
+        );
+        let e = scene(r#"{"x": [0, 100], "y": [0, 100], "grid_m": 0.001}"#).unwrap_err().to_string();
+        assert!(e.contains("100001 × 100001") && e.contains("GiB"), "{e}");
+        assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
     }
 }
