@@ -94,3 +94,59 @@ fn bad_input_is_one_line_and_exit_code_2() {
         "/nonexistent/r.toml",
     );
 }
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn plan_in(dir: &std::path::Path, threads: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["plan", "--quiet", "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    Command::new(env!("CARGO_BIN_EXE_reachplan"))
+        .args(&args)
+        .env("RAYON_NUM_THREADS", threads)
+        .env("REACHPLAN_CACHE_DIR", std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn plan_writes_its_files_and_is_byte_identical_across_thread_counts() {
+    let (a, b) = (temp_dir("plan-1"), temp_dir("plan-2"));
+    let out = plan_in(&a, "1", &[]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("wing on vs087-ridgeback-drill: 336 targets, 0 unreachable"), "{text}");
+    for f in ["plan.json", "timing.json", "clusters.svg", "reach.svg", "robot.urdf"] {
+        assert!(a.join(f).is_file(), "{f} missing");
+    }
+    assert!(plan_in(&b, "2", &[]).status.success());
+    let pa = std::fs::read(a.join("plan.json")).unwrap();
+    assert_eq!(pa, std::fs::read(b.join("plan.json")).unwrap(), "plan.json differs between 1 and 2 threads");
+    let plan: serde_json::Value = serde_json::from_slice(&pa).unwrap();
+    assert_eq!(plan["format"], "reachplan.plan/1");
+    assert_eq!(plan["targets"].as_array().unwrap().len(), 336);
+    assert!(!plan["clusters"].as_array().unwrap().is_empty());
+    // The URDF written next to the plan reads back with the same kinematics.
+    let urdf = reachplan::robot::SerialChain::from_urdf_file(&a.join("robot.urdf"), Some("flange")).unwrap();
+    let arm = reachplan::robot::presets::preset("vs087-ridgeback-drill").unwrap().arm;
+    for q in reachplan::robot::random_joints(&arm, 50, 9) {
+        let (dp, dr) = urdf.fk(&q).distance(&arm.fk(&q));
+        assert!(dp < 1e-12 && dr < 1e-12);
+    }
+}
+
+#[test]
+fn plan_refuses_bad_input_without_writing_files() {
+    let dir = temp_dir("plan-bad");
+    let targets = dir.with_extension("csv");
+    std::fs::write(&targets, "name,x,y,z,dx,dy,dz\na,0,0,1,0,0,0\n").unwrap();
+    let out = plan_in(&dir, "1", &["--targets", targets.to_str().unwrap(), "--scene", "/nonexistent.json"]);
+    assert_user_error(&out, ":2: field `dx`: the direction is zero");
+    assert!(!dir.exists(), "no output may be written on error");
+    assert_user_error(&plan_in(&dir, "1", &["--grid-m", "0"]), "floor_region.grid_m");
+    assert_user_error(&plan_in(&dir, "1", &["--scenario", "nope"]), "unknown scenario `nope`");
+    assert!(!dir.exists());
+}
