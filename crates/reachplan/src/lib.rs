@@ -34,6 +34,7 @@ pub mod bigraph;
 pub mod cluster;
 pub mod cover;
 pub mod error;
+pub mod motion;
 pub mod plan;
 pub mod reach;
 pub mod report;

@@ -3,6 +3,7 @@
 mod cluster;
 mod common;
 mod cover;
+mod motion;
 mod reach;
 mod robot;
 mod task;

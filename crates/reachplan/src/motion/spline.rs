@@ -1,0 +1,164 @@
+//! Joint-space paths for time parameterisation: a cubic spline through waypoints.
+
+use crate::error::{Error, Result};
+
+/// A geometric path `q(s)`, `s ∈ [0, length]`, with its first two derivatives.
+pub trait JointPath {
+    /// The path parameter's range end (it starts at 0).
+    fn length(&self) -> f64;
+    /// `(q, q′, q″)` at `s`.
+    fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]);
+}
+
+/// A C² cubic spline through waypoints at given knots, per joint, with not-a-knot ends (as
+/// `scipy.interpolate.CubicSpline`'s default); two waypoints give a straight line, three a
+/// parabola.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CubicSpline {
+    knots: Vec<f64>,
+    /// Per segment and joint: coefficients `a + b·τ + c·τ² + d·τ³`, τ = s − knot.
+    coeffs: Vec<[[f64; 4]; 6]>,
+}
+
+impl CubicSpline {
+    /// A spline through `points` at increasing `knots`.
+    pub fn new(knots: &[f64], points: &[[f64; 6]]) -> Result<Self> {
+        let n = knots.len();
+        if n < 2 || points.len() != n {
+            return Err(Error::param(
+                "spline",
+                format!("needs ≥ 2 waypoints with one knot each, got {n} knots, {} points", points.len()),
+            ));
+        }
+        if knots.windows(2).any(|w| !(w[1] > w[0])) || knots.iter().any(|k| !k.is_finite()) {
+            return Err(Error::param("spline", "knots must be finite and strictly increasing"));
+        }
+        if points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::param("spline", "waypoints must be finite"));
+        }
+        let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
+        let mut coeffs = vec![[[0.0; 4]; 6]; n - 1];
+        for j in 0..6 {
+            let y: Vec<f64> = points.iter().map(|p| p[j]).collect();
+            let m = second_derivatives(&h, &y);
+            for i in 0..n - 1 {
+                let (a, b2) = (y[i], y[i + 1]);
+                let c = m[i] / 2.0;
+                let d = (m[i + 1] - m[i]) / (6.0 * h[i]);
+                let b = (b2 - a) / h[i] - h[i] * (2.0 * m[i] + m[i + 1]) / 6.0;
+                coeffs[i][j] = [a, b, c, d];
+            }
+        }
+        Ok(Self { knots: knots.to_vec(), coeffs })
+    }
+
+    /// A spline through `points` at uniformly spaced knots on `[0, 1]`.
+    pub fn uniform(points: &[[f64; 6]]) -> Result<Self> {
+        let n = points.len().max(2);
+        let knots: Vec<f64> = (0..points.len()).map(|i| i as f64 / (n - 1) as f64).collect();
+        Self::new(&knots, points)
+    }
+}
+
+/// The second derivatives at the knots, not-a-knot ends (natural-free); two points: a line,
+/// three points: the parabola.
+fn second_derivatives(h: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    if n == 2 {
+        return vec![0.0, 0.0];
+    }
+    if n == 3 {
+        // The parabola through the three points.
+        let s0 = (y[1] - y[0]) / h[0];
+        let s1 = (y[2] - y[1]) / h[1];
+        let m = 2.0 * (s1 - s0) / (h[0] + h[1]);
+        return vec![m; 3];
+    }
+    // Dense system A·M = r (n is small: waypoints of one motion).
+    let mut a = vec![vec![0.0; n]; n];
+    let mut r = vec![0.0; n];
+    // Not-a-knot: the third derivative is continuous at knots 1 and n − 2.
+    a[0][0] = h[1];
+    a[0][1] = -(h[0] + h[1]);
+    a[0][2] = h[0];
+    a[n - 1][n - 3] = h[n - 2];
+    a[n - 1][n - 2] = -(h[n - 3] + h[n - 2]);
+    a[n - 1][n - 1] = h[n - 3];
+    for i in 1..n - 1 {
+        a[i][i - 1] = h[i - 1];
+        a[i][i] = 2.0 * (h[i - 1] + h[i]);
+        a[i][i + 1] = h[i];
+        r[i] = 6.0 * ((y[i + 1] - y[i]) / h[i] - (y[i] - y[i - 1]) / h[i - 1]);
+    }
+    // Gaussian elimination with partial pivoting.
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &k| a[i][c].abs().total_cmp(&a[k][c].abs())).unwrap_or(c);
+        a.swap(c, p);
+        r.swap(c, p);
+        let piv = a[c][c];
+        if piv.abs() < 1e-300 {
+            continue;
+        }
+        for i in c + 1..n {
+            let f = a[i][c] / piv;
+            if f != 0.0 {
+                for k in c..n {
+                    a[i][k] -= f * a[c][k];
+                }
+                r[i] -= f * r[c];
+            }
+        }
+    }
+    let mut m = vec![0.0; n];
+    for i in (0..n).rev() {
+        let s: f64 = (i + 1..n).map(|k| a[i][k] * m[k]).sum();
+        m[i] = if a[i][i].abs() < 1e-300 { 0.0 } else { (r[i] - s) / a[i][i] };
+    }
+    m
+}
+
+impl JointPath for CubicSpline {
+    fn length(&self) -> f64 {
+        self.knots[self.knots.len() - 1] - self.knots[0]
+    }
+
+    fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
+        let s = s + self.knots[0];
+        let i = self.knots.partition_point(|k| *k <= s).saturating_sub(1).min(self.coeffs.len() - 1);
+        let t = s - self.knots[i];
+        let mut q = [0.0; 6];
+        let mut dq = [0.0; 6];
+        let mut ddq = [0.0; 6];
+        for j in 0..6 {
+            let [a, b, c, d] = self.coeffs[i][j];
+            q[j] = a + t * (b + t * (c + t * d));
+            dq[j] = b + t * (2.0 * c + 3.0 * d * t);
+            ddq[j] = 2.0 * c + 6.0 * d * t;
+        }
+        (q, dq, ddq)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolates_and_reproduces_cubics() {
+        // A cubic polynomial is reproduced exactly by a not-a-knot spline.
+        let f = |s: f64| 1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s;
+        let knots: Vec<f64> = (0..7).map(|i| i as f64 * 0.5).collect();
+        let pts: Vec<[f64; 6]> = knots.iter().map(|&s| [f(s); 6]).collect();
+        let sp = CubicSpline::new(&knots, &pts).unwrap();
+        for k in 0..60 {
+            let s = k as f64 * 0.05;
+            let (q, dq, ddq) = sp.eval(s);
+            assert!((q[0] - f(s)).abs() < 1e-9);
+            assert!((dq[0] - (2.0 - 6.0 * s + 1.5 * s * s)).abs() < 1e-8);
+            assert!((ddq[3] - (-6.0 + 3.0 * s)).abs() < 1e-7);
+        }
+        let line = CubicSpline::uniform(&[[0.0; 6], [1.0; 6]]).unwrap();
+        assert!((line.eval(0.25).0[2] - 0.25).abs() < 1e-12);
+        assert!(CubicSpline::new(&[0.0, 0.0], &[[0.0; 6], [1.0; 6]]).is_err());
+    }
+}

@@ -1,0 +1,215 @@
+//! Time-optimal path parameterisation by reachability analysis (TOPP-RA, Pham & Pham 2018).
+//!
+//! - **Input**: a [`JointPath`] `q(s)`, joint velocity and acceleration limits, a grid size.
+//! - **Output**: [`Parameterisation`]: `x_i = ṡ²` at every grid point and a constant `u_i = s̈`
+//!   per grid segment, the duration, and sampling by time.
+//! - **Algorithm**: with `x = ṡ²`, `u = s̈`, the constraints at grid point `i` are
+//!   `ṡ·|q′_j| ≤ v_j` (so `x ≤ (v_j / q′_j)²`) and `|q′_j·u + q″_j·x| ≤ a_j`, and
+//!   `x_{i+1} = x_i + 2·Δ_i·u_i`. A backward pass computes the controllable sets `K_i` (intervals of
+//!   `x_i` from which the end is reachable at rest); a forward pass takes the largest admissible
+//!   `u_i` that keeps `x_{i+1}` in `K_{i+1}`. Each `K_i` is exact: for fixed `x` the admissible `u`
+//!   form an interval between the largest lower line and the smallest upper line, so the feasible
+//!   `x` form an interval whose ends are at `0`, the velocity bound, or crossings of a lower with an
+//!   upper line.
+//! - **Guarantees**: the limits hold at the grid points (between them, up to the grid's
+//!   discretisation: the toppra reference overshoots 3 % at 100 points, < 0.1 % at 1000).
+//! - **Complexity**: O(N·J²) for N grid points and J = 6 joints.
+//! - **Failure**: an empty controllable set (the path cannot be followed from rest to rest).
+
+use super::spline::JointPath;
+use crate::error::{Error, Result};
+
+/// A parameterisation of a path by time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameterisation {
+    /// Grid points `s_i`.
+    pub grid: Vec<f64>,
+    /// `ṡ²` at the grid points.
+    pub x: Vec<f64>,
+    /// `s̈` on each grid segment (one fewer than the grid).
+    pub u: Vec<f64>,
+    /// Time at each grid point, s.
+    pub times: Vec<f64>,
+}
+
+impl Parameterisation {
+    /// The duration, s.
+    pub fn duration(&self) -> f64 {
+        self.times.last().copied().unwrap_or(0.0)
+    }
+
+    /// `(s, ṡ)` at time `t` (clamped to `[0, duration]`).
+    pub fn state_at(&self, t: f64) -> (f64, f64) {
+        let t = t.clamp(0.0, self.duration());
+        let i = self.times.partition_point(|x| *x <= t).saturating_sub(1).min(self.u.len().saturating_sub(1));
+        if self.u.is_empty() {
+            return (self.grid[0], 0.0);
+        }
+        let tau = t - self.times[i];
+        let sd0 = self.x[i].max(0.0).sqrt();
+        let s = (self.grid[i] + sd0 * tau + 0.5 * self.u[i] * tau * tau).min(self.grid[i + 1]);
+        (s, (sd0 + self.u[i] * tau).max(0.0))
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Line {
+    a: f64,
+    b: f64,
+}
+
+impl Line {
+    #[inline]
+    fn at(&self, x: f64) -> f64 {
+        self.a + self.b * x
+    }
+}
+
+/// The constraints at one grid point: lower and upper lines of `u` in `x`, and `x`'s bound.
+struct Point {
+    lower: Vec<Line>,
+    upper: Vec<Line>,
+    x_max: f64,
+}
+
+const X_CAP: f64 = 1e12;
+
+fn constraints(dq: &[f64; 6], ddq: &[f64; 6], v: &[f64; 6], a: &[f64; 6]) -> Point {
+    let mut p = Point { lower: Vec::with_capacity(7), upper: Vec::with_capacity(7), x_max: X_CAP };
+    for j in 0..6 {
+        let (d1, d2) = (dq[j], ddq[j]);
+        if d1.abs() > 1e-12 {
+            p.x_max = p.x_max.min((v[j] / d1).powi(2));
+            // −a ≤ d1·u + d2·x ≤ a
+            let lo = Line { a: -a[j] / d1, b: -d2 / d1 };
+            let hi = Line { a: a[j] / d1, b: -d2 / d1 };
+            if d1 > 0.0 {
+                p.lower.push(lo);
+                p.upper.push(hi);
+            } else {
+                p.lower.push(hi);
+                p.upper.push(lo);
+            }
+        } else if d2.abs() > 1e-12 {
+            p.x_max = p.x_max.min(a[j] / d2.abs());
+        }
+    }
+    p
+}
+
+/// The interval of `x ∈ [0, x_max]` with an admissible `u` that lands in `[lo, hi]` after a step
+/// of `2·delta·u`; `None` if empty.
+fn controllable(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+    let k = 1.0 / (2.0 * delta);
+    let mut lower = p.lower.clone();
+    let mut upper = p.upper.clone();
+    lower.push(Line { a: lo * k, b: -k });
+    upper.push(Line { a: hi * k, b: -k });
+    let gap = |x: f64| {
+        let l = lower.iter().map(|l| l.at(x)).fold(f64::NEG_INFINITY, f64::max);
+        let u = upper.iter().map(|l| l.at(x)).fold(f64::INFINITY, f64::min);
+        u - l
+    };
+    let mut candidates = vec![0.0, p.x_max];
+    for l in &lower {
+        for u in &upper {
+            let db = l.b - u.b;
+            if db.abs() > 1e-300 {
+                let x = (u.a - l.a) / db;
+                if x > 0.0 && x < p.x_max {
+                    candidates.push(x);
+                }
+            }
+        }
+    }
+    let tol = 1e-9;
+    let feasible: Vec<f64> = candidates.into_iter().filter(|&x| gap(x) >= -tol * (1.0 + x.abs())).collect();
+    let a = feasible.iter().copied().fold(f64::INFINITY, f64::min);
+    let b = feasible.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (a <= b).then_some((a, b))
+}
+
+/// Time-parameterises `path` from rest to rest on `grid_points` uniform grid points (≥ 2).
+pub fn parameterise(
+    path: &dyn JointPath,
+    velocity: &[f64; 6],
+    acceleration: &[f64; 6],
+    grid_points: usize,
+) -> Result<Parameterisation> {
+    if grid_points < 2 {
+        return Err(Error::param("grid_points", "must be ≥ 2"));
+    }
+    if velocity.iter().chain(acceleration).any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(Error::param("limits", "velocity and acceleration limits must be positive"));
+    }
+    let length = path.length();
+    let n = grid_points - 1;
+    let grid: Vec<f64> = (0..=n).map(|i| length * i as f64 / n as f64).collect();
+    if length <= 0.0 {
+        return Ok(Parameterisation { grid: vec![0.0], x: vec![0.0], u: vec![], times: vec![0.0] });
+    }
+    let points: Vec<Point> = grid
+        .iter()
+        .map(|&s| {
+            let (_, dq, ddq) = path.eval(s);
+            constraints(&dq, &ddq, velocity, acceleration)
+        })
+        .collect();
+    // Backward pass: controllable sets, ending at rest.
+    let mut k = vec![(0.0, 0.0); n + 1];
+    for i in (0..n).rev() {
+        let (lo, hi) = k[i + 1];
+        let delta = grid[i + 1] - grid[i];
+        k[i] = controllable(&points[i], delta, lo, hi).ok_or_else(|| {
+            Error::param(
+                "path",
+                format!("not time-parameterisable: no admissible velocity at s = {:.4}", grid[i]),
+            )
+        })?;
+    }
+    if k[0].0 > 1e-9 {
+        return Err(Error::param("path", "cannot start from rest"));
+    }
+    // Forward pass: greedy largest acceleration.
+    let mut x = vec![0.0; n + 1];
+    let mut u = vec![0.0; n];
+    for i in 0..n {
+        let delta = grid[i + 1] - grid[i];
+        let p = &points[i];
+        let (lo, hi) = k[i + 1];
+        let xi = x[i];
+        let up = p.upper.iter().map(|l| l.at(xi)).fold((hi - xi) / (2.0 * delta), f64::min);
+        let dn = p.lower.iter().map(|l| l.at(xi)).fold((lo - xi) / (2.0 * delta), f64::max);
+        let ui = up.max(dn);
+        u[i] = ui;
+        x[i + 1] = (xi + 2.0 * delta * ui).clamp(lo, hi).max(0.0);
+        // Keep u consistent with the clamped step.
+        u[i] = (x[i + 1] - xi) / (2.0 * delta);
+    }
+    let mut times = vec![0.0; n + 1];
+    for i in 0..n {
+        let v = x[i].sqrt() + x[i + 1].sqrt();
+        let dt = if v > 0.0 { 2.0 * (grid[i + 1] - grid[i]) / v } else { 0.0 };
+        times[i + 1] = times[i] + dt;
+    }
+    Ok(Parameterisation { grid, x, u, times })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::spline::CubicSpline;
+
+    #[test]
+    fn a_straight_line_gives_the_bang_bang_profile() {
+        // One joint moves 1 rad, v = 1, a = 1: trapezoid of duration 1 + 1 = 2 s.
+        let path = CubicSpline::uniform(&[[0.0; 6], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]).unwrap();
+        let p = parameterise(&path, &[1.0; 6], &[1.0; 6], 2001).unwrap();
+        assert!((p.duration() - 2.0).abs() < 2e-3, "{}", p.duration());
+        // Triangular when the limit is not reached: 2·√(1/a) with a = 1, v = 10.
+        let p = parameterise(&path, &[10.0; 6], &[1.0; 6], 2001).unwrap();
+        assert!((p.duration() - 2.0).abs() < 2e-3);
+        let p = parameterise(&path, &[0.5; 6], &[1.0; 6], 2001).unwrap();
+        assert!((p.duration() - (2.0 + 0.5)).abs() < 2e-3, "{}", p.duration());
+    }
+}

@@ -1,0 +1,143 @@
+//! The shortest configuration path through a layered graph (paper V.3, RoboTSP).
+//!
+//! - **Input**: layers of joint vectors (the home configuration, every IK configuration of each
+//!   target in tour order, home again) and a joint-space metric.
+//! - **Output**: one configuration per layer minimising the summed edge cost, and that cost.
+//! - **Algorithm**: dynamic programming over the layers; edges only join consecutive layers.
+//! - **Complexity**: O(Σ |L_i|·|L_{i+1}|) metric evaluations, O(Σ |L_i|) memory.
+//! - **Failure**: an empty layer has no path (`None`); the caller names the target.
+
+use serde::{Deserialize, Serialize};
+
+use crate::robot::Joints;
+
+/// Cost of moving between two configurations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum JointMetric {
+    /// `max_j |Δq_j| / v_max,j`: the time of a synchronised move at full joint speed (RoboTSP's
+    /// default), seconds.
+    MaxTime {
+        /// Velocity limits, rad/s.
+        velocity: [f64; 6],
+    },
+    /// `√(Σ w_j·Δq_j²)`.
+    WeightedEuclidean {
+        /// Weights.
+        weights: [f64; 6],
+    },
+}
+
+impl JointMetric {
+    /// The cost between two configurations.
+    #[inline]
+    pub fn cost(&self, a: &Joints, b: &Joints) -> f64 {
+        match self {
+            JointMetric::MaxTime { velocity } => {
+                let mut m = 0.0f64;
+                for j in 0..6 {
+                    m = m.max((a[j] - b[j]).abs() / velocity[j]);
+                }
+                m
+            }
+            JointMetric::WeightedEuclidean { weights } => {
+                (0..6).map(|j| weights[j] * (a[j] - b[j]).powi(2)).sum::<f64>().sqrt()
+            }
+        }
+    }
+}
+
+/// The chosen configuration index per layer and the total cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigPath {
+    /// Index into each layer.
+    pub choice: Vec<usize>,
+    /// Summed edge cost.
+    pub cost: f64,
+    /// Edges evaluated.
+    pub edges: usize,
+}
+
+/// The shortest path through `layers` (ties: the lowest index). `None` if a layer is empty.
+pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<ConfigPath> {
+    if layers.is_empty() || layers.iter().any(|l| l.is_empty()) {
+        return None;
+    }
+    let mut cost: Vec<f64> = vec![0.0; layers[0].len()];
+    let mut parents: Vec<Vec<u32>> = Vec::with_capacity(layers.len());
+    parents.push(Vec::new());
+    let mut edges = 0usize;
+    for w in layers.windows(2) {
+        let (prev, next) = (&w[0], &w[1]);
+        let mut c = vec![f64::INFINITY; next.len()];
+        let mut p = vec![0u32; next.len()];
+        for (k, q) in next.iter().enumerate() {
+            for (i, r) in prev.iter().enumerate() {
+                let v = cost[i] + metric.cost(r, q);
+                if v < c[k] {
+                    c[k] = v;
+                    p[k] = i as u32;
+                }
+            }
+        }
+        edges += prev.len() * next.len();
+        cost = c;
+        parents.push(p);
+    }
+    let (mut k, &total) = cost.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)))?;
+    let mut choice = vec![0usize; layers.len()];
+    for l in (0..layers.len()).rev() {
+        choice[l] = k;
+        if l > 0 {
+            k = parents[l][k] as usize;
+        }
+    }
+    Some(ConfigPath { choice, cost: total, edges })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn q(v: f64) -> Joints {
+        [v, 0.0, 0.0, 0.0, 0.0, 0.0]
+    }
+
+    #[test]
+    fn picks_the_cheapest_chain() {
+        let m = JointMetric::MaxTime { velocity: [1.0; 6] };
+        let layers = vec![vec![q(0.0)], vec![q(5.0), q(1.0)], vec![q(2.0), q(-3.0)], vec![q(0.0)]];
+        let p = shortest_path(&layers, &m).unwrap();
+        assert_eq!(p.choice, vec![0, 1, 0, 0]);
+        assert!((p.cost - 4.0).abs() < 1e-12);
+        assert_eq!(p.edges, 2 + 4 + 2);
+        assert!(shortest_path(&[vec![q(0.0)], vec![]], &m).is_none());
+    }
+
+    #[test]
+    fn matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let m = JointMetric::WeightedEuclidean { weights: [1.0, 2.0, 0.5, 1.0, 1.0, 3.0] };
+        for _ in 0..50 {
+            let layers: Vec<Vec<Joints>> = (0..4)
+                .map(|_| (0..rng.random_range(1..4)).map(|_| std::array::from_fn(|_| rng.random_range(-3.0..3.0))).collect())
+                .collect();
+            let best = shortest_path(&layers, &m).unwrap();
+            let mut brute = f64::INFINITY;
+            for a in 0..layers[0].len() {
+                for b in 0..layers[1].len() {
+                    for c in 0..layers[2].len() {
+                        for d in 0..layers[3].len() {
+                            let v = m.cost(&layers[0][a], &layers[1][b])
+                                + m.cost(&layers[1][b], &layers[2][c])
+                                + m.cost(&layers[2][c], &layers[3][d]);
+                            brute = brute.min(v);
+                        }
+                    }
+                }
+            }
+            assert!((best.cost - brute).abs() < 1e-9);
+        }
+    }
+}
