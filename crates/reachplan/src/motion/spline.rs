@@ -30,7 +30,9 @@ impl CubicSpline {
                 format!("needs ≥ 2 waypoints with one knot each, got {n} knots, {} points", points.len()),
             ));
         }
-        if knots.windows(2).any(|w| !(w[1] > w[0])) || knots.iter().any(|k| !k.is_finite()) {
+        if knots.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+            || knots.iter().any(|k| !k.is_finite())
+        {
             return Err(Error::param("spline", "knots must be finite and strictly increasing"));
         }
         if points.iter().flatten().any(|v| !v.is_finite()) {
@@ -102,8 +104,9 @@ fn second_derivatives(h: &[f64], y: &[f64]) -> Vec<f64> {
         for i in c + 1..n {
             let f = a[i][c] / piv;
             if f != 0.0 {
-                for k in c..n {
-                    a[i][k] -= f * a[c][k];
+                let pivot_row = a[c].clone();
+                for (x, p) in a[i][c..].iter_mut().zip(&pivot_row[c..]) {
+                    *x -= f * p;
                 }
                 r[i] -= f * r[c];
             }
