@@ -163,7 +163,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         p.unreachable.len()
     );
     outln!(
-        "clusters     {} base poses (cover: {} floor points by {}, lower bound {}, {})",
+        "clusters     {} base poses (cover {} by {}, lower bound {}, {})",
         p.clusters.len(),
         p.cover.cost,
         p.cover.solver,
