@@ -220,6 +220,9 @@ fn family_rank(f: &str) -> usize {
 const ANCHORS: [(&str, &str); 4] =
     [("setcoverpy", "scpy"), ("pycft", "cft"), ("highs", "highs"), ("greedy_rr", "gr_rr")];
 
+/// Gaps (%), times (s) and the number proven optimal.
+type Tally = (Vec<f64>, Vec<f64>, usize);
+
 /// Runs `reachplan bench cover DIR`.
 pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     let variant = if args.unicost { "unicost" } else { "weighted" };
@@ -259,7 +262,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     }
     outln!("");
     // family → solver → (gaps, times, proven)
-    let mut stats: BTreeMap<(usize, String), BTreeMap<String, (Vec<f64>, Vec<f64>, usize)>> = BTreeMap::new();
+    let mut stats: BTreeMap<(usize, String), BTreeMap<String, Tally>> = BTreeMap::new();
     for (name, path) in &files {
         let p = load(path, "scp", args.unicost)?;
         let best = anchors.best.get(name).copied();
@@ -317,7 +320,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
         out!(" | {:>15}", s);
     }
     outln!("");
-    let mut overall: BTreeMap<String, (Vec<f64>, Vec<f64>, usize)> = BTreeMap::new();
+    let mut overall: BTreeMap<String, Tally> = BTreeMap::new();
     let mut total_n = 0;
     for ((_, fam), m) in &stats {
         let n = m.values().map(|v| v.0.len()).max().unwrap_or(0);

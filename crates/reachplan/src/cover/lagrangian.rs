@@ -125,6 +125,7 @@ impl Incumbent {
     }
 }
 
+#[derive(Clone)]
 struct Ctx<'a> {
     p: &'a CoverProblem,
     deadline: Deadline,
@@ -170,55 +171,85 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
         return LrgOutcome { cols: Vec::new(), lb: 0.0, u: Vec::new(), iters: 0, status: Status::Optimal };
     }
 
-    // Local search on the other core while the Lagrangian schedule runs, from the greedy cover.
-    let ls_seed = rng.random::<u64>();
-    let (lagr, ls) = rayon::join(
-        || {
-            let u = root_and_refine(&mut ctx, &mut inc, solver, &mut rng);
-            (ctx.iters, ctx.lb, ctx.stop.clone(), u, inc)
-        },
-        || {
-            if solver.local_search_steps == 0 {
-                return None;
-            }
-            let start_cols = {
-                let mut g = super::greedy::greedy_cover(p, p.costs());
-                remove_redundant(p, &mut g);
-                g
-            };
-            Some(local_search::rwls(p, &start_cols, solver.local_search_steps, ls_seed, &deadline))
-        },
-    );
-    let (iters, lb, stop, u, mut inc) = lagr;
-    if let Some(cols) = ls {
-        inc.offer(p, cols);
+    let u_star = root_phase(&mut ctx, &mut inc);
+    if ctx.check(&inc) {
+        let status = ctx.stop.clone().unwrap_or(Status::Completed);
+        return LrgOutcome { cols: inc.cols, lb: ctx.lb, u: u_star, iters: ctx.iters, status };
     }
-    let lb_r = p.round_bound(lb);
-    let mut status = stop.unwrap_or(Status::Completed);
-    if inc.cost - lb_r > 1e-9 * inc.cost.max(1.0) && solver.local_search_steps > 0 && !deadline.passed() {
+    // On large problems the refinement works on a core priced from u* (the incumbent's columns
+    // included): every cover of the core covers the problem, and its phases stay cheap.
+    let mut rc = Vec::new();
+    subgradient::lagrangian(p, &u_star, &mut rc);
+    let core = (p.nnz() > SgOptions::default().core_nnz).then(|| Core::priced_with(p, &rc, 10, &inc.cols));
+    let (q, to_full): (&CoverProblem, Option<&[usize]>) = match &core {
+        Some(c) => (&c.problem, Some(&c.cols)),
+        None => (p, None),
+    };
+    let q_inc = match to_full {
+        Some(map) => {
+            let mut pos = vec![usize::MAX; p.n_cols()];
+            map.iter().enumerate().for_each(|(k, &j)| pos[j] = k);
+            inc.cols.iter().map(|&j| pos[j]).collect()
+        }
+        None => inc.cols.clone(),
+    };
+    let q_ctx = Ctx { p: q, ..ctx.clone() };
+    // Two streams, one per core: refinement from u*, and either a row-weighting local search
+    // (unit costs, where it is the stronger method) or refinement from perturbed multipliers.
+    let seeds = [rng.random::<u64>(), rng.random::<u64>()];
+    let local = p.is_unicost() && solver.local_search_steps > 0;
+    let stream = |k: usize| {
+        let mut c = q_ctx.clone();
+        let mut i = Incumbent { cols: q_inc.clone(), cost: inc.cost };
+        if k == 1 && local {
+            let cols = local_search::rwls(q, &i.cols, solver.local_search_steps, seeds[k], &c.deadline);
+            i.offer(q, cols);
+        } else {
+            let mut r = ChaCha8Rng::seed_from_u64(seeds[k]);
+            refine(&mut c, &mut i, solver, &u_star, &mut r, k == 1);
+        }
+        if let Some(map) = to_full {
+            i.cols = i.cols.iter().map(|&j| map[j]).collect();
+        }
+        (c, i)
+    };
+    let ((ca, ia), (cb, ib)) = rayon::join(|| stream(0), || stream(1));
+    let mut inc = ia;
+    let b_better = ib.cost < inc.cost - 1e-9;
+    if b_better {
+        inc = ib;
+    }
+    let lb = ctx.lb;
+    let iters = ctx.iters + ca.iters + cb.iters - 2 * ctx.iters;
+    let mut status = match (&ca.stop, &cb.stop) {
+        (_, Some(Status::Optimal)) if b_better => Status::Optimal,
+        (Some(s), _) => s.clone(),
+        (None, Some(s)) if !local => s.clone(),
+        _ => Status::Completed,
+    };
+    if local && !ctx.deadline.passed() && inc.cost - p.round_bound(lb) > 1e-9 {
         // Polish the final incumbent.
-        let cols = local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, ls_seed ^ 1, &deadline);
+        let cols =
+            local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, seeds[1] ^ 1, &ctx.deadline);
         inc.offer(p, cols);
-        if deadline.passed() && status == Status::Completed {
+        if ctx.deadline.passed() && status == Status::Completed {
             status = Status::TimeLimit;
         }
     }
-    LrgOutcome { cols: inc.cols, lb, u, iters, status }
+    if p.round_bound(lb) >= inc.cost - 1e-9 {
+        status = Status::Optimal;
+    }
+    LrgOutcome { cols: inc.cols, lb, u: u_star, iters, status }
 }
 
-fn root_and_refine(
-    ctx: &mut Ctx,
-    inc: &mut Incumbent,
-    solver: &Lagrangian,
-    rng: &mut ChaCha8Rng,
-) -> Vec<f64> {
+/// Subgradient optimisation from CFT's start on the whole problem (or its priced core), with a
+/// Lagrangian greedy every 10 iterations. Returns the best multipliers.
+fn root_phase(ctx: &mut Ctx, inc: &mut Incumbent) -> Vec<f64> {
     let p = ctx.p;
     let u0 = subgradient::initial_multipliers(p);
     let opts = SgOptions { max_iter: ctx.budget(1500), ..SgOptions::default() };
-    let mut calls = 0u64;
     let root = subgradient::optimize(p, &u0, inc.cost, &opts, &ctx.deadline, |core, u, it| {
-        if it > 50 && it % 10 == 0 {
-            calls += 1;
+        if it > 50 && it.is_multiple_of(10) {
             let cols: Vec<usize> = lagr_greedy(&core.problem, u).into_iter().map(|j| core.cols[j]).collect();
             if inc.offer(p, cols) {
                 return Some(inc.cost);
@@ -228,24 +259,34 @@ fn root_and_refine(
     });
     ctx.iters += root.iters;
     ctx.lb = ctx.lb.max(root.lb);
-    let u_star = root.u.clone();
-    if ctx.check(inc) {
-        return u_star;
-    }
+    root.u
+}
+
+/// CFT's refinement loop from `u_star`, restarted `solver.restarts` times from perturbed
+/// multipliers (`perturb_first`: the first pass too).
+fn refine(
+    ctx: &mut Ctx,
+    inc: &mut Incumbent,
+    solver: &Lagrangian,
+    u_star: &[f64],
+    rng: &mut ChaCha8Rng,
+    perturb_first: bool,
+) {
+    let p = ctx.p;
     let mut rc = Vec::new();
-    subgradient::lagrangian(p, &u_star, &mut rc);
+    subgradient::lagrangian(p, u_star, &mut rc);
     for round in 0..=solver.restarts {
-        let u_start: Vec<f64> = if round == 0 {
-            u_star.clone()
+        let u_start: Vec<f64> = if round == 0 && !perturb_first {
+            u_star.to_vec()
         } else {
             u_star.iter().map(|&v| v * rng.random_range(0.9..1.1)).collect()
         };
         let mut pi = 0.0f64;
         loop {
-            let fixed = if pi == 0.0 { Vec::new() } else { refine_fixing(p, &inc.cols, &u_star, &rc, pi) };
+            let fixed = if pi == 0.0 { Vec::new() } else { refine_fixing(p, &inc.cols, u_star, &rc, pi) };
             three_phase(ctx, inc, fixed, &u_start);
             if ctx.check(inc) {
-                return u_star;
+                return;
             }
             pi = if pi == 0.0 { 0.3 } else { pi * 1.1 };
             if pi > 1.0 {
@@ -253,7 +294,6 @@ fn root_and_refine(
             }
         }
     }
-    u_star
 }
 
 /// CFT's refinement: the columns of the cover with the smallest δ, until they cover `pi · m` rows.
@@ -327,16 +367,16 @@ fn three_phase(ctx: &mut Ctx, inc: &mut Incumbent, mut fixed: Vec<usize>, u_full
         let u_r: Vec<f64> = rows.iter().map(|&i| u_full[i]).collect();
         let ub_r = inc.cost - fixed_cost;
         // Subgradient phase.
-        let opts = SgOptions { max_iter: ctx.budget(600), ..SgOptions::default() };
+        let opts = SgOptions { max_iter: ctx.budget(300), stall_iter: 100, ..SgOptions::default() };
         let sg = subgradient::optimize(&r, &u_r, ub_r, &opts, &ctx.deadline, |_, _, _| None);
         ctx.iters += sg.iters;
         if fixed_cost + r.round_bound(sg.lb) >= inc.cost - 1e-9 {
             return;
         }
         // Heuristic phase.
-        let heur_every = if r.nnz() > 60_000 { 10 } else { 3 };
+        let heur_every = if r.nnz() > 60_000 { 6 } else { 3 };
         let opts = SgOptions {
-            max_iter: ctx.budget(250),
+            max_iter: ctx.budget(120),
             stall_iter: u64::MAX,
             lambda: sg.lambda.max(1e-3),
             ..SgOptions::default()
@@ -353,7 +393,7 @@ fn three_phase(ctx: &mut Ctx, inc: &mut Incumbent, mut fixed: Vec<usize>, u_full
             (inc.cost < before).then_some(inc.cost - fixed_cost)
         };
         let heur = subgradient::optimize(&r, &sg.u, ub_r, &opts, &ctx.deadline, |core, u, it| {
-            if it == 1 || it % heur_every == 0 { offer(core, u, inc, &mut best_sub) } else { None }
+            if it == 1 || it.is_multiple_of(heur_every) { offer(core, u, inc, &mut best_sub) } else { None }
         });
         ctx.iters += heur.iters;
         // Column fixing: disjoint columns of negative reduced cost, then greedy's first picks.

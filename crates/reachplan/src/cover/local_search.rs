@@ -177,7 +177,7 @@ pub(crate) fn rwls(
     }
     let mut tabu = NONE;
     for step in 1..=steps {
-        if step % 512 == 0 && deadline.passed() {
+        if step.is_multiple_of(512) && deadline.passed() {
             break;
         }
         while s.uncovered.is_empty() {

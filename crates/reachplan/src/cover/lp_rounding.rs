@@ -111,16 +111,16 @@ pub(crate) fn volume(p: &CoverProblem, max_iter: u64, deadline: &Deadline) -> (V
     let mut stopped = false;
     let mut non_improving = 0;
     while iters < max_iter {
-        if iters % 16 == 0 && deadline.passed() {
+        if iters.is_multiple_of(16) && deadline.passed() {
             stopped = true;
             break;
         }
         iters += 1;
         v.iter_mut().for_each(|e| *e = 1.0);
-        for j in 0..n {
-            if x[j] > 0.0 {
+        for (j, &xj) in x.iter().enumerate() {
+            if xj > 0.0 {
                 for &i in p.column(j) {
-                    v[i as usize] -= x[j];
+                    v[i as usize] -= xj;
                 }
             }
         }

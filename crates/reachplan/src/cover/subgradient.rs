@@ -92,8 +92,16 @@ impl Core {
     /// CFT's core from reduced costs: columns with `c̃_j < 0.1` (at most `5m`, the smallest), and
     /// each row's 5 columns of smallest `c̃_j`.
     pub fn priced(p: &CoverProblem, rc: &[f64]) -> Self {
+        Self::priced_with(p, rc, 5, &[])
+    }
+
+    /// As [`Core::priced`] with `per_row` columns per row, and the columns `extra` added.
+    pub fn priced_with(p: &CoverProblem, rc: &[f64], per_row: usize, extra: &[usize]) -> Self {
         let m = p.n_rows();
         let mut take = vec![false; p.n_cols()];
+        for &j in extra {
+            take[j] = true;
+        }
         let mut low: Vec<usize> = (0..p.n_cols()).filter(|&j| rc[j] < 0.1).collect();
         if low.len() > 5 * m {
             low.select_nth_unstable_by(5 * m, |&a, &b| rc[a].total_cmp(&rc[b]).then(a.cmp(&b)));
@@ -106,7 +114,7 @@ impl Core {
         for i in 0..m {
             buf.clear();
             buf.extend_from_slice(p.row(i));
-            let k = buf.len().min(5);
+            let k = buf.len().min(per_row);
             if buf.len() > k {
                 buf.select_nth_unstable_by(k, |&a, &b| {
                     rc[a as usize].total_cmp(&rc[b as usize]).then(a.cmp(&b))
@@ -122,9 +130,10 @@ impl Core {
     }
 }
 
-/// Runs subgradient optimisation on `p` from `u0`. `ub` is the target (an upper bound on the
-/// optimum of `p`, or anything above the bound). `observe` is called after every iteration with
-/// the core, the iteration's multipliers and its index; it may return a better `ub`.
+/// Runs the volume variant of subgradient optimisation on `p` from `u0`. `ub` is the target (an
+/// upper bound on the optimum of `p`, or anything above the bound). `observe` is called after
+/// every iteration with the core, the iteration's trial multipliers and its index; it may return a
+/// better `ub`.
 pub(crate) fn optimize(
     p: &CoverProblem,
     u0: &[f64],
@@ -134,88 +143,102 @@ pub(crate) fn optimize(
     mut observe: impl FnMut(&Core, &[f64], u64) -> Option<f64>,
 ) -> SgResult {
     let m = p.n_rows();
-    let mut u = u0.to_vec();
     let mut rc_full = Vec::with_capacity(p.n_cols());
     let use_core = p.nnz() > opt.core_nnz;
-    let mut best_lb = lagrangian(p, &u, &mut rc_full);
-    let mut best_u = u.clone();
+    // The centre ū, its core value z̄, and the best valid (priced) bound.
+    let mut centre = u0.to_vec();
+    let mut best_lb = lagrangian(p, &centre, &mut rc_full);
+    let mut best_u = centre.clone();
     let mut core = if use_core { Core::priced(p, &rc_full) } else { Core::whole(p) };
-    let mut lambda = opt.lambda;
-    let mut window_max = f64::NEG_INFINITY;
-    let mut window_min = f64::INFINITY;
-    let mut s = vec![0.0f64; m];
     let mut rc: Vec<f64> = Vec::new();
+    let mut z_bar = lagrangian(&core.problem, &centre, &mut rc);
+    // The averaged primal point, indexed by columns of `p`.
+    let mut x_bar: Vec<f64> = vec![0.0; p.n_cols()];
+    for (k, &j) in core.cols.iter().enumerate() {
+        x_bar[j] = if rc[k] < 0.0 { 1.0 } else { 0.0 };
+    }
+    let alpha = 0.1;
+    let mut lambda = opt.lambda;
+    let mut reds = 0u32;
+    let mut v = vec![0.0f64; m];
+    let mut u = vec![0.0f64; m];
     let mut stall_ref = best_lb;
     let mut stall_at = 0u64;
     let mut next_price = 10u64;
     let mut iters = 0u64;
     while iters < opt.max_iter {
-        if iters % 16 == 0 && deadline.passed() {
+        if iters.is_multiple_of(16) && deadline.passed() {
             break;
         }
         iters += 1;
-        // L(u) on the core.
         let q = &core.problem;
-        let l = lagrangian(q, &u, &mut rc);
-        if !use_core && l > best_lb {
-            best_lb = l;
-            best_u.copy_from_slice(&u);
-        }
-        window_max = window_max.max(l);
-        window_min = window_min.min(l);
-        if iters % 20 == 0 {
-            let spread = (window_max - window_min) / window_max.abs().max(1e-9);
-            if spread > 0.01 {
-                lambda /= 2.0;
-            } else if spread < 0.001 {
-                lambda *= 1.5;
-            }
-            window_max = f64::NEG_INFINITY;
-            window_min = f64::INFINITY;
-        }
-        if let Some(new_ub) = observe(&core, &u, iters) {
-            ub = ub.min(new_ub);
-        }
-        if p.round_bound(best_lb) >= ub - 1e-9 {
-            break;
-        }
-        // Subgradient.
-        s.iter_mut().for_each(|v| *v = 1.0);
-        for (j, &r) in rc.iter().enumerate() {
-            if r < 0.0 {
-                for &i in q.column(j) {
-                    s[i as usize] -= 1.0;
+        // Direction: the violation of the averaged primal point.
+        v.iter_mut().for_each(|e| *e = 1.0);
+        for (k, &j) in core.cols.iter().enumerate() {
+            let x = x_bar[j];
+            if x > 0.0 {
+                for &i in q.column(k) {
+                    v[i as usize] -= x;
                 }
             }
         }
         let mut norm = 0.0;
         for i in 0..m {
-            if u[i] <= 0.0 && s[i] < 0.0 {
-                s[i] = 0.0;
+            if centre[i] <= 0.0 && v[i] < 0.0 {
+                v[i] = 0.0;
             }
-            norm += s[i] * s[i];
+            norm += v[i] * v[i];
         }
-        if norm == 0.0 {
-            // u is optimal for the core: its L is the core's LP optimum.
+        if norm < 1e-12 {
+            // x̄ is feasible and ū nearly optimal for the core.
             if !use_core {
                 break;
             }
             next_price = iters;
+            u.copy_from_slice(&centre);
         } else {
-            let target = ub.max(l + 1e-3 * l.abs().max(1.0));
-            let t = lambda * (target - l) / norm;
+            let target = ub.max(z_bar + 1e-3 * z_bar.abs().max(1.0));
+            let t = lambda * (target - z_bar) / norm;
             for i in 0..m {
-                u[i] = (u[i] + t * s[i]).max(0.0);
+                u[i] = (centre[i] + t * v[i]).max(0.0);
             }
         }
-        if use_core && iters >= next_price {
-            let lf = lagrangian(p, &u, &mut rc_full);
-            if lf > best_lb {
-                best_lb = lf;
+        let z = lagrangian(q, &u, &mut rc);
+        for (k, &j) in core.cols.iter().enumerate() {
+            let x = if rc[k] < 0.0 { 1.0 } else { 0.0 };
+            x_bar[j] = alpha * x + (1.0 - alpha) * x_bar[j];
+        }
+        if z > z_bar {
+            centre.copy_from_slice(&u);
+            z_bar = z;
+            lambda = (lambda * 1.1).min(2.0);
+            reds = 0;
+            if !use_core && z > best_lb {
+                best_lb = z;
                 best_u.copy_from_slice(&u);
             }
+        } else {
+            reds += 1;
+            if reds >= 20 {
+                lambda = (lambda * 0.66).max(1e-6);
+                reds = 0;
+            }
+        }
+        if let Some(new_ub) = observe(&core, &u, iters) {
+            ub = ub.min(new_ub);
+        }
+        if use_core && iters >= next_price {
+            let lf = lagrangian(p, &centre, &mut rc_full);
+            if lf > best_lb {
+                best_lb = lf;
+                best_u.copy_from_slice(&centre);
+            }
             core = Core::priced(p, &rc_full);
+            z_bar = lagrangian(&core.problem, &centre, &mut rc);
             next_price = iters + if iters < 100 { 10 } else { 50 };
+        }
+        if p.round_bound(best_lb) >= ub - 1e-9 {
+            break;
         }
         if iters - stall_at >= opt.stall_iter {
             if best_lb - stall_ref <= opt.stall_tol * best_lb.abs().max(1e-9) {
@@ -226,10 +249,10 @@ pub(crate) fn optimize(
         }
     }
     if use_core {
-        let lf = lagrangian(p, &u, &mut rc_full);
+        let lf = lagrangian(p, &centre, &mut rc_full);
         if lf > best_lb {
             best_lb = lf;
-            best_u.copy_from_slice(&u);
+            best_u.copy_from_slice(&centre);
         }
     }
     SgResult { u: best_u, lb: best_lb, lambda, iters }
