@@ -1,0 +1,292 @@
+//! Sequencing a clustered plan (paper section V): the base tour, the target tour, and the
+//! configuration path.
+//!
+//! - **Input**: the clusters (base poses and targets), the targets' tool-tip points, the robot and
+//!   its home, [`SequenceParams`].
+//! - **Output**: a [`Sequence`]: the clusters in visiting order, one [`Visit`] per target in
+//!   execution order (grouped by cluster in base-tour order) with its joint vector, and metrics.
+//! - **Base tour**: home → every cluster's base pose → home, edge cost = the base's travel time
+//!   under its limits ([`super::base_motion::travel_time`]); exact Held–Karp up to 15 clusters,
+//!   iterated local search beyond.
+//! - **Target tour**: per cluster (default), a closed tour through the tool tip's home point and
+//!   the cluster's targets in the base frame, cut at home — the arm leaves home, drills, returns;
+//!   or the paper's single open path over all targets, each cluster shifted by `s·h` along x
+//!   (`s` its place in the base tour, `h = h_scale · the largest distance between two targets of
+//!   one cluster`), from the home point at `s = 0` to the home point at `s = p + 1`.
+//! - **Configuration path**: per cluster, layers `home, IK(t_1), …, IK(t_m), home` with every IK
+//!   configuration (roll sampled, all branches and turns) that `accept` keeps, edges
+//!   `max_j |Δq_j| / v_max,j`, shortest path by [`super::config_path::shortest_path`].
+//! - **Failure**: a target with no accepted configuration is an error naming it.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::base_motion::travel_time;
+use super::config_path::{JointMetric, shortest_path};
+use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, TourProblem, TourSolver};
+use crate::cluster::Cluster;
+use crate::error::{Error, Result};
+use crate::robot::{BaseLimits, BasePose, Joints, Robot};
+use crate::task::Target;
+
+/// How the targets are ordered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetTour {
+    /// One closed tour per cluster through the home point (default).
+    #[default]
+    PerCluster,
+    /// The paper's single open path with clusters kept apart by the virtual distance `h`.
+    Global,
+}
+
+/// Parameters of sequencing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SequenceParams {
+    /// Target tour mode.
+    pub target_tour: TargetTour,
+    /// `h_scale ≥ 1` of the global target tour.
+    pub h_scale: f64,
+    /// Roll step of the IK configurations, rad.
+    pub roll_step: f64,
+    /// The joint-space metric of the configuration path.
+    pub metric: JointMetric,
+    /// Seed of the tour searches.
+    pub seed: u64,
+}
+
+/// One target visit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Visit {
+    /// Target index.
+    pub target: usize,
+    /// Cluster index (into the plan's clusters).
+    pub cluster: usize,
+    /// The configuration, rad.
+    pub joints: Joints,
+}
+
+/// Numbers about a sequence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SequenceMetrics {
+    /// Tool-tip path length within the clusters, home to home, m.
+    pub task_path_m: f64,
+    /// Summed configuration-path cost (s for the default metric).
+    pub configuration_cost: f64,
+    /// Base path length of the base tour (straight lines), m.
+    pub base_travel_m: f64,
+    /// Base travel time of the base tour, s.
+    pub base_travel_s: f64,
+    /// IK configurations in the layered graphs.
+    pub configurations: usize,
+}
+
+/// Wall time of sequencing's steps, s (for `timing.json`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SequenceTimings {
+    /// Base and target tours.
+    pub tours_s: f64,
+    /// IK configurations of every target.
+    pub ik_s: f64,
+    /// The layered-graph shortest paths.
+    pub config_path_s: f64,
+}
+
+/// The sequencing result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sequence {
+    /// Cluster indices in visiting order.
+    pub base_tour: Vec<usize>,
+    /// Visits in execution order.
+    pub visits: Vec<Visit>,
+    /// Metrics.
+    pub metrics: SequenceMetrics,
+}
+
+/// A closed tour over `n` nodes by `dist`, rotated to start at node 0.
+fn closed_tour(n: usize, dist: impl Fn(usize, usize) -> f64, seed: u64) -> Result<Vec<usize>> {
+    if n <= 2 {
+        return Ok((0..n).collect());
+    }
+    let problem = TourProblem::closed(FnMetric::new(n, dist));
+    let result = if n <= 16 { HeldKarp.solve(&problem)? } else { IteratedLocalSearch::default().with_seed(seed).solve(&problem)? };
+    let mut tour = result.tour;
+    let at = tour.iter().position(|&v| v == 0).unwrap_or(0);
+    tour.rotate_left(at);
+    Ok(tour)
+}
+
+/// The base tour: clusters in visiting order (home excluded) and its travel time, s.
+pub fn base_tour(home: &BasePose, clusters: &[Cluster], limits: &BaseLimits, seed: u64) -> Result<Vec<usize>> {
+    let poses: Vec<BasePose> = std::iter::once(*home).chain(clusters.iter().map(|c| c.base)).collect();
+    let tour = closed_tour(poses.len(), |i, j| travel_time(&poses[i], &poses[j], limits), seed)?;
+    Ok(tour.into_iter().filter(|&v| v != 0).map(|v| v - 1).collect())
+}
+
+/// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones).
+pub fn sequence(
+    robot: &Robot,
+    targets: &[Target],
+    tips: &[DVec3],
+    clusters: &[Cluster],
+    params: &SequenceParams,
+    accept: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
+) -> Result<(Sequence, SequenceTimings)> {
+    if !(params.h_scale.is_finite() && params.h_scale >= 1.0) {
+        return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", params.h_scale)));
+    }
+    let home = robot.home;
+    let limits = robot.base.map(|b| b.limits).unwrap_or(BaseLimits {
+        linear_velocity_m_s: 1.0,
+        linear_acceleration_m_s2: 1.0,
+        angular_velocity_rad_s: 1.0,
+        angular_acceleration_rad_s2: 1.0,
+    });
+    let mut timings = SequenceTimings::default();
+    let t0 = std::time::Instant::now();
+    let order = base_tour(&home.base, clusters, &limits, params.seed)?;
+    // The tool tip's home point in the base frame.
+    let home_tip = robot.tool_pose(&BasePose::default(), &home.arm).translation;
+    let local = |c: &Cluster, t: usize| c.base.iso().inverse().transform_point(tips[t]);
+    // Target order per cluster, in base-tour order.
+    let orders: Vec<Vec<usize>> = match params.target_tour {
+        TargetTour::PerCluster => order
+            .par_iter()
+            .map(|&c| {
+                let cl = &clusters[c];
+                let pts: Vec<[f64; 3]> =
+                    std::iter::once(home_tip).chain(cl.targets.iter().map(|&t| local(cl, t))).map(|p| p.to_array()).collect();
+                let e = Euclidean::new(pts.clone());
+                let tour = closed_tour(pts.len(), |i, j| super::tsp::Metric::dist(&e, i, j), params.seed)?;
+                Ok(tour.into_iter().skip(1).map(|k| cl.targets[k - 1]).collect())
+            })
+            .collect::<Result<_>>()?,
+        TargetTour::Global => global_target_order(clusters, &order, home_tip, &local, params)?,
+    };
+    timings.tours_s = t0.elapsed().as_secs_f64();
+    // IK layers, then configuration paths, one per cluster.
+    let t0 = std::time::Instant::now();
+    let layers: Vec<Vec<Vec<Joints>>> = order
+        .par_iter()
+        .zip(&orders)
+        .map(|(&c, tour)| {
+            let cl = &clusters[c];
+            let mut layers = vec![vec![home.arm]];
+            for &t in tour {
+                let configs: Vec<Joints> = robot
+                    .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
+                    .into_iter()
+                    .map(|c| c.joints)
+                    .filter(|q| accept(&cl.base, q))
+                    .collect();
+                if configs.is_empty() {
+                    return Err(Error::param(
+                        "targets",
+                        format!("target `{}` has no accepted IK configuration from its cluster's base", targets[t].name),
+                    ));
+                }
+                layers.push(configs);
+            }
+            layers.push(vec![home.arm]);
+            Ok(layers)
+        })
+        .collect::<Result<_>>()?;
+    timings.ik_s = t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    let per_cluster: Vec<(Vec<Joints>, f64, usize, f64)> = order
+        .par_iter()
+        .zip(&orders)
+        .zip(&layers)
+        .map(|((&c, tour), layers)| {
+            let cl = &clusters[c];
+            let path = shortest_path(layers, &params.metric).expect("no layer is empty");
+            let joints: Vec<Joints> = (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
+            let configs: usize = layers.iter().map(Vec::len).sum();
+            let mut tip_path = 0.0;
+            let mut prev = home_tip;
+            for &t in tour {
+                let p = local(cl, t);
+                tip_path += (p - prev).length();
+                prev = p;
+            }
+            tip_path += (home_tip - prev).length();
+            (joints, path.cost, configs, tip_path)
+        })
+        .collect();
+    timings.config_path_s = t0.elapsed().as_secs_f64();
+    let mut visits = Vec::with_capacity(targets.len());
+    let mut metrics = SequenceMetrics {
+        task_path_m: 0.0,
+        configuration_cost: 0.0,
+        base_travel_m: 0.0,
+        base_travel_s: 0.0,
+        configurations: 0,
+    };
+    for ((&c, tour), (joints, cost, configs, tip)) in order.iter().zip(&orders).zip(&per_cluster) {
+        for (&t, q) in tour.iter().zip(joints) {
+            visits.push(Visit { target: t, cluster: c, joints: *q });
+        }
+        metrics.configuration_cost += cost;
+        metrics.configurations += configs;
+        metrics.task_path_m += tip;
+    }
+    let mut prev = home.base;
+    for &c in order.iter().chain(std::iter::once(&usize::MAX)) {
+        let next = if c == usize::MAX { home.base } else { clusters[c].base };
+        metrics.base_travel_m += (next.x - prev.x).hypot(next.y - prev.y);
+        metrics.base_travel_s += travel_time(&prev, &next, &limits);
+        prev = next;
+    }
+    Ok((Sequence { base_tour: order, visits, metrics }, timings))
+}
+
+/// The paper's global target tour: an open path over all targets, each cluster's targets in its
+/// base frame shifted by `s·h` along x, from the home point at `s = 0` to the home point at
+/// `s = p + 1`; returns each cluster's targets in tour order (base-tour order).
+fn global_target_order(
+    clusters: &[Cluster],
+    order: &[usize],
+    home_tip: DVec3,
+    local: &(dyn Fn(&Cluster, usize) -> DVec3 + Sync),
+    params: &SequenceParams,
+) -> Result<Vec<Vec<usize>>> {
+    let mut h = 0.0f64;
+    for c in clusters {
+        let pts: Vec<DVec3> = c.targets.iter().map(|&t| local(c, t)).collect();
+        for (i, a) in pts.iter().enumerate() {
+            for b in &pts[i + 1..] {
+                h = h.max((*a - *b).length());
+            }
+        }
+    }
+    let h = params.h_scale * h.max(1e-3);
+    let mut nodes: Vec<[f64; 3]> = vec![home_tip.to_array()];
+    let mut owner: Vec<usize> = vec![usize::MAX];
+    for (s, &c) in order.iter().enumerate() {
+        let shift = DVec3::X * (h * (s + 1) as f64);
+        for &t in &clusters[c].targets {
+            nodes.push((local(&clusters[c], t) + shift).to_array());
+            owner.push(s);
+        }
+    }
+    nodes.push((home_tip + DVec3::X * (h * (order.len() + 1) as f64)).to_array());
+    owner.push(usize::MAX);
+    let end = nodes.len() - 1;
+    let problem = TourProblem::open(Euclidean::new(nodes), Some(0), Some(end))?;
+    let tour = if problem.len() <= 16 { HeldKarp.solve(&problem)? } else { IteratedLocalSearch::default().with_seed(params.seed).solve(&problem)? }.tour;
+    // Targets per cluster in tour order; node k ≥ 1 maps back through `owner` and a running index.
+    let mut index_of = Vec::with_capacity(owner.len());
+    index_of.push(usize::MAX);
+    for &c in order {
+        index_of.extend(clusters[c].targets.iter().copied());
+    }
+    index_of.push(usize::MAX);
+    let mut out = vec![Vec::new(); order.len()];
+    for k in tour {
+        if owner[k] != usize::MAX {
+            out[owner[k]].push(index_of[k]);
+        }
+    }
+    Ok(out)
+}
