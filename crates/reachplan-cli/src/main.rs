@@ -50,6 +50,8 @@ enum Command {
     Reach(cmd::reach::ReachCommand),
     /// Set cover on an OR-Library file: greedy, LP rounding, Lagrangian (default) or exact.
     Cover(cmd::cover::Args),
+    /// Travelling-salesman tour of a TSPLIB file (iterated 2-opt + Or-opt local search).
+    Tsp(cmd::tsp::Args),
     /// Benchmarks that print tables (with published or measured anchors beside them).
     #[command(subcommand)]
     Bench(cmd::bench::BenchCommand),
@@ -63,6 +65,7 @@ fn main() -> ExitCode {
         Command::Ik(a) => cmd::ik::run(a),
         Command::Reach(c) => cmd::reach::run(c),
         Command::Cover(a) => cmd::cover::run(a),
+        Command::Tsp(a) => cmd::tsp::run(a),
         Command::Bench(b) => cmd::bench::run(b),
     };
     match result {

@@ -38,6 +38,7 @@ pub mod plan;
 pub mod reach;
 pub mod report;
 pub mod robot;
+pub mod sequence;
 pub mod task;
 
 pub use error::{Error, Result};

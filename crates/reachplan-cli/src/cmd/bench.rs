@@ -13,6 +13,8 @@ pub enum BenchCommand {
     Reach(super::reach::BenchArgs),
     /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
     Cover(super::cover::BenchArgs),
+    /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
+    Tsp(super::tsp::BenchArgs),
 }
 
 /// Runs a benchmark.
@@ -22,5 +24,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Cluster(a) => super::plan::bench(a),
         BenchCommand::Reach(a) => super::reach::bench(a),
         BenchCommand::Cover(a) => super::cover::bench(a),
+        BenchCommand::Tsp(a) => super::tsp::bench(a),
     }
 }

@@ -8,3 +8,4 @@ pub mod progress;
 pub mod reach;
 pub mod robot_args;
 pub mod robots;
+pub mod tsp;

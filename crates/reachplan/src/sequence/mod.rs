@@ -1,0 +1,12 @@
+//! ⑥ Sequencing: the order in which the base visits its poses and the arm visits its targets.
+//!
+//! - [`tsp`]: the travelling-salesman engine: closed tours and open paths with fixed ends over any
+//!   symmetric metric (points, a matrix or a callback), behind the [`tsp::TourSolver`] trait:
+//!   nearest neighbour, 2-opt, 2-opt + Or-opt, an iterated local search and exact Held–Karp.
+//! - [`tsplib`]: readers for TSPLIB `.tsp` instances (`EUC_2D`, `CEIL_2D`, `ATT`) and `.opt.tour`
+//!   files, the golden data the engine is checked against.
+//!
+//! See [`tsp`] for input, output, guarantees, complexity, parameters and failures.
+
+pub mod tsp;
+pub mod tsplib;
