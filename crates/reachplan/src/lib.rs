@@ -39,6 +39,7 @@ pub mod plan;
 pub mod reach;
 pub mod report;
 pub mod robot;
+pub mod sequence;
 pub mod task;
 
 pub use error::{Error, Result};
