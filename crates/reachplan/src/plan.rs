@@ -16,7 +16,20 @@ use crate::reach::{
     self, ReachDatabase, ReachParams, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome,
 };
 use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
+use crate::sequence::config_path::JointMetric;
+use crate::sequence::plan::{self as seq, SequenceMetrics, SequenceParams, TargetTour, Visit};
 use crate::task::{Target, Task};
+
+/// The last stage a run goes through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// Bigraph, cover, azimuth split, base poses.
+    Cluster,
+    /// Base tour, target tour, configuration path.
+    #[default]
+    Sequence,
+}
 
 /// Every parameter of the pipeline.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,6 +63,14 @@ pub struct PlanConfig {
     pub standoff_m: f64,
     /// Plan the reachable targets when some are unreachable (otherwise an error lists them).
     pub allow_unreachable: bool,
+    /// The last stage to run.
+    pub stage: Stage,
+    /// Target tour: per cluster through the home point, or the paper's global one.
+    pub target_tour: TargetTour,
+    /// `h_scale ≥ 1` of the global target tour's virtual distance.
+    pub h_scale: f64,
+    /// Iterated-local-search kicks per target of the target tours.
+    pub tour_kicks_per_node: u64,
     /// The database cache folder (default: [`reach::file::cache_dir`]).
     #[serde(skip)]
     pub cache_dir: Option<PathBuf>,
@@ -72,6 +93,10 @@ impl Default for PlanConfig {
             ik_roll_step_deg: 30.0,
             standoff_m: 0.0,
             allow_unreachable: false,
+            stage: Stage::Sequence,
+            target_tour: TargetTour::PerCluster,
+            h_scale: 1.0,
+            tour_kicks_per_node: 10,
             cache_dir: None,
         }
     }
@@ -140,6 +165,9 @@ pub struct Metrics {
     pub yaw_repairs: usize,
     /// Floor points banned (footprint) and the cover solved again.
     pub banned_floor_points: usize,
+    /// Sequencing's numbers (absent before that stage).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub sequence: Option<SequenceMetrics>,
 }
 
 /// The plan file (`plan.json`, format `reachplan.plan/1`).
@@ -165,6 +193,12 @@ pub struct Plan {
     pub clusters: Vec<cluster::Cluster>,
     /// The cover.
     pub cover: cluster::CoverSummary,
+    /// Cluster indices in base-tour order (sequence stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_tour: Option<Vec<usize>>,
+    /// Visits in execution order, grouped by cluster in base-tour order (sequence stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub visits: Option<Vec<Visit>>,
     /// Numbers.
     pub metrics: Metrics,
 }
@@ -188,6 +222,12 @@ pub struct Timing {
     pub azimuth_split_s: f64,
     /// IK post-check.
     pub ik_check_s: f64,
+    /// Base and target tours.
+    pub tours_s: f64,
+    /// IK configurations of the sequence.
+    pub ik_s: f64,
+    /// Layered-graph configuration paths.
+    pub config_path_s: f64,
     /// Everything after the database.
     pub planning_s: f64,
     /// Everything.
@@ -308,6 +348,23 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     if !clusters.unreachable.is_empty() && !config.allow_unreachable {
         return Err(unreachable_error(task, &clusters.unreachable));
     }
+    let sequence = if config.stage >= Stage::Sequence {
+        let params = SequenceParams {
+            target_tour: config.target_tour,
+            h_scale: config.h_scale,
+            roll_step: config.ik_roll_step_deg.to_radians(),
+            metric: JointMetric::MaxTime { velocity: robot.arm.velocity_limits },
+            seed: config.seed,
+            tour_kicks_per_node: config.tour_kicks_per_node,
+        };
+        let (s, st) = seq::sequence(robot, &task.targets, &tips, &clusters.clusters, &params, &|_, _| true)?;
+        timing.tours_s = st.tours_s;
+        timing.ik_s = st.ik_s;
+        timing.config_path_s = st.config_path_s;
+        Some(s)
+    } else {
+        None
+    };
     let plan = Plan {
         format: "reachplan.plan/1".into(),
         task: task.name.clone(),
@@ -334,6 +391,8 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
         regions,
         clusters: clusters.clusters.clone(),
         cover: clusters.cover.clone(),
+        base_tour: sequence.as_ref().map(|s| s.base_tour.clone()),
+        visits: sequence.as_ref().map(|s| s.visits.clone()),
         metrics: Metrics {
             clusters: clusters.clusters.len(),
             floor_points: bigraph.floor.points.len() + bigraph.floor.dropped,
@@ -342,6 +401,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
             ik_repairs: clusters.ik_repairs,
             yaw_repairs: clusters.yaw_repairs,
             banned_floor_points: clusters.banned_floor_points,
+            sequence: sequence.map(|s| s.metrics),
         },
     };
     timing.planning_s = t_plan.elapsed().as_secs_f64();

@@ -6,4 +6,5 @@ mod cover;
 mod motion;
 mod reach;
 mod robot;
+mod sequencing;
 mod task;

@@ -4,6 +4,7 @@ use anyhow::Context;
 use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
 use reachplan::plan::{self, PlanConfig};
+use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
 use std::path::PathBuf;
 
@@ -17,6 +18,17 @@ use crate::outln;
 pub enum Stage {
     /// Bigraph, cover, azimuth split and base poses.
     Cluster,
+    /// Base tour, target tour and configuration path.
+    Sequence,
+}
+
+/// Target tour modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TourMode {
+    /// One closed tour per cluster through the tool's home point.
+    PerCluster,
+    /// The paper's single open path with clusters kept apart by a virtual distance.
+    Global,
 }
 
 /// Arguments of `reachplan plan`.
@@ -81,6 +93,15 @@ pub struct Args {
     /// Stop after this stage (default: every stage that exists).
     #[arg(long, value_enum)]
     stage: Option<Stage>,
+    /// Target tour: per cluster through the home point, or the paper's global path.
+    #[arg(long, value_enum, default_value = "per-cluster")]
+    target_tour: TourMode,
+    /// Virtual distance scale h_scale ≥ 1 of the global target tour.
+    #[arg(long, default_value_t = 1.0)]
+    h_scale: f64,
+    /// Iterated-local-search kicks per target of the target tours.
+    #[arg(long, default_value_t = 10)]
+    tour_kicks_per_node: u64,
     /// Output folder.
     #[arg(long, default_value = "reachplan-out")]
     out: PathBuf,
@@ -125,9 +146,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         ik_roll_step_deg: a.ik_roll_step_deg,
         standoff_m: a.standoff_m,
         allow_unreachable: a.allow_unreachable,
+        stage: match a.stage {
+            Some(Stage::Cluster) => plan::Stage::Cluster,
+            Some(Stage::Sequence) | None => plan::Stage::Sequence,
+        },
+        target_tour: match a.target_tour {
+            TourMode::PerCluster => TargetTour::PerCluster,
+            TourMode::Global => TargetTour::Global,
+        },
+        h_scale: a.h_scale,
+        tour_kicks_per_node: a.tour_kicks_per_node,
         cache_dir: None,
     };
-    let _ = a.stage;
     let bar = Bar::new("reachability", a.quiet || a.json);
     let outcome = plan::run(&robot, &task, &config, &|_, d, n| bar.update(d, n))?;
     bar.finish();
@@ -180,15 +210,30 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             c.targets.len()
         );
     }
+    if let (Some(order), Some(m)) = (&p.base_tour, &p.metrics.sequence) {
+        let names: Vec<String> = order.iter().map(|c| (c + 1).to_string()).collect();
+        outln!(
+            "sequence     base tour home → {} → home: {:.2} m, {:.1} s; tool path {:.2} m; configuration cost {:.2} s over {} configurations",
+            names.join(" → "),
+            m.base_travel_m,
+            m.base_travel_s,
+            m.task_path_m,
+            m.configuration_cost,
+            m.configurations
+        );
+    }
     outln!(
-        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1})",
+        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1})",
         t.database_s,
         if t.database_cached { " (cached)" } else { " (built)" },
         t.planning_s * 1e3,
         t.bigraph_s * 1e3,
         t.cover_s * 1e3,
         t.azimuth_split_s * 1e3,
-        t.ik_check_s * 1e3
+        t.ik_check_s * 1e3,
+        t.tours_s * 1e3,
+        t.ik_s * 1e3,
+        t.config_path_s * 1e3
     );
     outln!(
         "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf}}",
@@ -223,6 +268,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                     a.solvers.iter().filter(|s| *s == "lrg").map(|s| (ClusterMethod::CoverThenSplit, s)),
                 ) {
                     let config = PlanConfig {
+                        stage: plan::Stage::Cluster,
                         grid_m: Some(g),
                         bigraph: mode,
                         solver: solver.clone(),

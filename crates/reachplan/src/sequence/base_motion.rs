@@ -18,8 +18,11 @@ pub fn trapezoid_time(d: f64, v: f64, a: f64) -> f64 {
 pub fn travel_time(a: &BasePose, b: &BasePose, l: &BaseLimits) -> f64 {
     let d = (b.x - a.x).hypot(b.y - a.y);
     let turn = wrap_angle(b.yaw - a.yaw).abs();
-    trapezoid_time(d, l.linear_velocity_m_s, l.linear_acceleration_m_s2)
-        .max(trapezoid_time(turn, l.angular_velocity_rad_s, l.angular_acceleration_rad_s2))
+    trapezoid_time(d, l.linear_velocity_m_s, l.linear_acceleration_m_s2).max(trapezoid_time(
+        turn,
+        l.angular_velocity_rad_s,
+        l.angular_acceleration_rad_s2,
+    ))
 }
 
 #[cfg(test)]
@@ -31,7 +34,12 @@ mod tests {
         // Triangular: d = 1, a = 1 → 2 s; trapezoidal: d = 10, v = 1, a = 1 → 11 s.
         assert!((trapezoid_time(1.0, 10.0, 1.0) - 2.0).abs() < 1e-12);
         assert!((trapezoid_time(10.0, 1.0, 1.0) - 11.0).abs() < 1e-12);
-        let l = BaseLimits { linear_velocity_m_s: 1.0, linear_acceleration_m_s2: 1.0, angular_velocity_rad_s: 1.0, angular_acceleration_rad_s2: 1.0 };
+        let l = BaseLimits {
+            linear_velocity_m_s: 1.0,
+            linear_acceleration_m_s2: 1.0,
+            angular_velocity_rad_s: 1.0,
+            angular_acceleration_rad_s2: 1.0,
+        };
         let t = travel_time(&BasePose::new(0.0, 0.0, 3.0), &BasePose::new(0.0, 0.0, -3.0), &l);
         // The short way round: 2π − 6 rad.
         assert!((t - trapezoid_time(std::f64::consts::TAU - 6.0, 1.0, 1.0)).abs() < 1e-12);

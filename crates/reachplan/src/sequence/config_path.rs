@@ -7,6 +7,7 @@
 //! - **Complexity**: O(Σ |L_i|·|L_{i+1}|) metric evaluations, O(Σ |L_i|) memory.
 //! - **Failure**: an empty layer has no path (`None`); the caller names the target.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::robot::Joints;
@@ -63,23 +64,47 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
     if layers.is_empty() || layers.iter().any(|l| l.is_empty()) {
         return None;
     }
+    // Both metrics become plain norms of differences after scaling each joint once:
+    // max-time by 1 / v_j (L∞), weighted Euclidean by √w_j (L2).
+    let (scale, linf) = match metric {
+        JointMetric::MaxTime { velocity } => (velocity.map(|v| 1.0 / v), true),
+        JointMetric::WeightedEuclidean { weights } => (weights.map(f64::sqrt), false),
+    };
+    let scaled: Vec<Vec<[f64; 6]>> =
+        layers.iter().map(|l| l.iter().map(|q| std::array::from_fn(|j| q[j] * scale[j])).collect()).collect();
     let mut cost: Vec<f64> = vec![0.0; layers[0].len()];
     let mut parents: Vec<Vec<u32>> = Vec::with_capacity(layers.len());
     parents.push(Vec::new());
     let mut edges = 0usize;
-    for w in layers.windows(2) {
+    for w in scaled.windows(2) {
         let (prev, next) = (&w[0], &w[1]);
-        let mut c = vec![f64::INFINITY; next.len()];
-        let mut p = vec![0u32; next.len()];
-        for (k, q) in next.iter().enumerate() {
+        let relax = |q: &[f64; 6]| {
+            let (mut best, mut arg) = (f64::INFINITY, 0u32);
             for (i, r) in prev.iter().enumerate() {
-                let v = cost[i] + metric.cost(r, q);
-                if v < c[k] {
-                    c[k] = v;
-                    p[k] = i as u32;
+                let d = if linf {
+                    let mut m = 0.0f64;
+                    for j in 0..6 {
+                        m = m.max((r[j] - q[j]).abs());
+                    }
+                    m
+                } else {
+                    (0..6).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt()
+                };
+                let v = cost[i] + d;
+                if v < best {
+                    best = v;
+                    arg = i as u32;
                 }
             }
-        }
+            (best, arg)
+        };
+        // Large layers split across threads; each entry is computed the same way either way.
+        let relaxed: Vec<(f64, u32)> = if prev.len() * next.len() > 8192 {
+            next.par_iter().map(relax).collect()
+        } else {
+            next.iter().map(relax).collect()
+        };
+        let (c, p): (Vec<f64>, Vec<u32>) = relaxed.into_iter().unzip();
         edges += prev.len() * next.len();
         cost = c;
         parents.push(p);
@@ -121,7 +146,11 @@ mod tests {
         let m = JointMetric::WeightedEuclidean { weights: [1.0, 2.0, 0.5, 1.0, 1.0, 3.0] };
         for _ in 0..50 {
             let layers: Vec<Vec<Joints>> = (0..4)
-                .map(|_| (0..rng.random_range(1..4)).map(|_| std::array::from_fn(|_| rng.random_range(-3.0..3.0))).collect())
+                .map(|_| {
+                    (0..rng.random_range(1..4))
+                        .map(|_| std::array::from_fn(|_| rng.random_range(-3.0..3.0)))
+                        .collect()
+                })
                 .collect();
             let best = shortest_path(&layers, &m).unwrap();
             let mut brute = f64::INFINITY;

@@ -5,8 +5,14 @@
 //!   nearest neighbour, 2-opt, 2-opt + Or-opt, an iterated local search and exact Held–Karp.
 //! - [`tsplib`]: readers for TSPLIB `.tsp` instances (`EUC_2D`, `CEIL_2D`, `ATT`) and `.opt.tour`
 //!   files, the golden data the engine is checked against.
+//! - [`base_motion`]: the base's travel time between two poses under its limits.
+//! - [`config_path`]: the shortest configuration path through a layered graph of IK solutions.
+//! - [`plan`]: sequencing a clustered plan: base tour, target tour, configuration path.
 //!
-//! See [`tsp`] for input, output, guarantees, complexity, parameters and failures.
+//! See [`tsp`] and [`plan`] for input, output, guarantees, complexity, parameters and failures.
 
+pub mod base_motion;
+pub mod config_path;
+pub mod plan;
 pub mod tsp;
 pub mod tsplib;

@@ -54,6 +54,9 @@ pub struct SequenceParams {
     pub metric: JointMetric,
     /// Seed of the tour searches.
     pub seed: u64,
+    /// Iterated-local-search kicks per node of a target tour (the budget is reproducible, unlike
+    /// a time limit).
+    pub tour_kicks_per_node: u64,
 }
 
 /// One target visit.
@@ -105,22 +108,37 @@ pub struct Sequence {
 }
 
 /// A closed tour over `n` nodes by `dist`, rotated to start at node 0.
-fn closed_tour(n: usize, dist: impl Fn(usize, usize) -> f64, seed: u64) -> Result<Vec<usize>> {
+fn closed_tour(
+    n: usize,
+    dist: impl Fn(usize, usize) -> f64,
+    seed: u64,
+    kicks_per_node: u64,
+) -> Result<Vec<usize>> {
     if n <= 2 {
         return Ok((0..n).collect());
     }
     let problem = TourProblem::closed(FnMetric::new(n, dist));
-    let result = if n <= 16 { HeldKarp.solve(&problem)? } else { IteratedLocalSearch::default().with_seed(seed).solve(&problem)? };
+    let result =
+        if n <= 16 { HeldKarp.solve(&problem)? } else { ils(n, seed, kicks_per_node).solve(&problem)? };
     let mut tour = result.tour;
     let at = tour.iter().position(|&v| v == 0).unwrap_or(0);
     tour.rotate_left(at);
     Ok(tour)
 }
 
+fn ils(n: usize, seed: u64, kicks_per_node: u64) -> IteratedLocalSearch {
+    IteratedLocalSearch::default().with_seed(seed).with_iterations((kicks_per_node * n as u64).max(200))
+}
+
 /// The base tour: clusters in visiting order (home excluded) and its travel time, s.
-pub fn base_tour(home: &BasePose, clusters: &[Cluster], limits: &BaseLimits, seed: u64) -> Result<Vec<usize>> {
+pub fn base_tour(
+    home: &BasePose,
+    clusters: &[Cluster],
+    limits: &BaseLimits,
+    seed: u64,
+) -> Result<Vec<usize>> {
     let poses: Vec<BasePose> = std::iter::once(*home).chain(clusters.iter().map(|c| c.base)).collect();
-    let tour = closed_tour(poses.len(), |i, j| travel_time(&poses[i], &poses[j], limits), seed)?;
+    let tour = closed_tour(poses.len(), |i, j| travel_time(&poses[i], &poses[j], limits), seed, 50)?;
     Ok(tour.into_iter().filter(|&v| v != 0).map(|v| v - 1).collect())
 }
 
@@ -155,10 +173,17 @@ pub fn sequence(
             .par_iter()
             .map(|&c| {
                 let cl = &clusters[c];
-                let pts: Vec<[f64; 3]> =
-                    std::iter::once(home_tip).chain(cl.targets.iter().map(|&t| local(cl, t))).map(|p| p.to_array()).collect();
+                let pts: Vec<[f64; 3]> = std::iter::once(home_tip)
+                    .chain(cl.targets.iter().map(|&t| local(cl, t)))
+                    .map(|p| p.to_array())
+                    .collect();
                 let e = Euclidean::new(pts.clone());
-                let tour = closed_tour(pts.len(), |i, j| super::tsp::Metric::dist(&e, i, j), params.seed)?;
+                let tour = closed_tour(
+                    pts.len(),
+                    |i, j| super::tsp::Metric::dist(&e, i, j),
+                    params.seed,
+                    params.tour_kicks_per_node,
+                )?;
                 Ok(tour.into_iter().skip(1).map(|k| cl.targets[k - 1]).collect())
             })
             .collect::<Result<_>>()?,
@@ -183,7 +208,10 @@ pub fn sequence(
                 if configs.is_empty() {
                     return Err(Error::param(
                         "targets",
-                        format!("target `{}` has no accepted IK configuration from its cluster's base", targets[t].name),
+                        format!(
+                            "target `{}` has no accepted IK configuration from its cluster's base",
+                            targets[t].name
+                        ),
                     ));
                 }
                 layers.push(configs);
@@ -274,7 +302,12 @@ fn global_target_order(
     owner.push(usize::MAX);
     let end = nodes.len() - 1;
     let problem = TourProblem::open(Euclidean::new(nodes), Some(0), Some(end))?;
-    let tour = if problem.len() <= 16 { HeldKarp.solve(&problem)? } else { IteratedLocalSearch::default().with_seed(params.seed).solve(&problem)? }.tour;
+    let tour = if problem.len() <= 16 {
+        HeldKarp.solve(&problem)?
+    } else {
+        ils(problem.len(), params.seed, params.tour_kicks_per_node).solve(&problem)?
+    }
+    .tour;
     // Targets per cluster in tour order; node k ≥ 1 maps back through `owner` and a running index.
     let mut index_of = Vec::with_capacity(owner.len());
     index_of.push(usize::MAX);

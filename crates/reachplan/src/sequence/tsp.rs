@@ -523,7 +523,13 @@ pub struct IteratedLocalSearch {
 impl Default for IteratedLocalSearch {
     /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
     fn default() -> Self {
-        Self { neighbours: DEFAULT_NEIGHBOURS, iterations: None, time_limit_s: 10.0, seed: 0, max_segment: 30 }
+        Self {
+            neighbours: DEFAULT_NEIGHBOURS,
+            iterations: None,
+            time_limit_s: 10.0,
+            seed: 0,
+            max_segment: 30,
+        }
     }
 }
 
@@ -727,7 +733,11 @@ fn improve<M: Metric>(
 
 /// Nearest neighbour → 2-opt → 2-opt + Or-opt. Returns the engine (Or-opt on), the move count,
 /// and whether the deadline passed.
-fn descend<'a, M: Metric>(aug: &'a Aug<'a, M>, nb: &'a Neighbours, deadline: &Deadline) -> (Engine<'a, M>, u64, bool) {
+fn descend<'a, M: Metric>(
+    aug: &'a Aug<'a, M>,
+    nb: &'a Neighbours,
+    deadline: &Deadline,
+) -> (Engine<'a, M>, u64, bool) {
     let start = nearest_neighbour(aug, Some(nb));
     let mut e = Engine::new(aug, nb, aug.to_cycle(&start));
     let (mut moves, timed_out) = e.run(deadline);
@@ -1385,8 +1395,16 @@ impl<'a, M: Metric> Engine<'a, M> {
         let s = p + 1;
         let w = l1 + l2 + l3;
         let at = |k: usize| self.tour.t[k % n];
-        let (r, b1s, b1e, b2s, b2e, b3s, b3e, r2) =
-            (at(p), at(s), at(s + l1 - 1), at(s + l1), at(s + l1 + l2 - 1), at(s + l1 + l2), at(s + w - 1), at(s + w));
+        let (r, b1s, b1e, b2s, b2e, b3s, b3e, r2) = (
+            at(p),
+            at(s),
+            at(s + l1 - 1),
+            at(s + l1),
+            at(s + l1 + l2 - 1),
+            at(s + l1 + l2),
+            at(s + w - 1),
+            at(s + w),
+        );
         let d = |i: u32, j: u32| self.aug.d(i, j);
         let delta = d(r, b3s) + d(b3e, b2s) + d(b2e, b1s) + d(b1e, r2)
             - d(r, b1s)
@@ -1504,7 +1522,8 @@ mod tests {
     #[test]
     fn tracked_length_matches_recomputed() {
         let m = random_points(200, 3);
-        for ends in [Ends::Closed, Ends::Open { start: Some(5), end: None }, Ends::Open { start: None, end: None }]
+        for ends in
+            [Ends::Closed, Ends::Open { start: Some(5), end: None }, Ends::Open { start: None, end: None }]
         {
             let p = TourProblem { metric: &m, ends };
             let aug = Aug::new(&p);

@@ -163,7 +163,11 @@ fn header_line<'a>(line: &'a str, name: &str, ln: usize) -> Result<Line<'a>> {
 }
 
 fn clip(s: &str) -> String {
-    if s.chars().count() > 40 { format!("{}…", s.chars().take(40).collect::<String>()) } else { s.to_string() }
+    if s.chars().count() > 40 {
+        format!("{}…", s.chars().take(40).collect::<String>())
+    } else {
+        s.to_string()
+    }
 }
 
 fn dimension(v: &str, loc: Location) -> Result<usize> {
@@ -221,7 +225,10 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
                             return Err(repeated());
                         }
                         if v != "TSP" {
-                            return Err(Error::parse(loc, format!("type `{}`: only TSP is supported", clip(v))));
+                            return Err(Error::parse(
+                                loc,
+                                format!("type `{}`: only TSP is supported", clip(v)),
+                            ));
                         }
                     }
                     "DIMENSION" => {
@@ -258,7 +265,10 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         return Err(Error::parse(at(section_line).with_field("DIMENSION"), "missing before the coordinates"));
     };
     let Some(edge_weight_type) = ewt else {
-        return Err(Error::parse(at(section_line).with_field("EDGE_WEIGHT_TYPE"), "missing before the coordinates"));
+        return Err(Error::parse(
+            at(section_line).with_field("EDGE_WEIGHT_TYPE"),
+            "missing before the coordinates",
+        ));
     };
     let mut coords = vec![[f64::NAN; 2]; n];
     let mut seen = vec![false; n];
@@ -272,10 +282,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         }
         let mut it = line.split_whitespace();
         let (Some(i), Some(x), Some(y), None) = (it.next(), it.next(), it.next(), it.next()) else {
-            return Err(Error::parse(
-                at(ln),
-                format!("expected `index x y`, found `{}`", clip(line)),
-            ));
+            return Err(Error::parse(at(ln), format!("expected `index x y`, found `{}`", clip(line))));
         };
         let i = match i.parse::<usize>() {
             Ok(i) if (1..=n).contains(&i) => i,
@@ -285,7 +292,9 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         };
         let num = |s: &str, what: &str| match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(Error::parse(at(ln), format!("{what} `{}` of node {i} is not a finite number", clip(s)))),
+            _ => {
+                Err(Error::parse(at(ln), format!("{what} `{}` of node {i} is not a finite number", clip(s))))
+            }
         };
         let (x, y) = (num(x, "x")?, num(y, "y")?);
         if std::mem::replace(&mut seen[i - 1], true) {
@@ -295,7 +304,8 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         count += 1;
     }
     if count != n {
-        let missing = seen.iter().position(|s| !s).map_or(String::new(), |k| format!(" (node {} missing)", k + 1));
+        let missing =
+            seen.iter().position(|s| !s).map_or(String::new(), |k| format!(" (node {} missing)", k + 1));
         return Err(Error::parse(
             at(last_line).with_field("DIMENSION"),
             format!("{count} nodes read, but DIMENSION is {n}{missing}"),
@@ -442,7 +452,10 @@ mod tests {
             (GOOD.replace("3 10 10", "3 10 nan"), "f.tsp:9: y `nan` of node 3"),
             (GOOD.replace("3 10 10", "2 10 10"), "f.tsp:9: node 2 is given twice"),
             (GOOD.replace("3 10 10", "-3 10 10"), "f.tsp:9: node index `-3`"),
-            (GOOD.replace("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION"), "f.tsp:6: section `EDGE_WEIGHT_SECTION`"),
+            (
+                GOOD.replace("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION"),
+                "f.tsp:6: section `EDGE_WEIGHT_SECTION`",
+            ),
             (GOOD.replace("NAME : t", "NAME t"), "f.tsp:1: expected `KEY : VALUE`"),
             (GOOD.replace("EDGE_", "DIMENSION : 4\nEDGE_"), "f.tsp:5: field `DIMENSION`: key given twice"),
             ("".to_string(), "f.tsp:1: no NODE_COORD_SECTION"),

@@ -1,0 +1,145 @@
+//! ⑥ Sequencing a plan: visits reach their targets, tours are permutations, costs add up.
+
+use reachplan::plan::{self, Outcome, PlanConfig};
+use reachplan::robot::presets;
+use reachplan::sequence::base_motion::travel_time;
+use reachplan::sequence::config_path::JointMetric;
+use reachplan::sequence::plan::TargetTour;
+use reachplan::task::{Task, scenarios};
+
+fn config() -> PlanConfig {
+    PlanConfig {
+        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
+        ..PlanConfig::default()
+    }
+}
+
+fn run(task: &Task, config: &PlanConfig) -> Outcome {
+    plan::run(&presets::preset("vs087-ridgeback-drill").unwrap(), task, config, &|_, _, _| {}).unwrap()
+}
+
+fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let p = &o.plan;
+    let order = p.base_tour.as_ref().expect("a base tour");
+    let mut sorted = order.clone();
+    sorted.sort_unstable();
+    assert_eq!(
+        sorted,
+        (0..p.clusters.len()).collect::<Vec<_>>(),
+        "the base tour is a permutation of the clusters"
+    );
+    let visits = p.visits.as_ref().expect("visits");
+    // Grouped by cluster in base-tour order; every planned target exactly once.
+    let groups: Vec<usize> = visits.iter().map(|v| v.cluster).fold(Vec::new(), |mut g, c| {
+        if g.last() != Some(&c) {
+            g.push(c);
+        }
+        g
+    });
+    assert_eq!(&groups, order);
+    let mut seen = vec![0; task.targets.len()];
+    for v in visits {
+        seen[v.target] += 1;
+        assert!(p.clusters[v.cluster].targets.contains(&v.target));
+        let target = &task.targets[v.target];
+        let tool = robot.tool_pose(&p.clusters[v.cluster].base, &v.joints);
+        let want = target.position - standoff * target.direction;
+        assert!(
+            (tool.translation - want).length() < 1e-4,
+            "{}: tip off by {}",
+            target.name,
+            (tool.translation - want).length()
+        );
+        assert!(tool.z_axis().angle_between(target.direction) < 1e-3, "{}: direction off", target.name);
+        assert!(robot.arm.within_limits(&v.joints));
+    }
+    for (t, n) in seen.iter().enumerate() {
+        assert_eq!(*n, usize::from(!p.unreachable.contains(&t)), "target {t}");
+    }
+    // The configuration cost is the metric summed along home → visits → home per cluster.
+    let metric = JointMetric::MaxTime { velocity: robot.arm.velocity_limits };
+    let mut cost = 0.0;
+    for &c in order {
+        let mut prev = robot.home.arm;
+        for v in visits.iter().filter(|v| v.cluster == c) {
+            cost += metric.cost(&prev, &v.joints);
+            prev = v.joints;
+        }
+        cost += metric.cost(&prev, &robot.home.arm);
+    }
+    let m = p.metrics.sequence.as_ref().unwrap();
+    assert!((cost - m.configuration_cost).abs() < 1e-9, "{cost} vs {}", m.configuration_cost);
+    // Base travel adds up along home → tour → home.
+    let limits = robot.base.unwrap().limits;
+    let mut prev = robot.home.base;
+    let mut time = 0.0;
+    for &c in order {
+        time += travel_time(&prev, &p.clusters[c].base, &limits);
+        prev = p.clusters[c].base;
+    }
+    time += travel_time(&prev, &robot.home.base, &limits);
+    assert!((time - m.base_travel_s).abs() < 1e-9);
+}
+
+#[test]
+fn the_wing_sequence_reaches_every_target() {
+    let task = scenarios::wing();
+    let o = run(&task, &config());
+    check_sequence(&task, &o, 0.0);
+}
+
+#[test]
+fn the_global_target_tour_and_a_standoff_also_reach_every_target() {
+    let task = scenarios::wing();
+    let o = run(&task, &PlanConfig { target_tour: TargetTour::Global, ..config() });
+    check_sequence(&task, &o, 0.0);
+    let o = run(&task, &PlanConfig { standoff_m: 0.04, ..config() });
+    check_sequence(&task, &o, 0.04);
+}
+
+#[test]
+fn the_base_tour_is_the_fastest_order() {
+    // Few clusters: compare with every permutation.
+    let task = scenarios::wing();
+    let o = run(&task, &config());
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let limits = robot.base.unwrap().limits;
+    let p = &o.plan;
+    let n = p.clusters.len();
+    assert!(n <= 7);
+    let tour_time = |order: &[usize]| {
+        let mut prev = robot.home.base;
+        let mut t = 0.0;
+        for &c in order {
+            t += travel_time(&prev, &p.clusters[c].base, &limits);
+            prev = p.clusters[c].base;
+        }
+        t + travel_time(&prev, &robot.home.base, &limits)
+    };
+    let mut best = f64::INFINITY;
+    let mut perm: Vec<usize> = (0..n).collect();
+    permute(&mut perm, 0, &mut |o| best = best.min(tour_time(o)));
+    assert!((tour_time(p.base_tour.as_ref().unwrap()) - best).abs() < 1e-9);
+}
+
+fn permute(v: &mut Vec<usize>, k: usize, f: &mut impl FnMut(&[usize])) {
+    if k == v.len() {
+        f(v);
+        return;
+    }
+    for i in k..v.len() {
+        v.swap(k, i);
+        permute(v, k + 1, f);
+        v.swap(k, i);
+    }
+}
+
+#[test]
+fn the_cluster_stage_alone_has_no_sequence() {
+    let task = scenarios::wing_one_side();
+    let o = run(&task, &PlanConfig { stage: plan::Stage::Cluster, ..config() });
+    assert!(o.plan.base_tour.is_none() && o.plan.visits.is_none() && o.plan.metrics.sequence.is_none());
+    let json = o.plan.to_json();
+    assert!(!json.contains("\"visits\"") && !json.contains("base_tour"));
+}
