@@ -27,8 +27,10 @@ pub enum Stage {
     /// Bigraph, cover, azimuth split, base poses.
     Cluster,
     /// Base tour, target tour, configuration path.
-    #[default]
     Sequence,
+    /// Base moves, arm moves, time parameterisation: the trajectory.
+    #[default]
+    Motion,
 }
 
 /// Every parameter of the pipeline.
@@ -71,6 +73,8 @@ pub struct PlanConfig {
     pub h_scale: f64,
     /// Iterated-local-search kicks per target of the target tours.
     pub tour_kicks_per_node: u64,
+    /// Motion stage parameters (limits, dwell, sampling).
+    pub motion: crate::motion::trajectory::MotionParams,
     /// The database cache folder (default: [`reach::file::cache_dir`]).
     #[serde(skip)]
     pub cache_dir: Option<PathBuf>,
@@ -93,10 +97,11 @@ impl Default for PlanConfig {
             ik_roll_step_deg: 30.0,
             standoff_m: 0.0,
             allow_unreachable: false,
-            stage: Stage::Sequence,
+            stage: Stage::Motion,
             target_tour: TargetTour::PerCluster,
             h_scale: 1.0,
             tour_kicks_per_node: 10,
+            motion: crate::motion::trajectory::MotionParams::default(),
             cache_dir: None,
         }
     }
@@ -168,6 +173,26 @@ pub struct Metrics {
     /// Sequencing's numbers (absent before that stage).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub sequence: Option<SequenceMetrics>,
+    /// Motion's numbers (absent before that stage).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<MotionMetrics>,
+}
+
+/// Numbers about the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotionMetrics {
+    /// The trajectory's span, s.
+    pub motion_time_s: f64,
+    /// Arm motion, s.
+    pub arm_time_s: f64,
+    /// Base motion, s.
+    pub base_time_s: f64,
+    /// Dwell at the visits, s.
+    pub dwell_time_s: f64,
+    /// Which limits the motion obeys.
+    pub motion_limits: crate::motion::trajectory::MotionLimits,
+    /// Pieces that could not be planned (moved straight and flagged), by name.
+    pub planning_failures: Vec<String>,
 }
 
 /// The plan file (`plan.json`, format `reachplan.plan/1`).
@@ -199,6 +224,9 @@ pub struct Plan {
     /// Visits in execution order, grouped by cluster in base-tour order (sequence stage).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub visits: Option<Vec<Visit>>,
+    /// The time-stamped trajectory (motion stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<Vec<crate::motion::trajectory::Sample>>,
     /// Numbers.
     pub metrics: Metrics,
 }
@@ -228,6 +256,8 @@ pub struct Timing {
     pub ik_s: f64,
     /// Layered-graph configuration paths.
     pub config_path_s: f64,
+    /// Motion planning and time parameterisation (the trajectory).
+    pub motion_s: f64,
     /// Everything after the database.
     pub planning_s: f64,
     /// Everything.
@@ -247,6 +277,8 @@ pub struct Outcome {
     pub bigraph: Bigraph,
     /// The clusters (with repair counts).
     pub clusters: Clusters,
+    /// The trajectory (motion stage).
+    pub trajectory: Option<crate::motion::trajectory::Trajectory>,
 }
 
 /// Progress reports: `(stage, done, total)`.
@@ -365,6 +397,24 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     } else {
         None
     };
+    let trajectory = match (&sequence, config.stage >= Stage::Motion) {
+        (Some(s), true) => {
+            let t = Instant::now();
+            let straight: crate::motion::trajectory::ArmPlanner = &|_, a, b| Ok(vec![*a, *b]);
+            let tr = crate::motion::trajectory::build(
+                robot,
+                &scene,
+                &clusters.clusters,
+                &s.base_tour,
+                &s.visits,
+                &config.motion,
+                straight,
+            )?;
+            timing.motion_s = t.elapsed().as_secs_f64();
+            Some(tr)
+        }
+        _ => None,
+    };
     let plan = Plan {
         format: "reachplan.plan/1".into(),
         task: task.name.clone(),
@@ -393,6 +443,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
         cover: clusters.cover.clone(),
         base_tour: sequence.as_ref().map(|s| s.base_tour.clone()),
         visits: sequence.as_ref().map(|s| s.visits.clone()),
+        trajectory: trajectory.as_ref().map(|t| t.samples.clone()),
         metrics: Metrics {
             clusters: clusters.clusters.len(),
             floor_points: bigraph.floor.points.len() + bigraph.floor.dropped,
@@ -402,11 +453,19 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
             yaw_repairs: clusters.yaw_repairs,
             banned_floor_points: clusters.banned_floor_points,
             sequence: sequence.map(|s| s.metrics),
+            motion: trajectory.as_ref().map(|t| MotionMetrics {
+                motion_time_s: t.duration(),
+                arm_time_s: t.arm_time_s,
+                base_time_s: t.base_time_s,
+                dwell_time_s: t.dwell_time_s,
+                motion_limits: config.motion.limits,
+                planning_failures: t.failures.clone(),
+            }),
         },
     };
     timing.planning_s = t_plan.elapsed().as_secs_f64();
     timing.total_s = t_all.elapsed().as_secs_f64();
-    Ok(Outcome { plan, timing, databases, bigraph, clusters })
+    Ok(Outcome { plan, timing, databases, bigraph, clusters, trajectory })
 }
 
 fn unreachable_error(task: &Task, list: &[(usize, Unreachable)]) -> Error {
@@ -440,9 +499,10 @@ pub fn plan_robot(robot: &Robot) -> PlanRobot {
 }
 
 impl Plan {
-    /// The plan as pretty JSON (deterministic: equal inputs give equal bytes).
+    /// The plan as JSON, one line (deterministic: equal inputs give equal bytes; `jq .` makes it
+    /// readable — with its dense trajectory a pretty file would be three times larger).
     pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("the plan serialises");
+        let mut s = serde_json::to_string(self).expect("the plan serialises");
         s.push('\n');
         s
     }

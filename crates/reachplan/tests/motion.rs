@@ -67,3 +67,83 @@ fn sampling_by_time_is_monotone_and_ends_at_rest() {
     assert!((last - path.length()).abs() < 1e-9);
     assert_eq!(p.state_at(0.0).1, 0.0);
 }
+
+mod trajectory {
+    use reachplan::motion::trajectory::{MotionLimits, MotionParams, limits_for};
+    use reachplan::plan::{self, PlanConfig};
+    use reachplan::robot::{BasePose, presets};
+    use reachplan::task::scenarios;
+
+    fn config(limits: MotionLimits, dwell_s: f64) -> PlanConfig {
+        PlanConfig {
+            cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
+            motion: MotionParams { limits, dwell_s, ..MotionParams::default() },
+            ..PlanConfig::default()
+        }
+    }
+
+    #[test]
+    fn the_wing_trajectory_visits_every_target_in_order_within_the_limits() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let task = scenarios::wing();
+        for (limits, dwell) in [(MotionLimits::Full, 0.0), (MotionLimits::PaperCode, 0.5)] {
+            let o = plan::run(&robot, &task, &config(limits, dwell), &|_, _, _| {}).unwrap();
+            let visits = o.plan.visits.as_ref().unwrap();
+            let tr = o.trajectory.as_ref().unwrap();
+            let s = &tr.samples;
+            // Every visit appears, in order, on a sample holding its configuration.
+            let marked: Vec<(usize, &reachplan::motion::trajectory::Sample)> =
+                s.iter().filter_map(|x| x.visit.map(|k| (k, x))).collect();
+            assert_eq!(marked.iter().map(|m| m.0).collect::<Vec<_>>(), (0..visits.len()).collect::<Vec<_>>());
+            for (k, x) in &marked {
+                assert_eq!(x.joints, visits[*k].joints);
+                let c = &o.plan.clusters[visits[*k].cluster].base;
+                assert_eq!(x.base, [c.x, c.y, c.yaw]);
+            }
+            // Dense sampling, finite differences within the limits, footprints clear.
+            let (vel, _, base_limits) = limits_for(&robot, limits);
+            let bl = base_limits.unwrap();
+            let base = robot.base.unwrap();
+            for w in s.windows(2) {
+                let dt = w[1].t - w[0].t;
+                assert!(dt > 0.0 && dt <= 0.02 + 1e-9, "dt {dt}");
+                for j in 0..6 {
+                    let v = (w[1].joints[j] - w[0].joints[j]).abs() / dt;
+                    assert!(v <= vel[j] * (1.0 + 1e-6), "joint {j} at {:.3} s: {v} > {}", w[0].t, vel[j]);
+                }
+                let d = (w[1].base[0] - w[0].base[0]).hypot(w[1].base[1] - w[0].base[1]) / dt;
+                assert!(d <= bl.linear_velocity_m_s * (1.0 + 1e-6));
+            }
+            for x in s.iter().step_by(10) {
+                let p = BasePose::new(x.base[0], x.base[1], x.base[2]);
+                assert!(
+                    task.scene.footprint_collision(&base.footprint.corners(&p), base.height_m).is_none(),
+                    "base at {:?}",
+                    x.base
+                );
+            }
+            let m = o.plan.metrics.motion.as_ref().unwrap();
+            assert!((m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s)).abs() < 1e-6);
+            assert!((m.dwell_time_s - dwell * visits.len() as f64).abs() < 1e-9);
+            assert!(m.planning_failures.is_empty(), "{:?}", m.planning_failures);
+            // Starts and ends at home, at rest.
+            assert_eq!(s[0].joints, robot.home.arm);
+            assert_eq!(s.last().unwrap().joints, robot.home.arm);
+            let h = robot.home.base;
+            assert!(
+                (s.last().unwrap().base[0] - h.x).abs() < 1e-9
+                    && (s.last().unwrap().base[1] - h.y).abs() < 1e-9
+            );
+        }
+    }
+
+    #[test]
+    fn the_paper_limits_are_slower_than_the_full_ones() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let task = scenarios::wing_one_side();
+        let full = plan::run(&robot, &task, &config(MotionLimits::Full, 0.0), &|_, _, _| {}).unwrap();
+        let paper = plan::run(&robot, &task, &config(MotionLimits::PaperCode, 0.0), &|_, _, _| {}).unwrap();
+        let t = |o: &plan::Outcome| o.plan.metrics.motion.as_ref().unwrap().motion_time_s;
+        assert!(t(&paper) > 2.0 * t(&full), "{} vs {}", t(&paper), t(&full));
+    }
+}

@@ -3,6 +3,7 @@
 use anyhow::Context;
 use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
+use reachplan::motion::trajectory::{MotionLimits, MotionParams};
 use reachplan::plan::{self, PlanConfig};
 use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
@@ -20,6 +21,17 @@ pub enum Stage {
     Cluster,
     /// Base tour, target tour and configuration path.
     Sequence,
+    /// Base and arm moves, time parameterisation: the trajectory.
+    Motion,
+}
+
+/// Motion limit sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LimitsArg {
+    /// The robot's own limits.
+    Full,
+    /// The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3 m/s, 0.05 m/s².
+    Paper,
 }
 
 /// Target tour modes.
@@ -102,6 +114,12 @@ pub struct Args {
     /// Iterated-local-search kicks per target of the target tours.
     #[arg(long, default_value_t = 10)]
     tour_kicks_per_node: u64,
+    /// Motion limits.
+    #[arg(long, value_enum, default_value = "full")]
+    motion_limits: LimitsArg,
+    /// Dwell at each target (drilling), s.
+    #[arg(long, default_value_t = 0.0)]
+    dwell_s: f64,
     /// Output folder.
     #[arg(long, default_value = "reachplan-out")]
     out: PathBuf,
@@ -148,7 +166,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         allow_unreachable: a.allow_unreachable,
         stage: match a.stage {
             Some(Stage::Cluster) => plan::Stage::Cluster,
-            Some(Stage::Sequence) | None => plan::Stage::Sequence,
+            Some(Stage::Sequence) => plan::Stage::Sequence,
+            Some(Stage::Motion) | None => plan::Stage::Motion,
         },
         target_tour: match a.target_tour {
             TourMode::PerCluster => TargetTour::PerCluster,
@@ -156,6 +175,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
         h_scale: a.h_scale,
         tour_kicks_per_node: a.tour_kicks_per_node,
+        motion: MotionParams {
+            limits: match a.motion_limits {
+                LimitsArg::Full => MotionLimits::Full,
+                LimitsArg::Paper => MotionLimits::PaperCode,
+            },
+            dwell_s: a.dwell_s,
+            ..MotionParams::default()
+        },
         cache_dir: None,
     };
     let bar = Bar::new("reachability", a.quiet || a.json);
@@ -171,6 +198,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     write("plan.json", p.to_json().as_bytes())?;
     write("timing.json", (serde_json::to_string_pretty(&outcome.timing)? + "\n").as_bytes())?;
     write("clusters.svg", reachplan::report::svg::clusters_svg(&outcome, &task, &robot).as_bytes())?;
+    if let Some(tr) = &outcome.trajectory {
+        write("trajectory.csv", tr.to_csv().as_bytes())?;
+    }
     if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
         write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
     }
@@ -222,8 +252,19 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.configurations
         );
     }
+    if let Some(m) = &p.metrics.motion {
+        outln!(
+            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} planning failures",
+            m.motion_time_s,
+            m.motion_limits,
+            m.arm_time_s,
+            m.base_time_s,
+            m.dwell_time_s,
+            m.planning_failures.len()
+        );
+    }
     outln!(
-        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1})",
+        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
         t.database_s,
         if t.database_cached { " (cached)" } else { " (built)" },
         t.planning_s * 1e3,
@@ -233,7 +274,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         t.ik_check_s * 1e3,
         t.tours_s * 1e3,
         t.ik_s * 1e3,
-        t.config_path_s * 1e3
+        t.config_path_s * 1e3,
+        t.motion_s * 1e3
     );
     outln!(
         "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf}}",

@@ -14,15 +14,43 @@ pub fn trapezoid_time(d: f64, v: f64, a: f64) -> f64 {
     if d >= v * v / a { d / v + v / a } else { 2.0 * (d / a).sqrt() }
 }
 
-/// Travel time from `a` to `b`: translation and rotation together, seconds.
-pub fn travel_time(a: &BasePose, b: &BasePose, l: &BaseLimits) -> f64 {
+/// The path-parameter limits `(ṡ_max, s̈_max)` of the straight move `a → b` (`s ∈ [0, 1]`, yaw
+/// the short way): translation and rotation share one profile, so the footprint follows the
+/// straight line with the yaw interpolated in step.
+pub fn profile_limits(a: &BasePose, b: &BasePose, l: &BaseLimits) -> (f64, f64) {
     let d = (b.x - a.x).hypot(b.y - a.y);
     let turn = wrap_angle(b.yaw - a.yaw).abs();
-    trapezoid_time(d, l.linear_velocity_m_s, l.linear_acceleration_m_s2).max(trapezoid_time(
-        turn,
-        l.angular_velocity_rad_s,
-        l.angular_acceleration_rad_s2,
-    ))
+    let lim = |x: f64, v: f64| if x > 0.0 { v / x } else { f64::INFINITY };
+    (
+        lim(d, l.linear_velocity_m_s).min(lim(turn, l.angular_velocity_rad_s)),
+        lim(d, l.linear_acceleration_m_s2).min(lim(turn, l.angular_acceleration_rad_s2)),
+    )
+}
+
+/// Travel time from `a` to `b`, translation and rotation together on one rest-to-rest profile,
+/// seconds (equal to the slower of the two alone when one dominates in speed and acceleration).
+pub fn travel_time(a: &BasePose, b: &BasePose, l: &BaseLimits) -> f64 {
+    let (v, acc) = profile_limits(a, b, l);
+    if v.is_infinite() {
+        return 0.0;
+    }
+    trapezoid_time(1.0, v, acc)
+}
+
+/// Position along a rest-to-rest trapezoidal profile over `[0, 1]` at time `t`.
+pub fn trapezoid_position(t: f64, v: f64, a: f64) -> f64 {
+    let total = trapezoid_time(1.0, v, a);
+    let t = t.clamp(0.0, total);
+    let (t_acc, v_peak) =
+        if 1.0 >= v * v / a { (v / a, v) } else { ((1.0 / a).sqrt(), (1.0 / a).sqrt() * a) };
+    if t <= t_acc {
+        0.5 * a * t * t
+    } else if t >= total - t_acc {
+        let r = total - t;
+        1.0 - 0.5 * a * r * r
+    } else {
+        0.5 * a * t_acc * t_acc + v_peak * (t - t_acc)
+    }
 }
 
 #[cfg(test)]

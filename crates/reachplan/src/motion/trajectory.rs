@@ -1,0 +1,276 @@
+//! The time-stamped trajectory of a sequenced plan: base moves with the arm at home, then per
+//! cluster home → visit₁ → … → visitₘ → home, every piece time-parameterised under the limits.
+//!
+//! - **Input**: the robot, the scene, the clusters, the base tour and the visits, an arm planner
+//!   (straight segments, or collision-aware ones), [`MotionParams`].
+//! - **Output**: a [`Trajectory`]: samples `(t, base, joints, visit)` at most `sample_dt_s` apart
+//!   (each visit's configuration is a sample of its own, marked), and the times per kind.
+//! - **Timing**: each straight joint-space piece is time-parameterised by TOPP-RA from rest to
+//!   rest (a stop at every waypoint and every hole); each straight base piece follows one
+//!   trapezoidal profile for translation and rotation together; a dwell holds still at each visit.
+//! - **Failure**: an arm piece the planner cannot find or a base move with no free path is not an
+//!   error: it is listed in `failures` by name and the motion goes straight (flagged).
+
+use serde::{Deserialize, Serialize};
+
+use super::base_path;
+use super::spline::CubicSpline;
+use super::topp;
+use crate::cluster::Cluster;
+use crate::error::Result;
+use crate::robot::{BaseLimits, BasePose, Joints, Robot, wrap_angle};
+use crate::sequence::base_motion::{profile_limits, trapezoid_position, trapezoid_time};
+use crate::sequence::plan::Visit;
+use crate::task::Scene;
+
+/// Which limits the motion obeys.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionLimits {
+    /// The robot's own limits.
+    #[default]
+    Full,
+    /// The paper's code: arm velocity 10 % of maximum, arm acceleration 1 rad/s², base 0.3 m/s
+    /// and 0.05 m/s² (angular limits unchanged).
+    PaperCode,
+}
+
+/// Parameters of the motion stage.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MotionParams {
+    /// Limits.
+    pub limits: MotionLimits,
+    /// Dwell at each visit (drilling), s.
+    pub dwell_s: f64,
+    /// Largest time between samples, s.
+    pub sample_dt_s: f64,
+    /// TOPP-RA grid points per piece.
+    pub topp_grid_points: usize,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        Self { limits: MotionLimits::Full, dwell_s: 0.0, sample_dt_s: 0.02, topp_grid_points: 100 }
+    }
+}
+
+/// One trajectory sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time, s.
+    pub t: f64,
+    /// Base `[x, y, yaw]`.
+    pub base: [f64; 3],
+    /// Arm joints, rad.
+    pub joints: Joints,
+    /// The visit whose configuration this sample is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub visit: Option<usize>,
+}
+
+/// The trajectory and its times.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Samples in time order.
+    pub samples: Vec<Sample>,
+    /// Arm motion time, s.
+    pub arm_time_s: f64,
+    /// Base motion time, s.
+    pub base_time_s: f64,
+    /// Dwell time, s.
+    pub dwell_time_s: f64,
+    /// Pieces that could not be planned (moved straight instead), by name.
+    pub failures: Vec<String>,
+}
+
+impl Trajectory {
+    /// The span, s.
+    pub fn duration(&self) -> f64 {
+        self.samples.last().map_or(0.0, |s| s.t)
+    }
+
+    /// The trajectory as CSV: `t,x,y,yaw,q1..q6`.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6\n");
+        for p in &self.samples {
+            s += &format!("{:.4},{:.6},{:.6},{:.6}", p.t, p.base[0], p.base[1], p.base[2]);
+            for q in p.joints {
+                s += &format!(",{q:.6}");
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+/// An arm planner: waypoints from `from` to `to` (both included) at a base pose, or why not.
+pub type ArmPlanner<'a> =
+    &'a (dyn Fn(&BasePose, &Joints, &Joints) -> std::result::Result<Vec<Joints>, String> + Sync);
+
+/// The limits in force.
+pub fn limits_for(robot: &Robot, which: MotionLimits) -> ([f64; 6], [f64; 6], Option<BaseLimits>) {
+    let base = robot.base.map(|b| b.limits);
+    match which {
+        MotionLimits::Full => (robot.arm.velocity_limits, robot.arm.acceleration_limits, base),
+        MotionLimits::PaperCode => (
+            robot.arm.velocity_limits.map(|v| 0.1 * v),
+            [1.0; 6],
+            base.map(|b| BaseLimits { linear_velocity_m_s: 0.3, linear_acceleration_m_s2: 0.05, ..b }),
+        ),
+    }
+}
+
+struct Builder {
+    samples: Vec<Sample>,
+    t: f64,
+    dt: f64,
+}
+
+impl Builder {
+    fn push(&mut self, t: f64, base: &BasePose, q: Joints, visit: Option<usize>) {
+        if let Some(last) = self.samples.last()
+            && (t - last.t).abs() < 1e-9
+            && visit.is_none()
+        {
+            return;
+        }
+        self.samples.push(Sample { t, base: [base.x, base.y, base.yaw], joints: q, visit });
+    }
+
+    /// Samples `f(τ)` for τ ∈ (0, duration] every ≤ dt, the end exactly.
+    fn piece(&mut self, duration: f64, mut f: impl FnMut(f64) -> (BasePose, Joints)) {
+        let n = (duration / self.dt).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let tau = duration * k as f64 / n as f64;
+            let (b, q) = f(tau);
+            self.push(self.t + tau, &b, q, None);
+        }
+        self.t += duration;
+    }
+}
+
+/// Builds the trajectory.
+#[allow(clippy::too_many_arguments)]
+pub fn build(
+    robot: &Robot,
+    scene: &Scene,
+    clusters: &[Cluster],
+    base_tour: &[usize],
+    visits: &[Visit],
+    params: &MotionParams,
+    arm_planner: ArmPlanner,
+) -> Result<Trajectory> {
+    let (vel, acc, base_limits) = limits_for(robot, params.limits);
+    let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
+    let home = robot.home;
+    let (mut arm_time, mut base_time, mut dwell_time) = (0.0, 0.0, 0.0);
+    let mut failures = Vec::new();
+    b.push(0.0, &home.base, home.arm, None);
+    let mut at = home.base;
+    let stops: Vec<BasePose> =
+        base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
+    for (s, next) in stops.iter().enumerate() {
+        // Base move with the arm at home.
+        if let (Some(mb), Some(lim)) = (&robot.base, &base_limits) {
+            let path = base_path::plan(scene, mb, &at, next).unwrap_or_else(|| {
+                failures.push(format!(
+                    "base move {} → {}",
+                    stop_name(s, base_tour, true),
+                    stop_name(s, base_tour, false)
+                ));
+                vec![at, *next]
+            });
+            for w in path.windows(2) {
+                let (p0, p1) = (w[0], w[1]);
+                let (v, a) = profile_limits(&p0, &p1, lim);
+                if v.is_infinite() {
+                    continue;
+                }
+                let turn = wrap_angle(p1.yaw - p0.yaw);
+                let d = trapezoid_time(1.0, v, a);
+                b.piece(d, |tau| {
+                    let u = trapezoid_position(tau, v, a);
+                    (
+                        BasePose::new(p0.x + u * (p1.x - p0.x), p0.y + u * (p1.y - p0.y), p0.yaw + u * turn),
+                        home.arm,
+                    )
+                });
+                base_time += d;
+            }
+        }
+        at = *next;
+        let Some(&c) = base_tour.get(s) else { break };
+        // Arm: home → visits → home.
+        let mut q = home.arm;
+        let cluster_visits: Vec<(usize, &Visit)> =
+            visits.iter().enumerate().filter(|(_, v)| v.cluster == c).collect();
+        let goals: Vec<(Option<usize>, Joints)> = cluster_visits
+            .iter()
+            .map(|(k, v)| (Some(*k), v.joints))
+            .chain(std::iter::once((None, home.arm)))
+            .collect();
+        for (visit, goal) in goals {
+            let waypoints = arm_planner(&at, &q, &goal).unwrap_or_else(|why| {
+                failures.push(format!(
+                    "arm move to {} of cluster {}: {why}",
+                    visit.map_or("home".to_string(), |k| format!("visit {k}")),
+                    c + 1
+                ));
+                vec![q, goal]
+            });
+            for w in waypoints.windows(2) {
+                if w[0] == w[1] {
+                    continue;
+                }
+                let path = CubicSpline::uniform(&[w[0], w[1]])?;
+                let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
+                let d = tp.duration();
+                let (q0, q1) = (w[0], w[1]);
+                b.piece(d, |tau| {
+                    let (s, _) = tp.state_at(tau);
+                    (at, std::array::from_fn(|j| q0[j] + s * (q1[j] - q0[j])))
+                });
+                // The piece ends exactly on its waypoint.
+                if let Some(last) = b.samples.last_mut() {
+                    last.joints = q1;
+                }
+                arm_time += d;
+            }
+            q = goal;
+            if let Some(k) = visit {
+                // The visit's own sample (the piece's last one), then the dwell.
+                match b.samples.last_mut() {
+                    Some(last) if (last.t - b.t).abs() < 1e-9 && last.visit.is_none() => {
+                        last.joints = goal;
+                        last.visit = Some(k);
+                    }
+                    _ => b.samples.push(Sample {
+                        t: b.t,
+                        base: [at.x, at.y, at.yaw],
+                        joints: goal,
+                        visit: Some(k),
+                    }),
+                }
+                if params.dwell_s > 0.0 {
+                    b.piece(params.dwell_s, |_| (at, goal));
+                    dwell_time += params.dwell_s;
+                }
+            }
+        }
+    }
+    Ok(Trajectory {
+        samples: b.samples,
+        arm_time_s: arm_time,
+        base_time_s: base_time,
+        dwell_time_s: dwell_time,
+        failures,
+    })
+}
+
+fn stop_name(s: usize, tour: &[usize], from: bool) -> String {
+    let idx = if from { s.checked_sub(1) } else { Some(s) };
+    match idx.and_then(|i| tour.get(i)) {
+        Some(c) => format!("cluster {}", c + 1),
+        None => "home".into(),
+    }
+}
