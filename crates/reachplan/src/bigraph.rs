@@ -282,7 +282,9 @@ impl Bigraph {
                 let mut pts = Vec::new();
                 match mode {
                     BigraphMode::Geometric => geometric_edges(&floor, r, *tip, azimuth, &mut pts),
-                    BigraphMode::Exact => exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts),
+                    BigraphMode::Exact => {
+                        exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts)
+                    }
                 }
                 let why = pts.is_empty().then_some(Unreachable::NoFloorPoint);
                 (pts, Some(band as u32), azimuth, why)
@@ -347,7 +349,14 @@ fn geometric_edges(floor: &FloorGrid, r: &ReachRegion, tip: DVec3, azimuth: Opti
     }
 }
 
-fn exact_edges(floor: &FloorGrid, reach: &Reach, db: &ReachDatabase, t: &Target, tip: DVec3, out: &mut Vec<u32>) {
+fn exact_edges(
+    floor: &FloorGrid,
+    reach: &Reach,
+    db: &ReachDatabase,
+    t: &Target,
+    tip: DVec3,
+    out: &mut Vec<u32>,
+) {
     let bound = db.frame.j2_m[0].abs() + db.frame.reach_bound_m;
     let j1_res = db.params.j1_res_deg.to_radians();
     let azimuth = t.azimuth();
@@ -356,12 +365,15 @@ fn exact_edges(floor: &FloorGrid, reach: &Reach, db: &ReachDatabase, t: &Target,
         let (s, c) = phi.sin_cos();
         let (dx, dy) = (tip.x - f[0], tip.y - f[1]);
         let local = DVec3::new(c * dx + s * dy, -s * dx + c * dy, tip.z);
-        let promising = db.grid.locate(local).is_some_and(|(i, j, kk)| db.reached[db.grid.index(i, j, kk)] > 0);
+        let promising =
+            db.grid.locate(local).is_some_and(|(i, j, kk)| db.reached[db.grid.index(i, j, kk)] > 0);
         if !promising {
             return;
         }
         let base = reach.frame.base_pose_for(f, phi);
-        let ok = reach.robot.reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12);
+        let ok = reach
+            .robot
+            .reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12);
         if ok.unwrap_or(false) {
             out.push(k);
         }

@@ -339,7 +339,8 @@ fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(Cov
     let mut cols = Vec::new();
     let mut sets: Vec<Vec<usize>> = Vec::new();
     for (f, _) in banned.iter().enumerate().filter(|(_, b)| !**b) {
-        let set: Vec<usize> = bg.point_targets.row(f).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
+        let set: Vec<usize> =
+            bg.point_targets.row(f).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
         if !set.is_empty() {
             cols.push(f as u32);
             sets.push(set);
@@ -356,8 +357,14 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
         .into_par_iter()
         .map(|f| {
             let f = f as u32;
-            let set: Vec<usize> =
-                cx.bigraph.point_targets.row(f as usize).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
+            let set: Vec<usize> = cx
+                .bigraph
+                .point_targets
+                .row(f as usize)
+                .iter()
+                .map(|&t| t as usize)
+                .filter(|&t| reachable[t])
+                .collect();
             let mut out = Vec::new();
             if set.is_empty() {
                 return out;
@@ -384,7 +391,8 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
                 }
                 for lo in 0..n {
                     // Window `lo` is not maximal when the previous start's window reaches as far.
-                    let dominated = if lo == 0 { ends[n - 1] >= ends[0] + n } else { ends[lo - 1] >= ends[lo] };
+                    let dominated =
+                        if lo == 0 { ends[n - 1] >= ends[0] + n } else { ends[lo - 1] >= ends[lo] };
                     if dominated {
                         continue;
                     }
@@ -400,7 +408,10 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
                 let (start, width) = circular_range(&a);
                 if let Some((yaw, _)) = cx.free_yaw(f, start, width) {
                     let p = cx.bigraph.floor.points[f as usize];
-                    out.push((f, Cluster { base: cx.frame.base_pose_for(p, yaw), floor_point: p, targets: members }));
+                    out.push((
+                        f,
+                        Cluster { base: cx.frame.base_pose_for(p, yaw), floor_point: p, targets: members },
+                    ));
                 }
             }
             out
@@ -411,7 +422,12 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
 
 /// Turns the chosen columns into clusters: the largest first takes its targets, the next its
 /// remaining ones, …; each cluster's yaw is re-centred on the targets it kept.
-fn assign_chosen(cx: &Context, columns: &[(u32, Cluster)], chosen: &[usize], reachable: &[bool]) -> (Vec<Cluster>, usize) {
+fn assign_chosen(
+    cx: &Context,
+    columns: &[(u32, Cluster)],
+    chosen: &[usize],
+    reachable: &[bool],
+) -> (Vec<Cluster>, usize) {
     let mut order: Vec<usize> = chosen.to_vec();
     order.sort_by(|&a, &b| columns[b].1.targets.len().cmp(&columns[a].1.targets.len()).then(a.cmp(&b)));
     let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();

@@ -110,7 +110,10 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
             }
         }
     }
-    let o = run(&task, &PlanConfig { cluster_method: reachplan::cluster::ClusterMethod::CoverThenSplit, ..config() });
+    let o = run(
+        &task,
+        &PlanConfig { cluster_method: reachplan::cluster::ClusterMethod::CoverThenSplit, ..config() },
+    );
     check_plan(&task, &o);
 }
 

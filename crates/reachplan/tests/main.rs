@@ -5,4 +5,5 @@ mod common;
 mod cover;
 mod reach;
 mod robot;
+mod sequence;
 mod task;

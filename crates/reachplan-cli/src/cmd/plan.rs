@@ -115,7 +115,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         grid_m: a.grid_m,
         bigraph: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
         solver: a.solver.clone(),
-        cluster_method: if a.paper_split { ClusterMethod::CoverThenSplit } else { ClusterMethod::AzimuthColumns },
+        cluster_method: if a.paper_split {
+            ClusterMethod::CoverThenSplit
+        } else {
+            ClusterMethod::AzimuthColumns
+        },
         cover_time_limit_s: a.cover_time_limit_s,
         seed: a.seed,
         ik_roll_step_deg: a.ik_roll_step_deg,
@@ -208,7 +212,9 @@ pub struct BenchArgs {
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
     outln!("Clusters on the paper's tasks (vs087-ridgeback-drill, voxel 0.05 m; paper: wing 4, one-sided 2)");
-    outln!("| task | grid (m) | bigraph | edges | solver | clusters | cover | lower bound | status | planning (ms) | cover (ms) |");
+    outln!(
+        "| task | grid (m) | bigraph | edges | solver | clusters | cover | lower bound | status | planning (ms) | cover (ms) |"
+    );
     outln!("|---|---:|---|---:|---|---:|---:|---:|---|---:|---:|");
     for task in [scenarios::wing(), scenarios::wing_one_side()] {
         for &g in &a.grid_m {

@@ -38,7 +38,7 @@
 //!   seconds, counted from the call), `seed`, `max_segment` (nodes per block of a kick).
 //! - **Failure**: bad parameters, a fixed end out of range, equal fixed ends, a starting tour that
 //!   is no permutation, or too many nodes for [`HeldKarp`] are
-//!   [`Error::InvalidParameter`](crate::Error::InvalidParameter). Distances must be finite,
+//!   [`Error::InvalidParameter`]. Distances must be finite,
 //!   non-negative and symmetric; others give poor tours (never a panic or an invalid
 //!   permutation).
 //!
@@ -148,7 +148,7 @@ pub struct Matrix {
 impl Matrix {
     /// A matrix from `n × n` row-major entries.
     ///
-    /// Fails with [`Error::InvalidParameter`](crate::Error::InvalidParameter) unless there are
+    /// Fails with [`Error::InvalidParameter`] unless there are
     /// `n²` entries, each finite and non-negative, and the matrix is symmetric (to `1e-9`
     /// relative). The diagonal is not used.
     pub fn new(n: usize, d: Vec<f64>) -> Result<Self> {
@@ -264,7 +264,7 @@ impl<M: Metric> TourProblem<M> {
 
     /// An open path over every node of `metric`, from `start` (if given) to `end` (if given).
     ///
-    /// Fails with [`Error::InvalidParameter`](crate::Error::InvalidParameter) if a fixed end is
+    /// Fails with [`Error::InvalidParameter`] if a fixed end is
     /// not a node, or if both are given and equal while there is more than one node.
     pub fn open(metric: M, start: Option<usize>, end: Option<usize>) -> Result<Self> {
         let n = metric.len();
@@ -459,9 +459,9 @@ impl TourSolver for TwoOpt {
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
         let start = nearest_neighbour(&aug, Some(&nb));
-        let mut e = Engine::new(&aug, &nb, aug.to_cycle(&start));
+        let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(&start));
         let (moves, _) = e.run(&Deadline::never());
-        Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
@@ -504,7 +504,7 @@ impl TourSolver for OrOpt {
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
         let (e, moves, _) = descend(&aug, &nb, &Deadline::never());
-        Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
@@ -523,7 +523,13 @@ pub struct IteratedLocalSearch {
 impl Default for IteratedLocalSearch {
     /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
     fn default() -> Self {
-        Self { neighbours: DEFAULT_NEIGHBOURS, iterations: None, time_limit_s: 10.0, seed: 0, max_segment: 30 }
+        Self {
+            neighbours: DEFAULT_NEIGHBOURS,
+            iterations: None,
+            time_limit_s: 10.0,
+            seed: 0,
+            max_segment: 30,
+        }
     }
 }
 
@@ -589,7 +595,7 @@ impl TourSolver for IteratedLocalSearch {
         let nb = Neighbours::new(&aug, self.neighbours);
         let (mut e, _, timed_out) = descend(&aug, &nb, &deadline);
         if timed_out {
-            return Ok(finish(problem, aug.from_cycle(&e.tour.t), 0, t0, Termination::TimeLimit));
+            return Ok(finish(problem, aug.cycle_to_route(&e.tour.t), 0, t0, Termination::TimeLimit));
         }
         let budget = self.iterations_for(problem.len());
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
@@ -627,7 +633,7 @@ impl TourSolver for IteratedLocalSearch {
                 break;
             }
         }
-        Ok(finish(problem, aug.from_cycle(&best), it, t0, termination))
+        Ok(finish(problem, aug.cycle_to_route(&best), it, t0, termination))
     }
 }
 
@@ -660,7 +666,7 @@ impl TourSolver for HeldKarp {
         let aug = Aug::new(problem);
         let cycle = held_karp(&aug);
         let states = 1u64 << (aug.big_n - 1);
-        Ok(finish(problem, aug.from_cycle(&cycle), states, t0, Termination::Optimal))
+        Ok(finish(problem, aug.cycle_to_route(&cycle), states, t0, Termination::Optimal))
     }
 }
 
@@ -677,10 +683,10 @@ fn trivial<M: Metric>(problem: &TourProblem<M>, t0: Instant) -> Result<Option<To
         return Ok(None);
     }
     let mut tour: Vec<usize> = (0..n).collect();
-    if let Ends::Open { start, end } = problem.ends {
-        if start == Some(1) || end == Some(0) {
-            tour.reverse();
-        }
+    if let Ends::Open { start, end } = problem.ends
+        && (start == Some(1) || end == Some(0))
+    {
+        tour.reverse();
     }
     Ok(Some(finish(problem, tour, 0, t0, Termination::Optimal)))
 }
@@ -715,21 +721,25 @@ fn improve<M: Metric>(
     }
     let aug = Aug::new(problem);
     let nb = Neighbours::new(&aug, k);
-    let mut e = Engine::new(&aug, &nb, aug.to_cycle(start));
+    let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(start));
     let (mut moves, _) = e.run(&Deadline::never());
     if or_opt {
         e.or_opt = true;
         e.push_all();
         moves += e.run(&Deadline::never()).0;
     }
-    Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+    Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
 }
 
 /// Nearest neighbour → 2-opt → 2-opt + Or-opt. Returns the engine (Or-opt on), the move count,
 /// and whether the deadline passed.
-fn descend<'a, M: Metric>(aug: &'a Aug<'a, M>, nb: &'a Neighbours, deadline: &Deadline) -> (Engine<'a, M>, u64, bool) {
+fn descend<'a, M: Metric>(
+    aug: &'a Aug<'a, M>,
+    nb: &'a Neighbours,
+    deadline: &Deadline,
+) -> (Engine<'a, M>, u64, bool) {
     let start = nearest_neighbour(aug, Some(nb));
-    let mut e = Engine::new(aug, nb, aug.to_cycle(&start));
+    let mut e = Engine::new(aug, nb, aug.route_to_cycle(&start));
     let (mut moves, timed_out) = e.run(deadline);
     e.or_opt = true;
     if timed_out {
@@ -826,7 +836,7 @@ impl<'m, M: Metric> Aug<'m, M> {
     }
 
     /// A user route (checked) as a cycle over all `big_n` nodes.
-    fn to_cycle(&self, tour: &[usize]) -> Vec<u32> {
+    fn route_to_cycle(&self, tour: &[usize]) -> Vec<u32> {
         let n = self.n as u32;
         let mut t: Vec<u32> = Vec::with_capacity(self.big_n);
         match self.shape {
@@ -844,7 +854,7 @@ impl<'m, M: Metric> Aug<'m, M> {
     }
 
     /// A cycle over all `big_n` nodes as a user route.
-    fn from_cycle(&self, cycle: &[u32]) -> Vec<usize> {
+    fn cycle_to_route(&self, cycle: &[u32]) -> Vec<usize> {
         let big = cycle.len();
         let anchor = if let Shape::Closed = self.shape { 0 } else { self.n as u32 };
         let at = cycle.iter().position(|&v| v == anchor).unwrap_or(0);
@@ -1246,7 +1256,7 @@ impl<'a, M: Metric> Engine<'a, M> {
         while let Some(a) = self.queue.pop_front() {
             self.queued[a as usize] = false;
             count = count.wrapping_add(1);
-            if count % 256 == 0 && deadline.passed() {
+            if count.is_multiple_of(256) && deadline.passed() {
                 self.push(a);
                 return (moves, true);
             }
@@ -1385,8 +1395,16 @@ impl<'a, M: Metric> Engine<'a, M> {
         let s = p + 1;
         let w = l1 + l2 + l3;
         let at = |k: usize| self.tour.t[k % n];
-        let (r, b1s, b1e, b2s, b2e, b3s, b3e, r2) =
-            (at(p), at(s), at(s + l1 - 1), at(s + l1), at(s + l1 + l2 - 1), at(s + l1 + l2), at(s + w - 1), at(s + w));
+        let (r, b1s, b1e, b2s, b2e, b3s, b3e, r2) = (
+            at(p),
+            at(s),
+            at(s + l1 - 1),
+            at(s + l1),
+            at(s + l1 + l2 - 1),
+            at(s + l1 + l2),
+            at(s + w - 1),
+            at(s + w),
+        );
         let d = |i: u32, j: u32| self.aug.d(i, j);
         let delta = d(r, b3s) + d(b3e, b2s) + d(b2e, b1s) + d(b1e, r2)
             - d(r, b1s)
@@ -1504,7 +1522,8 @@ mod tests {
     #[test]
     fn tracked_length_matches_recomputed() {
         let m = random_points(200, 3);
-        for ends in [Ends::Closed, Ends::Open { start: Some(5), end: None }, Ends::Open { start: None, end: None }]
+        for ends in
+            [Ends::Closed, Ends::Open { start: Some(5), end: None }, Ends::Open { start: None, end: None }]
         {
             let p = TourProblem { metric: &m, ends };
             let aug = Aug::new(&p);
@@ -1526,7 +1545,7 @@ mod tests {
             let big = e.tour.n();
             let exact: f64 = (0..big).map(|k| aug.d(e.tour.t[k], e.tour.t[(k + 1) % big])).sum();
             assert!((exact - e.len).abs() < 1e-6, "{exact} vs {}", e.len);
-            assert!(p.check_tour(&aug.from_cycle(&e.tour.t)).is_ok());
+            assert!(p.check_tour(&aug.cycle_to_route(&e.tour.t)).is_ok());
         }
     }
 }

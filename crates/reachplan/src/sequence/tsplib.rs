@@ -13,7 +13,7 @@
 //!
 //! A malformed file (a missing or repeated key, an unsupported type or section, a bad number, a
 //! node index out of range or repeated, fewer or more nodes than `DIMENSION`) is an
-//! [`Error::Parse`](crate::Error::Parse) naming the file, the line and, where there is one, the
+//! [`Error::Parse`] naming the file, the line and, where there is one, the
 //! key. The readers never panic.
 //!
 //! ```
@@ -163,7 +163,11 @@ fn header_line<'a>(line: &'a str, name: &str, ln: usize) -> Result<Line<'a>> {
 }
 
 fn clip(s: &str) -> String {
-    if s.chars().count() > 40 { format!("{}…", s.chars().take(40).collect::<String>()) } else { s.to_string() }
+    if s.chars().count() > 40 {
+        format!("{}…", s.chars().take(40).collect::<String>())
+    } else {
+        s.to_string()
+    }
 }
 
 fn dimension(v: &str, loc: Location) -> Result<usize> {
@@ -178,7 +182,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
     let at = |ln: usize| Location::file(name).at_line(ln);
     let mut inst_name = None;
     let mut comment = String::new();
-    let mut ty: Option<(String, usize)> = None;
+    let mut seen_keys: Vec<&str> = Vec::new();
     let mut dim: Option<usize> = None;
     let mut ewt: Option<EdgeWeightType> = None;
     let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l.trim()));
@@ -203,32 +207,24 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
             }
             Line::Key(k, v) => {
                 let loc = at(ln).with_field(k);
-                let repeated = || Error::parse(at(ln).with_field(k), "key given twice");
-                match k {
-                    "NAME" => {
-                        if inst_name.replace(v.to_string()).is_some() {
-                            return Err(repeated());
-                        }
+                if ["NAME", "TYPE", "DIMENSION", "EDGE_WEIGHT_TYPE"].contains(&k) {
+                    if seen_keys.contains(&k) {
+                        return Err(Error::parse(loc, "key given twice"));
                     }
+                    seen_keys.push(k);
+                }
+                match k {
+                    "NAME" => inst_name = Some(v.to_string()),
                     "COMMENT" => {
                         if !comment.is_empty() {
                             comment.push('\n');
                         }
                         comment.push_str(v);
                     }
-                    "TYPE" => {
-                        if ty.replace((v.to_string(), ln)).is_some() {
-                            return Err(repeated());
-                        }
-                        if v != "TSP" {
-                            return Err(Error::parse(loc, format!("type `{}`: only TSP is supported", clip(v))));
-                        }
+                    "TYPE" if v != "TSP" => {
+                        return Err(Error::parse(loc, format!("type `{}`: only TSP is supported", clip(v))));
                     }
-                    "DIMENSION" => {
-                        if dim.replace(dimension(v, loc)?).is_some() {
-                            return Err(repeated());
-                        }
-                    }
+                    "DIMENSION" => dim = Some(dimension(v, loc)?),
                     "EDGE_WEIGHT_TYPE" => {
                         let t = match v {
                             "EUC_2D" => EdgeWeightType::Euc2d,
@@ -241,9 +237,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
                                 ));
                             }
                         };
-                        if ewt.replace(t).is_some() {
-                            return Err(repeated());
-                        }
+                        ewt = Some(t);
                     }
                     _ => {} // NODE_COORD_TYPE, DISPLAY_DATA_TYPE, …: nothing to do
                 }
@@ -258,7 +252,10 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         return Err(Error::parse(at(section_line).with_field("DIMENSION"), "missing before the coordinates"));
     };
     let Some(edge_weight_type) = ewt else {
-        return Err(Error::parse(at(section_line).with_field("EDGE_WEIGHT_TYPE"), "missing before the coordinates"));
+        return Err(Error::parse(
+            at(section_line).with_field("EDGE_WEIGHT_TYPE"),
+            "missing before the coordinates",
+        ));
     };
     let mut coords = vec![[f64::NAN; 2]; n];
     let mut seen = vec![false; n];
@@ -272,10 +269,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         }
         let mut it = line.split_whitespace();
         let (Some(i), Some(x), Some(y), None) = (it.next(), it.next(), it.next(), it.next()) else {
-            return Err(Error::parse(
-                at(ln),
-                format!("expected `index x y`, found `{}`", clip(line)),
-            ));
+            return Err(Error::parse(at(ln), format!("expected `index x y`, found `{}`", clip(line))));
         };
         let i = match i.parse::<usize>() {
             Ok(i) if (1..=n).contains(&i) => i,
@@ -285,7 +279,9 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         };
         let num = |s: &str, what: &str| match s.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(Error::parse(at(ln), format!("{what} `{}` of node {i} is not a finite number", clip(s)))),
+            _ => {
+                Err(Error::parse(at(ln), format!("{what} `{}` of node {i} is not a finite number", clip(s))))
+            }
         };
         let (x, y) = (num(x, "x")?, num(y, "y")?);
         if std::mem::replace(&mut seen[i - 1], true) {
@@ -295,7 +291,8 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
         count += 1;
     }
     if count != n {
-        let missing = seen.iter().position(|s| !s).map_or(String::new(), |k| format!(" (node {} missing)", k + 1));
+        let missing =
+            seen.iter().position(|s| !s).map_or(String::new(), |k| format!(" (node {} missing)", k + 1));
         return Err(Error::parse(
             at(last_line).with_field("DIMENSION"),
             format!("{count} nodes read, but DIMENSION is {n}{missing}"),
@@ -442,7 +439,10 @@ mod tests {
             (GOOD.replace("3 10 10", "3 10 nan"), "f.tsp:9: y `nan` of node 3"),
             (GOOD.replace("3 10 10", "2 10 10"), "f.tsp:9: node 2 is given twice"),
             (GOOD.replace("3 10 10", "-3 10 10"), "f.tsp:9: node index `-3`"),
-            (GOOD.replace("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION"), "f.tsp:6: section `EDGE_WEIGHT_SECTION`"),
+            (
+                GOOD.replace("NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION"),
+                "f.tsp:6: section `EDGE_WEIGHT_SECTION`",
+            ),
             (GOOD.replace("NAME : t", "NAME t"), "f.tsp:1: expected `KEY : VALUE`"),
             (GOOD.replace("EDGE_", "DIMENSION : 4\nEDGE_"), "f.tsp:5: field `DIMENSION`: key given twice"),
             ("".to_string(), "f.tsp:1: no NODE_COORD_SECTION"),
