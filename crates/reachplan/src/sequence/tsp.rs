@@ -50,7 +50,7 @@
 //! use reachplan::sequence::tsp::{FnMetric, IteratedLocalSearch, TourProblem, TourSolver};
 //!
 //! // Ten points on a line, visited by an open path from node 3 to node 7 (a callback metric).
-//! let x = [0.0, 5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 4.0, 8.0, 6.0];
+//! let x: [f64; 10] = [0.0, 5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 4.0, 8.0, 6.0];
 //! let metric = FnMetric::new(x.len(), |i, j| (x[i] - x[j]).abs());
 //! let problem = TourProblem::open(metric, Some(3), Some(7))?;
 //! let r = IteratedLocalSearch::default().with_seed(1).solve(&problem)?;
@@ -521,7 +521,7 @@ pub struct IteratedLocalSearch {
 }
 
 impl Default for IteratedLocalSearch {
-    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
+    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 50 nodes.
     fn default() -> Self {
         Self {
             neighbours: DEFAULT_NEIGHBOURS,
@@ -534,9 +534,10 @@ impl Default for IteratedLocalSearch {
 }
 
 impl IteratedLocalSearch {
-    /// The default iteration budget for `n` nodes: `50 n`, at least 2000.
+    /// The default iteration budget for `n` nodes: `20 n`, at least 10 000 (about 0.15 s at
+    /// 1000 nodes on one core of the development machine).
     pub fn default_iterations(n: usize) -> u64 {
-        (50 * n as u64).max(2000)
+        (20 * n as u64).max(10_000)
     }
 
     /// The same solver scanning the `k` nearest neighbours of each node; fails for `k = 0`.
