@@ -6,5 +6,6 @@ mod cover;
 mod motion;
 mod reach;
 mod robot;
+mod sequence;
 mod sequencing;
 mod task;

@@ -38,7 +38,7 @@
 //!   seconds, counted from the call), `seed`, `max_segment` (nodes per block of a kick).
 //! - **Failure**: bad parameters, a fixed end out of range, equal fixed ends, a starting tour that
 //!   is no permutation, or too many nodes for [`HeldKarp`] are
-//!   [`Error::InvalidParameter`](crate::Error::InvalidParameter). Distances must be finite,
+//!   [`Error::InvalidParameter`]. Distances must be finite,
 //!   non-negative and symmetric; others give poor tours (never a panic or an invalid
 //!   permutation).
 //!
@@ -50,7 +50,7 @@
 //! use reachplan::sequence::tsp::{FnMetric, IteratedLocalSearch, TourProblem, TourSolver};
 //!
 //! // Ten points on a line, visited by an open path from node 3 to node 7 (a callback metric).
-//! let x = [0.0, 5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 4.0, 8.0, 6.0];
+//! let x: [f64; 10] = [0.0, 5.0, 1.0, 9.0, 3.0, 7.0, 2.0, 4.0, 8.0, 6.0];
 //! let metric = FnMetric::new(x.len(), |i, j| (x[i] - x[j]).abs());
 //! let problem = TourProblem::open(metric, Some(3), Some(7))?;
 //! let r = IteratedLocalSearch::default().with_seed(1).solve(&problem)?;
@@ -148,7 +148,7 @@ pub struct Matrix {
 impl Matrix {
     /// A matrix from `n × n` row-major entries.
     ///
-    /// Fails with [`Error::InvalidParameter`](crate::Error::InvalidParameter) unless there are
+    /// Fails with [`Error::InvalidParameter`] unless there are
     /// `n²` entries, each finite and non-negative, and the matrix is symmetric (to `1e-9`
     /// relative). The diagonal is not used.
     pub fn new(n: usize, d: Vec<f64>) -> Result<Self> {
@@ -264,7 +264,7 @@ impl<M: Metric> TourProblem<M> {
 
     /// An open path over every node of `metric`, from `start` (if given) to `end` (if given).
     ///
-    /// Fails with [`Error::InvalidParameter`](crate::Error::InvalidParameter) if a fixed end is
+    /// Fails with [`Error::InvalidParameter`] if a fixed end is
     /// not a node, or if both are given and equal while there is more than one node.
     pub fn open(metric: M, start: Option<usize>, end: Option<usize>) -> Result<Self> {
         let n = metric.len();
@@ -459,9 +459,9 @@ impl TourSolver for TwoOpt {
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
         let start = nearest_neighbour(&aug, Some(&nb));
-        let mut e = Engine::new(&aug, &nb, aug.to_cycle(&start));
+        let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(&start));
         let (moves, _) = e.run(&Deadline::never());
-        Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
@@ -504,7 +504,7 @@ impl TourSolver for OrOpt {
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
         let (e, moves, _) = descend(&aug, &nb, &Deadline::never());
-        Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
@@ -521,7 +521,7 @@ pub struct IteratedLocalSearch {
 }
 
 impl Default for IteratedLocalSearch {
-    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
+    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 50 nodes.
     fn default() -> Self {
         Self {
             neighbours: DEFAULT_NEIGHBOURS,
@@ -534,9 +534,10 @@ impl Default for IteratedLocalSearch {
 }
 
 impl IteratedLocalSearch {
-    /// The default iteration budget for `n` nodes: `50 n`, at least 2000.
+    /// The default iteration budget for `n` nodes: `20 n`, at least 10 000 (about 0.15 s at
+    /// 1000 nodes on one core of the development machine).
     pub fn default_iterations(n: usize) -> u64 {
-        (50 * n as u64).max(2000)
+        (20 * n as u64).max(10_000)
     }
 
     /// The same solver scanning the `k` nearest neighbours of each node; fails for `k = 0`.
@@ -595,7 +596,7 @@ impl TourSolver for IteratedLocalSearch {
         let nb = Neighbours::new(&aug, self.neighbours);
         let (mut e, _, timed_out) = descend(&aug, &nb, &deadline);
         if timed_out {
-            return Ok(finish(problem, aug.from_cycle(&e.tour.t), 0, t0, Termination::TimeLimit));
+            return Ok(finish(problem, aug.cycle_to_route(&e.tour.t), 0, t0, Termination::TimeLimit));
         }
         let budget = self.iterations_for(problem.len());
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
@@ -633,7 +634,7 @@ impl TourSolver for IteratedLocalSearch {
                 break;
             }
         }
-        Ok(finish(problem, aug.from_cycle(&best), it, t0, termination))
+        Ok(finish(problem, aug.cycle_to_route(&best), it, t0, termination))
     }
 }
 
@@ -666,7 +667,7 @@ impl TourSolver for HeldKarp {
         let aug = Aug::new(problem);
         let cycle = held_karp(&aug);
         let states = 1u64 << (aug.big_n - 1);
-        Ok(finish(problem, aug.from_cycle(&cycle), states, t0, Termination::Optimal))
+        Ok(finish(problem, aug.cycle_to_route(&cycle), states, t0, Termination::Optimal))
     }
 }
 
@@ -683,10 +684,10 @@ fn trivial<M: Metric>(problem: &TourProblem<M>, t0: Instant) -> Result<Option<To
         return Ok(None);
     }
     let mut tour: Vec<usize> = (0..n).collect();
-    if let Ends::Open { start, end } = problem.ends {
-        if start == Some(1) || end == Some(0) {
-            tour.reverse();
-        }
+    if let Ends::Open { start, end } = problem.ends
+        && (start == Some(1) || end == Some(0))
+    {
+        tour.reverse();
     }
     Ok(Some(finish(problem, tour, 0, t0, Termination::Optimal)))
 }
@@ -721,14 +722,14 @@ fn improve<M: Metric>(
     }
     let aug = Aug::new(problem);
     let nb = Neighbours::new(&aug, k);
-    let mut e = Engine::new(&aug, &nb, aug.to_cycle(start));
+    let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(start));
     let (mut moves, _) = e.run(&Deadline::never());
     if or_opt {
         e.or_opt = true;
         e.push_all();
         moves += e.run(&Deadline::never()).0;
     }
-    Ok(finish(problem, aug.from_cycle(&e.tour.t), moves, t0, Termination::LocalOptimum))
+    Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
 }
 
 /// Nearest neighbour → 2-opt → 2-opt + Or-opt. Returns the engine (Or-opt on), the move count,
@@ -739,7 +740,7 @@ fn descend<'a, M: Metric>(
     deadline: &Deadline,
 ) -> (Engine<'a, M>, u64, bool) {
     let start = nearest_neighbour(aug, Some(nb));
-    let mut e = Engine::new(aug, nb, aug.to_cycle(&start));
+    let mut e = Engine::new(aug, nb, aug.route_to_cycle(&start));
     let (mut moves, timed_out) = e.run(deadline);
     e.or_opt = true;
     if timed_out {
@@ -836,7 +837,7 @@ impl<'m, M: Metric> Aug<'m, M> {
     }
 
     /// A user route (checked) as a cycle over all `big_n` nodes.
-    fn to_cycle(&self, tour: &[usize]) -> Vec<u32> {
+    fn route_to_cycle(&self, tour: &[usize]) -> Vec<u32> {
         let n = self.n as u32;
         let mut t: Vec<u32> = Vec::with_capacity(self.big_n);
         match self.shape {
@@ -854,7 +855,7 @@ impl<'m, M: Metric> Aug<'m, M> {
     }
 
     /// A cycle over all `big_n` nodes as a user route.
-    fn from_cycle(&self, cycle: &[u32]) -> Vec<usize> {
+    fn cycle_to_route(&self, cycle: &[u32]) -> Vec<usize> {
         let big = cycle.len();
         let anchor = if let Shape::Closed = self.shape { 0 } else { self.n as u32 };
         let at = cycle.iter().position(|&v| v == anchor).unwrap_or(0);
@@ -1256,7 +1257,7 @@ impl<'a, M: Metric> Engine<'a, M> {
         while let Some(a) = self.queue.pop_front() {
             self.queued[a as usize] = false;
             count = count.wrapping_add(1);
-            if count % 256 == 0 && deadline.passed() {
+            if count.is_multiple_of(256) && deadline.passed() {
                 self.push(a);
                 return (moves, true);
             }
@@ -1545,7 +1546,7 @@ mod tests {
             let big = e.tour.n();
             let exact: f64 = (0..big).map(|k| aug.d(e.tour.t[k], e.tour.t[(k + 1) % big])).sum();
             assert!((exact - e.len).abs() < 1e-6, "{exact} vs {}", e.len);
-            assert!(p.check_tour(&aug.from_cycle(&e.tour.t)).is_ok());
+            assert!(p.check_tour(&aug.cycle_to_route(&e.tour.t)).is_ok());
         }
     }
 }

@@ -13,7 +13,7 @@
 //!
 //! A malformed file (a missing or repeated key, an unsupported type or section, a bad number, a
 //! node index out of range or repeated, fewer or more nodes than `DIMENSION`) is an
-//! [`Error::Parse`](crate::Error::Parse) naming the file, the line and, where there is one, the
+//! [`Error::Parse`] naming the file, the line and, where there is one, the
 //! key. The readers never panic.
 //!
 //! ```
@@ -182,7 +182,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
     let at = |ln: usize| Location::file(name).at_line(ln);
     let mut inst_name = None;
     let mut comment = String::new();
-    let mut ty: Option<(String, usize)> = None;
+    let mut seen_keys: Vec<&str> = Vec::new();
     let mut dim: Option<usize> = None;
     let mut ewt: Option<EdgeWeightType> = None;
     let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l.trim()));
@@ -207,35 +207,24 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
             }
             Line::Key(k, v) => {
                 let loc = at(ln).with_field(k);
-                let repeated = || Error::parse(at(ln).with_field(k), "key given twice");
-                match k {
-                    "NAME" => {
-                        if inst_name.replace(v.to_string()).is_some() {
-                            return Err(repeated());
-                        }
+                if ["NAME", "TYPE", "DIMENSION", "EDGE_WEIGHT_TYPE"].contains(&k) {
+                    if seen_keys.contains(&k) {
+                        return Err(Error::parse(loc, "key given twice"));
                     }
+                    seen_keys.push(k);
+                }
+                match k {
+                    "NAME" => inst_name = Some(v.to_string()),
                     "COMMENT" => {
                         if !comment.is_empty() {
                             comment.push('\n');
                         }
                         comment.push_str(v);
                     }
-                    "TYPE" => {
-                        if ty.replace((v.to_string(), ln)).is_some() {
-                            return Err(repeated());
-                        }
-                        if v != "TSP" {
-                            return Err(Error::parse(
-                                loc,
-                                format!("type `{}`: only TSP is supported", clip(v)),
-                            ));
-                        }
+                    "TYPE" if v != "TSP" => {
+                        return Err(Error::parse(loc, format!("type `{}`: only TSP is supported", clip(v))));
                     }
-                    "DIMENSION" => {
-                        if dim.replace(dimension(v, loc)?).is_some() {
-                            return Err(repeated());
-                        }
-                    }
+                    "DIMENSION" => dim = Some(dimension(v, loc)?),
                     "EDGE_WEIGHT_TYPE" => {
                         let t = match v {
                             "EUC_2D" => EdgeWeightType::Euc2d,
@@ -248,9 +237,7 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
                                 ));
                             }
                         };
-                        if ewt.replace(t).is_some() {
-                            return Err(repeated());
-                        }
+                        ewt = Some(t);
                     }
                     _ => {} // NODE_COORD_TYPE, DISPLAY_DATA_TYPE, …: nothing to do
                 }
