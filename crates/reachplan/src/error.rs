@@ -54,12 +54,12 @@ impl fmt::Display for Location {
 #[non_exhaustive]
 pub enum Error {
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {io}", path.display())]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (shown in the message, not chained, so it is printed once).
+        io: std::io::Error,
     },
     /// An input file is malformed.
     #[error("{location}: {message}")]
@@ -116,7 +116,7 @@ impl Error {
 
     /// An I/O error on a path.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        Error::Io { path: path.to_path_buf(), source }
+        Error::Io { path: path.to_path_buf(), io: source }
     }
 
     /// An invalid parameter.

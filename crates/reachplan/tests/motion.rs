@@ -107,9 +107,9 @@ mod trajectory {
             for w in s.windows(2) {
                 let dt = w[1].t - w[0].t;
                 assert!(dt > 0.0 && dt <= 0.02 + 1e-9, "dt {dt}");
-                for j in 0..6 {
+                for (j, vmax) in vel.iter().enumerate() {
                     let v = (w[1].joints[j] - w[0].joints[j]).abs() / dt;
-                    assert!(v <= vel[j] * (1.0 + 1e-6), "joint {j} at {:.3} s: {v} > {}", w[0].t, vel[j]);
+                    assert!(v <= vmax * (1.0 + 1e-6), "joint {j} at {:.3} s: {v} > {vmax}", w[0].t);
                 }
                 let d = (w[1].base[0] - w[0].base[0]).hypot(w[1].base[1] - w[0].base[1]) / dt;
                 assert!(d <= bl.linear_velocity_m_s * (1.0 + 1e-6));
