@@ -106,6 +106,7 @@ pub(crate) struct LrgOutcome {
 }
 
 /// The best cover so far, in the full problem's indices.
+#[derive(Clone)]
 struct Incumbent {
     cols: Vec<usize>,
     cost: f64,
@@ -163,83 +164,100 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
     let limits = solver.limits;
     let deadline = Deadline::after(start, limits.time_limit_s);
     let mut rng = ChaCha8Rng::seed_from_u64(limits.seed);
+    let seeds = [rng.random::<u64>(), rng.random::<u64>()];
     let mut g = super::greedy::greedy_cover(p, p.costs());
     remove_redundant(p, &mut g);
-    let mut inc = Incumbent { cost: p.cover_cost(&g), cols: g };
-    let mut ctx = Ctx { p, deadline, limits, iters: 0, lb: 0.0, stop: None };
+    let inc = Incumbent { cost: p.cover_cost(&g), cols: g };
+    let ctx = Ctx { p, deadline, limits, iters: 0, lb: 0.0, stop: None };
     if p.n_rows() == 0 {
         return LrgOutcome { cols: Vec::new(), lb: 0.0, u: Vec::new(), iters: 0, status: Status::Optimal };
     }
-
-    let u_star = root_phase(&mut ctx, &mut inc);
-    if ctx.check(&inc) {
-        let status = ctx.stop.clone().unwrap_or(Status::Completed);
-        return LrgOutcome { cols: inc.cols, lb: ctx.lb, u: u_star, iters: ctx.iters, status };
-    }
-    // On large problems the refinement works on a core priced from u* (the incumbent's columns
-    // included): every cover of the core covers the problem, and its phases stay cheap.
-    let mut rc = Vec::new();
-    subgradient::lagrangian(p, &u_star, &mut rc);
-    let core = (p.nnz() > SgOptions::default().core_nnz).then(|| Core::priced_with(p, &rc, 10, &inc.cols));
-    let (q, to_full): (&CoverProblem, Option<&[usize]>) = match &core {
-        Some(c) => (&c.problem, Some(&c.cols)),
-        None => (p, None),
-    };
-    let q_inc = match to_full {
-        Some(map) => {
-            let mut pos = vec![usize::MAX; p.n_cols()];
-            map.iter().enumerate().for_each(|(k, &j)| pos[j] = k);
-            inc.cols.iter().map(|&j| pos[j]).collect()
-        }
-        None => inc.cols.clone(),
-    };
-    let q_ctx = Ctx { p: q, ..ctx.clone() };
-    // Two streams, one per core: refinement from u*, and either a row-weighting local search
-    // (unit costs, where it is the stronger method) or refinement from perturbed multipliers.
-    let seeds = [rng.random::<u64>(), rng.random::<u64>()];
     let local = p.is_unicost() && solver.local_search_steps > 0;
-    let stream = |k: usize| {
-        let mut c = q_ctx.clone();
-        let mut i = Incumbent { cols: q_inc.clone(), cost: inc.cost };
-        if k == 1 && local {
-            let cols = local_search::rwls(q, &i.cols, solver.local_search_steps, seeds[k], &c.deadline);
-            i.offer(q, cols);
+    let (ctx, mut inc, u_star) = if local {
+        // Unit costs: the row-weighting local search is the stronger method (the Lagrangian
+        // bound is weak there), so it gets the second core from the start.
+        let ((ctx, a, u), b) = rayon::join(
+            || {
+                let (mut ctx, mut inc) = (ctx.clone(), inc.clone());
+                let u = root_phase(&mut ctx, &mut inc);
+                if ctx.check(&inc) {
+                    return (ctx, inc, u);
+                }
+                let (c, i) = refine_stream(&ctx, &inc, solver, &u, seeds[0], false);
+                (c, i, u)
+            },
+            || {
+                let mut i = inc.clone();
+                let cols = local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &deadline);
+                i.offer(p, cols);
+                i
+            },
+        );
+        (ctx, if b.cost < a.cost - 1e-9 { b } else { a }, u)
+    } else {
+        let (mut ctx, mut inc) = (ctx, inc);
+        let u = root_phase(&mut ctx, &mut inc);
+        if ctx.check(&inc) {
+            (ctx, inc, u)
         } else {
-            let mut r = ChaCha8Rng::seed_from_u64(seeds[k]);
-            refine(&mut c, &mut i, solver, &u_star, &mut r, k == 1);
+            // Two refinement streams, one per core: from u* and from perturbed multipliers.
+            let ((ca, ia), (cb, ib)) = rayon::join(
+                || refine_stream(&ctx, &inc, solver, &u, seeds[0], false),
+                || refine_stream(&ctx, &inc, solver, &u, seeds[1], true),
+            );
+            let mut c = ca.clone();
+            c.iters = ca.iters + cb.iters - ctx.iters;
+            if cb.stop == Some(Status::Optimal) && ib.cost < ia.cost - 1e-9 {
+                c.stop = cb.stop.clone();
+            }
+            (c, if ib.cost < ia.cost - 1e-9 { ib } else { ia }, u)
         }
-        if let Some(map) = to_full {
-            i.cols = i.cols.iter().map(|&j| map[j]).collect();
-        }
-        (c, i)
     };
-    let ((ca, ia), (cb, ib)) = rayon::join(|| stream(0), || stream(1));
-    let mut inc = ia;
-    let b_better = ib.cost < inc.cost - 1e-9;
-    if b_better {
-        inc = ib;
-    }
     let lb = ctx.lb;
-    let iters = ctx.iters + ca.iters + cb.iters - 2 * ctx.iters;
-    let mut status = match (&ca.stop, &cb.stop) {
-        (_, Some(Status::Optimal)) if b_better => Status::Optimal,
-        (Some(s), _) => s.clone(),
-        (None, Some(s)) if !local => s.clone(),
-        _ => Status::Completed,
-    };
-    if local && !ctx.deadline.passed() && inc.cost - p.round_bound(lb) > 1e-9 {
+    let mut status = ctx.stop.clone().unwrap_or(Status::Completed);
+    if local && !deadline.passed() && inc.cost - p.round_bound(lb) > 1e-9 {
         // Polish the final incumbent.
-        let cols =
-            local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, seeds[1] ^ 1, &ctx.deadline);
+        let cols = local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, seeds[1] ^ 1, &deadline);
         inc.offer(p, cols);
-        if ctx.deadline.passed() && status == Status::Completed {
+        if deadline.passed() && status == Status::Completed {
             status = Status::TimeLimit;
         }
     }
     if p.round_bound(lb) >= inc.cost - 1e-9 {
         status = Status::Optimal;
     }
-    LrgOutcome { cols: inc.cols, lb, u: u_star, iters, status }
+    LrgOutcome { cols: inc.cols, lb, u: u_star, iters: ctx.iters, status }
+}
+
+/// One refinement stream from `u_star`. On large problems it works on a core priced from `u_star`
+/// (the incumbent's columns included): every cover of the core covers the problem, and the phases
+/// stay cheap. Returns the context (iterations, stop reason) and the best cover, in `ctx.p`'s
+/// indices.
+fn refine_stream<'a>(
+    ctx: &Ctx<'a>,
+    inc: &Incumbent,
+    solver: &Lagrangian,
+    u_star: &[f64],
+    seed: u64,
+    perturb_first: bool,
+) -> (Ctx<'a>, Incumbent) {
+    let p = ctx.p;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    if p.nnz() <= SgOptions::default().core_nnz {
+        let (mut c, mut i) = (ctx.clone(), inc.clone());
+        refine(&mut c, &mut i, solver, u_star, &mut rng, perturb_first);
+        return (c, i);
+    }
+    let mut rc = Vec::new();
+    subgradient::lagrangian(p, u_star, &mut rc);
+    let core = Core::priced_with(p, &rc, 10, &inc.cols);
+    let mut pos = vec![usize::MAX; p.n_cols()];
+    core.cols.iter().enumerate().for_each(|(k, &j)| pos[j] = k);
+    let mut i = Incumbent { cols: inc.cols.iter().map(|&j| pos[j]).collect(), cost: inc.cost };
+    let mut c = Ctx { p: &core.problem, ..ctx.clone() };
+    refine(&mut c, &mut i, solver, u_star, &mut rng, perturb_first);
+    let out = Ctx { p, deadline: c.deadline, limits: c.limits, iters: c.iters, lb: c.lb, stop: c.stop };
+    (out, Incumbent { cols: i.cols.iter().map(|&j| core.cols[j]).collect(), cost: i.cost })
 }
 
 /// Subgradient optimisation from CFT's start on the whole problem (or its priced core), with a
