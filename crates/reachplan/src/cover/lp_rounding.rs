@@ -3,8 +3,10 @@
 //! The LP `min cᵀx, Ax ≥ 1, 0 ≤ x ≤ 1` is solved approximately by the volume algorithm (Barahona
 //! and Anbil 2000): subgradient steps on the Lagrangian dual whose direction is the violation of
 //! an exponentially averaged primal point `x̄`; `x̄` converges to a near-optimal LP solution and
-//! the dual value is a valid bound. (A general simplex in pure Rust, `good_lp` + `microlp`, was
-//! measured far too slow on the 1000 × 10000 instances; see `DESIGN.md`.) Rounding keeps every
+//! the dual value is a valid bound. (The pure-Rust simplex of `good_lp` + `microlp` solves the
+//! weighted LPs exactly in 0.003 s (scp41) to 0.66 s (scpnrh1), but takes 29 s and 45 s on the
+//! unit-cost scpnrg1 and scpnrh1, where the volume algorithm needs 0.2–0.6 s; its rounded bound
+//! matched the rounded LP optimum on the instances compared.) Rounding keeps every
 //! column with `x̄_j ≥ 1/f`, `f` = the most columns covering one row (Hochbaum's f-approximation
 //! for an exact LP optimum), covers any row the approximate `x̄` leaves open with the column of
 //! largest `x̄`, then removes redundant columns. `O(iterations × nnz)`.

@@ -14,22 +14,26 @@
 //!     algorithm (a subgradient method that also recovers primal values), deterministic rounding
 //!     `x_j ≥ 1/f` (`f` = the most columns covering one row), repair, redundancy removal.
 //!   - [`lagrangian::Lagrangian`] (`lrg`, the default): Lagrangian relaxation with subgradient
-//!     optimisation (Held–Karp step, adaptive step size), Lagrangian-cost greedy, reduced-cost
-//!     column fixing and refinement in the manner of Caprara, Fischetti and Toth (CFT), a core
-//!     problem priced from the multipliers on large instances, and a row-weighting local search.
+//!     optimisation of the multipliers (volume algorithm: Held–Karp steps along the violation of
+//!     averaged Lagrangian solutions, adaptive step size), Lagrangian-cost greedy, column fixing
+//!     and refinement in the manner of Caprara, Fischetti and Toth (CFT), a core problem priced
+//!     from the multipliers on large instances, two parallel streams, and a row-weighting local
+//!     search (RWLS) for unit costs.
 //!   - [`exact::Exact`] (`exact`): depth-first branch-and-bound on Lagrangian bounds with
-//!     reduced-cost fixing, started from the `lrg` cover; proves optimality.
+//!     reduced-cost fixing, started from the `lrg` cover and multipliers; proves optimality.
 //! - **Guarantees**: every returned cover covers every coverable row and its `cost` is the sum of
 //!   its columns' costs; `lower_bound ≤` the optimum (a Lagrangian or dual-feasible bound, rounded
 //!   up when all costs are integers); a fixed seed gives the same answer as long as the time limit
 //!   does not stop the solver.
 //! - **Complexity**: `greedy` `O(nnz log n)`; `lpr` and `lrg` `O(iterations × nnz)` of the core;
-//!   `exact` exponential in the worst case, seconds on OR-Library sets 4–6 and A–D.
+//!   `exact` exponential in the worst case. Measured on the 65 OR-Library instances (2 cores):
+//!   `lrg` within 0.09 % of the best known costs on average (1.7 % with unit costs), ≤ 2 s each;
+//!   `exact` proves all 45 of sets 4–6 and A–D optimal, 0.5 s mean, 6 s the slowest.
 //! - **Parameters**: [`Limits`]: `time_limit_s` (wall seconds), `iteration_limit` (solver
 //!   iterations: subgradient steps, or nodes for `exact`), `relative_gap` (stop when
 //!   `(cost − bound) / cost` is at most this) and `seed`.
-//! - **Failure**: malformed files are [`Error::Parse`](crate::Error::Parse) naming the line; bad
-//!   problem data or parameters are [`Error::InvalidParameter`](crate::Error::InvalidParameter).
+//! - **Failure**: malformed files are [`Error::Parse`] naming the line; bad
+//!   problem data or parameters are [`Error::InvalidParameter`].
 //!   A row that no column covers is not an error: the result has [`Status::Infeasible`] naming
 //!   every such row, and covers the others.
 //!
@@ -79,7 +83,7 @@ impl CoverProblem {
     /// A problem from a list of sets over rows `0..n_rows`, with one cost per set.
     ///
     /// Repeated rows within a set are merged. Fails with
-    /// [`Error::InvalidParameter`](crate::Error::InvalidParameter) if `costs.len()` differs from the
+    /// [`Error::InvalidParameter`] if `costs.len()` differs from the
     /// number of sets, a cost is negative or not finite, or a row is `≥ n_rows`.
     pub fn from_columns<S: AsRef<[usize]>>(n_rows: usize, columns: &[S], costs: Vec<f64>) -> Result<Self> {
         if costs.len() != columns.len() {

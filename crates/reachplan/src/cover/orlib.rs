@@ -9,7 +9,7 @@
 //!
 //! A reader checks that the file holds exactly the numbers its header promises: a missing or
 //! extra number, a negative or non-integer count, or an index out of range is an
-//! [`Error::Parse`](crate::Error::Parse) naming the file and the line. (Some public copies keep
+//! [`Error::Parse`] naming the file and the line. (Some public copies keep
 //! Beasley's rows but replace the cost section; a lax reader would parse them silently and
 //! wrongly.)
 
