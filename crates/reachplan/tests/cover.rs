@@ -93,11 +93,15 @@ fn quick() -> Limits {
 
 /// Every solver, with short limits.
 fn solvers() -> Vec<Box<dyn CoverSolver>> {
+    solvers_with(quick())
+}
+
+fn solvers_with(limits: Limits) -> Vec<Box<dyn CoverSolver>> {
     vec![
         Box::new(Greedy),
-        Box::new(LpRounding::new(quick())),
-        Box::new(Lagrangian::new(quick()).with_local_search_steps(20_000)),
-        Box::new(Exact::new(quick())),
+        Box::new(LpRounding::new(limits)),
+        Box::new(Lagrangian::new(limits).with_local_search_steps(20_000)),
+        Box::new(Exact::new(limits)),
     ]
 }
 
@@ -232,6 +236,10 @@ fn limits_stop_the_search_and_say_so() {
     let r = Lagrangian::new(gap).solve(&p);
     assert!(matches!(r.status, Status::GapReached | Status::Optimal), "{:?}", r.status);
     assert!(r.gap <= 0.5);
+    let r = Exact::new(gap).solve(&p);
+    assert!(matches!(r.status, Status::GapReached | Status::Optimal), "{:?}", r.status);
+    assert!(r.gap <= 0.5);
+    check(&Exact::new(gap), &p, &r, None);
 }
 
 /// A random coverable problem: each column covers each row with probability `density`, and each
@@ -331,11 +339,14 @@ fn every_solver_on_orlib_instances() {
             check(s.as_ref(), &p, &r, opt);
             assert!(r.cost <= 1.25 * best, "{name} {}: {}", s.name(), r.cost);
         }
-        // Unit costs: bounds stay valid against the best known value (not proven, so only the
-        // bound is checked against the proven LP-based bound of the solver itself).
+        // Unit costs: no proven optimum, but the bound must stay below the best known cover.
         let u = p.with_unit_costs();
-        let r = Lagrangian::new(quick()).solve(&u);
-        check(&Lagrangian::new(quick()), &u, &r, None);
+        let unicost_best = KNOWN.iter().find(|k| k.0 == name).unwrap().3;
+        for s in solvers_with(Limits::default().with_time_limit_s(0.5).unwrap()) {
+            let r = s.solve(&u);
+            check(s.as_ref(), &u, &r, None);
+            assert!(r.lower_bound <= unicost_best, "{name} {}: bound {}", s.name(), r.lower_bound);
+        }
     }
 }
 

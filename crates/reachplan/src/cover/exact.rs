@@ -97,6 +97,14 @@ fn branch_and_bound(p: &CoverProblem, solver: &Exact, start: Instant) -> (Vec<us
             open_lb = stack.iter().map(|n| n.lb).fold(node.lb, f64::min);
             break;
         }
+        if limits.relative_gap > 0.0 && nodes.is_multiple_of(64) {
+            let lb = stack.iter().map(|n| n.lb).fold(node.lb, f64::min);
+            if gap(best_cost, p.round_bound(lb)) <= limits.relative_gap {
+                status = Status::GapReached;
+                open_lb = lb;
+                break;
+            }
+        }
         nodes += 1;
         let root = nodes == 1;
         let Node { mut chosen, mut free, mut u, lb: _ } = node;
