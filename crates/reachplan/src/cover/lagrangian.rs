@@ -400,19 +400,17 @@ fn three_phase(ctx: &mut Ctx, inc: &mut Incumbent, mut fixed: Vec<usize>, u_full
             lambda: sg.lambda.max(1e-3),
             ..SgOptions::default()
         };
-        let mut best_sub = f64::INFINITY;
-        let offer = |core: &Core, u: &[f64], inc: &mut Incumbent, best_sub: &mut f64| -> Option<f64> {
+        let offer = |core: &Core, u: &[f64], inc: &mut Incumbent| -> Option<f64> {
             let sub: Vec<usize> =
                 lagr_greedy(&core.problem, u).into_iter().map(|j| cols[core.cols[j]]).collect();
             let mut all = fixed.clone();
             all.extend(sub);
             let before = inc.cost;
             inc.offer(p, all);
-            *best_sub = best_sub.min(inc.cost);
             (inc.cost < before).then_some(inc.cost - fixed_cost)
         };
         let heur = subgradient::optimize(&r, &sg.u, ub_r, &opts, &ctx.deadline, |core, u, it| {
-            if it == 1 || it.is_multiple_of(heur_every) { offer(core, u, inc, &mut best_sub) } else { None }
+            if it == 1 || it.is_multiple_of(heur_every) { offer(core, u, inc) } else { None }
         });
         ctx.iters += heur.iters;
         // Column fixing: disjoint columns of negative reduced cost, then greedy's first picks.
