@@ -28,8 +28,8 @@
 //! `γ_j / μ_j` if `γ_j > 0` and `γ_j μ_j` otherwise, `γ_j = c_j − Σ u_i` over its `μ_j` still
 //! uncovered rows. The bound is rounded up for integral costs. The schedule is fixed by the seed
 //! and iteration counts, so the answer is deterministic unless the time limit (default 2 s)
-//! stops it. Measured on OR-Library (2 cores): mean gap to best known 0.09 % weighted (0.76 s
-//! mean), 1.7 % unit cost (1.5 s mean) over the 65 instances.
+//! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
+//! weighted (0.8–1.1 s mean), 1.7–2.0 % unit cost (1.5–1.6 s mean) over the 65 instances.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

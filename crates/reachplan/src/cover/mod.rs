@@ -27,8 +27,9 @@
 //!   does not stop the solver.
 //! - **Complexity**: `greedy` `O(nnz log n)`; `lpr` and `lrg` `O(iterations × nnz)` of the core;
 //!   `exact` exponential in the worst case. Measured on the 65 OR-Library instances (2 cores):
-//!   `lrg` within 0.09 % of the best known costs on average (1.7 % with unit costs), ≤ 2 s each;
-//!   `exact` proves all 45 of sets 4–6 and A–D optimal, 0.5 s mean, 6 s the slowest.
+//!   `lrg` within 0.09–0.14 % of the best known costs on average (1.7–2.0 % with unit costs;
+//!   the range is machine load), ≤ 2 s each; `exact` proves all 45 of sets 4–6 and A–D optimal,
+//!   0.5–1.0 s mean, 6.6 s the slowest (scpd3).
 //! - **Parameters**: [`Limits`]: `time_limit_s` (wall seconds), `iteration_limit` (solver
 //!   iterations: subgradient steps, or nodes for `exact`), `relative_gap` (stop when
 //!   `(cost − bound) / cost` is at most this) and `seed`.
