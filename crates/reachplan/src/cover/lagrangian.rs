@@ -169,7 +169,7 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
     let mut g = super::greedy::greedy_cover(p, p.costs());
     remove_redundant(p, &mut g);
     let inc = Incumbent { cost: p.cover_cost(&g), cols: g };
-    let ctx = Ctx { p, deadline, limits, iters: 0, lb: 0.0, stop: None };
+    let ctx = Ctx { p, deadline: deadline.clone(), limits, iters: 0, lb: 0.0, stop: None };
     if p.n_rows() == 0 {
         return LrgOutcome { cols: Vec::new(), lb: 0.0, u: Vec::new(), iters: 0, status: Status::Optimal };
     }
@@ -177,19 +177,27 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
     let (ctx, mut inc, u_star) = if local {
         // Unit costs: the row-weighting local search is the stronger method (the Lagrangian
         // bound is weak there), so it gets the second core from the start.
+        let proved = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let search_deadline = deadline.or_proved(proved.clone());
         let ((ctx, a, u), b) = rayon::join(
             || {
                 let (mut ctx, mut inc) = (ctx.clone(), inc.clone());
                 let u = root_phase(&mut ctx, &mut inc);
                 if ctx.check(&inc) {
+                    if ctx.stop == Some(Status::Optimal) {
+                        proved.store(true, std::sync::atomic::Ordering::Relaxed);
+                    }
                     return (ctx, inc, u);
                 }
                 let (c, i) = refine_stream(&ctx, &inc, solver, &u, seeds[0], false);
+                if c.stop == Some(Status::Optimal) {
+                    proved.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
                 (c, i, u)
             },
             || {
                 let mut i = inc.clone();
-                let cols = local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &deadline);
+                let cols = local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &search_deadline);
                 i.offer(p, cols);
                 i
             },

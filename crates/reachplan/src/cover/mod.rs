@@ -492,9 +492,12 @@ pub(crate) fn solve_coverable(
 }
 
 /// A wall-clock deadline.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) struct Deadline {
     end: Option<Instant>,
+    /// Set by a parallel stream that has proved optimality: the others may stop early (their
+    /// answer cannot beat a proven optimum, so the result does not depend on when they stop).
+    proved: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Deadline {
@@ -504,11 +507,17 @@ impl Deadline {
         } else {
             None
         };
-        Self { end }
+        Self { end, proved: None }
+    }
+
+    /// The same deadline, also passed once `proved` is set.
+    pub(crate) fn or_proved(&self, proved: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
+        Self { end: self.end, proved: Some(proved) }
     }
 
     pub(crate) fn passed(&self) -> bool {
         self.end.is_some_and(|e| Instant::now() >= e)
+            || self.proved.as_ref().is_some_and(|p| p.load(std::sync::atomic::Ordering::Relaxed))
     }
 }
 
