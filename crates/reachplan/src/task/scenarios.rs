@@ -9,7 +9,8 @@
 
 use glam::DVec3;
 
-use super::scene::{BoxObstacle, FloorRegion, Scene};
+use super::scene::{BoxObstacle, FloorRegion, Scene, Workpiece};
+use super::stl::TriMesh;
 use super::targets::{Target, direction_from_angles};
 use crate::error::{Error, Result};
 use crate::robot::BasePose;
@@ -77,7 +78,7 @@ fn wing_row(out: &mut Vec<Target>, (x, z, polar): (f64, f64, f64), azimuth_deg: 
 }
 
 /// The wing's scene: floor x ∈ [−1, 1], y ∈ [−1.5, 0.5] at 0.10 m; table and three walls; home
-/// base (0, −2, 90°), arm (0, −20, 130, 0, 70, −45)°. The wing mesh itself is not built in yet.
+/// base (0, −2, 90°), arm (0, −20, 130, 0, 70, −45)°; the workpiece is [`wing_mesh`].
 pub fn wing_scene() -> Scene {
     let b = |name: &str, min: [f64; 3], max: [f64; 3]| BoxObstacle {
         name: name.into(),
@@ -92,10 +93,82 @@ pub fn wing_scene() -> Scene {
             b("wall2", [1.90, 0.00, 0.00], [2.10, 1.00, 1.00]),
             b("wall3", [-2.10, 0.00, 0.00], [-1.90, 1.00, 1.00]),
         ],
-        workpiece: None,
+        workpiece: Some(Workpiece { source: "built-in wing".into(), mesh: wing_mesh() }),
         base_home: Some(BasePose::new(0.0, -2.0, 90f64.to_radians())),
         arm_home: Some([0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(f64::to_radians)),
     }
+}
+
+/// Height of the table top the wing stands on, m.
+const WING_TABLE_TOP_M: f64 = 0.75;
+
+/// Half the wing's span in y, m.
+const WING_HALF_SPAN_M: f64 = 0.5;
+
+/// The x where the wing's back face meets the table top, m (the authors' mesh ends at 0.30 m).
+const WING_BACK_FOOT_X_M: f64 = 0.30;
+
+/// The wing workpiece as a closed triangle mesh (world frame, m) on which every [`wing`] target
+/// lies exactly: each target is a vertex.
+///
+/// The cross-section in (x, z) is a closed ring of 16 points: the front foot on the table top
+/// (z = 0.75 m, x extrapolated from the two lowest front rows), the 12 front rows bottom to top,
+/// the 2 back rows top to bottom, and the back foot (0.30 m, 0.75 m). The ring is swept along y
+/// through 26 stations: y = −0.5 m, the 24 hole columns (−0.46 … 0.46 m) and y = 0.5 m. At a
+/// hole column a row's point is that hole's own position (so the two holes of row 3 at
+/// x = 0.1497 m are vertices too); at the ends it is the row's nominal (x, z). Neighbouring
+/// stations are joined by two triangles per ring edge (the face between the two feet is the
+/// bottom, lying on the table); the two ends are closed by a fan around the ring's centroid
+/// (the ring is star-shaped about it). Triangles wind counter-clockwise seen from outside; the
+/// mesh is closed and has 16 · 25 · 2 + 2 · 16 = 832 triangles.
+///
+/// The front surface is ruled between rows, so a drill direction with a non-zero azimuth meets
+/// it off-normal (up to 36.8°); the rows' polar angles are the profile's normals to within 1°.
+pub fn wing_mesh() -> TriMesh {
+    let targets = wing_targets();
+    let front = WING_FRONT_ROWS.len();
+    let rows = front + WING_BACK_ROWS.len();
+    let nominal: Vec<(f64, f64)> =
+        WING_FRONT_ROWS.iter().chain(&WING_BACK_ROWS).map(|&(x, z, _)| (x, z)).collect();
+    // The front foot continues the line through the two lowest front rows down to the table.
+    let (x_low, z_low) = nominal[front - 1];
+    let (x_next, z_next) = nominal[front - 2];
+    let front_foot_x = x_low - (x_next - x_low) * (z_low - WING_TABLE_TOP_M) / (z_next - z_low);
+    // Ring index → row index: front rows run bottom to top, back rows top to bottom.
+    let ring_rows: Vec<usize> = (0..front).rev().chain(front..rows).collect();
+    let ring_len = ring_rows.len() + 2;
+    let station = |y: f64, column: Option<usize>| -> Vec<DVec3> {
+        let mut ring = Vec::with_capacity(ring_len);
+        ring.push(DVec3::new(front_foot_x, y, WING_TABLE_TOP_M));
+        for &r in &ring_rows {
+            ring.push(match column {
+                Some(k) => targets[r * WING_ROW_LEN + k].position,
+                None => DVec3::new(nominal[r].0, y, nominal[r].1),
+            });
+        }
+        ring.push(DVec3::new(WING_BACK_FOOT_X_M, y, WING_TABLE_TOP_M));
+        ring
+    };
+    let mut stations = vec![station(-WING_HALF_SPAN_M, None)];
+    stations.extend((0..WING_ROW_LEN).map(|k| station(targets[k].position.y, Some(k))));
+    stations.push(station(WING_HALF_SPAN_M, None));
+    let mut tris: Vec<[DVec3; 3]> = Vec::new();
+    for pair in stations.windows(2) {
+        let (s0, s1) = (&pair[0], &pair[1]);
+        for i in 0..ring_len {
+            let j = (i + 1) % ring_len;
+            tris.push([s0[i], s0[j], s1[j]]);
+            tris.push([s0[i], s1[j], s1[i]]);
+        }
+    }
+    for (ring, outward_minus_y) in [(&stations[0], true), (&stations[stations.len() - 1], false)] {
+        let c = ring.iter().copied().sum::<DVec3>() / ring_len as f64;
+        for i in 0..ring_len {
+            let j = (i + 1) % ring_len;
+            tris.push(if outward_minus_y { [c, ring[j], ring[i]] } else { [c, ring[i], ring[j]] });
+        }
+    }
+    TriMesh::from_triangles(&tris)
 }
 
 fn apply_x_exceptions(targets: &mut [Target]) {
@@ -106,6 +179,10 @@ fn apply_x_exceptions(targets: &mut [Target]) {
 
 /// The paper's 336-hole wing task.
 pub fn wing() -> Task {
+    Task { name: "wing".into(), targets: wing_targets(), scene: wing_scene() }
+}
+
+fn wing_targets() -> Vec<Target> {
     let mut targets = Vec::with_capacity(336);
     for row in WING_FRONT_ROWS {
         wing_row(&mut targets, row, |k| 36.8 - 3.2 * k as f64);
@@ -116,7 +193,7 @@ pub fn wing() -> Task {
         });
     }
     apply_x_exceptions(&mut targets);
-    Task { name: "wing".into(), targets, scene: wing_scene() }
+    targets
 }
 
 /// The paper's Table II case: the first 11 front rows (264 holes), azimuth 0.

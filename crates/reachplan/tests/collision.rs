@@ -1,0 +1,426 @@
+//! ⑦ Collision model and RRT-Connect on the paper's robot and the wing scene.
+
+use std::io::Write;
+
+use reachplan::glam::DVec3;
+use reachplan::motion::collision::{Body, CollisionModel, CollisionParams, lerp, segment_distance};
+use reachplan::motion::rrt::{RrtParams, RrtStatus, rrt_connect};
+use reachplan::plan::{self, PlanConfig};
+use reachplan::robot::{BasePose, Joints, Robot, presets};
+use reachplan::task::scenarios;
+use reachplan::task::{BoxObstacle, FloorRegion, Scene, TriMesh, Workpiece};
+
+const STANDOFF_M: f64 = 0.04;
+
+fn robot() -> Robot {
+    presets::preset("vs087-ridgeback-drill").unwrap()
+}
+
+fn wing_model(robot: &Robot) -> CollisionModel {
+    CollisionModel::new(robot, &scenarios::wing_scene(), CollisionParams::default()).unwrap()
+}
+
+fn deg(q: [f64; 6]) -> Joints {
+    q.map(f64::to_radians)
+}
+
+/// Reported past the harness's capture, so that `cargo test` shows the measured numbers.
+fn report(line: &str) {
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+#[test]
+fn the_home_pose_is_free_in_the_wing_scene() {
+    let robot = robot();
+    let m = wing_model(&robot);
+    let c = m.collides(&robot.home.base, &robot.home.arm);
+    assert_eq!(c, None, "{:?}", c.map(|c| m.describe(&c)));
+    // The zero configuration (arm straight up) is free too, and far from the wing.
+    assert_eq!(m.collides(&robot.home.base, &[0.0; 6]), None);
+}
+
+#[test]
+fn the_checked_self_pairs_exclude_adjacent_links_and_the_column_on_the_base() {
+    let m = wing_model(&robot());
+    let pairs = m.self_pairs();
+    for (a, b) in &pairs {
+        if let (Body::Link(i), Body::Link(j)) = (a, b) {
+            assert!(i.abs_diff(*j) >= 2, "{a:?}–{b:?} are adjacent");
+        }
+        assert_ne!((*a, *b), (Body::Link(0), Body::Base));
+    }
+    // The drill can hit the forearm and the upper arm; the wrist can hit the base.
+    for want in [(Body::Link(3), Body::Tool(1)), (Body::Link(2), Body::Tool(1)), (Body::Link(4), Body::Base)]
+    {
+        assert!(pairs.contains(&want), "{want:?} is not checked: {pairs:?}");
+    }
+}
+
+#[test]
+fn an_arm_folded_down_into_the_base_collides_with_the_base() {
+    let robot = robot();
+    let m = wing_model(&robot);
+    // Upper arm bent back to horizontal, forearm folded down: the wrist drops onto the base top.
+    let q = deg([0.0, -90.0, -90.0, 0.0, 0.0, 0.0]);
+    let c = m.collides(&robot.home.base, &q).expect("folded arm must collide");
+    assert_eq!(c.b, Body::Base, "{}", m.describe(&c));
+}
+
+#[test]
+fn an_arm_driven_into_the_table_collides_with_the_table() {
+    let robot = robot();
+    let scene = scenarios::wing_scene();
+    let m = wing_model(&robot);
+    let table = scene.obstacles.iter().position(|b| b.name == "table").unwrap() as u32;
+    // Base facing the table (+x), 0.10 m from its front edge; the arm reaches forward and down.
+    let base = BasePose::new(-0.25 - 0.48 - 0.10, 0.0, 0.0);
+    assert_eq!(m.collides(&base, &[0.0; 6]), None);
+    let q = deg([0.0, 75.0, 45.0, 0.0, 30.0, 0.0]);
+    let c = m.collides(&base, &q).expect("arm in the table must collide");
+    assert_eq!(c.b, Body::Obstacle(table), "{}", m.describe(&c));
+}
+
+#[test]
+fn the_wing_mesh_holds_every_target_and_is_closed() {
+    let task = scenarios::wing();
+    let mesh = scenarios::wing_mesh();
+    let tri = |t: &[u32; 3]| t.map(|i| mesh.vertices[i as usize]);
+    for target in &task.targets {
+        let d = mesh
+            .triangles
+            .iter()
+            .map(|t| point_triangle_distance(target.position, tri(t)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-6, "{} is {d} m off the mesh", target.name);
+    }
+    // Closed and outward: every edge in two triangles, once each way; positive volume.
+    let mut edges = std::collections::HashMap::new();
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            *edges.entry((t[k], t[(k + 1) % 3])).or_insert(0) += 1;
+        }
+    }
+    for (&(a, b), &n) in &edges {
+        assert_eq!((n, edges.get(&(b, a)).copied()), (1, Some(1)), "edge {a}–{b}");
+    }
+    let volume: f64 = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = tri(t);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum();
+    assert!(volume > 0.0, "volume {volume}");
+    let (lo, hi) = mesh.bounds().unwrap();
+    assert!((lo.z - 0.75).abs() < 1e-12 && hi.z < 1.11 && lo.x > -0.01 && hi.x <= 0.30 + 1e-12, "{lo} {hi}");
+    assert_eq!(mesh.triangles.len(), 832);
+    assert!(task.scene.workpiece.is_some());
+}
+
+/// Distance from a point to a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
+fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (p - a).length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return (p - b).length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return (p - c).length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+}
+
+#[test]
+fn every_wing_target_keeps_a_free_configuration_at_its_cluster_base() {
+    let robot = robot();
+    let task = scenarios::wing();
+    let config = PlanConfig {
+        standoff_m: STANDOFF_M,
+        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
+        ..PlanConfig::default()
+    };
+    let o = plan::run(&robot, &task, &config, &|_, _, _| {}).unwrap();
+    let m = wing_model(&robot);
+    let (mut total, mut free) = (0usize, 0usize);
+    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    let mut lost = Vec::new();
+    for c in &o.plan.clusters {
+        for &t in &c.targets {
+            let target = &task.targets[t];
+            let tip = target.position - STANDOFF_M * target.direction;
+            let configs = robot.ik_target(&c.base, tip, target.direction, 30f64.to_radians()).unwrap();
+            let mut any = false;
+            for q in &configs {
+                total += 1;
+                match m.collides(&c.base, &q.joints) {
+                    None => {
+                        free += 1;
+                        any = true;
+                    }
+                    Some(contact) => *reasons.entry(m.describe(&contact)).or_default() += 1,
+                }
+            }
+            if !any {
+                lost.push(target.name.clone());
+            }
+        }
+    }
+    report(&format!(
+        "wing: {} clusters, {free} of {total} IK configurations collision-free ({:.1} %), standoff {STANDOFF_M} m; \
+         contacts: {reasons:?}",
+        o.plan.clusters.len(),
+        100.0 * free as f64 / total as f64
+    ));
+    assert!(lost.is_empty(), "{} targets have no collision-free configuration: {lost:?}", lost.len());
+}
+
+fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {
+    Scene {
+        floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
+        obstacles,
+        workpiece: None,
+        base_home: None,
+        arm_home: None,
+    }
+}
+
+/// Two free configurations on either side of a thin plate in front of the robot.
+fn plate_case() -> (Robot, Scene, BasePose, Joints, Joints) {
+    let robot = robot();
+    let plate = BoxObstacle {
+        name: "plate".into(),
+        min: DVec3::new(0.55, -0.005, 0.6),
+        max: DVec3::new(1.2, 0.005, 1.6),
+    };
+    let base = BasePose::default();
+    let q0 = deg([-40.0, 30.0, 60.0, 0.0, 60.0, 0.0]);
+    let q1 = deg([40.0, 30.0, 60.0, 0.0, 60.0, 0.0]);
+    (robot, box_scene(vec![plate]), base, q0, q1)
+}
+
+#[test]
+fn the_segment_check_catches_a_thin_plate_between_two_free_configurations() {
+    let (robot, scene, base, q0, q1) = plate_case();
+    let m = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+    assert_eq!(m.collides(&base, &q0), None);
+    assert_eq!(m.collides(&base, &q1), None);
+    let hit = m.first_collision_on_segment(&base, &q0, &q1).expect("the plate lies across the segment");
+    assert_eq!(hit.contact.b, Body::Obstacle(0));
+    assert!(hit.s > 0.0 && hit.s < 1.0);
+    assert!(!m.segment_is_free(&base, &q0, &q1));
+    // Every sample before the hit is free, and the samples are as fine as the bound says.
+    let n = m.segment_steps(&q0, &q1).unwrap();
+    assert!(m.swept_bound_m(&q0, &q1) / n as f64 <= m.params().resolution_m + 1e-12);
+    let first = (hit.s * n as f64).round() as usize;
+    for i in 0..first {
+        assert_eq!(m.collides(&base, &lerp(&q0, &q1, i as f64 / n as f64)), None);
+    }
+    // Without the plate the segment is free.
+    let free = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    assert!(free.segment_is_free(&base, &q0, &q1));
+    assert_eq!(free.first_collision_on_segment(&base, &q0, &q1), None);
+}
+
+#[test]
+fn the_swept_bound_holds_for_every_robot_point() {
+    // Sampled check of the bound: FK of link and tool end points at fine steps never move
+    // farther between samples than the bound allows.
+    let robot = robot();
+    let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    let qs = reachplan::robot::random_joints(&robot.arm, 40, 7);
+    for w in qs.windows(2) {
+        let bound = m.swept_bound_m(&w[0], &w[1]);
+        let points = |q: &Joints| -> Vec<DVec3> {
+            let f = robot.arm.link_frames(q);
+            let mut v: Vec<DVec3> = f.iter().map(|t| t.translation).collect();
+            for c in &m.geometry().tool {
+                v.push(f[6].transform_point(c.a));
+                v.push(f[6].transform_point(c.b));
+            }
+            v
+        };
+        let p0 = points(&w[0]);
+        let steps = 200;
+        let mut travelled = vec![0.0; p0.len()];
+        let mut prev = p0;
+        for i in 1..=steps {
+            let p = points(&lerp(&w[0], &w[1], i as f64 / steps as f64));
+            for k in 0..p.len() {
+                travelled[k] += (p[k] - prev[k]).length();
+            }
+            prev = p;
+        }
+        let longest = travelled.iter().copied().fold(0.0, f64::max);
+        assert!(longest <= bound + 1e-9, "a point travels {longest} m, bound {bound} m");
+    }
+}
+
+#[test]
+fn rrt_connect_goes_around_a_plate_and_is_deterministic() {
+    let (robot, scene, base, q0, q1) = plate_case();
+    let m = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+    let params = RrtParams { seed: 3, ..RrtParams::default() };
+    let t = std::time::Instant::now();
+    let r = rrt_connect(&m, &base, &q0, &q1, &params).unwrap();
+    let elapsed = t.elapsed().as_secs_f64();
+    assert_eq!(r.status, RrtStatus::Found);
+    assert_eq!((r.path[0], *r.path.last().unwrap()), (q0, q1));
+    for w in r.path.windows(2) {
+        assert!(m.segment_is_free(&base, &w[0], &w[1]));
+        assert_eq!(m.first_collision_on_segment(&base, &w[0], &w[1]), None);
+    }
+    for q in &r.path {
+        assert!(robot.arm.within_limits(q));
+    }
+    assert!(r.length_rad <= r.raw_length_rad + 1e-12);
+    report(&format!(
+        "rrt (plate): {} iterations, {} nodes, {} → {} points, {:.2} → {:.2} rad, {:.1} ms",
+        r.iterations,
+        r.nodes,
+        r.raw_points,
+        r.path.len(),
+        r.raw_length_rad,
+        r.length_rad,
+        1e3 * elapsed
+    ));
+    let again = rrt_connect(&m, &base, &q0, &q1, &params).unwrap();
+    assert_eq!(again, r);
+    let other = rrt_connect(&m, &base, &q0, &q1, &RrtParams { seed: 4, ..params }).unwrap();
+    assert_eq!(other.status, RrtStatus::Found);
+}
+
+#[test]
+fn rrt_connect_reports_why_it_fails() {
+    let (robot, scene, base, q0, q1) = plate_case();
+    let m = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+    let p = RrtParams::default();
+    let mut out = q0;
+    out[1] = 10.0;
+    assert_eq!(rrt_connect(&m, &base, &out, &q1, &p).unwrap().status, RrtStatus::StartOutOfLimits);
+    assert_eq!(rrt_connect(&m, &base, &q0, &out, &p).unwrap().status, RrtStatus::GoalOutOfLimits);
+    let inside = deg([0.0, 30.0, 60.0, 0.0, 60.0, 0.0]);
+    assert!(matches!(
+        rrt_connect(&m, &base, &inside, &q1, &p).unwrap().status,
+        RrtStatus::StartInCollision(_)
+    ));
+    assert!(matches!(
+        rrt_connect(&m, &base, &q0, &inside, &p).unwrap().status,
+        RrtStatus::GoalInCollision(_)
+    ));
+    let tiny = RrtParams { max_iterations: 1, shortcut_iterations: 0, ..p };
+    let r = rrt_connect(&m, &base, &q0, &q1, &tiny).unwrap();
+    assert_eq!((r.status, r.path.len(), r.iterations), (RrtStatus::BudgetExhausted, 0, 1));
+    assert!(rrt_connect(&m, &base, &q0, &q1, &RrtParams { step_rad: 0.0, ..p }).is_err());
+    assert!(rrt_connect(&m, &base, &q0, &q1, &RrtParams { step_rad: f64::NAN, ..p }).is_err());
+}
+
+#[test]
+fn degenerate_input_is_refused_or_reported_never_a_panic() {
+    let robot = robot();
+    let scene = scenarios::wing_scene();
+    for bad in [
+        CollisionParams { margin_m: -0.01, ..CollisionParams::default() },
+        CollisionParams { margin_m: f64::NAN, ..CollisionParams::default() },
+        CollisionParams { resolution_m: 0.0, ..CollisionParams::default() },
+        CollisionParams { tip_exempt_m: f64::INFINITY, ..CollisionParams::default() },
+    ] {
+        assert!(CollisionModel::new(&robot, &scene, bad).is_err(), "{bad:?}");
+    }
+    let mesh_scene = |mesh: TriMesh| Scene {
+        workpiece: Some(Workpiece { source: "bad.stl".into(), mesh }),
+        ..box_scene(vec![])
+    };
+    let out_of_range = TriMesh { vertices: vec![DVec3::ZERO, DVec3::X], triangles: vec![[0, 1, 2]] };
+    let e = CollisionModel::new(&robot, &mesh_scene(out_of_range), CollisionParams::default()).unwrap_err();
+    assert!(e.to_string().contains("bad.stl"), "{e}");
+    let nan = TriMesh { vertices: vec![DVec3::ZERO, DVec3::X, DVec3::NAN], triangles: vec![[0, 1, 2]] };
+    assert!(CollisionModel::new(&robot, &mesh_scene(nan), CollisionParams::default()).is_err());
+    // Empty and zero-area meshes, inverted and flat boxes are accepted.
+    let m = CollisionModel::new(&robot, &mesh_scene(TriMesh::default()), CollisionParams::default()).unwrap();
+    assert_eq!(m.collides(&robot.home.base, &robot.home.arm), None);
+    let flat = TriMesh { vertices: vec![DVec3::splat(0.5); 3], triangles: vec![[0, 1, 2]] };
+    let m = CollisionModel::new(&robot, &mesh_scene(flat), CollisionParams::default()).unwrap();
+    let _ = m.collides(&BasePose::default(), &[0.0; 6]);
+    let boxes = vec![
+        BoxObstacle { name: "inverted".into(), min: DVec3::splat(1.0), max: DVec3::splat(0.5) },
+        BoxObstacle { name: "flat".into(), min: DVec3::new(0.5, 0.5, 0.0), max: DVec3::new(0.5, 0.6, 0.1) },
+    ];
+    let m = CollisionModel::new(&robot, &box_scene(boxes), CollisionParams::default()).unwrap();
+    let _ = m.collides(&BasePose::default(), &[0.0; 6]);
+    // Non-finite joints and base poses are contacts of InvalidInput; so are endless segments.
+    let m = wing_model(&robot);
+    let invalid =
+        Some(reachplan::motion::collision::Contact { a: Body::InvalidInput, b: Body::InvalidInput });
+    assert_eq!(m.collides(&robot.home.base, &[f64::NAN; 6]), invalid);
+    assert_eq!(m.collides(&BasePose::new(f64::INFINITY, 0.0, 0.0), &[0.0; 6]), invalid);
+    let far = [1e300; 6];
+    assert_eq!(m.first_collision_on_segment(&robot.home.base, &[0.0; 6], &far).map(|h| h.contact), invalid);
+    assert!(!m.segment_is_free(&robot.home.base, &[0.0; 6], &far));
+    // A zero-length segment is one sample.
+    assert_eq!(m.segment_steps(&robot.home.arm, &robot.home.arm), Some(1));
+    assert!(m.segment_is_free(&robot.home.base, &robot.home.arm, &robot.home.arm));
+    // Arms without a base or tool work too.
+    for name in ["vs087", "kr6r900sixx", "irb2400", "ur5e"] {
+        let r = presets::preset(name).unwrap();
+        let m = CollisionModel::new(&r, &box_scene(vec![]), CollisionParams::default()).unwrap();
+        assert_eq!(m.collides(&r.home.base, &[0.0; 6]), None, "{name}");
+    }
+}
+
+#[test]
+fn segment_distance_handles_parallel_and_degenerate_segments() {
+    let d = segment_distance(DVec3::ZERO, DVec3::X, DVec3::new(0.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 0.0));
+    assert!((d - 1.0).abs() < 1e-12);
+    let d = segment_distance(DVec3::ZERO, DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(2.0, 0.0, 0.0));
+    assert!((d - 2.0).abs() < 1e-12);
+    let d = segment_distance(DVec3::ZERO, DVec3::X, DVec3::new(0.5, -1.0, 1.0), DVec3::new(0.5, 1.0, 1.0));
+    assert!((d - 1.0).abs() < 1e-12);
+    let d = segment_distance(DVec3::ZERO, DVec3::X, DVec3::new(3.0, 0.0, 0.0), DVec3::new(4.0, 0.0, 0.0));
+    assert!((d - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn the_tip_exemption_lets_the_bit_touch_the_workpiece() {
+    let robot = robot();
+    let task = scenarios::wing();
+    let base = BasePose::new(-0.75, 0.0, 0.0);
+    let target = &task.targets[9 * 24 + 12]; // row 10, middle of the span
+    // No margin: with the tip on the hole, the housing's nose is 0.05 m from the surface, which
+    // the default 0.01 m margin (housing radius 0.04 m + 0.01 m) would just touch.
+    let params = CollisionParams { margin_m: 0.0, ..CollisionParams::default() };
+    let exempt = CollisionModel::new(
+        &robot,
+        &scenarios::wing_scene(),
+        CollisionParams { tip_exempt_m: 0.03, ..params },
+    )
+    .unwrap();
+    let strict = CollisionModel::new(&robot, &scenarios::wing_scene(), params).unwrap();
+    // The tool tip on the hole itself: with the bit's last 3 cm exempt some configuration is
+    // free; without, every one touches the workpiece.
+    let configs = robot.ik_target(&base, target.position, target.direction, 30f64.to_radians()).unwrap();
+    assert!(!configs.is_empty());
+    assert!(configs.iter().all(|q| strict.collides(&base, &q.joints).is_some()));
+    assert!(configs.iter().any(|q| exempt.collides(&base, &q.joints).is_none()));
+    assert!(configs.iter().any(|q| strict.collides(&base, &q.joints).map(|c| c.b) == Some(Body::Workpiece)));
+}
