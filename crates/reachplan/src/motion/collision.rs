@@ -675,8 +675,8 @@ impl CollisionModel {
             }
             if all.overlaps(maabb) {
                 let exempt = self.params.tip_exempt_m;
-                for i in 0..n {
-                    let mut p = world[i];
+                for (i, &placed) in world[..n].iter().enumerate() {
+                    let mut p = placed;
                     if exempt > 0.0 && i == n - 1 && n > LINKS {
                         // The last tool capsule holds the tip at its `b` end.
                         let len = (p.b - p.a).length();
