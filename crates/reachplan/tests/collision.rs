@@ -1,5 +1,6 @@
 //! ⑦ Collision model and RRT-Connect on the paper's robot and the wing scene.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 
 use reachplan::glam::DVec3;
@@ -43,6 +44,9 @@ fn the_home_pose_is_free_in_the_wing_scene() {
 fn the_checked_self_pairs_exclude_adjacent_links_and_the_column_on_the_base() {
     let m = wing_model(&robot());
     let pairs = m.self_pairs();
+    // 9 capsules and the base: 45 pairs, less 5 link–link, 3 flange–tool and 3 tool–tool
+    // neighbours and the column on the base; none overlaps at the zero configuration.
+    assert_eq!(pairs.len(), 33);
     for (a, b) in &pairs {
         if let (Body::Link(i), Body::Link(j)) = (a, b) {
             assert!(i.abs_diff(*j) >= 2, "{a:?}–{b:?} are adjacent");
@@ -151,19 +155,23 @@ fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
     (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
 }
 
-#[test]
-fn every_wing_target_keeps_a_free_configuration_at_its_cluster_base() {
-    let robot = robot();
-    let task = scenarios::wing();
-    let config = PlanConfig {
-        standoff_m: STANDOFF_M,
+fn plan_config(standoff_m: f64) -> PlanConfig {
+    PlanConfig {
+        standoff_m,
         cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
         ..PlanConfig::default()
-    };
-    let o = plan::run(&robot, &task, &config, &|_, _, _| {}).unwrap();
+    }
+}
+
+/// For every target of a plan's clusters, the IK configurations at the standoff tip from its
+/// cluster's base: (collision-free, all, targets with none free, contacts by name).
+fn wing_ik_census(plan_standoff_m: f64) -> (usize, usize, usize, Vec<String>, BTreeMap<String, usize>) {
+    let robot = robot();
+    let task = scenarios::wing();
+    let o = plan::run(&robot, &task, &plan_config(plan_standoff_m), &|_, _, _| {}).unwrap();
     let m = wing_model(&robot);
     let (mut total, mut free) = (0usize, 0usize);
-    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    let mut reasons = BTreeMap::<String, usize>::new();
     let mut lost = Vec::new();
     for c in &o.plan.clusters {
         for &t in &c.targets {
@@ -186,13 +194,34 @@ fn every_wing_target_keeps_a_free_configuration_at_its_cluster_base() {
             }
         }
     }
-    report(&format!(
-        "wing: {} clusters, {free} of {total} IK configurations collision-free ({:.1} %), standoff {STANDOFF_M} m; \
-         contacts: {reasons:?}",
-        o.plan.clusters.len(),
-        100.0 * free as f64 / total as f64
-    ));
-    assert!(lost.is_empty(), "{} targets have no collision-free configuration: {lost:?}", lost.len());
+    (o.plan.clusters.len(), free, total, lost, reasons)
+}
+
+#[test]
+fn every_wing_target_keeps_a_free_configuration_at_its_cluster_base() {
+    // Clusters planned for the standoff tips, and the default plan (tips on the holes).
+    for plan_standoff in [STANDOFF_M, 0.0] {
+        let (clusters, free, total, lost, reasons) = wing_ik_census(plan_standoff);
+        report(&format!(
+            "wing (plan standoff {plan_standoff} m, {clusters} clusters): {free} of {total} IK configurations \
+             at the {STANDOFF_M} m standoff are collision-free ({:.1} %); contacts: {reasons:?}",
+            100.0 * free as f64 / total as f64
+        ));
+        assert!(lost.is_empty(), "{} targets have no collision-free configuration: {lost:?}", lost.len());
+    }
+}
+
+#[test]
+fn the_wing_mesh_does_not_change_the_plan() {
+    let robot = robot();
+    let with = scenarios::wing();
+    let mut without = with.clone();
+    without.scene.workpiece = None;
+    let run = |task| plan::run(&robot, task, &plan_config(0.0), &|_, _, _| {}).unwrap().plan;
+    let (a, b) = (run(&with), run(&without));
+    assert_eq!(a.clusters, b.clusters);
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.clusters.len(), 4);
 }
 
 fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {

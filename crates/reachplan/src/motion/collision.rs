@@ -35,8 +35,9 @@
 //!   tool capsules among themselves; the base column and the base) and those that overlap at
 //!   the zero configuration (they touch by construction); likewise shapes that touch the floor at
 //!   the zero configuration (an arm standing on the floor) are not tested against it; [`CollisionModel::self_pairs`] lists
-//!   the pairs checked. For the paper's robot: 36 − 16 pairs excluded = 20 pairs checked among
-//!   links, tool and base.
+//!   the pairs checked. For the paper's robot (6 links, 3 drill capsules, the base): of the 45
+//!   pairs, 5 link–link, 3 flange–drill and 3 drill–drill neighbours and the column on the base
+//!   are excluded, none overlaps at the zero configuration, and 33 are checked.
 //! - **Drilling**: the bit may touch the workpiece only at its own hole. Check the pose at the
 //!   standoff (tip at `target − standoff · direction`, standoff ≥ margin + bit radius clears a
 //!   surface met head-on), or set `tip_exempt_m` to leave that much of the tool's end out of the
@@ -56,7 +57,7 @@
 //! - **Complexity**: one call is one forward kinematics, then a broad phase (axis-aligned boxes
 //!   around every shape, the whole robot and every obstacle; a bounding box around the mesh),
 //!   closed-form segment–segment distances for self-collision, and parry's GJK (capsule–box) or
-//!   BVH (capsule–mesh) for the pairs that survive: ≈ 1–3 µs a call on the wing scene (see the
+//!   BVH (capsule–mesh) for the pairs that survive: median ≈ 1.5 µs a call on the wing scene (the
 //!   bench `collision`). A segment costs `n + 1` calls.
 //! - **Failure**: [`CollisionModel::new`] refuses non-finite or negative parameters, a robot
 //!   whose geometry has a non-positive or non-finite radius, and a workpiece mesh with indices
