@@ -12,6 +12,8 @@ use crate::bigraph::{Bigraph, BigraphMode, FloorGrid, Reach, Unreachable};
 use crate::cluster::{self, ClusterParams, Clusters};
 use crate::cover::Limits;
 use crate::error::{Error, Result};
+use crate::motion::collision::{CollisionModel, CollisionParams};
+use crate::motion::rrt::{RrtParams, RrtStatus, rrt_connect};
 use crate::reach::{
     self, ReachDatabase, ReachParams, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome,
 };
@@ -19,6 +21,9 @@ use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
 use crate::sequence::config_path::JointMetric;
 use crate::sequence::plan::{self as seq, SequenceMetrics, SequenceParams, TargetTour, Visit};
 use crate::task::{Target, Task};
+
+/// Length of the paper's drill bit, m (the part that may touch the workpiece at a target).
+pub const BIT_LENGTH_M: f64 = 0.05;
 
 /// The last stage a run goes through.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
@@ -75,6 +80,10 @@ pub struct PlanConfig {
     pub tour_kicks_per_node: u64,
     /// Motion stage parameters (limits, dwell, sampling).
     pub motion: crate::motion::trajectory::MotionParams,
+    /// Collision model parameters (margin, segment resolution).
+    pub collision: CollisionParams,
+    /// RRT-Connect parameters for moves whose straight segment collides.
+    pub rrt: RrtParams,
     /// The database cache folder (default: [`reach::file::cache_dir`]).
     #[serde(skip)]
     pub cache_dir: Option<PathBuf>,
@@ -102,6 +111,10 @@ impl Default for PlanConfig {
             h_scale: 1.0,
             tour_kicks_per_node: 10,
             motion: crate::motion::trajectory::MotionParams::default(),
+            // No inflation: the drill housing's nose sits 5 cm above a hole with a 4 cm radius, so any
+            // margin makes the tilted wing holes collide (see DESIGN.md); a finer segment check instead.
+            collision: CollisionParams { margin_m: 0.0, resolution_m: 0.005, ..CollisionParams::default() },
+            rrt: RrtParams::default(),
             cache_dir: None,
         }
     }
@@ -193,6 +206,8 @@ pub struct MotionMetrics {
     pub motion_limits: crate::motion::trajectory::MotionLimits,
     /// Pieces that could not be planned (moved straight and flagged), by name.
     pub planning_failures: Vec<String>,
+    /// Arm moves planned around an obstacle by RRT-Connect (their straight segment collides).
+    pub rrt_moves: usize,
 }
 
 /// The plan file (`plan.json`, format `reachplan.plan/1`).
@@ -256,6 +271,8 @@ pub struct Timing {
     pub ik_s: f64,
     /// Layered-graph configuration paths.
     pub config_path_s: f64,
+    /// Building the collision model.
+    pub collision_setup_s: f64,
     /// Motion planning and time parameterisation (the trajectory).
     pub motion_s: f64,
     /// Everything after the database.
@@ -380,6 +397,20 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     if !clusters.unreachable.is_empty() && !config.allow_unreachable {
         return Err(unreachable_error(task, &clusters.unreachable));
     }
+    // ⑦ The collision model filters the IK configurations of the sequence and checks every move.
+    let t = Instant::now();
+    let collision_model = if config.stage >= Stage::Sequence {
+        let params = CollisionParams {
+            // The bit may touch the workpiece where it drills: with a standoff shorter than the
+            // bit, that much of its end is exempt from the workpiece test.
+            tip_exempt_m: (BIT_LENGTH_M - config.standoff_m).max(0.0),
+            ..config.collision
+        };
+        Some(CollisionModel::new(robot, &scene, params)?)
+    } else {
+        None
+    };
+    timing.collision_setup_s = t.elapsed().as_secs_f64();
     let sequence = if config.stage >= Stage::Sequence {
         let params = SequenceParams {
             target_tour: config.target_tour,
@@ -389,7 +420,10 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
             seed: config.seed,
             tour_kicks_per_node: config.tour_kicks_per_node,
         };
-        let (s, st) = seq::sequence(robot, &task.targets, &tips, &clusters.clusters, &params, &|_, _| true)?;
+        let model = collision_model.as_ref().expect("built for the sequence stage");
+        let free =
+            |base: &crate::robot::BasePose, q: &crate::robot::Joints| model.collides(base, q).is_none();
+        let (s, st) = seq::sequence(robot, &task.targets, &tips, &clusters.clusters, &params, &free)?;
         timing.tours_s = st.tours_s;
         timing.ik_s = st.ik_s;
         timing.config_path_s = st.config_path_s;
@@ -400,7 +434,18 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     let trajectory = match (&sequence, config.stage >= Stage::Motion) {
         (Some(s), true) => {
             let t = Instant::now();
-            let straight: crate::motion::trajectory::ArmPlanner = &|_, a, b| Ok(vec![*a, *b]);
+            let model = collision_model.as_ref().expect("built for the motion stage");
+            let rrt = config.rrt;
+            let planner: crate::motion::trajectory::ArmPlanner = &|base, a, b| {
+                if model.segment_is_free(base, a, b) {
+                    return Ok(vec![*a, *b]);
+                }
+                let r = rrt_connect(model, base, a, b, &rrt).map_err(|e| e.to_string())?;
+                match r.status {
+                    RrtStatus::Found => Ok(r.path),
+                    other => Err(format!("{other:?}")),
+                }
+            };
             let tr = crate::motion::trajectory::build(
                 robot,
                 &scene,
@@ -408,7 +453,8 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
                 &s.base_tour,
                 &s.visits,
                 &config.motion,
-                straight,
+                planner,
+                &|base, q| model.collides(base, q).is_none(),
             )?;
             timing.motion_s = t.elapsed().as_secs_f64();
             Some(tr)
@@ -460,6 +506,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
                 dwell_time_s: t.dwell_time_s,
                 motion_limits: config.motion.limits,
                 planning_failures: t.failures.clone(),
+                rrt_moves: t.detours,
             }),
         },
     };

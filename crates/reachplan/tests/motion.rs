@@ -126,6 +126,22 @@ mod trajectory {
             assert!((m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s)).abs() < 1e-6);
             assert!((m.dwell_time_s - dwell * visits.len() as f64).abs() < 1e-9);
             assert!(m.planning_failures.is_empty(), "{:?}", m.planning_failures);
+            // No sample collides (the model the planner used: margin 0, the bit exempt at holes).
+            let model = reachplan::motion::collision::CollisionModel::new(
+                &robot,
+                &task.scene,
+                reachplan::motion::collision::CollisionParams {
+                    tip_exempt_m: plan::BIT_LENGTH_M,
+                    ..PlanConfig::default().collision
+                },
+            )
+            .unwrap();
+            for x in s.iter().step_by(7) {
+                let p = BasePose::new(x.base[0], x.base[1], x.base[2]);
+                if let Some(c) = model.collides(&p, &x.joints) {
+                    panic!("sample at {:.2} s collides: {}", x.t, model.describe(&c));
+                }
+            }
             // Starts and ends at home, at rest.
             assert_eq!(s[0].joints, robot.home.arm);
             assert_eq!(s.last().unwrap().joints, robot.home.arm);

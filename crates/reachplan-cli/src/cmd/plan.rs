@@ -183,7 +183,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             dwell_s: a.dwell_s,
             ..MotionParams::default()
         },
+        rrt: reachplan::motion::rrt::RrtParams { seed: a.seed, ..Default::default() },
         cache_dir: None,
+        ..PlanConfig::default()
     };
     let bar = Bar::new("reachability", a.quiet || a.json);
     let outcome = plan::run(&robot, &task, &config, &|_, d, n| bar.update(d, n))?;
@@ -254,12 +256,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     if let Some(m) = &p.metrics.motion {
         outln!(
-            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} planning failures",
+            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect), {} planning failures",
             m.motion_time_s,
             m.motion_limits,
             m.arm_time_s,
             m.base_time_s,
             m.dwell_time_s,
+            m.rrt_moves,
             m.planning_failures.len()
         );
     }

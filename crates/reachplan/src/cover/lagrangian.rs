@@ -197,7 +197,8 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
             },
             || {
                 let mut i = inc.clone();
-                let cols = local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &search_deadline);
+                let cols =
+                    local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &search_deadline);
                 i.offer(p, cols);
                 i
             },

@@ -3,8 +3,9 @@
 //!
 //! - **Input**: the scene, the base (footprint, height), two poses.
 //! - **Output**: waypoints from `from` to `to` whose straight pieces (yaw interpolated the short
-//!   way) keep the footprint clear of every obstacle box (and the workpiece's bounding box),
-//!   checked every 2 cm and 2°.
+//!   way) keep the footprint clear of every obstacle box (and the workpiece's bounding box) and
+//!   pass an extra pose test (the whole robot, arm at its transit configuration, against the
+//!   scene), checked every 2 cm and 2°.
 //! - **Lattice**: 0.10 m in x and y over the scene's extent plus 1.5 m, 16 yaws; moves to the 8
 //!   planar neighbours at the same yaw and turns by ±22.5° in place; cost = travel time at the
 //!   base's speed limits. Start and goal join the lattice through the nearest reachable states.
@@ -21,24 +22,39 @@ pub const LATTICE_M: f64 = 0.10;
 /// Yaw buckets of the lattice.
 pub const LATTICE_YAWS: i32 = 16;
 
-fn pose_free(scene: &Scene, base: &MobileBase, p: &BasePose) -> bool {
-    scene.footprint_collision(&base.footprint.corners(p), base.height_m).is_none()
+/// An extra test of a base pose (e.g. the arm at its transit configuration against the scene).
+pub type PoseCheck<'a> = &'a (dyn Fn(&BasePose) -> bool + Sync);
+
+fn pose_free(scene: &Scene, base: &MobileBase, p: &BasePose, extra: PoseCheck) -> bool {
+    scene.footprint_collision(&base.footprint.corners(p), base.height_m).is_none() && extra(p)
 }
 
-/// Whether the straight move `a → b` (yaw the short way) keeps the footprint clear.
-pub fn segment_free(scene: &Scene, base: &MobileBase, a: &BasePose, b: &BasePose) -> bool {
+/// Whether the straight move `a → b` (yaw the short way) keeps the footprint clear and every
+/// sampled pose passes `extra`.
+pub fn segment_free(scene: &Scene, base: &MobileBase, a: &BasePose, b: &BasePose, extra: PoseCheck) -> bool {
     let d = (b.x - a.x).hypot(b.y - a.y);
     let turn = wrap_angle(b.yaw - a.yaw);
     let n = ((d / 0.02).ceil().max((turn.abs() / 2f64.to_radians()).ceil()) as usize).max(1);
     (0..=n).all(|k| {
         let t = k as f64 / n as f64;
-        pose_free(scene, base, &BasePose::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.yaw + t * turn))
+        pose_free(
+            scene,
+            base,
+            &BasePose::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.yaw + t * turn),
+            extra,
+        )
     })
 }
 
 /// A collision-free base path from `from` to `to`, or `None`.
-pub fn plan(scene: &Scene, base: &MobileBase, from: &BasePose, to: &BasePose) -> Option<Vec<BasePose>> {
-    if segment_free(scene, base, from, to) {
+pub fn plan(
+    scene: &Scene,
+    base: &MobileBase,
+    from: &BasePose,
+    to: &BasePose,
+    extra: PoseCheck,
+) -> Option<Vec<BasePose>> {
+    if segment_free(scene, base, from, to, extra) {
         return Some(vec![*from, *to]);
     }
     // Lattice extent.
@@ -86,7 +102,7 @@ pub fn plan(scene: &Scene, base: &MobileBase, from: &BasePose, to: &BasePose) ->
                             && s.0 < nx
                             && s.1 >= 0
                             && s.1 < ny
-                            && segment_free(scene, base, p, &pose_of(s))
+                            && segment_free(scene, base, p, &pose_of(s), extra)
                         {
                             out.push(s);
                         }
@@ -126,13 +142,13 @@ pub fn plan(scene: &Scene, base: &MobileBase, from: &BasePose, to: &BasePose) ->
                         continue;
                     }
                     let q = pose_of(n);
-                    if pose_free(scene, base, &q) && segment_free(scene, base, &p, &q) {
+                    if pose_free(scene, base, &q, extra) && segment_free(scene, base, &p, &q, extra) {
                         out.push((Some(n), cost(if di != 0 && dj != 0 { diag_t } else { step_t })));
                     }
                 }
                 for dk in [1, -1] {
                     let n = (*i, *j, (k + dk).rem_euclid(LATTICE_YAWS));
-                    if segment_free(scene, base, &p, &pose_of(n)) {
+                    if segment_free(scene, base, &p, &pose_of(n), extra) {
                         out.push((Some(n), cost(turn_t)));
                     }
                 }
@@ -144,16 +160,16 @@ pub fn plan(scene: &Scene, base: &MobileBase, from: &BasePose, to: &BasePose) ->
     let mut pts: Vec<BasePose> =
         std::iter::once(*from).chain(path.into_iter().flatten().map(pose_of)).collect();
     pts.push(*to);
-    Some(shortcut(scene, base, pts))
+    Some(shortcut(scene, base, pts, extra))
 }
 
 /// Greedy shortcutting: from each kept waypoint, jump to the farthest one reachable straight.
-fn shortcut(scene: &Scene, base: &MobileBase, pts: Vec<BasePose>) -> Vec<BasePose> {
+fn shortcut(scene: &Scene, base: &MobileBase, pts: Vec<BasePose>, extra: PoseCheck) -> Vec<BasePose> {
     let mut out = vec![pts[0]];
     let mut i = 0;
     while i + 1 < pts.len() {
         let mut j = pts.len() - 1;
-        while j > i + 1 && !segment_free(scene, base, &pts[i], &pts[j]) {
+        while j > i + 1 && !segment_free(scene, base, &pts[i], &pts[j], extra) {
             j -= 1;
         }
         out.push(pts[j]);

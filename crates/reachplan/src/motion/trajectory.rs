@@ -11,6 +11,7 @@
 //! - **Failure**: an arm piece the planner cannot find or a base move with no free path is not an
 //!   error: it is listed in `failures` by name and the motion goes straight (flagged).
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::base_path;
@@ -81,6 +82,8 @@ pub struct Trajectory {
     pub dwell_time_s: f64,
     /// Pieces that could not be planned (moved straight instead), by name.
     pub failures: Vec<String>,
+    /// Arm moves that needed more than one straight segment (a planner's detour).
+    pub detours: usize,
 }
 
 impl Trajectory {
@@ -151,6 +154,8 @@ impl Builder {
 
 /// Builds the trajectory.
 #[allow(clippy::too_many_arguments)]
+/// `robot_free(base, q)` tests the whole robot against the scene; base moves keep it true for the
+/// arm at home.
 pub fn build(
     robot: &Robot,
     scene: &Scene,
@@ -159,20 +164,41 @@ pub fn build(
     visits: &[Visit],
     params: &MotionParams,
     arm_planner: ArmPlanner,
+    robot_free: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
 ) -> Result<Trajectory> {
     let (vel, acc, base_limits) = limits_for(robot, params.limits);
     let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
     let home = robot.home;
     let (mut arm_time, mut base_time, mut dwell_time) = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
+    let mut detours = 0;
     b.push(0.0, &home.base, home.arm, None);
+    // Every arm move, planned in parallel (each is independent), in execution order.
+    let moves: Vec<(BasePose, Joints, Joints)> = base_tour
+        .iter()
+        .flat_map(|&c| {
+            let at = clusters[c].base;
+            let goals: Vec<Joints> = visits
+                .iter()
+                .filter(|v| v.cluster == c)
+                .map(|v| v.joints)
+                .chain(std::iter::once(home.arm))
+                .collect();
+            let starts: Vec<Joints> = std::iter::once(home.arm).chain(goals.iter().copied()).collect();
+            starts.into_iter().zip(goals).map(move |(a, b)| (at, a, b)).collect::<Vec<_>>()
+        })
+        .collect();
+    let planned: Vec<std::result::Result<Vec<Joints>, String>> =
+        moves.par_iter().map(|(at, a, b)| arm_planner(at, a, b)).collect();
+    let mut planned = planned.into_iter();
     let mut at = home.base;
     let stops: Vec<BasePose> =
         base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
     for (s, next) in stops.iter().enumerate() {
         // Base move with the arm at home.
         if let (Some(mb), Some(lim)) = (&robot.base, &base_limits) {
-            let path = base_path::plan(scene, mb, &at, next).unwrap_or_else(|| {
+            let transit_free = |p: &BasePose| robot_free(p, &home.arm);
+            let path = base_path::plan(scene, mb, &at, next, &transit_free).unwrap_or_else(|| {
                 failures.push(format!(
                     "base move {} → {}",
                     stop_name(s, base_tour, true),
@@ -210,7 +236,7 @@ pub fn build(
             .chain(std::iter::once((None, home.arm)))
             .collect();
         for (visit, goal) in goals {
-            let waypoints = arm_planner(&at, &q, &goal).unwrap_or_else(|why| {
+            let waypoints = planned.next().expect("one plan per move").unwrap_or_else(|why| {
                 failures.push(format!(
                     "arm move to {} of cluster {}: {why}",
                     visit.map_or("home".to_string(), |k| format!("visit {k}")),
@@ -218,6 +244,7 @@ pub fn build(
                 ));
                 vec![q, goal]
             });
+            detours += usize::from(waypoints.len() > 2);
             for w in waypoints.windows(2) {
                 if w[0] == w[1] {
                     continue;
@@ -264,6 +291,7 @@ pub fn build(
         base_time_s: base_time,
         dwell_time_s: dwell_time,
         failures,
+        detours,
     })
 }
 
