@@ -217,7 +217,9 @@ fn the_wing_mesh_does_not_change_the_plan() {
     let with = scenarios::wing();
     let mut without = with.clone();
     without.scene.workpiece = None;
-    let run = |task| plan::run(&robot, task, &plan_config(0.0), &|_, _, _| {}).unwrap().plan;
+    // The clusters only: the motion stage does see the mesh.
+    let config = plan::PlanConfig { stage: plan::Stage::Cluster, ..plan_config(0.0) };
+    let run = |task| plan::run(&robot, task, &config, &|_, _, _| {}).unwrap().plan;
     let (a, b) = (run(&with), run(&without));
     assert_eq!(a.clusters, b.clusters);
     assert_eq!(a.metrics, b.metrics);
