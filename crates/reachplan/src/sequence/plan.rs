@@ -197,25 +197,30 @@ pub fn sequence(
         .zip(&orders)
         .map(|(&c, tour)| {
             let cl = &clusters[c];
-            let mut layers = vec![vec![home.arm]];
-            for &t in tour {
-                let configs: Vec<Joints> = robot
-                    .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
-                    .into_iter()
-                    .map(|c| c.joints)
-                    .filter(|q| accept(&cl.base, q))
-                    .collect();
-                if configs.is_empty() {
-                    return Err(Error::param(
-                        "targets",
-                        format!(
-                            "target `{}` has no accepted IK configuration from its cluster's base",
-                            targets[t].name
-                        ),
-                    ));
-                }
-                layers.push(configs);
-            }
+            let inner: Vec<Vec<Joints>> = tour
+                .par_iter()
+                .map(|&t| {
+                    let configs: Vec<Joints> = robot
+                        .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
+                        .into_iter()
+                        .map(|c| c.joints)
+                        .filter(|q| accept(&cl.base, q))
+                        .collect();
+                    if configs.is_empty() {
+                        return Err(Error::param(
+                            "targets",
+                            format!(
+                                "target `{}` has no accepted IK configuration from its cluster's base",
+                                targets[t].name
+                            ),
+                        ));
+                    }
+                    Ok(configs)
+                })
+                .collect::<Result<_>>()?;
+            let mut layers = Vec::with_capacity(inner.len() + 2);
+            layers.push(vec![home.arm]);
+            layers.extend(inner);
             layers.push(vec![home.arm]);
             Ok(layers)
         })
