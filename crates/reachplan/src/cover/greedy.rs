@@ -34,11 +34,12 @@ impl CoverSolver for Greedy {
     }
 }
 
-/// Heap entry: smaller `key` first, then smaller column.
+/// Heap entry of the lazy greedy rules (here and the Lagrangian greedy): smaller `key` first,
+/// then smaller column.
 #[derive(Debug, PartialEq)]
-struct Entry {
-    key: f64,
-    col: u32,
+pub(crate) struct Entry {
+    pub(crate) key: f64,
+    pub(crate) col: u32,
 }
 
 impl Eq for Entry {}

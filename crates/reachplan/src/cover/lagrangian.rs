@@ -31,13 +31,13 @@
 //! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
 //! weighted (0.8–1.1 s mean), 1.7–2.0 % unit cost (1.5–1.6 s mean) over the 65 instances.
 
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::greedy::Entry;
 use super::subgradient::{self, Core, SgOptions};
 use super::{
     CoverProblem, CoverResult, CoverSolver, Deadline, Limits, Status, gap, local_search, remove_redundant,
@@ -452,27 +452,6 @@ fn three_phase(ctx: &mut Ctx, inc: &mut Incumbent, mut fixed: Vec<usize>, u_full
             u_full[i] = sg.u[k];
         }
         fixed.extend(newly.into_iter().map(|j| cols[j]));
-    }
-}
-
-/// Heap entry for the Lagrangian greedy: smaller score first, then smaller column.
-#[derive(Debug, PartialEq)]
-struct Entry {
-    key: f64,
-    col: u32,
-}
-
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.key.total_cmp(&self.key).then(other.col.cmp(&self.col))
-    }
-}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
     }
 }
 
