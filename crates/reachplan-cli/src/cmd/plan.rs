@@ -280,8 +280,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         t.config_path_s * 1e3,
         t.motion_s * 1e3
     );
+    let csv = if outcome.trajectory.is_some() { ", trajectory.csv" } else { "" };
     outln!(
-        "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf}}",
+        "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf{csv}}}",
         a.out.display()
     );
     Ok(())
