@@ -119,7 +119,7 @@ fn plan_writes_its_files_and_is_byte_identical_across_thread_counts() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("wing on vs087-ridgeback-drill: 336 targets, 0 unreachable"), "{text}");
-    for f in ["plan.json", "timing.json", "clusters.svg", "reach.svg", "robot.urdf"] {
+    for f in ["plan.json", "timing.json", "clusters.svg", "reach.svg", "robot.urdf", "trajectory.csv"] {
         assert!(a.join(f).is_file(), "{f} missing");
     }
     assert!(plan_in(&b, "2", &[]).status.success());
