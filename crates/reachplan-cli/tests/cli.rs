@@ -150,3 +150,88 @@ fn plan_refuses_bad_input_without_writing_files() {
     assert_user_error(&plan_in(&dir, "1", &["--scenario", "nope"]), "unknown scenario `nope`");
     assert!(!dir.exists());
 }
+
+fn chromium() -> Option<&'static str> {
+    ["/usr/bin/chromium", "/usr/bin/chromium-browser"].into_iter().find(|p| std::path::Path::new(p).exists())
+}
+
+fn headless(args: &[&str], profile: &std::path::Path) -> Output {
+    Command::new(chromium().unwrap())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
+    let dir = temp_dir("plan-report");
+    assert!(plan_in(&dir, "2", &["--scenario", "wing-one-side"]).status.success());
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    let plan: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("plan.json")).unwrap()).unwrap();
+    let clusters = plan["clusters"].as_array().unwrap().len();
+    let motion = plan["metrics"]["motion_time_s"].as_f64().unwrap();
+    assert!(html.contains(&format!("data-metric=\"clusters\">{clusters}<")), "cluster count missing");
+    assert!(html.contains(&format!("data-metric=\"motion_time_s\">{motion:.1} s")), "motion time missing");
+    assert!(
+        html.contains("Planning time by stage")
+            && html.contains("Motion timeline")
+            && html.matches("<svg").count() >= 4
+    );
+    // Self-contained: no scripts, no links to anything outside the file (the SVG namespace is not a fetch).
+    assert!(!html.contains("<script") && !html.contains("<link") && !html.contains("src=\""));
+    assert!(
+        !html
+            .replace("http://www.w3.org/2000/svg", "")
+            .replace("http://www.w3.org/1999/xlink", "")
+            .contains("http")
+    );
+    let Some(_) = chromium() else {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr().lock(),
+            "SKIPPED report rendering: no chromium (apt-get install chromium)"
+        );
+        return;
+    };
+    let profile = temp_dir("chromium-profile");
+    std::fs::create_dir_all(&profile).unwrap();
+    let url = format!("file://{}", dir.join("report.html").display());
+    let dom = headless(&["--dump-dom", &url], &profile);
+    let dom = String::from_utf8_lossy(&dom.stdout);
+    assert!(
+        dom.contains(&format!("data-metric=\"clusters\">{clusters}<")),
+        "the rendered DOM lacks the cluster count"
+    );
+    // A screenshot of the report against one of an empty page of the same size: not blank.
+    let blank = dir.join("blank.html");
+    std::fs::write(&blank, "<!DOCTYPE html><html><body></body></html>").unwrap();
+    let shot = |page: &std::path::Path, png: &std::path::Path| {
+        let out = headless(
+            &[
+                &format!("--screenshot={}", png.display()),
+                "--window-size=1100,2400",
+                &format!("file://{}", page.display()),
+            ],
+            &profile,
+        );
+        assert!(png.is_file(), "no screenshot: {}", String::from_utf8_lossy(&out.stderr));
+        std::fs::metadata(png).unwrap().len()
+    };
+    let full = shot(&dir.join("report.html"), &dir.join("report.png"));
+    let empty = shot(&blank, &dir.join("blank.png"));
+    assert!(
+        full > 10 * empty,
+        "the report screenshot ({full} bytes) looks blank (an empty page: {empty} bytes)"
+    );
+}

@@ -203,6 +203,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(tr) = &outcome.trajectory {
         write("trajectory.csv", tr.to_csv().as_bytes())?;
     }
+    write("report.html", reachplan::report::html::report_html(&outcome, &task, &robot).as_bytes())?;
     if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
         write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
     }
@@ -282,7 +283,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     );
     let csv = if outcome.trajectory.is_some() { ", trajectory.csv" } else { "" };
     outln!(
-        "wrote        {}/{{plan.json, timing.json, clusters.svg, reach.svg, robot.urdf{csv}}}",
+        "wrote        {}/{{plan.json, timing.json, report.html, clusters.svg, reach.svg, robot.urdf{csv}}}",
         a.out.display()
     );
     Ok(())

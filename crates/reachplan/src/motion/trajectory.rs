@@ -84,6 +84,22 @@ pub struct Trajectory {
     pub failures: Vec<String>,
     /// Arm moves that needed more than one straight segment (a planner's detour).
     pub detours: usize,
+    /// What happens when: base moves, each cluster's arm work (dwell included), in time order.
+    pub timeline: Vec<Phase>,
+}
+
+/// One phase of the timeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Phase {
+    /// `base` or `arm`.
+    pub kind: String,
+    /// The cluster the arm works at (arm phases).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<usize>,
+    /// Start, s.
+    pub start_s: f64,
+    /// End, s.
+    pub end_s: f64,
 }
 
 impl Trajectory {
@@ -172,6 +188,8 @@ pub fn build(
     let (mut arm_time, mut base_time, mut dwell_time) = (0.0, 0.0, 0.0);
     let mut failures = Vec::new();
     let mut detours = 0;
+    let mut timeline = Vec::new();
+    let mut phase_start = 0.0;
     b.push(0.0, &home.base, home.arm, None);
     // Every arm move, planned in parallel (each is independent), in execution order.
     let moves: Vec<(BasePose, Joints, Joints)> = base_tour
@@ -224,6 +242,10 @@ pub fn build(
                 base_time += d;
             }
         }
+        if b.t > phase_start {
+            timeline.push(Phase { kind: "base".into(), cluster: None, start_s: phase_start, end_s: b.t });
+        }
+        phase_start = b.t;
         at = *next;
         let Some(&c) = base_tour.get(s) else { break };
         // Arm: home → visits → home.
@@ -284,6 +306,8 @@ pub fn build(
                 }
             }
         }
+        timeline.push(Phase { kind: "arm".into(), cluster: Some(c), start_s: phase_start, end_s: b.t });
+        phase_start = b.t;
     }
     Ok(Trajectory {
         samples: b.samples,
@@ -292,6 +316,7 @@ pub fn build(
         dwell_time_s: dwell_time,
         failures,
         detours,
+        timeline,
     })
 }
 

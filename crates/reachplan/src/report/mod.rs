@@ -1,3 +1,4 @@
-//! ⑧ What a person looks at: SVG plots (and, later, the HTML report).
+//! ⑧ What a person looks at: SVG plots and the self-contained HTML report.
 
+pub mod html;
 pub mod svg;

@@ -37,6 +37,10 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         xs.extend([o.min.x, o.max.x]);
         ys.extend([o.min.y, o.max.y]);
     }
+    if plan.base_tour.is_some() {
+        xs.push(robot.home.base.x);
+        ys.push(robot.home.base.y);
+    }
     let lim = |v: &[f64]| {
         (
             v.iter().copied().fold(f64::INFINITY, f64::min) - 0.3,
@@ -108,6 +112,16 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
             let p = task.targets[t].position;
             Cross::new((p.x, p.y), 4, BLACK.stroke_width(2))
         }));
+        // The base tour: home → bases in visiting order → home.
+        if let Some(order) = &plan.base_tour {
+            let h = robot.home.base;
+            let pts: Vec<(f64, f64)> = std::iter::once((h.x, h.y))
+                .chain(order.iter().map(|&c| (plan.clusters[c].base.x, plan.clusters[c].base.y)))
+                .chain(std::iter::once((h.x, h.y)))
+                .collect();
+            let _ = c.draw_series(std::iter::once(PathElement::new(pts, BLACK.mix(0.6).stroke_width(1))));
+            let _ = c.draw_series(std::iter::once(Text::new("home", (h.x + 0.05, h.y), ("sans-serif", 12))));
+        }
         // Bases: footprint, yaw arrow, the floor point.
         if let Some(base) = &robot.base {
             for (k, cl) in plan.clusters.iter().enumerate() {
