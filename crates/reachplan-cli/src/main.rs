@@ -41,6 +41,8 @@ struct Cli {
 enum Command {
     /// Plan a task: reachability, bigraph, cover, clusters and base poses (default: the paper's wing).
     Plan(cmd::plan::Args),
+    /// Write an annotated run configuration (task, robot, every parameter) to start from.
+    Init(cmd::plan::InitArgs),
     /// List the robot presets.
     Robots(cmd::robots::Args),
     /// Inverse kinematics: every configuration for a flange pose or a 5-D target.
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(a) => cmd::plan::run(a),
+        Command::Init(a) => cmd::plan::init(a),
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),
         Command::Reach(c) => cmd::reach::run(c),

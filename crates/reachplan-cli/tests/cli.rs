@@ -102,7 +102,7 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 }
 
 fn plan_in(dir: &std::path::Path, threads: &str, extra: &[&str]) -> Output {
-    let mut args = vec!["plan", "--quiet", "--out", dir.to_str().unwrap()];
+    let mut args = vec!["plan", "--out", dir.to_str().unwrap()];
     args.extend_from_slice(extra);
     Command::new(env!("CARGO_BIN_EXE_reachplan"))
         .args(&args)
@@ -234,4 +234,28 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
         full > 10 * empty,
         "the report screenshot ({full} bytes) looks blank (an empty page: {empty} bytes)"
     );
+}
+
+#[test]
+fn init_writes_a_configuration_that_plan_runs_and_quiet_is_silent() {
+    let dir = temp_dir("init");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("reachplan.toml");
+    assert!(reachplan(&["init", cfg.to_str().unwrap()]).status.success());
+    assert_user_error(&reachplan(&["init", cfg.to_str().unwrap()]), "exists");
+    let text = std::fs::read_to_string(&cfg)
+        .unwrap()
+        .replace("scenario = \"wing\" ", "scenario = \"wing-one-side\" ")
+        .replace("stage = \"motion\"", "stage = \"cluster\"");
+    std::fs::write(&cfg, text).unwrap();
+    let out_dir = dir.join("out");
+    let out = plan_in(&out_dir, "2", &["--config", cfg.to_str().unwrap(), "--quiet"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stdout.is_empty(), "--quiet prints nothing: {}", String::from_utf8_lossy(&out.stdout));
+    let plan: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["targets"].as_array().unwrap().len(), 264);
+    assert!(plan.get("visits").is_none(), "stage = cluster stops before sequencing");
+    std::fs::write(&cfg, "[plan]\nsolvr = \"lrg\"\n").unwrap();
+    assert_user_error(&plan_in(&dir.join("bad"), "1", &["--config", cfg.to_str().unwrap()]), "solvr");
 }

@@ -32,6 +32,7 @@
 
 pub mod bigraph;
 pub mod cluster;
+pub mod config;
 pub mod cover;
 pub mod error;
 pub mod motion;

@@ -71,3 +71,20 @@ fn panel_has_n_targets_in_the_papers_polar_band() {
         scenarios::scenario("nope").unwrap_err().to_string().contains("known: wing, wing-one-side, panel")
     );
 }
+
+#[test]
+fn the_annotated_run_configuration_is_the_defaults() {
+    use reachplan::config::{RunConfig, TEMPLATE};
+    let c = RunConfig::parse(TEMPLATE, "reachplan.toml", std::path::Path::new(".")).unwrap();
+    assert_eq!(c.plan, reachplan::plan::PlanConfig::default(), "the template must state the defaults");
+    assert_eq!(c.task().unwrap().targets.len(), 336);
+    assert_eq!(c.robot().unwrap().name, "vs087-ridgeback-drill");
+    let e = RunConfig::parse(
+        &TEMPLATE.replace("seed = 0\nik_roll", "sead = 0\nik_roll"),
+        "r.toml",
+        std::path::Path::new("."),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("r.toml:") && e.contains("sead"), "{e}");
+}

@@ -46,6 +46,10 @@ pub enum TourMode {
 /// Arguments of `reachplan plan`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
+    /// A run configuration (TOML; `reachplan init` writes one). It sets the task, the robot and
+    /// every parameter; the planning flags below are then not used.
+    #[arg(long, conflicts_with_all = ["scenario", "targets", "scene", "robot", "robot_file", "urdf"])]
+    config: Option<PathBuf>,
     /// A built-in scenario (default `wing`).
     #[arg(long, conflicts_with_all = ["targets", "scene"])]
     scenario: Option<String>,
@@ -126,7 +130,7 @@ pub struct Args {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     json: bool,
-    /// No progress bars.
+    /// No progress bars and no summary (errors still go to stderr).
     #[arg(long)]
     quiet: bool,
 }
@@ -143,9 +147,18 @@ fn load_task(a: &Args) -> anyhow::Result<Task> {
 
 /// Runs `reachplan plan`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let robot = a.robot.load("vs087-ridgeback-drill")?;
-    let task = load_task(&a)?;
-    let config = PlanConfig {
+    let (robot, task, config) = match &a.config {
+        Some(path) => {
+            let c = reachplan::config::RunConfig::load(path)?;
+            (c.robot()?, c.task()?, c.plan.clone())
+        }
+        None => (a.robot.load("vs087-ridgeback-drill")?, load_task(&a)?, config_from_flags(&a)?),
+    };
+    finish(a, robot, task, config)
+}
+
+fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
+    Ok(PlanConfig {
         reach: a.db.params()?,
         band_width_deg: a.band_width_deg,
         z_min_m: a.z_min_m,
@@ -186,7 +199,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         rrt: reachplan::motion::rrt::RrtParams { seed: a.seed, ..Default::default() },
         cache_dir: None,
         ..PlanConfig::default()
-    };
+    })
+}
+
+fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfig) -> anyhow::Result<()> {
     let bar = Bar::new("reachability", a.quiet || a.json);
     let outcome = plan::run(&robot, &task, &config, &|_, d, n| bar.update(d, n))?;
     bar.finish();
@@ -208,6 +224,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
     }
     let t = &outcome.timing;
+    if a.quiet && !a.json {
+        return Ok(());
+    }
     if a.json {
         outln!(
             "{}",
@@ -286,6 +305,25 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "wrote        {}/{{plan.json, timing.json, report.html, clusters.svg, reach.svg, robot.urdf{csv}}}",
         a.out.display()
     );
+    Ok(())
+}
+
+/// Arguments of `reachplan init`.
+#[derive(Debug, clap::Args)]
+pub struct InitArgs {
+    /// Where to write the annotated configuration.
+    #[arg(default_value = "reachplan.toml")]
+    out: PathBuf,
+    /// Overwrite an existing file.
+    #[arg(long)]
+    force: bool,
+}
+
+/// Writes the annotated run configuration.
+pub fn init(a: InitArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(!a.out.exists() || a.force, "{} exists (pass --force to overwrite)", a.out.display());
+    reachplan::error::write_atomic(&a.out, reachplan::config::TEMPLATE.as_bytes())?;
+    outln!("wrote {}: edit it, then run `reachplan plan --config {}`", a.out.display(), a.out.display());
     Ok(())
 }
 

@@ -38,6 +38,7 @@ pub enum MotionLimits {
 
 /// Parameters of the motion stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct MotionParams {
     /// Limits.
     pub limits: MotionLimits,

@@ -33,6 +33,7 @@ pub use region::{ReachRegion, RegionParams};
 
 /// Parameters of a reachability database.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ReachParams {
     /// Voxel edge, m.
     pub voxel_m: f64,

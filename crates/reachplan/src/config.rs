@@ -1,0 +1,113 @@
+//! Run configuration files (TOML): the task, the robot and every parameter of every stage.
+//!
+//! `reachplan init` writes [`TEMPLATE`], an annotated file with every default; `reachplan plan
+//! --config FILE` runs one. Relative paths resolve against the file's folder. Unknown keys are
+//! errors naming the key.
+
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Location, Result};
+use crate::plan::PlanConfig;
+use crate::robot::{Robot, description, presets};
+use crate::task::{Task, scenarios};
+
+/// The annotated template `reachplan init` writes (every value is the default).
+pub const TEMPLATE: &str = include_str!("../../../examples/reachplan.toml");
+
+/// The task: a built-in scenario or files.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// `wing`, `wing-one-side` or `panel`.
+    pub scenario: Option<String>,
+    /// Targets of the `panel` scenario.
+    pub panel_targets: Option<usize>,
+    /// A targets file (CSV or JSON).
+    pub targets: Option<PathBuf>,
+    /// A scene file (JSON).
+    pub scene: Option<PathBuf>,
+}
+
+/// The robot: a preset or a robot description file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// A preset name.
+    pub preset: Option<String>,
+    /// A robot description file (TOML).
+    pub file: Option<PathBuf>,
+}
+
+/// A run configuration.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// The task.
+    #[serde(default)]
+    pub task: TaskSpec,
+    /// The robot.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Every stage's parameters.
+    #[serde(default)]
+    pub plan: PlanConfig,
+    #[serde(skip)]
+    dir: PathBuf,
+}
+
+impl RunConfig {
+    /// Parses TOML (`source` names it in errors, `dir` resolves relative paths).
+    pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
+        let mut c: RunConfig = toml::from_str(text).map_err(|e| {
+            let mut l = Location::file(source);
+            l.line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            Error::parse(l, e.message().to_string())
+        })?;
+        c.dir = dir.to_path_buf();
+        if c.task.scenario.is_some() && (c.task.targets.is_some() || c.task.scene.is_some()) {
+            return Err(Error::parse(
+                Location::file(source).with_field("task"),
+                "give a scenario or targets + scene, not both",
+            ));
+        }
+        if c.task.targets.is_some() != c.task.scene.is_some() {
+            return Err(Error::parse(
+                Location::file(source).with_field("task"),
+                "targets and scene go together",
+            ));
+        }
+        if c.robot.preset.is_some() && c.robot.file.is_some() {
+            return Err(Error::parse(
+                Location::file(source).with_field("robot"),
+                "give a preset or a file, not both",
+            ));
+        }
+        Ok(c)
+    }
+
+    /// Reads a configuration file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = crate::error::read_text(path)?;
+        Self::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// The task it names (default: the built-in wing).
+    pub fn task(&self) -> Result<Task> {
+        match (&self.task.targets, &self.task.scene) {
+            (Some(t), Some(s)) => Task::from_files(&self.dir.join(t), &self.dir.join(s)),
+            _ => match self.task.scenario.as_deref().unwrap_or("wing") {
+                "panel" => scenarios::panel(self.task.panel_targets.unwrap_or(10_000)),
+                name => scenarios::scenario(name),
+            },
+        }
+    }
+
+    /// The robot it names (default: the paper's).
+    pub fn robot(&self) -> Result<Robot> {
+        match &self.robot.file {
+            Some(f) => description::load(&self.dir.join(f)),
+            None => presets::preset(self.robot.preset.as_deref().unwrap_or("vs087-ridgeback-drill")),
+        }
+    }
+}
