@@ -259,3 +259,21 @@ fn init_writes_a_configuration_that_plan_runs_and_quiet_is_silent() {
     std::fs::write(&cfg, "[plan]\nsolvr = \"lrg\"\n").unwrap();
     assert_user_error(&plan_in(&dir.join("bad"), "1", &["--config", cfg.to_str().unwrap()]), "solvr");
 }
+
+#[test]
+fn bench_paper_writes_its_tables_and_plots() {
+    let dir = temp_dir("paper");
+    let out = Command::new(env!("CARGO_BIN_EXE_reachplan"))
+        .args(["bench", "paper", "--out", dir.to_str().unwrap()])
+        .env("REACHPLAN_CACHE_DIR", std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(dir.join("paper.md")).unwrap();
+    for needle in ["## Table I", "| 0.05 | 42864 |", "## Fig. 6a", "## Fig. 6b", "## Fig. 7", "| 336 |"] {
+        assert!(md.contains(needle), "paper.md lacks `{needle}`");
+    }
+    for f in ["fig-6a-clusters.svg", "fig-6a-time.svg", "fig-6b-clusters.svg", "fig-6b-time.svg"] {
+        assert!(std::fs::read_to_string(dir.join(f)).unwrap().contains("<polyline"), "{f} has no lines");
+    }
+}

@@ -7,6 +7,8 @@ use clap::Subcommand;
 pub enum BenchCommand {
     /// Inverse kinematics per call, for every preset.
     Ik(super::ik::BenchArgs),
+    /// The paper's Table I, Fig. 6 and Fig. 7, as Markdown plus SVG plots.
+    Paper(super::paper::Args),
     /// Clusters, lower bound and time per solver and bigraph mode on the paper's tasks.
     Cluster(super::plan::BenchArgs),
     /// The paper's Table I: database build time and voxel count per voxel size.
@@ -21,6 +23,7 @@ pub enum BenchCommand {
 pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ik(a) => super::ik::bench(a),
+        BenchCommand::Paper(a) => super::paper::run(a),
         BenchCommand::Cluster(a) => super::plan::bench(a),
         BenchCommand::Reach(a) => super::reach::bench(a),
         BenchCommand::Cover(a) => super::cover::bench(a),

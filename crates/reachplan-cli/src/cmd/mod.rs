@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod cover;
 pub mod ik;
+pub mod paper;
 pub mod plan;
 pub mod progress;
 pub mod reach;

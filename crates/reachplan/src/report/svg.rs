@@ -156,3 +156,45 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     }
     out
 }
+
+/// A line chart (markers and lines per series) as an SVG document.
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(String, Vec<(f64, f64)>)]) -> String {
+    let pts = series.iter().flat_map(|s| s.1.iter().copied());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64, f64::NEG_INFINITY);
+    for (x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() || !y1.is_finite() {
+        return String::new();
+    }
+    let (dx, dy) = (((x1 - x0) * 0.05).max(1e-9), ((y1 - y0) * 0.1).max(1e-9));
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (640, 400)).into_drawing_area();
+        let _ = root.fill(&WHITE);
+        let Ok(mut c) = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 15))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(52)
+            .build_cartesian_2d(x0 - dx..x1 + dx, y0..y1 + dy)
+        else {
+            return String::new();
+        };
+        let _ = c.configure_mesh().x_desc(x_label).y_desc(y_label).draw();
+        for (k, (name, data)) in series.iter().enumerate() {
+            let col = PALETTE[k % PALETTE.len()];
+            if let Ok(a) = c.draw_series(LineSeries::new(data.iter().copied(), col.stroke_width(2))) {
+                a.label(name.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], col.stroke_width(2)));
+            }
+            let _ = c.draw_series(data.iter().map(|&(x, y)| Circle::new((x, y), 3, col.filled())));
+        }
+        let _ = c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw();
+        let _ = root.present();
+    }
+    out
+}
