@@ -455,6 +455,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
                 &config.motion,
                 planner,
                 &|base, q| model.collides(base, q).is_none(),
+                &|d, n| progress("motion", d, n),
             )?;
             timing.motion_s = t.elapsed().as_secs_f64();
             Some(tr)

@@ -203,9 +203,25 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
 }
 
 fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfig) -> anyhow::Result<()> {
-    let bar = Bar::new("reachability", a.quiet || a.json);
-    let outcome = plan::run(&robot, &task, &config, &|_, d, n| bar.update(d, n))?;
-    bar.finish();
+    // One bar per stage that reports progress; each shows only after half a second.
+    let hidden = a.quiet || a.json;
+    let bars: std::sync::Mutex<Vec<(String, Bar)>> = std::sync::Mutex::new(Vec::new());
+    let outcome = plan::run(&robot, &task, &config, &|stage, d, n| {
+        let mut bars = bars.lock().unwrap_or_else(|e| e.into_inner());
+        if bars.last().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, b)) = bars.last() {
+                b.finish();
+            }
+            bars.push((stage.to_string(), Bar::new(stage, hidden)));
+        }
+        if let Some((_, b)) = bars.last() {
+            b.update(d, n);
+        }
+    });
+    for (_, b) in bars.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        b.finish();
+    }
+    let outcome = outcome?;
     // Everything is computed: now write, each file atomically.
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = a.out.join(name);

@@ -182,6 +182,7 @@ pub fn build(
     params: &MotionParams,
     arm_planner: ArmPlanner,
     robot_free: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Trajectory> {
     let (vel, acc, base_limits) = limits_for(robot, params.limits);
     let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
@@ -207,8 +208,18 @@ pub fn build(
             starts.into_iter().zip(goals).map(move |(a, b)| (at, a, b)).collect::<Vec<_>>()
         })
         .collect();
-    let planned: Vec<std::result::Result<Vec<Joints>, String>> =
-        moves.par_iter().map(|(at, a, b)| arm_planner(at, a, b)).collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let planned: Vec<std::result::Result<Vec<Joints>, String>> = moves
+        .par_iter()
+        .map(|(at, a, b)| {
+            let r = arm_planner(at, a, b);
+            progress(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                moves.len() + stops_count(base_tour),
+            );
+            r
+        })
+        .collect();
     let mut planned = planned.into_iter();
     let mut at = home.base;
     let stops: Vec<BasePose> =
@@ -248,6 +259,7 @@ pub fn build(
         }
         phase_start = b.t;
         at = *next;
+        progress(moves.len() + s + 1, moves.len() + stops_count(base_tour));
         let Some(&c) = base_tour.get(s) else { break };
         // Arm: home → visits → home.
         let mut q = home.arm;
@@ -319,6 +331,10 @@ pub fn build(
         detours,
         timeline,
     })
+}
+
+fn stops_count(base_tour: &[usize]) -> usize {
+    base_tour.len() + 1
 }
 
 fn stop_name(s: usize, tour: &[usize], from: bool) -> String {
