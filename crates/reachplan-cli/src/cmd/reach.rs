@@ -143,22 +143,8 @@ fn print_summary(db: &ReachDatabase, r: &region::ReachRegion) {
         db.grid.nz,
         db.valid_count()
     );
-    outln!(
-        "region       X_min {:.3}  Z_min {:.3}  Z_max {:.3}  X_s {:.3}  Z_s {:.3}  R_min {:.3}  R_max {:.3} m",
-        r.x_min,
-        r.z_min,
-        r.z_max,
-        r.x_s,
-        r.z_s,
-        r.r_min,
-        r.r_max
-    );
-    outln!(
-        "             azimuth width {:.1}°, margin {:.3} m, volume {:.3} m³",
-        r.azimuth_width.to_degrees(),
-        r.margin_m,
-        r.volume()
-    );
+    outln!("region       {r}");
+    outln!("             margin {:.3} m, volume {:.3} m³", r.margin_m, r.volume());
 }
 
 fn write_svg(path: &std::path::Path, db: &ReachDatabase, r: &region::ReachRegion) -> anyhow::Result<()> {

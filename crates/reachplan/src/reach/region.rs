@@ -99,6 +99,24 @@ impl ReachRegion {
     }
 }
 
+impl std::fmt::Display for ReachRegion {
+    /// `X_min 0.400  Z_min 0.400  Z_max 1.200  X_s 0.230  Z_s 0.547  R_min 0.290  R_max 0.852 m, azimuth width 143.0°`
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "X_min {:.3}  Z_min {:.3}  Z_max {:.3}  X_s {:.3}  Z_s {:.3}  R_min {:.3}  R_max {:.3} m, azimuth width {:.1}°",
+            self.x_min,
+            self.z_min,
+            self.z_max,
+            self.x_s,
+            self.z_s,
+            self.r_min,
+            self.r_max,
+            self.azimuth_width.to_degrees()
+        )
+    }
+}
+
 /// Area of the part of a disc of radius `r` (centre at 0) with x ≥ `h`.
 fn segment_area(r: f64, h: f64) -> f64 {
     if r <= 0.0 || h >= r {

@@ -127,18 +127,7 @@ pub fn report_html(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     h += inline_svg(&clusters_svg(outcome, task, robot));
     if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
         h += "\n<h2>Reachable region (robot frame)</h2>\n";
-        let _ = writeln!(
-            h,
-            "<p>X_min {:.3}, Z {:.3}–{:.3}, centre ({:.3}, {:.3}), R {:.3}–{:.3} m, azimuth width {:.1}°.</p>",
-            r.x_min,
-            r.z_min,
-            r.z_max,
-            r.x_s,
-            r.z_s,
-            r.r_min,
-            r.r_max,
-            r.azimuth_width.to_degrees()
-        );
+        let _ = writeln!(h, "<p>{}.</p>", esc(&r.to_string()));
         h += inline_svg(&crate::reach::plot::svg(db, Some(r), None));
     }
     h += "\n<h2>Clusters</h2><table><tr><th>#</th><th>base x (m)</th><th>base y (m)</th><th>yaw (°)</th><th>targets</th><th>arm time (s)</th></tr>\n";
