@@ -32,13 +32,13 @@ pub(crate) fn write_stdout(args: std::fmt::Arguments, newline: bool) {
 /// Base placement, sequencing and motion planning for mobile manipulators.
 #[derive(Debug, Parser)]
 #[command(name = "reachplan", version, about)]
-struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
-    command: Command,
+    pub(crate) command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {
+pub(crate) enum Command {
     /// Plan a task: reachability, bigraph, cover, clusters and base poses (default: the paper's wing).
     Plan(cmd::plan::Args),
     /// Write an annotated run configuration (task, robot, every parameter) to start from.

@@ -124,6 +124,24 @@ pub struct Args {
     /// Dwell at each target (drilling), s.
     #[arg(long, default_value_t = 0.0)]
     dwell_s: f64,
+    /// Largest time between trajectory samples, s.
+    #[arg(long, default_value_t = 0.02)]
+    sample_dt_s: f64,
+    /// TOPP-RA grid points per straight piece.
+    #[arg(long, default_value_t = 100)]
+    topp_grid_points: usize,
+    /// Inflation of every robot shape in the collision model, m.
+    #[arg(long, default_value_t = 0.0)]
+    margin_m: f64,
+    /// Largest motion of any robot point between two samples of a segment check, m.
+    #[arg(long, default_value_t = 0.005)]
+    collision_resolution_m: f64,
+    /// RRT-Connect samples before giving up on an arm move.
+    #[arg(long, default_value_t = 5000)]
+    rrt_iterations: usize,
+    /// RRT-Connect step, rad.
+    #[arg(long, default_value_t = 0.3)]
+    rrt_step_rad: f64,
     /// Output folder.
     #[arg(long, default_value = "reachplan-out")]
     out: PathBuf,
@@ -194,9 +212,20 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
                 LimitsArg::Paper => MotionLimits::PaperCode,
             },
             dwell_s: a.dwell_s,
-            ..MotionParams::default()
+            sample_dt_s: a.sample_dt_s,
+            topp_grid_points: a.topp_grid_points,
         },
-        rrt: reachplan::motion::rrt::RrtParams { seed: a.seed, ..Default::default() },
+        collision: reachplan::motion::collision::CollisionParams {
+            margin_m: a.margin_m,
+            resolution_m: a.collision_resolution_m,
+            ..PlanConfig::default().collision
+        },
+        rrt: reachplan::motion::rrt::RrtParams {
+            seed: a.seed,
+            max_iterations: a.rrt_iterations,
+            step_rad: a.rrt_step_rad,
+            ..Default::default()
+        },
         cache_dir: None,
         ..PlanConfig::default()
     })
@@ -396,4 +425,19 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    #[test]
+    fn the_flags_defaults_are_the_librarys_defaults() {
+        let cli = crate::Cli::try_parse_from(["reachplan", "plan"]).unwrap();
+        let crate::Command::Plan(args) = cli.command else { panic!("not plan") };
+        let mut from_flags = super::config_from_flags(&args).unwrap();
+        // The flags' RRT seed follows --seed; the library's default seeds are both 0.
+        from_flags.rrt.seed = 0;
+        assert_eq!(from_flags, reachplan::plan::PlanConfig::default());
+    }
 }
