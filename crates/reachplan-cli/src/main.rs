@@ -40,7 +40,7 @@ pub(crate) struct Cli {
 #[derive(Debug, Subcommand)]
 pub(crate) enum Command {
     /// Plan a task: reachability, bigraph, cover, clusters and base poses (default: the paper's wing).
-    Plan(cmd::plan::Args),
+    Plan(Box<cmd::plan::Args>),
     /// Write an annotated run configuration (task, robot, every parameter) to start from.
     Init(cmd::plan::InitArgs),
     /// List the robot presets.
@@ -62,7 +62,7 @@ pub(crate) enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Plan(a) => cmd::plan::run(a),
+        Command::Plan(a) => cmd::plan::run(*a),
         Command::Init(a) => cmd::plan::init(a),
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),

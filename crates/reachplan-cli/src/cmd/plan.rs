@@ -227,7 +227,6 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             ..Default::default()
         },
         cache_dir: None,
-        ..PlanConfig::default()
     })
 }
 
