@@ -250,10 +250,6 @@ impl IkSolver for OpwIk {
 
 const TOL: f64 = 1e-6;
 
-fn axis_state(chain: &SerialChain, q: &Joints) -> [(DVec3, DVec3); 6] {
-    chain.axes(q)
-}
-
 /// Rotation about ±z (given as sign `s`) by `q` equals `Rz(s·q)`; returns the joint value turning
 /// the planar angle `from` to `to`.
 fn joint_turn(s: f64, from: f64, to: f64) -> f64 {
@@ -282,7 +278,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     let mut q = [0.0; 6];
     let mut s = [1.0f64; 6];
     // J1: along ±z through the origin.
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a1d, p1) = ax[0];
     if a1d.cross(DVec3::Z).length() > TOL {
         return Err("joint 1 is not along the root frame's z axis".into());
@@ -305,7 +301,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     } else {
         joint_turn(s[0], h.y.atan2(h.x), FRAC_PI_2)
     };
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a2d, p2) = ax[1];
     let a1 = p2.x;
     let c1 = p2.z;
@@ -322,7 +318,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     }
     // Rotation about +y by β turns the xz-angle atan2(x, z) by +β.
     q[1] = joint_turn(s[1], d.x.atan2(d.z), 0.0);
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a3d, p3) = ax[2];
     s[2] = sign(a3d.y);
     // Spherical wrist: J4, J5, J6 meet at one point, J4 ⟂ J3, J5 ⟂ J4, J6 ⟂ J5.
@@ -352,7 +348,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     let v = (w - p3) - a3d * (w - p3).dot(a3d);
     let u = a4d * sign(v.dot(a4d));
     q[2] = joint_turn(s[2], u.x.atan2(u.z), 0.0);
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a3d, p3) = ax[2];
     let (a4d, p4) = ax[3];
     let (a5d, p5) = ax[4];
@@ -362,7 +358,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     s[3] = sign(a4d.z);
     // J4: turn so that J5's axis is +y.
     q[3] = joint_turn(s[3], a5d.y.atan2(a5d.x), FRAC_PI_2);
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a5d, _) = ax[4];
     s[4] = sign(a5d.y);
     // J5: turn so that J6's axis points up, away from the wrist towards the flange.
@@ -371,7 +367,7 @@ fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
     let along = (e - w).dot(a6d);
     let u6 = if along.abs() > TOL { a6d * sign(along) } else { a6d };
     q[4] = joint_turn(s[4], u6.x.atan2(u6.z), 0.0);
-    let ax = axis_state(chain, &q);
+    let ax = chain.axes(&q);
     let (a6d, _) = ax[5];
     s[5] = sign(a6d.z);
     let tip = chain.fk(&q);
