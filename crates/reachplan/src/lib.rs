@@ -30,6 +30,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod baselines;
 pub mod bigraph;
 pub mod cluster;
 pub mod config;

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::time::Instant;
 
+use crate::baselines::{self, Method};
 use crate::bigraph::{Bigraph, BigraphMode, FloorGrid, Reach, Unreachable};
 use crate::cluster::{self, ClusterParams, Clusters};
 use crate::cover::Limits;
@@ -84,6 +85,8 @@ pub struct PlanConfig {
     pub collision: CollisionParams,
     /// RRT-Connect parameters for moves whose straight segment collides.
     pub rrt: RrtParams,
+    /// Which method plans base poses and sequence: reachplan's, or a baseline of Table II.
+    pub method: Method,
     /// The database cache folder (default: [`reach::file::cache_dir`]).
     #[serde(skip)]
     pub cache_dir: Option<PathBuf>,
@@ -115,6 +118,7 @@ impl Default for PlanConfig {
             // margin makes the tilted wing holes collide (see DESIGN.md); a finer segment check instead.
             collision: CollisionParams { margin_m: 0.0, resolution_m: 0.005, ..CollisionParams::default() },
             rrt: RrtParams::default(),
+            method: Method::Reachplan,
             cache_dir: None,
         }
     }
@@ -189,6 +193,23 @@ pub struct Metrics {
     /// Motion's numbers (absent before that stage).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub motion: Option<MotionMetrics>,
+    /// A baseline's numbers (absent for reachplan's own method).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<BaselineMetrics>,
+}
+
+/// What a baseline of Table II did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaselineMetrics {
+    /// The method.
+    pub method: Method,
+    /// Baseline 1: the radius of the largest ball in the valid voxels, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ball_radius_m: Option<f64>,
+    /// Baseline 2: Cluster-RTSP's statistics (configurations, selection rounds, clusters before
+    /// the base split).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster_rtsp: Option<baselines::cluster_rtsp::RtspStats>,
 }
 
 /// Numbers about the trajectory.
@@ -263,6 +284,8 @@ pub struct Timing {
     pub cover_s: f64,
     /// Azimuth split and base poses.
     pub azimuth_split_s: f64,
+    /// A baseline's clustering (Cluster-RTSP: with its IK, selection and tours).
+    pub baseline_s: f64,
     /// IK post-check.
     pub ik_check_s: f64,
     /// Base and target tours.
@@ -378,28 +401,10 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
     if !bigraph.unreachable.is_empty() && !config.allow_unreachable {
         return Err(unreachable_error(task, &bigraph.unreachable));
     }
-    // ④ ⑤ cover, azimuth split, base poses, IK post-check.
-    let limits = Limits::default().with_time_limit_s(config.cover_time_limit_s)?.with_seed(config.seed);
-    let params = ClusterParams {
-        method: config.cluster_method,
-        solver: config.solver.clone(),
-        limits,
-        roll_step: config.ik_roll_step_deg.to_radians(),
-        azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
-    };
-    let (clusters, ct) = cluster::assign(&bigraph, &task.targets, &tips, robot, &scene, &frame, &params)?;
-    timing.cover_s = ct.cover_s;
-    timing.azimuth_split_s = ct.split_s;
-    timing.ik_check_s = ct.ik_check_s;
-    let mut unreachable: Vec<(usize, Unreachable)> = bigraph.unreachable.clone();
-    unreachable.extend(clusters.unreachable.iter().cloned());
-    unreachable.sort_by_key(|(t, _)| *t);
-    if !clusters.unreachable.is_empty() && !config.allow_unreachable {
-        return Err(unreachable_error(task, &clusters.unreachable));
-    }
-    // ⑦ The collision model filters the IK configurations of the sequence and checks every move.
+    // ⑦ The collision model filters the IK configurations of the sequence (and of a baseline's
+    // clusters) and checks every move.
     let t = Instant::now();
-    let collision_model = if config.stage >= Stage::Sequence {
+    let collision_model = if config.stage >= Stage::Sequence || config.method != Method::Reachplan {
         let params = CollisionParams {
             // The bit may touch the workpiece where it drills: with a standoff shorter than the
             // bit, that much of its end is exempt from the workpiece test.
@@ -411,23 +416,104 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
         None
     };
     timing.collision_setup_s = t.elapsed().as_secs_f64();
+    let free = |base: &crate::robot::BasePose, q: &crate::robot::Joints| {
+        collision_model.as_ref().is_none_or(|m| m.collides(base, q).is_none())
+    };
+    let azimuth_width = regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min);
+    let metric = JointMetric::MaxTime { velocity: robot.arm.velocity_limits };
+    let inputs = baselines::Inputs {
+        robot,
+        targets: &task.targets,
+        tips: &tips,
+        bigraph: &bigraph,
+        scene: &scene,
+        frame: &frame,
+        azimuth_width,
+        roll_step: config.ik_roll_step_deg.to_radians(),
+        accept: &free,
+        seed: config.seed,
+    };
+    // ④ ⑤ cover, azimuth split, base poses, IK post-check (or a baseline's clusters).
+    let mut baseline = None;
+    let mut rtsp_sequence = None;
+    let clusters = match config.method {
+        Method::Reachplan => {
+            let limits =
+                Limits::default().with_time_limit_s(config.cover_time_limit_s)?.with_seed(config.seed);
+            let params = ClusterParams {
+                method: config.cluster_method,
+                solver: config.solver.clone(),
+                limits,
+                roll_step: config.ik_roll_step_deg.to_radians(),
+                azimuth_width,
+            };
+            let (clusters, ct) =
+                cluster::assign(&bigraph, &task.targets, &tips, robot, &scene, &frame, &params)?;
+            timing.cover_s = ct.cover_s;
+            timing.azimuth_split_s = ct.split_s;
+            timing.ik_check_s = ct.ik_check_s;
+            clusters
+        }
+        Method::SphereClustering => {
+            let t = Instant::now();
+            let clusters = baselines::sphere::cluster(&inputs, &db_refs)?;
+            timing.baseline_s = t.elapsed().as_secs_f64();
+            let ball = db_refs.iter().filter_map(|db| baselines::sphere::largest_ball(db)).next();
+            baseline = Some(BaselineMetrics {
+                method: config.method,
+                ball_radius_m: ball.map(|b| b.radius_m),
+                cluster_rtsp: None,
+            });
+            clusters
+        }
+        Method::ClusterRtsp => {
+            let t = Instant::now();
+            let (clusters, sequence, stats) =
+                baselines::cluster_rtsp::plan(&inputs, &Default::default(), &metric)?;
+            timing.baseline_s = t.elapsed().as_secs_f64();
+            baseline = Some(BaselineMetrics {
+                method: config.method,
+                ball_radius_m: None,
+                cluster_rtsp: Some(stats),
+            });
+            rtsp_sequence = Some(sequence);
+            clusters
+        }
+    };
+    let mut unreachable: Vec<(usize, Unreachable)> = bigraph.unreachable.clone();
+    unreachable.extend(clusters.unreachable.iter().cloned());
+    unreachable.sort_by_key(|(t, _)| *t);
+    unreachable.dedup_by_key(|(t, _)| *t);
+    if !clusters.unreachable.is_empty() && !config.allow_unreachable {
+        let new: Vec<(usize, Unreachable)> = clusters
+            .unreachable
+            .iter()
+            .filter(|(t, _)| bigraph.unreachable.binary_search_by_key(t, |(u, _)| *u).is_err())
+            .cloned()
+            .collect();
+        if !new.is_empty() {
+            return Err(unreachable_error(task, &new));
+        }
+    }
     let sequence = if config.stage >= Stage::Sequence {
-        let params = SequenceParams {
-            target_tour: config.target_tour,
-            h_scale: config.h_scale,
-            roll_step: config.ik_roll_step_deg.to_radians(),
-            metric: JointMetric::MaxTime { velocity: robot.arm.velocity_limits },
-            seed: config.seed,
-            tour_kicks_per_node: config.tour_kicks_per_node,
-        };
-        let model = collision_model.as_ref().expect("built for the sequence stage");
-        let free =
-            |base: &crate::robot::BasePose, q: &crate::robot::Joints| model.collides(base, q).is_none();
-        let (s, st) = seq::sequence(robot, &task.targets, &tips, &clusters.clusters, &params, &free)?;
-        timing.tours_s = st.tours_s;
-        timing.ik_s = st.ik_s;
-        timing.config_path_s = st.config_path_s;
-        Some(s)
+        match rtsp_sequence {
+            Some(s) => Some(s),
+            None => {
+                let params = SequenceParams {
+                    target_tour: config.target_tour,
+                    h_scale: config.h_scale,
+                    roll_step: config.ik_roll_step_deg.to_radians(),
+                    metric,
+                    seed: config.seed,
+                    tour_kicks_per_node: config.tour_kicks_per_node,
+                };
+                let (s, st) = seq::sequence(robot, &task.targets, &tips, &clusters.clusters, &params, &free)?;
+                timing.tours_s = st.tours_s;
+                timing.ik_s = st.ik_s;
+                timing.config_path_s = st.config_path_s;
+                Some(s)
+            }
+        }
     } else {
         None
     };
@@ -509,6 +595,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
                 planning_failures: t.failures.clone(),
                 rrt_moves: t.detours,
             }),
+            baseline,
         },
     };
     timing.planning_s = t_plan.elapsed().as_secs_f64();

@@ -15,6 +15,8 @@ pub enum BenchCommand {
     Reach(super::reach::BenchArgs),
     /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
     Cover(super::cover::BenchArgs),
+    /// The paper's Table II: reachplan and both baselines on the one-sided wing.
+    Compare(super::compare::Args),
     /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
     Tsp(super::tsp::BenchArgs),
 }
@@ -28,5 +30,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Reach(a) => super::reach::bench(a),
         BenchCommand::Cover(a) => super::cover::bench(a),
         BenchCommand::Tsp(a) => super::tsp::bench(a),
+        BenchCommand::Compare(a) => super::compare::run(a),
     }
 }

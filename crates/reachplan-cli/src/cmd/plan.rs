@@ -1,6 +1,7 @@
 //! `reachplan plan`: the whole pipeline on a built-in scenario or your own files.
 
 use anyhow::Context;
+use reachplan::baselines::Method;
 use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
 use reachplan::motion::trajectory::{MotionLimits, MotionParams};
@@ -32,6 +33,28 @@ pub enum LimitsArg {
     Full,
     /// The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3 m/s, 0.05 m/s².
     Paper,
+}
+
+/// Planning methods: reachplan's own or a baseline of the paper's Table II.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Set cover over the bigraph with azimuth windows, then RoboTSP-style sequencing.
+    Reachplan,
+    /// Baseline 1: RoboTSP + sphere clustering (MoboTSP).
+    Baseline1,
+    /// Baseline 2: Cluster-RTSP with a base pose per configuration cluster.
+    Baseline2,
+}
+
+impl MethodArg {
+    /// The library's method.
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Reachplan => Method::Reachplan,
+            MethodArg::Baseline1 => Method::SphereClustering,
+            MethodArg::Baseline2 => Method::ClusterRtsp,
+        }
+    }
 }
 
 /// Target tour modes.
@@ -142,6 +165,12 @@ pub struct Args {
     /// RRT-Connect step, rad.
     #[arg(long, default_value_t = 0.3)]
     rrt_step_rad: f64,
+    /// Planning method: reachplan's, or a baseline of the paper's Table II.
+    #[arg(long, value_enum, default_value = "reachplan")]
+    method: MethodArg,
+    /// Also run every method of Table II on the task: `compare.json` and a table in the report.
+    #[arg(long)]
+    compare: bool,
     /// Output folder.
     #[arg(long, default_value = "reachplan-out")]
     out: PathBuf,
@@ -226,6 +255,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             step_rad: a.rrt_step_rad,
             ..Default::default()
         },
+        method: a.method.method(),
         cache_dir: None,
     })
 }
@@ -250,6 +280,12 @@ fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfi
         b.finish();
     }
     let outcome = outcome?;
+    let comparison = if a.compare {
+        let quiet = |_: &str, _: usize, _: usize| {};
+        Some(reachplan::baselines::compare(&robot, &task, &config, &quiet)?)
+    } else {
+        None
+    };
     // Everything is computed: now write, each file atomically.
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = a.out.join(name);
@@ -263,7 +299,11 @@ fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfi
     if let Some(tr) = &outcome.trajectory {
         write("trajectory.csv", tr.to_csv().as_bytes())?;
     }
-    write("report.html", reachplan::report::html::report_html(&outcome, &task, &robot).as_bytes())?;
+    if let Some(rows) = &comparison {
+        write("compare.json", (super::compare::rows_json(rows) + "\n").as_bytes())?;
+    }
+    let report = reachplan::report::html::report_html(&outcome, &task, &robot, comparison.as_deref());
+    write("report.html", report.as_bytes())?;
     if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
         write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
     }

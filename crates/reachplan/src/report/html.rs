@@ -49,7 +49,12 @@ fn hex(c: plotters::style::RGBColor) -> String {
 }
 
 /// The report page.
-pub fn report_html(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
+pub fn report_html(
+    outcome: &Outcome,
+    task: &Task,
+    robot: &Robot,
+    comparison: Option<&[crate::baselines::CompareRow]>,
+) -> String {
     let p = &outcome.plan;
     let t = &outcome.timing;
     let mut h = String::new();
@@ -68,19 +73,23 @@ pub fn report_html(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     row(&mut h, "targets", "targets", p.targets.len().to_string());
     row(&mut h, "unreachable targets", "unreachable", p.unreachable.len().to_string());
     row(&mut h, "base poses (clusters)", "clusters", p.clusters.len().to_string());
-    row(
-        &mut h,
-        "cover (solver, cost, lower bound, gap, status)",
-        "cover",
-        format!(
-            "{}, {}, {}, {:.1} %, {}",
-            p.cover.solver,
-            p.cover.cost,
-            p.cover.lower_bound,
-            100.0 * crate::cover::gap(p.cover.cost, p.cover.lower_bound),
-            p.cover.status
-        ),
-    );
+    if p.cover.lower_bound > 0.0 {
+        row(
+            &mut h,
+            "cover (solver, cost, lower bound, gap, status)",
+            "cover",
+            format!(
+                "{}, {}, {}, {:.1} %, {}",
+                p.cover.solver,
+                p.cover.cost,
+                p.cover.lower_bound,
+                100.0 * crate::cover::gap(p.cover.cost, p.cover.lower_bound),
+                p.cover.status
+            ),
+        );
+    } else {
+        row(&mut h, "method (no lower bound)", "cover", format!("{}, {}", p.cover.solver, p.cover.status));
+    }
     if let Some(s) = &p.metrics.sequence {
         row(
             &mut h,
@@ -149,13 +158,18 @@ pub fn report_html(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
             arm_time(k).map_or("–".into(), |v| format!("{v:.1}"))
         );
     }
-    h += "</table>\n<h2>Planning time by stage</h2>\n";
+    h += "</table>\n";
+    if let Some(rows) = comparison {
+        h += &comparison_table(rows, &p.task);
+    }
+    h += "<h2>Planning time by stage</h2>\n";
     let stages = [
         ("database load/build", t.database_s),
         ("region fit", t.region_s),
         ("floor grid", t.floor_s),
         ("bigraph", t.bigraph_s),
         ("set cover", t.cover_s),
+        ("baseline clustering", t.baseline_s),
         ("azimuth split", t.azimuth_split_s),
         ("IK post-check", t.ik_check_s),
         ("tours", t.tours_s),
@@ -194,5 +208,30 @@ pub fn report_html(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         h += "<p>Grey: base moves (arm at home); colours: the arm at each cluster, in the clusters' colours.</p>";
     }
     h += "\n</body></html>\n";
+    h
+}
+
+/// Table II: every method beside the paper's figures (the paper's are for the one-sided wing).
+fn comparison_table(rows: &[crate::baselines::CompareRow], task: &str) -> String {
+    let mut h = format!(
+        "<h2>Comparison with the paper's baselines (Table II)</h2>\n<p>Measured on <code>{}</code> in this run, same robot, \
+         limits and collision model; planning time excludes the (cached) database. The paper's figures are for the \
+         one-sided wing.</p>\n<table id=\"compare\"><tr><th>method</th><th>base poses</th><th>planning (s)</th>\
+         <th>motion (s)</th><th>paper: base poses</th><th>paper: planning (s)</th><th>paper: motion (s)</th></tr>\n",
+        esc(task)
+    );
+    for r in rows {
+        let (pb, pp, pm) = r.method.paper_table_ii();
+        let _ = writeln!(
+            h,
+            "<tr data-method=\"{}\"><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.1}</td><td>{pb}</td><td>{pp:.1}</td><td>{pm:.1}</td></tr>",
+            r.method.name(),
+            esc(r.method.describe()),
+            r.base_poses,
+            r.planning_time_s,
+            r.motion_time_s
+        );
+    }
+    h += "</table>\n";
     h
 }

@@ -155,12 +155,7 @@ pub fn sequence(
         return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", params.h_scale)));
     }
     let home = robot.home;
-    let limits = robot.base.map(|b| b.limits).unwrap_or(BaseLimits {
-        linear_velocity_m_s: 1.0,
-        linear_acceleration_m_s2: 1.0,
-        angular_velocity_rad_s: 1.0,
-        angular_acceleration_rad_s2: 1.0,
-    });
+    let limits = base_limits(robot);
     let mut timings = SequenceTimings::default();
     let t0 = std::time::Instant::now();
     let order = base_tour(&home.base, clusters, &limits, params.seed)?;
@@ -227,50 +222,25 @@ pub fn sequence(
         .collect::<Result<_>>()?;
     timings.ik_s = t0.elapsed().as_secs_f64();
     let t0 = std::time::Instant::now();
-    let per_cluster: Vec<(Vec<Joints>, f64, usize, f64)> = order
+    let per_cluster: Vec<(Vec<Joints>, usize)> = layers
         .par_iter()
-        .zip(&orders)
-        .zip(&layers)
-        .map(|((&c, tour), layers)| {
-            let cl = &clusters[c];
+        .map(|layers| {
             let path = shortest_path(layers, &params.metric).expect("no layer is empty");
             let joints: Vec<Joints> = (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
-            let configs: usize = layers.iter().map(Vec::len).sum();
-            let mut tip_path = 0.0;
-            let mut prev = home_tip;
-            for &t in tour {
-                let p = local(cl, t);
-                tip_path += (p - prev).length();
-                prev = p;
-            }
-            tip_path += (home_tip - prev).length();
-            (joints, path.cost, configs, tip_path)
+            (joints, layers.iter().map(Vec::len).sum())
         })
         .collect();
     timings.config_path_s = t0.elapsed().as_secs_f64();
     let mut visits = Vec::with_capacity(targets.len());
-    let mut metrics = SequenceMetrics {
-        task_path_m: 0.0,
-        configuration_cost: 0.0,
-        base_travel_m: 0.0,
-        base_travel_s: 0.0,
-        configurations: 0,
-    };
-    for ((&c, tour), (joints, cost, configs, tip)) in order.iter().zip(&orders).zip(&per_cluster) {
+    let mut configurations = 0;
+    for ((&c, tour), (joints, configs)) in order.iter().zip(&orders).zip(&per_cluster) {
         for (&t, q) in tour.iter().zip(joints) {
             visits.push(Visit { target: t, cluster: c, joints: *q });
         }
-        metrics.configuration_cost += cost;
-        metrics.configurations += configs;
-        metrics.task_path_m += tip;
+        configurations += configs;
     }
-    let mut prev = home.base;
-    for &c in order.iter().chain(std::iter::once(&usize::MAX)) {
-        let next = if c == usize::MAX { home.base } else { clusters[c].base };
-        metrics.base_travel_m += (next.x - prev.x).hypot(next.y - prev.y);
-        metrics.base_travel_s += travel_time(&prev, &next, &limits);
-        prev = next;
-    }
+    let mut metrics = sequence_metrics(robot, tips, clusters, &order, &visits, &params.metric);
+    metrics.configurations = configurations;
     Ok((Sequence { base_tour: order, visits, metrics }, timings))
 }
 
@@ -327,4 +297,59 @@ fn global_target_order(
         }
     }
     Ok(out)
+}
+
+/// The metrics of a sequence (`configurations` left 0) whose visits come grouped by cluster: per
+/// cluster, the tool-tip path and the
+/// configuration cost from home through the visits back to home; the base tour's straight length
+/// and travel time from home back to home.
+pub fn sequence_metrics(
+    robot: &Robot,
+    tips: &[DVec3],
+    clusters: &[Cluster],
+    base_tour: &[usize],
+    visits: &[Visit],
+    metric: &JointMetric,
+) -> SequenceMetrics {
+    let home = robot.home;
+    let limits = base_limits(robot);
+    let home_tip = robot.tool_pose(&BasePose::default(), &home.arm).translation;
+    let mut m = SequenceMetrics {
+        task_path_m: 0.0,
+        configuration_cost: 0.0,
+        base_travel_m: 0.0,
+        base_travel_s: 0.0,
+        configurations: 0,
+    };
+    // Visits come grouped by cluster.
+    for group in visits.chunk_by(|a, b| a.cluster == b.cluster) {
+        let inv = clusters[group[0].cluster].base.iso().inverse();
+        let (mut cost, mut tip_path) = (0.0, 0.0);
+        let (mut q_prev, mut p_prev) = (home.arm, home_tip);
+        for v in group {
+            cost += metric.cost(&q_prev, &v.joints);
+            let p = inv.transform_point(tips[v.target]);
+            tip_path += (p - p_prev).length();
+            (q_prev, p_prev) = (v.joints, p);
+        }
+        m.configuration_cost += cost + metric.cost(&q_prev, &home.arm);
+        m.task_path_m += tip_path + (home_tip - p_prev).length();
+    }
+    let mut prev = home.base;
+    for next in base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)) {
+        m.base_travel_m += (next.x - prev.x).hypot(next.y - prev.y);
+        m.base_travel_s += travel_time(&prev, &next, &limits);
+        prev = next;
+    }
+    m
+}
+
+/// The base's limits (unit limits for a robot without a base).
+fn base_limits(robot: &Robot) -> BaseLimits {
+    robot.base.map(|b| b.limits).unwrap_or(BaseLimits {
+        linear_velocity_m_s: 1.0,
+        linear_acceleration_m_s2: 1.0,
+        angular_velocity_rad_s: 1.0,
+        angular_acceleration_rad_s2: 1.0,
+    })
 }
