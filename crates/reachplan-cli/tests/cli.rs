@@ -277,3 +277,39 @@ fn bench_paper_writes_its_tables_and_plots() {
         assert!(std::fs::read_to_string(dir.join(f)).unwrap().contains("<polyline"), "{f} has no lines");
     }
 }
+
+#[test]
+fn plan_compare_writes_table_ii_and_bench_compare_prints_it() {
+    let dir = temp_dir("plan-compare");
+    let out = plan_in(&dir, "2", &["--scenario", "wing-one-side", "--compare", "--quiet"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let rows = rows["rows"].as_array().unwrap();
+    let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(methods, ["reachplan", "baseline1", "baseline2"]);
+    for r in rows {
+        assert!(r["base_poses"].as_u64().unwrap() >= 1);
+        assert!(r["planning_time_s"].as_f64().unwrap() > 0.0);
+        assert!(r["motion_time_s"].as_f64().unwrap() > 0.0);
+    }
+    // The plan itself is reachplan's: the same base poses as its row.
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["clusters"].as_array().unwrap().len() as u64, rows[0]["base_poses"].as_u64().unwrap());
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(html.contains("<table id=\"compare\">"));
+    for m in methods {
+        assert!(html.contains(&format!("data-method=\"{m}\"")), "{m} row missing from the report");
+    }
+    // `bench compare --json` prints the same shape.
+    let out = Command::new(env!("CARGO_BIN_EXE_reachplan"))
+        .args(["bench", "compare", "--json", "--motion-limits", "full"])
+        .env("REACHPLAN_CACHE_DIR", std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"))
+        .output()
+        .unwrap();
+    let v = stdout_json(&out);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    assert!(rows.iter().all(|r| r["paper"]["base_poses"].as_u64().is_some()));
+}

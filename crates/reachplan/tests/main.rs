@@ -1,5 +1,6 @@
 //! Integration tests: one binary, one module per stage.
 
+mod baselines;
 mod cluster;
 mod collision;
 mod common;

@@ -7,18 +7,18 @@ use reachplan::sequence::config_path::JointMetric;
 use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
 
-fn config() -> PlanConfig {
+pub(crate) fn config() -> PlanConfig {
     PlanConfig {
         cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
         ..PlanConfig::default()
     }
 }
 
-fn run(task: &Task, config: &PlanConfig) -> Outcome {
+pub(crate) fn run(task: &Task, config: &PlanConfig) -> Outcome {
     plan::run(&presets::preset("vs087-ridgeback-drill").unwrap(), task, config, &|_, _, _| {}).unwrap()
 }
 
-fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
+pub(crate) fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
     let robot = presets::preset("vs087-ridgeback-drill").unwrap();
     let p = &o.plan;
     let order = p.base_tour.as_ref().expect("a base tour");
