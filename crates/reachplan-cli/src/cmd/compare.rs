@@ -64,20 +64,25 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         outln!("{}", rows_json(&rows));
         return Ok(());
     }
-    outln!(
-        "Table II on `{}` ({} targets), {} on its base, {:?} motion limits; planning = everything after the cached database",
+    outln!("{}", table_markdown(&rows, &task, &robot.name));
+    Ok(())
+}
+
+/// Table II as Markdown, the paper's figures beside the measured ones.
+pub fn table_markdown(rows: &[CompareRow], task: &reachplan::task::Task, robot: &str) -> String {
+    use std::fmt::Write;
+    let limits = rows.first().map(|r| r.motion_limits).unwrap_or_default();
+    let mut md = format!(
+        "Table II on `{}` ({} targets), {robot}, {limits:?} motion limits; planning = everything after the cached \
+         database, in this run.\n\n| method | base poses | planning (s) | motion (s) | paper: base poses | paper: \
+         planning (s) | paper: motion (s) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: |\n",
         task.name,
-        task.targets.len(),
-        robot.name,
-        config.motion.limits
+        task.targets.len()
     );
-    outln!(
-        "| method | base poses | planning (s) | motion (s) | paper: base poses | paper: planning (s) | paper: motion (s) |"
-    );
-    outln!("| --- | --- | --- | --- | --- | --- | --- |");
-    for r in &rows {
+    for r in rows {
         let (b, p, m) = r.method.paper_table_ii();
-        outln!(
+        let _ = writeln!(
+            md,
             "| {} | {} | {:.2} | {:.1} | {b} | {p:.1} | {m:.1} |",
             r.method.describe(),
             r.base_poses,
@@ -85,5 +90,5 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             r.motion_time_s
         );
     }
-    Ok(())
+    md
 }

@@ -145,7 +145,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             m.motion_time_s
         );
     }
-    md += "\nTable II (the baselines) arrives with issue #9.\n";
+    // Table II: the baselines on the one-sided wing, under the paper code's limits.
+    let one_side = reachplan::task::scenarios::scenario("wing-one-side")?;
+    let mut cfg = PlanConfig::default();
+    cfg.motion.limits = reachplan::motion::trajectory::MotionLimits::PaperCode;
+    let rows = reachplan::baselines::compare(&robot, &one_side, &cfg, &|_, _, _| {})?;
+    md += "\n## Table II: the baselines (`reachplan bench compare`)\n\n";
+    md += &super::compare::table_markdown(&rows, &one_side, &robot.name);
     reachplan::error::write_atomic(&a.out.join("paper.md"), md.as_bytes())?;
     outln!("{md}");
     outln!("wrote {}/paper.md and its plots", a.out.display());

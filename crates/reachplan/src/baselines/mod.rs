@@ -238,6 +238,8 @@ pub struct CompareRow {
     pub configuration_cost: f64,
     /// Base travel of the base tour, m.
     pub base_travel_m: f64,
+    /// The limits the motion obeys.
+    pub motion_limits: crate::motion::trajectory::MotionLimits,
 }
 
 /// Runs every method of Table II through the motion stage with `config` otherwise unchanged.
@@ -260,6 +262,7 @@ pub fn compare(
                 motion_time_s: m.motion.as_ref().map_or(0.0, |x| x.motion_time_s),
                 configuration_cost: m.sequence.as_ref().map_or(0.0, |s| s.configuration_cost),
                 base_travel_m: m.sequence.as_ref().map_or(0.0, |s| s.base_travel_m),
+                motion_limits: c.motion.limits,
             })
         })
         .collect()

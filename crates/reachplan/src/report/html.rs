@@ -215,10 +215,11 @@ pub fn report_html(
 fn comparison_table(rows: &[crate::baselines::CompareRow], task: &str) -> String {
     let mut h = format!(
         "<h2>Comparison with the paper's baselines (Table II)</h2>\n<p>Measured on <code>{}</code> in this run, same robot, \
-         limits and collision model; planning time excludes the (cached) database. The paper's figures are for the \
-         one-sided wing.</p>\n<table id=\"compare\"><tr><th>method</th><th>base poses</th><th>planning (s)</th>\
+         collision model and limits ({:?}); planning time excludes the (cached) database. The paper's figures are for \
+         the one-sided wing, its motion times under its code's limits (<code>--motion-limits paper</code>).</p>\n<table id=\"compare\"><tr><th>method</th><th>base poses</th><th>planning (s)</th>\
          <th>motion (s)</th><th>paper: base poses</th><th>paper: planning (s)</th><th>paper: motion (s)</th></tr>\n",
-        esc(task)
+        esc(task),
+        rows.first().map(|r| r.motion_limits).unwrap_or_default()
     );
     for r in rows {
         let (pb, pp, pm) = r.method.paper_table_ii();
