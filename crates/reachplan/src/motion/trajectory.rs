@@ -221,21 +221,35 @@ pub fn build(
         })
         .collect();
     let mut planned = planned.into_iter();
-    let mut at = home.base;
     let stops: Vec<BasePose> =
         base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
+    // Every base move (arm at home), planned in parallel too: each leg is independent. An empty
+    // path marks a leg without one.
+    let transit_free = |p: &BasePose| robot_free(p, &home.arm);
+    let legs: Vec<Option<Vec<BasePose>>> = (0..stops.len())
+        .into_par_iter()
+        .map(|s| {
+            let from = if s == 0 { home.base } else { stops[s - 1] };
+            robot
+                .base
+                .as_ref()
+                .map(|mb| base_path::plan(scene, mb, &from, &stops[s], &transit_free).unwrap_or_default())
+        })
+        .collect();
+    let mut at = home.base;
     for (s, next) in stops.iter().enumerate() {
         // Base move with the arm at home.
-        if let (Some(mb), Some(lim)) = (&robot.base, &base_limits) {
-            let transit_free = |p: &BasePose| robot_free(p, &home.arm);
-            let path = base_path::plan(scene, mb, &at, next, &transit_free).unwrap_or_else(|| {
+        if let (Some(path), Some(lim)) = (&legs[s], &base_limits) {
+            let path = if path.is_empty() {
                 failures.push(format!(
                     "base move {} → {}",
                     stop_name(s, base_tour, true),
                     stop_name(s, base_tour, false)
                 ));
                 vec![at, *next]
-            });
+            } else {
+                path.clone()
+            };
             for w in path.windows(2) {
                 let (p0, p1) = (w[0], w[1]);
                 let (v, a) = profile_limits(&p0, &p1, lim);
