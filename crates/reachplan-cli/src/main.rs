@@ -61,6 +61,13 @@ pub(crate) enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: every output is written to a temporary name and renamed; remove the temporaries
+    // being written so that no partial file stays behind, then exit as a shell expects.
+    let _ = ctrlc::set_handler(|| {
+        reachplan::error::remove_partial_files();
+        eprintln!("error: interrupted (files already written are complete; no partial file is left)");
+        std::process::exit(130);
+    });
     let result = match cli.command {
         Command::Plan(a) => cmd::plan::run(*a),
         Command::Init(a) => cmd::plan::init(a),

@@ -180,6 +180,16 @@ impl FloorGrid {
             }
         }
         let dropped = cells.len() - points.len();
+        if points.is_empty() {
+            return Err(Error::param(
+                "floor_region",
+                format!(
+                    "all {} points of the floor grid are blocked: the base footprint overlaps an \
+                     obstacle or the workpiece at every yaw",
+                    cells.len()
+                ),
+            ));
+        }
         Ok(Self { region: scene.floor, dims: [nx, ny], points, index, dropped })
     }
 

@@ -54,17 +54,47 @@ pub struct RunConfig {
     pub plan: PlanConfig,
     #[serde(skip)]
     dir: PathBuf,
+    #[serde(skip)]
+    source: String,
+}
+
+/// Puts an error that names no file at a key of the configuration file.
+fn at(source: &str, key: &str) -> impl Fn(Error) -> Error {
+    let l = Location::file(source).with_field(key);
+    move |e| match e {
+        Error::Io { .. } | Error::Parse { .. } => e,
+        Error::InvalidParameter { message, .. } => Error::parse(l.clone(), message),
+        other => Error::parse(l.clone(), other.to_string()),
+    }
+}
+
+/// Puts a parameter error of the `[plan]` table at its key (`plan.motion.sample_dt_s`).
+fn at_plan(source: &str) -> impl Fn(Error) -> Error {
+    move |e| match e {
+        Error::InvalidParameter { name, message } => {
+            Error::parse(Location::file(source).with_field(format!("plan.{name}")), message)
+        }
+        other => at(source, "plan")(other),
+    }
 }
 
 impl RunConfig {
     /// Parses TOML (`source` names it in errors, `dir` resolves relative paths).
     pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
-        let mut c: RunConfig = toml::from_str(text).map_err(|e| {
-            let mut l = Location::file(source);
-            l.line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            Error::parse(l, e.message().to_string())
-        })?;
+        let mut c: RunConfig =
+            toml::from_str(text).map_err(|e| crate::error::toml_error(&e, text, source))?;
         c.dir = dir.to_path_buf();
+        c.source = source.to_string();
+        // Every parameter is checked now, before any database is built.
+        c.plan.validate().map_err(at_plan(source))?;
+        if let Some(name) = &c.task.scenario
+            && !scenarios::SCENARIOS.contains(&name.as_str())
+        {
+            return Err(Error::parse(
+                Location::file(source).with_field("task.scenario"),
+                format!("unknown scenario `{name}` (known: {})", scenarios::SCENARIOS.join(", ")),
+            ));
+        }
         if c.task.scenario.is_some() && (c.task.targets.is_some() || c.task.scene.is_some()) {
             return Err(Error::parse(
                 Location::file(source).with_field("task"),
@@ -97,17 +127,29 @@ impl RunConfig {
         match (&self.task.targets, &self.task.scene) {
             (Some(t), Some(s)) => Task::from_files(&self.dir.join(t), &self.dir.join(s)),
             _ => match self.task.scenario.as_deref().unwrap_or("wing") {
-                "panel" => scenarios::panel(self.task.panel_targets.unwrap_or(10_000)),
-                name => scenarios::scenario(name),
+                "panel" => scenarios::panel(self.task.panel_targets.unwrap_or(10_000))
+                    .map_err(at(&self.source, "task.panel_targets")),
+                name => scenarios::scenario(name).map_err(at(&self.source, "task.scenario")),
             },
         }
+    }
+
+    /// The targets file it names, resolved (none for a built-in scenario).
+    pub fn targets_path(&self) -> Option<PathBuf> {
+        self.task.targets.as_ref().map(|t| self.dir.join(t))
+    }
+
+    /// The scene file it names, resolved (none for a built-in scenario).
+    pub fn scene_path(&self) -> Option<PathBuf> {
+        self.task.scene.as_ref().map(|s| self.dir.join(s))
     }
 
     /// The robot it names (default: the paper's).
     pub fn robot(&self) -> Result<Robot> {
         match &self.robot.file {
             Some(f) => description::load(&self.dir.join(f)),
-            None => presets::preset(self.robot.preset.as_deref().unwrap_or("vs087-ridgeback-drill")),
+            None => presets::preset(self.robot.preset.as_deref().unwrap_or("vs087-ridgeback-drill"))
+                .map_err(at(&self.source, "robot.preset")),
         }
     }
 }

@@ -120,6 +120,113 @@ impl Default for PlanConfig {
     }
 }
 
+/// The most polar bands (databases) a run may split its polar range into.
+pub const MAX_BANDS: usize = 180;
+/// The most target-tour kicks per target.
+pub const MAX_TOUR_KICKS_PER_NODE: u64 = 1_000_000;
+/// The most RRT-Connect samples per arm move.
+pub const MAX_RRT_ITERATIONS: usize = 10_000_000;
+/// The most TOPP-RA grid points per piece.
+pub const MAX_TOPP_GRID_POINTS: usize = 100_000;
+
+impl PlanConfig {
+    /// Checks every parameter before anything is computed. The error names the parameter by its
+    /// path in the configuration file (`reach.voxel_m`, `motion.sample_dt_s`, …) and the value.
+    pub fn validate(&self) -> Result<()> {
+        let nested = |prefix: &str, e: Error| match e {
+            Error::InvalidParameter { name, message } => {
+                Error::InvalidParameter { name: format!("{prefix}.{name}"), message }
+            }
+            other => other,
+        };
+        self.reach.validate().map_err(|e| nested("reach", e))?;
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::param(name, format!("must be > 0, got {v}")))
+            }
+        };
+        let non_negative = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::param(name, format!("must be ≥ 0, got {v}")))
+            }
+        };
+        positive("band_width_deg", self.band_width_deg)?;
+        let [lo, hi] = self.reach.polar_deg;
+        let bands = ((hi - lo) / self.band_width_deg).ceil();
+        if bands > MAX_BANDS as f64 {
+            return Err(Error::param(
+                "band_width_deg",
+                format!(
+                    "{} splits the polar range [{lo}, {hi}]° into {bands} bands (one database each); \
+                     the limit is {MAX_BANDS}",
+                    self.band_width_deg
+                ),
+            ));
+        }
+        for (name, v) in [("z_min_m", self.z_min_m), ("z_max_m", self.z_max_m)] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(Error::param(name, format!("must be finite, got {v}")));
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.z_min_m, self.z_max_m)
+            && lo > hi
+        {
+            return Err(Error::param("z_min_m", format!("{lo} exceeds z_max_m = {hi}")));
+        }
+        non_negative("x_min_m", self.x_min_m)?;
+        if let Some(g) = self.grid_m {
+            positive("grid_m", g)?;
+        }
+        if !crate::cover::SOLVER_NAMES.contains(&self.solver.as_str()) {
+            return Err(Error::param(
+                "solver",
+                format!(
+                    "unknown solver `{}` (known: {})",
+                    self.solver,
+                    crate::cover::SOLVER_NAMES.join(", ")
+                ),
+            ));
+        }
+        positive("cover_time_limit_s", self.cover_time_limit_s)?;
+        crate::robot::roll_steps(self.ik_roll_step_deg.to_radians()).map_err(|_| {
+            Error::param("ik_roll_step_deg", format!("must be in (0, 360], got {}", self.ik_roll_step_deg))
+        })?;
+        non_negative("standoff_m", self.standoff_m)?;
+        if !(self.h_scale.is_finite() && self.h_scale >= 1.0) {
+            return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", self.h_scale)));
+        }
+        if self.tour_kicks_per_node > MAX_TOUR_KICKS_PER_NODE {
+            return Err(Error::param(
+                "tour_kicks_per_node",
+                format!("must be ≤ {MAX_TOUR_KICKS_PER_NODE}, got {}", self.tour_kicks_per_node),
+            ));
+        }
+        non_negative("motion.dwell_s", self.motion.dwell_s)?;
+        positive("motion.sample_dt_s", self.motion.sample_dt_s)?;
+        if !(2..=MAX_TOPP_GRID_POINTS).contains(&self.motion.topp_grid_points) {
+            return Err(Error::param(
+                "motion.topp_grid_points",
+                format!("must be in 2..={MAX_TOPP_GRID_POINTS}, got {}", self.motion.topp_grid_points),
+            ));
+        }
+        self.collision.validate().map_err(|e| nested("collision", e))?;
+        self.rrt.validate().map_err(|e| nested("rrt", e))?;
+        if !(1..=MAX_RRT_ITERATIONS).contains(&self.rrt.max_iterations) {
+            return Err(Error::param(
+                "rrt.max_iterations",
+                format!("must be in 1..={MAX_RRT_ITERATIONS}, got {}", self.rrt.max_iterations),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The robot as the plan file describes it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanRobot {
@@ -310,16 +417,23 @@ pub fn tool_tips(targets: &[Target], standoff_m: f64) -> Vec<DVec3> {
 pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) -> Result<Outcome> {
     let t_all = Instant::now();
     let mut timing = Timing::default();
-    if !(config.standoff_m.is_finite() && config.standoff_m >= 0.0) {
-        return Err(Error::param("standoff_m", format!("must be ≥ 0, got {}", config.standoff_m)));
-    }
-    if config.cover_time_limit_s.is_nan() || config.cover_time_limit_s <= 0.0 {
-        return Err(Error::param(
-            "cover_time_limit_s",
-            format!("must be > 0, got {}", config.cover_time_limit_s),
-        ));
-    }
+    // Everything that can be checked without the databases is checked before they are built.
+    config.validate()?;
     let frame = RobotFrame::of(robot)?;
+    let mut scene = task.scene.clone();
+    if let Some(g) = config.grid_m {
+        scene.floor.grid_m = g;
+    }
+    scene.floor.validate("scene").map_err(|e| match (e, config.grid_m) {
+        // The grid spacing came from the configuration: name it there.
+        (Error::Parse { message, .. }, Some(_)) => Error::param("grid_m", message),
+        (e, _) => e,
+    })?;
+    // ③ The floor grid needs no database: a floor that the footprint blocks everywhere is
+    // reported before they are built.
+    let t = Instant::now();
+    let floor = FloorGrid::new(&scene, &frame, robot.base.as_ref())?;
+    timing.floor_s = t.elapsed().as_secs_f64();
     // ② databases, one per band, from the cache.
     let t = Instant::now();
     let cache = config.cache_dir.clone().unwrap_or_else(reach::file::cache_dir);
@@ -356,14 +470,7 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
         )?);
     }
     timing.region_s = t.elapsed().as_secs_f64();
-    // ③ floor grid and bigraph.
-    let t = Instant::now();
-    let mut scene = task.scene.clone();
-    if let Some(g) = config.grid_m {
-        scene.floor.grid_m = g;
-    }
-    let floor = FloorGrid::new(&scene, &frame, robot.base.as_ref())?;
-    timing.floor_s = t.elapsed().as_secs_f64();
+    // ③ bigraph (on the floor grid made above).
     let t = Instant::now();
     let db_refs: Vec<&ReachDatabase> = databases.iter().collect();
     let reach = Reach {
@@ -511,7 +618,8 @@ pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) 
             }),
         },
     };
-    timing.planning_s = t_plan.elapsed().as_secs_f64();
+    // Planning counts the floor grid too, though it was made before the databases.
+    timing.planning_s = t_plan.elapsed().as_secs_f64() + timing.floor_s;
     timing.total_s = t_all.elapsed().as_secs_f64();
     Ok(Outcome { plan, timing, databases, bigraph, clusters, trajectory })
 }

@@ -79,7 +79,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.40)]
     x_min_m: f64,
     /// Floor grid spacing, m (default: the scene's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     grid_m: Option<f64>,
     /// Decide reach by the database's voxels instead of the fitted region.
     #[arg(long)]
@@ -165,18 +165,41 @@ fn load_task(a: &Args) -> anyhow::Result<Task> {
 
 /// Runs `reachplan plan`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let (robot, task, config) = match &a.config {
+    let (robot, task, config, files) = match &a.config {
         Some(path) => {
             let c = reachplan::config::RunConfig::load(path)?;
-            (c.robot()?, c.task()?, c.plan.clone())
+            (c.robot()?, c.task()?, c.plan.clone(), (c.targets_path(), c.scene_path()))
         }
-        None => (a.robot.load("vs087-ridgeback-drill")?, load_task(&a)?, config_from_flags(&a)?),
+        None => {
+            // The parameters first: a bad flag is reported before any file is read.
+            let config = config_from_flags(&a)?;
+            (
+                a.robot.load("vs087-ridgeback-drill")?,
+                load_task(&a)?,
+                config,
+                (a.targets.clone(), a.scene.clone()),
+            )
+        }
     };
-    finish(a, robot, task, config)
+    finish(a, robot, task, config, files)
+}
+
+/// Names the file an error of the pipeline is about, where the task came from files: the
+/// targets file for unreachable targets, the scene file for its floor region.
+fn attribute(e: reachplan::Error, (targets, scene): &(Option<PathBuf>, Option<PathBuf>)) -> anyhow::Error {
+    match (&e, targets, scene) {
+        (reachplan::Error::InvalidParameter { name, message }, Some(t), _) if name == "targets" => {
+            anyhow::anyhow!("{}: {message}", t.display())
+        }
+        (reachplan::Error::InvalidParameter { name, message }, _, Some(s)) if name == "floor_region" => {
+            anyhow::anyhow!("{}: field `floor_region`: {message}", s.display())
+        }
+        _ => e.into(),
+    }
 }
 
 fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
-    Ok(PlanConfig {
+    let c = PlanConfig {
         reach: a.db.params()?,
         band_width_deg: a.band_width_deg,
         z_min_m: a.z_min_m,
@@ -227,10 +250,18 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             ..Default::default()
         },
         cache_dir: None,
-    })
+    };
+    c.validate()?;
+    Ok(c)
 }
 
-fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfig) -> anyhow::Result<()> {
+fn finish(
+    a: Args,
+    robot: reachplan::robot::Robot,
+    task: Task,
+    config: PlanConfig,
+    files: (Option<PathBuf>, Option<PathBuf>),
+) -> anyhow::Result<()> {
     // One bar per stage that reports progress; each shows only after half a second.
     let hidden = a.quiet || a.json;
     let bars: std::sync::Mutex<Vec<(String, Bar)>> = std::sync::Mutex::new(Vec::new());
@@ -249,7 +280,7 @@ fn finish(a: Args, robot: reachplan::robot::Robot, task: Task, config: PlanConfi
     for (_, b) in bars.lock().unwrap_or_else(|e| e.into_inner()).iter() {
         b.finish();
     }
-    let outcome = outcome?;
+    let outcome = outcome.map_err(|e| attribute(e, &files))?;
     // Everything is computed: now write, each file atomically.
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = a.out.join(name);

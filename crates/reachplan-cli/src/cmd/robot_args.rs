@@ -45,7 +45,8 @@ impl RobotArgs {
             });
         }
         if let Some(path) = &self.robot_file {
-            return robot::description::load(path).with_context(|| format!("robot file {}", path.display()));
+            // The library's errors name the file and the field.
+            return Ok(robot::description::load(path)?);
         }
         Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
     }

@@ -218,9 +218,11 @@ impl ReachDatabase {
         let data = &rest[hlen + 8..];
         if n != header.grid.len() || data.len() != n.saturating_mul(5) {
             return Err(bad(format!(
-                "size mismatch: {n} voxels announced, grid has {}, {} data bytes",
+                "size mismatch: {n} voxels announced, the header's grid has {}, and {} data bytes follow \
+                 ({} expected: 5 a voxel)",
                 header.grid.len(),
-                data.len()
+                data.len(),
+                header.grid.len().saturating_mul(5)
             )));
         }
         header.params.validate().map_err(|e| bad(format!("damaged parameters: {e}")))?;
@@ -312,5 +314,31 @@ pub fn load_or_build(
     }
     let db = ReachDatabase::build(robot, params, progress)?;
     db.save(&path)?;
+    remove_stale_temporaries(dir);
     Ok((db, CacheOutcome::Built))
+}
+
+/// How old a temporary file in the cache must be to count as left behind by a killed writer
+/// (a database is written in well under a second).
+pub const STALE_TEMPORARY_S: u64 = 3600;
+
+/// Removes the temporary files of cache entries (`.reach-….rpdb.tmp…`, see
+/// [`crate::error::write_atomic`]) older than [`STALE_TEMPORARY_S`]: what a writer killed
+/// outright (power loss, `kill -9`) leaves. Lookups never read them; this only frees the space.
+pub fn remove_stale_temporaries(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let temporary =
+            name.starts_with(".reach-") && name.contains(&format!(".rpdb{}", crate::error::TEMP_MARKER));
+        let old = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age.as_secs() >= STALE_TEMPORARY_S);
+        if temporary && old {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }

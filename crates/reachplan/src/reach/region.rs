@@ -150,6 +150,15 @@ pub fn fit(db: &ReachDatabase, p: &RegionParams) -> Result<ReachRegion> {
     let mut invalid: Vec<f64> = Vec::new();
     let mut valid: Vec<f64> = Vec::new();
     let mut outermost = 0.0f64;
+    // The voxel centres that measure the region's size lie in [z_min, z_max]; a range thinner
+    // than a voxel (a single target height) may hold none, so it counts the centres within half
+    // a voxel of its middle instead.
+    let (count_lo, count_hi) = if p.z_max_m - p.z_min_m < g.voxel_m {
+        let mid = 0.5 * (p.z_min_m + p.z_max_m);
+        (mid - 0.5 * g.voxel_m, mid + 0.5 * g.voxel_m)
+    } else {
+        (p.z_min_m, p.z_max_m)
+    };
     for k in 0..g.nz {
         for j in 0..g.ny {
             for i in 0..g.nx {
@@ -161,7 +170,7 @@ pub fn fit(db: &ReachDatabase, p: &RegionParams) -> Result<ReachRegion> {
                 outermost = outermost.max(r);
                 if db.is_valid(g.index(i, j, k)) {
                     // Only centres inside the unexpanded slab count towards the region's size.
-                    if c.x >= p.x_min_m && c.z >= p.z_min_m && c.z <= p.z_max_m {
+                    if c.x >= p.x_min_m && c.z >= count_lo && c.z <= count_hi {
                         valid.push(r);
                     }
                 } else {

@@ -100,15 +100,51 @@ fn loc(file: &str, field: &str) -> Location {
     Location::file(file).with_field(field)
 }
 
+/// Puts an error that names no file at a field of the description file (errors that already name
+/// a file, such as a URDF's, stay as they are).
+fn at(file: &str, field: &str) -> impl Fn(Error) -> Error {
+    let l = loc(file, field);
+    let arm = loc(file, "arm");
+    move |e| match e {
+        Error::Io { .. } | Error::Parse { .. } => e,
+        Error::InvalidRobot { message, .. } => Error::parse(arm.clone(), message),
+        other => Error::parse(l.clone(), other.to_string()),
+    }
+}
+
+/// Checks `[lo, hi]` pairs given in degrees, naming the joint.
+fn check_limits_deg(limits: &[[f64; 2]; 6], source: &str) -> Result<()> {
+    for (i, [lo, hi]) in limits.iter().enumerate() {
+        let bad = |m: String| {
+            Err(Error::parse(loc(source, "arm.joint_limits_deg"), format!("joint {}: {m}", i + 1)))
+        };
+        if !(lo.is_finite() && hi.is_finite()) {
+            return bad(format!("[{lo}, {hi}]° must be finite"));
+        }
+        if lo > hi {
+            return bad(format!("[{lo}, {hi}]° is inverted: lower must not exceed upper"));
+        }
+    }
+    Ok(())
+}
+
+/// Checks per-joint rates given in degrees, naming the joint.
+fn check_rates_deg(rates: &[f64; 6], field: &str, source: &str) -> Result<()> {
+    for (i, v) in rates.iter().enumerate() {
+        if !(v.is_finite() && *v > 0.0) {
+            return Err(Error::parse(
+                loc(source, field),
+                format!("joint {}: must be positive, got {v}", i + 1),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl RobotFile {
     /// Parses the TOML text of a description (`source` names it in errors).
     pub fn parse(text: &str, source: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            let mut l = Location::file(source);
-            l.line = line;
-            Error::parse(l, e.message().to_string())
-        })
+        toml::from_str(text).map_err(|e| crate::error::toml_error(&e, text, source))
     }
 
     /// Builds the robot; `dir` resolves relative paths.
@@ -119,16 +155,21 @@ impl RobotFile {
             return Err(Error::parse(loc(source, "arm"), "give exactly one of `preset`, `urdf` or `opw`"));
         }
         let deg = |v: f64| v.to_radians();
+        if let Some(l) = &a.joint_limits_deg {
+            check_limits_deg(l, source)?;
+        }
+        if let Some(v) = &a.velocity_limits_deg_s {
+            check_rates_deg(v, "arm.velocity_limits_deg_s", source)?;
+        }
+        if let Some(v) = &a.acceleration_limits_deg_s2 {
+            check_rates_deg(v, "arm.acceleration_limits_deg_s2", source)?;
+        }
         let mut arm = if let Some(p) = &a.preset {
-            let mut arm = presets::arm(p)?;
-            if a.ik == IkChoice::Numeric {
-                arm = Arm::new(
-                    arm.name,
-                    arm.chain,
-                    arm.velocity_limits,
-                    arm.acceleration_limits,
-                    IkChoice::Numeric,
-                )?;
+            let mut arm = presets::arm(p).map_err(at(source, "arm.preset"))?;
+            // The preset's back-end is `auto`'s choice; `opw` insists on it, `numeric` replaces it.
+            if a.ik != IkChoice::Auto {
+                arm = Arm::new(arm.name, arm.chain, arm.velocity_limits, arm.acceleration_limits, a.ik)
+                    .map_err(at(source, "arm.ik"))?;
             }
             arm
         } else {
@@ -150,7 +191,7 @@ impl RobotFile {
                 .acceleration_limits_deg_s2
                 .map(|v| v.map(deg))
                 .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
-            Arm::new(self.name.clone(), chain, vel, acc, a.ik)?
+            Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?
         };
         if let Some(l) = a.joint_limits_deg {
             for (i, lim) in l.iter().enumerate() {

@@ -20,8 +20,14 @@ pub struct FloorRegion {
     pub grid_m: f64,
 }
 
-/// The largest floor grid reachplan builds (points); larger ones are refused.
+/// The largest floor grid reachplan builds (points); larger ones are refused, with the memory
+/// they would need. At [`FLOOR_POINT_BYTES`] a point this cap is about 2.1 GiB.
 pub const MAX_FLOOR_POINTS: u64 = 50_000_000;
+
+/// Memory a floor point costs before any bigraph edge, bytes: its position in the grid and in
+/// the list of free points (16 + 16), its index (4), its free flag (1) and its row offset in the
+/// bigraph (8). Each edge costs 8 more (both directions).
+pub const FLOOR_POINT_BYTES: u64 = 45;
 
 impl FloorRegion {
     /// Number of grid points along x and y (a point on each bound when the spacing divides).
@@ -40,6 +46,12 @@ impl FloorRegion {
             if lo > hi {
                 return Err(Error::parse(loc(name), format!("[{lo}, {hi}] is inverted (min > max)")));
             }
+            if lo == hi {
+                return Err(Error::parse(
+                    loc(name),
+                    format!("[{lo}, {hi}] is empty (min = max): the base needs an area to stand on"),
+                ));
+            }
         }
         if !(self.grid_m.is_finite() && self.grid_m > 0.0) {
             return Err(Error::parse(
@@ -53,20 +65,47 @@ impl FloorRegion {
             return Err(Error::parse(
                 loc("floor_region.grid_m"),
                 format!(
-                    "a {} m grid gives {nx} × {ny} = {total} floor points (about {:.1} GiB for the bigraph); \
-                     the limit is {MAX_FLOOR_POINTS}: use a coarser grid or a smaller region",
+                    "a {} m grid over [{}, {}] × [{}, {}] m gives {nx} × {ny} = {total} floor points, \
+                     which would need {} before any bigraph edge ({FLOOR_POINT_BYTES} bytes a point); the \
+                     limit is {MAX_FLOOR_POINTS} points ({}): use a coarser grid or a smaller region",
                     self.grid_m,
-                    total as f64 * 64.0 / (1u64 << 30) as f64
+                    self.x_m[0],
+                    self.x_m[1],
+                    self.y_m[0],
+                    self.y_m[1],
+                    human_bytes(total.saturating_mul(FLOOR_POINT_BYTES)),
+                    human_bytes(MAX_FLOOR_POINTS * FLOOR_POINT_BYTES)
                 ),
             ));
         }
         Ok(())
     }
 
+    /// The memory the grid needs before any bigraph edge, bytes (saturating).
+    pub fn grid_bytes(&self) -> u64 {
+        let (nx, ny) = self.grid_dims();
+        nx.saturating_mul(ny).saturating_mul(FLOOR_POINT_BYTES)
+    }
+
     /// The grid point `(i, j)`.
     pub fn point(&self, i: u64, j: u64) -> [f64; 2] {
         [self.x_m[0] + i as f64 * self.grid_m, self.y_m[0] + j as f64 * self.grid_m]
     }
+}
+
+/// A byte count for people: `1.9 GiB`, `512.0 MiB`, `800 B`.
+fn human_bytes(b: u64) -> String {
+    const UNITS: [&str; 5] = ["KiB", "MiB", "GiB", "TiB", "PiB"];
+    if b < 1024 {
+        return format!("{b} B");
+    }
+    let mut v = b as f64 / 1024.0;
+    let mut unit = 0;
+    while v >= 1024.0 && unit < UNITS.len() - 1 {
+        v /= 1024.0;
+        unit += 1;
+    }
+    format!("{v:.1} {}", UNITS[unit])
 }
 
 /// An axis-aligned box obstacle, m.
@@ -233,8 +272,7 @@ impl Scene {
 
     /// Parses scene JSON (`source` names it in errors; `dir` resolves the mesh file).
     pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
-        let f: SceneFile = serde_json::from_str(text)
-            .map_err(|e| Error::parse(Location::file(source).at_line(e.line()), e.to_string()))?;
+        let f: SceneFile = serde_json::from_str(text).map_err(|e| crate::error::json_error(e, source))?;
         let floor =
             FloorRegion { x_m: f.floor_region.x, y_m: f.floor_region.y, grid_m: f.floor_region.grid_m };
         floor.validate(source)?;
@@ -372,7 +410,13 @@ mod tests {
                 .contains("must be positive")
         );
         let e = scene(r#"{"x": [0, 100], "y": [0, 100], "grid_m": 0.001}"#).unwrap_err().to_string();
-        assert!(e.contains("100001 × 100001") && e.contains("GiB"), "{e}");
+        assert!(e.contains("100001 × 100001") && e.contains("would need 419.1 GiB"), "{e}");
+        assert!(
+            scene(r#"{"x": [1, 1], "y": [0, 1], "grid_m": 0.1}"#)
+                .unwrap_err()
+                .to_string()
+                .contains("is empty")
+        );
         assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
     }
 }

@@ -207,11 +207,11 @@ fn finish(rows: Vec<(usize, Target)>, source: &str) -> Result<Vec<Target>> {
     Ok(rows.into_iter().map(|(_, t)| t).collect())
 }
 
+/// The wrapped form; other top-level keys of the plan file (`format`, `robot`, …) are ignored so
+/// that a plan file reads back as targets.
 #[derive(Deserialize)]
-#[serde(untagged)]
-enum JsonTargets {
-    Wrapped { targets: Vec<JsonTarget> },
-    Bare(Vec<JsonTarget>),
+struct JsonTargets {
+    targets: Vec<JsonTarget>,
 }
 
 #[derive(Deserialize)]
@@ -226,10 +226,12 @@ struct JsonTarget {
 /// Parses `{"targets": [{"name", "position": [x, y, z], "direction": [dx, dy, dz]}]}` (the plan
 /// file's form) or a bare array of such objects; `"normal"` may replace `"direction"`.
 pub fn parse_json(text: &str, source: &str) -> Result<Vec<Target>> {
-    let parsed: JsonTargets = serde_json::from_str(text)
-        .map_err(|e| Error::parse(Location::file(source).at_line(e.line()), e.to_string()))?;
-    let list = match parsed {
-        JsonTargets::Wrapped { targets } | JsonTargets::Bare(targets) => targets,
+    let err = |e| crate::error::json_error(e, source);
+    // The first non-blank character tells the form, so that an error is about that form.
+    let list = if text.trim_start().starts_with('[') {
+        serde_json::from_str::<Vec<JsonTarget>>(text).map_err(err)?
+    } else {
+        serde_json::from_str::<JsonTargets>(text).map_err(err)?.targets
     };
     let mut out = Vec::with_capacity(list.len());
     for (i, t) in list.into_iter().enumerate() {
@@ -311,5 +313,14 @@ mod tests {
             "t.json: field `targets[0].direction`: the direction is zero or not finite"
         );
         assert!(parse_json("[", "t.json").unwrap_err().to_string().starts_with("t.json:1:"));
+        let e = parse_json(
+            "{\"targets\": [\n{\"position\": [1, 2, 3], \"normal\": [0, 0, 1], \"colour\": 1}]}",
+            "t.json",
+        );
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            "t.json:2: unknown field `colour`, expected one of `name`, `position`, `direction`, `normal` (column 53)"
+        );
+        assert!(parse_json("{}", "t.json").unwrap_err().to_string().contains("missing field `targets`"));
     }
 }
