@@ -544,6 +544,7 @@ fn bad_input_cases() -> Vec<Case> {
         case("database of another format version", &[("db.rpdb", &version)], &["reach", "show", "db.rpdb", "--svg", "OUT/r.svg"], &["db.rpdb: format version 7; this reachplan reads version 1"]),
         case("database build with bad parameters", &[], &["reach", "build", "--samples", "0", "--out", "OUT/db.rpdb", "--svg", "OUT/r.svg"], &["invalid parameter `samples`: must be in 1..=360, got 0"]),
         // Command-line values.
+        case("output folder is a file", &[("t.csv", TARGETS)], &["plan", "--out", "t.csv"], &["t.csv: exists and is not a folder"]),
         case("ik zero direction", &[], &["ik", "--robot", "vs087", "--target", "0,0,1,0,0,0"], &["direction (dx,dy,dz) is zero"]),
         case("ik non-finite pose", &[], &["ik", "--robot", "vs087", "--pose", "0,0,1,nan,0,0,0"], &["--pose: values must be finite"]),
     ];
@@ -628,6 +629,17 @@ fn every_kind_of_bad_input_is_one_line_exit_2_and_writes_nothing() {
         let written = files_under(&out);
         if !written.is_empty() {
             problems.push(format!("wrote {written:?}"));
+        }
+        // Nor beside the inputs, which stay as they were.
+        let mut inputs: Vec<String> = c.files.iter().map(|(n, _)| n.to_string()).collect();
+        inputs.sort();
+        if files_under(&input) != inputs {
+            problems.push(format!("the input folder now holds {:?}", files_under(&input)));
+        }
+        for (name, bytes) in &c.files {
+            if std::fs::read(input.join(name)).ok().as_ref() != Some(bytes) {
+                problems.push(format!("{name} was changed"));
+            }
         }
         assert_cache_has_only_complete_entries(&cache, c.kind);
         if problems.is_empty() {

@@ -165,6 +165,12 @@ fn load_task(a: &Args) -> anyhow::Result<Task> {
 
 /// Runs `reachplan plan`.
 pub fn run(a: Args) -> anyhow::Result<()> {
+    // Found out now rather than after the planning, when the first file is written.
+    anyhow::ensure!(
+        !a.out.exists() || a.out.is_dir(),
+        "{}: exists and is not a folder (--out names the output folder)",
+        a.out.display()
+    );
     let (robot, task, config, files) = match &a.config {
         Some(path) => {
             let c = reachplan::config::RunConfig::load(path)?;
