@@ -141,6 +141,14 @@ fn plan_writes_its_files_and_is_byte_identical_across_thread_counts() {
     );
     assert_eq!(pc, std::fs::read(e.join("plan.json")).unwrap(), "seed 7: plan.json differs between two runs");
     assert_complete_plan(&pc, 336);
+    // The seed may change the tours (here it does; not asserted), never what is proved: both covers are
+    // optimal (cost = lower bound), so both plans have the same number of base poses.
+    let (p0, p7): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_slice(&pa).unwrap(), serde_json::from_slice(&pc).unwrap());
+    for p in [&p0, &p7] {
+        assert_eq!(p["cover"]["cost"], p["cover"]["lower_bound"], "{}", p["cover"]);
+    }
+    assert_eq!(p0["clusters"].as_array().unwrap().len(), p7["clusters"].as_array().unwrap().len());
     // The URDF written next to the plan reads back with the same kinematics.
     let urdf = reachplan::robot::SerialChain::from_urdf_file(&a.join("robot.urdf"), Some("flange")).unwrap();
     let arm = reachplan::robot::presets::preset("vs087-ridgeback-drill").unwrap().arm;
