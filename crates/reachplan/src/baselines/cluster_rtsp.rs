@@ -18,14 +18,16 @@
 //!      their closest pair of configurations;
 //!   5. inside each cluster a fixed-endpoint 2-opt over joint-space distance.
 //! - **Mobile base** (our adaptation; Cluster-RTSP plans for a fixed arm):
-//!   - step 1 needs a base pose per target: the free floor point of its bigraph row nearest the
-//!     row's centroid (the middle of where the base may stand), facing the target's azimuth (the
-//!     next nearest when IK finds no collision-free configuration there);
+//!   - step 1 needs a base pose per target: its [`Inputs::reference_pose`] (the free floor point
+//!     of its bigraph row nearest the row's centroid, facing its azimuth);
 //!   - after step 3, each cluster gets base poses from the bigraph by
 //!     [`Inputs::split_by_floor_points`] (the floor point reaching most of it, preferring the one
 //!     nearest its targets' reference floor points; the rest split off the same way);
-//!   - a target's configuration from its cluster's base is the IK solution nearest (weights `w`)
-//!     to its selected one; step 5's path runs from home to home inside each base pose, because
+//!   - reach tests and a target's configuration from its cluster's base sample the roll at the
+//!     pipeline's step (30° by default, a superset of π/3's rolls): the configuration is the IK
+//!     solution nearest (weights `w`) to the selected one; a target without a collision-free
+//!     configuration at π/3 (none on the built-in wing tasks) enters step 1 with
+//!     its configurations at the pipeline's step (counted in [`RtspStats::finer_roll_targets`]); step 5's path runs from home to home inside each base pose, because
 //!     the arm folds home whenever the base moves; base poses follow step 4's cluster order.
 //! - The reference code skips target 0 in the selection loop (its loop starts at 1); here every
 //!   target takes part.
@@ -36,7 +38,7 @@ use serde::{Deserialize, Serialize};
 
 use super::xmeans::{Clustering, Point, xmeans};
 use super::{Inputs, Method, summary};
-use crate::bigraph::{Unreachable, effective_azimuth};
+use crate::bigraph::Unreachable;
 use crate::cluster::{Cluster, Clusters};
 use crate::error::{Error, Result};
 use crate::robot::{BasePose, Joints};
@@ -77,6 +79,8 @@ pub struct RtspStats {
     pub selection_rounds: usize,
     /// Clusters of step 3.
     pub configuration_clusters: usize,
+    /// Targets without a collision-free configuration at step 1's roll step, given the finer one.
+    pub finer_roll_targets: usize,
 }
 
 /// Base poses of one cluster and the targets none of them serves.
@@ -151,46 +155,28 @@ pub fn plan(
     params: &RtspParams,
     metric: &JointMetric,
 ) -> Result<(Clusters, Sequence, RtspStats)> {
-    // Every reach test samples the roll as the configurations do.
-    let inputs = &Inputs { roll_step: params.roll_step, ..*inputs };
     let robot = inputs.robot;
     let n = inputs.targets.len();
     let home: Point = robot.home.arm;
-    let floor = &inputs.bigraph.floor;
-    let ik = |pose: &BasePose, t: usize| -> Result<Vec<Joints>> {
+    let ik = |pose: &BasePose, t: usize, roll_step: f64| -> Result<Vec<Joints>> {
         Ok(robot
-            .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, params.roll_step)?
+            .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)?
             .into_iter()
             .map(|c| c.joints)
             .filter(|q| (inputs.accept)(pose, q))
             .collect())
     };
     // Step 1: a reference base per target and its configurations there.
-    let reference: Vec<Option<([f64; 2], Vec<Joints>)>> = (0..n)
+    // Per target: its reference floor point, its configurations there, whether at the finer roll.
+    let reference: Vec<Option<([f64; 2], Vec<Joints>, bool)>> = (0..n)
         .into_par_iter()
         .map(|t| {
-            let row = inputs.bigraph.target_points.row(t);
-            if row.is_empty() {
-                return Ok(None);
+            let Some((floor, pose)) = inputs.reference_pose(t) else { return Ok(None) };
+            let coarse = ik(&pose, t, params.roll_step)?;
+            if coarse.is_empty() {
+                return Ok(Some((floor, ik(&pose, t, inputs.roll_step)?, true)));
             }
-            let pts: Vec<[f64; 2]> = row.iter().map(|&f| floor.points[f as usize]).collect();
-            let c =
-                pts.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0], a[1] + p[1]]).map(|x| x / pts.len() as f64);
-            let mut order: Vec<usize> = (0..pts.len()).collect();
-            let d = |k: usize| (pts[k][0] - c[0]).hypot(pts[k][1] - c[1]);
-            order.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
-            for &k in order.iter().take(8) {
-                let yaw = effective_azimuth(inputs.bigraph.azimuth[t], pts[k], inputs.tips[t]);
-                let pose = inputs.frame.base_pose_for(pts[k], yaw);
-                if !inputs.footprint_free(&pose) {
-                    continue;
-                }
-                let q = ik(&pose, t)?;
-                if !q.is_empty() {
-                    return Ok(Some((pts[k], q)));
-                }
-            }
-            Ok(None)
+            Ok(Some((floor, coarse, false)))
         })
         .collect::<Result<_>>()?;
     let planned: Vec<usize> = (0..n).filter(|&t| reference[t].is_some()).collect();
@@ -207,7 +193,11 @@ pub fn plan(
         .collect();
     let configs: Vec<Vec<Point>> =
         planned.iter().map(|&t| reference[t].as_ref().map(|r| r.1.clone()).unwrap_or_default()).collect();
-    let mut stats = RtspStats { configurations: configs.iter().map(Vec::len).sum(), ..RtspStats::default() };
+    let mut stats = RtspStats {
+        configurations: configs.iter().map(Vec::len).sum(),
+        finer_roll_targets: reference.iter().flatten().filter(|r| r.2).count(),
+        ..RtspStats::default()
+    };
     // Steps 2 and 3.
     let (chosen, rounds) = select(&configs, &home, params, inputs.seed);
     stats.selection_rounds = rounds;
@@ -278,7 +268,7 @@ pub fn plan(
             let mut visits = Vec::with_capacity(cl.targets.len());
             for &t in &cl.targets {
                 let want = selected_of[t].unwrap_or(home);
-                let q = ik(&cl.base, t)?
+                let q = ik(&cl.base, t, inputs.roll_step)?
                     .into_iter()
                     .min_by(|a, b| wd2(&params.weights, a, &want).total_cmp(&wd2(&params.weights, b, &want)));
                 // The split kept only targets reached from this pose by an accepted configuration.

@@ -139,10 +139,34 @@ impl Inputs<'_> {
             .find(|p| self.footprint_free(p))
     }
 
+    /// A base pose that reaches target `t` alone: of the floor points of its bigraph row, nearest
+    /// the row's centroid first (the middle of where the base may stand), the first whose pose
+    /// facing the target's azimuth — or turned from it in 10° steps within `Δφ_max / 2` — has a
+    /// free footprint and an accepted configuration.
+    pub fn reference_pose(&self, t: usize) -> Option<([f64; 2], BasePose)> {
+        let row = self.bigraph.target_points.row(t);
+        let pts: Vec<[f64; 2]> = row.iter().map(|&f| self.bigraph.floor.points[f as usize]).collect();
+        let n = pts.len().max(1) as f64;
+        let c = pts.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+        let d = |k: usize| (pts[k][0] - c[0]).hypot(pts[k][1] - c[1]);
+        let mut order: Vec<usize> = (0..pts.len()).collect();
+        order.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+        let step = 10f64.to_radians();
+        let turns = (0.5 * self.azimuth_width / step).floor() as i64;
+        order.into_iter().find_map(|k| {
+            let yaw = effective_azimuth(self.bigraph.azimuth[t], pts[k], self.tips[t]);
+            std::iter::once(0).chain((1..=turns).flat_map(|i| [i, -i])).find_map(|i| {
+                let pose = self.frame.base_pose_for(pts[k], wrap_angle(yaw + i as f64 * step));
+                (self.footprint_free(&pose) && self.reaches(&pose, t)).then_some((pts[k], pose))
+            })
+        })
+    }
+
     /// Splits `members` into clusters the bigraph can serve: repeatedly the floor point that
     /// geometrically reaches most of the rest (ties: nearest to `prefer`, then lowest index), its
-    /// widest azimuth window, a free yaw, and the members IK reaches from there. Targets that no
-    /// candidate serves are returned as unreachable.
+    /// widest azimuth window, a free yaw, and the members IK reaches from there; when none of the
+    /// candidates serves any, the first target's [`Inputs::reference_pose`]. Targets that nothing
+    /// serves are returned as unreachable.
     pub fn split_by_floor_points(
         &self,
         members: &[usize],
@@ -188,8 +212,10 @@ impl Inputs<'_> {
                 let in_window: Vec<usize> = window.iter().map(|&k| geo[k]).collect();
                 let (start, width) = circular_range(&window.iter().map(|&k| az[k]).collect::<Vec<_>>());
                 let Some(pose) = self.free_pose(fp, start, width) else { continue };
-                let ok: Vec<usize> =
+                let mut ok: Vec<usize> =
                     in_window.par_iter().copied().filter(|&t| self.reaches(&pose, t)).collect();
+                // The window lists its members by azimuth; the cluster keeps them ascending.
+                ok.sort_unstable();
                 if !ok.is_empty() {
                     served = Some((Cluster { base: pose, floor_point: fp, targets: ok.clone() }, ok));
                     break;
@@ -198,6 +224,14 @@ impl Inputs<'_> {
             for f in touched {
                 count[f as usize] = 0;
             }
+            // No candidate serves any: the first target's own reference pose serves it and what
+            // else it reaches.
+            let served = served.or_else(|| {
+                let (fp, pose) = self.reference_pose(first)?;
+                let ok: Vec<usize> =
+                    remaining.par_iter().copied().filter(|&t| self.reaches(&pose, t)).collect();
+                (!ok.is_empty()).then(|| (Cluster { base: pose, floor_point: fp, targets: ok.clone() }, ok))
+            });
             match served {
                 Some((cluster, ok)) => {
                     remaining.retain(|t| ok.binary_search(t).is_err());

@@ -220,7 +220,8 @@ fn place(
         inputs.footprint_free(&pose).then_some((floor, pose))
     });
     for (floor, pose) in poses.take(CANDIDATES) {
-        let ok: Vec<usize> = members.par_iter().copied().filter(|&t| inputs.reaches(&pose, t)).collect();
+        let mut ok: Vec<usize> = members.par_iter().copied().filter(|&t| inputs.reaches(&pose, t)).collect();
+        ok.sort_unstable();
         if best.as_ref().is_none_or(|(b, _)| ok.len() > b.targets.len()) {
             let done = ok.len() == members.len();
             best = Some((Cluster { base: pose, floor_point: floor, targets: ok.clone() }, ok));
