@@ -83,6 +83,10 @@ pub struct RtspStats {
     pub finer_roll_targets: usize,
 }
 
+/// A target's reference floor point, its configurations there, and whether they needed the finer
+/// roll step.
+type Reference = ([f64; 2], Vec<Joints>, bool);
+
 /// Base poses of one cluster and the targets none of them serves.
 type Split = (Vec<Cluster>, Vec<(usize, Unreachable)>);
 
@@ -167,8 +171,7 @@ pub fn plan(
             .collect())
     };
     // Step 1: a reference base per target and its configurations there.
-    // Per target: its reference floor point, its configurations there, whether at the finer roll.
-    let reference: Vec<Option<([f64; 2], Vec<Joints>, bool)>> = (0..n)
+    let reference: Vec<Option<Reference>> = (0..n)
         .into_par_iter()
         .map(|t| {
             let Some((floor, pose)) = inputs.reference_pose(t) else { return Ok(None) };
