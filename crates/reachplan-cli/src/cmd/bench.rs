@@ -17,6 +17,9 @@ pub enum BenchCommand {
     Cover(super::cover::BenchArgs),
     /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
     Tsp(super::tsp::BenchArgs),
+    /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
+    /// and peak memory per size, each size in a child process.
+    Scale(super::scale::Args),
 }
 
 /// Runs a benchmark.
@@ -28,5 +31,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Reach(a) => super::reach::bench(a),
         BenchCommand::Cover(a) => super::cover::bench(a),
         BenchCommand::Tsp(a) => super::tsp::bench(a),
+        BenchCommand::Scale(a) => super::scale::run(a),
     }
 }

@@ -9,4 +9,5 @@ pub mod progress;
 pub mod reach;
 pub mod robot_args;
 pub mod robots;
+pub mod scale;
 pub mod tsp;

@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::base_motion::travel_time;
 use super::config_path::{JointMetric, shortest_path};
-use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, TourProblem, TourSolver};
+use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, TourProblem, TourSolver};
 use crate::cluster::Cluster;
 use crate::error::{Error, Result};
 use crate::robot::{BaseLimits, BasePose, Joints, Robot};
@@ -107,6 +107,9 @@ pub struct Sequence {
     pub metrics: SequenceMetrics,
 }
 
+/// Tours of up to this many nodes search a precomputed distance matrix (≤ 32 MiB).
+const MATRIX_NODES: usize = 2048;
+
 /// A closed tour over `n` nodes by `dist`, rotated to start at node 0.
 fn closed_tour(
     n: usize,
@@ -117,9 +120,15 @@ fn closed_tour(
     if n <= 2 {
         return Ok((0..n).collect());
     }
-    let problem = TourProblem::closed(FnMetric::new(n, dist));
-    let result =
-        if n <= 16 { HeldKarp.solve(&problem)? } else { ils(n, seed, kicks_per_node).solve(&problem)? };
+    let result = if n <= 16 {
+        HeldKarp.solve(&TourProblem::closed(FnMetric::new(n, dist)))?
+    } else if n <= MATRIX_NODES {
+        // The same distances, each computed once: the search asks for them many times.
+        let matrix = Matrix::from_metric(&FnMetric::new(n, dist));
+        ils(n, seed, kicks_per_node).solve(&TourProblem::closed(matrix))?
+    } else {
+        ils(n, seed, kicks_per_node).solve(&TourProblem::closed(FnMetric::new(n, dist)))?
+    };
     let mut tour = result.tour;
     let at = tour.iter().position(|&v| v == 0).unwrap_or(0);
     tour.rotate_left(at);
@@ -140,6 +149,50 @@ pub fn base_tour(
     let poses: Vec<BasePose> = std::iter::once(*home).chain(clusters.iter().map(|c| c.base)).collect();
     let tour = closed_tour(poses.len(), |i, j| travel_time(&poses[i], &poses[j], limits), seed, 50)?;
     Ok(tour.into_iter().filter(|&v| v != 0).map(|v| v - 1).collect())
+}
+
+/// Targets per chunk of the IK and configuration-path steps (see [`sequence`]).
+const CHUNK_TARGETS: usize = 20_000;
+
+/// The layers of one cluster's configuration path: home, the accepted IK configurations of each
+/// target in tour order, home.
+#[allow(clippy::too_many_arguments)]
+fn ik_layers(
+    robot: &Robot,
+    targets: &[Target],
+    tips: &[DVec3],
+    cl: &Cluster,
+    tour: &[usize],
+    home: Joints,
+    params: &SequenceParams,
+    accept: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
+) -> Result<Vec<Vec<Joints>>> {
+    let inner: Vec<Vec<Joints>> = tour
+        .par_iter()
+        .map(|&t| {
+            let configs: Vec<Joints> = robot
+                .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
+                .into_iter()
+                .map(|c| c.joints)
+                .filter(|q| accept(&cl.base, q))
+                .collect();
+            if configs.is_empty() {
+                return Err(Error::param(
+                    "targets",
+                    format!(
+                        "target `{}` has no accepted IK configuration from its cluster's base",
+                        targets[t].name
+                    ),
+                ));
+            }
+            Ok(configs)
+        })
+        .collect::<Result<_>>()?;
+    let mut layers = Vec::with_capacity(inner.len() + 2);
+    layers.push(vec![home]);
+    layers.extend(inner);
+    layers.push(vec![home]);
+    Ok(layers)
 }
 
 /// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones).
@@ -190,64 +243,48 @@ pub fn sequence(
         TargetTour::Global => global_target_order(clusters, &order, home_tip, &local, params)?,
     };
     timings.tours_s = t0.elapsed().as_secs_f64();
-    // IK layers, then configuration paths, one per cluster.
-    let t0 = std::time::Instant::now();
-    let layers: Vec<Vec<Vec<Joints>>> = order
-        .par_iter()
-        .zip(&orders)
-        .map(|(&c, tour)| {
-            let cl = &clusters[c];
-            let inner: Vec<Vec<Joints>> = tour
-                .par_iter()
-                .map(|&t| {
-                    let configs: Vec<Joints> = robot
-                        .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
-                        .into_iter()
-                        .map(|c| c.joints)
-                        .filter(|q| accept(&cl.base, q))
-                        .collect();
-                    if configs.is_empty() {
-                        return Err(Error::param(
-                            "targets",
-                            format!(
-                                "target `{}` has no accepted IK configuration from its cluster's base",
-                                targets[t].name
-                            ),
-                        ));
-                    }
-                    Ok(configs)
-                })
-                .collect::<Result<_>>()?;
-            let mut layers = Vec::with_capacity(inner.len() + 2);
-            layers.push(vec![home.arm]);
-            layers.extend(inner);
-            layers.push(vec![home.arm]);
-            Ok(layers)
-        })
-        .collect::<Result<_>>()?;
-    timings.ik_s = t0.elapsed().as_secs_f64();
-    let t0 = std::time::Instant::now();
-    let per_cluster: Vec<(Vec<Joints>, f64, usize, f64)> = order
-        .par_iter()
-        .zip(&orders)
-        .zip(&layers)
-        .map(|((&c, tour), layers)| {
-            let cl = &clusters[c];
-            let path = shortest_path(layers, &params.metric).expect("no layer is empty");
-            let joints: Vec<Joints> = (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
-            let configs: usize = layers.iter().map(Vec::len).sum();
-            let mut tip_path = 0.0;
-            let mut prev = home_tip;
-            for &t in tour {
-                let p = local(cl, t);
-                tip_path += (p - prev).length();
-                prev = p;
-            }
-            tip_path += (home_tip - prev).length();
-            (joints, path.cost, configs, tip_path)
-        })
-        .collect();
-    timings.config_path_s = t0.elapsed().as_secs_f64();
+    // IK layers, then configuration paths, one per cluster. Clusters go in chunks of about
+    // `CHUNK_TARGETS` targets so that only one chunk's layers live at a time (every IK
+    // configuration of every target would take ~4 GB at 10⁶ targets); each cluster is computed
+    // the same way whatever the chunking, so the result does not depend on it.
+    let mut per_cluster: Vec<(Vec<Joints>, f64, usize, f64)> = Vec::with_capacity(order.len());
+    let mut k = 0;
+    while k < order.len() {
+        let mut end = k;
+        let mut size = 0;
+        while end < order.len() && (end == k || size + orders[end].len() <= CHUNK_TARGETS) {
+            size += orders[end].len();
+            end += 1;
+        }
+        let t0 = std::time::Instant::now();
+        let layers: Vec<Vec<Vec<Joints>>> = order[k..end]
+            .par_iter()
+            .zip(&orders[k..end])
+            .map(|(&c, tour)| ik_layers(robot, targets, tips, &clusters[c], tour, home.arm, params, accept))
+            .collect::<Result<_>>()?;
+        timings.ik_s += t0.elapsed().as_secs_f64();
+        let t0 = std::time::Instant::now();
+        per_cluster.par_extend(order[k..end].par_iter().zip(&orders[k..end]).zip(layers).map(
+            |((&c, tour), layers)| {
+                let cl = &clusters[c];
+                let path = shortest_path(&layers, &params.metric).expect("no layer is empty");
+                let joints: Vec<Joints> =
+                    (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
+                let configs: usize = layers.iter().map(Vec::len).sum();
+                let mut tip_path = 0.0;
+                let mut prev = home_tip;
+                for &t in tour {
+                    let p = local(cl, t);
+                    tip_path += (p - prev).length();
+                    prev = p;
+                }
+                tip_path += (home_tip - prev).length();
+                (joints, path.cost, configs, tip_path)
+            },
+        ));
+        timings.config_path_s += t0.elapsed().as_secs_f64();
+        k = end;
+    }
     let mut visits = Vec::with_capacity(targets.len());
     let mut metrics = SequenceMetrics {
         task_path_m: 0.0,
