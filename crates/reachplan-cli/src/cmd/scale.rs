@@ -82,6 +82,19 @@ fn peak_rss_bytes() -> anyhow::Result<u64> {
     Ok(kb * 1024)
 }
 
+/// User plus system CPU time of this process, s (`/proc/self/stat`, in clock ticks of 1/100 s,
+/// Linux's `USER_HZ`).
+fn cpu_seconds() -> anyhow::Result<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").context("reading /proc/self/stat")?;
+    // Fields after the command name (which may hold spaces) start at the state, field 3.
+    let rest = stat.rsplit_once(')').context("no command name in /proc/self/stat")?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |k: usize| -> anyhow::Result<f64> {
+        Ok(f.get(k - 3).context("/proc/self/stat is short")?.parse::<f64>()?)
+    };
+    Ok((ticks(14)? + ticks(15)?) / 100.0)
+}
+
 /// FNV-1a, 64 bits: a digest of the plan file that equal runs share.
 fn digest(bytes: &[u8]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -104,6 +117,7 @@ fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
     let task = scenarios::panel(n)?;
     let o = plan::run(&robot, &task, &config(a), &|_, _, _| {})?;
     let peak = peak_rss_bytes()?;
+    let cpu = cpu_seconds()?;
     let p = &o.plan;
     let t = &o.timing;
     let seq = p.metrics.sequence.as_ref();
@@ -128,6 +142,7 @@ fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
             "planning_s": t.planning_s,
         },
         "peak_rss_bytes": peak,
+        "cpu_s": cpu,
         "plan_digest": digest(p.to_json().as_bytes()),
     }))
 }
@@ -165,9 +180,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             load_average()
         );
         outln!(
-            "| targets | base poses | bigraph (s) | cover (s) | split + IK check (s) | tours (s) | IK (s) | configuration path (s) | total (s) | peak memory (MiB) |"
+            "| targets | base poses | bigraph (s) | cover (s) | split + IK check (s) | tours (s) | IK (s) | configuration path (s) | total (s) | CPU (s) | peak memory (MiB) |"
         );
-        outln!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        outln!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     }
     let mut rows = Vec::new();
     for &n in &a.sizes {
@@ -190,7 +205,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             let t = &v["timing"];
             let s = |k: &str| t[k].as_f64().unwrap_or(0.0);
             outln!(
-                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} |",
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.0} |",
                 v["targets"],
                 v["base_poses"],
                 s("floor_s") + s("bigraph_s"),
@@ -200,6 +215,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 s("ik_s"),
                 s("config_path_s"),
                 s("planning_s"),
+                v["cpu_s"].as_f64().unwrap_or(0.0),
                 v["peak_rss_bytes"].as_f64().unwrap_or(0.0) / (1024.0 * 1024.0)
             );
         }

@@ -82,6 +82,8 @@ pub const MAX_TOOL_CAPSULES: usize = 10;
 pub const MAX_SEGMENT_STEPS: usize = 1_000_000;
 
 const LINKS: usize = 6;
+/// Slack of the self-collision broad phase, m.
+const SELF_SLACK_M: f64 = 1e-9;
 const MAX_SHAPES: usize = LINKS + MAX_TOOL_CAPSULES;
 
 /// Parameters of the collision model.
@@ -615,8 +617,17 @@ impl CollisionModel {
                 return Some(Contact { a: s.body, b: Body::Floor });
             }
         }
+        // Broad phase: capsules in disjoint boxes are apart (one box grows by a nanometre, far
+        // more than the rounding of either test, so the answer is the narrow phase's).
+        let mut boxes = [Aabb::EMPTY; MAX_SHAPES];
+        for (b, p) in boxes.iter_mut().zip(&local[..n]) {
+            *b = Aabb::of_capsule(p.a, p.b, p.r + SELF_SLACK_M);
+        }
         for &(i, j) in &self.self_pairs {
             let (p, r) = (local[i as usize], local[j as usize]);
+            if !boxes[i as usize].overlaps(&Aabb::of_capsule(r.a, r.b, r.r)) {
+                continue;
+            }
             if segment_distance(p.a, p.b, r.a, r.b) <= p.r + r.r {
                 return Some(Contact { a: self.shapes[i as usize].body, b: self.shapes[j as usize].body });
             }

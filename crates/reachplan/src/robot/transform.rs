@@ -52,6 +52,7 @@ impl Iso3 {
     }
 
     /// Applies the transform to a point.
+    #[inline]
     pub fn transform_point(&self, p: DVec3) -> DVec3 {
         self.rotation * p + self.translation
     }
@@ -90,6 +91,7 @@ impl Iso3 {
 
 impl std::ops::Mul for Iso3 {
     type Output = Iso3;
+    #[inline]
     fn mul(self, rhs: Iso3) -> Iso3 {
         Iso3 {
             rotation: (self.rotation * rhs.rotation).normalize(),
