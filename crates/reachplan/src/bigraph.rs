@@ -227,6 +227,9 @@ pub struct Bigraph {
     pub unreachable: Vec<(usize, Unreachable)>,
 }
 
+/// Targets per parallel chunk of [`Bigraph::build`].
+const BUILD_CHUNK: usize = 1 << 16;
+
 /// One target's edges, band, azimuth and (if any) why it is unreachable.
 type TargetRow = (Vec<u32>, Option<u32>, Option<f64>, Option<Unreachable>);
 
@@ -260,47 +263,51 @@ impl Bigraph {
         if mode == BigraphMode::Exact && reach.databases.len() != reach.regions.len() {
             return Err(Error::param("reach databases", "exact mode needs one database per region"));
         }
-        let rows: Vec<TargetRow> = targets
-            .par_iter()
-            .zip(tips)
-            .map(|(t, tip)| {
-                let polar = t.polar();
-                let azimuth = t.azimuth();
-                let Some(band) = reach.regions.iter().position(|r| r.holds_polar(polar)) else {
-                    return (
-                        Vec::new(),
-                        None,
-                        azimuth,
-                        Some(Unreachable::PolarOutsideBands { polar_deg: polar.to_degrees() }),
-                    );
-                };
-                let r = &reach.regions[band];
-                if tip.z < r.z_min - 1e-12 || tip.z > r.z_max + 1e-12 {
-                    let u = Unreachable::HeightOutsideRegion { z_m: tip.z, range_m: [r.z_min, r.z_max] };
-                    return (Vec::new(), Some(band as u32), azimuth, Some(u));
+        let row = |(t, tip): (&Target, &DVec3)| -> TargetRow {
+            let polar = t.polar();
+            let azimuth = t.azimuth();
+            let Some(band) = reach.regions.iter().position(|r| r.holds_polar(polar)) else {
+                return (
+                    Vec::new(),
+                    None,
+                    azimuth,
+                    Some(Unreachable::PolarOutsideBands { polar_deg: polar.to_degrees() }),
+                );
+            };
+            let r = &reach.regions[band];
+            if tip.z < r.z_min - 1e-12 || tip.z > r.z_max + 1e-12 {
+                let u = Unreachable::HeightOutsideRegion { z_m: tip.z, range_m: [r.z_min, r.z_max] };
+                return (Vec::new(), Some(band as u32), azimuth, Some(u));
+            }
+            let mut pts = Vec::new();
+            match mode {
+                BigraphMode::Geometric => geometric_edges(&floor, r, *tip, azimuth, &mut pts),
+                BigraphMode::Exact => exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts),
+            }
+            let why = pts.is_empty().then_some(Unreachable::NoFloorPoint);
+            (pts, Some(band as u32), azimuth, why)
+        };
+        // Rows are found in parallel a chunk of targets at a time and appended to one CSR, so
+        // memory never holds a second copy of the edges (at 10⁶ targets they take ~1 GB).
+        let mut target_points = Csr { offsets: Vec::with_capacity(targets.len() + 1), items: Vec::new() };
+        target_points.offsets.push(0);
+        let (mut band, mut azimuth, mut unreachable) =
+            (Vec::with_capacity(targets.len()), Vec::with_capacity(targets.len()), Vec::new());
+        for start in (0..targets.len()).step_by(BUILD_CHUNK) {
+            let end = (start + BUILD_CHUNK).min(targets.len());
+            let rows: Vec<TargetRow> =
+                targets[start..end].par_iter().zip(&tips[start..end]).map(row).collect();
+            for (i, (pts, b, a, u)) in rows.into_iter().enumerate() {
+                target_points.items.extend(pts);
+                target_points.offsets.push(target_points.items.len());
+                band.push(b);
+                azimuth.push(a);
+                if let Some(u) = u {
+                    unreachable.push((start + i, u));
                 }
-                let mut pts = Vec::new();
-                match mode {
-                    BigraphMode::Geometric => geometric_edges(&floor, r, *tip, azimuth, &mut pts),
-                    BigraphMode::Exact => {
-                        exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts)
-                    }
-                }
-                let why = pts.is_empty().then_some(Unreachable::NoFloorPoint);
-                (pts, Some(band as u32), azimuth, why)
-            })
-            .collect();
-        let mut lists = Vec::with_capacity(rows.len());
-        let (mut band, mut azimuth, mut unreachable) = (Vec::new(), Vec::new(), Vec::new());
-        for (i, (pts, b, a, u)) in rows.into_iter().enumerate() {
-            lists.push(pts);
-            band.push(b);
-            azimuth.push(a);
-            if let Some(u) = u {
-                unreachable.push((i, u));
             }
         }
-        let target_points = Csr::from_rows(lists);
+        target_points.items.shrink_to_fit();
         let point_targets = target_points.transpose(floor.points.len());
         Ok(Self { mode, floor, target_points, point_targets, band, azimuth, unreachable })
     }

@@ -151,6 +151,14 @@ pub fn best_window(angles: &[f64], w: f64) -> (f64, Vec<usize>) {
     (at(best_start), members)
 }
 
+/// A candidate cluster of the cover: a floor point, a base pose there and the targets
+/// (ascending, `u32` to halve the memory of the ~10⁸ entries at 10⁶ targets).
+struct Column {
+    floor: u32,
+    base: BasePose,
+    targets: Vec<u32>,
+}
+
 struct Context<'a> {
     bigraph: &'a Bigraph,
     targets: &'a [Target],
@@ -219,8 +227,7 @@ pub fn assign(
             let columns = azimuth_columns(&cx, &reachable);
             timings.split_s += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let sets: Vec<Vec<usize>> = columns.iter().map(|(_, c)| c.targets.clone()).collect();
-            let cover = solve_sets(&cx, &sets, &reachable)?;
+            let cover = solve_sets(&cx, columns.len(), |j| &columns[j].targets, &reachable)?;
             timings.cover_s += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
             let (clusters, repairs) = assign_chosen(&cx, &columns, &cover.columns, &reachable);
@@ -303,25 +310,36 @@ fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {
     }
 }
 
-/// The unit-cost cover of the reachable targets by `sets` (lists of target indices).
-fn solve_sets(cx: &Context, sets: &[Vec<usize>], reachable: &[bool]) -> Result<CoverResult> {
-    let mut row_of = vec![usize::MAX; reachable.len()];
-    let mut rows = 0;
+/// The unit-cost cover of the reachable targets by the sets `members(j)`, `j < n_sets` (target
+/// indices).
+fn solve_sets<'a>(
+    cx: &Context,
+    n_sets: usize,
+    members: impl Fn(usize) -> &'a [u32],
+    reachable: &[bool],
+) -> Result<CoverResult> {
+    let mut row_of = vec![u32::MAX; reachable.len()];
+    let mut rows = 0u32;
     for (t, r) in reachable.iter().enumerate() {
         if *r {
             row_of[t] = rows;
             rows += 1;
         }
     }
-    let columns: Vec<Vec<usize>> =
-        sets.iter().map(|s| s.iter().map(|&t| row_of[t]).filter(|&r| r != usize::MAX).collect()).collect();
-    let problem = CoverProblem::from_columns_unicost(rows, &columns)?;
+    let mut col_start = Vec::with_capacity(n_sets + 1);
+    col_start.push(0);
+    let mut col_rows = Vec::with_capacity((0..n_sets).map(|j| members(j).len()).sum());
+    for j in 0..n_sets {
+        col_rows.extend(members(j).iter().map(|&t| row_of[t as usize]).filter(|&r| r != u32::MAX));
+        col_start.push(col_rows.len());
+    }
+    let problem = CoverProblem::from_compressed(rows as usize, col_start, col_rows, vec![1.0; n_sets])?;
     let result = solver_by_name(&cx.params.solver, cx.params.limits)?.solve(&problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
         // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad
             .iter()
-            .filter_map(|&r| row_of.iter().position(|&x| x == r))
+            .filter_map(|&r| row_of.iter().position(|&x| x as usize == r))
             .map(|t| cx.targets[t].name.clone())
             .collect();
         return Err(Error::param(
@@ -337,23 +355,19 @@ fn solve_sets(cx: &Context, sets: &[Vec<usize>], reachable: &[bool]) -> Result<C
 fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(CoverResult, Vec<u32>)> {
     let bg = cx.bigraph;
     let mut cols = Vec::new();
-    let mut sets: Vec<Vec<usize>> = Vec::new();
     for (f, _) in banned.iter().enumerate().filter(|(_, b)| !**b) {
-        let set: Vec<usize> =
-            bg.point_targets.row(f).iter().map(|&t| t as usize).filter(|&t| reachable[t]).collect();
-        if !set.is_empty() {
+        if bg.point_targets.row(f).iter().any(|&t| reachable[t as usize]) {
             cols.push(f as u32);
-            sets.push(set);
         }
     }
-    Ok((solve_sets(cx, &sets, reachable)?, cols))
+    Ok((solve_sets(cx, cols.len(), |j| bg.point_targets.row(cols[j] as usize), reachable)?, cols))
 }
 
 /// Every floor point's maximal azimuth windows of width `Δφ_max` that have a collision-free yaw,
 /// as candidate clusters (targets ascending).
-fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
+fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<Column> {
     let w = cx.params.azimuth_width;
-    let per_point: Vec<Vec<(u32, Cluster)>> = (0..cx.bigraph.point_targets.rows())
+    let per_point: Vec<Vec<Column>> = (0..cx.bigraph.point_targets.rows())
         .into_par_iter()
         .map(|f| {
             let f = f as u32;
@@ -408,10 +422,8 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
                 let (start, width) = circular_range(&a);
                 if let Some((yaw, _)) = cx.free_yaw(f, start, width) {
                     let p = cx.bigraph.floor.points[f as usize];
-                    out.push((
-                        f,
-                        Cluster { base: cx.frame.base_pose_for(p, yaw), floor_point: p, targets: members },
-                    ));
+                    let targets = members.into_iter().map(|t| t as u32).collect();
+                    out.push(Column { floor: f, base: cx.frame.base_pose_for(p, yaw), targets });
                 }
             }
             out
@@ -424,18 +436,20 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<(u32, Cluster)> {
 /// remaining ones, …; each cluster's yaw is re-centred on the targets it kept.
 fn assign_chosen(
     cx: &Context,
-    columns: &[(u32, Cluster)],
+    columns: &[Column],
     chosen: &[usize],
     reachable: &[bool],
 ) -> (Vec<Cluster>, usize) {
     let mut order: Vec<usize> = chosen.to_vec();
-    order.sort_by(|&a, &b| columns[b].1.targets.len().cmp(&columns[a].1.targets.len()).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| columns[b].targets.len().cmp(&columns[a].targets.len()).then(a.cmp(&b)));
     let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();
     let mut out = Vec::new();
     let mut repairs = 0;
     for c in order {
-        let (f, col) = (columns[c].0, &columns[c].1);
-        let members: Vec<usize> = col.targets.iter().copied().filter(|&t| !assigned[t]).collect();
+        let col = &columns[c];
+        let f = col.floor;
+        let floor_point = cx.bigraph.floor.points[f as usize];
+        let members: Vec<usize> = col.targets.iter().map(|&t| t as usize).filter(|&t| !assigned[t]).collect();
         if members.is_empty() {
             continue;
         }
@@ -444,14 +458,14 @@ fn assign_chosen(
         let base = match cx.free_yaw(f, start, width) {
             Some((yaw, turned)) => {
                 repairs += usize::from(turned);
-                cx.frame.base_pose_for(col.floor_point, yaw)
+                cx.frame.base_pose_for(floor_point, yaw)
             }
             None => col.base,
         };
         for &t in &members {
             assigned[t] = true;
         }
-        out.push(Cluster { base, floor_point: col.floor_point, targets: members });
+        out.push(Cluster { base, floor_point, targets: members });
     }
     (out, repairs)
 }

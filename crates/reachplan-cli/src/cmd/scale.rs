@@ -192,11 +192,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .args(["--cover-time-limit-s", &a.cover_time_limit_s.to_string(), "--seed", &a.seed.to_string()])
             .output()
             .with_context(|| format!("running {} for {n} targets", exe.display()))?;
-        anyhow::ensure!(
-            out.status.success(),
-            "{n} targets: {}",
-            String::from_utf8_lossy(&out.stderr).trim()
-        );
+        anyhow::ensure!(out.status.success(), "{n} targets: {}", String::from_utf8_lossy(&out.stderr).trim());
         let v: serde_json::Value = serde_json::from_slice(&out.stdout)
             .with_context(|| format!("{n} targets: the child's output is not JSON"))?;
         if a.json {

@@ -122,6 +122,54 @@ impl CoverProblem {
         Self::from_parts(n_rows, costs, col_start, col_rows)
     }
 
+    /// A problem from sets in compressed form: set `j` is
+    /// `col_rows[col_start[j]..col_start[j + 1]]`, with one cost per set. The same problem as
+    /// [`CoverProblem::from_columns`] on those sets, without a list per set (for large problems).
+    ///
+    /// Fails as [`CoverProblem::from_columns`] does, or unless `col_start` starts at 0, never
+    /// decreases and ends at `col_rows.len()`.
+    pub fn from_compressed(
+        n_rows: usize,
+        col_start: Vec<usize>,
+        mut col_rows: Vec<u32>,
+        costs: Vec<f64>,
+    ) -> Result<Self> {
+        let n = col_start.len().saturating_sub(1);
+        if costs.len() != n {
+            return Err(Error::param("costs", format!("{} costs for {n} columns", costs.len())));
+        }
+        check_sizes(n_rows, n)?;
+        if col_start.first() != Some(&0)
+            || col_start.last() != Some(&col_rows.len())
+            || col_start.windows(2).any(|w| w[0] > w[1])
+        {
+            return Err(Error::param("columns", "column starts must rise from 0 to the number of entries"));
+        }
+        let mut out_start = Vec::with_capacity(col_start.len());
+        out_start.push(0);
+        let mut k = 0;
+        for j in 0..n {
+            let (a, b) = (col_start[j], col_start[j + 1]);
+            if let Some(&i) = col_rows[a..b].iter().find(|&&i| i as usize >= n_rows) {
+                return Err(Error::param(
+                    "columns",
+                    format!("column {j} covers row {i}, but there are only {n_rows} rows"),
+                ));
+            }
+            col_rows[a..b].sort_unstable();
+            let first = k;
+            for t in a..b {
+                if k == first || col_rows[t] != col_rows[k - 1] {
+                    col_rows[k] = col_rows[t];
+                    k += 1;
+                }
+            }
+            out_start.push(k);
+        }
+        col_rows.truncate(k);
+        Self::from_parts(n_rows, costs, out_start, col_rows)
+    }
+
     /// A unit-cost problem from a list of sets over rows `0..n_rows`.
     pub fn from_columns_unicost<S: AsRef<[usize]>>(n_rows: usize, columns: &[S]) -> Result<Self> {
         Self::from_columns(n_rows, columns, vec![1.0; columns.len()])

@@ -268,8 +268,7 @@ pub fn sequence(
             |((&c, tour), layers)| {
                 let cl = &clusters[c];
                 let path = shortest_path(&layers, &params.metric).expect("no layer is empty");
-                let joints: Vec<Joints> =
-                    (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
+                let joints: Vec<Joints> = (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
                 let configs: usize = layers.iter().map(Vec::len).sum();
                 let mut tip_path = 0.0;
                 let mut prev = home_tip;
