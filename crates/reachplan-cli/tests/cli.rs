@@ -277,3 +277,33 @@ fn bench_paper_writes_its_tables_and_plots() {
         assert!(std::fs::read_to_string(dir.join(f)).unwrap().contains("<polyline"), "{f} has no lines");
     }
 }
+
+#[test]
+fn bench_scale_runs_each_size_in_a_child_and_reports_its_peak_memory() {
+    let out = Command::new(env!("CARGO_BIN_EXE_reachplan"))
+        .args(["bench", "scale", "--sizes", "1000,2000", "--json"])
+        .env("REACHPLAN_CACHE_DIR", std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(rows.len(), 2);
+    for (row, n) in rows.iter().zip([1000, 2000]) {
+        assert_eq!(row["targets"], n);
+        assert_eq!(row["unreachable"], 0);
+        assert!(row["base_poses"].as_u64().unwrap() >= 1);
+        assert!(row["configurations"].as_u64().unwrap() >= n, "sequencing ran: {row}");
+        assert!(row["timing"]["ik_s"].as_f64().unwrap() > 0.0);
+        let peak = row["peak_rss_bytes"].as_u64().unwrap();
+        assert!(peak > 1 << 20 && peak < 8 << 30, "peak {peak} B");
+    }
+    // The greedy cover and the kick budgets make the plan reproducible.
+    let again = Command::new(env!("CARGO_BIN_EXE_reachplan"))
+        .args(["bench", "scale", "--sizes", "1000", "--json"])
+        .env("REACHPLAN_CACHE_DIR", std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"))
+        .output()
+        .unwrap();
+    let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(again["plan_digest"], rows[0]["plan_digest"]);
+}
