@@ -248,12 +248,20 @@ struct Aabb {
 impl Aabb {
     const EMPTY: Aabb = Aabb { lo: DVec3::splat(f64::INFINITY), hi: DVec3::splat(f64::NEG_INFINITY) };
 
+    #[inline]
     fn of_capsule(a: DVec3, b: DVec3, r: f64) -> Self {
         Aabb { lo: a.min(b) - DVec3::splat(r), hi: a.max(b) + DVec3::splat(r) }
     }
 
+    #[inline]
     fn overlaps(&self, o: &Aabb) -> bool {
-        self.lo.cmple(o.hi).all() && o.lo.cmple(self.hi).all()
+        // Non-short-circuit: six comparisons without branches.
+        (self.lo.x <= o.hi.x)
+            & (self.lo.y <= o.hi.y)
+            & (self.lo.z <= o.hi.z)
+            & (o.lo.x <= self.hi.x)
+            & (o.lo.y <= self.hi.y)
+            & (o.lo.z <= self.hi.z)
     }
 
     fn union(&self, o: &Aabb) -> Aabb {
@@ -621,11 +629,11 @@ impl CollisionModel {
         // more than the rounding of either test, so the answer is the narrow phase's).
         let mut boxes = [Aabb::EMPTY; MAX_SHAPES];
         for (b, p) in boxes.iter_mut().zip(&local[..n]) {
-            *b = Aabb::of_capsule(p.a, p.b, p.r + SELF_SLACK_M);
+            *b = Aabb::of_capsule(p.a, p.b, p.r + 0.5 * SELF_SLACK_M);
         }
         for &(i, j) in &self.self_pairs {
             let (p, r) = (local[i as usize], local[j as usize]);
-            if !boxes[i as usize].overlaps(&Aabb::of_capsule(r.a, r.b, r.r)) {
+            if !boxes[i as usize].overlaps(&boxes[j as usize]) {
                 continue;
             }
             if segment_distance(p.a, p.b, r.a, r.b) <= p.r + r.r {
