@@ -582,14 +582,26 @@ impl CollisionModel {
                 k => root * lf[k - 1],
             }
         };
-        let frames: [Iso3; 8] = std::array::from_fn(world);
+        let tip = world(7);
+        // A frame's origin is the translation of `root · frame`, the same numbers as the whole
+        // product's, without its rotation (link capsules only need origins).
+        let origin = |i: usize| -> DVec3 {
+            match i {
+                0 => root.translation,
+                7 => tip.translation,
+                k => root.rotation * lf[k - 1].translation + root.translation,
+            }
+        };
+        let end = |f: usize, p: DVec3| -> DVec3 {
+            match f {
+                7 => tip.transform_point(p),
+                _ if p == DVec3::ZERO => origin(f),
+                _ => world(f).transform_point(p),
+            }
+        };
         let mut out = [Placed::default(); MAX_SHAPES];
         for (o, s) in out.iter_mut().zip(&self.shapes) {
-            *o = Placed {
-                a: frames[s.frames[0]].transform_point(s.a),
-                b: frames[s.frames[1]].transform_point(s.b),
-                r: s.radius,
-            };
+            *o = Placed { a: end(s.frames[0], s.a), b: end(s.frames[1], s.b), r: s.radius };
         }
         out
     }
