@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-use crate::bigraph::{Bigraph, Unreachable, effective_azimuth};
+use crate::bigraph::{Bigraph, Csr, Unreachable, effective_azimuth};
 use crate::cover::{CoverProblem, CoverResult, Limits, solver_by_name};
 use crate::error::{Error, Result};
 use crate::reach::RobotFrame;
@@ -151,13 +151,15 @@ pub fn best_window(angles: &[f64], w: f64) -> (f64, Vec<usize>) {
     (at(best_start), members)
 }
 
-/// A candidate cluster of the cover: a floor point, a base pose there and the targets
-/// (ascending, `u32` to halve the memory of the ~10⁸ entries at 10⁶ targets).
+/// A candidate cluster of the cover: a floor point and a base pose there (its targets are a row
+/// of a [`Csr`], ~2.5 · 10⁸ entries at 10⁶ targets).
 struct Column {
     floor: u32,
     base: BasePose,
-    targets: Vec<u32>,
 }
+
+/// Floor points per parallel chunk of [`azimuth_columns`].
+const COLUMN_CHUNK: usize = 1 << 14;
 
 struct Context<'a> {
     bigraph: &'a Bigraph,
@@ -224,13 +226,13 @@ pub fn assign(
     let (mut clusters, summary) = match params.method {
         ClusterMethod::AzimuthColumns => {
             let t = std::time::Instant::now();
-            let columns = azimuth_columns(&cx, &reachable);
+            let (columns, members) = azimuth_columns(&cx, &reachable);
             timings.split_s += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let cover = solve_sets(&cx, columns.len(), |j| &columns[j].targets, &reachable)?;
+            let (cover, chosen) = cover_columns(&cx, members, &reachable)?;
             timings.cover_s += t.elapsed().as_secs_f64();
             let t = std::time::Instant::now();
-            let (clusters, repairs) = assign_chosen(&cx, &columns, &cover.columns, &reachable);
+            let (clusters, repairs) = assign_chosen(&cx, &columns, &cover.columns, &chosen, &reachable);
             yaw_repairs += repairs;
             timings.split_s += t.elapsed().as_secs_f64();
             (clusters, summarize(params, &cover))
@@ -310,14 +312,8 @@ fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {
     }
 }
 
-/// The unit-cost cover of the reachable targets by the sets `members(j)`, `j < n_sets` (target
-/// indices).
-fn solve_sets<'a>(
-    cx: &Context,
-    n_sets: usize,
-    members: impl Fn(usize) -> &'a [u32],
-    reachable: &[bool],
-) -> Result<CoverResult> {
+/// Row numbers of the reachable targets (`u32::MAX` for the others) and their count.
+fn rows_of(reachable: &[bool]) -> (Vec<u32>, usize) {
     let mut row_of = vec![u32::MAX; reachable.len()];
     let mut rows = 0u32;
     for (t, r) in reachable.iter().enumerate() {
@@ -326,6 +322,18 @@ fn solve_sets<'a>(
             rows += 1;
         }
     }
+    (row_of, rows as usize)
+}
+
+/// The unit-cost cover of the reachable targets by the sets `members(j)`, `j < n_sets` (target
+/// indices).
+fn solve_sets<'a>(
+    cx: &Context,
+    n_sets: usize,
+    members: impl Fn(usize) -> &'a [u32],
+    reachable: &[bool],
+) -> Result<CoverResult> {
+    let (row_of, rows) = rows_of(reachable);
     let mut col_start = Vec::with_capacity(n_sets + 1);
     col_start.push(0);
     let mut col_rows = Vec::with_capacity((0..n_sets).map(|j| members(j).len()).sum());
@@ -333,8 +341,49 @@ fn solve_sets<'a>(
         col_rows.extend(members(j).iter().map(|&t| row_of[t as usize]).filter(|&r| r != u32::MAX));
         col_start.push(col_rows.len());
     }
-    let problem = CoverProblem::from_compressed(rows as usize, col_start, col_rows, vec![1.0; n_sets])?;
-    let result = solver_by_name(&cx.params.solver, cx.params.limits)?.solve(&problem);
+    let problem = CoverProblem::from_compressed(rows, col_start, col_rows, vec![1.0; n_sets])?;
+    solve_problem(cx, &problem, &row_of)
+}
+
+/// As [`solve_sets`] with the sets given as the rows of `members`, which becomes the problem
+/// without a copy; also returns the targets of each chosen set (in the result's column order).
+fn cover_columns(cx: &Context, members: Csr, reachable: &[bool]) -> Result<(CoverResult, Vec<Vec<u32>>)> {
+    let (row_of, rows) = rows_of(reachable);
+    let Csr { offsets, mut items } = members;
+    let mut col_start = Vec::with_capacity(offsets.len());
+    col_start.push(0);
+    let mut k = 0;
+    for w in offsets.windows(2) {
+        for i in w[0]..w[1] {
+            let r = row_of[items[i] as usize];
+            if r != u32::MAX {
+                items[k] = r;
+                k += 1;
+            }
+        }
+        col_start.push(k);
+    }
+    items.truncate(k);
+    let n_sets = col_start.len() - 1;
+    let problem = CoverProblem::from_compressed(rows, col_start, items, vec![1.0; n_sets])?;
+    let result = solve_problem(cx, &problem, &row_of)?;
+    let mut target_of = vec![0u32; rows];
+    for (t, &r) in row_of.iter().enumerate() {
+        if r != u32::MAX {
+            target_of[r as usize] = t as u32;
+        }
+    }
+    let chosen = result
+        .columns
+        .iter()
+        .map(|&j| problem.column(j).iter().map(|&r| target_of[r as usize]).collect())
+        .collect();
+    Ok((result, chosen))
+}
+
+/// Runs the solver; an uncoverable row is an error naming its target.
+fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result<CoverResult> {
+    let result = solver_by_name(&cx.params.solver, cx.params.limits)?.solve(problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
         // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad
@@ -365,71 +414,81 @@ fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(Cov
 
 /// Every floor point's maximal azimuth windows of width `Δφ_max` that have a collision-free yaw,
 /// as candidate clusters (targets ascending).
-fn azimuth_columns(cx: &Context, reachable: &[bool]) -> Vec<Column> {
+fn azimuth_columns(cx: &Context, reachable: &[bool]) -> (Vec<Column>, Csr) {
     let w = cx.params.azimuth_width;
-    let per_point: Vec<Vec<Column>> = (0..cx.bigraph.point_targets.rows())
-        .into_par_iter()
-        .map(|f| {
-            let f = f as u32;
-            let set: Vec<usize> = cx
-                .bigraph
-                .point_targets
-                .row(f as usize)
-                .iter()
-                .map(|&t| t as usize)
-                .filter(|&t| reachable[t])
-                .collect();
-            let mut out = Vec::new();
-            if set.is_empty() {
-                return out;
-            }
-            let az: Vec<f64> = set.iter().map(|&t| cx.azimuth(t, f).rem_euclid(TAU)).collect();
-            let mut windows: Vec<Vec<usize>> = Vec::new();
-            let (_, width) = circular_range(&az);
-            if width <= w + 1e-12 {
-                windows.push(set.clone());
-            } else {
-                let mut order: Vec<usize> = (0..set.len()).collect();
-                order.sort_by(|&i, &j| az[i].total_cmp(&az[j]).then(i.cmp(&j)));
-                let n = order.len();
-                // end[i]: how many consecutive angles from position i fit in the window.
-                let at = |k: usize| az[order[k % n]] + if k >= n { TAU } else { 0.0 };
-                let mut ends = vec![0usize; n];
-                let mut hi = 0usize;
-                for (lo, end) in ends.iter_mut().enumerate() {
-                    hi = hi.max(lo);
-                    while hi + 1 < lo + n && at(hi + 1) - at(lo) <= w + 1e-12 {
-                        hi += 1;
-                    }
-                    *end = hi;
+    let windows_of = |f: usize| -> Vec<(Column, Vec<u32>)> {
+        let f = f as u32;
+        let set: Vec<usize> = cx
+            .bigraph
+            .point_targets
+            .row(f as usize)
+            .iter()
+            .map(|&t| t as usize)
+            .filter(|&t| reachable[t])
+            .collect();
+        let mut out = Vec::new();
+        if set.is_empty() {
+            return out;
+        }
+        let az: Vec<f64> = set.iter().map(|&t| cx.azimuth(t, f).rem_euclid(TAU)).collect();
+        let mut windows: Vec<Vec<usize>> = Vec::new();
+        let (_, width) = circular_range(&az);
+        if width <= w + 1e-12 {
+            windows.push(set.clone());
+        } else {
+            let mut order: Vec<usize> = (0..set.len()).collect();
+            order.sort_by(|&i, &j| az[i].total_cmp(&az[j]).then(i.cmp(&j)));
+            let n = order.len();
+            // end[i]: how many consecutive angles from position i fit in the window.
+            let at = |k: usize| az[order[k % n]] + if k >= n { TAU } else { 0.0 };
+            let mut ends = vec![0usize; n];
+            let mut hi = 0usize;
+            for (lo, end) in ends.iter_mut().enumerate() {
+                hi = hi.max(lo);
+                while hi + 1 < lo + n && at(hi + 1) - at(lo) <= w + 1e-12 {
+                    hi += 1;
                 }
-                for lo in 0..n {
-                    // Window `lo` is not maximal when the previous start's window reaches as far.
-                    let dominated =
-                        if lo == 0 { ends[n - 1] >= ends[0] + n } else { ends[lo - 1] >= ends[lo] };
-                    if dominated {
-                        continue;
-                    }
-                    let mut members: Vec<usize> = (lo..=ends[lo]).map(|k| set[order[k % n]]).collect();
-                    members.sort_unstable();
-                    windows.push(members);
-                }
-                windows.sort();
-                windows.dedup();
+                *end = hi;
             }
-            for members in windows {
-                let a: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
-                let (start, width) = circular_range(&a);
-                if let Some((yaw, _)) = cx.free_yaw(f, start, width) {
-                    let p = cx.bigraph.floor.points[f as usize];
-                    let targets = members.into_iter().map(|t| t as u32).collect();
-                    out.push(Column { floor: f, base: cx.frame.base_pose_for(p, yaw), targets });
+            for lo in 0..n {
+                // Window `lo` is not maximal when the previous start's window reaches as far.
+                let dominated = if lo == 0 { ends[n - 1] >= ends[0] + n } else { ends[lo - 1] >= ends[lo] };
+                if dominated {
+                    continue;
                 }
+                let mut members: Vec<usize> = (lo..=ends[lo]).map(|k| set[order[k % n]]).collect();
+                members.sort_unstable();
+                windows.push(members);
             }
-            out
-        })
-        .collect();
-    per_point.into_iter().flatten().collect()
+            windows.sort();
+            windows.dedup();
+        }
+        for members in windows {
+            let a: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
+            let (start, width) = circular_range(&a);
+            if let Some((yaw, _)) = cx.free_yaw(f, start, width) {
+                let p = cx.bigraph.floor.points[f as usize];
+                let targets = members.into_iter().map(|t| t as u32).collect();
+                out.push((Column { floor: f, base: cx.frame.base_pose_for(p, yaw) }, targets));
+            }
+        }
+        out
+    };
+    // A chunk of floor points at a time in parallel, appended in order: memory holds the
+    // members once, in the CSR, plus one chunk's lists.
+    let points = cx.bigraph.point_targets.rows();
+    let mut columns = Vec::new();
+    let mut members = Csr { offsets: vec![0], items: Vec::new() };
+    for start in (0..points).step_by(COLUMN_CHUNK) {
+        let end = (start + COLUMN_CHUNK).min(points);
+        let chunk: Vec<Vec<(Column, Vec<u32>)>> = (start..end).into_par_iter().map(windows_of).collect();
+        for (column, targets) in chunk.into_iter().flatten() {
+            columns.push(column);
+            members.items.extend(targets);
+            members.offsets.push(members.items.len());
+        }
+    }
+    (columns, members)
 }
 
 /// Turns the chosen columns into clusters: the largest first takes its targets, the next its
@@ -438,18 +497,20 @@ fn assign_chosen(
     cx: &Context,
     columns: &[Column],
     chosen: &[usize],
+    targets: &[Vec<u32>],
     reachable: &[bool],
 ) -> (Vec<Cluster>, usize) {
-    let mut order: Vec<usize> = chosen.to_vec();
-    order.sort_by(|&a, &b| columns[b].targets.len().cmp(&columns[a].targets.len()).then(a.cmp(&b)));
+    // Positions into `chosen` (and `targets`), the largest set first, then the lower column.
+    let mut order: Vec<usize> = (0..chosen.len()).collect();
+    order.sort_by(|&a, &b| targets[b].len().cmp(&targets[a].len()).then(chosen[a].cmp(&chosen[b])));
     let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();
     let mut out = Vec::new();
     let mut repairs = 0;
-    for c in order {
-        let col = &columns[c];
+    for k in order {
+        let col = &columns[chosen[k]];
         let f = col.floor;
         let floor_point = cx.bigraph.floor.points[f as usize];
-        let members: Vec<usize> = col.targets.iter().map(|&t| t as usize).filter(|&t| !assigned[t]).collect();
+        let members: Vec<usize> = targets[k].iter().map(|&t| t as usize).filter(|&t| !assigned[t]).collect();
         if members.is_empty() {
             continue;
         }

@@ -222,13 +222,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         for w in rows.windows(2) {
             let n = |v: &serde_json::Value| v["targets"].as_f64().unwrap_or(1.0);
             let t = |v: &serde_json::Value| v["timing"]["planning_s"].as_f64().unwrap_or(1.0);
+            let c = |v: &serde_json::Value| v["cpu_s"].as_f64().unwrap_or(1.0);
             let m = |v: &serde_json::Value| v["peak_rss_bytes"].as_f64().unwrap_or(1.0);
             let r = (n(&w[1]) / n(&w[0])).ln();
             outln!(
-                "growth {} → {} targets: time ∝ n^{:.2}, peak memory ∝ n^{:.2}",
+                "growth {} → {} targets: time ∝ n^{:.2}, CPU time ∝ n^{:.2}, peak memory ∝ n^{:.2}",
                 w[0]["targets"],
                 w[1]["targets"],
                 (t(&w[1]) / t(&w[0])).ln() / r,
+                (c(&w[1]) / c(&w[0])).ln() / r,
                 (m(&w[1]) / m(&w[0])).ln() / r
             );
         }
