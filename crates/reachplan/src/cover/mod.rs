@@ -631,6 +631,22 @@ mod tests {
     }
 
     #[test]
+    fn the_compressed_builder_is_the_list_builder() {
+        let lists = [vec![3usize, 0, 3, 1], vec![], vec![2, 2], vec![4, 0]];
+        let a = CoverProblem::from_columns(5, &lists, vec![1.0, 2.0, 3.0, 4.0]).unwrap();
+        let starts = vec![0, 4, 4, 6, 8];
+        let rows: Vec<u32> = lists.iter().flatten().map(|&i| i as u32).collect();
+        let b = CoverProblem::from_compressed(5, starts, rows, vec![1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(b.column(0), &[0, 1, 3]);
+        assert!(CoverProblem::from_compressed(5, vec![0, 2], vec![0, 5], vec![1.0]).is_err());
+        assert!(CoverProblem::from_compressed(5, vec![0, 3], vec![0, 1], vec![1.0]).is_err());
+        assert!(CoverProblem::from_compressed(5, vec![1, 2], vec![0, 1], vec![1.0]).is_err());
+        assert!(CoverProblem::from_compressed(5, vec![0, 2, 1, 2], vec![0, 1], vec![1.0; 3]).is_err());
+        assert!(CoverProblem::from_compressed(5, vec![0, 2], vec![0, 1], vec![1.0, 1.0]).is_err());
+    }
+
+    #[test]
     fn builders_reject_bad_input() {
         assert!(CoverProblem::from_columns(2, &[vec![0, 2]], vec![1.0]).is_err());
         assert!(CoverProblem::from_columns(2, &[vec![0]], vec![1.0, 2.0]).is_err());
