@@ -19,6 +19,9 @@ pub enum BenchCommand {
     Compare(super::compare::Args),
     /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
     Tsp(super::tsp::BenchArgs),
+    /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
+    /// and peak memory per size, each size in a child process.
+    Scale(super::scale::Args),
 }
 
 /// Runs a benchmark.
@@ -31,5 +34,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Cover(a) => super::cover::bench(a),
         BenchCommand::Tsp(a) => super::tsp::bench(a),
         BenchCommand::Compare(a) => super::compare::run(a),
+        BenchCommand::Scale(a) => super::scale::run(a),
     }
 }

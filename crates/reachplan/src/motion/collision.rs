@@ -82,6 +82,8 @@ pub const MAX_TOOL_CAPSULES: usize = 10;
 pub const MAX_SEGMENT_STEPS: usize = 1_000_000;
 
 const LINKS: usize = 6;
+/// Slack of the self-collision broad phase, m.
+const SELF_SLACK_M: f64 = 1e-9;
 const MAX_SHAPES: usize = LINKS + MAX_TOOL_CAPSULES;
 
 /// Parameters of the collision model.
@@ -246,12 +248,20 @@ struct Aabb {
 impl Aabb {
     const EMPTY: Aabb = Aabb { lo: DVec3::splat(f64::INFINITY), hi: DVec3::splat(f64::NEG_INFINITY) };
 
+    #[inline]
     fn of_capsule(a: DVec3, b: DVec3, r: f64) -> Self {
         Aabb { lo: a.min(b) - DVec3::splat(r), hi: a.max(b) + DVec3::splat(r) }
     }
 
+    #[inline]
     fn overlaps(&self, o: &Aabb) -> bool {
-        self.lo.cmple(o.hi).all() && o.lo.cmple(self.hi).all()
+        // Non-short-circuit: six comparisons without branches.
+        (self.lo.x <= o.hi.x)
+            & (self.lo.y <= o.hi.y)
+            & (self.lo.z <= o.hi.z)
+            & (o.lo.x <= self.hi.x)
+            & (o.lo.y <= self.hi.y)
+            & (o.lo.z <= self.hi.z)
     }
 
     fn union(&self, o: &Aabb) -> Aabb {
@@ -572,14 +582,26 @@ impl CollisionModel {
                 k => root * lf[k - 1],
             }
         };
-        let frames: [Iso3; 8] = std::array::from_fn(world);
+        let tip = world(7);
+        // A frame's origin is the translation of `root · frame`, the same numbers as the whole
+        // product's, without its rotation (link capsules only need origins).
+        let origin = |i: usize| -> DVec3 {
+            match i {
+                0 => root.translation,
+                7 => tip.translation,
+                k => root.rotation * lf[k - 1].translation + root.translation,
+            }
+        };
+        let end = |f: usize, p: DVec3| -> DVec3 {
+            match f {
+                7 => tip.transform_point(p),
+                _ if p == DVec3::ZERO => origin(f),
+                _ => world(f).transform_point(p),
+            }
+        };
         let mut out = [Placed::default(); MAX_SHAPES];
         for (o, s) in out.iter_mut().zip(&self.shapes) {
-            *o = Placed {
-                a: frames[s.frames[0]].transform_point(s.a),
-                b: frames[s.frames[1]].transform_point(s.b),
-                r: s.radius,
-            };
+            *o = Placed { a: end(s.frames[0], s.a), b: end(s.frames[1], s.b), r: s.radius };
         }
         out
     }
@@ -615,8 +637,17 @@ impl CollisionModel {
                 return Some(Contact { a: s.body, b: Body::Floor });
             }
         }
+        // Broad phase: capsules in disjoint boxes are apart (one box grows by a nanometre, far
+        // more than the rounding of either test, so the answer is the narrow phase's).
+        let mut boxes = [Aabb::EMPTY; MAX_SHAPES];
+        for (b, p) in boxes.iter_mut().zip(&local[..n]) {
+            *b = Aabb::of_capsule(p.a, p.b, p.r + 0.5 * SELF_SLACK_M);
+        }
         for &(i, j) in &self.self_pairs {
             let (p, r) = (local[i as usize], local[j as usize]);
+            if !boxes[i as usize].overlaps(&boxes[j as usize]) {
+                continue;
+            }
             if segment_distance(p.a, p.b, r.a, r.b) <= p.r + r.r {
                 return Some(Contact { a: self.shapes[i as usize].body, b: self.shapes[j as usize].body });
             }
