@@ -1,4 +1,4 @@
-//! Table II's baselines: each plans the one-sided wing into a valid plan (every target visited
+//! Table II's baselines: each plans both wing tasks into a valid plan (every target visited
 //! once, reached by FK within its limits, collision-free, footprints clear), deterministically.
 
 use reachplan::baselines::{Method, sphere};
@@ -32,9 +32,11 @@ fn check_free(task: &Task, o: &Outcome) {
 }
 
 #[test]
-fn both_baselines_plan_the_one_sided_wing_validly() {
-    let task = scenarios::scenario("wing-one-side").unwrap();
-    for method in [Method::SphereClustering, Method::ClusterRtsp] {
+fn both_baselines_plan_both_wing_tasks_validly() {
+    // The full wing has azimuths other than 0 (its tilted holes and its back side).
+    for (task, method) in ["wing-one-side", "wing"].iter().flat_map(|t| {
+        [Method::SphereClustering, Method::ClusterRtsp].map(|m| (scenarios::scenario(t).unwrap(), m))
+    }) {
         let o = baseline(&task, method, Stage::Sequence);
         assert!(o.plan.unreachable.is_empty(), "{method:?} lost {:?}", o.plan.unreachable);
         check_sequence(&task, &o, 0.0);
@@ -45,7 +47,7 @@ fn both_baselines_plan_the_one_sided_wing_validly() {
         // Clusters partition the targets.
         let mut all: Vec<usize> = o.plan.clusters.iter().flat_map(|c| c.targets.iter().copied()).collect();
         all.sort_unstable();
-        assert_eq!(all, (0..task.targets.len()).collect::<Vec<_>>(), "{method:?}");
+        assert_eq!(all, (0..task.targets.len()).collect::<Vec<_>>(), "{method:?} on {}", task.name);
     }
 }
 
