@@ -257,6 +257,15 @@ pub fn parse(text: &str, name: &str) -> Result<Instance> {
             "missing before the coordinates",
         ));
     };
+    // Every node takes a line of its own: a DIMENSION larger than the lines left is an error
+    // before anything is allocated for it.
+    let lines_left = text.lines().count().saturating_sub(section_line);
+    if n > lines_left {
+        return Err(Error::parse(
+            at(section_line).with_field("DIMENSION"),
+            format!("DIMENSION is {n}, but only {lines_left} lines follow NODE_COORD_SECTION"),
+        ));
+    }
     let mut coords = vec![[f64::NAN; 2]; n];
     let mut seen = vec![false; n];
     let mut count = 0usize;
@@ -335,7 +344,9 @@ pub fn parse_tour(text: &str, name: &str) -> Result<Vec<usize>> {
         return Err(Error::parse(at(last_line), "no TOUR_SECTION"));
     }
     let mut tour = Vec::new();
-    let mut seen: Vec<bool> = vec![false; dim.unwrap_or(0)];
+    // A set, not a `DIMENSION`-long table, so a huge DIMENSION or node number allocates nothing.
+    let mut seen = std::collections::HashSet::new();
+    let mut largest = 0usize;
     let mut ended = false;
     for (ln, line) in lines {
         if line.is_empty() {
@@ -365,10 +376,8 @@ pub fn parse_tour(text: &str, name: &str) -> Result<Vec<usize>> {
                     return Err(Error::parse(at(ln), format!("tour node `{}` is not {range}", clip(tok))));
                 }
             };
-            if seen.len() < v {
-                seen.resize(v, false);
-            }
-            if std::mem::replace(&mut seen[v - 1], true) {
+            largest = largest.max(v);
+            if !seen.insert(v) {
                 return Err(Error::parse(at(ln), format!("node {v} is visited twice")));
             }
             tour.push(v - 1);
@@ -378,7 +387,8 @@ pub fn parse_tour(text: &str, name: &str) -> Result<Vec<usize>> {
         return Err(Error::parse(at(last_line), "the tour does not end with -1"));
     }
     let n = dim.unwrap_or(tour.len());
-    if tour.len() != n || seen.iter().any(|s| !s) {
+    // Distinct nodes, as many as `n`, none above `n`: a permutation of 1..=n.
+    if tour.len() != n || largest > n {
         return Err(Error::parse(
             at(last_line).with_field("DIMENSION"),
             format!("the tour visits {} nodes, not every one of 1..={n}", tour.len()),
@@ -470,5 +480,16 @@ mod tests {
         bad(t.replace("5 4 -1", "5 4 -1 2"), "x.tour:7: `2` after the closing -1");
         bad(t.replace("TOUR_SECTION", "TOUR_SECTON"), "x.tour:4: expected `KEY : VALUE`");
         bad(t.replace("TYPE : TOUR", "TYPE : TSP"), "x.tour:2: field `TYPE`");
+    }
+
+    #[test]
+    fn huge_dimensions_are_errors_not_allocations() {
+        let e = err(&GOOD.replace("DIMENSION : 4", "DIMENSION : 2000000000"));
+        assert!(e.contains("DIMENSION is 2000000000, but only 5 lines follow"), "{e}");
+        // A tour names its nodes; a large DIMENSION or node number reserves nothing.
+        let t = "TYPE : TOUR\nDIMENSION : 2000000000\nTOUR_SECTION\n1 2 -1\n";
+        assert!(parse_tour(t, "x.tour").unwrap_err().to_string().contains("visits 2 nodes"));
+        let t = "TYPE : TOUR\nTOUR_SECTION\n2000000000 -1\n";
+        assert!(parse_tour(t, "x.tour").unwrap_err().to_string().contains("not every one of 1..=1"));
     }
 }
