@@ -25,8 +25,11 @@ pub const MAX_FLOOR_POINTS: u64 = 50_000_000;
 
 impl FloorRegion {
     /// Number of grid points along x and y (a point on each bound when the spacing divides).
+    /// Saturates at `u64::MAX` for a region too large to count (which [`FloorRegion::validate`]
+    /// refuses).
     pub fn grid_dims(&self) -> (u64, u64) {
-        let n = |[lo, hi]: [f64; 2]| ((hi - lo) / self.grid_m + 1e-9).floor() as u64 + 1;
+        // `as u64` saturates (an infinite span gives `u64::MAX`), and so must the `+ 1`.
+        let n = |[lo, hi]: [f64; 2]| (((hi - lo) / self.grid_m + 1e-9).floor() as u64).saturating_add(1);
         (n(self.x_m), n(self.y_m))
     }
 
@@ -374,5 +377,8 @@ mod tests {
         let e = scene(r#"{"x": [0, 100], "y": [0, 100], "grid_m": 0.001}"#).unwrap_err().to_string();
         assert!(e.contains("100001 × 100001") && e.contains("GiB"), "{e}");
         assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
+        // A span too large to count (infinite in f64) is refused, not an overflow.
+        let e = scene(r#"{"x": [-1e308, 1e308], "y": [0, 1], "grid_m": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("floor points"), "{e}");
     }
 }
