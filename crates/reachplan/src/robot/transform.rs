@@ -98,6 +98,27 @@ impl std::ops::Mul for Iso3 {
     }
 }
 
+/// `v` scaled to unit length, or `None` when it is not finite or shorter than `min_len`.
+///
+/// Safe for any finite input: `glam`'s `length` squares the components, so a vector such as
+/// `(1e200, 0, 0)` would have an infinite length and normalise to zero; this divides by the
+/// largest component first.
+pub fn unit_vector(v: DVec3, min_len: f64) -> Option<DVec3> {
+    if !v.is_finite() {
+        return None;
+    }
+    let scale = v.abs().max_element();
+    if scale == 0.0 {
+        return None;
+    }
+    let w = v / scale;
+    let len = w.length();
+    if len * scale < min_len {
+        return None;
+    }
+    Some(w / len)
+}
+
 /// The geodesic angle between two rotations, in radians (`‖log(aᵀ·b)‖`).
 pub fn rotation_angle(a: DQuat, b: DQuat) -> f64 {
     let d = a.conjugate() * b;

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crate::error::{Error, Location, Result};
+use crate::robot::transform::unit_vector;
 
 /// One 5-D target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -137,12 +138,9 @@ pub fn parse_csv(text: &str, source: &str) -> Result<Vec<Target>> {
         let vec3 = |c: [usize; 3]| -> Result<DVec3> { Ok(DVec3::new(num(c[0])?, num(c[1])?, num(c[2])?)) };
         let position = vec3([col["x"], col["y"], col["z"]])?;
         let unit = |v: DVec3, c: usize| -> Result<DVec3> {
-            let len = v.length();
-            if len < 1e-12 {
-                let field = headers[c].to_string();
-                return Err(Error::parse(loc().at_line(line).with_field(field), "the direction is zero"));
-            }
-            Ok(v / len)
+            unit_vector(v, 1e-12).ok_or_else(|| {
+                Error::parse(loc().at_line(line).with_field(headers[c].to_string()), "the direction is zero")
+            })
         };
         let mut candidates: Vec<(DVec3, usize)> = Vec::new();
         if let Some(c) = d_cols {
@@ -243,11 +241,11 @@ pub fn parse_json(text: &str, source: &str) -> Result<Vec<Target>> {
             (None, Some(n)) => (-DVec3::from_array(n), "normal"),
             _ => return Err(Error::parse(field("direction"), "give exactly one of `direction` or `normal`")),
         };
-        if !d.is_finite() || d.length() < 1e-12 {
+        let Some(direction) = unit_vector(d, 1e-12) else {
             return Err(Error::parse(field(key), "the direction is zero or not finite"));
-        }
+        };
         let name = t.name.unwrap_or_else(|| format!("t{:04}", i + 1));
-        out.push((i + 1, Target { name, position: p, direction: d.normalize() }));
+        out.push((i + 1, Target { name, position: p, direction }));
     }
     finish(out, source)
 }
@@ -311,5 +309,10 @@ mod tests {
             "t.json: field `targets[0].direction`: the direction is zero or not finite"
         );
         assert!(parse_json("[", "t.json").unwrap_err().to_string().starts_with("t.json:1:"));
+        // Directions too long to square in f64 still normalise (they came out zero before).
+        let t = parse_json(r#"[{"position":[0,0,0],"direction":[1e300,0,1e300]}]"#, "t.json").unwrap();
+        assert!((t[0].direction - DVec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-12);
+        let t = parse_csv("x,y,z,dx,dy,dz\n0,0,0,0,-1e300,0\n", "t.csv").unwrap();
+        assert_eq!(t[0].direction, DVec3::NEG_Y);
     }
 }
