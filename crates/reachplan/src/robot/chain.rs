@@ -170,10 +170,8 @@ fn parse_urdf(text: &str, source: &str, tip: Option<&str>) -> Result<SerialChain
             Some((a, s)) => {
                 let l = Location::file(source).at_line(line_of(a)).with_field("axis");
                 let v = DVec3::from_array(parse_floats::<3>(s, &l)?);
-                if v.length() < 1e-9 {
-                    return Err(Error::parse(l, format!("joint `{name}` has a zero axis")));
-                }
-                v.normalize()
+                super::transform::unit_vector(v, 1e-9)
+                    .ok_or_else(|| Error::parse(l, format!("joint `{name}` has a zero axis")))?
             }
             None => DVec3::X, // the URDF default
         };
@@ -212,9 +210,10 @@ fn parse_urdf(text: &str, source: &str, tip: Option<&str>) -> Result<SerialChain
     // Walk from a tip link up to the root, collecting joints (tip first).
     let path_to_root = |tip: &str| -> Vec<usize> {
         let mut out = Vec::new();
+        let mut visited = vec![false; joints.len()];
         let mut link = tip;
         while let Some(&i) = by_child.get(link) {
-            if out.contains(&i) {
+            if std::mem::replace(&mut visited[i], true) {
                 break; // a cycle; the caller reports it through the joint count
             }
             out.push(i);
