@@ -216,10 +216,14 @@ impl ReachDatabase {
             serde_json::from_slice(&rest[..hlen]).map_err(|e| bad(format!("damaged header: {e}")))?;
         let n = u64::from_le_bytes(rest[hlen..hlen + 8].try_into().expect("8 bytes")) as usize;
         let data = &rest[hlen + 8..];
-        if n != header.grid.len() || data.len() != n.saturating_mul(5) {
+        let g = header.grid;
+        // Checked: a damaged header may claim a grid whose voxel count overflows.
+        let Some(grid_len) = g.nx.checked_mul(g.ny).and_then(|v| v.checked_mul(g.nz)) else {
+            return Err(bad(format!("damaged grid: {} × {} × {} voxels", g.nx, g.ny, g.nz)));
+        };
+        if n != grid_len || data.len() != n.saturating_mul(5) {
             return Err(bad(format!(
-                "size mismatch: {n} voxels announced, grid has {}, {} data bytes",
-                header.grid.len(),
+                "size mismatch: {n} voxels announced, grid has {grid_len}, {} data bytes",
                 data.len()
             )));
         }
