@@ -90,6 +90,14 @@ pub fn parse_scp(text: &str, name: &str) -> Result<CoverProblem> {
 pub fn parse_rail(text: &str, name: &str) -> Result<CoverProblem> {
     let mut t = Tokens::new(text, name);
     let m = t.count("the number of rows m")?;
+    // Nothing else in the file bounds m (rows are only named by the columns), and the problem
+    // allocates per row: more rows than the file has characters cannot all be named, so such a
+    // header is an error rather than a huge allocation.
+    if m > text.len() {
+        return Err(
+            t.err(format!("{m} rows announced, but a file of {} bytes cannot name that many", text.len()))
+        );
+    }
     let n = t.count("the number of columns n")?;
     let mut costs = Vec::with_capacity(n.min(t.remaining_hint()));
     let mut cols: Vec<Vec<usize>> = Vec::with_capacity(n.min(t.remaining_hint()));
@@ -258,6 +266,10 @@ mod tests {
     fn huge_header_does_not_allocate_or_panic() {
         assert!(parse_scp("4000000000 4000000000\n1 2 3\n", "t").is_err());
         assert!(parse_rail("99999999999 99999999999\n", "t").is_err());
+        // No columns: nothing but the header bounds the row count.
+        let (line, msg) = line_of(parse_rail("4000000000 0\n", "t").unwrap_err());
+        assert_eq!(line, Some(1));
+        assert!(msg.contains("4000000000 rows announced"), "{msg}");
     }
 
     #[test]
