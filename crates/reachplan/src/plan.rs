@@ -120,6 +120,29 @@ impl Default for PlanConfig {
     }
 }
 
+impl PlanConfig {
+    /// Checks the parameters [`run`] uses before its first stage: the database parameters, the
+    /// band width, the standoff and the set-cover time limit (the later stages check their own).
+    pub fn validate(&self) -> Result<()> {
+        self.reach.validate()?;
+        // At least 1°: a band is one database build, and a tiny (or NaN) width would ask for
+        // billions of them.
+        if !(self.band_width_deg.is_finite() && self.band_width_deg >= 1.0) {
+            return Err(Error::param("band_width_deg", format!("must be ≥ 1, got {}", self.band_width_deg)));
+        }
+        if !(self.standoff_m.is_finite() && self.standoff_m >= 0.0) {
+            return Err(Error::param("standoff_m", format!("must be ≥ 0, got {}", self.standoff_m)));
+        }
+        if self.cover_time_limit_s.is_nan() || self.cover_time_limit_s <= 0.0 {
+            return Err(Error::param(
+                "cover_time_limit_s",
+                format!("must be > 0, got {}", self.cover_time_limit_s),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The robot as the plan file describes it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanRobot {
@@ -310,15 +333,7 @@ pub fn tool_tips(targets: &[Target], standoff_m: f64) -> Vec<DVec3> {
 pub fn run(robot: &Robot, task: &Task, config: &PlanConfig, progress: Progress) -> Result<Outcome> {
     let t_all = Instant::now();
     let mut timing = Timing::default();
-    if !(config.standoff_m.is_finite() && config.standoff_m >= 0.0) {
-        return Err(Error::param("standoff_m", format!("must be ≥ 0, got {}", config.standoff_m)));
-    }
-    if config.cover_time_limit_s.is_nan() || config.cover_time_limit_s <= 0.0 {
-        return Err(Error::param(
-            "cover_time_limit_s",
-            format!("must be > 0, got {}", config.cover_time_limit_s),
-        ));
-    }
+    config.validate()?;
     let frame = RobotFrame::of(robot)?;
     // ② databases, one per band, from the cache.
     let t = Instant::now();

@@ -151,6 +151,17 @@ fn wide_polar_ranges_split_into_bands() {
     assert_eq!(bands.len(), 3);
     assert_eq!(bands[0].polar_deg, [90.0, 120.0]);
     assert_eq!(bands[2].polar_deg, [150.0, 180.0]);
+    // A width the plan refuses still gives a bounded list (it asked for 10¹¹ bands before).
+    assert_eq!(p.bands(1e-300).len(), 90);
+    assert_eq!(p.bands(f64::NAN).len(), 90);
+    let wide = ReachParams { polar_deg: [0.0, 180.0], ..ReachParams::default() };
+    assert_eq!(wide.bands(0.5).len(), 180);
+    for w in [1e-300, 0.5, f64::NAN, f64::INFINITY] {
+        let c = reachplan::plan::PlanConfig { band_width_deg: w, ..Default::default() };
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("band_width_deg"), "{w}: {e}");
+    }
+    assert!(reachplan::plan::PlanConfig::default().validate().is_ok());
 }
 
 #[test]

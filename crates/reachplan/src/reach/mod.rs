@@ -89,9 +89,13 @@ impl ReachParams {
 
     /// Splits a wide polar range into bands no wider than `max_width_deg`, one database each
     /// (the paper: "divide it into smaller ranges").
+    ///
+    /// At most 180 bands (`max_width_deg` below 1° counts as 1°, as does NaN), so a bad width
+    /// cannot ask for an unbounded list.
     pub fn bands(&self, max_width_deg: f64) -> Vec<ReachParams> {
         let [lo, hi] = self.polar_deg;
-        let n = (((hi - lo) / max_width_deg.max(1e-9)).ceil() as usize).max(1);
+        let width = if max_width_deg >= 1.0 { max_width_deg } else { 1.0 };
+        let n = (((hi - lo) / width).ceil() as usize).clamp(1, 180);
         (0..n)
             .map(|i| {
                 let a = lo + (hi - lo) * i as f64 / n as f64;
