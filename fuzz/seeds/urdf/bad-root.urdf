@@ -1,0 +1,1 @@
+<notrobot name="x"/>
