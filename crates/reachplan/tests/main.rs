@@ -4,6 +4,7 @@ mod cluster;
 mod collision;
 mod common;
 mod cover;
+mod fuzz_seeds;
 mod motion;
 mod reach;
 mod robot;
