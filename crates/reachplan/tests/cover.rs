@@ -281,6 +281,33 @@ proptest! {
         }
     }
 
+    /// Larger random instances than the brute force can check, through `solver_by_name` as the
+    /// plan calls the solvers: every row is covered by a chosen column, the cost is the chosen
+    /// columns' and the bound is below it.
+    #[test]
+    fn every_named_solver_covers_every_row(
+        m in 10usize..60,
+        n in 10usize..120,
+        density in 0.03f64..0.3,
+        seed in any::<u64>(),
+        unicost in any::<bool>(),
+    ) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let p = random_problem(&mut rng, m, n, density, unicost);
+        for name in ["greedy", "lpr", "lrg", "exact"] {
+            let s = reachplan::cover::solver_by_name(name, quick().with_time_limit_s(2.0).unwrap()).unwrap();
+            let r = s.solve(&p);
+            prop_assert!(!matches!(r.status, Status::Infeasible { .. }), "{}: a coverable problem is infeasible", name);
+            for i in 0..m {
+                prop_assert!(
+                    p.row(i).iter().any(|&j| r.columns.binary_search(&(j as usize)).is_ok()),
+                    "{}: row {} is not covered", name, i
+                );
+            }
+            check(s.as_ref(), &p, &r, None);
+        }
+    }
+
     #[test]
     fn builders_agree(p in small_problem()) {
         let cols: Vec<Vec<usize>> = (0..p.n_cols()).map(|j| p.column(j).iter().map(|&i| i as usize).collect()).collect();

@@ -68,6 +68,67 @@ fn sampling_by_time_is_monotone_and_ends_at_rest() {
     assert_eq!(p.state_at(0.0).1, 0.0);
 }
 
+/// Random splines through 2–6 waypoints with random limits: TOPP-RA goes from rest to rest,
+/// keeps every joint's velocity and acceleration within its limit at every grid point, and
+/// its time sampling runs forward along the whole path.
+mod topp_properties {
+    use proptest::prelude::*;
+    use reachplan::motion::spline::{CubicSpline, JointPath};
+    use reachplan::motion::topp;
+
+    fn case() -> impl Strategy<Value = (Vec<[f64; 6]>, [f64; 6], [f64; 6], usize)> {
+        (
+            prop::collection::vec(prop::array::uniform6(-2.0f64..2.0), 2..=6),
+            prop::array::uniform6(0.2f64..4.0),
+            prop::array::uniform6(0.5f64..20.0),
+            20usize..300,
+        )
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        #[test]
+        fn topp_ra_respects_the_limits_from_rest_to_rest((pts, vel, acc, grid) in case()) {
+            let path = CubicSpline::uniform(&pts).unwrap();
+            let p = topp::parameterise(&path, &vel, &acc, grid).unwrap();
+            let n = p.grid.len();
+            prop_assert_eq!(n, grid);
+            prop_assert_eq!(p.x.len(), n);
+            prop_assert_eq!(p.u.len(), n - 1);
+            prop_assert!(p.x[0].abs() < 1e-12 && p.x[n - 1].abs() < 1e-12, "not rest to rest: {} {}", p.x[0], p.x[n - 1]);
+            for i in 0..n {
+                prop_assert!(p.x[i] >= 0.0);
+                let (_, dq, ddq) = path.eval(p.grid[i]);
+                let sd = p.x[i].sqrt();
+                for j in 0..6 {
+                    let v = (dq[j] * sd).abs();
+                    prop_assert!(v <= vel[j] * (1.0 + 1e-6) + 1e-9, "joint {} velocity {} > {} at grid point {}", j, v, vel[j], i);
+                    if i + 1 < n {
+                        let a = (dq[j] * p.u[i] + ddq[j] * p.x[i]).abs();
+                        prop_assert!(a <= acc[j] * (1.0 + 1e-6) + 1e-9, "joint {} acceleration {} > {} at grid point {}", j, a, acc[j], i);
+                    }
+                }
+                if i + 1 < n {
+                    // x_{i+1} = x_i + 2·Δ·u_i: the segment's acceleration is the one applied.
+                    let delta = p.grid[i + 1] - p.grid[i];
+                    prop_assert!((p.x[i + 1] - p.x[i] - 2.0 * delta * p.u[i]).abs() < 1e-9);
+                }
+            }
+            prop_assert!(p.times.windows(2).all(|w| w[1] >= w[0]), "times go backwards");
+            let d = p.duration();
+            prop_assert!(d.is_finite() && d > 0.0, "duration {}", d);
+            let mut last = 0.0;
+            for k in 0..=50 {
+                let (s, sd) = p.state_at(d * k as f64 / 50.0);
+                prop_assert!(s >= last - 1e-12 && sd >= 0.0);
+                last = s;
+            }
+            prop_assert!((last - path.length()).abs() < 1e-9, "ends at s = {}, not {}", last, path.length());
+        }
+    }
+}
+
 mod trajectory {
     use reachplan::motion::trajectory::{MotionLimits, MotionParams, limits_for};
     use reachplan::plan::{self, PlanConfig};

@@ -272,6 +272,20 @@ proptest! {
         }
     }
 
+    /// ILS keeps its best tour: with any number of kicks it is never longer than with none (its
+    /// starting local optimum), and the kicks leave a valid tour.
+    #[test]
+    fn ils_never_lengthens_its_starting_tour(n in 8usize..80, seed in any::<u64>(), kind in 0usize..5, kicks in 1u64..400) {
+        let m = Euclidean::new(points(n, seed));
+        let p = problem(&m, all_ends(n)[kind]);
+        let start = IteratedLocalSearch::default().with_iterations(0).with_seed(seed).solve(&p).unwrap();
+        let r = IteratedLocalSearch::default().with_iterations(kicks).with_seed(seed).solve(&p).unwrap();
+        p.check_tour(&start.tour).unwrap();
+        p.check_tour(&r.tour).unwrap();
+        prop_assert!((p.tour_length(&r.tour) - r.length).abs() < 1e-9);
+        prop_assert!(r.length <= start.length + 1e-9, "{} kicks: {} > {}", kicks, r.length, start.length);
+    }
+
     #[test]
     fn ils_is_never_longer_than_its_start(n in 20usize..120, seed in any::<u64>(), kind in 0usize..5) {
         let m = Euclidean::new(points(n, seed));

@@ -143,3 +143,51 @@ fn the_cluster_stage_alone_has_no_sequence() {
     let json = o.plan.to_json();
     assert!(!json.contains("\"visits\"") && !json.contains("base_tour"));
 }
+
+/// Random small panel tasks (a random subset of the built-in panel's targets), each set-cover
+/// solver by name, both target tours, with and without a standoff, random seeds: through the
+/// Sequence stage, every visit's joints put the tool on its target by FK, every planned target
+/// is visited once, and the costs add up (see `check_sequence`).
+mod random_panels {
+    use proptest::prelude::*;
+    use reachplan::plan::{self, PlanConfig};
+    use reachplan::sequence::plan::TargetTour;
+    use reachplan::task::{Task, scenarios};
+
+    use super::{check_sequence, config, run};
+
+    const PANEL: usize = 48;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(8))]
+
+        #[test]
+        fn every_visit_reaches_its_target_by_fk(
+            picked in prop::sample::subsequence((0..PANEL).collect::<Vec<_>>(), 4..=24),
+            solver in prop::sample::select(vec!["greedy", "lpr", "lrg", "exact"]),
+            global in any::<bool>(),
+            standoff in prop::sample::select(vec![0.0, 0.03]),
+            seed in any::<u64>(),
+        ) {
+            let panel = scenarios::panel(PANEL).unwrap();
+            let task = Task {
+                name: format!("panel subset of {}", picked.len()),
+                targets: picked.iter().map(|&i| panel.targets[i].clone()).collect(),
+                scene: panel.scene.clone(),
+            };
+            let cfg = PlanConfig {
+                stage: plan::Stage::Sequence,
+                solver: solver.to_string(),
+                target_tour: if global { TargetTour::Global } else { TargetTour::PerCluster },
+                standoff_m: standoff,
+                seed,
+                ..config()
+            };
+            let o = run(&task, &cfg);
+            prop_assert!(o.plan.unreachable.is_empty(), "unreachable panel targets: {:?}", o.plan.unreachable);
+            prop_assert_eq!(o.plan.visits.as_ref().map(Vec::len), Some(task.targets.len()));
+            prop_assert!(o.trajectory.is_none(), "the Sequence stage plans no trajectory");
+            check_sequence(&task, &o, standoff);
+        }
+    }
+}
