@@ -344,3 +344,23 @@ fn lean_opw_branches_agree_with_the_full_solver() {
         );
     }
 }
+
+/// `to_urdf` writes a chain that reads back with the same kinematics, also when the chain's own
+/// links are named like the written ones (an ABB URDF read up to `link_6`).
+#[test]
+fn written_urdf_reads_back_whatever_the_link_names() {
+    use reachplan::robot::SerialChain;
+    let abb = include_str!("../data/robots/abb_irb2400.urdf");
+    let kuka = include_str!("../data/robots/kuka_kr6r900sixx.urdf");
+    for (text, tip) in [(abb, "tool0"), (abb, "link_6"), (kuka, "flange"), (kuka, "link_6")] {
+        let c = SerialChain::from_urdf_str(text, "arm.urdf", Some(tip)).unwrap();
+        let back = SerialChain::from_urdf_str(&c.to_urdf("arm", &[1.0; 6]), "back.urdf", Some(tip))
+            .unwrap_or_else(|e| panic!("tip {tip}: {e}"));
+        assert_eq!((back.root_link.as_str(), back.tip_link.as_str()), (c.root_link.as_str(), tip));
+        assert_eq!(back.limits(), c.limits());
+        for q in [[0.0; 6], [0.3, -0.5, 0.7, 1.1, -0.9, 2.0]] {
+            let (a, b) = (c.fk(&q), back.fk(&q));
+            assert!((a.translation - b.translation).length() < 1e-9, "tip {tip}: {q:?}");
+        }
+    }
+}

@@ -318,7 +318,13 @@ impl SerialChain {
             "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
             xml_escape(robot_name)
         );
-        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("link_{i}") };
+        // Intermediate links are `link_1` … `link_6`, with a longer prefix where one of those
+        // is the root's or the tip's own name (a chain read up to `link_6` has tip `link_6`).
+        let mut prefix = "link_".to_string();
+        while (1..=6).any(|i| [&self.root_link, &self.tip_link].contains(&&format!("{prefix}{i}"))) {
+            prefix.insert_str(0, "rp_");
+        }
+        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("{prefix}{i}") };
         for i in 0..=6 {
             s += &format!("  <link name=\"{}\"/>\n", xml_escape(&link(i)));
         }
@@ -340,8 +346,9 @@ impl SerialChain {
             );
         }
         s += &format!(
-            "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"link_6\"/>\n    <child link=\"{}\"/>\n    \
+            "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
              <origin xyz=\"{}\" rpy=\"{}\"/>\n  </joint>\n</robot>\n",
+            xml_escape(&link(6)),
             xml_escape(&self.tip_link),
             f(self.tip.xyz()),
             f(self.tip.rpy())
