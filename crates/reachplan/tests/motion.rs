@@ -86,7 +86,7 @@ mod topp_properties {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(64))]
+        #![proptest_config(ProptestConfig::with_cases(256))]
 
         #[test]
         fn topp_ra_respects_the_limits_from_rest_to_rest((pts, vel, acc, grid) in case()) {

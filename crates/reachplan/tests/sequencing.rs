@@ -159,7 +159,7 @@ mod random_panels {
     const PANEL: usize = 48;
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(8))]
+        #![proptest_config(ProptestConfig::with_cases(32))]
 
         #[test]
         fn every_visit_reaches_its_target_by_fk(
