@@ -283,6 +283,13 @@ impl Scene {
                 let path = dir.join(&m.file);
                 let bytes = crate::error::read_bytes(&path)?;
                 let mesh = parse_stl(&bytes, &path.display().to_string())?.transformed(m.scale, &t);
+                // Finite scale and transform can still carry a vertex past f64's range.
+                if !mesh.vertices.iter().all(|v| v.is_finite()) {
+                    return Err(Error::parse(
+                        loc("scale"),
+                        "the scaled and transformed mesh has coordinates beyond the finite range",
+                    ));
+                }
                 Some(Workpiece { source: m.file, mesh })
             }
         };
