@@ -512,7 +512,7 @@ fn bad_input_cases() -> Vec<Case> {
         case("grid flag too fine for memory", &[], &["plan", "--grid-m", "0.0001", "--out", "OUT"],
             &["invalid parameter `grid_m`: a 0.0001 m grid over [-1, 1] × [-1.5, 0.5] m gives 20001 × 20001 = 400040001 floor points, which would need 16.8 GiB", "the limit is 50000000 points"]),
         // Other flags that used to hang or be ignored.
-        case("band width zero", &[], &["plan", "--band-width-deg", "0", "--out", "OUT"], &["invalid parameter `band_width_deg`: must be > 0, got 0"]),
+        case("band width zero", &[], &["plan", "--band-width-deg", "0", "--out", "OUT"], &["invalid parameter `band_width_deg`: must be ≥ 1, got 0"]),
         case("sample step zero", &[], &["plan", "--sample-dt-s", "0", "--out", "OUT"], &["invalid parameter `motion.sample_dt_s`: must be > 0, got 0"]),
         case("collision resolution zero", &[], &["plan", "--collision-resolution-m", "0", "--out", "OUT"], &["invalid parameter `collision.resolution_m`: must be > 0, got 0"]),
         case("height range inverted", &[], &["plan", "--z-min-m", "1.2", "--z-max-m", "0.4", "--out", "OUT"], &["invalid parameter `z_min_m`: 1.2 exceeds z_max_m = 0.4"]),

@@ -158,7 +158,11 @@ impl PlanConfig {
                 Err(Error::param(name, format!("must be ≥ 0, got {v}")))
             }
         };
-        positive("band_width_deg", self.band_width_deg)?;
+        // At least 1°: a band is one database build, and a tiny (or NaN) width would ask for
+        // billions of them.
+        if !(self.band_width_deg.is_finite() && self.band_width_deg >= 1.0) {
+            return Err(Error::param("band_width_deg", format!("must be ≥ 1, got {}", self.band_width_deg)));
+        }
         let [lo, hi] = self.reach.polar_deg;
         let bands = ((hi - lo) / self.band_width_deg).ceil();
         if bands > MAX_BANDS as f64 {

@@ -216,13 +216,17 @@ impl ReachDatabase {
             serde_json::from_slice(&rest[..hlen]).map_err(|e| bad(format!("damaged header: {e}")))?;
         let n = u64::from_le_bytes(rest[hlen..hlen + 8].try_into().expect("8 bytes")) as usize;
         let data = &rest[hlen + 8..];
-        if n != header.grid.len() || data.len() != n.saturating_mul(5) {
+        let g = header.grid;
+        // Checked: a damaged header may claim a grid whose voxel count overflows.
+        let Some(grid_len) = g.nx.checked_mul(g.ny).and_then(|v| v.checked_mul(g.nz)) else {
+            return Err(bad(format!("damaged grid: {} × {} × {} voxels", g.nx, g.ny, g.nz)));
+        };
+        if n != grid_len || data.len() != n.saturating_mul(5) {
             return Err(bad(format!(
-                "size mismatch: {n} voxels announced, the header's grid has {}, and {} data bytes follow \
-                 ({} expected: 5 a voxel)",
-                header.grid.len(),
+                "size mismatch: {n} voxels announced, the header's grid has {grid_len}, and {} data bytes \
+                 follow ({} expected: 5 a voxel)",
                 data.len(),
-                header.grid.len().saturating_mul(5)
+                grid_len.saturating_mul(5)
             )));
         }
         header.params.validate().map_err(|e| bad(format!("damaged parameters: {e}")))?;

@@ -170,10 +170,8 @@ fn parse_urdf(text: &str, source: &str, tip: Option<&str>) -> Result<SerialChain
             Some((a, s)) => {
                 let l = Location::file(source).at_line(line_of(a)).with_field("axis");
                 let v = DVec3::from_array(parse_floats::<3>(s, &l)?);
-                if v.length() < 1e-9 {
-                    return Err(Error::parse(l, format!("joint `{name}` has a zero axis")));
-                }
-                v.normalize()
+                super::transform::unit_vector(v, 1e-9)
+                    .ok_or_else(|| Error::parse(l, format!("joint `{name}` has a zero axis")))?
             }
             None => DVec3::X, // the URDF default
         };
@@ -212,9 +210,10 @@ fn parse_urdf(text: &str, source: &str, tip: Option<&str>) -> Result<SerialChain
     // Walk from a tip link up to the root, collecting joints (tip first).
     let path_to_root = |tip: &str| -> Vec<usize> {
         let mut out = Vec::new();
+        let mut visited = vec![false; joints.len()];
         let mut link = tip;
         while let Some(&i) = by_child.get(link) {
-            if out.contains(&i) {
+            if std::mem::replace(&mut visited[i], true) {
                 break; // a cycle; the caller reports it through the joint count
             }
             out.push(i);
@@ -319,7 +318,13 @@ impl SerialChain {
             "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
             xml_escape(robot_name)
         );
-        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("link_{i}") };
+        // Intermediate links are `link_1` … `link_6`, with a longer prefix where one of those
+        // is the root's or the tip's own name (a chain read up to `link_6` has tip `link_6`).
+        let mut prefix = "link_".to_string();
+        while (1..=6).any(|i| [&self.root_link, &self.tip_link].contains(&&format!("{prefix}{i}"))) {
+            prefix.insert_str(0, "rp_");
+        }
+        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("{prefix}{i}") };
         for i in 0..=6 {
             s += &format!("  <link name=\"{}\"/>\n", xml_escape(&link(i)));
         }
@@ -341,8 +346,9 @@ impl SerialChain {
             );
         }
         s += &format!(
-            "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"link_6\"/>\n    <child link=\"{}\"/>\n    \
+            "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
              <origin xyz=\"{}\" rpy=\"{}\"/>\n  </joint>\n</robot>\n",
+            xml_escape(&link(6)),
             xml_escape(&self.tip_link),
             f(self.tip.xyz()),
             f(self.tip.rpy())

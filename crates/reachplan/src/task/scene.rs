@@ -31,8 +31,11 @@ pub const FLOOR_POINT_BYTES: u64 = 45;
 
 impl FloorRegion {
     /// Number of grid points along x and y (a point on each bound when the spacing divides).
+    /// Saturates at `u64::MAX` for a region too large to count (which [`FloorRegion::validate`]
+    /// refuses).
     pub fn grid_dims(&self) -> (u64, u64) {
-        let n = |[lo, hi]: [f64; 2]| ((hi - lo) / self.grid_m + 1e-9).floor() as u64 + 1;
+        // `as u64` saturates (an infinite span gives `u64::MAX`), and so must the `+ 1`.
+        let n = |[lo, hi]: [f64; 2]| (((hi - lo) / self.grid_m + 1e-9).floor() as u64).saturating_add(1);
         (n(self.x_m), n(self.y_m))
     }
 
@@ -318,6 +321,13 @@ impl Scene {
                 let path = dir.join(&m.file);
                 let bytes = crate::error::read_bytes(&path)?;
                 let mesh = parse_stl(&bytes, &path.display().to_string())?.transformed(m.scale, &t);
+                // Finite scale and transform can still carry a vertex past f64's range.
+                if !mesh.vertices.iter().all(|v| v.is_finite()) {
+                    return Err(Error::parse(
+                        loc("scale"),
+                        "the scaled and transformed mesh has coordinates beyond the finite range",
+                    ));
+                }
                 Some(Workpiece { source: m.file, mesh })
             }
         };
@@ -418,5 +428,8 @@ mod tests {
                 .contains("is empty")
         );
         assert!(scene(r#"{"x": [0, 1], "y": [0, 1], "grid_m": 0.1}"#).is_ok());
+        // A span too large to count (infinite in f64) is refused, not an overflow.
+        let e = scene(r#"{"x": [-1e308, 1e308], "y": [0, 1], "grid_m": 1}"#).unwrap_err().to_string();
+        assert!(e.contains("floor points"), "{e}");
     }
 }
