@@ -368,14 +368,23 @@ fn finish(
         p.targets.len(),
         p.unreachable.len()
     );
-    outln!(
-        "clusters     {} base poses (cover {} by {}, lower bound {}, {})",
-        p.clusters.len(),
-        p.cover.cost,
-        p.cover.solver,
-        p.cover.lower_bound,
-        p.cover.status
-    );
+    if p.cover.lower_bound > 0.0 {
+        outln!(
+            "clusters     {} base poses (cover {} by {}, lower bound {}, {})",
+            p.clusters.len(),
+            p.cover.cost,
+            p.cover.solver,
+            p.cover.lower_bound,
+            p.cover.status
+        );
+    } else {
+        outln!(
+            "clusters     {} base poses ({}, {}: no lower bound)",
+            p.clusters.len(),
+            p.cover.solver,
+            p.cover.status
+        );
+    }
     for (k, c) in p.clusters.iter().enumerate() {
         outln!(
             "  {:>2}. base ({:+.2}, {:+.2}) m, yaw {:+6.1}°, {} targets",
