@@ -161,6 +161,34 @@ struct Column {
 /// Floor points per parallel chunk of [`azimuth_columns`].
 const COLUMN_CHUNK: usize = 1 << 14;
 
+/// Whether the robot's base footprint at `pose` clears every obstacle of the scene (true for a
+/// robot without a base).
+pub(crate) fn footprint_free(robot: &Robot, scene: &Scene, pose: &BasePose) -> bool {
+    robot
+        .base
+        .as_ref()
+        .is_none_or(|b| scene.footprint_collision(&b.footprint.corners(pose), b.height_m).is_none())
+}
+
+/// A yaw whose reach (`azimuth_width` wide) holds every azimuth of the arc `(start, width)` and
+/// that `free` accepts: the arc's middle first, then steps of 1° outwards within the slack; with
+/// whether it was turned from the middle.
+pub(crate) fn free_yaw(
+    start: f64,
+    width: f64,
+    azimuth_width: f64,
+    free: impl Fn(f64) -> bool,
+) -> Option<(f64, bool)> {
+    let mid = start + 0.5 * width;
+    let slack = 0.5 * (azimuth_width - width).max(0.0);
+    let step = 1f64.to_radians();
+    let n = (slack / step).floor() as i64;
+    std::iter::once(0)
+        .chain((1..=n).flat_map(|k| [k, -k]))
+        .map(|k| (wrap_angle(mid + k as f64 * step), k != 0))
+        .find(|&(yaw, _)| free(yaw))
+}
+
 struct Context<'a> {
     bigraph: &'a Bigraph,
     targets: &'a [Target],
@@ -177,27 +205,16 @@ impl Context<'_> {
     }
 
     fn collides(&self, pose: &BasePose) -> bool {
-        self.robot
-            .base
-            .as_ref()
-            .is_some_and(|b| self.scene.footprint_collision(&b.footprint.corners(pose), b.height_m).is_some())
+        !footprint_free(self.robot, self.scene, pose)
     }
 
     /// A collision-free yaw for floor point `f` whose reach holds every azimuth of an arc
-    /// `(start, width)`; the middle first, then steps of 1° outwards.
+    /// `(start, width)` (see [`free_yaw`]).
     fn free_yaw(&self, f: u32, start: f64, width: f64) -> Option<(f64, bool)> {
-        let mid = start + 0.5 * width;
-        let slack = 0.5 * (self.params.azimuth_width - width).max(0.0);
-        let step = 1f64.to_radians();
-        let n = (slack / step).floor() as i64;
         let p = self.bigraph.floor.points[f as usize];
-        for k in std::iter::once(0).chain((1..=n).flat_map(|k| [k, -k])) {
-            let yaw = wrap_angle(mid + k as f64 * step);
-            if !self.collides(&self.frame.base_pose_for(p, yaw)) {
-                return Some((yaw, k != 0));
-            }
-        }
-        None
+        free_yaw(start, width, self.params.azimuth_width, |yaw| {
+            !self.collides(&self.frame.base_pose_for(p, yaw))
+        })
     }
 
     fn reaches(&self, pose: &BasePose, t: usize) -> bool {

@@ -120,23 +120,16 @@ impl Inputs<'_> {
 
     /// Whether the base footprint at `pose` clears every obstacle.
     pub fn footprint_free(&self, pose: &BasePose) -> bool {
-        self.robot
-            .base
-            .as_ref()
-            .is_none_or(|b| self.scene.footprint_collision(&b.footprint.corners(pose), b.height_m).is_none())
+        crate::cluster::footprint_free(self.robot, self.scene, pose)
     }
 
-    /// A free base pose at floor point `f` whose x′ lies within the slack of the arc
-    /// `(start, width)`: the arc's middle first, then 1° steps outwards.
+    /// A free base pose at floor point `f` for the arc `(start, width)` ([`crate::cluster`]'s
+    /// yaw search).
     fn free_pose(&self, f: [f64; 2], start: f64, width: f64) -> Option<BasePose> {
-        let mid = start + 0.5 * width;
-        let slack = 0.5 * (self.azimuth_width - width).max(0.0);
-        let step = 1f64.to_radians();
-        let n = (slack / step).floor() as i64;
-        std::iter::once(0)
-            .chain((1..=n).flat_map(|k| [k, -k]))
-            .map(|k| self.frame.base_pose_for(f, wrap_angle(mid + k as f64 * step)))
-            .find(|p| self.footprint_free(p))
+        crate::cluster::free_yaw(start, width, self.azimuth_width, |yaw| {
+            self.footprint_free(&self.frame.base_pose_for(f, yaw))
+        })
+        .map(|(yaw, _)| self.frame.base_pose_for(f, yaw))
     }
 
     /// A base pose that reaches target `t` alone: of the floor points of its bigraph row, nearest
