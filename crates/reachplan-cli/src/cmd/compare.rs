@@ -59,7 +59,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         LimitsArg::Paper => MotionLimits::PaperCode,
     };
     config.rrt.seed = a.seed;
-    let rows = baselines::compare(&robot, &task, &config, &|_, _, _| {})?;
+    let rows = baselines::compare(&robot, &task, &config, &|_, _, _| {}, None)?;
     if a.json {
         outln!("{}", rows_json(&rows));
         return Ok(());

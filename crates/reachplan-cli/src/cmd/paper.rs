@@ -149,7 +149,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let one_side = reachplan::task::scenarios::scenario("wing-one-side")?;
     let mut cfg = PlanConfig::default();
     cfg.motion.limits = reachplan::motion::trajectory::MotionLimits::PaperCode;
-    let rows = reachplan::baselines::compare(&robot, &one_side, &cfg, &|_, _, _| {})?;
+    let rows = reachplan::baselines::compare(&robot, &one_side, &cfg, &|_, _, _| {}, None)?;
     md += "\n## Table II: the baselines (`reachplan bench compare`)\n\n";
     md += &super::compare::table_markdown(&rows, &one_side, &robot.name);
     reachplan::error::write_atomic(&a.out.join("paper.md"), md.as_bytes())?;

@@ -320,7 +320,7 @@ fn finish(
     let comparison = if a.compare {
         let quiet = |_: &str, _: usize, _: usize| {};
         Some(
-            reachplan::baselines::compare(&robot, &task, &config, &quiet)
+            reachplan::baselines::compare(&robot, &task, &config, &quiet, Some(&outcome))
                 .map_err(|e| attribute(e, &files))?,
         )
     } else {

@@ -269,18 +269,29 @@ pub struct CompareRow {
     pub motion_limits: crate::motion::trajectory::MotionLimits,
 }
 
-/// Runs every method of Table II through the motion stage with `config` otherwise unchanged.
+/// Runs every method of Table II through the motion stage with `config` otherwise unchanged;
+/// `done`, an outcome of `config` itself that went through motion, stands for its own method's
+/// run instead of planning it again.
 pub fn compare(
     robot: &Robot,
     task: &crate::task::Task,
     config: &crate::plan::PlanConfig,
     progress: crate::plan::Progress,
+    done: Option<&crate::plan::Outcome>,
 ) -> crate::error::Result<Vec<CompareRow>> {
     Method::ALL
         .iter()
         .map(|&method| {
             let c = crate::plan::PlanConfig { method, stage: crate::plan::Stage::Motion, ..config.clone() };
-            let o = crate::plan::run(robot, task, &c, progress)?;
+            let reused = done.filter(|o| method == config.method && o.plan.metrics.motion.is_some());
+            let planned;
+            let o = match reused {
+                Some(o) => o,
+                None => {
+                    planned = crate::plan::run(robot, task, &c, progress)?;
+                    &planned
+                }
+            };
             let m = &o.plan.metrics;
             Ok(CompareRow {
                 method,
