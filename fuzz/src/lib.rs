@@ -257,7 +257,7 @@ pub fn run_config(data: &[u8]) -> bool {
     let _ = c.plan.collision.validate();
     let _ = c.plan.rrt.validate();
     // `bands` must stay bounded whatever the parameters (parsing validates them too).
-    assert!(c.plan.reach.bands(c.plan.band_width_deg).len() <= 180);
+    assert!(c.plan.reach.bands(c.plan.region.band_width_deg).len() <= 180);
     if c.plan.validate().is_ok() {
         let samples = c.plan.reach.polar_samples();
         assert_eq!(samples.len(), c.plan.reach.samples);

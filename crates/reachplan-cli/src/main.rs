@@ -64,7 +64,7 @@ fn main() -> ExitCode {
     // Ctrl-C: every output is written to a temporary name and renamed; remove the temporaries
     // being written so that no partial file stays behind, then exit as a shell expects.
     let _ = ctrlc::set_handler(|| {
-        reachplan::error::remove_partial_files();
+        reachplan::io::remove_partial_files();
         eprintln!("error: interrupted (files already written are complete; no partial file is left)");
         std::process::exit(130);
     });

@@ -27,8 +27,12 @@ fn wing_configs(robot: &Robot) -> Vec<Joints> {
         let tip = t.position - 0.04 * t.direction;
         out.extend(
             robot
-                .ik_target(&DRILL_BASE, tip, t.direction, 30f64.to_radians())
-                .unwrap()
+                .ik_target(
+                    &DRILL_BASE,
+                    tip,
+                    t.direction,
+                    reachplan::robot::RollStep::from_degrees(30.0).unwrap(),
+                )
                 .into_iter()
                 .map(|c| c.joints),
         );

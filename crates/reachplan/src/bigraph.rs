@@ -22,9 +22,10 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub use crate::error::Unreachable;
 use crate::error::{Error, Result};
 use crate::reach::{ReachDatabase, ReachRegion, RobotFrame};
-use crate::robot::MobileBase;
+use crate::robot::{MobileBase, RollStep};
 use crate::task::{FloorRegion, Scene, Target};
 
 /// Compressed rows of indices (`offsets.len() = rows + 1`).
@@ -80,50 +81,8 @@ impl Csr {
     }
 }
 
-/// Why a target cannot be planned.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "reason", rename_all = "snake_case")]
-pub enum Unreachable {
-    /// The polar angle lies outside every database band.
-    PolarOutsideBands {
-        /// The target's polar angle, degrees.
-        polar_deg: f64,
-    },
-    /// The height lies outside the region's `[Z_min, Z_max]`.
-    HeightOutsideRegion {
-        /// The tool tip's height, m.
-        z_m: f64,
-        /// The region's range, m.
-        range_m: [f64; 2],
-    },
-    /// No floor point of the grid reaches it (or all that do are blocked by obstacles).
-    NoFloorPoint,
-    /// The region promised reach, but IK fails from every candidate base pose.
-    NoIkSolution,
-}
-
-impl std::fmt::Display for Unreachable {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Unreachable::PolarOutsideBands { polar_deg } => {
-                write!(f, "polar angle {polar_deg:.1}° is outside every database band")
-            }
-            Unreachable::HeightOutsideRegion { z_m, range_m } => {
-                write!(
-                    f,
-                    "height {z_m:.3} m is outside the region's [{:.3}, {:.3}] m",
-                    range_m[0], range_m[1]
-                )
-            }
-            Unreachable::NoFloorPoint => write!(f, "no free floor point of the grid reaches it"),
-            Unreachable::NoIkSolution => write!(f, "no IK solution from any candidate base pose"),
-        }
-    }
-}
-
 /// How edges are decided.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BigraphMode {
     /// The fitted region (conservative).
     #[default]
@@ -131,6 +90,11 @@ pub enum BigraphMode {
     /// The database's valid voxels.
     Exact,
 }
+
+crate::choice!(BigraphMode, "bigraph mode", {
+    Geometric => "geometric" []: "The fitted region: 3 planes and 2 spheres (the paper's)",
+    Exact => "exact" []: "IK from each floor point, pruned by the database's voxels",
+});
 
 /// The floor grid after removing points whose footprint collides at every yaw.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -181,14 +145,7 @@ impl FloorGrid {
         }
         let dropped = cells.len() - points.len();
         if points.is_empty() {
-            return Err(Error::param(
-                "floor_region",
-                format!(
-                    "all {} points of the floor grid are blocked: the base footprint overlaps an \
-                     obstacle or the workpiece at every yaw",
-                    cells.len()
-                ),
-            ));
+            return Err(Error::BlockedFloor { points: cells.len() });
         }
         Ok(Self { region: scene.floor, dims: [nx, ny], points, index, dropped })
     }
@@ -249,13 +206,13 @@ pub struct Reach<'a> {
     /// One region per band.
     pub regions: &'a [ReachRegion],
     /// The databases of the bands (used in exact mode), in the same order.
-    pub databases: &'a [&'a ReachDatabase],
+    pub databases: &'a [ReachDatabase],
     /// The robot frame.
     pub frame: &'a RobotFrame,
     /// The robot (exact mode's IK).
     pub robot: &'a crate::robot::Robot,
-    /// Roll step of exact mode's IK, rad.
-    pub roll_step: f64,
+    /// Roll sampling of exact mode's IK.
+    pub roll_step: RollStep,
 }
 
 impl Bigraph {
@@ -292,7 +249,7 @@ impl Bigraph {
             let mut pts = Vec::new();
             match mode {
                 BigraphMode::Geometric => geometric_edges(&floor, r, *tip, azimuth, &mut pts),
-                BigraphMode::Exact => exact_edges(&floor, &reach, reach.databases[band], t, *tip, &mut pts),
+                BigraphMode::Exact => exact_edges(&floor, &reach, &reach.databases[band], t, *tip, &mut pts),
             }
             let why = pts.is_empty().then_some(Unreachable::NoFloorPoint);
             (pts, Some(band as u32), azimuth, why)
@@ -388,10 +345,10 @@ fn exact_edges(
             return;
         }
         let base = reach.frame.base_pose_for(f, phi);
-        let ok = reach
+        if reach
             .robot
-            .reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12);
-        if ok.unwrap_or(false) {
+            .reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12)
+        {
             out.push(k);
         }
     });

@@ -1,7 +1,9 @@
 //! ⑤ Clusters: the set cover over the bigraph, the azimuth split, one base pose per cluster,
 //! footprint repair and the IK post-check (paper section IV.C).
 //!
-//! - **Input**: a [`Bigraph`], the targets' tool-tip points, the robot and the scene.
+//! - **Input**: [`PlacementInputs`] — the bigraph, the targets' tool-tip points, the robot, the
+//!   scene and the robot frame, the one bundle that every placement method (this one and the
+//!   baselines) works from — and [`ClusterParams`].
 //! - **Output**: [`Clusters`]: each a floor point, a base pose (x, y, yaw) and its targets, with
 //!   the cover's certified lower bound.
 //! - **Steps**: (1) unit-cost set cover, rows = reachable targets, columns = floor points;
@@ -22,10 +24,10 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
 use crate::bigraph::{Bigraph, Csr, Unreachable, effective_azimuth};
-use crate::cover::{CoverProblem, CoverResult, Limits, solver_by_name};
+use crate::cover::{CoverProblem, CoverResult, Limits, SolverKind};
 use crate::error::{Error, Result};
-use crate::reach::RobotFrame;
-use crate::robot::{BasePose, Robot, wrap_angle};
+use crate::reach::{ReachDatabase, RobotFrame};
+use crate::robot::{BasePose, Joints, Robot, RollStep, wrap_angle};
 use crate::task::{Scene, Target};
 
 /// One cluster: a base pose and the targets served from it.
@@ -42,12 +44,13 @@ pub struct Cluster {
 /// What the cover said.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CoverSummary {
-    /// Solver name.
+    /// Solver name (a baseline's method name: it solves no cover).
     pub solver: String,
     /// Number of floor points chosen.
     pub cost: f64,
-    /// Certified lower bound on the number of floor points.
-    pub lower_bound: f64,
+    /// Certified lower bound on the number of floor points (`None`: a heuristic placement
+    /// certifies none).
+    pub lower_bound: Option<f64>,
     /// `optimal`, `completed`, `time_limit`, ….
     pub status: String,
 }
@@ -82,8 +85,7 @@ pub struct ClusterTimings {
 }
 
 /// How the cover and the azimuth constraint are combined.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ClusterMethod {
     /// One cover column per floor point and maximal azimuth window of width `Δφ_max` whose
     /// footprint clears the obstacles at some allowed yaw: the cover's result is a clustering,
@@ -95,19 +97,20 @@ pub enum ClusterMethod {
     CoverThenSplit,
 }
 
+crate::choice!(ClusterMethod, "cluster method", {
+    AzimuthColumns => "azimuth_columns" ["azimuth-columns"]: "Cover with (floor point, azimuth window) columns: the bound bounds base poses",
+    CoverThenSplit => "cover_then_split" ["cover-then-split"]: "The paper's: cover floor points, then split the chosen sets by azimuth",
+});
+
 /// Parameters of the cluster stage.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClusterParams {
     /// How cover and azimuth split combine.
     pub method: ClusterMethod,
-    /// `greedy`, `lpr`, `lrg` or `exact`.
-    pub solver: String,
+    /// The set-cover solver.
+    pub solver: SolverKind,
     /// The cover solver's limits and seed.
     pub limits: Limits,
-    /// Roll step of the IK post-check, rad.
-    pub roll_step: f64,
-    /// Reachable azimuth width per base pose `Δφ_max`, rad.
-    pub azimuth_width: f64,
 }
 
 /// The circular range of a set of angles: `(start, width)`, the arc running counter-clockwise
@@ -189,54 +192,102 @@ pub(crate) fn free_yaw(
         .find(|&(yaw, _)| free(yaw))
 }
 
-struct Context<'a> {
-    bigraph: &'a Bigraph,
-    targets: &'a [Target],
-    tips: &'a [DVec3],
-    robot: &'a Robot,
-    scene: &'a Scene,
-    frame: &'a RobotFrame,
-    params: &'a ClusterParams,
+/// What every placement method works from — reachplan's cover ([`assign`]) and the baselines
+/// alike: the bigraph and what it was built from, with the reach and footprint queries they all
+/// ask.
+#[derive(Clone, Copy)]
+pub struct PlacementInputs<'a> {
+    /// The robot.
+    pub robot: &'a Robot,
+    /// The targets.
+    pub targets: &'a [Target],
+    /// Their tool-tip points, world frame.
+    pub tips: &'a [DVec3],
+    /// The bigraph (free floor points and who reaches whom).
+    pub bigraph: &'a Bigraph,
+    /// The reachability databases, one per band.
+    pub databases: &'a [ReachDatabase],
+    /// The scene (footprint checks).
+    pub scene: &'a Scene,
+    /// The robot frame.
+    pub frame: &'a RobotFrame,
+    /// Reachable azimuth width per base pose `Δφ_max`, rad.
+    pub azimuth_width: f64,
+    /// Roll sampling of every IK query.
+    pub roll_step: RollStep,
+    /// Accepts a configuration at a base pose (the collision model).
+    pub accept: &'a (dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    /// Seed of every random choice.
+    pub seed: u64,
 }
 
-impl Context<'_> {
-    fn azimuth(&self, t: usize, f: u32) -> f64 {
+impl std::fmt::Debug for PlacementInputs<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PlacementInputs")
+            .field("targets", &self.targets.len())
+            .field("floor_points", &self.bigraph.floor.points.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl PlacementInputs<'_> {
+    /// The azimuth of target `t` seen from floor point `f` ([`effective_azimuth`]).
+    pub fn azimuth(&self, t: usize, f: u32) -> f64 {
         effective_azimuth(self.bigraph.azimuth[t], self.bigraph.floor.points[f as usize], self.tips[t])
     }
 
-    fn collides(&self, pose: &BasePose) -> bool {
-        !footprint_free(self.robot, self.scene, pose)
+    /// Whether the base footprint at `pose` clears every obstacle.
+    pub fn footprint_free(&self, pose: &BasePose) -> bool {
+        footprint_free(self.robot, self.scene, pose)
     }
 
-    /// A collision-free yaw for floor point `f` whose reach holds every azimuth of an arc
-    /// `(start, width)` (see [`free_yaw`]).
-    fn free_yaw(&self, f: u32, start: f64, width: f64) -> Option<(f64, bool)> {
-        let p = self.bigraph.floor.points[f as usize];
-        free_yaw(start, width, self.params.azimuth_width, |yaw| {
-            !self.collides(&self.frame.base_pose_for(p, yaw))
+    /// A yaw at floor point `p` whose reach holds every azimuth of the arc `(start, width)` and
+    /// whose footprint is free (see [`free_yaw`]); with whether it was turned from the middle.
+    pub fn free_yaw(&self, p: [f64; 2], start: f64, width: f64) -> Option<(f64, bool)> {
+        free_yaw(start, width, self.azimuth_width, |yaw| {
+            self.footprint_free(&self.frame.base_pose_for(p, yaw))
         })
     }
 
-    fn reaches(&self, pose: &BasePose, t: usize) -> bool {
-        self.robot
-            .reaches(pose, self.tips[t], self.targets[t].direction, self.params.roll_step)
-            .unwrap_or(false)
+    /// Whether IK reaches target `t` from `pose` within the joint limits (collisions not asked).
+    pub fn reaches_ik(&self, pose: &BasePose, t: usize) -> bool {
+        self.robot.reaches(pose, self.tips[t], self.targets[t].direction, self.roll_step)
+    }
+
+    /// Whether some accepted (collision-free) configuration reaches target `t` from `pose`.
+    pub fn reaches(&self, pose: &BasePose, t: usize) -> bool {
+        self.robot.reaches_with(pose, self.tips[t], self.targets[t].direction, self.roll_step, |q| {
+            (self.accept)(pose, q)
+        })
+    }
+}
+
+/// The cover stage's view of its inputs: [`PlacementInputs`] and the cover's parameters.
+struct Context<'a> {
+    inputs: &'a PlacementInputs<'a>,
+    params: &'a ClusterParams,
+}
+
+impl<'a> std::ops::Deref for Context<'a> {
+    type Target = PlacementInputs<'a>;
+    fn deref(&self) -> &Self::Target {
+        self.inputs
+    }
+}
+
+impl Context<'_> {
+    /// [`PlacementInputs::free_yaw`] at floor point `f`.
+    fn free_yaw(&self, f: u32, start: f64, width: f64) -> Option<(f64, bool)> {
+        self.inputs.free_yaw(self.bigraph.floor.points[f as usize], start, width)
     }
 }
 
 /// Solves the cover and forms the clusters.
-pub fn assign(
-    bigraph: &Bigraph,
-    targets: &[Target],
-    tips: &[DVec3],
-    robot: &Robot,
-    scene: &Scene,
-    frame: &RobotFrame,
-    params: &ClusterParams,
-) -> Result<(Clusters, ClusterTimings)> {
+pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clusters, ClusterTimings)> {
     let mut timings = ClusterTimings::default();
-    let cx = Context { bigraph, targets, tips, robot, scene, frame, params };
-    let n = targets.len();
+    let cx = Context { inputs, params };
+    let (bigraph, frame) = (inputs.bigraph, inputs.frame);
+    let n = inputs.targets.len();
     let reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
     let mut banned = vec![false; bigraph.floor.points.len()];
     let (mut yaw_repairs, mut banned_count) = (0usize, 0usize);
@@ -280,7 +331,11 @@ pub fn assign(
         .par_iter()
         .enumerate()
         .flat_map_iter(|(c, cl)| {
-            cl.targets.iter().filter(|&&t| !cx.reaches(&cl.base, t)).map(move |&t| (c, t)).collect::<Vec<_>>()
+            cl.targets
+                .iter()
+                .filter(|&&t| !cx.reaches_ik(&cl.base, t))
+                .map(move |&t| (c, t))
+                .collect::<Vec<_>>()
         })
         .collect();
     let mut ik_repairs = 0;
@@ -288,7 +343,7 @@ pub fn assign(
     for &(c, t) in &failing {
         clusters[c].targets.retain(|&x| x != t);
         ik_repairs += 1;
-        if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches(&clusters[o].base, t)) {
+        if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches_ik(&clusters[o].base, t)) {
             clusters[other].targets.push(t);
             continue;
         }
@@ -297,7 +352,7 @@ pub fn assign(
             let p = bigraph.floor.points[f as usize];
             let (yaw, _) = cx.free_yaw(f, cx.azimuth(t, f), 0.0)?;
             let base = frame.base_pose_for(p, yaw);
-            cx.reaches(&base, t).then_some(Cluster { base, floor_point: p, targets: vec![t] })
+            cx.reaches_ik(&base, t).then_some(Cluster { base, floor_point: p, targets: vec![t] })
         });
         match placed {
             Some(cl) => clusters.push(cl),
@@ -322,9 +377,9 @@ pub fn assign(
 
 fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {
     CoverSummary {
-        solver: params.solver.clone(),
+        solver: params.solver.to_string(),
         cost: cover.cost,
-        lower_bound: cover.lower_bound,
+        lower_bound: Some(cover.lower_bound),
         status: cover.status.name().to_string(),
     }
 }
@@ -400,7 +455,7 @@ fn cover_columns(cx: &Context, members: Csr, reachable: &[bool]) -> Result<(Cove
 
 /// Runs the solver; an uncoverable row is an error naming its target.
 fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result<CoverResult> {
-    let result = solver_by_name(&cx.params.solver, cx.params.limits)?.solve(problem);
+    let result = cx.params.solver.solver(cx.params.limits).solve(problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
         // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad
@@ -408,10 +463,7 @@ fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result
             .filter_map(|&r| row_of.iter().position(|&x| x as usize == r))
             .map(|t| cx.targets[t].name.clone())
             .collect();
-        return Err(Error::param(
-            "floor grid",
-            format!("where the footprint clears the obstacles, no floor point reaches: {}", names.join(", ")),
-        ));
+        return Err(Error::InfeasibleCover { targets: names });
     }
     Ok(result)
 }
@@ -432,7 +484,7 @@ fn solve_cover(cx: &Context, reachable: &[bool], banned: &[bool]) -> Result<(Cov
 /// Every floor point's maximal azimuth windows of width `Δφ_max` that have a collision-free yaw,
 /// as candidate clusters (targets ascending).
 fn azimuth_columns(cx: &Context, reachable: &[bool]) -> (Vec<Column>, Csr) {
-    let w = cx.params.azimuth_width;
+    let w = cx.azimuth_width;
     let windows_of = |f: usize| -> Vec<(Column, Vec<u32>)> {
         let f = f as u32;
         let set: Vec<usize> = cx
@@ -555,7 +607,7 @@ fn split_by_azimuth(
     chosen: &[u32],
     reachable: &[bool],
 ) -> std::result::Result<(Vec<Cluster>, usize), u32> {
-    let w = cx.params.azimuth_width;
+    let w = cx.azimuth_width;
     let mut assigned: Vec<bool> = reachable.iter().map(|r| !r).collect();
     let mut sets: Vec<(u32, Vec<usize>)> = chosen
         .iter()

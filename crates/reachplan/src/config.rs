@@ -7,8 +7,10 @@
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+use crate::compare::Method;
 use crate::error::{Error, Location, Result};
 use crate::plan::PlanConfig;
+use crate::plan::config::MOVED_KEYS;
 use crate::robot::{Robot, description, presets};
 use crate::task::{Task, scenarios};
 
@@ -43,6 +45,9 @@ pub struct RobotSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
+    /// The placement method (a top-level key, above `[task]`).
+    #[serde(default)]
+    pub method: Method,
     /// The task.
     #[serde(default)]
     pub task: TaskSpec,
@@ -78,11 +83,38 @@ fn at_plan(source: &str) -> impl Fn(Error) -> Error {
     }
 }
 
+/// A key of the flat `[plan]` table of reachplan 0.1 is an error saying where it went
+/// ([`MOVED_KEYS`]), at its line.
+fn moved_key(text: &str, source: &str) -> Result<()> {
+    let mut in_plan = false;
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.starts_with('[') {
+            in_plan = line.trim_end_matches(|c: char| c != ']') == "[plan]";
+            continue;
+        }
+        let Some((key, value)) = line.split_once('=') else { continue };
+        let (key, value) = (key.trim(), value.trim());
+        if !in_plan || value.starts_with('{') {
+            continue;
+        }
+        if let Some((_, to)) = MOVED_KEYS.iter().find(|(old, _)| *old == key) {
+            return Err(Error::parse(
+                Location::file(source).at_line(i + 1).with_field(format!("plan.{key}")),
+                format!(
+                    "this key moved to {to} (the [plan] table has one sub-table per stage; `reachplan init` writes the new layout)"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl RunConfig {
     /// Parses TOML (`source` names it in errors, `dir` resolves relative paths).
     pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
-        let mut c: RunConfig =
-            toml::from_str(text).map_err(|e| crate::error::toml_error(&e, text, source))?;
+        moved_key(text, source)?;
+        let mut c: RunConfig = toml::from_str(text).map_err(|e| crate::io::toml_error(&e, text, source))?;
         c.dir = dir.to_path_buf();
         c.source = source.to_string();
         // Every parameter is checked now, before any database is built.
@@ -118,7 +150,7 @@ impl RunConfig {
 
     /// Reads a configuration file.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = crate::error::read_text(path)?;
+        let text = crate::io::read_text(path)?;
         Self::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))
     }
 

@@ -95,6 +95,41 @@ pub enum Error {
         /// The names that exist.
         known: Vec<String>,
     },
+    /// Some targets cannot be reached (and the run does not allow it).
+    #[error(
+        "{} of {total} targets cannot be reached: {}; pass --allow-unreachable to plan the rest",
+        targets.len(),
+        listed(targets, |t| format!("{} ({})", t.name, t.why))
+    )]
+    UnreachableTargets {
+        /// How many targets the task has.
+        total: usize,
+        /// The unreachable ones, ascending, with their reasons.
+        targets: Vec<UnreachableTarget>,
+    },
+    /// The base footprint overlaps an obstacle or the workpiece at every yaw of every floor point.
+    #[error(
+        "all {points} points of the floor grid are blocked: the base footprint overlaps an obstacle or the \
+         workpiece at every yaw"
+    )]
+    BlockedFloor {
+        /// Points of the floor grid.
+        points: usize,
+    },
+    /// The cover has uncoverable rows: targets that the bigraph reaches only from floor points
+    /// where no yaw clears the footprint.
+    #[error("where the footprint clears the obstacles, no floor point reaches: {}", targets.join(", "))]
+    InfeasibleCover {
+        /// The targets' names.
+        targets: Vec<String>,
+    },
+    /// A target of a cluster has no accepted (collision-free, within limits) configuration from
+    /// its cluster's base pose.
+    #[error("target `{target}` has no accepted IK configuration from its cluster's base")]
+    NoConfiguration {
+        /// The target's name.
+        target: String,
+    },
     /// A chain claimed (or tested) to be an OPW arm is not one.
     #[error("`{robot}` is not an OPW arm: {reason}")]
     NotOpw {
@@ -103,6 +138,69 @@ pub enum Error {
         /// Which structural condition or FK check failed.
         reason: String,
     },
+}
+
+/// Why a target cannot be planned.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum Unreachable {
+    /// The polar angle lies outside every database band.
+    PolarOutsideBands {
+        /// The target's polar angle, degrees.
+        polar_deg: f64,
+    },
+    /// The height lies outside the region's `[Z_min, Z_max]`.
+    HeightOutsideRegion {
+        /// The tool tip's height, m.
+        z_m: f64,
+        /// The region's range, m.
+        range_m: [f64; 2],
+    },
+    /// No floor point of the grid reaches it (or all that do are blocked by obstacles).
+    NoFloorPoint,
+    /// The region promised reach, but IK fails from every candidate base pose.
+    NoIkSolution,
+}
+
+impl fmt::Display for Unreachable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Unreachable::PolarOutsideBands { polar_deg } => {
+                write!(f, "polar angle {polar_deg:.1}° is outside every database band")
+            }
+            Unreachable::HeightOutsideRegion { z_m, range_m } => {
+                write!(
+                    f,
+                    "height {z_m:.3} m is outside the region's [{:.3}, {:.3}] m",
+                    range_m[0], range_m[1]
+                )
+            }
+            Unreachable::NoFloorPoint => write!(f, "no free floor point of the grid reaches it"),
+            Unreachable::NoIkSolution => write!(f, "no IK solution from any candidate base pose"),
+        }
+    }
+}
+
+/// One unreachable target and why.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UnreachableTarget {
+    /// Target index.
+    pub target: usize,
+    /// Target name.
+    pub name: String,
+    /// Why.
+    #[serde(flatten)]
+    pub why: Unreachable,
+}
+
+/// How many culprits an error message lists before it says how many more there are.
+const SHOWN: usize = 20;
+
+/// `a, b, c and 3 more`: the first [`SHOWN`] items of a list.
+fn listed<T>(items: &[T], show: impl Fn(&T) -> String) -> String {
+    let shown: Vec<String> = items.iter().take(SHOWN).map(show).collect();
+    let more = if items.len() > SHOWN { format!(" and {} more", items.len() - SHOWN) } else { String::new() };
+    format!("{}{more}", shown.join(", "))
 }
 
 /// The library's result type.
@@ -122,113 +220,5 @@ impl Error {
     /// An invalid parameter.
     pub fn param(name: impl Into<String>, message: impl Into<String>) -> Self {
         Error::InvalidParameter { name: name.into(), message: message.into() }
-    }
-}
-
-/// Reads a whole text file, mapping failure to [`Error::Io`] (and a file that is not UTF-8 to
-/// [`Error::Parse`]).
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = read_bytes(path)?;
-    String::from_utf8(bytes).map_err(|e| {
-        let at = e.utf8_error().valid_up_to();
-        let line = e.as_bytes()[..at].iter().filter(|b| **b == b'\n').count() + 1;
-        Error::parse(Location::file(path.display().to_string()).at_line(line), "not UTF-8 text")
-    })
-}
-
-/// The 1-based line of a byte offset into `text` (offsets past the end count as the last line).
-pub fn line_of_offset(text: &str, offset: usize) -> usize {
-    let end = offset.min(text.len());
-    text.as_bytes()[..end].iter().filter(|b| **b == b'\n').count() + 1
-}
-
-/// A JSON error at its line: `file:line: message (column c)`.
-pub fn json_error(e: serde_json::Error, source: &str) -> Error {
-    let mut l = Location::file(source);
-    let msg = e.to_string();
-    if e.line() == 0 {
-        return Error::parse(l, msg);
-    }
-    l.line = Some(e.line());
-    // serde_json ends its message with " at line L column C"; the location says the line.
-    let msg = match msg.rfind(" at line ") {
-        Some(i) => format!("{} (column {})", &msg[..i], e.column()),
-        None => msg,
-    };
-    Error::parse(l, msg)
-}
-
-/// A TOML error at its line: `file:line: message`.
-pub fn toml_error(e: &toml::de::Error, text: &str, source: &str) -> Error {
-    let mut l = Location::file(source);
-    l.line = e.span().map(|s| line_of_offset(text, s.start));
-    Error::parse(l, e.message().trim_end().to_string())
-}
-
-/// Reads a whole binary file, mapping failure to [`Error::Io`].
-pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| Error::io(path, e))
-}
-
-/// The marker in the names of [`write_atomic`]'s temporary files: `.{name}.tmp{pid}-{n}`.
-pub const TEMP_MARKER: &str = ".tmp";
-
-/// Temporary files being written now, and whether [`remove_partial_files`] has run (after which
-/// no new temporary file is created).
-static IN_FLIGHT: std::sync::Mutex<(Vec<PathBuf>, bool)> = std::sync::Mutex::new((Vec::new(), false));
-
-fn in_flight() -> std::sync::MutexGuard<'static, (Vec<PathBuf>, bool)> {
-    IN_FLIGHT.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Writes a file atomically: to a temporary name in the same directory (`.{name}.tmp{pid}-{n}`),
-/// then renamed, so a reader sees the old file or the whole new one, never a part.
-///
-/// The temporary file is registered while it exists: a signal handler that calls
-/// [`remove_partial_files`] before exiting (the `reachplan` binary does so on Ctrl-C) leaves no
-/// temporary file behind.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    use std::io::Write;
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    // Unique per process and call, so concurrent writers of one path never share a temporary.
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}{TEMP_MARKER}{}-{n}", std::process::id()));
-    // Created and registered under the lock: either `remove_partial_files` sees it, or it has
-    // already run and nothing is created.
-    let file = {
-        let mut guard = in_flight();
-        if guard.1 {
-            return Err(Error::io(path, std::io::Error::other("interrupted")));
-        }
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
-        guard.0.push(tmp.clone());
-        f
-    };
-    let result = (|| {
-        let mut f = file;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    in_flight().0.retain(|p| *p != tmp);
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
-    }
-    Ok(())
-}
-
-/// Removes every temporary file [`write_atomic`] is writing now and stops it from starting new
-/// ones; for a signal handler that then exits. Finished files are left as they are: each is
-/// complete.
-pub fn remove_partial_files() {
-    let mut guard = in_flight();
-    guard.1 = true;
-    for p in guard.0.drain(..) {
-        let _ = std::fs::remove_file(p);
     }
 }

@@ -32,10 +32,13 @@
 
 pub mod baselines;
 pub mod bigraph;
+pub mod choice;
 pub mod cluster;
+pub mod compare;
 pub mod config;
 pub mod cover;
 pub mod error;
+pub mod io;
 pub mod motion;
 pub mod plan;
 pub mod reach;

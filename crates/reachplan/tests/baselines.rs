@@ -1,16 +1,18 @@
 //! Table II's baselines: each plans both wing tasks into a valid plan (every target visited
 //! once, reached by FK within its limits, collision-free, footprints clear), deterministically.
 
-use reachplan::baselines::{Method, sphere};
+use reachplan::baselines::sphere;
+use reachplan::compare::Method;
 use reachplan::motion::collision::CollisionModel;
 use reachplan::plan::{Outcome, PlanConfig, Stage};
 use reachplan::robot::presets;
 use reachplan::task::{Task, scenarios};
 
-use crate::sequencing::{check_sequence, config, run};
+use crate::common::{cache_dir, config_to, plan_with};
+use crate::sequencing::check_sequence;
 
 fn baseline(task: &Task, method: Method, stage: Stage) -> Outcome {
-    run(task, &PlanConfig { method, stage, ..config() })
+    plan_with(task, &config_to(stage), method)
 }
 
 /// Every visit's configuration is collision-free and every base footprint clears the scene.
@@ -41,9 +43,10 @@ fn both_baselines_plan_both_wing_tasks_validly() {
         assert!(o.plan.unreachable.is_empty(), "{method:?} lost {:?}", o.plan.unreachable);
         check_sequence(&task, &o, 0.0);
         check_free(&task, &o);
-        let b = o.plan.metrics.baseline.as_ref().expect("baseline metrics");
-        assert_eq!(b.method, method);
+        let b = o.plan.metrics.method.as_ref().expect("the method's figures");
+        assert_eq!(b.method, method.name());
         assert_eq!(o.plan.cover.solver, method.name());
+        assert_eq!(o.plan.cover.lower_bound, None, "a baseline certifies no bound");
         // Clusters partition the targets.
         let mut all: Vec<usize> = o.plan.clusters.iter().flat_map(|c| c.targets.iter().copied()).collect();
         all.sort_unstable();
@@ -55,7 +58,9 @@ fn both_baselines_plan_both_wing_tasks_validly() {
 fn cluster_rtsp_splits_its_configuration_clusters_into_base_poses() {
     let task = scenarios::scenario("wing-one-side").unwrap();
     let o = baseline(&task, Method::ClusterRtsp, Stage::Sequence);
-    let s = o.plan.metrics.baseline.as_ref().unwrap().cluster_rtsp.expect("Cluster-RTSP statistics");
+    let figures = &o.plan.metrics.method.as_ref().unwrap().figures;
+    let s: reachplan::baselines::cluster_rtsp::RtspStats =
+        serde_json::from_value(figures["cluster_rtsp"].clone()).expect("Cluster-RTSP statistics");
     // X-means of the final clustering keeps between 3 and 40 clusters; each needs ≥ 1 base pose.
     assert!((3..=40).contains(&s.configuration_clusters), "{s:?}");
     assert!(o.plan.clusters.len() >= s.configuration_clusters);
@@ -69,7 +74,7 @@ fn cluster_rtsp_splits_its_configuration_clusters_into_base_poses() {
 fn the_sphere_is_inside_the_valid_voxels_and_as_large_as_they_allow() {
     let robot = presets::preset("vs087-ridgeback-drill").unwrap();
     let params = reachplan::reach::ReachParams::default();
-    let cache = config().cache_dir.unwrap();
+    let cache = cache_dir();
     let (db, _) = reachplan::reach::file::load_or_build(&robot, &params, &cache, &|_, _| {}).unwrap();
     let ball = sphere::largest_ball(&db).expect("valid voxels");
     assert!(ball.radius_m > 0.1, "{ball:?}");

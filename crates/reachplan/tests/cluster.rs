@@ -2,25 +2,19 @@
 
 use reachplan::bigraph::{BigraphMode, Unreachable};
 use reachplan::cluster::{best_window, circular_range};
+use reachplan::cover::SolverKind;
 use reachplan::glam::DVec3;
-use reachplan::plan::{self, Outcome, PlanConfig};
+use reachplan::plan::config::{BigraphConfig, ClusterConfig};
+use reachplan::plan::{self, CoverPlacement, Outcome, PlanConfig, Stage};
 use reachplan::reach::RobotFrame;
-use reachplan::robot::{Robot, presets, wrap_angle};
+use reachplan::robot::wrap_angle;
 use reachplan::task::{Target, Task, scenarios};
 
-fn robot() -> Robot {
-    presets::preset("vs087-ridgeback-drill").unwrap()
-}
+use crate::common::{ROLL_30, config_to, drill_robot as robot, plan as run};
 
+/// Every test here stops after the cluster stage.
 fn config() -> PlanConfig {
-    PlanConfig {
-        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
-        ..PlanConfig::default()
-    }
-}
-
-fn run(task: &Task, config: &PlanConfig) -> Outcome {
-    plan::run(&robot(), task, config, &|_, _, _| {}).unwrap()
+    config_to(Stage::Cluster)
 }
 
 /// Everything a plan promises, checked independently of how it was made.
@@ -56,8 +50,7 @@ fn check_plan(task: &Task, o: &Outcome) {
                     "cluster {k}: target {t} outside the azimuth reach"
                 );
             }
-            let configs =
-                robot.ik_target(&c.base, target.position, target.direction, 30f64.to_radians()).unwrap();
+            let configs = robot.ik_target(&c.base, target.position, target.direction, ROLL_30);
             assert!(
                 !configs.is_empty(),
                 "cluster {k}: target {} has no IK solution from its base",
@@ -70,8 +63,9 @@ fn check_plan(task: &Task, o: &Outcome) {
             }
         }
     }
-    assert!(p.cover.lower_bound <= p.cover.cost + 1e-9);
-    assert!(p.cover.lower_bound <= p.clusters.len() as f64 + 1e-9);
+    let bound = p.cover.lower_bound.expect("a cover certifies a lower bound");
+    assert!(bound <= p.cover.cost + 1e-9);
+    assert!(bound <= p.clusters.len() as f64 + 1e-9);
 }
 
 #[test]
@@ -96,9 +90,16 @@ fn the_one_sided_task_needs_no_more_base_poses_than_the_paper() {
 #[test]
 fn every_solver_and_both_bigraph_modes_give_valid_plans() {
     let task = scenarios::wing();
-    for solver in ["greedy", "lpr", "lrg", "exact"] {
+    for solver in [SolverKind::Greedy, SolverKind::Lpr, SolverKind::Lrg, SolverKind::Exact] {
         for mode in [BigraphMode::Geometric, BigraphMode::Exact] {
-            let o = run(&task, &PlanConfig { solver: solver.into(), bigraph: mode, ..config() });
+            let o = run(
+                &task,
+                &PlanConfig {
+                    cluster: ClusterConfig { solver, ..ClusterConfig::default() },
+                    bigraph: BigraphConfig { mode, grid_m: None },
+                    ..config()
+                },
+            );
             check_plan(&task, &o);
             if mode == BigraphMode::Exact {
                 // Exact edges are IK-verified: the post-check has nothing to repair.
@@ -112,7 +113,13 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
     }
     let o = run(
         &task,
-        &PlanConfig { cluster_method: reachplan::cluster::ClusterMethod::CoverThenSplit, ..config() },
+        &PlanConfig {
+            cluster: ClusterConfig {
+                method: reachplan::cluster::ClusterMethod::CoverThenSplit,
+                ..ClusterConfig::default()
+            },
+            ..config()
+        },
     );
     check_plan(&task, &o);
 }
@@ -121,7 +128,11 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
 fn the_exact_bigraph_contains_the_geometric_one() {
     let task = scenarios::wing();
     let geo = run(&task, &config()).bigraph;
-    let exact = run(&task, &PlanConfig { bigraph: BigraphMode::Exact, ..config() }).bigraph;
+    let exact = run(
+        &task,
+        &PlanConfig { bigraph: BigraphConfig { mode: BigraphMode::Exact, grid_m: None }, ..config() },
+    )
+    .bigraph;
     assert!(exact.edges() > geo.edges());
     for t in 0..task.targets.len() {
         let e = exact.target_points.row(t);
@@ -151,7 +162,13 @@ fn unreachable_targets_are_listed_and_refused_unless_allowed() {
         direction: task.targets[0].direction,
     });
     task.targets.push(Target { name: "up".into(), position: DVec3::new(0.1, 0.0, 0.9), direction: DVec3::Z });
-    let e = plan::run(&robot(), &task, &config(), &|_, _, _| {}).unwrap_err().to_string();
+    let err = plan::run(&robot(), &task, &config(), &CoverPlacement, &|_, _, _| {}).unwrap_err();
+    let reachplan::Error::UnreachableTargets { total, targets } = &err else {
+        panic!("not a reach error: {err}")
+    };
+    assert_eq!(*total, 338);
+    assert_eq!(targets.iter().map(|t| t.target).collect::<Vec<_>>(), vec![336, 337]);
+    let e = err.to_string();
     assert!(
         e.contains("2 of 338 targets cannot be reached")
             && e.contains("far (no free floor point")
@@ -202,6 +219,9 @@ fn circular_ranges_straddle_the_half_turn() {
 #[test]
 fn a_finer_grid_never_needs_more_clusters_than_the_lower_bound_allows() {
     let task = scenarios::wing();
-    let o = run(&task, &PlanConfig { grid_m: Some(0.05), ..config() });
+    let o = run(
+        &task,
+        &PlanConfig { bigraph: BigraphConfig { grid_m: Some(0.05), ..BigraphConfig::default() }, ..config() },
+    );
     check_plan(&task, &o);
 }

@@ -155,12 +155,9 @@ fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
     (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
 }
 
+/// The clusters only: these tests look at the cluster stage's base poses.
 fn plan_config(standoff_m: f64) -> PlanConfig {
-    PlanConfig {
-        standoff_m,
-        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
-        ..PlanConfig::default()
-    }
+    PlanConfig { standoff_m, ..crate::common::config_to(plan::Stage::Cluster) }
 }
 
 /// For every target of a plan's clusters, the IK configurations at the standoff tip from its
@@ -168,7 +165,7 @@ fn plan_config(standoff_m: f64) -> PlanConfig {
 fn wing_ik_census(plan_standoff_m: f64) -> (usize, usize, usize, Vec<String>, BTreeMap<String, usize>) {
     let robot = robot();
     let task = scenarios::wing();
-    let o = plan::run(&robot, &task, &plan_config(plan_standoff_m), &|_, _, _| {}).unwrap();
+    let o = crate::common::plan(&task, &plan_config(plan_standoff_m));
     let m = wing_model(&robot);
     let (mut total, mut free) = (0usize, 0usize);
     let mut reasons = BTreeMap::<String, usize>::new();
@@ -177,7 +174,7 @@ fn wing_ik_census(plan_standoff_m: f64) -> (usize, usize, usize, Vec<String>, BT
         for &t in &c.targets {
             let target = &task.targets[t];
             let tip = target.position - STANDOFF_M * target.direction;
-            let configs = robot.ik_target(&c.base, tip, target.direction, 30f64.to_radians()).unwrap();
+            let configs = robot.ik_target(&c.base, tip, target.direction, crate::common::ROLL_30);
             let mut any = false;
             for q in &configs {
                 total += 1;
@@ -213,13 +210,12 @@ fn every_wing_target_keeps_a_free_configuration_at_its_cluster_base() {
 
 #[test]
 fn the_wing_mesh_does_not_change_the_plan() {
-    let robot = robot();
     let with = scenarios::wing();
     let mut without = with.clone();
     without.scene.workpiece = None;
     // The clusters only: the motion stage does see the mesh.
-    let config = plan::PlanConfig { stage: plan::Stage::Cluster, ..plan_config(0.0) };
-    let run = |task| plan::run(&robot, task, &config, &|_, _, _| {}).unwrap().plan;
+    let config = plan_config(0.0);
+    let run = |task| crate::common::plan(task, &config).plan;
     let (a, b) = (run(&with), run(&without));
     assert_eq!(a.clusters, b.clusters);
     assert_eq!(a.metrics, b.metrics);
@@ -449,7 +445,7 @@ fn the_tip_exemption_lets_the_bit_touch_the_workpiece() {
     let strict = CollisionModel::new(&robot, &scenarios::wing_scene(), params).unwrap();
     // The tool tip on the hole itself: with the bit's last 3 cm exempt some configuration is
     // free; without, every one touches the workpiece.
-    let configs = robot.ik_target(&base, target.position, target.direction, 30f64.to_radians()).unwrap();
+    let configs = robot.ik_target(&base, target.position, target.direction, crate::common::ROLL_30);
     assert!(!configs.is_empty());
     assert!(configs.iter().all(|q| strict.collides(&base, &q.joints).is_some()));
     assert!(configs.iter().any(|q| exempt.collides(&base, &q.joints).is_none()));

@@ -281,7 +281,7 @@ proptest! {
         }
     }
 
-    /// Larger random instances than the brute force can check, through `solver_by_name` as the
+    /// Larger random instances than the brute force can check, through `SolverKind` as the
     /// plan calls the solvers: every row is covered by a chosen column, the cost is the chosen
     /// columns' and the bound is below it.
     #[test]
@@ -294,8 +294,8 @@ proptest! {
     ) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let p = random_problem(&mut rng, m, n, density, unicost);
-        for name in ["greedy", "lpr", "lrg", "exact"] {
-            let s = reachplan::cover::solver_by_name(name, quick().with_time_limit_s(2.0).unwrap()).unwrap();
+        for name in <reachplan::cover::SolverKind as reachplan::choice::Choice>::ALL {
+            let s = name.solver(quick().with_time_limit_s(2.0).unwrap());
             let r = s.solve(&p);
             prop_assert!(!matches!(r.status, Status::Infeasible { .. }), "{}: a coverable problem is infeasible", name);
             for i in 0..m {

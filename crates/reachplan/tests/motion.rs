@@ -131,15 +131,16 @@ mod topp_properties {
 
 mod trajectory {
     use reachplan::motion::trajectory::{MotionLimits, MotionParams, limits_for};
-    use reachplan::plan::{self, PlanConfig};
+    use reachplan::plan::{self, PlanConfig, Stage};
     use reachplan::robot::{BasePose, presets};
     use reachplan::task::scenarios;
 
+    use crate::common::{config_to, plan as run_plan};
+
     fn config(limits: MotionLimits, dwell_s: f64) -> PlanConfig {
         PlanConfig {
-            cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
             motion: MotionParams { limits, dwell_s, ..MotionParams::default() },
-            ..PlanConfig::default()
+            ..config_to(Stage::Motion)
         }
     }
 
@@ -148,10 +149,9 @@ mod trajectory {
         let robot = presets::preset("vs087-ridgeback-drill").unwrap();
         let task = scenarios::wing();
         for (limits, dwell) in [(MotionLimits::Full, 0.0), (MotionLimits::PaperCode, 0.5)] {
-            let o = plan::run(&robot, &task, &config(limits, dwell), &|_, _, _| {}).unwrap();
+            let o = run_plan(&task, &config(limits, dwell));
             let visits = o.plan.visits.as_ref().unwrap();
-            let tr = o.trajectory.as_ref().unwrap();
-            let s = &tr.samples;
+            let s = o.plan.trajectory.as_ref().unwrap();
             // Every visit appears, in order, on a sample holding its configuration.
             let marked: Vec<(usize, &reachplan::motion::trajectory::Sample)> =
                 s.iter().filter_map(|x| x.visit.map(|k| (k, x))).collect();
@@ -216,10 +216,9 @@ mod trajectory {
 
     #[test]
     fn the_paper_limits_are_slower_than_the_full_ones() {
-        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
         let task = scenarios::wing_one_side();
-        let full = plan::run(&robot, &task, &config(MotionLimits::Full, 0.0), &|_, _, _| {}).unwrap();
-        let paper = plan::run(&robot, &task, &config(MotionLimits::PaperCode, 0.0), &|_, _, _| {}).unwrap();
+        let full = run_plan(&task, &config(MotionLimits::Full, 0.0));
+        let paper = run_plan(&task, &config(MotionLimits::PaperCode, 0.0));
         let t = |o: &plan::Outcome| o.plan.metrics.motion.as_ref().unwrap().motion_time_s;
         assert!(t(&paper) > 2.0 * t(&full), "{} vs {}", t(&paper), t(&full));
     }

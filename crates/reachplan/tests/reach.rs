@@ -157,7 +157,8 @@ fn wide_polar_ranges_split_into_bands() {
     let wide = ReachParams { polar_deg: [0.0, 180.0], ..ReachParams::default() };
     assert_eq!(wide.bands(0.5).len(), 180);
     for w in [1e-300, 0.5, f64::NAN, f64::INFINITY] {
-        let c = reachplan::plan::PlanConfig { band_width_deg: w, ..Default::default() };
+        let mut c = reachplan::plan::PlanConfig::default();
+        c.region.band_width_deg = w;
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains("band_width_deg"), "{w}: {e}");
     }

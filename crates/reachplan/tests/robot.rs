@@ -209,7 +209,7 @@ fn five_d_targets_reach_point_and_direction_for_every_roll() {
     let frame = robot.arm_base(&base);
     let point = frame.transform_point(DVec3::new(0.62, 0.05, 0.55));
     let dir = frame.transform_vector(DVec3::new(0.6, 0.1, -0.79)).normalize();
-    let configs = robot.ik_target(&base, point, dir, 30f64.to_radians()).unwrap();
+    let configs = robot.ik_target(&base, point, dir, crate::common::ROLL_30);
     assert!(configs.len() > 12, "only {} configurations", configs.len());
     let rolls: std::collections::BTreeSet<i64> =
         configs.iter().map(|c| (c.roll.to_degrees().round()) as i64).collect();
@@ -222,7 +222,7 @@ fn five_d_targets_reach_point_and_direction_for_every_roll() {
     }
     // Out of reach: no configuration, and no error.
     let far = frame.transform_point(DVec3::new(3.0, 0.0, 0.5));
-    assert!(robot.ik_target(&base, far, dir, 30f64.to_radians()).unwrap().is_empty());
+    assert!(robot.ik_target(&base, far, dir, crate::common::ROLL_30).is_empty());
 }
 
 #[test]

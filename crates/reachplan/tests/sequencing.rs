@@ -1,21 +1,18 @@
 //! ⑥ Sequencing a plan: visits reach their targets, tours are permutations, costs add up.
 
-use reachplan::plan::{self, Outcome, PlanConfig};
+use reachplan::plan::config::SequenceConfig;
+use reachplan::plan::{Outcome, PlanConfig, Stage};
 use reachplan::robot::presets;
 use reachplan::sequence::base_motion::travel_time;
 use reachplan::sequence::config_path::JointMetric;
 use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
 
-pub(crate) fn config() -> PlanConfig {
-    PlanConfig {
-        cache_dir: Some(std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("reach-cache")),
-        ..PlanConfig::default()
-    }
-}
+use crate::common::{config_to, plan as run};
 
-pub(crate) fn run(task: &Task, config: &PlanConfig) -> Outcome {
-    plan::run(&presets::preset("vs087-ridgeback-drill").unwrap(), task, config, &|_, _, _| {}).unwrap()
+/// The sequencing tests stop after the sequence stage.
+fn config() -> PlanConfig {
+    config_to(Stage::Sequence)
 }
 
 pub(crate) fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
@@ -92,7 +89,13 @@ fn the_wing_sequence_reaches_every_target() {
 #[test]
 fn the_global_target_tour_and_a_standoff_also_reach_every_target() {
     let task = scenarios::wing();
-    let o = run(&task, &PlanConfig { target_tour: TargetTour::Global, ..config() });
+    let o = run(
+        &task,
+        &PlanConfig {
+            sequence: SequenceConfig { target_tour: TargetTour::Global, ..SequenceConfig::default() },
+            ..config()
+        },
+    );
     check_sequence(&task, &o, 0.0);
     let o = run(&task, &PlanConfig { standoff_m: 0.04, ..config() });
     check_sequence(&task, &o, 0.04);
@@ -138,7 +141,7 @@ fn permute(v: &mut Vec<usize>, k: usize, f: &mut impl FnMut(&[usize])) {
 #[test]
 fn the_cluster_stage_alone_has_no_sequence() {
     let task = scenarios::wing_one_side();
-    let o = run(&task, &PlanConfig { stage: plan::Stage::Cluster, ..config() });
+    let o = run(&task, &PlanConfig { stage: Stage::Cluster, ..config() });
     assert!(o.plan.base_tour.is_none() && o.plan.visits.is_none() && o.plan.metrics.sequence.is_none());
     let json = o.plan.to_json();
     assert!(!json.contains("\"visits\"") && !json.contains("base_tour"));
@@ -150,7 +153,10 @@ fn the_cluster_stage_alone_has_no_sequence() {
 /// is visited once, and the costs add up (see `check_sequence`).
 mod random_panels {
     use proptest::prelude::*;
-    use reachplan::plan::{self, PlanConfig};
+    use reachplan::choice::Choice;
+    use reachplan::cover::SolverKind;
+    use reachplan::plan::config::{ClusterConfig, SequenceConfig};
+    use reachplan::plan::{PlanConfig, Stage};
     use reachplan::sequence::plan::TargetTour;
     use reachplan::task::{Task, scenarios};
 
@@ -164,7 +170,7 @@ mod random_panels {
         #[test]
         fn every_visit_reaches_its_target_by_fk(
             picked in prop::sample::subsequence((0..PANEL).collect::<Vec<_>>(), 4..=24),
-            solver in prop::sample::select(vec!["greedy", "lpr", "lrg", "exact"]),
+            solver in prop::sample::select(<SolverKind as Choice>::ALL.to_vec()),
             global in any::<bool>(),
             standoff in prop::sample::select(vec![0.0, 0.03]),
             seed in any::<u64>(),
@@ -176,9 +182,12 @@ mod random_panels {
                 scene: panel.scene.clone(),
             };
             let cfg = PlanConfig {
-                stage: plan::Stage::Sequence,
-                solver: solver.to_string(),
-                target_tour: if global { TargetTour::Global } else { TargetTour::PerCluster },
+                stage: Stage::Sequence,
+                cluster: ClusterConfig { solver, ..ClusterConfig::default() },
+                sequence: SequenceConfig {
+                    target_tour: if global { TargetTour::Global } else { TargetTour::PerCluster },
+                    ..SequenceConfig::default()
+                },
                 standoff_m: standoff,
                 seed,
                 ..config()
@@ -186,7 +195,7 @@ mod random_panels {
             let o = run(&task, &cfg);
             prop_assert!(o.plan.unreachable.is_empty(), "unreachable panel targets: {:?}", o.plan.unreachable);
             prop_assert_eq!(o.plan.visits.as_ref().map(Vec::len), Some(task.targets.len()));
-            prop_assert!(o.trajectory.is_none(), "the Sequence stage plans no trajectory");
+            prop_assert!(o.plan.trajectory.is_none(), "the Sequence stage plans no trajectory");
             check_sequence(&task, &o, standoff);
         }
     }

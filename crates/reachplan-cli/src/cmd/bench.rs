@@ -10,7 +10,7 @@ pub enum BenchCommand {
     /// The paper's Table I, Fig. 6 and Fig. 7, as Markdown plus SVG plots.
     Paper(super::paper::Args),
     /// Clusters, lower bound and time per solver and bigraph mode on the paper's tasks.
-    Cluster(super::plan::BenchArgs),
+    Cluster(super::cluster::BenchArgs),
     /// The paper's Table I: database build time and voxel count per voxel size.
     Reach(super::reach::BenchArgs),
     /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
@@ -29,7 +29,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Ik(a) => super::ik::bench(a),
         BenchCommand::Paper(a) => super::paper::run(a),
-        BenchCommand::Cluster(a) => super::plan::bench(a),
+        BenchCommand::Cluster(a) => super::cluster::bench(a),
         BenchCommand::Reach(a) => super::reach::bench(a),
         BenchCommand::Cover(a) => super::cover::bench(a),
         BenchCommand::Tsp(a) => super::tsp::bench(a),

@@ -4,7 +4,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use reachplan::cover::{self, CoverProblem, CoverResult, Limits, Status, orlib};
+use reachplan::cover::{CoverProblem, CoverResult, Limits, SolverKind, Status, orlib};
+
+use super::args::choice;
 
 use crate::{out, outln};
 
@@ -16,9 +18,9 @@ pub struct Args {
     /// File format: `scp` (row-wise) or `rail` (column-wise).
     #[arg(long, default_value = "scp")]
     format: String,
-    /// Solver: greedy, lpr, lrg or exact.
-    #[arg(long, default_value = "lrg")]
-    solver: String,
+    /// Solver.
+    #[arg(long, default_value = "lrg", value_parser = choice::<SolverKind>())]
+    solver: SolverKind,
     /// Replace every cost by 1.
     #[arg(long)]
     unicost: bool,
@@ -36,16 +38,16 @@ pub struct Args {
     json: bool,
 }
 
-fn default_time(solver: &str) -> f64 {
+fn default_time(solver: SolverKind) -> f64 {
     match solver {
-        "lrg" => 2.0,
-        "exact" => 60.0,
-        _ => 10.0,
+        SolverKind::Lrg => 2.0,
+        SolverKind::Exact => 60.0,
+        SolverKind::Greedy | SolverKind::Lpr => 10.0,
     }
 }
 
 fn limits(
-    solver: &str,
+    solver: SolverKind,
     time_limit_s: Option<f64>,
     iteration_limit: Option<u64>,
     seed: u64,
@@ -66,8 +68,8 @@ fn load(file: &Path, format: &str, unicost: bool) -> anyhow::Result<CoverProblem
 
 /// Runs `reachplan cover`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let limits = limits(&args.solver, args.time_limit_s, args.iteration_limit, args.seed)?;
-    let solver = cover::solver_by_name(&args.solver, limits)?;
+    let limits = limits(args.solver, args.time_limit_s, args.iteration_limit, args.seed)?;
+    let solver = args.solver.solver(limits);
     let p = load(&args.file, &args.format, args.unicost)?;
     let r = solver.solve(&p);
     let one_based: Vec<usize> = r.columns.iter().map(|j| j + 1).collect();
@@ -127,8 +129,8 @@ pub struct BenchArgs {
     #[arg(long)]
     unicost: bool,
     /// Comma-separated solvers to run.
-    #[arg(long, default_value = "greedy,lpr,lrg,exact")]
-    solvers: String,
+    #[arg(long, default_value = "greedy,lpr,lrg,exact", value_delimiter = ',', value_parser = choice::<SolverKind>())]
+    solvers: Vec<SolverKind>,
     /// Only instances whose name contains this.
     #[arg(long)]
     only: Option<String>,
@@ -227,11 +229,7 @@ type Tally = (Vec<f64>, Vec<f64>, usize);
 pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     let variant = if args.unicost { "unicost" } else { "weighted" };
     let anchors = read_anchors(&args.dir.join("anchors.csv"), variant)?;
-    let solvers: Vec<String> =
-        args.solvers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    for s in &solvers {
-        anyhow::ensure!(cover::SOLVER_NAMES.contains(&s.as_str()), "--solvers: unknown solver `{s}`");
-    }
+    let solvers = args.solvers.clone();
     let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(&args.dir)
         .with_context(|| format!("reading {}", args.dir.display()))?
         .filter_map(|e| e.ok())
@@ -253,7 +251,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     out!("{:<9} {:>10} {:>5}", "instance", "rows×cols", "best");
     for s in &solvers {
         out!(" | {:>6} {:>6} {:>6}", s, "gap%", "s");
-        if s == "exact" {
+        if *s == SolverKind::Exact {
             out!(" {:>4}", "opt");
         }
     }
@@ -276,24 +274,24 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
         );
         let fam_stats = stats.entry((family_rank(&fam), fam.clone())).or_default();
         for s in &solvers {
-            if s == "exact" && is_nr && !args.exact_all {
+            if *s == SolverKind::Exact && is_nr && !args.exact_all {
                 out!(" | {:>6} {:>6} {:>6} {:>4}", "-", "-", "-", "-");
                 continue;
             }
-            let t = match s.as_str() {
-                "lrg" => args.lrg_time_s,
-                "exact" => args.exact_time_s,
-                _ => 60.0,
+            let t = match s {
+                SolverKind::Lrg => args.lrg_time_s,
+                SolverKind::Exact => args.exact_time_s,
+                SolverKind::Greedy | SolverKind::Lpr => 60.0,
             };
-            let solver = cover::solver_by_name(s, limits(s, Some(t), None, args.seed)?)?;
+            let solver = s.solver(limits(*s, Some(t), None, args.seed)?);
             let r: CoverResult = solver.solve(&p);
             anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
             let g = best.map_or(f64::NAN, |b| 100.0 * (r.cost - b) / b);
             out!(" | {:>6} {:>6.2} {:>6.2}", r.cost, g, r.time_s);
-            let e = fam_stats.entry(s.clone()).or_default();
+            let e = fam_stats.entry(s.to_string()).or_default();
             e.0.push(g);
             e.1.push(r.time_s);
-            if s == "exact" {
+            if *s == SolverKind::Exact {
                 let proven = r.status == Status::Optimal;
                 out!(" {:>4}", if proven { "yes" } else { "no" });
                 e.2 += proven as usize;
@@ -315,7 +313,8 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     outln!("");
     outln!("mean gap to best known (%) / mean time (s) per family; `exact` also: proven optimal / instances");
     out!("{:<7} {:>4}", "family", "n");
-    let names: Vec<String> = solvers.iter().cloned().chain(ANCHORS.iter().map(|a| a.1.to_string())).collect();
+    let names: Vec<String> =
+        solvers.iter().map(|s| s.to_string()).chain(ANCHORS.iter().map(|a| a.1.to_string())).collect();
     for s in &names {
         out!(" | {:>15}", s);
     }

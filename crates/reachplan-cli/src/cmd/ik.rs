@@ -5,7 +5,8 @@ use anyhow::Context;
 use reachplan::glam::{DQuat, DVec3};
 use reachplan::robot::{BasePose, Iso3, Joints, presets};
 
-use super::robot_args::{RobotArgs, parse_list};
+use super::args::parse_list;
+use super::robot_args::RobotArgs;
 
 /// Arguments of `reachplan ik`.
 #[derive(Debug, clap::Args)]
@@ -50,12 +51,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
             None => BasePose::default(),
         };
-        let configs = robot.ik_target(
-            &base,
-            DVec3::new(t[0], t[1], t[2]),
-            dir.normalize(),
-            args.roll_step_deg.to_radians(),
-        )?;
+        let roll = reachplan::robot::RollStep::from_degrees(args.roll_step_deg)?;
+        let configs = robot.ik_target(&base, DVec3::new(t[0], t[1], t[2]), dir.normalize(), roll);
         (configs.iter().map(|c| c.joints).collect(), Some(configs.iter().map(|c| c.roll).collect()))
     };
     if args.json {

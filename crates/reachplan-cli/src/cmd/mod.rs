@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub mod args;
 pub mod bench;
+pub mod cluster;
 pub mod compare;
 pub mod cover;
 pub mod ik;

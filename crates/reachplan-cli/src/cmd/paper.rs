@@ -1,7 +1,10 @@
 //! `reachplan bench paper`: the paper's Table I, Fig. 6 and Fig. 7 reproduced, as Markdown plus
 //! SVG plots with the paper's figures beside ours.
 
-use reachplan::plan::{self, PlanConfig, Stage};
+use reachplan::compare;
+use reachplan::cover::SolverKind;
+use reachplan::plan::config::{BigraphConfig, ClusterConfig};
+use reachplan::plan::{self, CoverPlacement, PlanConfig, Stage};
 use reachplan::reach::{ReachDatabase, ReachParams};
 use reachplan::report::svg::line_chart;
 use reachplan::task::{Task, scenarios};
@@ -19,7 +22,7 @@ pub struct Args {
     out: PathBuf,
 }
 
-const SOLVERS: [&str; 4] = ["greedy", "lpr", "lrg", "exact"];
+const SOLVERS: [SolverKind; 4] = [SolverKind::Greedy, SolverKind::Lpr, SolverKind::Lrg, SolverKind::Exact];
 
 /// Runs the paper's benchmarks.
 pub fn run(a: Args) -> anyhow::Result<()> {
@@ -46,22 +49,23 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     // Fig. 6: clusters and time per solver against the number of targets and the grid size.
     let wing = scenarios::wing();
     // Coarse grids can leave a hole without a floor point: those runs plan the rest and say so.
-    let cluster_run = |task: &Task, grid: f64, solver: &str| -> anyhow::Result<(usize, f64, f64, usize)> {
-        let cfg = PlanConfig {
-            stage: Stage::Cluster,
-            grid_m: Some(grid),
-            solver: solver.into(),
-            allow_unreachable: true,
-            ..PlanConfig::default()
+    let cluster_run =
+        |task: &Task, grid: f64, solver: SolverKind| -> anyhow::Result<(usize, f64, f64, usize)> {
+            let cfg = PlanConfig {
+                stage: Stage::Cluster,
+                bigraph: BigraphConfig { grid_m: Some(grid), ..BigraphConfig::default() },
+                cluster: ClusterConfig { solver, ..ClusterConfig::default() },
+                allow_unreachable: true,
+                ..PlanConfig::default()
+            };
+            let o = plan::run(&robot, task, &cfg, &CoverPlacement, &|_, _, _| {})?;
+            Ok((
+                o.plan.clusters.len(),
+                o.plan.cover.lower_bound.unwrap_or(0.0),
+                o.timing.planning_s * 1e3,
+                o.plan.unreachable.len(),
+            ))
         };
-        let o = plan::run(&robot, task, &cfg, &|_, _, _| {})?;
-        Ok((
-            o.plan.clusters.len(),
-            o.plan.cover.lower_bound,
-            o.timing.planning_s * 1e3,
-            o.plan.unreachable.len(),
-        ))
-    };
     let sizes = [50usize, 100, 150, 200, 250, 300, 336];
     let grids = [0.05, 0.075, 0.10, 0.125, 0.15, 0.20];
     let fig = |title: &str,
@@ -85,7 +89,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             let mut lb = 0.0f64;
             let mut lost = 0;
             for (k, s) in SOLVERS.iter().enumerate() {
-                let (n, b, ms, u) = cluster_run(&task, grid_of(x), s)?;
+                let (n, b, ms, u) = cluster_run(&task, grid_of(x), *s)?;
                 lost = u;
                 clusters[k].1.push((x, n as f64));
                 times[k].1.push((x, ms));
@@ -97,11 +101,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         clusters.push(("lower bound".into(), bound));
         let slug = title.to_lowercase().replace([' ', ','], "-");
-        reachplan::error::write_atomic(
+        reachplan::io::write_atomic(
             &a.out.join(format!("{slug}-clusters.svg")),
             line_chart(&format!("{title}: clusters"), xl, "base poses", &clusters).as_bytes(),
         )?;
-        reachplan::error::write_atomic(
+        reachplan::io::write_atomic(
             &a.out.join(format!("{slug}-time.svg")),
             line_chart(&format!("{title}: planning time"), xl, "ms (database excluded)", &times).as_bytes(),
         )?;
@@ -122,7 +126,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     md += "## Fig. 6b: clusters and time against the grid size (336 targets)\n\n";
     md += &fig("Fig 6b", &grids, &|_| wing.clone(), &|g| g, "grid (m)")?;
     // Fig. 7: planning time per stage of the whole pipeline.
-    let o = plan::run(&robot, &wing, &PlanConfig::default(), &|_, _, _| {})?;
+    let o = plan::run(&robot, &wing, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})?;
     let t = &o.timing;
     md += "## Fig. 7: planning time per stage (wing, whole pipeline)\n\nThe paper: about 100 s in all for this task.\n\n| stage | ms |\n|---|---:|\n";
     for (n, s) in [
@@ -149,10 +153,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let one_side = reachplan::task::scenarios::scenario("wing-one-side")?;
     let mut cfg = PlanConfig::default();
     cfg.motion.limits = reachplan::motion::trajectory::MotionLimits::PaperCode;
-    let rows = reachplan::baselines::compare(&robot, &one_side, &cfg, &|_, _, _| {}, None)?;
+    let rows = compare::compare(&robot, &one_side, &cfg, &|_, _, _| {}, None)?;
     md += "\n## Table II: the baselines (`reachplan bench compare`)\n\n";
-    md += &super::compare::table_markdown(&rows, &one_side, &robot.name);
-    reachplan::error::write_atomic(&a.out.join("paper.md"), md.as_bytes())?;
+    md += &compare::table_markdown(&rows, &one_side, &robot.name);
+    reachplan::io::write_atomic(&a.out.join("paper.md"), md.as_bytes())?;
     outln!("{md}");
     outln!("wrote {}/paper.md and its plots", a.out.display());
     Ok(())

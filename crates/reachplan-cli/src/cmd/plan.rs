@@ -1,70 +1,22 @@
-//! `reachplan plan`: the whole pipeline on a built-in scenario or your own files.
+//! `reachplan plan` and `reachplan init`: the whole pipeline on a built-in scenario or your own
+//! files.
 
 use anyhow::Context;
-use reachplan::baselines::Method;
 use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
+use reachplan::compare::{self, Method};
+use reachplan::cover::SolverKind;
 use reachplan::motion::trajectory::{MotionLimits, MotionParams};
-use reachplan::plan::{self, PlanConfig};
+use reachplan::plan::config::{BigraphConfig, ClusterConfig, RegionConfig, SequenceConfig};
+use reachplan::plan::{PlanConfig, Stage};
 use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
 use std::path::PathBuf;
 
+use super::args::{DbArgs, choice};
 use super::progress::Bar;
-use super::reach::DbArgs;
 use super::robot_args::RobotArgs;
 use crate::outln;
-
-/// Stages that can end a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Stage {
-    /// Bigraph, cover, azimuth split and base poses.
-    Cluster,
-    /// Base tour, target tour and configuration path.
-    Sequence,
-    /// Base and arm moves, time parameterisation: the trajectory.
-    Motion,
-}
-
-/// Motion limit sets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum LimitsArg {
-    /// The robot's own limits.
-    Full,
-    /// The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3 m/s, 0.05 m/s².
-    Paper,
-}
-
-/// Planning methods: reachplan's own or a baseline of the paper's Table II.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum MethodArg {
-    /// Set cover over the bigraph with azimuth windows, then RoboTSP-style sequencing.
-    Reachplan,
-    /// Baseline 1: RoboTSP + sphere clustering (MoboTSP).
-    Baseline1,
-    /// Baseline 2: Cluster-RTSP with a base pose per configuration cluster.
-    Baseline2,
-}
-
-impl MethodArg {
-    /// The library's method.
-    pub fn method(self) -> Method {
-        match self {
-            MethodArg::Reachplan => Method::Reachplan,
-            MethodArg::Baseline1 => Method::SphereClustering,
-            MethodArg::Baseline2 => Method::ClusterRtsp,
-        }
-    }
-}
-
-/// Target tour modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TourMode {
-    /// One closed tour per cluster through the tool's home point.
-    PerCluster,
-    /// The paper's single open path with clusters kept apart by a virtual distance.
-    Global,
-}
 
 /// Arguments of `reachplan plan`.
 #[derive(Debug, clap::Args)]
@@ -108,8 +60,8 @@ pub struct Args {
     #[arg(long)]
     exact_bigraph: bool,
     /// Set-cover solver.
-    #[arg(long, default_value = "lrg", value_parser = ["greedy", "lpr", "lrg", "exact"])]
-    solver: String,
+    #[arg(long, default_value = "lrg", value_parser = choice::<SolverKind>())]
+    solver: SolverKind,
     /// Set-cover time limit, s.
     #[arg(long, default_value_t = 10.0)]
     cover_time_limit_s: f64,
@@ -130,11 +82,11 @@ pub struct Args {
     #[arg(long)]
     allow_unreachable: bool,
     /// Stop after this stage (default: every stage that exists).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = choice::<Stage>())]
     stage: Option<Stage>,
     /// Target tour: per cluster through the home point, or the paper's global path.
-    #[arg(long, value_enum, default_value = "per-cluster")]
-    target_tour: TourMode,
+    #[arg(long, default_value = "per_cluster", value_parser = choice::<TargetTour>())]
+    target_tour: TargetTour,
     /// Virtual distance scale h_scale ≥ 1 of the global target tour.
     #[arg(long, default_value_t = 1.0)]
     h_scale: f64,
@@ -142,8 +94,8 @@ pub struct Args {
     #[arg(long, default_value_t = 10)]
     tour_kicks_per_node: u64,
     /// Motion limits.
-    #[arg(long, value_enum, default_value = "full")]
-    motion_limits: LimitsArg,
+    #[arg(long, default_value = "full", value_parser = choice::<MotionLimits>())]
+    motion_limits: MotionLimits,
     /// Dwell at each target (drilling), s.
     #[arg(long, default_value_t = 0.0)]
     dwell_s: f64,
@@ -166,8 +118,8 @@ pub struct Args {
     #[arg(long, default_value_t = 0.3)]
     rrt_step_rad: f64,
     /// Planning method: reachplan's, or a baseline of the paper's Table II.
-    #[arg(long, value_enum, default_value = "reachplan")]
-    method: MethodArg,
+    #[arg(long, default_value = "reachplan", value_parser = choice::<Method>())]
+    method: Method,
     /// Also run every method of Table II on the task: `compare.json` and a table in the report.
     #[arg(long)]
     compare: bool,
@@ -200,34 +152,46 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "{}: exists and is not a folder (--out names the output folder)",
         a.out.display()
     );
-    let (robot, task, config, files) = match &a.config {
+    let run = match &a.config {
         Some(path) => {
             let c = reachplan::config::RunConfig::load(path)?;
-            (c.robot()?, c.task()?, c.plan.clone(), (c.targets_path(), c.scene_path()))
+            Run {
+                robot: c.robot()?,
+                task: c.task()?,
+                config: c.plan.clone(),
+                method: c.method,
+                files: (c.targets_path(), c.scene_path()),
+            }
         }
-        None => {
+        None => Run {
             // The parameters first: a bad flag is reported before any file is read.
-            let config = config_from_flags(&a)?;
-            (
-                a.robot.load("vs087-ridgeback-drill")?,
-                load_task(&a)?,
-                config,
-                (a.targets.clone(), a.scene.clone()),
-            )
-        }
+            config: config_from_flags(&a)?,
+            robot: a.robot.load("vs087-ridgeback-drill")?,
+            task: load_task(&a)?,
+            method: a.method,
+            files: (a.targets.clone(), a.scene.clone()),
+        },
     };
-    finish(a, robot, task, config, files)
+    finish(a, run)
+}
+
+/// What a run plans, from a configuration file or the flags.
+struct Run {
+    robot: reachplan::robot::Robot,
+    task: Task,
+    config: PlanConfig,
+    method: Method,
+    /// The targets and scene files, where the task came from files.
+    files: (Option<PathBuf>, Option<PathBuf>),
 }
 
 /// Names the file an error of the pipeline is about, where the task came from files: the
-/// targets file for unreachable targets, the scene file for its floor region.
+/// targets file for unreachable targets, the scene file for a blocked floor.
 fn attribute(e: reachplan::Error, (targets, scene): &(Option<PathBuf>, Option<PathBuf>)) -> anyhow::Error {
     match (&e, targets, scene) {
-        (reachplan::Error::InvalidParameter { name, message }, Some(t), _) if name == "targets" => {
-            anyhow::anyhow!("{}: {message}", t.display())
-        }
-        (reachplan::Error::InvalidParameter { name, message }, _, Some(s)) if name == "floor_region" => {
-            anyhow::anyhow!("{}: field `floor_region`: {message}", s.display())
+        (reachplan::Error::UnreachableTargets { .. }, Some(t), _) => anyhow::anyhow!("{}: {e}", t.display()),
+        (reachplan::Error::BlockedFloor { .. }, _, Some(s)) => {
+            anyhow::anyhow!("{}: field `floor_region`: {e}", s.display())
         }
         _ => e.into(),
     }
@@ -235,40 +199,34 @@ fn attribute(e: reachplan::Error, (targets, scene): &(Option<PathBuf>, Option<Pa
 
 fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
     let c = PlanConfig {
-        reach: a.db.params()?,
-        band_width_deg: a.band_width_deg,
-        z_min_m: a.z_min_m,
-        z_max_m: a.z_max_m,
-        x_min_m: a.x_min_m,
-        grid_m: a.grid_m,
-        bigraph: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
-        solver: a.solver.clone(),
-        cluster_method: if a.paper_split {
-            ClusterMethod::CoverThenSplit
-        } else {
-            ClusterMethod::AzimuthColumns
-        },
-        cover_time_limit_s: a.cover_time_limit_s,
+        stage: a.stage.unwrap_or(Stage::Motion),
         seed: a.seed,
         ik_roll_step_deg: a.ik_roll_step_deg,
         standoff_m: a.standoff_m,
         allow_unreachable: a.allow_unreachable,
-        stage: match a.stage {
-            Some(Stage::Cluster) => plan::Stage::Cluster,
-            Some(Stage::Sequence) => plan::Stage::Sequence,
-            Some(Stage::Motion) | None => plan::Stage::Motion,
+        reach: a.db.params()?,
+        region: RegionConfig {
+            band_width_deg: a.band_width_deg,
+            z_min_m: a.z_min_m,
+            z_max_m: a.z_max_m,
+            x_min_m: a.x_min_m,
         },
-        target_tour: match a.target_tour {
-            TourMode::PerCluster => TargetTour::PerCluster,
-            TourMode::Global => TargetTour::Global,
+        bigraph: BigraphConfig {
+            mode: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
+            grid_m: a.grid_m,
         },
-        h_scale: a.h_scale,
-        tour_kicks_per_node: a.tour_kicks_per_node,
+        cluster: ClusterConfig {
+            method: if a.paper_split { ClusterMethod::CoverThenSplit } else { ClusterMethod::AzimuthColumns },
+            solver: a.solver,
+            cover_time_limit_s: a.cover_time_limit_s,
+        },
+        sequence: SequenceConfig {
+            target_tour: a.target_tour,
+            h_scale: a.h_scale,
+            tour_kicks_per_node: a.tour_kicks_per_node,
+        },
         motion: MotionParams {
-            limits: match a.motion_limits {
-                LimitsArg::Full => MotionLimits::Full,
-                LimitsArg::Paper => MotionLimits::PaperCode,
-            },
+            limits: a.motion_limits,
             dwell_s: a.dwell_s,
             sample_dt_s: a.sample_dt_s,
             topp_grid_points: a.topp_grid_points,
@@ -284,24 +242,18 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             step_rad: a.rrt_step_rad,
             ..Default::default()
         },
-        method: a.method.method(),
         cache_dir: None,
     };
     c.validate()?;
     Ok(c)
 }
 
-fn finish(
-    a: Args,
-    robot: reachplan::robot::Robot,
-    task: Task,
-    config: PlanConfig,
-    files: (Option<PathBuf>, Option<PathBuf>),
-) -> anyhow::Result<()> {
+fn finish(a: Args, run: Run) -> anyhow::Result<()> {
+    let Run { robot, task, config, method, files } = run;
     // One bar per stage that reports progress; each shows only after half a second.
     let hidden = a.quiet || a.json;
     let bars: std::sync::Mutex<Vec<(String, Bar)>> = std::sync::Mutex::new(Vec::new());
-    let outcome = plan::run(&robot, &task, &config, &|stage, d, n| {
+    let outcome = compare::run(&robot, &task, &config, method, &|stage, d, n| {
         let mut bars = bars.lock().unwrap_or_else(|e| e.into_inner());
         if bars.last().is_none_or(|(s, _)| s != stage) {
             if let Some((_, b)) = bars.last() {
@@ -320,7 +272,7 @@ fn finish(
     let comparison = if a.compare {
         let quiet = |_: &str, _: usize, _: usize| {};
         Some(
-            reachplan::baselines::compare(&robot, &task, &config, &quiet, Some(&outcome))
+            compare::compare(&robot, &task, &config, &quiet, Some((method, &outcome)))
                 .map_err(|e| attribute(e, &files))?,
         )
     } else {
@@ -329,18 +281,18 @@ fn finish(
     // Everything is computed: now write, each file atomically.
     let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
         let path = a.out.join(name);
-        reachplan::error::write_atomic(&path, bytes).with_context(|| format!("writing {}", path.display()))
+        reachplan::io::write_atomic(&path, bytes).with_context(|| format!("writing {}", path.display()))
     };
     let p = &outcome.plan;
     write("robot.urdf", robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).as_bytes())?;
     write("plan.json", p.to_json().as_bytes())?;
     write("timing.json", (serde_json::to_string_pretty(&outcome.timing)? + "\n").as_bytes())?;
     write("clusters.svg", reachplan::report::svg::clusters_svg(&outcome, &task, &robot).as_bytes())?;
-    if let Some(tr) = &outcome.trajectory {
-        write("trajectory.csv", tr.to_csv().as_bytes())?;
+    if let Some(csv) = p.trajectory_csv() {
+        write("trajectory.csv", csv.as_bytes())?;
     }
     if let Some(rows) = &comparison {
-        write("compare.json", (super::compare::rows_json(rows) + "\n").as_bytes())?;
+        write("compare.json", (compare::rows_json(rows) + "\n").as_bytes())?;
     }
     let report = reachplan::report::html::report_html(&outcome, &task, &robot, comparison.as_deref());
     write("report.html", report.as_bytes())?;
@@ -368,22 +320,20 @@ fn finish(
         p.targets.len(),
         p.unreachable.len()
     );
-    if p.cover.lower_bound > 0.0 {
-        outln!(
-            "clusters     {} base poses (cover {} by {}, lower bound {}, {})",
+    match p.cover.lower_bound {
+        Some(bound) => outln!(
+            "clusters     {} base poses (cover {} by {}, lower bound {bound}, {})",
             p.clusters.len(),
             p.cover.cost,
             p.cover.solver,
-            p.cover.lower_bound,
             p.cover.status
-        );
-    } else {
-        outln!(
+        ),
+        None => outln!(
             "clusters     {} base poses ({}, {}: no lower bound)",
             p.clusters.len(),
             p.cover.solver,
             p.cover.status
-        );
+        ),
     }
     for (k, c) in p.clusters.iter().enumerate() {
         outln!(
@@ -433,7 +383,7 @@ fn finish(
         t.config_path_s * 1e3,
         t.motion_s * 1e3
     );
-    let csv = if outcome.trajectory.is_some() { ", trajectory.csv" } else { "" };
+    let csv = if p.trajectory.is_some() { ", trajectory.csv" } else { "" };
     outln!(
         "wrote        {}/{{plan.json, timing.json, report.html, clusters.svg, reach.svg, robot.urdf{csv}}}",
         a.out.display()
@@ -455,63 +405,8 @@ pub struct InitArgs {
 /// Writes the annotated run configuration.
 pub fn init(a: InitArgs) -> anyhow::Result<()> {
     anyhow::ensure!(!a.out.exists() || a.force, "{} exists (pass --force to overwrite)", a.out.display());
-    reachplan::error::write_atomic(&a.out, reachplan::config::TEMPLATE.as_bytes())?;
+    reachplan::io::write_atomic(&a.out, reachplan::config::TEMPLATE.as_bytes())?;
     outln!("wrote {}: edit it, then run `reachplan plan --config {}`", a.out.display(), a.out.display());
-    Ok(())
-}
-
-/// Arguments of `reachplan bench cluster`.
-#[derive(Debug, clap::Args)]
-pub struct BenchArgs {
-    /// Floor grid sizes, m.
-    #[arg(long, default_value = "0.10,0.05", value_delimiter = ',')]
-    grid_m: Vec<f64>,
-    /// Solvers.
-    #[arg(long, default_value = "greedy,lpr,lrg,exact", value_delimiter = ',')]
-    solvers: Vec<String>,
-}
-
-/// Clusters, bound and time for every solver and both bigraph modes on the paper's two tasks.
-pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
-    let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
-    outln!("Clusters on the paper's tasks (vs087-ridgeback-drill, voxel 0.05 m; paper: wing 4, one-sided 2)");
-    outln!(
-        "| task | grid (m) | bigraph | edges | solver | clusters | cover | lower bound | status | planning (ms) | cover (ms) |"
-    );
-    outln!("|---|---:|---|---:|---|---:|---:|---:|---|---:|---:|");
-    for task in [scenarios::wing(), scenarios::wing_one_side()] {
-        for &g in &a.grid_m {
-            for mode in [BigraphMode::Geometric, BigraphMode::Exact] {
-                for (method, solver) in a.solvers.iter().map(|s| (ClusterMethod::AzimuthColumns, s)).chain(
-                    a.solvers.iter().filter(|s| *s == "lrg").map(|s| (ClusterMethod::CoverThenSplit, s)),
-                ) {
-                    let config = PlanConfig {
-                        stage: plan::Stage::Cluster,
-                        grid_m: Some(g),
-                        bigraph: mode,
-                        solver: solver.clone(),
-                        cluster_method: method,
-                        ..PlanConfig::default()
-                    };
-                    let o = plan::run(&robot, &task, &config, &|_, _, _| {})?;
-                    let p = &o.plan;
-                    outln!(
-                        "| {} | {g} | {} | {} | {solver}{} | {} | {} | {} | {} | {:.1} | {:.1} |",
-                        task.name,
-                        if mode == BigraphMode::Exact { "exact" } else { "geometric" },
-                        p.metrics.bigraph_edges,
-                        if method == ClusterMethod::CoverThenSplit { " (paper split)" } else { "" },
-                        p.clusters.len(),
-                        p.cover.cost,
-                        p.cover.lower_bound,
-                        p.cover.status,
-                        o.timing.planning_s * 1e3,
-                        o.timing.cover_s * 1e3
-                    );
-                }
-            }
-        }
-    }
     Ok(())
 }
 

@@ -5,8 +5,9 @@ use reachplan::reach::{ReachDatabase, ReachParams, RegionParams, file, plot, reg
 use std::path::PathBuf;
 use std::time::Instant;
 
+use super::args::DbArgs;
 use super::progress::Bar;
-use super::robot_args::{RobotArgs, parse_list};
+use super::robot_args::RobotArgs;
 use crate::outln;
 
 /// The reachability subcommands.
@@ -16,41 +17,6 @@ pub enum ReachCommand {
     Build(BuildArgs),
     /// Print a database file's header and region; refuse damaged files.
     Show(ShowArgs),
-}
-
-/// Database parameters on the command line.
-#[derive(Debug, Clone, clap::Args)]
-pub struct DbArgs {
-    /// Voxel edge, m.
-    #[arg(long, default_value_t = 0.05)]
-    pub voxel_m: f64,
-    /// Polar band of the tool direction, degrees from +z: lo,hi.
-    #[arg(long, default_value = "110,150")]
-    pub polar_deg: String,
-    /// Polar samples spanning the band.
-    #[arg(long, default_value_t = 10)]
-    pub samples: usize,
-    /// Roll step about the tool axis, degrees.
-    #[arg(long, default_value_t = 45.0)]
-    pub roll_step_deg: f64,
-    /// Joint 1 restriction for the database, ± degrees.
-    #[arg(long = "j1-deg", default_value_t = 90.0)]
-    pub j1_res_deg: f64,
-}
-
-impl DbArgs {
-    /// The library's parameters.
-    pub fn params(&self) -> anyhow::Result<ReachParams> {
-        let p = ReachParams {
-            voxel_m: self.voxel_m,
-            polar_deg: parse_list::<2>(&self.polar_deg, "--polar-deg")?,
-            samples: self.samples,
-            roll_step_deg: self.roll_step_deg,
-            j1_res_deg: self.j1_res_deg,
-        };
-        p.validate()?;
-        Ok(p)
-    }
 }
 
 /// Region planes on the command line.
@@ -148,7 +114,7 @@ fn print_summary(db: &ReachDatabase, r: &region::ReachRegion) {
 }
 
 fn write_svg(path: &std::path::Path, db: &ReachDatabase, r: &region::ReachRegion) -> anyhow::Result<()> {
-    reachplan::error::write_atomic(path, plot::svg(db, Some(r), None).as_bytes())?;
+    reachplan::io::write_atomic(path, plot::svg(db, Some(r), None).as_bytes())?;
     Ok(())
 }
 

@@ -1,6 +1,5 @@
 //! The robot-selecting options shared by several commands.
 
-use anyhow::Context;
 use reachplan::robot::{self, IkChoice, Robot};
 use std::path::PathBuf;
 
@@ -50,15 +49,4 @@ impl RobotArgs {
         }
         Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
     }
-}
-
-/// Parses `N` comma-separated finite numbers.
-pub fn parse_list<const N: usize>(s: &str, what: &str) -> anyhow::Result<[f64; N]> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|t| t.trim().parse::<f64>().with_context(|| format!("{what}: `{t}` is not a number")))
-        .collect::<anyhow::Result<_>>()?;
-    anyhow::ensure!(v.len() == N, "{what}: expected {N} comma-separated numbers, got {}", v.len());
-    anyhow::ensure!(v.iter().all(|x| x.is_finite()), "{what}: values must be finite");
-    Ok(std::array::from_fn(|i| v[i]))
 }

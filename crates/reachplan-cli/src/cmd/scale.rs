@@ -8,7 +8,11 @@
 //! the children find it in the cache and its build time and memory are not part of a size.
 
 use anyhow::Context;
-use reachplan::plan::{self, PlanConfig};
+use reachplan::cover::SolverKind;
+use reachplan::plan::config::{BigraphConfig, ClusterConfig};
+use reachplan::plan::{self, CoverPlacement, PlanConfig};
+
+use super::args::choice;
 use reachplan::task::scenarios;
 use std::process::Command;
 
@@ -37,8 +41,8 @@ pub struct Args {
     grid_m: f64,
     /// Set-cover solver. The default `greedy` is deterministic; `lrg` stops at its wall-clock
     /// limit on large panels, so its cover (and everything after) then depends on the load.
-    #[arg(long, default_value = "greedy", value_parser = ["greedy", "lpr", "lrg", "exact"])]
-    solver: String,
+    #[arg(long, default_value = "greedy", value_parser = choice::<SolverKind>())]
+    solver: SolverKind,
     /// Set-cover time limit, s.
     #[arg(long, default_value_t = 10.0)]
     cover_time_limit_s: f64,
@@ -59,9 +63,12 @@ fn config(a: &Args) -> PlanConfig {
             ScaleStage::Cluster => plan::Stage::Cluster,
             ScaleStage::Sequence => plan::Stage::Sequence,
         },
-        grid_m: Some(a.grid_m),
-        solver: a.solver.clone(),
-        cover_time_limit_s: a.cover_time_limit_s,
+        bigraph: BigraphConfig { grid_m: Some(a.grid_m), ..BigraphConfig::default() },
+        cluster: ClusterConfig {
+            solver: a.solver,
+            cover_time_limit_s: a.cover_time_limit_s,
+            ..ClusterConfig::default()
+        },
         seed: a.seed,
         ..PlanConfig::default()
     }
@@ -115,7 +122,7 @@ fn load_average() -> String {
 fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
     let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
     let task = scenarios::panel(n)?;
-    let o = plan::run(&robot, &task, &config(a), &|_, _, _| {})?;
+    let o = plan::run(&robot, &task, &config(a), &CoverPlacement, &|_, _, _| {})?;
     let peak = peak_rss_bytes()?;
     let cpu = cpu_seconds()?;
     let p = &o.plan;
@@ -162,7 +169,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
     let c = config(&a);
     let cache = reachplan::reach::file::cache_dir();
-    for band in c.reach.bands(c.band_width_deg) {
+    for band in c.reach.bands(c.region.band_width_deg) {
         reachplan::reach::file::load_or_build(&robot, &band, &cache, &|_, _| {})?;
     }
     let exe = std::env::current_exe().context("finding the reachplan binary")?;
@@ -188,7 +195,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     for &n in &a.sizes {
         let out = Command::new(&exe)
             .args(["bench", "scale", "--one", &n.to_string(), "--stage", stage])
-            .args(["--grid-m", &a.grid_m.to_string(), "--solver", &a.solver])
+            .args(["--grid-m", &a.grid_m.to_string(), "--solver", a.solver.name()])
             .args(["--cover-time-limit-s", &a.cover_time_limit_s.to_string(), "--seed", &a.seed.to_string()])
             .output()
             .with_context(|| format!("running {} for {n} targets", exe.display()))?;

@@ -2,7 +2,7 @@
 //! `Cuebong/Cluster-RTSP`, BSD-3), written anew from its description and code, and adapted to a
 //! mobile base.
 //!
-//! - **Input**: [`Inputs`], [`RtspParams`], the joint metric of the configuration cost.
+//! - **Input**: [`PlacementInputs`], [`RtspParams`], the joint metric of the configuration cost.
 //! - **Output**: [`Clusters`] and a [`Sequence`] (base tour and visits with their configurations)
 //!   for reachplan's motion stage, and [`RtspStats`].
 //! - **Steps** (Cluster-RTSP):
@@ -18,10 +18,10 @@
 //!      their closest pair of configurations;
 //!   5. inside each cluster a fixed-endpoint 2-opt over joint-space distance.
 //! - **Mobile base** (our adaptation; Cluster-RTSP plans for a fixed arm):
-//!   - step 1 needs a base pose per target: its [`Inputs::reference_pose`] (the free floor point
+//!   - step 1 needs a base pose per target: its [`super::reference_pose`] (the free floor point
 //!     of its bigraph row nearest the row's centroid, facing its azimuth);
 //!   - after step 3, each cluster gets base poses from the bigraph by
-//!     [`Inputs::split_by_floor_points`] (the floor point reaching most of it, preferring the one
+//!     [`super::split_by_floor_points`] (the floor point reaching most of it, preferring the one
 //!     nearest its targets' reference floor points; the rest split off the same way);
 //!   - reach tests and a target's configuration from its cluster's base sample the roll at the
 //!     pipeline's step (30° by default, a superset of π/3's rolls): the configuration is the IK
@@ -37,20 +37,21 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::xmeans::{Clustering, Point, xmeans};
-use super::{Inputs, Method, summary};
+use super::{reference_pose, split_by_floor_points, summary};
 use crate::bigraph::Unreachable;
+use crate::cluster::PlacementInputs;
 use crate::cluster::{Cluster, Clusters};
 use crate::error::{Error, Result};
-use crate::robot::{BasePose, Joints};
+use crate::robot::{BasePose, Joints, RollStep};
 use crate::sequence::config_path::JointMetric;
 use crate::sequence::plan::{Sequence, Visit, sequence_metrics};
 use crate::sequence::tsp::{FnMetric, TourProblem, TwoOpt};
 
 /// Cluster-RTSP's parameters (defaults: the reference code's).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RtspParams {
-    /// Roll step of the IK configurations, rad (π/3).
-    pub roll_step: f64,
+    /// Roll sampling of the IK configurations (π/3: 6 rolls).
+    pub roll_step: RollStep,
     /// Joint weights of the similarity score.
     pub weights: [f64; 6],
     /// X-means bounds during selection.
@@ -62,7 +63,7 @@ pub struct RtspParams {
 impl Default for RtspParams {
     fn default() -> Self {
         Self {
-            roll_step: std::f64::consts::FRAC_PI_3,
+            roll_step: RollStep::with_samples(6),
             weights: [0.2676, 0.3232, 0.2576, 0.0303, 0.0917, 0.0296],
             select_k: [8, 100],
             cluster_k: [3, 40],
@@ -155,33 +156,34 @@ fn two_opt_path(n: usize, d: impl Fn(usize, usize) -> f64) -> Result<Vec<usize>>
 
 /// Baseline 2: clusters, sequence and statistics.
 pub fn plan(
-    inputs: &Inputs,
+    inputs: &PlacementInputs,
     params: &RtspParams,
     metric: &JointMetric,
+    method: &str,
 ) -> Result<(Clusters, Sequence, RtspStats)> {
     let robot = inputs.robot;
     let n = inputs.targets.len();
     let home: Point = robot.home.arm;
-    let ik = |pose: &BasePose, t: usize, roll_step: f64| -> Result<Vec<Joints>> {
-        Ok(robot
-            .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)?
+    let ik = |pose: &BasePose, t: usize, roll_step: RollStep| -> Vec<Joints> {
+        robot
+            .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)
             .into_iter()
             .map(|c| c.joints)
             .filter(|q| (inputs.accept)(pose, q))
-            .collect())
+            .collect()
     };
     // Step 1: a reference base per target and its configurations there.
     let reference: Vec<Option<Reference>> = (0..n)
         .into_par_iter()
         .map(|t| {
-            let Some((floor, pose)) = inputs.reference_pose(t) else { return Ok(None) };
-            let coarse = ik(&pose, t, params.roll_step)?;
+            let (floor, pose) = reference_pose(inputs, t)?;
+            let coarse = ik(&pose, t, params.roll_step);
             if coarse.is_empty() {
-                return Ok(Some((floor, ik(&pose, t, inputs.roll_step)?, true)));
+                return Some((floor, ik(&pose, t, inputs.roll_step), true));
             }
-            Ok(Some((floor, coarse, false)))
+            Some((floor, coarse, false))
         })
-        .collect::<Result<_>>()?;
+        .collect();
     let planned: Vec<usize> = (0..n).filter(|&t| reference[t].is_some()).collect();
     let mut lost: Vec<(usize, Unreachable)> = (0..n)
         .filter(|&t| reference[t].is_none())
@@ -248,7 +250,7 @@ pub fn plan(
                 refs.iter().map(|p| p[0]).sum::<f64>() / refs.len() as f64,
                 refs.iter().map(|p| p[1]).sum::<f64>() / refs.len() as f64,
             ];
-            inputs.split_by_floor_points(&members, Some(prefer))
+            split_by_floor_points(inputs, &members, Some(prefer))
         })
         .collect();
     let mut clusters = Vec::new();
@@ -271,16 +273,11 @@ pub fn plan(
             let mut visits = Vec::with_capacity(cl.targets.len());
             for &t in &cl.targets {
                 let want = selected_of[t].unwrap_or(home);
-                let q = ik(&cl.base, t, inputs.roll_step)?
+                let q = ik(&cl.base, t, inputs.roll_step)
                     .into_iter()
                     .min_by(|a, b| wd2(&params.weights, a, &want).total_cmp(&wd2(&params.weights, b, &want)));
                 // The split kept only targets reached from this pose by an accepted configuration.
-                let q = q.ok_or_else(|| {
-                    Error::param(
-                        "targets",
-                        format!("target `{}` lost its configuration", inputs.targets[t].name),
-                    )
-                })?;
+                let q = q.ok_or_else(|| Error::NoConfiguration { target: inputs.targets[t].name.clone() })?;
                 visits.push((t, q));
             }
             let pts: Vec<Point> = std::iter::once(home)
@@ -302,7 +299,7 @@ pub fn plan(
     for c in &mut clusters {
         c.targets.sort_unstable();
     }
-    let summary = summary(Method::ClusterRtsp, clusters.len());
+    let summary = summary(method, clusters.len());
     let clusters = Clusters {
         clusters,
         cover: summary,

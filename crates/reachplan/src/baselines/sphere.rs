@@ -1,6 +1,6 @@
 //! Baseline 1: RoboTSP extended with sphere clustering (MoboTSP, Adrian and Pham).
 //!
-//! - **Input**: [`Inputs`] and the reachability database of each band.
+//! - **Input**: [`PlacementInputs`] (with the reachability database of each band).
 //! - **Output**: [`Clusters`], one base pose each, for reachplan's sequencing and motion.
 //! - **Ball**: every valid voxel's clearance is its distance to the nearest centre of a voxel that
 //!   is not valid (or lies just outside the grid), less half a voxel; the largest clearance is the
@@ -17,15 +17,16 @@
 //!   IK (collision-free), else the one of the first [`CANDIDATES`] reaching most.
 //! - **Repair** (not in MoboTSP, which does not check IK): targets that the chosen pose does not
 //!   reach are coloured again in a later round (at most [`ROUNDS`]); what is left then is served
-//!   from the bigraph ([`Inputs::split_by_floor_points`]). Their number is `ik_repairs`.
+//!   from the bigraph ([`super::split_by_floor_points`]). Their number is `ik_repairs`.
 //! - **Complexity**: O(V·B) for the clearances (valid × blocking voxels), O(n²) for the colouring.
 
 use glam::DVec3;
 use rayon::prelude::*;
 use std::collections::VecDeque;
 
-use super::{Inputs, Method, summary};
+use super::{split_by_floor_points, summary};
 use crate::bigraph::Unreachable;
+use crate::cluster::PlacementInputs;
 use crate::cluster::{Cluster, Clusters, circular_range};
 use crate::error::{Error, Result};
 use crate::reach::ReachDatabase;
@@ -137,7 +138,8 @@ fn angle_diff(a: f64, b: f64) -> f64 {
 }
 
 /// Baseline 1's clusters.
-pub fn cluster(inputs: &Inputs, databases: &[&ReachDatabase]) -> Result<Clusters> {
+pub fn cluster(inputs: &PlacementInputs, method: &str) -> Result<Clusters> {
+    let databases = inputs.databases;
     let n = inputs.targets.len();
     let bands: Vec<Vec<(DVec3, f64)>> = databases.iter().map(|db| clearances(db)).collect();
     let radius: Vec<f64> = bands.iter().map(|c| c.first().map_or(0.0, |x| x.1)).collect();
@@ -181,7 +183,7 @@ pub fn cluster(inputs: &Inputs, databases: &[&ReachDatabase]) -> Result<Clusters
         }
         pool = next;
     }
-    let (rest, mut lost) = inputs.split_by_floor_points(&pool, None);
+    let (rest, mut lost) = split_by_floor_points(inputs, &pool, None);
     clusters.extend(rest);
     for t in (0..n).filter(|&t| inputs.bigraph.target_points.row(t).is_empty()) {
         lost.push((t, Unreachable::NoFloorPoint));
@@ -191,7 +193,7 @@ pub fn cluster(inputs: &Inputs, databases: &[&ReachDatabase]) -> Result<Clusters
         return Err(Error::param("targets", "sphere clustering formed no cluster"));
     }
     Ok(Clusters {
-        cover: summary(Method::SphereClustering, clusters.len()),
+        cover: summary(method, clusters.len()),
         clusters,
         ik_repairs: repairs,
         yaw_repairs: 0,
@@ -202,7 +204,7 @@ pub fn cluster(inputs: &Inputs, databases: &[&ReachDatabase]) -> Result<Clusters
 
 /// Places one colour class: the base pose and the members it does not reach.
 fn place(
-    inputs: &Inputs,
+    inputs: &PlacementInputs,
     clearance: &[(DVec3, f64)],
     voxel_m: f64,
     members: &[usize],

@@ -501,25 +501,38 @@ pub trait CoverSolver {
     fn solve(&self, problem: &CoverProblem) -> CoverResult;
 }
 
-/// The solvers by name: `greedy`, `lpr`, `lrg`, `exact`.
-pub fn solver_by_name(name: &str, limits: Limits) -> Result<Box<dyn CoverSolver + Send + Sync>> {
-    Ok(match name {
-        "greedy" => Box::new(greedy::Greedy),
-        "lpr" => Box::new(lp_rounding::LpRounding::new(limits)),
-        "lrg" => Box::new(lagrangian::Lagrangian::new(limits)),
-        "exact" => Box::new(exact::Exact::new(limits)),
-        _ => {
-            return Err(Error::UnknownName {
-                kind: "cover solver",
-                name: name.to_string(),
-                known: SOLVER_NAMES.iter().map(|s| s.to_string()).collect(),
-            });
-        }
-    })
+/// The set-cover solvers, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SolverKind {
+    /// [`greedy::Greedy`]: Chvátal's greedy with redundancy removal.
+    Greedy,
+    /// [`lp_rounding::LpRounding`]: LP relaxation and rounding.
+    Lpr,
+    /// [`lagrangian::Lagrangian`]: Lagrangian relaxation, greedy and local search (the default).
+    #[default]
+    Lrg,
+    /// [`exact::Exact`]: branch and bound to proven optimality (or the limits).
+    Exact,
 }
 
-/// The names [`solver_by_name`] knows.
-pub const SOLVER_NAMES: [&str; 4] = ["greedy", "lpr", "lrg", "exact"];
+crate::choice!(SolverKind, "cover solver", {
+    Greedy => "greedy" []: "Chvátal's greedy",
+    Lpr => "lpr" []: "LP relaxation + rounding",
+    Lrg => "lrg" []: "Lagrangian relaxation + greedy + local search",
+    Exact => "exact" []: "Branch and bound",
+});
+
+impl SolverKind {
+    /// The solver with `limits`.
+    pub fn solver(self, limits: Limits) -> Box<dyn CoverSolver + Send + Sync> {
+        match self {
+            SolverKind::Greedy => Box::new(greedy::Greedy),
+            SolverKind::Lpr => Box::new(lp_rounding::LpRounding::new(limits)),
+            SolverKind::Lrg => Box::new(lagrangian::Lagrangian::new(limits)),
+            SolverKind::Exact => Box::new(exact::Exact::new(limits)),
+        }
+    }
+}
 
 /// Runs `solve` on the coverable part of `problem`, and marks the result infeasible (naming the
 /// uncoverable rows) if there are any. Column indices are unchanged.

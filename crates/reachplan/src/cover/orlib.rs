@@ -17,7 +17,8 @@ use std::path::Path;
 use std::str::FromStr;
 
 use super::CoverProblem;
-use crate::error::{Error, Location, Result, read_text};
+use crate::error::{Error, Location, Result};
+use crate::io::read_text;
 
 /// An OR-Library file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

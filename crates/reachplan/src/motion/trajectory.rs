@@ -25,8 +25,7 @@ use crate::sequence::plan::Visit;
 use crate::task::Scene;
 
 /// Which limits the motion obeys.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MotionLimits {
     /// The robot's own limits.
     #[default]
@@ -35,6 +34,11 @@ pub enum MotionLimits {
     /// and 0.05 m/s² (angular limits unchanged).
     PaperCode,
 }
+
+crate::choice!(MotionLimits, "motion limits", {
+    Full => "full" []: "The robot's own limits",
+    PaperCode => "paper_code" ["paper", "paper-code"]: "The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3 m/s, 0.05 m/s²",
+});
 
 /// Parameters of the motion stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -108,19 +112,19 @@ impl Trajectory {
     pub fn duration(&self) -> f64 {
         self.samples.last().map_or(0.0, |s| s.t)
     }
+}
 
-    /// The trajectory as CSV: `t,x,y,yaw,q1..q6`.
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6\n");
-        for p in &self.samples {
-            s += &format!("{:.4},{:.6},{:.6},{:.6}", p.t, p.base[0], p.base[1], p.base[2]);
-            for q in p.joints {
-                s += &format!(",{q:.6}");
-            }
-            s.push('\n');
+/// Samples as CSV: `t,x,y,yaw,q1..q6`.
+pub fn samples_csv(samples: &[Sample]) -> String {
+    let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6\n");
+    for p in samples {
+        s += &format!("{:.4},{:.6},{:.6},{:.6}", p.t, p.base[0], p.base[1], p.base[2]);
+        for q in p.joints {
+            s += &format!(",{q:.6}");
         }
-        s
+        s.push('\n');
     }
+    s
 }
 
 /// An arm planner: waypoints from `from` to `to` (both included) at a base pose, or why not.

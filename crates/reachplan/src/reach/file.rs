@@ -250,12 +250,12 @@ impl ReachDatabase {
 
     /// Writes the file atomically.
     pub fn save(&self, path: &Path) -> Result<()> {
-        crate::error::write_atomic(path, &self.to_bytes())
+        crate::io::write_atomic(path, &self.to_bytes())
     }
 
     /// Reads a file.
     pub fn load(path: &Path) -> Result<Self> {
-        Self::from_bytes(&crate::error::read_bytes(path)?, &path.display().to_string())
+        Self::from_bytes(&crate::io::read_bytes(path)?, &path.display().to_string())
     }
 
     /// An error naming every field where this database differs from what `robot` and `params`
@@ -327,14 +327,14 @@ pub fn load_or_build(
 pub const STALE_TEMPORARY_S: u64 = 3600;
 
 /// Removes the temporary files of cache entries (`.reach-….rpdb.tmp…`, see
-/// [`crate::error::write_atomic`]) older than [`STALE_TEMPORARY_S`]: what a writer killed
+/// [`crate::io::write_atomic`]) older than [`STALE_TEMPORARY_S`]: what a writer killed
 /// outright (power loss, `kill -9`) leaves. Lookups never read them; this only frees the space.
 pub fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
         let temporary =
-            name.starts_with(".reach-") && name.contains(&format!(".rpdb{}", crate::error::TEMP_MARKER));
+            name.starts_with(".reach-") && name.contains(&format!(".rpdb{}", crate::io::TEMP_MARKER));
         let old = e
             .metadata()
             .and_then(|m| m.modified())

@@ -233,7 +233,7 @@ pub fn validate(
     use rand::{Rng, SeedableRng};
     let base = db.frame.base_pose_for([0.0, 0.0], 0.0);
     let j1_res = db.params.j1_res_deg.to_radians();
-    let roll = db.params.roll_step_deg.to_radians();
+    let roll = crate::robot::RollStep::from_degrees(db.params.roll_step_deg)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (mut tried, mut reached) = (0, 0);
     let mut attempts = 0usize;
@@ -254,8 +254,7 @@ pub fn validate(
         let theta = rng.random_range(r.polar[0]..=r.polar[1]);
         let dir = DVec3::new(theta.sin(), 0.0, theta.cos());
         let base_p = base.iso() * db.frame.in_base();
-        let configs =
-            robot.ik_target(&base, base_p.transform_point(p), base_p.transform_vector(dir), roll)?;
+        let configs = robot.ik_target(&base, base_p.transform_point(p), base_p.transform_vector(dir), roll);
         if configs.iter().any(|c| c.joints[0].abs() <= j1_res) {
             reached += 1;
         }

@@ -53,7 +53,7 @@ pub fn report_html(
     outcome: &Outcome,
     task: &Task,
     robot: &Robot,
-    comparison: Option<&[crate::baselines::CompareRow]>,
+    comparison: Option<&[crate::compare::CompareRow]>,
 ) -> String {
     let p = &outcome.plan;
     let t = &outcome.timing;
@@ -73,7 +73,7 @@ pub fn report_html(
     row(&mut h, "targets", "targets", p.targets.len().to_string());
     row(&mut h, "unreachable targets", "unreachable", p.unreachable.len().to_string());
     row(&mut h, "base poses (clusters)", "clusters", p.clusters.len().to_string());
-    if p.cover.lower_bound > 0.0 {
+    if let Some(bound) = p.cover.lower_bound {
         row(
             &mut h,
             "cover (solver, cost, lower bound, gap, status)",
@@ -82,8 +82,8 @@ pub fn report_html(
                 "{}, {}, {}, {:.1} %, {}",
                 p.cover.solver,
                 p.cover.cost,
-                p.cover.lower_bound,
-                100.0 * crate::cover::gap(p.cover.cost, p.cover.lower_bound),
+                bound,
+                100.0 * crate::cover::gap(p.cover.cost, bound),
                 p.cover.status
             ),
         );
@@ -141,8 +141,13 @@ pub fn report_html(
     }
     h += "\n<h2>Clusters</h2><table><tr><th>#</th><th>base x (m)</th><th>base y (m)</th><th>yaw (°)</th><th>targets</th><th>arm time (s)</th></tr>\n";
     let arm_time = |c: usize| {
-        outcome.trajectory.as_ref().map(|tr| {
-            tr.timeline.iter().filter(|ph| ph.cluster == Some(c)).map(|ph| ph.end_s - ph.start_s).sum::<f64>()
+        p.trajectory.as_ref().map(|_| {
+            outcome
+                .timeline
+                .iter()
+                .filter(|ph| ph.cluster == Some(c))
+                .map(|ph| ph.end_s - ph.start_s)
+                .sum::<f64>()
         })
     };
     for (k, c) in p.clusters.iter().enumerate() {
@@ -169,7 +174,7 @@ pub fn report_html(
         ("floor grid", t.floor_s),
         ("bigraph", t.bigraph_s),
         ("set cover", t.cover_s),
-        ("baseline clustering", t.baseline_s),
+        ("placement, other steps", (t.placement_s - t.cover_s - t.azimuth_split_s - t.ik_check_s).max(0.0)),
         ("azimuth split", t.azimuth_split_s),
         ("IK post-check", t.ik_check_s),
         ("tours", t.tours_s),
@@ -181,13 +186,13 @@ pub fn report_html(
     let items: Vec<(String, f64, String)> =
         stages.iter().map(|(n, s)| (n.to_string(), s * 1e3, "#4c78a8".to_string())).collect();
     h += &bars(&items, "ms");
-    if let Some(tr) = &outcome.trajectory {
+    if let Some(samples) = &p.trajectory {
         h += "\n<h2>Motion timeline</h2>\n";
-        let total = tr.duration().max(1e-9);
+        let total = samples.last().map_or(0.0, |s| s.t).max(1e-9);
         let mut s = String::from(
             "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"760\" height=\"60\" role=\"img\">",
         );
-        for ph in &tr.timeline {
+        for ph in &outcome.timeline {
             let x = 740.0 * ph.start_s / total;
             let w = (740.0 * (ph.end_s - ph.start_s) / total).max(0.5);
             let colour = match ph.cluster {
@@ -212,7 +217,7 @@ pub fn report_html(
 }
 
 /// Table II: every method beside the paper's figures (the paper's are for the one-sided wing).
-fn comparison_table(rows: &[crate::baselines::CompareRow], task: &str) -> String {
+fn comparison_table(rows: &[crate::compare::CompareRow], task: &str) -> String {
     let mut h = format!(
         "<h2>Comparison with the paper's baselines (Table II)</h2>\n<p>Measured on <code>{}</code> in this run, same robot, \
          collision model and limits ({:?}); planning time excludes the (cached) database. The paper's figures are for \
@@ -227,7 +232,7 @@ fn comparison_table(rows: &[crate::baselines::CompareRow], task: &str) -> String
             h,
             "<tr data-method=\"{}\"><td>{}</td><td>{}</td><td>{:.2}</td><td>{:.1}</td><td>{pb}</td><td>{pp:.1}</td><td>{pm:.1}</td></tr>",
             r.method.name(),
-            esc(r.method.describe()),
+            esc(r.method.table_name()),
             r.base_poses,
             r.planning_time_s,
             r.motion_time_s

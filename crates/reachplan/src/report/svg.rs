@@ -55,14 +55,14 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     {
         let root = SVGBackend::with_string(&mut out, (width, height)).into_drawing_area();
         let _ = root.fill(&WHITE);
+        let bound = plan.cover.lower_bound.map_or("none".to_string(), |b| b.to_string());
         let caption = format!(
-            "{}: {} targets, {} clusters (cover {} by {}, lower bound {})",
+            "{}: {} targets, {} clusters (cover {} by {}, lower bound {bound})",
             plan.task,
             plan.targets.len() - plan.unreachable.len(),
             plan.clusters.len(),
             plan.cover.cost,
             plan.cover.solver,
-            plan.cover.lower_bound
         );
         let Ok(mut c) = ChartBuilder::on(&root)
             .caption(caption, ("sans-serif", 16))

@@ -98,7 +98,7 @@ impl SerialChain {
 
     /// Reads a chain from a URDF file (see [`SerialChain::from_urdf_str`]).
     pub fn from_urdf_file(path: &std::path::Path, tip: Option<&str>) -> Result<Self> {
-        let text = crate::error::read_text(path)?;
+        let text = crate::io::read_text(path)?;
         parse_urdf(&text, &path.display().to_string(), tip)
     }
 }

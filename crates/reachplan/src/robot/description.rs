@@ -144,7 +144,7 @@ fn check_rates_deg(rates: &[f64; 6], field: &str, source: &str) -> Result<()> {
 impl RobotFile {
     /// Parses the TOML text of a description (`source` names it in errors).
     pub fn parse(text: &str, source: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| crate::error::toml_error(&e, text, source))
+        toml::from_str(text).map_err(|e| crate::io::toml_error(&e, text, source))
     }
 
     /// Builds the robot; `dir` resolves relative paths.
@@ -286,7 +286,7 @@ impl BaseSpec {
 
 /// Loads a robot description file.
 pub fn load(path: &Path) -> Result<Robot> {
-    let text = crate::error::read_text(path)?;
+    let text = crate::io::read_text(path)?;
     let source = path.display().to_string();
     let file = RobotFile::parse(&text, &source)?;
     file.build(&source, path.parent().unwrap_or(Path::new(".")))

@@ -365,30 +365,26 @@ impl Robot {
     }
 
     /// Every configuration reaching the 5-D target (tip at `point`, tool z along `direction`)
-    /// from base pose `base`, the free roll about the tool axis sampled every `roll_step` rad.
+    /// from base pose `base`, the free roll about the tool axis sampled by `roll`.
     pub fn ik_target(
         &self,
         base: &BasePose,
         point: DVec3,
         direction: DVec3,
-        roll_step: f64,
-    ) -> Result<Vec<Configuration>> {
-        let steps = roll_steps(roll_step)?;
+        roll: RollStep,
+    ) -> Vec<Configuration> {
         let frame = transform::frame_with_z(direction);
         let mut out = Vec::new();
-        for k in 0..steps {
-            let roll = k as f64 * TAU / steps as f64;
+        for roll in roll.rolls() {
             let tool = Iso3::new(frame * DQuat::from_rotation_z(roll), point);
             out.extend(self.ik_tool(base, &tool).into_iter().map(|joints| Configuration { joints, roll }));
         }
-        Ok(out)
+        out
     }
-}
 
-impl Robot {
     /// Whether some sampled roll reaches the 5-D target from `base` (stops at the first one).
-    pub fn reaches(&self, base: &BasePose, point: DVec3, direction: DVec3, roll_step: f64) -> Result<bool> {
-        self.reaches_with(base, point, direction, roll_step, |_| true)
+    pub fn reaches(&self, base: &BasePose, point: DVec3, direction: DVec3, roll: RollStep) -> bool {
+        self.reaches_with(base, point, direction, roll, |_| true)
     }
 
     /// As [`Robot::reaches`], counting only configurations that `accept` (e.g. a J1 restriction).
@@ -397,15 +393,57 @@ impl Robot {
         base: &BasePose,
         point: DVec3,
         direction: DVec3,
-        roll_step: f64,
+        roll: RollStep,
         accept: impl Fn(&Joints) -> bool,
-    ) -> Result<bool> {
-        let steps = roll_steps(roll_step)?;
+    ) -> bool {
         let frame = transform::frame_with_z(direction);
-        Ok((0..steps).any(|k| {
-            let roll = k as f64 * TAU / steps as f64;
+        roll.rolls().any(|roll| {
             self.ik_tool(base, &Iso3::new(frame * DQuat::from_rotation_z(roll), point)).iter().any(&accept)
-        }))
+        })
+    }
+}
+
+/// The sampling of the free roll about the tool axis: `n` equal steps dividing 2π, the step
+/// asked for rounded so that they do (at most 3600 samples). Made only by [`RollStep::new`], so
+/// a query that takes one cannot fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RollStep {
+    samples: usize,
+}
+
+impl RollStep {
+    /// The sampling nearest a step of `step_rad`, which must be in (0, 2π].
+    pub fn new(step_rad: f64) -> Result<Self> {
+        roll_steps(step_rad).map(|samples| Self { samples })
+    }
+
+    /// `samples` equal rolls (at least 1, at most 3600).
+    pub const fn with_samples(samples: usize) -> Self {
+        Self {
+            samples: if samples < 1 {
+                1
+            } else if samples > 3600 {
+                3600
+            } else {
+                samples
+            },
+        }
+    }
+
+    /// As [`RollStep::new`], the step in degrees.
+    pub fn from_degrees(step_deg: f64) -> Result<Self> {
+        Self::new(step_deg.to_radians())
+    }
+
+    /// The number of roll samples.
+    pub fn samples(self) -> usize {
+        self.samples
+    }
+
+    /// The rolls `k · 2π / n`, `k = 0 … n − 1`, rad.
+    pub fn rolls(self) -> impl Iterator<Item = f64> {
+        let n = self.samples;
+        (0..n).map(move |k| k as f64 * TAU / n as f64)
     }
 }
 

@@ -30,6 +30,13 @@ pub enum JointMetric {
 }
 
 impl JointMetric {
+    /// The pipeline's metric for a robot: [`JointMetric::MaxTime`] at its velocity limits.
+    pub fn max_time(robot: &crate::robot::Robot) -> Self {
+        JointMetric::MaxTime { velocity: robot.arm.velocity_limits }
+    }
+}
+
+impl JointMetric {
     /// The cost between two configurations.
     #[inline]
     pub fn cost(&self, a: &Joints, b: &Joints) -> f64 {

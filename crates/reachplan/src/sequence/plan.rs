@@ -27,12 +27,11 @@ use super::config_path::{JointMetric, shortest_path};
 use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, TourProblem, TourSolver};
 use crate::cluster::Cluster;
 use crate::error::{Error, Result};
-use crate::robot::{BaseLimits, BasePose, Joints, Robot};
+use crate::robot::{BaseLimits, BasePose, Joints, Robot, RollStep};
 use crate::task::Target;
 
 /// How the targets are ordered.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TargetTour {
     /// One closed tour per cluster through the home point (default).
     #[default]
@@ -41,15 +40,20 @@ pub enum TargetTour {
     Global,
 }
 
+crate::choice!(TargetTour, "target tour", {
+    PerCluster => "per_cluster" ["per-cluster"]: "One closed tour per cluster through the tool's home point",
+    Global => "global" []: "The paper's single open path with clusters kept apart by a virtual distance",
+});
+
 /// Parameters of sequencing.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SequenceParams {
     /// Target tour mode.
     pub target_tour: TargetTour,
     /// `h_scale ≥ 1` of the global target tour.
     pub h_scale: f64,
-    /// Roll step of the IK configurations, rad.
-    pub roll_step: f64,
+    /// Roll sampling of the IK configurations.
+    pub roll_step: RollStep,
     /// The joint-space metric of the configuration path.
     pub metric: JointMetric,
     /// Seed of the tour searches.
@@ -171,19 +175,13 @@ fn ik_layers(
         .par_iter()
         .map(|&t| {
             let configs: Vec<Joints> = robot
-                .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)?
+                .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)
                 .into_iter()
                 .map(|c| c.joints)
                 .filter(|q| accept(&cl.base, q))
                 .collect();
             if configs.is_empty() {
-                return Err(Error::param(
-                    "targets",
-                    format!(
-                        "target `{}` has no accepted IK configuration from its cluster's base",
-                        targets[t].name
-                    ),
-                ));
+                return Err(Error::NoConfiguration { target: targets[t].name.clone() });
             }
             Ok(configs)
         })

@@ -32,7 +32,8 @@
 use std::path::Path;
 
 use super::tsp::Metric;
-use crate::error::{Error, Location, Result, read_text};
+use crate::error::{Error, Location, Result};
+use crate::io::read_text;
 
 /// How a TSPLIB instance turns coordinates into distances.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

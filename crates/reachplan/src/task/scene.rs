@@ -269,13 +269,13 @@ pub fn parse_transform_text(text: &str) -> std::result::Result<Iso3, String> {
 impl Scene {
     /// Reads a scene JSON file (relative mesh paths resolve against its folder).
     pub fn load(path: &Path) -> Result<Self> {
-        let text = crate::error::read_text(path)?;
+        let text = crate::io::read_text(path)?;
         Self::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))
     }
 
     /// Parses scene JSON (`source` names it in errors; `dir` resolves the mesh file).
     pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
-        let f: SceneFile = serde_json::from_str(text).map_err(|e| crate::error::json_error(e, source))?;
+        let f: SceneFile = serde_json::from_str(text).map_err(|e| crate::io::json_error(e, source))?;
         let floor =
             FloorRegion { x_m: f.floor_region.x, y_m: f.floor_region.y, grid_m: f.floor_region.grid_m };
         floor.validate(source)?;
@@ -319,7 +319,7 @@ impl Scene {
                     Some(TransformSpec::XyzRpy(x)) => Iso3::from(x),
                 };
                 let path = dir.join(&m.file);
-                let bytes = crate::error::read_bytes(&path)?;
+                let bytes = crate::io::read_bytes(&path)?;
                 let mesh = parse_stl(&bytes, &path.display().to_string())?.transformed(m.scale, &t);
                 // Finite scale and transform can still carry a vertex past f64's range.
                 if !mesh.vertices.iter().all(|v| v.is_finite()) {

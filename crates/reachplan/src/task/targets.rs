@@ -47,7 +47,7 @@ pub const CSV_COLUMNS: [&str; 12] =
 
 /// Reads targets from a file: `.json` as JSON, anything else as CSV.
 pub fn load(path: &Path) -> Result<Vec<Target>> {
-    let text = crate::error::read_text(path)?;
+    let text = crate::io::read_text(path)?;
     let source = path.display().to_string();
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
         parse_json(&text, &source)
@@ -224,7 +224,7 @@ struct JsonTarget {
 /// Parses `{"targets": [{"name", "position": [x, y, z], "direction": [dx, dy, dz]}]}` (the plan
 /// file's form) or a bare array of such objects; `"normal"` may replace `"direction"`.
 pub fn parse_json(text: &str, source: &str) -> Result<Vec<Target>> {
-    let err = |e| crate::error::json_error(e, source);
+    let err = |e| crate::io::json_error(e, source);
     // The first non-blank character tells the form, so that an error is about that form.
     let list = if text.trim_start().starts_with('[') {
         serde_json::from_str::<Vec<JsonTarget>>(text).map_err(err)?

@@ -1,0 +1,302 @@
+//! [`PlanConfig`]: every parameter of the pipeline, one table per stage, checked before anything
+//! is computed.
+//!
+//! In a run configuration file (see [`crate::config`]) it is the `[plan]` table and its
+//! sub-tables `[plan.reach]`, `[plan.region]`, `[plan.bigraph]`, `[plan.cluster]`,
+//! `[plan.sequence]`, `[plan.motion]`, `[plan.collision]` and `[plan.rrt]`. Errors name a
+//! parameter by that path (`cluster.cover_time_limit_s`).
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+use crate::bigraph::BigraphMode;
+use crate::cluster::ClusterMethod;
+use crate::cover::SolverKind;
+use crate::error::{Error, Result};
+use crate::motion::collision::CollisionParams;
+use crate::motion::rrt::RrtParams;
+use crate::motion::trajectory::MotionParams;
+use crate::reach::ReachParams;
+use crate::robot::RollStep;
+use crate::sequence::plan::TargetTour;
+
+/// The last stage a run goes through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
+pub enum Stage {
+    /// Bigraph, cover, azimuth split, base poses.
+    Cluster,
+    /// Base tour, target tour, configuration path.
+    Sequence,
+    /// Base moves, arm moves, time parameterisation: the trajectory.
+    #[default]
+    Motion,
+}
+
+crate::choice!(Stage, "stage", {
+    Cluster => "cluster" []: "Bigraph, cover, azimuth split and base poses",
+    Sequence => "sequence" []: "Base tour, target tour and configuration path",
+    Motion => "motion" []: "Base and arm moves, time parameterisation: the trajectory",
+});
+
+/// The fitted regions (`[plan.region]`): one per polar band.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RegionConfig {
+    /// Polar ranges wider than this are split into bands, one database and region each, degrees.
+    pub band_width_deg: f64,
+    /// Lowest target height of the region, m (default: the lowest target of the band).
+    pub z_min_m: Option<f64>,
+    /// Highest target height of the region, m (default: the highest target of the band).
+    pub z_max_m: Option<f64>,
+    /// Safety distance in front of joint 1, m.
+    pub x_min_m: f64,
+}
+
+impl Default for RegionConfig {
+    fn default() -> Self {
+        Self { band_width_deg: 40.0, z_min_m: None, z_max_m: None, x_min_m: 0.40 }
+    }
+}
+
+/// The bigraph (`[plan.bigraph]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BigraphConfig {
+    /// How the bigraph decides reach.
+    pub mode: BigraphMode,
+    /// Floor grid spacing, m (default: the scene's).
+    pub grid_m: Option<f64>,
+}
+
+/// The cluster stage of reachplan's own placement (`[plan.cluster]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClusterConfig {
+    /// How cover and azimuth split combine.
+    pub method: ClusterMethod,
+    /// The set-cover solver.
+    pub solver: SolverKind,
+    /// Set-cover time limit, s.
+    pub cover_time_limit_s: f64,
+}
+
+impl Default for ClusterConfig {
+    fn default() -> Self {
+        Self { method: ClusterMethod::AzimuthColumns, solver: SolverKind::Lrg, cover_time_limit_s: 10.0 }
+    }
+}
+
+/// Sequencing (`[plan.sequence]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SequenceConfig {
+    /// Target tour: per cluster through the home point, or the paper's global one.
+    pub target_tour: TargetTour,
+    /// `h_scale ≥ 1` of the global target tour's virtual distance.
+    pub h_scale: f64,
+    /// Iterated-local-search kicks per target of the target tours.
+    pub tour_kicks_per_node: u64,
+}
+
+impl Default for SequenceConfig {
+    fn default() -> Self {
+        Self { target_tour: TargetTour::PerCluster, h_scale: 1.0, tour_kicks_per_node: 10 }
+    }
+}
+
+/// Every parameter of the pipeline.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanConfig {
+    /// The last stage to run.
+    pub stage: Stage,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Roll step of the IK checks and configurations, degrees.
+    pub ik_roll_step_deg: f64,
+    /// The tool tip goes to `target − standoff·direction`, m.
+    pub standoff_m: f64,
+    /// Plan the reachable targets when some are unreachable (otherwise an error lists them).
+    pub allow_unreachable: bool,
+    /// Reachability database parameters (its polar band may be wider than
+    /// `region.band_width_deg`).
+    pub reach: ReachParams,
+    /// The fitted regions.
+    pub region: RegionConfig,
+    /// The bigraph.
+    pub bigraph: BigraphConfig,
+    /// The cover and the clusters.
+    pub cluster: ClusterConfig,
+    /// Base and target tours.
+    pub sequence: SequenceConfig,
+    /// Motion stage parameters (limits, dwell, sampling).
+    pub motion: MotionParams,
+    /// Collision model parameters (margin, segment resolution).
+    pub collision: CollisionParams,
+    /// RRT-Connect parameters for moves whose straight segment collides.
+    pub rrt: RrtParams,
+    /// The database cache folder (default: [`crate::reach::file::cache_dir`]).
+    #[serde(skip)]
+    pub cache_dir: Option<PathBuf>,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        Self {
+            stage: Stage::Motion,
+            seed: 0,
+            ik_roll_step_deg: 30.0,
+            standoff_m: 0.0,
+            allow_unreachable: false,
+            reach: ReachParams::default(),
+            region: RegionConfig::default(),
+            bigraph: BigraphConfig::default(),
+            cluster: ClusterConfig::default(),
+            sequence: SequenceConfig::default(),
+            motion: MotionParams::default(),
+            // No inflation: the drill housing's nose sits 5 cm above a hole with a 4 cm radius, so any
+            // margin makes the tilted wing holes collide (see DESIGN.md); a finer segment check instead.
+            collision: CollisionParams { margin_m: 0.0, resolution_m: 0.005, ..CollisionParams::default() },
+            rrt: RrtParams::default(),
+            cache_dir: None,
+        }
+    }
+}
+
+/// The most polar bands (databases) a run may split its polar range into.
+pub const MAX_BANDS: usize = 180;
+/// The most target-tour kicks per target.
+pub const MAX_TOUR_KICKS_PER_NODE: u64 = 1_000_000;
+/// The most RRT-Connect samples per arm move.
+pub const MAX_RRT_ITERATIONS: usize = 10_000_000;
+/// The most TOPP-RA grid points per piece.
+pub const MAX_TOPP_GRID_POINTS: usize = 100_000;
+
+/// Keys of the flat `[plan]` table of reachplan 0.1 and where each went.
+pub const MOVED_KEYS: [(&str, &str); 13] = [
+    ("band_width_deg", "`plan.region.band_width_deg`"),
+    ("z_min_m", "`plan.region.z_min_m`"),
+    ("z_max_m", "`plan.region.z_max_m`"),
+    ("x_min_m", "`plan.region.x_min_m`"),
+    ("grid_m", "`plan.bigraph.grid_m`"),
+    ("bigraph", "`plan.bigraph.mode`"),
+    ("solver", "`plan.cluster.solver`"),
+    ("cluster_method", "`plan.cluster.method`"),
+    ("cover_time_limit_s", "`plan.cluster.cover_time_limit_s`"),
+    ("target_tour", "`plan.sequence.target_tour`"),
+    ("h_scale", "`plan.sequence.h_scale`"),
+    ("tour_kicks_per_node", "`plan.sequence.tour_kicks_per_node`"),
+    ("method", "the top-level `method` key, above `[task]`"),
+];
+
+fn positive(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(Error::param(name, format!("must be > 0, got {v}"))) }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::param(name, format!("must be ≥ 0, got {v}")))
+    }
+}
+
+/// Prefixes a nested parameter error with its table (`reach.voxel_m`).
+fn nested(prefix: &str) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
+        Error::InvalidParameter { name, message } => {
+            Error::InvalidParameter { name: format!("{prefix}.{name}"), message }
+        }
+        other => other,
+    }
+}
+
+impl RegionConfig {
+    fn validate(&self, polar_deg: [f64; 2]) -> Result<()> {
+        // At least 1°: a band is one database build, and a tiny (or NaN) width would ask for
+        // billions of them.
+        if !(self.band_width_deg.is_finite() && self.band_width_deg >= 1.0) {
+            return Err(Error::param("band_width_deg", format!("must be ≥ 1, got {}", self.band_width_deg)));
+        }
+        let [lo, hi] = polar_deg;
+        let bands = ((hi - lo) / self.band_width_deg).ceil();
+        if bands > MAX_BANDS as f64 {
+            return Err(Error::param(
+                "band_width_deg",
+                format!(
+                    "{} splits the polar range [{lo}, {hi}]° into {bands} bands (one database each); \
+                     the limit is {MAX_BANDS}",
+                    self.band_width_deg
+                ),
+            ));
+        }
+        for (name, v) in [("z_min_m", self.z_min_m), ("z_max_m", self.z_max_m)] {
+            if let Some(v) = v
+                && !v.is_finite()
+            {
+                return Err(Error::param(name, format!("must be finite, got {v}")));
+            }
+        }
+        if let (Some(lo), Some(hi)) = (self.z_min_m, self.z_max_m)
+            && lo > hi
+        {
+            return Err(Error::param("z_min_m", format!("{lo} exceeds z_max_m = {hi}")));
+        }
+        non_negative("x_min_m", self.x_min_m)
+    }
+}
+
+impl SequenceConfig {
+    fn validate(&self) -> Result<()> {
+        if !(self.h_scale.is_finite() && self.h_scale >= 1.0) {
+            return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", self.h_scale)));
+        }
+        if self.tour_kicks_per_node > MAX_TOUR_KICKS_PER_NODE {
+            return Err(Error::param(
+                "tour_kicks_per_node",
+                format!("must be ≤ {MAX_TOUR_KICKS_PER_NODE}, got {}", self.tour_kicks_per_node),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl PlanConfig {
+    /// Checks every parameter before anything is computed. The error names the parameter by its
+    /// path in the configuration file (`reach.voxel_m`, `motion.sample_dt_s`, …) and the value.
+    pub fn validate(&self) -> Result<()> {
+        self.reach.validate().map_err(nested("reach"))?;
+        self.region.validate(self.reach.polar_deg).map_err(nested("region"))?;
+        if let Some(g) = self.bigraph.grid_m {
+            positive("bigraph.grid_m", g)?;
+        }
+        positive("cluster.cover_time_limit_s", self.cluster.cover_time_limit_s)?;
+        self.roll_step()?;
+        non_negative("standoff_m", self.standoff_m)?;
+        self.sequence.validate().map_err(nested("sequence"))?;
+        non_negative("motion.dwell_s", self.motion.dwell_s)?;
+        positive("motion.sample_dt_s", self.motion.sample_dt_s)?;
+        if !(2..=MAX_TOPP_GRID_POINTS).contains(&self.motion.topp_grid_points) {
+            return Err(Error::param(
+                "motion.topp_grid_points",
+                format!("must be in 2..={MAX_TOPP_GRID_POINTS}, got {}", self.motion.topp_grid_points),
+            ));
+        }
+        self.collision.validate().map_err(nested("collision"))?;
+        self.rrt.validate().map_err(nested("rrt"))?;
+        if !(1..=MAX_RRT_ITERATIONS).contains(&self.rrt.max_iterations) {
+            return Err(Error::param(
+                "rrt.max_iterations",
+                format!("must be in 1..={MAX_RRT_ITERATIONS}, got {}", self.rrt.max_iterations),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The roll step of the IK checks ([`PlanConfig::ik_roll_step_deg`]).
+    pub fn roll_step(&self) -> Result<RollStep> {
+        RollStep::from_degrees(self.ik_roll_step_deg).map_err(|_| {
+            Error::param("ik_roll_step_deg", format!("must be in (0, 360], got {}", self.ik_roll_step_deg))
+        })
+    }
+}

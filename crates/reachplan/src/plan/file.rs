@@ -1,0 +1,213 @@
+//! The plan file (`plan.json`, format `reachplan.plan/1`) and the wall times (`timing.json`).
+//!
+//! The plan never renames a field: later stages add fields, absent before their stage.
+
+use serde::{Deserialize, Serialize};
+
+use crate::cluster;
+pub use crate::error::UnreachableTarget;
+use crate::motion::trajectory::{MotionLimits, Sample};
+use crate::reach::ReachRegion;
+use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
+use crate::sequence::plan::{SequenceMetrics, Visit};
+
+/// The robot as the plan file describes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRobot {
+    /// Name.
+    pub name: String,
+    /// A URDF of the arm (root = arm base link, tip = flange/tool0), next to the plan file.
+    pub urdf: String,
+    /// Arm root in the base frame.
+    pub mount: XyzRpy,
+    /// Tool tip in the arm's tip frame.
+    pub tool: XyzRpy,
+    /// Joint position limits, rad.
+    pub joint_limits: Vec<[f64; 2]>,
+    /// Joint velocity limits, rad/s.
+    pub velocity_limits: Vec<f64>,
+    /// Joint acceleration limits, rad/s².
+    pub acceleration_limits: Vec<f64>,
+    /// Base footprint.
+    pub footprint: Option<Footprint>,
+    /// Base limits.
+    pub base_limits: Option<BaseLimits>,
+}
+
+impl PlanRobot {
+    /// The plan file's robot section.
+    pub fn of(robot: &Robot) -> Self {
+        Self {
+            name: robot.name.clone(),
+            urdf: "robot.urdf".into(),
+            mount: robot.mount.into(),
+            tool: robot.tool.into(),
+            joint_limits: robot.arm.limits().to_vec(),
+            velocity_limits: robot.arm.velocity_limits.to_vec(),
+            acceleration_limits: robot.arm.acceleration_limits.to_vec(),
+            footprint: robot.base.map(|b| b.footprint),
+            base_limits: robot.base.map(|b| b.limits),
+        }
+    }
+}
+
+/// A target as the plan file lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanTarget {
+    /// Name.
+    pub name: String,
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Unit approach direction.
+    pub direction: [f64; 3],
+}
+
+/// Numbers about the plan (no wall-clock times: those go to [`Timing`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Number of clusters (base poses).
+    pub clusters: usize,
+    /// Floor points of the grid, and those left after the footprint filter.
+    pub floor_points: usize,
+    /// Floor points dropped because the footprint collides at every yaw.
+    pub floor_points_blocked: usize,
+    /// Edges of the bigraph.
+    pub bigraph_edges: usize,
+    /// Targets moved or given a new cluster by the IK post-check.
+    pub ik_repairs: usize,
+    /// Clusters turned to another yaw to clear the footprint.
+    pub yaw_repairs: usize,
+    /// Floor points banned (footprint) and the cover solved again.
+    pub banned_floor_points: usize,
+    /// Sequencing's numbers (absent before that stage).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub sequence: Option<SequenceMetrics>,
+    /// Motion's numbers (absent before that stage).
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<MotionMetrics>,
+    /// The figures of a placement method other than reachplan's own (a baseline of Table II).
+    #[serde(rename = "baseline", skip_serializing_if = "Option::is_none")]
+    pub method: Option<MethodFigures>,
+}
+
+/// What a placement method reports of itself beyond the clusters: its name and figures of its
+/// own (Baseline 1: the ball radius; Cluster-RTSP: its configuration counts), in the order it
+/// gives them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MethodFigures {
+    /// The method's name.
+    pub method: String,
+    /// Its figures.
+    #[serde(flatten)]
+    pub figures: serde_json::Map<String, serde_json::Value>,
+}
+
+/// Numbers about the trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MotionMetrics {
+    /// The trajectory's span, s.
+    pub motion_time_s: f64,
+    /// Arm motion, s.
+    pub arm_time_s: f64,
+    /// Base motion, s.
+    pub base_time_s: f64,
+    /// Dwell at the visits, s.
+    pub dwell_time_s: f64,
+    /// Which limits the motion obeys.
+    pub motion_limits: MotionLimits,
+    /// Pieces that could not be planned (moved straight and flagged), by name.
+    pub planning_failures: Vec<String>,
+    /// Arm moves planned around an obstacle by RRT-Connect (their straight segment collides).
+    pub rrt_moves: usize,
+}
+
+/// The plan file (`plan.json`, format `reachplan.plan/1`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// `reachplan.plan/1`.
+    pub format: String,
+    /// Task name.
+    pub task: String,
+    /// The robot.
+    pub robot: PlanRobot,
+    /// Standoff, m.
+    pub standoff_m: f64,
+    /// The targets in input order.
+    pub targets: Vec<PlanTarget>,
+    /// Unreachable target indices.
+    pub unreachable: Vec<usize>,
+    /// Why each is unreachable.
+    pub unreachable_reasons: Vec<UnreachableTarget>,
+    /// The fitted regions, one per band (robot frame).
+    pub regions: Vec<ReachRegion>,
+    /// The clusters.
+    pub clusters: Vec<cluster::Cluster>,
+    /// The cover.
+    pub cover: cluster::CoverSummary,
+    /// Cluster indices in base-tour order (sequence stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub base_tour: Option<Vec<usize>>,
+    /// Visits in execution order, grouped by cluster in base-tour order (sequence stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub visits: Option<Vec<Visit>>,
+    /// The time-stamped trajectory (motion stage).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<Vec<Sample>>,
+    /// Numbers.
+    pub metrics: Metrics,
+}
+
+/// The plan file's format tag.
+pub const PLAN_FORMAT: &str = "reachplan.plan/1";
+
+impl Plan {
+    /// The plan as JSON, one line (deterministic: equal inputs give equal bytes; `jq .` makes it
+    /// readable — with its dense trajectory a pretty file would be three times larger).
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string(self).expect("the plan serialises");
+        s.push('\n');
+        s
+    }
+
+    /// The trajectory as CSV (`trajectory.csv`), if the plan went through motion.
+    pub fn trajectory_csv(&self) -> Option<String> {
+        self.trajectory.as_deref().map(crate::motion::trajectory::samples_csv)
+    }
+}
+
+/// Wall time per stage, seconds (`timing.json`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Timing {
+    /// Database load or build.
+    pub database_s: f64,
+    /// Whether every database came from the cache.
+    pub database_cached: bool,
+    /// Region fits.
+    pub region_s: f64,
+    /// Floor grid and footprint filter.
+    pub floor_s: f64,
+    /// Bigraph.
+    pub bigraph_s: f64,
+    /// Building the collision model.
+    pub collision_setup_s: f64,
+    /// The placement method, whole (the next three are its parts, where it reports them).
+    pub placement_s: f64,
+    /// Set cover.
+    pub cover_s: f64,
+    /// Azimuth split and base poses.
+    pub azimuth_split_s: f64,
+    /// IK post-check.
+    pub ik_check_s: f64,
+    /// Base and target tours.
+    pub tours_s: f64,
+    /// IK configurations of the sequence.
+    pub ik_s: f64,
+    /// Layered-graph configuration paths.
+    pub config_path_s: f64,
+    /// Motion planning and time parameterisation (the trajectory).
+    pub motion_s: f64,
+    /// Everything after the database.
+    pub planning_s: f64,
+    /// Everything.
+    pub total_s: f64,
+}

@@ -1,0 +1,393 @@
+//! The pipeline: the one place that knows the order of the stages, and the [`Plan`] it returns.
+//!
+//! ```text
+//! robot + task ─► floor grid ─► databases (cached) ─► regions ─► bigraph ─► collision model
+//!   ─► placement (a PlacementMethod: clusters, base poses) ─► sequence ─► motion ─► Plan
+//! ```
+//!
+//! [`run`] is that sequence of stage functions, each with a typed output; [`PlanConfig`] holds
+//! every parameter, one table per stage; the placement method is a value implementing
+//! [`PlacementMethod`] ([`CoverPlacement`] is reachplan's own; the baselines and the method
+//! factory sit above this module, in [`crate::baselines`] and [`crate::compare`]).
+//!
+//! - **Fails** with [`Error::UnreachableTargets`] listing the targets that no floor point (or no
+//!   IK solution) reaches, unless `allow_unreachable`; [`Error::BlockedFloor`],
+//!   [`Error::InfeasibleCover`] and [`Error::NoConfiguration`] for the other domain failures;
+//!   [`Error::InvalidParameter`] naming a parameter's path before anything is computed.
+
+use glam::DVec3;
+use std::time::Instant;
+
+use crate::bigraph::{Bigraph, FloorGrid, Reach};
+use crate::cluster::PlacementInputs;
+use crate::error::{Error, Result, Unreachable, UnreachableTarget};
+use crate::motion::collision::{CollisionModel, CollisionParams};
+use crate::motion::rrt::{RrtStatus, rrt_connect};
+use crate::motion::trajectory::{self, ArmPlanner, Phase, Trajectory};
+use crate::reach::{self, ReachDatabase, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome};
+use crate::robot::{BasePose, Joints, Robot};
+use crate::sequence::config_path::JointMetric;
+use crate::sequence::plan::{self as seq, Sequence, SequenceParams};
+use crate::task::{Scene, Target, Task};
+
+pub mod config;
+pub mod file;
+pub mod method;
+
+pub use config::{PlanConfig, Stage};
+pub use file::{MethodFigures, Metrics, MotionMetrics, Plan, PlanRobot, PlanTarget, Timing};
+pub use method::{CoverPlacement, Placement, PlacementMethod};
+
+/// Length of the paper's drill bit, m (the part that may touch the workpiece at a target).
+pub const BIT_LENGTH_M: f64 = 0.05;
+
+/// Everything the pipeline produced: the plan, and what plots need beyond it.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The plan file's content.
+    pub plan: Plan,
+    /// Stage times.
+    pub timing: Timing,
+    /// The databases, one per band.
+    pub databases: Vec<ReachDatabase>,
+    /// The bigraph.
+    pub bigraph: Bigraph,
+    /// What happens when along the trajectory (empty before the motion stage).
+    pub timeline: Vec<Phase>,
+}
+
+/// Progress reports: `(stage, done, total)`.
+pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+
+/// The tool-tip points of the targets for a standoff.
+pub fn tool_tips(targets: &[Target], standoff_m: f64) -> Vec<DVec3> {
+    targets.iter().map(|t| t.position - standoff_m * t.direction).collect()
+}
+
+/// Runs `f` and stores its wall time in `slot`, seconds.
+fn timed<T>(slot: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let out = f();
+    *slot = t.elapsed().as_secs_f64();
+    out
+}
+
+/// Runs every stage up to `config.stage` on a task, placing the base poses with `method`.
+///
+/// # Example
+/// ```
+/// use reachplan::plan::{self, CoverPlacement, PlanConfig, Stage};
+///
+/// let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
+/// let task = reachplan::task::scenarios::scenario("wing-one-side")?;
+/// let config = PlanConfig { stage: Stage::Cluster, ..PlanConfig::default() };
+/// let outcome = plan::run(&robot, &task, &config, &CoverPlacement, &|_, _, _| {})?;
+/// assert_eq!(outcome.plan.clusters.len(), 2); // the paper's two base poses
+/// # Ok::<(), reachplan::Error>(())
+/// ```
+pub fn run(
+    robot: &Robot,
+    task: &Task,
+    config: &PlanConfig,
+    method: &dyn PlacementMethod,
+    progress: Progress,
+) -> Result<Outcome> {
+    let t_all = Instant::now();
+    let mut timing = Timing::default();
+    // Everything that can be checked without the databases is checked before they are built.
+    config.validate()?;
+    let roll_step = config.roll_step()?;
+    let frame = RobotFrame::of(robot)?;
+    let scene = scene_of(task, config)?;
+    // A floor that the footprint blocks everywhere is reported before the databases are built.
+    let floor = timed(&mut timing.floor_s, || FloorGrid::new(&scene, &frame, robot.base.as_ref()))?;
+    let (databases, cached) = timed(&mut timing.database_s, || databases(robot, config, progress))?;
+    timing.database_cached = cached;
+    let t_plan = Instant::now();
+    let tips = tool_tips(&task.targets, config.standoff_m);
+    let regions = timed(&mut timing.region_s, || regions(&databases, &task.targets, &tips, config))?;
+    let reach = Reach { regions: &regions, databases: &databases, frame: &frame, robot, roll_step };
+    let bigraph = timed(&mut timing.bigraph_s, || {
+        Bigraph::build(&task.targets, &tips, floor, reach, config.bigraph.mode)
+    })?;
+    if !config.allow_unreachable {
+        refuse_unreachable(task, &bigraph.unreachable)?;
+    }
+    // The collision model filters the configurations of the placement and the sequence, and
+    // checks every move.
+    let model = timed(&mut timing.collision_setup_s, || collision_model(robot, &scene, config))?;
+    let accept = |base: &BasePose, q: &Joints| model.collides(base, q).is_none();
+    let inputs = PlacementInputs {
+        robot,
+        targets: &task.targets,
+        tips: &tips,
+        bigraph: &bigraph,
+        databases: &databases,
+        scene: &scene,
+        frame: &frame,
+        azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
+        roll_step,
+        accept: &accept,
+        seed: config.seed,
+    };
+    let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
+    timing.cover_s = placement.timing.cover_s;
+    timing.azimuth_split_s = placement.timing.split_s;
+    timing.ik_check_s = placement.timing.ik_check_s;
+    let unreachable = unreachable_after_placement(task, &bigraph, &placement, config)?;
+    let sequence = match (config.stage >= Stage::Sequence, placement.sequence.take()) {
+        (false, _) => None,
+        (true, Some(own)) => Some(own),
+        (true, None) => Some(sequence(&inputs, &placement.clusters.clusters, config, &mut timing)?),
+    };
+    let trajectory = match (&sequence, config.stage >= Stage::Motion) {
+        (Some(s), true) => Some(timed(&mut timing.motion_s, || {
+            motion(robot, &scene, &model, &placement.clusters.clusters, s, config, progress)
+        })?),
+        _ => None,
+    };
+    let (plan, timeline) =
+        assemble(robot, task, config, regions, &bigraph, placement, unreachable, sequence, trajectory);
+    // Planning counts the floor grid too, though it was made before the databases.
+    timing.planning_s = t_plan.elapsed().as_secs_f64() + timing.floor_s;
+    timing.total_s = t_all.elapsed().as_secs_f64();
+    Ok(Outcome { plan, timing, databases, bigraph, timeline })
+}
+
+/// The task's scene with the configuration's floor grid.
+fn scene_of(task: &Task, config: &PlanConfig) -> Result<Scene> {
+    let mut scene = task.scene.clone();
+    if let Some(g) = config.bigraph.grid_m {
+        scene.floor.grid_m = g;
+    }
+    scene.floor.validate("scene").map_err(|e| match (e, config.bigraph.grid_m) {
+        // The grid spacing came from the configuration: name it there.
+        (Error::Parse { message, .. }, Some(_)) => Error::param("bigraph.grid_m", message),
+        (e, _) => e,
+    })?;
+    Ok(scene)
+}
+
+/// ② The databases, one per polar band, from the cache (built when missing); and whether every
+/// one was a cache hit.
+fn databases(robot: &Robot, config: &PlanConfig, progress: Progress) -> Result<(Vec<ReachDatabase>, bool)> {
+    let cache = config.cache_dir.clone().unwrap_or_else(reach::file::cache_dir);
+    let mut databases = Vec::new();
+    let mut cached = true;
+    for band in config.reach.bands(config.region.band_width_deg) {
+        let (db, outcome) =
+            reach::file::load_or_build(robot, &band, &cache, &|d, n| progress("reachability", d, n))?;
+        cached &= outcome == CacheOutcome::Hit;
+        databases.push(db);
+    }
+    Ok((databases, cached))
+}
+
+/// The fitted region of each band; its Z range from the band's targets unless given.
+fn regions(
+    databases: &[ReachDatabase],
+    targets: &[Target],
+    tips: &[DVec3],
+    config: &PlanConfig,
+) -> Result<Vec<ReachRegion>> {
+    let r = &config.region;
+    databases
+        .iter()
+        .map(|db| {
+            let band = db.params.polar_deg.map(f64::to_radians);
+            let zs: Vec<f64> = targets
+                .iter()
+                .zip(tips)
+                .filter(|(t, _)| t.polar() >= band[0] - 1e-9 && t.polar() <= band[1] + 1e-9)
+                .map(|(_, p)| p.z)
+                .collect();
+            let lo = r.z_min_m.unwrap_or_else(|| zs.iter().copied().fold(f64::INFINITY, f64::min));
+            let hi = r.z_max_m.unwrap_or_else(|| zs.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+            let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.4, 1.2) };
+            reach::region::fit(db, &RegionParams { z_min_m: lo, z_max_m: hi, x_min_m: r.x_min_m })
+        })
+        .collect()
+}
+
+/// ⑦ The collision model, with the drill bit's end exempt from the workpiece test where the
+/// standoff leaves it inside the hole.
+fn collision_model(robot: &Robot, scene: &Scene, config: &PlanConfig) -> Result<CollisionModel> {
+    let params = CollisionParams {
+        // The bit may touch the workpiece where it drills: with a standoff shorter than the
+        // bit, that much of its end is exempt from the workpiece test.
+        tip_exempt_m: (BIT_LENGTH_M - config.standoff_m).max(0.0),
+        ..config.collision
+    };
+    CollisionModel::new(robot, scene, params)
+}
+
+fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> {
+    list.iter()
+        .map(|(t, why)| UnreachableTarget {
+            target: *t,
+            name: task.targets[*t].name.clone(),
+            why: why.clone(),
+        })
+        .collect()
+}
+
+/// [`Error::UnreachableTargets`] when `list` is not empty.
+fn refuse_unreachable(task: &Task, list: &[(usize, Unreachable)]) -> Result<()> {
+    if list.is_empty() {
+        return Ok(());
+    }
+    Err(Error::UnreachableTargets { total: task.targets.len(), targets: listed(task, list) })
+}
+
+/// The bigraph's unreachable targets and the placement's, ascending; an error for those the
+/// placement lost, unless `allow_unreachable`.
+fn unreachable_after_placement(
+    task: &Task,
+    bigraph: &Bigraph,
+    placement: &Placement,
+    config: &PlanConfig,
+) -> Result<Vec<(usize, Unreachable)>> {
+    let lost = &placement.clusters.unreachable;
+    if !config.allow_unreachable {
+        let new: Vec<(usize, Unreachable)> = lost
+            .iter()
+            .filter(|(t, _)| bigraph.unreachable.binary_search_by_key(t, |(u, _)| *u).is_err())
+            .cloned()
+            .collect();
+        refuse_unreachable(task, &new)?;
+    }
+    let mut all: Vec<(usize, Unreachable)> = bigraph.unreachable.iter().chain(lost).cloned().collect();
+    all.sort_by_key(|(t, _)| *t);
+    all.dedup_by_key(|(t, _)| *t);
+    Ok(all)
+}
+
+/// ⑥ Base tour, target tours and configuration paths of the clusters.
+fn sequence(
+    inputs: &PlacementInputs,
+    clusters: &[crate::cluster::Cluster],
+    config: &PlanConfig,
+    timing: &mut Timing,
+) -> Result<Sequence> {
+    let s = &config.sequence;
+    let params = SequenceParams {
+        target_tour: s.target_tour,
+        h_scale: s.h_scale,
+        roll_step: inputs.roll_step,
+        metric: JointMetric::max_time(inputs.robot),
+        seed: config.seed,
+        tour_kicks_per_node: s.tour_kicks_per_node,
+    };
+    let (sequence, st) =
+        seq::sequence(inputs.robot, inputs.targets, inputs.tips, clusters, &params, inputs.accept)?;
+    timing.tours_s = st.tours_s;
+    timing.ik_s = st.ik_s;
+    timing.config_path_s = st.config_path_s;
+    Ok(sequence)
+}
+
+/// ⑦ Base and arm moves (straight where free, RRT-Connect around obstacles) and their time
+/// parameterisation.
+fn motion(
+    robot: &Robot,
+    scene: &Scene,
+    model: &CollisionModel,
+    clusters: &[crate::cluster::Cluster],
+    sequence: &Sequence,
+    config: &PlanConfig,
+    progress: Progress,
+) -> Result<Trajectory> {
+    let rrt = config.rrt;
+    let planner: ArmPlanner = &|base, a, b| {
+        if model.segment_is_free(base, a, b) {
+            return Ok(vec![*a, *b]);
+        }
+        let r = rrt_connect(model, base, a, b, &rrt).map_err(|e| e.to_string())?;
+        match r.status {
+            RrtStatus::Found => Ok(r.path),
+            other => Err(format!("{other:?}")),
+        }
+    };
+    trajectory::build(
+        robot,
+        scene,
+        clusters,
+        &sequence.base_tour,
+        &sequence.visits,
+        &config.motion,
+        planner,
+        &|base, q| model.collides(base, q).is_none(),
+        &|d, n| progress("motion", d, n),
+    )
+}
+
+/// The plan file from the stages' outputs, and the trajectory's timeline.
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    robot: &Robot,
+    task: &Task,
+    config: &PlanConfig,
+    regions: Vec<ReachRegion>,
+    bigraph: &Bigraph,
+    placement: Placement,
+    unreachable: Vec<(usize, Unreachable)>,
+    sequence: Option<Sequence>,
+    trajectory: Option<Trajectory>,
+) -> (Plan, Vec<Phase>) {
+    let clusters = placement.clusters;
+    let (base_tour, visits, sequence_metrics) = match sequence {
+        Some(s) => (Some(s.base_tour), Some(s.visits), Some(s.metrics)),
+        None => (None, None, None),
+    };
+    let (samples, motion_metrics, timeline) = match trajectory {
+        Some(t) => {
+            let m = MotionMetrics {
+                motion_time_s: t.duration(),
+                arm_time_s: t.arm_time_s,
+                base_time_s: t.base_time_s,
+                dwell_time_s: t.dwell_time_s,
+                motion_limits: config.motion.limits,
+                planning_failures: t.failures,
+                rrt_moves: t.detours,
+            };
+            (Some(t.samples), Some(m), t.timeline)
+        }
+        None => (None, None, Vec::new()),
+    };
+    let plan = Plan {
+        format: file::PLAN_FORMAT.into(),
+        task: task.name.clone(),
+        robot: PlanRobot::of(robot),
+        standoff_m: config.standoff_m,
+        targets: task
+            .targets
+            .iter()
+            .map(|t| PlanTarget {
+                name: t.name.clone(),
+                position: t.position.to_array(),
+                direction: t.direction.to_array(),
+            })
+            .collect(),
+        unreachable: unreachable.iter().map(|(t, _)| *t).collect(),
+        unreachable_reasons: listed(task, &unreachable),
+        regions,
+        metrics: Metrics {
+            clusters: clusters.clusters.len(),
+            floor_points: bigraph.floor.points.len() + bigraph.floor.dropped,
+            floor_points_blocked: bigraph.floor.dropped,
+            bigraph_edges: bigraph.edges(),
+            ik_repairs: clusters.ik_repairs,
+            yaw_repairs: clusters.yaw_repairs,
+            banned_floor_points: clusters.banned_floor_points,
+            sequence: sequence_metrics,
+            motion: motion_metrics,
+            method: placement.figures,
+        },
+        clusters: clusters.clusters,
+        cover: clusters.cover,
+        base_tour,
+        visits,
+        trajectory: samples,
+    };
+    (plan, timeline)
+}
