@@ -191,7 +191,7 @@ fn plan_refuses_bad_input_without_writing_files() {
     assert!(!dir.exists(), "no output may be written on error");
     assert_user_error(
         &plan_in(&dir, "1", &["--grid-m", "0"]),
-        "invalid parameter `grid_m`: must be > 0, got 0",
+        "invalid parameter `bigraph.grid_m`: must be > 0, got 0",
     );
     assert_user_error(&plan_in(&dir, "1", &["--scenario", "nope"]), "unknown scenario `nope`");
     assert!(!dir.exists());
@@ -506,16 +506,16 @@ fn bad_input_cases() -> Vec<Case> {
         case("scene file missing", &[("t.csv", TARGETS)],
             &plan_files("t.csv", "nothere.json"), &["nothere.json: No such file"]),
         // Grid flags.
-        case("grid flag zero", &[], &["plan", "--grid-m", "0", "--out", "OUT"], &["invalid parameter `grid_m`: must be > 0, got 0"]),
-        case("grid flag negative", &[], &["plan", "--grid-m", "-0.1", "--out", "OUT"], &["invalid parameter `grid_m`: must be > 0, got -0.1"]),
-        case("grid flag NaN", &[], &["plan", "--grid-m", "NaN", "--out", "OUT"], &["invalid parameter `grid_m`: must be > 0, got NaN"]),
+        case("grid flag zero", &[], &["plan", "--grid-m", "0", "--out", "OUT"], &["invalid parameter `bigraph.grid_m`: must be > 0, got 0"]),
+        case("grid flag negative", &[], &["plan", "--grid-m", "-0.1", "--out", "OUT"], &["invalid parameter `bigraph.grid_m`: must be > 0, got -0.1"]),
+        case("grid flag NaN", &[], &["plan", "--grid-m", "NaN", "--out", "OUT"], &["invalid parameter `bigraph.grid_m`: must be > 0, got NaN"]),
         case("grid flag too fine for memory", &[], &["plan", "--grid-m", "0.0001", "--out", "OUT"],
-            &["invalid parameter `grid_m`: a 0.0001 m grid over [-1, 1] × [-1.5, 0.5] m gives 20001 × 20001 = 400040001 floor points, which would need 16.8 GiB", "the limit is 50000000 points"]),
+            &["invalid parameter `bigraph.grid_m`: a 0.0001 m grid over [-1, 1] × [-1.5, 0.5] m gives 20001 × 20001 = 400040001 floor points, which would need 16.8 GiB", "the limit is 50000000 points"]),
         // Other flags that used to hang or be ignored.
-        case("band width zero", &[], &["plan", "--band-width-deg", "0", "--out", "OUT"], &["invalid parameter `band_width_deg`: must be ≥ 1, got 0"]),
+        case("band width zero", &[], &["plan", "--band-width-deg", "0", "--out", "OUT"], &["invalid parameter `region.band_width_deg`: must be ≥ 1, got 0"]),
         case("sample step zero", &[], &["plan", "--sample-dt-s", "0", "--out", "OUT"], &["invalid parameter `motion.sample_dt_s`: must be > 0, got 0"]),
         case("collision resolution zero", &[], &["plan", "--collision-resolution-m", "0", "--out", "OUT"], &["invalid parameter `collision.resolution_m`: must be > 0, got 0"]),
-        case("height range inverted", &[], &["plan", "--z-min-m", "1.2", "--z-max-m", "0.4", "--out", "OUT"], &["invalid parameter `z_min_m`: 1.2 exceeds z_max_m = 0.4"]),
+        case("height range inverted", &[], &["plan", "--z-min-m", "1.2", "--z-max-m", "0.4", "--out", "OUT"], &["invalid parameter `region.z_min_m`: 1.2 exceeds z_max_m = 0.4"]),
         case("voxel size zero", &[], &["plan", "--voxel-m", "0", "--out", "OUT"], &["invalid parameter `voxel_m`: must be in [0.005, 1] m, got 0"]),
         // STL.
         case("stl ascii malformed", &[("t.csv", TARGETS), ("s.json", stl_scene), ("part.stl", b"solid p\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0\nendloop\nendfacet\nendsolid\n")],
@@ -548,8 +548,10 @@ fn bad_input_cases() -> Vec<Case> {
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml: field `plan.reach.voxel_m`: must be in [0.005, 1] m, got 0"]),
         case("config negative sample step", &[("c.toml", b"[plan.motion]\nsample_dt_s = -1.0\n")],
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml: field `plan.motion.sample_dt_s`: must be > 0, got -1"]),
-        case("config unknown solver", &[("c.toml", b"[plan]\nsolver = \"simplex\"\n")],
-            &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml: field `plan.solver`: unknown solver `simplex` (known: greedy, lpr, lrg, exact)"]),
+        case("config unknown solver", &[("c.toml", b"[plan.cluster]\nsolver = \"simplex\"\n")],
+            &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml:2: unknown cover solver `simplex` (known: greedy, lpr, lrg, exact)"]),
+        case("config key of the old flat layout", &[("c.toml", b"[plan]\nseed = 1\nsolver = \"lrg\"\n")],
+            &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml:3: field `plan.solver`: this key moved to `plan.cluster.solver`"]),
         case("config unknown scenario", &[("c.toml", b"[task]\nscenario = \"fuselage\"\n")],
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml: field `task.scenario`: unknown scenario `fuselage`"]),
         case("config unknown robot preset", &[("c.toml", b"[robot]\npreset = \"r2d2\"\n")],

@@ -113,6 +113,8 @@ fn moved_key(text: &str, source: &str) -> Result<()> {
 impl RunConfig {
     /// Parses TOML (`source` names it in errors, `dir` resolves relative paths).
     pub fn parse(text: &str, source: &str, dir: &Path) -> Result<Self> {
+        // Syntax first, then keys of the old layout, then the typed fields.
+        toml::from_str::<toml::Table>(text).map_err(|e| crate::io::toml_error(&e, text, source))?;
         moved_key(text, source)?;
         let mut c: RunConfig = toml::from_str(text).map_err(|e| crate::io::toml_error(&e, text, source))?;
         c.dir = dir.to_path_buf();

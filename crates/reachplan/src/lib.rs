@@ -1,25 +1,52 @@
 //! # reachplan
 //!
 //! Plans where a mobile manipulator's base must stop, in which order, and which arm configuration
-//! reaches each of many 5-D targets (a point plus a tool direction).
+//! and trajectory reach each of many 5-D targets (a point plus a tool direction).
 //!
-//! The pipeline, one module per stage:
+//! The pipeline, one module per stage ([`plan::run`] chains them):
 //!
 //! ```text
 //! robot (① kinematics) ─► reach (② database, region) ─► bigraph (③) ─► cover (④) ─► cluster (⑤)
-//!   ─► sequence (⑥) ─► motion (⑦) ─► plan, report (⑧)
+//!   ─► sequence (⑥) ─► motion (⑦) ─► plan (the plan file) ─► report
 //! ```
 //!
+//! Plan the paper's one-sided wing through motion and check the plan against its promises:
+//!
 //! ```
-//! use reachplan::robot::presets;
+//! use reachplan::{CoverPlacement, PlanConfig, presets, scenarios};
+//!
+//! let robot = presets::preset("vs087-ridgeback-drill")?;
+//! let task = scenarios::scenario("wing-one-side")?;
+//! let outcome = reachplan::plan::run(&robot, &task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})?;
+//! let plan = &outcome.plan;
+//! assert!(plan.unreachable.is_empty());
+//! assert_eq!(plan.clusters.len(), 2); // the paper's two base poses
+//! // Every target is visited once, and the visit's joints put the tool on it (FK).
+//! let visits = plan.visits.as_ref().unwrap();
+//! assert_eq!(visits.len(), task.targets.len());
+//! for v in visits {
+//!     let base = plan.clusters[v.cluster].base;
+//!     let tool = robot.tool_pose(&base, &v.joints);
+//!     let target = &task.targets[v.target];
+//!     assert!((tool.translation - target.position).length() < 1e-6);
+//!     assert!(robot.arm.within_limits(&v.joints));
+//! }
+//! let motion = plan.metrics.motion.as_ref().unwrap();
+//! assert!(motion.planning_failures.is_empty() && motion.motion_time_s > 0.0);
+//! # Ok::<(), reachplan::Error>(())
+//! ```
+//!
+//! One stage on its own — every IK configuration reaching a 5-D target:
+//!
+//! ```
+//! use reachplan::robot::{RollStep, presets};
 //! use reachplan::glam::DVec3;
 //!
 //! let robot = presets::preset("vs087-ridgeback-drill")?;
-//! // All configurations reaching a point 0.6 m in front of the arm, drill pointing forward-down.
 //! let base = robot.home.base;
 //! let p = robot.arm_base(&base).transform_point(DVec3::new(0.6, 0.0, 0.5));
 //! let dir = robot.arm_base(&base).transform_vector(DVec3::new(0.5, 0.0, -0.866)).normalize();
-//! let configs = robot.ik_target(&base, p, dir, 30f64.to_radians())?;
+//! let configs = robot.ik_target(&base, p, dir, RollStep::from_degrees(30.0)?);
 //! assert!(!configs.is_empty());
 //! for c in &configs {
 //!     let tool = robot.tool_pose(&base, &c.joints);
@@ -49,3 +76,10 @@ pub mod task;
 
 pub use error::{Error, Result};
 pub use glam;
+
+pub use cluster::{Cluster, Clusters, PlacementInputs};
+pub use compare::Method;
+pub use cover::SolverKind;
+pub use plan::{CoverPlacement, Outcome, Placement, PlacementMethod, Plan, PlanConfig, Stage};
+pub use robot::{Robot, RollStep, presets};
+pub use task::{Target, Task, scenarios};

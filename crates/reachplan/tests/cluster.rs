@@ -225,3 +225,34 @@ fn a_finer_grid_never_needs_more_clusters_than_the_lower_bound_allows() {
     );
     check_plan(&task, &o);
 }
+
+#[test]
+fn a_placement_method_of_the_users_own_is_what_the_pipeline_plans_with() {
+    use reachplan::plan::{Placement, PlacementMethod};
+    /// Every reachable target at its own cover cluster's base, but one cluster per target: a
+    /// placement the pipeline must take as it is.
+    struct OnePerTarget;
+    impl PlacementMethod for OnePerTarget {
+        fn name(&self) -> &'static str {
+            "one-per-target"
+        }
+        fn place(
+            &self,
+            inputs: &reachplan::PlacementInputs,
+            config: &PlanConfig,
+        ) -> reachplan::Result<Placement> {
+            let mut p = CoverPlacement.place(inputs, config)?;
+            p.clusters.clusters = p
+                .clusters
+                .clusters
+                .iter()
+                .flat_map(|c| c.targets.iter().map(|&t| reachplan::Cluster { targets: vec![t], ..c.clone() }))
+                .collect();
+            Ok(p)
+        }
+    }
+    let task = scenarios::wing_one_side();
+    let o = plan::run(&robot(), &task, &config(), &OnePerTarget, &|_, _, _| {}).unwrap();
+    assert_eq!(o.plan.clusters.len(), task.targets.len());
+    check_plan(&task, &o);
+}

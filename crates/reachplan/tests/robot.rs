@@ -364,3 +364,54 @@ fn written_urdf_reads_back_whatever_the_link_names() {
         }
     }
 }
+
+/// A user's IK back-end, plugged into an arm: it keeps only the configurations with joint 1 ≥ 0
+/// and counts its calls.
+#[derive(Debug)]
+struct HalfPlaneIk {
+    inner: reachplan::robot::IkBackend,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl reachplan::robot::IkSolver for HalfPlaneIk {
+    fn solve(&self, chain: &reachplan::robot::SerialChain, tip: &Iso3) -> Vec<Joints> {
+        self.calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.inner.solve(chain, tip).into_iter().filter(|q| q[0] >= 0.0).collect()
+    }
+
+    fn name(&self) -> &str {
+        "half-plane"
+    }
+}
+
+#[test]
+fn a_users_ik_back_end_is_the_one_every_query_uses() {
+    use reachplan::robot::IkSolver;
+    let mut robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let opw = robot.arm.ik.clone();
+    let solver = std::sync::Arc::new(HalfPlaneIk { inner: opw.clone(), calls: Default::default() });
+    robot.arm.ik = IkBackend::Custom(solver.clone());
+    assert_eq!(robot.arm.ik.kind(), "half-plane");
+    let base = robot.home.base;
+    let mut some_negative = false;
+    for (k, tip) in reachplan::robot::random_reachable_poses(&robot.arm, 200, 7).iter().enumerate() {
+        let all = opw.solve(&robot.arm.chain, tip);
+        let mine = robot.arm.ik(tip);
+        assert_eq!(mine, all.iter().copied().filter(|q| q[0] >= 0.0).collect::<Vec<_>>(), "pose {k}");
+        some_negative |= mine.len() < all.len();
+    }
+    assert!(some_negative, "the filter never mattered: the test would not see the back-end");
+    assert_eq!(solver.calls.load(std::sync::atomic::Ordering::Relaxed), 200);
+    // The 5-D queries go through it too.
+    let p = robot.arm_base(&base).transform_point(reachplan::glam::DVec3::new(0.6, 0.0, 0.5));
+    let d = reachplan::glam::DVec3::new(0.5, 0.0, -0.866).normalize();
+    let configs = robot.ik_target(&base, p, d, crate::common::ROLL_30);
+    assert!(configs.iter().all(|c| c.joints[0] >= 0.0));
+    assert!(solver.calls.load(std::sync::atomic::Ordering::Relaxed) >= 212);
+    // `Arm::with_ik` is the same plug.
+    let arm = presets::preset("vs087-ridgeback-drill")
+        .unwrap()
+        .arm
+        .with_ik(HalfPlaneIk { inner: opw, calls: Default::default() });
+    assert_eq!(arm.ik.kind(), "half-plane");
+}

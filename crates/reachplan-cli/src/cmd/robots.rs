@@ -16,7 +16,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     for (name, about) in presets::PRESETS {
         let r = presets::preset(name)?;
-        rows.push((name, about, r.arm.ik.kind(), r.base.is_some()));
+        rows.push((name, about, r.arm.ik.kind().to_string(), r.base.is_some()));
     }
     if args.json {
         let v: Vec<_> = rows

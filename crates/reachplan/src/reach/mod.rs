@@ -148,7 +148,7 @@ impl RobotFrame {
                 tool_length_m = (tip.translation + DVec3::Z * p.c4).length();
                 reach_bound_m = p.c2 + (p.a2 * p.a2 + p.c3 * p.c3).sqrt() + p.b.abs() + tool_length_m;
             }
-            IkBackend::Numeric(_) => {
+            IkBackend::Numeric(_) | IkBackend::Custom(_) => {
                 let chain = &robot.arm.chain;
                 let frames = chain.link_frames(&[0.0; 6]);
                 let tip = frames[6] * robot.tool;
@@ -308,7 +308,7 @@ impl ReachDatabase {
                     .collect();
                 Solver::Opw { ik, samples }
             }
-            IkBackend::Numeric(_) => Solver::Generic {
+            IkBackend::Numeric(_) | IkBackend::Custom(_) => Solver::Generic {
                 robot,
                 samples: tool_rotations.iter().map(|r| Iso3::from_rotation(*r)).collect(),
             },

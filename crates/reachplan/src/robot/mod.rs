@@ -35,19 +35,30 @@ pub use transform::{Iso3, XyzRpy};
 use crate::error::{Error, Result};
 
 /// An inverse-kinematics solver for a [`SerialChain`]: every solution within the chain's limits.
-pub trait IkSolver {
+///
+/// Implement it to plug an IK of your own into an arm ([`Arm::with_ik`], [`IkBackend::Custom`]):
+/// the database, the bigraph, sequencing and motion then all use it.
+pub trait IkSolver: std::fmt::Debug + Send + Sync {
     /// All joint vectors within the limits whose tip frame is `tip` (in the chain's root frame),
     /// each distinct one once (the other turns of wide joints count as distinct).
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints>;
+
+    /// A short name for summaries (`opw`, `numeric`, …).
+    fn name(&self) -> &str {
+        "custom"
+    }
 }
 
-/// The IK back-ends reachplan ships.
+/// The IK back-ends: reachplan's own, or one a library user brings.
 #[derive(Debug, Clone)]
 pub enum IkBackend {
     /// Analytic OPW.
     Opw(Box<OpwIk>),
     /// Damped least squares from several seeds.
     Numeric(NumericIk),
+    /// A solver of the user's ([`IkSolver`]); the database treats it like the numeric one (no
+    /// OPW fast path).
+    Custom(std::sync::Arc<dyn IkSolver>),
 }
 
 impl IkSolver for IkBackend {
@@ -55,16 +66,22 @@ impl IkSolver for IkBackend {
         match self {
             IkBackend::Opw(s) => s.solve(chain, tip),
             IkBackend::Numeric(s) => s.solve(chain, tip),
+            IkBackend::Custom(s) => s.solve(chain, tip),
         }
+    }
+
+    fn name(&self) -> &str {
+        self.kind()
     }
 }
 
 impl IkBackend {
-    /// `"opw"` or `"numeric"`.
-    pub fn kind(&self) -> &'static str {
+    /// `"opw"`, `"numeric"` or the custom solver's name.
+    pub fn kind(&self) -> &str {
         match self {
             IkBackend::Opw(_) => "opw",
             IkBackend::Numeric(_) => "numeric",
+            IkBackend::Custom(s) => s.name(),
         }
     }
 }
@@ -169,6 +186,12 @@ impl Arm {
             },
         };
         Ok(Self { name, chain, velocity_limits, acceleration_limits, ik })
+    }
+
+    /// The same arm solved by `solver` (a user's [`IkSolver`]).
+    pub fn with_ik(mut self, solver: impl IkSolver + 'static) -> Self {
+        self.ik = IkBackend::Custom(std::sync::Arc::new(solver));
+        self
     }
 
     /// Checks that every limit is finite and ordered, velocities and accelerations positive.

@@ -1,0 +1,307 @@
+//! The imports point one way: no module of the library or the CLI imports a module that
+//! (transitively) imports it back.
+//!
+//! Read from the sources: every `crate::…`, `super::…` and `self::…` path outside comments and
+//! strings (grouped `use` items included) is an edge from the file's module to the longest known
+//! module that the path names. Two graphs must be acyclic:
+//! - the top-level modules of each crate (the library's stages, the CLI's `cmd`), with the crate
+//!   root left out (it only declares modules and re-exports);
+//! - for every module, its child modules (edges between two children, either end possibly inside
+//!   a child's own sub-tree), so that siblings such as `cmd::plan` and `cmd::compare` never
+//!   import each other in a circle. A parent and its own children are one unit: `super::`
+//!   helpers used by a child are not a cycle.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// Module path (`["plan", "config"]`) of a source file under `src`.
+fn module_of(src: &Path, file: &Path) -> Vec<String> {
+    let rel = file.strip_prefix(src).unwrap();
+    let mut parts: Vec<String> = rel.iter().map(|p| p.to_string_lossy().into_owned()).collect();
+    let last = parts.pop().unwrap();
+    let stem = last.trim_end_matches(".rs");
+    if !matches!(stem, "mod" | "lib" | "main") {
+        parts.push(stem.to_string());
+    }
+    parts
+}
+
+fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            sources(&p, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// The text with comments, string and char literals blanked out.
+fn code_only(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i..].starts_with(b"//") {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+        } else if b[i..].starts_with(b"/*") {
+            let mut depth = 0;
+            while i < b.len() {
+                if b[i..].starts_with(b"/*") {
+                    depth += 1;
+                    i += 2;
+                } else if b[i..].starts_with(b"*/") {
+                    depth -= 1;
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+        } else if b[i] == b'"' {
+            i += 1;
+            while i < b.len() && b[i] != b'"' {
+                i += if b[i] == b'\\' { 2 } else { 1 };
+            }
+            i += 1;
+            out.push_str("\"\"");
+        } else if b[i] == b'r' && (b[i..].starts_with(b"r\"") || b[i..].starts_with(b"r#")) {
+            let hashes = b[i + 1..].iter().take_while(|&&c| c == b'#').count();
+            let close: Vec<u8> = std::iter::once(b'"').chain(std::iter::repeat_n(b'#', hashes)).collect();
+            i += 2 + hashes;
+            while i < b.len() && !b[i..].starts_with(&close) {
+                i += 1;
+            }
+            i += close.len();
+            out.push_str("\"\"");
+        } else {
+            out.push(b[i] as char);
+            i += 1;
+        }
+    }
+    out
+}
+
+fn ident_at(s: &[u8], mut i: usize) -> (String, usize) {
+    let start = i;
+    while i < s.len() && (s[i].is_ascii_alphanumeric() || s[i] == b'_') {
+        i += 1;
+    }
+    (String::from_utf8_lossy(&s[start..i]).into_owned(), i)
+}
+
+fn skip_ws(s: &[u8], mut i: usize) -> usize {
+    while i < s.len() && s[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    i
+}
+
+/// The paths a `::`-path starting at `i` names (a `{…}` group gives one path per item), each as
+/// its segments; appended to `prefix`.
+fn paths_at(s: &[u8], i: usize, prefix: Vec<String>, out: &mut Vec<Vec<String>>) {
+    let i = skip_ws(s, i);
+    if i < s.len() && s[i] == b'{' {
+        // Items at depth one.
+        let mut j = i + 1;
+        loop {
+            j = skip_ws(s, j);
+            if j >= s.len() || s[j] == b'}' {
+                return;
+            }
+            let start = j;
+            let mut depth = 0;
+            while j < s.len() && !(depth == 0 && (s[j] == b',' || s[j] == b'}')) {
+                match s[j] {
+                    b'{' => depth += 1,
+                    b'}' => depth -= 1,
+                    _ => {}
+                }
+                j += 1;
+            }
+            paths_at(s, start, prefix.clone(), out);
+            if j < s.len() && s[j] == b',' {
+                j += 1;
+            }
+        }
+    }
+    let (id, j) = ident_at(s, i);
+    if id.is_empty() {
+        out.push(prefix);
+        return;
+    }
+    let mut p = prefix;
+    if id != "self" {
+        p.push(id);
+    }
+    if s[j..].starts_with(b"::") {
+        paths_at(s, j + 2, p, out);
+    } else {
+        out.push(p);
+    }
+}
+
+/// Every module path the file's code names, resolved against its own module.
+fn referenced(code: &str, here: &[String]) -> Vec<Vec<String>> {
+    let s = code.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < s.len() {
+        let boundary = i == 0 || !(s[i - 1].is_ascii_alphanumeric() || s[i - 1] == b'_' || s[i - 1] == b':');
+        let dollar = i > 0 && s[i - 1] == b'$';
+        if boundary || dollar {
+            for (kw, base) in
+                [("crate::", Some(Vec::new())), ("super::", None), ("self::", Some(here.to_vec()))]
+            {
+                if s[i..].starts_with(kw.as_bytes()) {
+                    let mut j = i + kw.len();
+                    let base = base.unwrap_or_else(|| {
+                        let mut up = here.to_vec();
+                        up.pop();
+                        while s[j..].starts_with(b"super::") {
+                            up.pop();
+                            j += "super::".len();
+                        }
+                        up
+                    });
+                    paths_at(s, j, base, &mut out);
+                    i = j;
+                    break;
+                }
+            }
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The module graph of a crate: edges between module paths.
+fn graph(src: &Path) -> (BTreeSet<Vec<String>>, BTreeSet<(Vec<String>, Vec<String>)>) {
+    let mut files = Vec::new();
+    sources(src, &mut files);
+    let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(src, f)).collect();
+    let mut edges = BTreeSet::new();
+    for f in &files {
+        let here = module_of(src, f);
+        let code = code_only(&std::fs::read_to_string(f).unwrap());
+        for path in referenced(&code, &here) {
+            // The longest prefix that is a module.
+            let target = (0..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains(p));
+            if let Some(t) = target
+                && t != here
+            {
+                edges.insert((here.clone(), t));
+            }
+        }
+    }
+    (modules, edges)
+}
+
+/// A cycle of the directed graph, if any (as the list of its nodes).
+fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        n: &str,
+        edges: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        stack: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(n.to_string(), 1);
+        stack.push(n.to_string());
+        for m in edges.get(n).into_iter().flatten() {
+            match state.get(m.as_str()).copied().unwrap_or(0) {
+                1 => {
+                    let at = stack.iter().position(|x| x == m).unwrap();
+                    let mut c = stack[at..].to_vec();
+                    c.push(m.clone());
+                    return Some(c);
+                }
+                0 => {
+                    if let Some(c) = visit(m, edges, state, stack) {
+                        return Some(c);
+                    }
+                }
+                _ => {}
+            }
+        }
+        stack.pop();
+        state.insert(n.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in edges.keys() {
+        if state.get(n.as_str()).copied().unwrap_or(0) == 0
+            && let Some(c) = visit(n, edges, &mut state, &mut Vec::new())
+        {
+            return Some(c);
+        }
+    }
+    None
+}
+
+/// The cycles of a crate: among its top-level modules, and among the children of each module.
+fn cycles(src: &Path) -> Vec<String> {
+    let (modules, edges) = graph(src);
+    let mut found = Vec::new();
+    let parents: BTreeSet<Vec<String>> =
+        modules.iter().filter(|m| !m.is_empty()).map(|m| m[..m.len() - 1].to_vec()).collect();
+    for parent in parents {
+        let d = parent.len();
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in &edges {
+            // Both ends strictly inside `parent`, in two different children.
+            if a.len() > d && b.len() > d && a[..d] == parent[..] && b[..d] == parent[..] && a[d] != b[d] {
+                g.entry(a[d].clone()).or_default().insert(b[d].clone());
+            }
+        }
+        if let Some(c) = find_cycle(&g) {
+            let name = if parent.is_empty() { "the crate root".to_string() } else { parent.join("::") };
+            found.push(format!("among the children of {name}: {}", c.join(" → ")));
+        }
+    }
+    found
+}
+
+fn crate_src(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(name).join("src")
+}
+
+#[test]
+fn no_library_module_imports_one_that_imports_it_back() {
+    let c = cycles(&crate_src("reachplan"));
+    assert!(c.is_empty(), "import cycles in the library: {c:#?}");
+}
+
+#[test]
+fn no_cli_module_imports_one_that_imports_it_back() {
+    let c = cycles(&crate_src("reachplan-cli"));
+    assert!(c.is_empty(), "import cycles in the CLI: {c:#?}");
+}
+
+#[test]
+fn the_import_check_finds_a_cycle_and_reads_grouped_and_relative_paths() {
+    // A negative control on a tree written here: a → b → c → a through the three path forms.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("import-cycle-fixture");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("b")).unwrap();
+    std::fs::write(dir.join("lib.rs"), "pub mod a;\npub mod b;\npub mod c;\n").unwrap();
+    std::fs::write(
+        dir.join("a.rs"),
+        "use crate::{b::inner::Thing, c};\n// use crate::c; (a comment is no import)\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("b/mod.rs"), "pub mod inner;\n").unwrap();
+    std::fs::write(dir.join("b/inner.rs"), "use super::super::c::f;\nconst S: &str = \"crate::a\";\n")
+        .unwrap();
+    std::fs::write(dir.join("c.rs"), "pub fn f() { crate::a::g() }\n").unwrap();
+    let c = cycles(&dir);
+    assert_eq!(c.len(), 1, "{c:?}");
+    assert!(c[0].contains("a → b → c → a"), "{c:?}");
+    // Without the edge back from c, none.
+    std::fs::write(dir.join("c.rs"), "pub fn f() {}\n").unwrap();
+    assert!(cycles(&dir).is_empty());
+}
