@@ -242,7 +242,8 @@ impl PlacementInputs<'_> {
     }
 
     /// A yaw at floor point `p` whose reach holds every azimuth of the arc `(start, width)` and
-    /// whose footprint is free (see [`free_yaw`]); with whether it was turned from the middle.
+    /// whose footprint is free: the arc's middle first, then steps of 1° outwards within the
+    /// slack `Δφ_max − width`; with whether it was turned from the middle.
     pub fn free_yaw(&self, p: [f64; 2], start: f64, width: f64) -> Option<(f64, bool)> {
         free_yaw(start, width, self.azimuth_width, |yaw| {
             self.footprint_free(&self.frame.base_pose_for(p, yaw))

@@ -180,11 +180,14 @@ fn referenced(code: &str, here: &[String]) -> Vec<Vec<String>> {
     out
 }
 
-/// The module graph of a crate: edges between module paths.
-fn graph(src: &Path) -> (BTreeSet<Vec<String>>, BTreeSet<(Vec<String>, Vec<String>)>) {
+/// A module's path, `["plan", "config"]` (the crate root is empty).
+type Module = Vec<String>;
+
+/// The module graph of a crate: its modules, and edges between them.
+fn graph(src: &Path) -> (BTreeSet<Module>, BTreeSet<(Module, Module)>) {
     let mut files = Vec::new();
     sources(src, &mut files);
-    let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(src, f)).collect();
+    let modules: BTreeSet<Module> = files.iter().map(|f| module_of(src, f)).collect();
     let mut edges = BTreeSet::new();
     for f in &files {
         let here = module_of(src, f);
@@ -247,7 +250,7 @@ fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
 fn cycles(src: &Path) -> Vec<String> {
     let (modules, edges) = graph(src);
     let mut found = Vec::new();
-    let parents: BTreeSet<Vec<String>> =
+    let parents: BTreeSet<Module> =
         modules.iter().filter(|m| !m.is_empty()).map(|m| m[..m.len() - 1].to_vec()).collect();
     for parent in parents {
         let d = parent.len();

@@ -141,7 +141,7 @@ fn angle_diff(a: f64, b: f64) -> f64 {
 pub fn cluster(inputs: &PlacementInputs, method: &str) -> Result<Clusters> {
     let databases = inputs.databases;
     let n = inputs.targets.len();
-    let bands: Vec<Vec<(DVec3, f64)>> = databases.iter().map(|db| clearances(db)).collect();
+    let bands: Vec<Vec<(DVec3, f64)>> = databases.iter().map(clearances).collect();
     let radius: Vec<f64> = bands.iter().map(|c| c.first().map_or(0.0, |x| x.1)).collect();
     // Azimuth of each target (a vertical one counts as 0: it has none of its own).
     let azimuth: Vec<f64> = inputs.bigraph.azimuth.iter().map(|a| a.unwrap_or(0.0)).collect();
