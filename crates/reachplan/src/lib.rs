@@ -35,6 +35,7 @@ pub mod bigraph;
 pub mod cluster;
 pub mod config;
 pub mod cover;
+pub(crate) mod deadline;
 pub mod error;
 pub mod motion;
 pub mod plan;

@@ -14,9 +14,8 @@ use std::time::Instant;
 
 use super::lagrangian::{Lagrangian, lagr_greedy};
 use super::subgradient::{self, SgOptions};
-use super::{
-    CoverProblem, CoverResult, CoverSolver, Deadline, Limits, Status, gap, remove_redundant, solve_coverable,
-};
+use super::{CoverProblem, CoverResult, CoverSolver, Limits, Status, gap, remove_redundant, solve_coverable};
+use crate::deadline::Deadline;
 
 /// Branch-and-bound (`exact`).
 #[derive(Debug, Clone, Copy)]

@@ -40,9 +40,10 @@ use rand_chacha::ChaCha8Rng;
 use super::greedy::Entry;
 use super::subgradient::{self, Core, SgOptions};
 use super::{
-    CoverProblem, CoverResult, CoverSolver, Deadline, Limits, Status, gap, local_search, remove_redundant,
+    CoverProblem, CoverResult, CoverSolver, Limits, Status, gap, local_search, remove_redundant,
     solve_coverable,
 };
+use crate::deadline::Deadline;
 
 /// The Lagrangian heuristic (`lrg`).
 #[derive(Debug, Clone, Copy)]

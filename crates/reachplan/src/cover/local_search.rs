@@ -12,7 +12,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{CoverProblem, Deadline, remove_redundant};
+use super::{CoverProblem, remove_redundant};
+use crate::deadline::Deadline;
 
 struct State<'a> {
     p: &'a CoverProblem,

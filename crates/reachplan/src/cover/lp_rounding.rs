@@ -14,9 +14,8 @@
 use std::time::Instant;
 
 use super::subgradient::{initial_multipliers, lagrangian};
-use super::{
-    CoverProblem, CoverResult, CoverSolver, Deadline, Limits, Status, remove_redundant, solve_coverable,
-};
+use super::{CoverProblem, CoverResult, CoverSolver, Limits, Status, remove_redundant, solve_coverable};
+use crate::deadline::Deadline;
 
 /// LP rounding (`lpr`).
 #[derive(Debug, Clone, Copy)]

@@ -539,36 +539,6 @@ pub(crate) fn solve_coverable(
     r
 }
 
-/// A wall-clock deadline.
-#[derive(Debug, Clone)]
-pub(crate) struct Deadline {
-    end: Option<Instant>,
-    /// Set by a parallel stream that has proved optimality: the others may stop early (their
-    /// answer cannot beat a proven optimum, so the result does not depend on when they stop).
-    proved: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
-}
-
-impl Deadline {
-    pub(crate) fn after(start: Instant, seconds: f64) -> Self {
-        let end = if seconds.is_finite() && seconds < 1e9 {
-            Some(start + std::time::Duration::from_secs_f64(seconds.max(0.0)))
-        } else {
-            None
-        };
-        Self { end, proved: None }
-    }
-
-    /// The same deadline, also passed once `proved` is set.
-    pub(crate) fn or_proved(&self, proved: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
-        Self { end: self.end, proved: Some(proved) }
-    }
-
-    pub(crate) fn passed(&self) -> bool {
-        self.end.is_some_and(|e| Instant::now() >= e)
-            || self.proved.as_ref().is_some_and(|p| p.load(std::sync::atomic::Ordering::Relaxed))
-    }
-}
-
 /// Removes redundant columns from a cover: repeatedly drops the most expensive column whose rows
 /// are all covered by others (ties: the larger index). Keeps `columns` a cover.
 pub(crate) fn remove_redundant(problem: &CoverProblem, columns: &mut Vec<usize>) {

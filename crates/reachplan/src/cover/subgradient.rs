@@ -11,7 +11,8 @@
 //! LP's 48.12.) On large problems it works on a core of promising columns, re-priced from the
 //! multipliers every 10, later 50, iterations; only priced values (over all columns) are bounds.
 
-use super::{CoverProblem, Deadline};
+use super::CoverProblem;
+use crate::deadline::Deadline;
 
 /// Reduced costs under `u` into `rc`, returning `L(u)` over all columns.
 pub(crate) fn lagrangian(p: &CoverProblem, u: &[f64], rc: &mut Vec<f64>) -> f64 {

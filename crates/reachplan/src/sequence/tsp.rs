@@ -66,6 +66,7 @@ use std::collections::VecDeque;
 use std::fmt;
 use std::time::Instant;
 
+use crate::deadline::Deadline;
 use crate::error::{Error, Result};
 
 /// A symmetric distance between nodes `0..len()`.
@@ -750,25 +751,6 @@ fn descend<'a, M: Metric>(
     let (m2, timed_out) = e.run(deadline);
     moves += m2;
     (e, moves, timed_out)
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Deadline {
-    end: Option<Instant>,
-}
-
-impl Deadline {
-    fn never() -> Self {
-        Self { end: None }
-    }
-    fn after(start: Instant, seconds: f64) -> Self {
-        let end = (seconds.is_finite() && seconds < 1e9)
-            .then(|| start + std::time::Duration::from_secs_f64(seconds.max(0.0)));
-        Self { end }
-    }
-    fn passed(&self) -> bool {
-        self.end.is_some_and(|e| Instant::now() >= e)
-    }
 }
 
 /// How an open path maps onto a closed tour over dummy nodes.
