@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reachplan::sequence::tsp::{
-    Euclidean, HeldKarp, IteratedLocalSearch, NearestNeighbour, OrOpt, TourProblem, TourSolver, TwoOpt,
+    Euclidean, HeldKarp, IteratedLocalSearch, LocalSearch, NearestNeighbour, TourProblem, TourSolver,
 };
 
 fn main() {
@@ -26,13 +26,13 @@ fn nearest_neighbour(bencher: divan::Bencher, n: usize) {
 #[divan::bench(args = [100, 1000, 10000])]
 fn two_opt(bencher: divan::Bencher, n: usize) {
     let p = fixture(n);
-    bencher.bench(|| TwoOpt::default().solve(divan::black_box(&p)).unwrap());
+    bencher.bench(|| LocalSearch::two_opt().solve(divan::black_box(&p)).unwrap());
 }
 
 #[divan::bench(args = [100, 1000, 10000])]
 fn or_opt(bencher: divan::Bencher, n: usize) {
     let p = fixture(n);
-    bencher.bench(|| OrOpt::default().solve(divan::black_box(&p)).unwrap());
+    bencher.bench(|| LocalSearch::or_opt().solve(divan::black_box(&p)).unwrap());
 }
 
 /// 10 000 kicks (reproducible: no time limit reached).

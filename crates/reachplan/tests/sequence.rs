@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use reachplan::sequence::tsp::{
-    Ends, Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, Metric, NearestNeighbour, OrOpt,
-    Termination, TourProblem, TourResult, TourSolver, TwoOpt,
+    Ends, Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, LocalSearch, Matrix, Metric, Moves,
+    NearestNeighbour, Termination, TourProblem, TourResult, TourSolver,
 };
 use reachplan::sequence::tsplib;
 
@@ -32,8 +32,8 @@ impl TourSolver for Any {
     fn name(&self) -> &'static str {
         match self {
             Any::Nn => NearestNeighbour.name(),
-            Any::Two => TwoOpt::default().name(),
-            Any::Or => OrOpt::default().name(),
+            Any::Two => LocalSearch::two_opt().name(),
+            Any::Or => LocalSearch::or_opt().name(),
             Any::Ils => ils().name(),
             Any::Hk => HeldKarp.name(),
         }
@@ -41,8 +41,8 @@ impl TourSolver for Any {
     fn solve<M: Metric>(&self, p: &TourProblem<M>) -> reachplan::Result<TourResult> {
         match self {
             Any::Nn => NearestNeighbour.solve(p),
-            Any::Two => TwoOpt::default().solve(p),
-            Any::Or => OrOpt::default().solve(p),
+            Any::Two => LocalSearch::two_opt().solve(p),
+            Any::Or => LocalSearch::or_opt().solve(p),
             Any::Ils => ils().solve(p),
             Any::Hk => HeldKarp.solve(p),
         }
@@ -188,8 +188,8 @@ fn same_seed_same_tour_and_the_chain_of_solvers() {
         let (a, b) = (s.solve(&p).unwrap(), s.solve(&p).unwrap());
         assert_eq!(a.tour, b.tour);
         assert_eq!(a.iterations, 3000);
-        let two = TwoOpt::default().solve(&p).unwrap();
-        let or = OrOpt::default().solve(&p).unwrap();
+        let two = LocalSearch::two_opt().solve(&p).unwrap();
+        let or = LocalSearch::or_opt().solve(&p).unwrap();
         let nn = NearestNeighbour.solve(&p).unwrap();
         assert!(nn.length >= two.length && two.length >= or.length && or.length >= a.length - 1e-9);
         assert!(a.length < or.length, "{ends:?}: 3000 kicks improve nothing");
@@ -205,16 +205,26 @@ fn bad_input_is_an_error() {
     assert!(e(HeldKarp.solve(&TourProblem::closed(&pts))).contains("at most 16"));
     let p = TourProblem::open(&pts, Some(2), None).unwrap();
     let mut t: Vec<usize> = (0..20).collect();
-    assert!(e(TwoOpt::default().improve(&p, &t)).contains("must start at node 2"));
+    assert!(e(LocalSearch::two_opt().improve(&p, &t)).contains("must start at node 2"));
     t.swap(0, 2);
     t[5] = 6;
-    assert!(e(OrOpt::default().improve(&p, &t)).contains("visited twice"));
-    assert!(e(TwoOpt::default().improve(&p, &t[..5])).contains("5 nodes"));
+    assert!(e(LocalSearch::or_opt().improve(&p, &t)).contains("visited twice"));
+    assert!(e(LocalSearch::two_opt().improve(&p, &t[..5])).contains("5 nodes"));
     assert!(Matrix::new(2, vec![0.0, 1.0, 2.0, 0.0]).is_err());
     assert!(Matrix::new(2, vec![0.0, -1.0, -1.0, 0.0]).is_err());
     assert!(Matrix::new(3, vec![0.0; 4]).is_err());
     assert!(IteratedLocalSearch::default().with_time_limit_s(0.0).is_err());
-    assert!(TwoOpt::default().with_neighbours(0).is_err());
+    assert!(LocalSearch::two_opt().with_neighbours(0).is_err());
+}
+
+#[test]
+fn local_search_names_and_move_sets() {
+    let names: Vec<&str> = ALL.iter().map(|s| s.name()).collect();
+    assert_eq!(names, ["nn", "2opt", "oropt", "ils", "held_karp"]);
+    assert_eq!(LocalSearch::new(Moves::TwoOpt), LocalSearch::two_opt());
+    assert_eq!(LocalSearch::new(Moves::TwoOptOrOpt), LocalSearch::or_opt());
+    assert_eq!(LocalSearch::or_opt().with_neighbours(5).unwrap().moves(), Moves::TwoOptOrOpt);
+    assert_eq!(Moves::TwoOpt.name(), LocalSearch::two_opt().name());
 }
 
 fn small_problem() -> impl Strategy<Value = (Vec<[f64; 2]>, Ends)> {
@@ -266,7 +276,7 @@ proptest! {
             }
         }
         let before = p.tour_length(&t);
-        for r in [TwoOpt::default().improve(&p, &t).unwrap(), OrOpt::default().improve(&p, &t).unwrap()] {
+        for r in [LocalSearch::two_opt().improve(&p, &t).unwrap(), LocalSearch::or_opt().improve(&p, &t).unwrap()] {
             p.check_tour(&r.tour).unwrap();
             prop_assert!(r.length <= before + 1e-9);
         }
@@ -290,8 +300,8 @@ proptest! {
     fn ils_is_never_longer_than_its_start(n in 20usize..120, seed in any::<u64>(), kind in 0usize..5) {
         let m = Euclidean::new(points(n, seed));
         let p = problem(&m, all_ends(n)[kind]);
-        let two = TwoOpt::default().solve(&p).unwrap();
-        let or = OrOpt::default().solve(&p).unwrap();
+        let two = LocalSearch::two_opt().solve(&p).unwrap();
+        let or = LocalSearch::or_opt().solve(&p).unwrap();
         let r = IteratedLocalSearch::default().with_iterations(200).with_seed(seed).solve(&p).unwrap();
         p.check_tour(&r.tour).unwrap();
         prop_assert!(or.length <= two.length + 1e-9);

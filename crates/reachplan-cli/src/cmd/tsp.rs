@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use reachplan::sequence::tsp::{IteratedLocalSearch, OrOpt, TourProblem, TourResult, TourSolver, TwoOpt};
+use reachplan::sequence::tsp::{IteratedLocalSearch, LocalSearch, TourProblem, TourResult, TourSolver};
 use reachplan::sequence::tsplib;
 
 use crate::{out, outln};
@@ -127,8 +127,8 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     if let Some(l) = args.max_segment {
         solver = solver.with_max_segment(l)?;
     }
-    let two_opt = TwoOpt::default().with_neighbours(args.neighbours)?;
-    let or_opt = OrOpt::default().with_neighbours(args.neighbours)?;
+    let two_opt = LocalSearch::two_opt().with_neighbours(args.neighbours)?;
+    let or_opt = LocalSearch::or_opt().with_neighbours(args.neighbours)?;
     let mut insts = Vec::new();
     for e in std::fs::read_dir(&args.dir).with_context(|| format!("reading {}", args.dir.display()))? {
         let p = e?.path();

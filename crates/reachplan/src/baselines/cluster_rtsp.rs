@@ -44,7 +44,7 @@ use crate::error::{Error, Result};
 use crate::robot::{BasePose, Joints};
 use crate::sequence::config_path::JointMetric;
 use crate::sequence::plan::{Sequence, Visit, sequence_metrics};
-use crate::sequence::tsp::{FnMetric, TourProblem, TwoOpt};
+use crate::sequence::tsp::{FnMetric, LocalSearch, TourProblem};
 
 /// Cluster-RTSP's parameters (defaults: the reference code's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -150,7 +150,7 @@ fn two_opt_path(n: usize, d: impl Fn(usize, usize) -> f64) -> Result<Vec<usize>>
         return Ok(identity);
     }
     let problem = TourProblem::open(FnMetric::new(n, d), Some(0), Some(n - 1))?;
-    Ok(TwoOpt::default().with_neighbours(n - 1)?.improve(&problem, &identity)?.tour)
+    Ok(LocalSearch::two_opt().with_neighbours(n - 1)?.improve(&problem, &identity)?.tour)
 }
 
 /// Baseline 2: clusters, sequence and statistics.

@@ -2,7 +2,8 @@
 //!
 //! - [`tsp`]: the travelling-salesman engine: closed tours and open paths with fixed ends over any
 //!   symmetric metric (points, a matrix or a callback), behind the [`tsp::TourSolver`] trait:
-//!   nearest neighbour, 2-opt, 2-opt + Or-opt, an iterated local search and exact Held–Karp.
+//!   nearest neighbour, local search (2-opt, or 2-opt + Or-opt), an iterated local search and
+//!   exact Held–Karp.
 //! - [`tsplib`]: readers for TSPLIB `.tsp` instances (`EUC_2D`, `CEIL_2D`, `ATT`) and `.opt.tour`
 //!   files, the golden data the engine is checked against.
 //! - [`base_motion`]: the base's travel time between two poses under its limits.

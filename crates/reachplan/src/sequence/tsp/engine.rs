@@ -183,6 +183,23 @@ impl<'a, M: Metric> Engine<'a, M> {
         (moves, false)
     }
 
+    /// Runs 2-opt to a local optimum, then, if `or_opt`, 2-opt and Or-opt together (Or-opt then
+    /// stays on, also if the deadline stopped the first run); returns (moves, deadline passed).
+    pub(super) fn descend(&mut self, or_opt: bool, deadline: &Deadline) -> (u64, bool) {
+        let (mut moves, timed_out) = self.run(deadline);
+        if !or_opt {
+            return (moves, timed_out);
+        }
+        self.or_opt = true;
+        if timed_out {
+            return (moves, true);
+        }
+        self.push_all();
+        let (m2, timed_out) = self.run(deadline);
+        moves += m2;
+        (moves, timed_out)
+    }
+
     /// The best improving 2-opt or Or-opt move that adds an edge from `a` to one of its
     /// neighbours.
     fn best_move(&self, a: u32) -> Option<(Move, f64)> {
@@ -352,7 +369,7 @@ impl<'a, M: Metric> Engine<'a, M> {
 mod tests {
     use rand::SeedableRng;
 
-    use super::super::solvers::descend;
+    use super::super::solvers::nn_engine;
     use super::super::{Ends, Euclidean, TourProblem};
     use super::*;
 
@@ -386,7 +403,8 @@ mod tests {
             let p = TourProblem { metric: &m, ends };
             let aug = Aug::new(&p);
             let nb = Neighbours::new(&aug, 8);
-            let (mut e, _, _) = descend(&aug, &nb, &Deadline::never());
+            let mut e = nn_engine(&aug, &nb);
+            e.descend(true, &Deadline::never());
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             for _ in 0..300 {
                 e.tour.journal.clear();

@@ -10,10 +10,11 @@
 //!   [`Termination`] reason.
 //! - **Solvers** (interchangeable, the same tests run against each):
 //!   - [`NearestNeighbour`]: greedy construction. `O(n²)` distance evaluations.
-//!   - [`TwoOpt`]: nearest neighbour, then 2-opt to a local optimum.
-//!   - [`OrOpt`]: [`TwoOpt`], then 2-opt and Or-opt (moving a segment of 1–3 nodes elsewhere, in
-//!     either orientation) together to a local optimum.
-//!   - [`IteratedLocalSearch`]: [`OrOpt`], then repeated kicks, each a double bridge confined to a
+//!   - [`LocalSearch`], with one of two [`Moves`] sets:
+//!     - [`LocalSearch::two_opt`] (`2opt`): nearest neighbour, then 2-opt to a local optimum.
+//!     - [`LocalSearch::or_opt`] (`oropt`): the same, then 2-opt and Or-opt (moving a segment of
+//!       1–3 nodes elsewhere, in either orientation) together to a local optimum.
+//!   - [`IteratedLocalSearch`]: [`LocalSearch::or_opt`], then repeated kicks, each a double bridge confined to a
 //!     short stretch of the tour around a random position, re-optimised through the
 //!     don't-look bits of the touched nodes only; a kicked tour is kept when it is no longer
 //!     than the current one, and the best tour seen is returned.
@@ -25,8 +26,8 @@
 //!   The tour is an array with a position index; a move reverses the shorter side.
 //! - **Guarantees**: every returned tour is a permutation of `0..n` that respects the fixed ends,
 //!   and its `length` is recomputed from the metric. Local search never lengthens its starting
-//!   tour ([`TwoOpt::improve`], [`OrOpt::improve`]); `TwoOpt ≥ OrOpt ≥ IteratedLocalSearch` for a
-//!   problem (each starts from the previous one's tour); [`HeldKarp`] is optimal. The same
+//!   tour ([`LocalSearch::improve`]); `2opt ≥ oropt ≥ ils` for a problem (each starts from the
+//!   previous one's tour); [`HeldKarp`] is optimal. The same
 //!   problem, parameters and seed give the same tour **as long as no time limit stops the
 //!   solver**: only the iteration budget is reproducible; the time limit is a safety net.
 //! - **Complexity**: neighbour lists `O(n²)` distance evaluations (no `n × n` matrix is stored, so
@@ -45,6 +46,11 @@
 //! An open path is solved as a closed tour over one or two extra "dummy" nodes whose distances
 //! are 0 to the allowed ends and infinite to the others, so every solver handles every
 //! [`Ends`] the same way.
+//!
+//! The module's files follow the pipeline of a solve: `metric` (the [`Metric`] trait and its
+//! implementations), `solvers` (the front ends above), `augment` (the dummy nodes of an open
+//! path), `neighbours` (the `k`-nearest lists, by a grid for planar points), `engine` (the array
+//! tour, the 2-opt and Or-opt moves, the kicks) and `held_karp` (the exact programme).
 //!
 //! ```
 //! use reachplan::sequence::tsp::{FnMetric, IteratedLocalSearch, TourProblem, TourSolver};
@@ -71,7 +77,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 pub use metric::{Euclidean, FnMetric, Matrix, Metric};
-pub use solvers::{DEFAULT_NEIGHBOURS, HeldKarp, IteratedLocalSearch, NearestNeighbour, OrOpt, TwoOpt};
+pub use solvers::{DEFAULT_NEIGHBOURS, HeldKarp, IteratedLocalSearch, LocalSearch, Moves, NearestNeighbour};
 
 /// Which ends of the route are free.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

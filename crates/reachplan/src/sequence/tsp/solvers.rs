@@ -1,4 +1,4 @@
-//! The solvers' front ends: [`NearestNeighbour`], [`TwoOpt`], [`OrOpt`],
+//! The solvers' front ends: [`NearestNeighbour`], [`LocalSearch`] (2-opt, or 2-opt + Or-opt),
 //! [`IteratedLocalSearch`] and [`HeldKarp`], each a [`TourSolver`].
 //!
 //! - **Input**: a [`TourProblem`] (and, for `improve`, a starting route) and the solver's
@@ -41,6 +41,9 @@ impl TourSolver for NearestNeighbour {
     }
 }
 
+/// The default neighbour-list size `k`.
+pub const DEFAULT_NEIGHBOURS: usize = 10;
+
 fn check_neighbours(k: usize) -> Result<usize> {
     if k == 0 {
         return Err(Error::param("neighbours", "must be ≥ 1"));
@@ -48,83 +51,89 @@ fn check_neighbours(k: usize) -> Result<usize> {
     Ok(k)
 }
 
-/// Nearest neighbour, then 2-opt with neighbour lists and don't-look bits to a local optimum.
-#[derive(Debug, Clone, Copy)]
-pub struct TwoOpt {
-    neighbours: usize,
+/// The move set of a [`LocalSearch`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Moves {
+    /// 2-opt only: remove two edges, reconnect the two paths the other way (solver name `2opt`).
+    TwoOpt,
+    /// 2-opt to a local optimum, then 2-opt and Or-opt (a segment of 1–3 nodes moved next to a
+    /// near neighbour, in either orientation) together to a local optimum (solver name `oropt`).
+    TwoOptOrOpt,
 }
 
-impl Default for TwoOpt {
-    fn default() -> Self {
-        Self { neighbours: DEFAULT_NEIGHBOURS }
-    }
-}
-
-/// The default neighbour-list size `k`.
-pub const DEFAULT_NEIGHBOURS: usize = 10;
-
-impl TwoOpt {
-    /// The same solver scanning the `k` nearest neighbours of each node; fails for `k = 0`.
-    pub fn with_neighbours(mut self, k: usize) -> Result<Self> {
-        self.neighbours = check_neighbours(k)?;
-        Ok(self)
-    }
-
-    /// 2-opt from the route `start` (checked by [`TourProblem::check_tour`]); never longer than
-    /// `start`.
-    pub fn improve<M: Metric>(&self, problem: &TourProblem<M>, start: &[usize]) -> Result<TourResult> {
-        improve(problem, start, self.neighbours, false)
-    }
-}
-
-impl TourSolver for TwoOpt {
-    fn name(&self) -> &'static str {
-        "2opt"
-    }
-    fn solve<M: Metric>(&self, problem: &TourProblem<M>) -> Result<TourResult> {
-        let t0 = Instant::now();
-        if let Some(r) = trivial(problem, t0)? {
-            return Ok(r);
+impl Moves {
+    /// The name of a [`LocalSearch`] with these moves: `2opt` or `oropt`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Moves::TwoOpt => "2opt",
+            Moves::TwoOptOrOpt => "oropt",
         }
-        let aug = Aug::new(problem);
-        let nb = Neighbours::new(&aug, self.neighbours);
-        let start = nearest_neighbour(&aug, Some(&nb));
-        let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(&start));
-        let (moves, _) = e.run(&Deadline::never());
-        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
-/// [`TwoOpt`], then 2-opt and Or-opt (segments of 1–3 nodes moved next to a near neighbour, in
-/// either orientation) together to a local optimum.
-#[derive(Debug, Clone, Copy)]
-pub struct OrOpt {
+/// Local search with neighbour lists and don't-look bits to a local optimum of its [`Moves`]:
+/// from nearest neighbour ([`TourSolver::solve`]) or from a given route
+/// ([`LocalSearch::improve`]).
+///
+/// - [`LocalSearch::two_opt`] (`2opt`): 2-opt.
+/// - [`LocalSearch::or_opt`] (`oropt`): 2-opt, then 2-opt and Or-opt together, so it starts from
+///   the 2-opt local optimum and is never longer than it.
+///
+/// Each scans the `k` nearest neighbours of each node ([`DEFAULT_NEIGHBOURS`] unless
+/// [`LocalSearch::with_neighbours`]); the iteration count is the number of improving moves. No
+/// time limit: the result is reproducible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LocalSearch {
+    moves: Moves,
     neighbours: usize,
 }
 
-impl Default for OrOpt {
-    fn default() -> Self {
-        Self { neighbours: DEFAULT_NEIGHBOURS }
+impl LocalSearch {
+    /// Local search with `moves` and `k` = [`DEFAULT_NEIGHBOURS`].
+    pub fn new(moves: Moves) -> Self {
+        Self { moves, neighbours: DEFAULT_NEIGHBOURS }
     }
-}
 
-impl OrOpt {
+    /// 2-opt ([`Moves::TwoOpt`], `2opt`).
+    pub fn two_opt() -> Self {
+        Self::new(Moves::TwoOpt)
+    }
+
+    /// 2-opt, then 2-opt + Or-opt ([`Moves::TwoOptOrOpt`], `oropt`).
+    pub fn or_opt() -> Self {
+        Self::new(Moves::TwoOptOrOpt)
+    }
+
+    /// The move set.
+    pub fn moves(&self) -> Moves {
+        self.moves
+    }
+
     /// The same solver scanning the `k` nearest neighbours of each node; fails for `k = 0`.
     pub fn with_neighbours(mut self, k: usize) -> Result<Self> {
         self.neighbours = check_neighbours(k)?;
         Ok(self)
     }
 
-    /// 2-opt + Or-opt from the route `start` (checked by [`TourProblem::check_tour`]); never
+    /// Local search from the route `start` (checked by [`TourProblem::check_tour`]); never
     /// longer than `start`.
     pub fn improve<M: Metric>(&self, problem: &TourProblem<M>, start: &[usize]) -> Result<TourResult> {
-        improve(problem, start, self.neighbours, true)
+        let t0 = Instant::now();
+        problem.check_tour(start)?;
+        if problem.len() <= 2 {
+            return Ok(finish(problem, start.to_vec(), 0, t0, Termination::Optimal));
+        }
+        let aug = Aug::new(problem);
+        let nb = Neighbours::new(&aug, self.neighbours);
+        let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(start));
+        let (moves, _) = e.descend(self.moves == Moves::TwoOptOrOpt, &Deadline::never());
+        Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
-impl TourSolver for OrOpt {
+impl TourSolver for LocalSearch {
     fn name(&self) -> &'static str {
-        "oropt"
+        self.moves.name()
     }
     fn solve<M: Metric>(&self, problem: &TourProblem<M>) -> Result<TourResult> {
         let t0 = Instant::now();
@@ -133,12 +142,13 @@ impl TourSolver for OrOpt {
         }
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
-        let (e, moves, _) = descend(&aug, &nb, &Deadline::never());
+        let mut e = nn_engine(&aug, &nb);
+        let (moves, _) = e.descend(self.moves == Moves::TwoOptOrOpt, &Deadline::never());
         Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
     }
 }
 
-/// Iterated local search: [`OrOpt`], then localized double-bridge kicks, each repaired by 2-opt +
+/// Iterated local search: [`LocalSearch::or_opt`], then localized double-bridge kicks, each repaired by 2-opt +
 /// Or-opt on the touched nodes only, under an iteration budget (reproducible) and a time limit
 /// (a safety net).
 #[derive(Debug, Clone, Copy)]
@@ -224,7 +234,8 @@ impl TourSolver for IteratedLocalSearch {
         let deadline = Deadline::after(t0, self.time_limit_s);
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
-        let (mut e, _, timed_out) = descend(&aug, &nb, &deadline);
+        let mut e = nn_engine(&aug, &nb);
+        let (_, timed_out) = e.descend(true, &deadline);
         if timed_out {
             return Ok(finish(problem, aug.cycle_to_route(&e.tour.t), 0, t0, Termination::TimeLimit));
         }
@@ -336,47 +347,10 @@ fn finish<M: Metric>(
     }
 }
 
-fn improve<M: Metric>(
-    problem: &TourProblem<M>,
-    start: &[usize],
-    k: usize,
-    or_opt: bool,
-) -> Result<TourResult> {
-    let t0 = Instant::now();
-    problem.check_tour(start)?;
-    if problem.len() <= 2 {
-        return Ok(finish(problem, start.to_vec(), 0, t0, Termination::Optimal));
-    }
-    let aug = Aug::new(problem);
-    let nb = Neighbours::new(&aug, k);
-    let mut e = Engine::new(&aug, &nb, aug.route_to_cycle(start));
-    let (mut moves, _) = e.run(&Deadline::never());
-    if or_opt {
-        e.or_opt = true;
-        e.push_all();
-        moves += e.run(&Deadline::never()).0;
-    }
-    Ok(finish(problem, aug.cycle_to_route(&e.tour.t), moves, t0, Termination::LocalOptimum))
-}
-
-/// Nearest neighbour → 2-opt → 2-opt + Or-opt. Returns the engine (Or-opt on), the move count,
-/// and whether the deadline passed.
-pub(super) fn descend<'a, M: Metric>(
-    aug: &'a Aug<'a, M>,
-    nb: &'a Neighbours,
-    deadline: &Deadline,
-) -> (Engine<'a, M>, u64, bool) {
+/// The engine on the nearest-neighbour route (from the neighbour lists), every node queued.
+pub(super) fn nn_engine<'a, M: Metric>(aug: &'a Aug<'a, M>, nb: &'a Neighbours) -> Engine<'a, M> {
     let start = nearest_neighbour(aug, Some(nb));
-    let mut e = Engine::new(aug, nb, aug.route_to_cycle(&start));
-    let (mut moves, timed_out) = e.run(deadline);
-    e.or_opt = true;
-    if timed_out {
-        return (e, moves, true);
-    }
-    e.push_all();
-    let (m2, timed_out) = e.run(deadline);
-    moves += m2;
-    (e, moves, timed_out)
+    Engine::new(aug, nb, aug.route_to_cycle(&start))
 }
 
 /// Nearest-neighbour route over the real nodes, respecting the fixed ends (a user route).
