@@ -64,6 +64,7 @@ pub mod cluster;
 pub mod compare;
 pub mod config;
 pub mod cover;
+pub(crate) mod deadline;
 pub mod error;
 pub mod io;
 pub mod motion;
