@@ -35,6 +35,8 @@ impl RobotArgs {
                 [robot::presets::DEFAULT_ACCELERATION_RAD_S2; 6],
                 IkChoice::Auto,
             )?;
+            // A URDF carries no collision geometry here: the documented default from the chain.
+            let geometry = robot::RobotGeometry::derived(&arm, &robot::Iso3::IDENTITY);
             return Ok(Robot {
                 name,
                 arm,
@@ -42,6 +44,7 @@ impl RobotArgs {
                 tool: robot::Iso3::IDENTITY,
                 base: None,
                 home: robot::Home { base: robot::BasePose::default(), arm: [0.0; 6] },
+                geometry,
             });
         }
         if let Some(path) = &self.robot_file {

@@ -1,7 +1,9 @@
 //! The collision model: the robot as capsules and a box, the scene as boxes and a triangle mesh.
 //!
-//! - **Input**: a [`Robot`], a [`Scene`] and [`CollisionParams`]; the robot's shapes come from
-//!   [`RobotGeometry::for_robot`] (a documented table per preset) or are given.
+//! - **Input**: a [`Robot`], a [`Scene`] and [`CollisionParams`]; the robot's shapes are its
+//!   own [`Robot::geometry`] (data of the robot description: presets carry theirs, a robot file
+//!   may give a `[geometry]` section, the rest is [`RobotGeometry::derived`]; see
+//!   [`robot::geometry`](crate::robot::geometry)) or are given ([`CollisionModel::with_geometry`]).
 //! - **Output**: a [`CollisionModel`] answering, for a base pose and arm joints, whether any two
 //!   bodies overlap ([`CollisionModel::collides`], naming the two [`Body`]s) and whether a
 //!   straight joint-space segment stays free ([`CollisionModel::first_collision_on_segment`],
@@ -9,27 +11,12 @@
 //! - **Shapes** (robot shapes grow by `margin_m`, except the base box against the scene): arm
 //!   link `k` is a capsule from the origin of
 //!   joint frame `k − 1` (the arm root for `k = 0`) to the origin of joint frame `k`, the last
-//!   one to the tip frame; tool capsules ride on the tip frame; the mobile base is a box over its
+//!   one to the tip frame, of radius [`RobotGeometry::link_radii_m`]`[k]`; tool capsules
+//!   ([`RobotGeometry::tool`]) ride on the tip frame; the mobile base is a box over its
 //!   footprint from the floor to `height_m`; the floor is the plane z = 0; obstacles are boxes;
 //!   the workpiece is a parry [`TriMesh`](parry3d_f64::shape::TriMesh) (surface only: a shape
 //!   wholly inside a closed mesh is not seen, which the segment check's bound rules out for
 //!   motions that start outside).
-//! - **Radii** ([`RobotGeometry::for_robot`]), m, links in order base column, shoulder, upper
-//!   arm, forearm, wrist, flange:
-//!
-//!   | arm | radii | why |
-//!   | --- | --- | --- |
-//!   | `vs087` (and the paper's robot) | 0.08, 0.07, 0.06, 0.05, 0.045, 0.04 | the VS-087's casting is ≈ 0.15 m wide at the base, ≈ 0.12 m at the upper arm, ≈ 0.09 m at the wrist; the 0.080 m flange disc |
-//!   | `kr6r900sixx` | 0.09, 0.08, 0.065, 0.05, 0.045, 0.035 | the KR 6's wider base and rotating column |
-//!   | `irb2400` | 0.20, 0.15, 0.10, 0.08, 0.06, 0.05 | a 1.5 m arm of 380 kg |
-//!   | `ur5e` | 0.075, 0.075, 0.06, 0.05, 0.045, 0.045 | the UR5e's 0.15 m joint housings, thinner tubes |
-//!   | any other | the VS-087's, scaled by the arm's length / 0.905 m | |
-//!
-//!   The paper's drill (axis parallel to flange z through the tool tip): a bracket from the
-//!   flange centre to the drill axis (radius 0.02 m, 0.02 m above the flange), a housing of
-//!   radius 0.04 m over 0.20 m of the axis ending 0.05 m behind the tip, and a bit of radius
-//!   0.005 m over those last 0.05 m. Other robots with a tool offset get one capsule of radius
-//!   0.02 m from the flange centre to the tool tip.
 //! - **Self-collision**: every pair of robot shapes is checked except those within one rigid
 //!   group or adjacent in the chain (link `k` and `k + 1`; the last link and every tool capsule;
 //!   tool capsules among themselves; the base column and the base) and those that overlap at
@@ -60,7 +47,7 @@
 //!   BVH (capsule–mesh) for the pairs that survive: median ≈ 1.5 µs a call on the wing scene (the
 //!   bench `collision`). A segment costs `n + 1` calls.
 //! - **Failure**: [`CollisionModel::new`] refuses non-finite or negative parameters, a robot
-//!   whose geometry has a non-positive or non-finite radius, and a workpiece mesh with indices
+//!   whose geometry fails [`RobotGeometry::validate`], and a workpiece mesh with indices
 //!   out of range or non-finite vertices ([`Error::InvalidParameter`]). Non-finite joints or base
 //!   poses are reported as a contact of [`Body::InvalidInput`] with itself, never a panic.
 
@@ -71,11 +58,9 @@ use parry3d_f64::shape::{Capsule, Cuboid, TriMesh as ParryMesh};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+pub use crate::robot::geometry::{FrameCapsule, LINK_NAMES, MAX_TOOL_CAPSULES, RobotGeometry};
 use crate::robot::{BasePose, Iso3, Joints, Robot, SerialChain};
 use crate::task::Scene;
-
-/// The most tool capsules a geometry may have.
-pub const MAX_TOOL_CAPSULES: usize = 10;
 
 /// The most samples one segment check takes; a segment needing more is reported as colliding
 /// (with [`Body::InvalidInput`]).
@@ -123,81 +108,6 @@ impl CollisionParams {
         }
         Ok(())
     }
-}
-
-/// A capsule fixed in a frame: the segment `a`–`b` grown by `radius_m`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FrameCapsule {
-    /// Name used in contacts.
-    pub name: String,
-    /// One end, m.
-    pub a: DVec3,
-    /// The other end, m.
-    pub b: DVec3,
-    /// Radius, m.
-    pub radius_m: f64,
-}
-
-/// The robot's collision shapes before the margin.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RobotGeometry {
-    /// Radii of the six link capsules, m (base column, shoulder, upper arm, forearm, wrist,
-    /// flange).
-    pub link_radii_m: [f64; 6],
-    /// Tool capsules in the arm's tip (flange) frame; the last one holds the tool tip.
-    pub tool: Vec<FrameCapsule>,
-}
-
-/// The names of the six link capsules.
-pub const LINK_NAMES: [&str; 6] = ["base column", "shoulder", "upper arm", "forearm", "wrist", "flange"];
-
-const VS087_RADII: [f64; 6] = [0.08, 0.07, 0.06, 0.05, 0.045, 0.04];
-const VS087_LENGTH_M: f64 = 0.905;
-
-impl RobotGeometry {
-    /// The geometry of a robot: the radii table of the module doc by arm name, the paper's drill
-    /// for `vs087-ridgeback-drill`, one thin capsule for any other tool offset.
-    pub fn for_robot(robot: &Robot) -> Self {
-        let link_radii_m = match robot.arm.name.as_str() {
-            "vs087" => VS087_RADII,
-            "kr6r900sixx" => [0.09, 0.08, 0.065, 0.05, 0.045, 0.035],
-            "irb2400" => [0.20, 0.15, 0.10, 0.08, 0.06, 0.05],
-            "ur5e" => [0.075, 0.075, 0.06, 0.05, 0.045, 0.045],
-            _ => {
-                let length = arm_length(&robot.arm.chain);
-                let s = if length > 0.0 { length / VS087_LENGTH_M } else { 1.0 };
-                VS087_RADII.map(|r| r * s)
-            }
-        };
-        let tip = robot.tool.translation;
-        let tool = if robot.name == "vs087-ridgeback-drill" {
-            let axis = robot.tool.rotation * DVec3::Z;
-            let bit_start = tip - 0.05 * axis;
-            let housing_start = bit_start - 0.20 * axis;
-            let foot = DVec3::new(tip.x, tip.y, 0.0) + DVec3::new(0.0, 0.0, 0.02);
-            vec![
-                FrameCapsule {
-                    name: "drill bracket".into(),
-                    a: DVec3::new(0.0, 0.0, 0.02),
-                    b: foot,
-                    radius_m: 0.02,
-                },
-                FrameCapsule { name: "drill housing".into(), a: housing_start, b: bit_start, radius_m: 0.04 },
-                FrameCapsule { name: "drill bit".into(), a: bit_start, b: tip, radius_m: 0.005 },
-            ]
-        } else if tip.length() > 1e-6 {
-            vec![FrameCapsule { name: "tool".into(), a: DVec3::ZERO, b: tip, radius_m: 0.02 }]
-        } else {
-            Vec::new()
-        };
-        Self { link_radii_m, tool }
-    }
-}
-
-/// Sum of the joint offsets and the tip offset: an upper bound on the arm's reach from joint 1.
-fn arm_length(chain: &SerialChain) -> f64 {
-    chain.joints.iter().skip(1).map(|j| j.origin.translation.length()).sum::<f64>()
-        + chain.tip.translation.length()
 }
 
 /// A body of the model.
@@ -323,7 +233,7 @@ struct Placed {
 }
 
 impl CollisionModel {
-    /// The model of `robot` in `scene` with the geometry of [`RobotGeometry::for_robot`].
+    /// The model of `robot` in `scene` with the robot's own geometry ([`Robot::geometry`]).
     ///
     /// # Example
     /// ```
@@ -339,10 +249,10 @@ impl CollisionModel {
     /// # Ok::<(), reachplan::Error>(())
     /// ```
     pub fn new(robot: &Robot, scene: &Scene, params: CollisionParams) -> Result<Self> {
-        Self::with_geometry(robot, scene, RobotGeometry::for_robot(robot), params)
+        Self::with_geometry(robot, scene, robot.geometry.clone(), params)
     }
 
-    /// The model with a given robot geometry.
+    /// The model with a given robot geometry in place of the robot's own.
     pub fn with_geometry(
         robot: &Robot,
         scene: &Scene,
@@ -351,21 +261,7 @@ impl CollisionModel {
     ) -> Result<Self> {
         params.validate()?;
         let margin = params.margin_m;
-        if geometry.tool.len() > MAX_TOOL_CAPSULES {
-            return Err(Error::param(
-                "tool capsules",
-                format!("at most {MAX_TOOL_CAPSULES}, got {}", geometry.tool.len()),
-            ));
-        }
-        let radii = geometry.link_radii_m.iter().copied().chain(geometry.tool.iter().map(|c| c.radius_m));
-        for r in radii {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(Error::param("radius_m", format!("every shape radius must be > 0, got {r}")));
-            }
-        }
-        if let Some(c) = geometry.tool.iter().find(|c| !(c.a.is_finite() && c.b.is_finite())) {
-            return Err(Error::param("tool capsules", format!("`{}` has a non-finite end", c.name)));
-        }
+        geometry.validate()?;
         let chain = robot.arm.chain.clone();
         // Distance along the chain from joint frame j's origin to frame k's origin (k > j),
         // and to the tip.

@@ -8,8 +8,8 @@ use serde::Deserialize;
 use std::path::Path;
 
 use super::{
-    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot, SerialChain,
-    XyzRpy, presets,
+    Arm, BaseLimits, BasePose, Footprint, FrameCapsule, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot,
+    RobotGeometry, SerialChain, XyzRpy, presets,
 };
 use crate::error::{Error, Location, Result};
 
@@ -32,6 +32,38 @@ pub struct RobotFile {
     /// Home pose.
     #[serde(default)]
     pub home: HomeSpec,
+    /// Collision geometry; what it leaves out comes from the preset arm or
+    /// [`RobotGeometry::derived`].
+    #[serde(default)]
+    pub geometry: GeometrySpec,
+}
+
+/// The collision geometry (`[geometry]`, every key optional).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct GeometrySpec {
+    /// Radii of the six link capsules, m (base column, shoulder, upper arm, forearm, wrist,
+    /// flange). Default: the preset arm's ([`presets::arm_link_radii`]), else
+    /// [`RobotGeometry::derived_link_radii`].
+    pub link_radii_m: Option<[f64; 6]>,
+    /// Tool capsules in the flange frame (`[[geometry.tool]]`, at most
+    /// [`MAX_TOOL_CAPSULES`](super::geometry::MAX_TOOL_CAPSULES); `tool = []` for none), the last
+    /// one holding the tool tip. Default: [`RobotGeometry::derived_tool`].
+    pub tool: Option<Vec<CapsuleSpec>>,
+}
+
+/// One tool capsule: the segment `a`–`b` in the flange frame grown by `radius_m`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CapsuleSpec {
+    /// Name used in contacts (default `tool N`, N from 1).
+    pub name: Option<String>,
+    /// One end, m.
+    pub a: [f64; 3],
+    /// The other end, m.
+    pub b: [f64; 3],
+    /// Radius, m.
+    pub radius_m: f64,
 }
 
 /// How the arm is given: exactly one of `preset`, `urdf` or `opw`.
@@ -237,14 +269,41 @@ impl RobotFile {
                 "the home configuration is outside the joint limits",
             ));
         }
-        Ok(Robot {
-            name: self.name.clone(),
-            arm,
-            mount: Iso3::from(self.mount),
-            tool: Iso3::from(self.tool),
-            base,
-            home,
-        })
+        let tool = Iso3::from(self.tool);
+        let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, source)?;
+        Ok(Robot { name: self.name.clone(), arm, mount: Iso3::from(self.mount), tool, base, home, geometry })
+    }
+}
+
+impl GeometrySpec {
+    /// The geometry: the given values, the rest from the preset arm `preset` or derived from the
+    /// arm and the tool.
+    fn build(&self, preset: Option<&str>, arm: &Arm, tool: &Iso3, source: &str) -> Result<RobotGeometry> {
+        let link_radii_m = match (self.link_radii_m, preset.and_then(presets::arm_link_radii)) {
+            (Some(r), _) | (None, Some(r)) => r,
+            (None, None) => RobotGeometry::derived_link_radii(&arm.chain),
+        };
+        let tool = match &self.tool {
+            Some(capsules) => capsules
+                .iter()
+                .enumerate()
+                .map(|(i, c)| FrameCapsule {
+                    name: c.name.clone().unwrap_or_else(|| format!("tool {}", i + 1)),
+                    a: c.a.into(),
+                    b: c.b.into(),
+                    radius_m: c.radius_m,
+                })
+                .collect(),
+            None => RobotGeometry::derived_tool(tool),
+        };
+        let geometry = RobotGeometry { link_radii_m, tool };
+        geometry.validate().map_err(|e| match e {
+            Error::InvalidParameter { name, message } => {
+                Error::parse(loc(source, &format!("geometry.{name}")), message)
+            }
+            other => other,
+        })?;
+        Ok(geometry)
     }
 }
 

@@ -2,8 +2,9 @@
 //!
 //! - **Input**: a preset name, a URDF, OPW parameters, or a robot description file (TOML).
 //! - **Output**: a [`Robot`]: an [`Arm`] (a [`SerialChain`] for forward kinematics and an
-//!   [`IkBackend`] for inverse kinematics), the arm's mount on the base, the tool, the mobile base
-//!   and the home pose.
+//!   [`IkBackend`] for inverse kinematics), the arm's mount on the base, the tool, the mobile base,
+//!   the home pose and the collision geometry ([`RobotGeometry`]: link and tool capsules, data of
+//!   the description, never chosen by the robot's name).
 //! - **Guarantees**: forward kinematics is a pure function of (chain, joints); every IK solution
 //!   is within the joint limits (other turns q ± 2π included where the range allows them) and
 //!   reproduces the asked pose (OPW: to ~1e-13 m; numeric: to 1e-10).
@@ -18,6 +19,7 @@
 
 pub mod chain;
 pub mod description;
+pub mod geometry;
 pub mod numeric;
 pub mod opw;
 pub mod presets;
@@ -28,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
 pub use chain::{Joint, Joints, SerialChain};
+pub use geometry::{FrameCapsule, RobotGeometry};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use transform::{Iso3, XyzRpy};
@@ -330,7 +333,7 @@ pub struct Configuration {
     pub roll: f64,
 }
 
-/// A mobile manipulator: arm, mount, tool, base and home.
+/// A mobile manipulator: arm, mount, tool, base, home and collision geometry.
 #[derive(Debug, Clone)]
 pub struct Robot {
     /// Robot name.
@@ -345,6 +348,10 @@ pub struct Robot {
     pub base: Option<MobileBase>,
     /// The home pose.
     pub home: Home,
+    /// The collision shapes of the arm and the tool (the base's box is
+    /// [`MobileBase::height_m`] over its footprint). Set together with `arm` and `tool`: it is
+    /// not re-derived when they change.
+    pub geometry: RobotGeometry,
 }
 
 impl Robot {

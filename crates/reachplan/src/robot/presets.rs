@@ -1,9 +1,39 @@
-//! Named robot presets. Their URDFs (kinematics only) are built into the library.
+//! Named robot presets. Their URDFs (kinematics only) are built into the library; their
+//! collision geometry is data here.
+//!
+//! Link capsule radii, m, links in order base column, shoulder, upper arm, forearm, wrist,
+//! flange ([`arm_link_radii`]):
+//!
+//! | arm | radii | why |
+//! | --- | --- | --- |
+//! | `vs087` (and the paper's robot) | 0.08, 0.07, 0.06, 0.05, 0.045, 0.04 | the VS-087's casting is ≈ 0.15 m wide at the base, ≈ 0.12 m at the upper arm, ≈ 0.09 m at the wrist; the 0.080 m flange disc |
+//! | `kr6r900sixx` | 0.09, 0.08, 0.065, 0.05, 0.045, 0.035 | the KR 6's wider base and rotating column |
+//! | `irb2400` | 0.20, 0.15, 0.10, 0.08, 0.06, 0.05 | a 1.5 m arm of 380 kg |
+//! | `ur5e` | 0.075, 0.075, 0.06, 0.05, 0.045, 0.045 | the UR5e's 0.15 m joint housings, thinner tubes |
+//!
+//! Arms outside this table (a URDF, OPW parameters) get
+//! [`RobotGeometry::derived`](super::RobotGeometry::derived) unless their description gives
+//! radii. The arm presets alone carry no tool capsules (their tool tip is the flange); the
+//! paper's robot carries its drill ([`paper_drill`]).
 
 use glam::DVec3;
 
-use super::{Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, Robot, SerialChain};
+use super::{
+    Arm, BaseLimits, BasePose, Footprint, FrameCapsule, Home, IkChoice, Iso3, MobileBase, Robot,
+    RobotGeometry, SerialChain,
+};
 use crate::error::{Error, Result};
+
+/// Link capsule radii of the DENSO VS-087, m: its casting is ≈ 0.15 m wide at the base,
+/// ≈ 0.12 m at the upper arm, ≈ 0.09 m at the wrist; the 0.080 m flange disc. Also the reference
+/// that [`RobotGeometry::derived`] scales.
+pub const VS087_LINK_RADII_M: [f64; 6] = [0.08, 0.07, 0.06, 0.05, 0.045, 0.04];
+/// Link capsule radii of the KUKA KR 6 R900 sixx, m: its wider base and rotating column.
+pub const KR6R900SIXX_LINK_RADII_M: [f64; 6] = [0.09, 0.08, 0.065, 0.05, 0.045, 0.035];
+/// Link capsule radii of the ABB IRB 2400, m: a 1.5 m arm of 380 kg.
+pub const IRB2400_LINK_RADII_M: [f64; 6] = [0.20, 0.15, 0.10, 0.08, 0.06, 0.05];
+/// Link capsule radii of the Universal Robots UR5e, m: its 0.15 m joint housings, thinner tubes.
+pub const UR5E_LINK_RADII_M: [f64; 6] = [0.075, 0.075, 0.06, 0.05, 0.045, 0.045];
 
 /// Built-in URDF of the DENSO VS-087 (tip link `flange`).
 pub const VS087_URDF: &str = include_str!("../../data/robots/denso_vs087.urdf");
@@ -41,6 +71,17 @@ pub fn builtin_urdf(arm: &str) -> Option<(&'static str, &'static str)> {
         "kr6r900sixx" => Some((KR6R900SIXX_URDF, "tool0")),
         "irb2400" => Some((IRB2400_URDF, "tool0")),
         "ur5e" => Some((UR5E_URDF, "tool0")),
+        _ => None,
+    }
+}
+
+/// The link capsule radii of an arm preset (the names [`builtin_urdf`] knows), m.
+pub fn arm_link_radii(arm: &str) -> Option<[f64; 6]> {
+    match arm {
+        "vs087" | "vs087-ridgeback-drill" => Some(VS087_LINK_RADII_M),
+        "kr6r900sixx" => Some(KR6R900SIXX_LINK_RADII_M),
+        "irb2400" => Some(IRB2400_LINK_RADII_M),
+        "ur5e" => Some(UR5E_LINK_RADII_M),
         _ => None,
     }
 }
@@ -84,13 +125,20 @@ pub fn arm(name: &str) -> Result<Arm> {
 }
 
 fn arm_alone(name: &str) -> Result<Robot> {
+    let arm = arm(name)?;
+    let link_radii_m = arm_link_radii(name).ok_or_else(|| Error::UnknownName {
+        kind: "arm",
+        name: name.into(),
+        known: names(),
+    })?;
     Ok(Robot {
         name: name.into(),
-        arm: arm(name)?,
+        arm,
         mount: Iso3::IDENTITY,
         tool: Iso3::IDENTITY,
         base: None,
         home: Home { base: BasePose::default(), arm: [0.0; 6] },
+        geometry: RobotGeometry { link_radii_m, tool: Vec::new() },
     })
 }
 
@@ -109,22 +157,43 @@ pub fn ridgeback() -> MobileBase {
     }
 }
 
+/// The paper's drill as three capsules in the flange frame, for the tool tip frame `tool` (the
+/// drill's axis is the tool's z axis through the tip): a bracket from the flange centre to the
+/// drill axis (radius 0.02 m, 0.02 m above the flange), a housing of radius 0.04 m over 0.20 m
+/// of the axis ending 0.05 m behind the tip, and a bit of radius 0.005 m over those last
+/// 0.05 m.
+pub fn paper_drill(tool: &Iso3) -> Vec<FrameCapsule> {
+    let tip = tool.translation;
+    let axis = tool.rotation * DVec3::Z;
+    let bit_start = tip - 0.05 * axis;
+    let housing_start = bit_start - 0.20 * axis;
+    let foot = DVec3::new(tip.x, tip.y, 0.0) + DVec3::new(0.0, 0.0, 0.02);
+    vec![
+        FrameCapsule { name: "drill bracket".into(), a: DVec3::new(0.0, 0.0, 0.02), b: foot, radius_m: 0.02 },
+        FrameCapsule { name: "drill housing".into(), a: housing_start, b: bit_start, radius_m: 0.04 },
+        FrameCapsule { name: "drill bit".into(), a: bit_start, b: tip, radius_m: 0.005 },
+    ]
+}
+
 /// The paper's robot: a DENSO VS-087 on a Clearpath Ridgeback, arm base at (0.2115, 0, 0.32) m
 /// in the base frame, drill tip at flange · translate(−0.08485, 0.08485, 0.15155) m with the
-/// tool z along the flange z, arm joint limits narrowed to 95 % of the hardware limits.
+/// tool z along the flange z, arm joint limits narrowed to 95 % of the hardware limits; the
+/// VS-087's link radii ([`VS087_LINK_RADII_M`]) and the drill of [`paper_drill`].
 pub fn vs087_ridgeback_drill() -> Result<Robot> {
     let mut arm = arm("vs087-ridgeback-drill")?;
     arm.scale_limits(0.95)?;
     let deg = f64::to_radians;
+    let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
     Ok(Robot {
         name: "vs087-ridgeback-drill".into(),
         arm,
         mount: Iso3::from_translation(DVec3::new(0.2115, 0.0, 0.32)),
-        tool: Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155)),
+        tool,
         base: Some(ridgeback()),
         home: Home {
             base: BasePose::new(0.0, -2.0, deg(90.0)),
             arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg),
         },
+        geometry: RobotGeometry { link_radii_m: VS087_LINK_RADII_M, tool: paper_drill(&tool) },
     })
 }
