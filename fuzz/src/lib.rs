@@ -145,6 +145,7 @@ pub fn robot_toml(data: &[u8]) -> bool {
     }
     let Ok(robot) = file.build("fuzz.toml", fixtures()) else { return false };
     robot.arm.validate().expect("a built robot is valid");
+    robot.geometry.validate().expect("a built robot's collision geometry is valid");
     assert!(robot.arm.within_limits(&robot.home.arm));
     let tip = robot.arm.chain.fk(&robot.home.arm);
     assert!(tip.translation.is_finite(), "FK at home is finite");

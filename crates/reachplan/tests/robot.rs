@@ -364,3 +364,143 @@ fn written_urdf_reads_back_whatever_the_link_names() {
         }
     }
 }
+
+#[test]
+fn presets_keep_their_collision_geometry() {
+    let radii = [
+        ("vs087", [0.08, 0.07, 0.06, 0.05, 0.045, 0.04]),
+        ("kr6r900sixx", [0.09, 0.08, 0.065, 0.05, 0.045, 0.035]),
+        ("irb2400", [0.20, 0.15, 0.10, 0.08, 0.06, 0.05]),
+        ("ur5e", [0.075, 0.075, 0.06, 0.05, 0.045, 0.045]),
+        ("vs087-ridgeback-drill", [0.08, 0.07, 0.06, 0.05, 0.045, 0.04]),
+    ];
+    for (name, r) in radii {
+        let robot = presets::preset(name).unwrap();
+        assert_eq!(robot.geometry.link_radii_m, r, "{name}");
+        robot.geometry.validate().unwrap();
+        if name != "vs087-ridgeback-drill" {
+            assert!(robot.geometry.tool.is_empty(), "{name}");
+        }
+    }
+    // The paper's drill: bracket, housing, bit, built from the tool offset.
+    let drill = presets::preset("vs087-ridgeback-drill").unwrap();
+    let tool = &drill.geometry.tool;
+    let names: Vec<&str> = tool.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["drill bracket", "drill housing", "drill bit"]);
+    assert_eq!(tool.iter().map(|c| c.radius_m).collect::<Vec<_>>(), [0.02, 0.04, 0.005]);
+    let tip = drill.tool.translation;
+    assert_eq!(tool[2].b, tip);
+    assert!((tool[1].b - (tip - 0.05 * DVec3::Z)).length() < 1e-15);
+    assert!((tool[1].a - (tip - 0.25 * DVec3::Z)).length() < 1e-15);
+    assert_eq!(tool[0].a, DVec3::new(0.0, 0.0, 0.02));
+    assert_eq!(tool[0].b, DVec3::new(tip.x, tip.y, 0.02));
+}
+
+/// A fixed VS-087 (preset arm) with `geometry` appended to its description.
+fn vs087_file(geometry: &str) -> reachplan::Result<Robot> {
+    let text = format!("name = \"g\"\n[arm]\npreset = \"vs087\"\n[tool]\nxyz = [0.0, 0.0, 0.1]\n{geometry}");
+    reachplan::robot::description::RobotFile::parse(&text, "g.toml")?
+        .build("g.toml", std::path::Path::new("."))
+}
+
+#[test]
+fn a_robot_file_without_geometry_takes_the_preset_arms_radii_or_the_derived_default() {
+    let r = vs087_file("").unwrap();
+    assert_eq!(r.geometry.link_radii_m, presets::VS087_LINK_RADII_M);
+    assert_eq!(r.geometry.tool.len(), 1);
+    assert_eq!((r.geometry.tool[0].b, r.geometry.tool[0].radius_m), (DVec3::new(0.0, 0.0, 0.1), 0.02));
+    assert_eq!(r.geometry.tool, reachplan::robot::RobotGeometry::derived_tool(&r.tool));
+    // The annotated file's OPW arm names no preset: the derived default, whatever its name.
+    let from_file = reachplan::robot::description::load(&example_file()).unwrap();
+    assert_eq!(from_file.geometry, reachplan::robot::RobotGeometry::derived(&from_file.arm, &from_file.tool));
+    // Its commented-out section is the paper's geometry.
+    let text = std::fs::read_to_string(example_file()).unwrap();
+    let (head, section) = text.split_at(text.find("# [geometry]").unwrap());
+    let uncommented = format!("{head}{}", section.replace("\n# ", "\n").trim_start_matches("# "));
+    let f = reachplan::robot::description::RobotFile::parse(&uncommented, "r.toml").unwrap();
+    let with = f.build("r.toml", example_file().parent().unwrap()).unwrap();
+    let paper = presets::preset("vs087-ridgeback-drill").unwrap().geometry;
+    assert_eq!(with.geometry.link_radii_m, paper.link_radii_m);
+    assert_eq!(with.geometry.tool.len(), 3);
+    for (a, b) in with.geometry.tool.iter().zip(&paper.tool) {
+        assert_eq!((&a.name, a.radius_m), (&b.name, b.radius_m));
+        assert!((a.a - b.a).length() < 1e-12 && (a.b - b.b).length() < 1e-12, "{a:?} vs {b:?}");
+    }
+}
+
+fn geometry_section(radius: f64) -> String {
+    format!(
+        "[geometry]\nlink_radii_m = [{radius}, {radius}, {radius}, {radius}, {radius}, {radius}]\n\
+         [[geometry.tool]]\nname = \"probe\"\na = [0.0, 0.0, 0.0]\nb = [0.0, 0.0, 0.1]\nradius_m = 0.01\n"
+    )
+}
+
+#[test]
+fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
+    use reachplan::motion::collision::{Body, CollisionModel, CollisionParams};
+    use reachplan::task::{BoxObstacle, FloorRegion, Scene};
+    let thin = vs087_file(&geometry_section(0.05)).unwrap();
+    let thick = vs087_file(&geometry_section(0.25)).unwrap();
+    assert_eq!(thin.geometry.link_radii_m, [0.05; 6]);
+    assert_eq!(thick.geometry.link_radii_m, [0.25; 6]);
+    assert_eq!(thin.geometry.tool.len(), 1);
+    assert_eq!(
+        (thin.geometry.tool[0].name.as_str(), thin.geometry.tool[0].b, thin.geometry.tool[0].radius_m),
+        ("probe", DVec3::new(0.0, 0.0, 0.1), 0.01)
+    );
+    // A small box 0.18 m beside the upper arm's axis at the zero configuration.
+    let q = [0.0; 6];
+    let frames = thin.arm.link_frames(&q);
+    let (f1, f2) = (frames[1].translation, frames[2].translation);
+    let side = (f2 - f1).cross(DVec3::X).normalize();
+    let centre = 0.5 * (f1 + f2) + 0.2 * side;
+    let scene = Scene {
+        floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
+        obstacles: vec![BoxObstacle {
+            name: "post".into(),
+            min: centre - DVec3::splat(0.02),
+            max: centre + DVec3::splat(0.02),
+        }],
+        workpiece: None,
+        base_home: None,
+        arm_home: None,
+    };
+    let base = reachplan::robot::BasePose::default();
+    let free = CollisionModel::new(&thin, &scene, CollisionParams::default()).unwrap();
+    assert_eq!(free.geometry(), &thin.geometry);
+    assert_eq!(free.collides(&base, &q), None);
+    assert_eq!(free.name(Body::Tool(0)), "probe");
+    let hit = CollisionModel::new(&thick, &scene, CollisionParams::default()).unwrap();
+    let c = hit.collides(&base, &q).expect("0.25 m links reach the post");
+    assert_eq!((c.a, c.b), (Body::Link(2), Body::Obstacle(0)), "{}", hit.describe(&c));
+}
+
+#[test]
+fn bad_robot_file_geometry_is_refused_with_the_field() {
+    let err = |geometry: &str| vs087_file(geometry).unwrap_err().to_string();
+    let capsule =
+        |a: &str, b: &str, r: &str| format!("[[geometry.tool]]\na = {a}\nb = {b}\nradius_m = {r}\n");
+    let e = err("[geometry]\nlink_radii_m = [0.08, 0.07, -0.06, 0.05, 0.045, 0.04]\n");
+    assert!(e.starts_with("g.toml") && e.contains("geometry.link_radii_m") && e.contains("link 3"), "{e}");
+    let e = err("[geometry]\nlink_radii_m = [0.08, 0.07, 0.06, 0.05, 0.045, nan]\n");
+    assert!(e.contains("geometry.link_radii_m") && e.contains("link 6"), "{e}");
+    let e = err(&capsule("[0.0, 0.0, 0.0]", "[0.0, 0.0, 0.1]", "0.0"));
+    assert!(e.starts_with("g.toml") && e.contains("geometry.tool[0].radius_m"), "{e}");
+    let e = err(&format!(
+        "{}{}",
+        capsule("[0.0, 0.0, 0.0]", "[0.0, 0.0, 0.1]", "0.01"),
+        capsule("[0.0, 0.0, 0.0]", "[0.0, inf, 0.1]", "0.01")
+    ));
+    assert!(e.contains("geometry.tool[1].b") && e.contains("tool 2"), "{e}");
+    let e = err(&capsule("[0.0, 0.0, 0.0]", "[0.0, 0.0, 0.1]", "0.01").repeat(11));
+    assert!(e.contains("geometry.tool") && e.contains("at most 10"), "{e}");
+    let e = err("[geometry]\nlink_radius_m = 0.1\n");
+    assert!(e.starts_with("g.toml") && e.contains("link_radius_m"), "{e}");
+    let e = err("[[geometry.tool]]\na = [0.0, 0.0, 0.0]\nb = [0.0, 0.0, 0.1]\nradius = 0.01\n");
+    assert!(e.contains("radius"), "{e}");
+    // An empty tool list is no tool capsule; ten are allowed.
+    assert!(vs087_file("[geometry]\ntool = []\n").unwrap().geometry.tool.is_empty());
+    let ten = vs087_file(&capsule("[0.0, 0.0, 0.0]", "[0.0, 0.0, 0.1]", "0.01").repeat(10)).unwrap();
+    assert_eq!(ten.geometry.tool.len(), 10);
+    assert_eq!(ten.geometry.link_radii_m, presets::VS087_LINK_RADII_M);
+}
