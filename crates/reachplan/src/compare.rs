@@ -175,3 +175,24 @@ pub fn table_markdown(rows: &[CompareRow], task: &Task, robot: &str) -> String {
     }
     md
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::choice::Choice;
+
+    #[test]
+    fn each_method_is_named_as_its_placement_names_itself() {
+        for &m in Method::ALL {
+            assert_eq!(m.placement().name(), m.name());
+            assert_eq!(m.name().parse::<Method>().unwrap(), m);
+        }
+        assert!(
+            "simplex"
+                .parse::<Method>()
+                .unwrap_err()
+                .to_string()
+                .contains("known: reachplan, baseline1, baseline2")
+        );
+    }
+}

@@ -183,22 +183,62 @@ fn referenced(code: &str, here: &[String]) -> Vec<Vec<String>> {
 /// A module's path, `["plan", "config"]` (the crate root is empty).
 type Module = Vec<String>;
 
-/// The module graph of a crate: its modules, and edges between them.
+/// The items a module re-exports (`pub use child::Item;`): `(module, item)` → the module that
+/// defines it.
+fn re_exports(
+    code: &str,
+    here: &[String],
+    modules: &BTreeSet<Module>,
+    out: &mut BTreeMap<(Module, String), Module>,
+) {
+    let s = code.as_bytes();
+    let mut from = 0;
+    while let Some(k) = code[from..].find("pub use ") {
+        let at = from + k + "pub use ".len();
+        from = at;
+        let mut paths = Vec::new();
+        if code[at..].starts_with("crate::") {
+            paths_at(s, at + "crate::".len(), Vec::new(), &mut paths);
+        } else {
+            paths_at(s, at, here.to_vec(), &mut paths);
+        }
+        for path in paths {
+            let Some(item) = path.last() else { continue };
+            if let Some(m) = (0..path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains(p))
+                && m != here
+            {
+                out.insert((here.to_vec(), item.clone()), m);
+            }
+        }
+    }
+}
+
+/// The module graph of a crate: its modules, and edges between them. A path to an item that a
+/// module re-exports is an edge to the module that defines it (`super::RobotGeometry` from
+/// `robot::presets` is an edge to `robot::geometry`).
 fn graph(src: &Path) -> (BTreeSet<Module>, BTreeSet<(Module, Module)>) {
     let mut files = Vec::new();
     sources(src, &mut files);
     let modules: BTreeSet<Module> = files.iter().map(|f| module_of(src, f)).collect();
+    let codes: Vec<(Module, String)> =
+        files.iter().map(|f| (module_of(src, f), code_only(&std::fs::read_to_string(f).unwrap()))).collect();
+    let mut exported = BTreeMap::new();
+    for (here, code) in &codes {
+        re_exports(code, here, &modules, &mut exported);
+    }
     let mut edges = BTreeSet::new();
-    for f in &files {
-        let here = module_of(src, f);
-        let code = code_only(&std::fs::read_to_string(f).unwrap());
-        for path in referenced(&code, &here) {
-            // The longest prefix that is a module.
-            let target = (0..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains(p));
-            if let Some(t) = target
-                && t != here
+    for (here, code) in &codes {
+        for path in referenced(code, here) {
+            // The longest prefix that is a module, or the module an item of it comes from.
+            let Some(k) = (0..=path.len()).rev().find(|&k| modules.contains(&path[..k])) else { continue };
+            let mut target = path[..k].to_vec();
+            if let Some(item) = path.get(k)
+                && let Some(m) = exported.get(&(target.clone(), item.clone()))
             {
-                edges.insert((here.clone(), t));
+                target = m.clone();
+            }
+            if target != *here {
+                edges.insert((here.clone(), target));
             }
         }
     }
@@ -304,7 +344,14 @@ fn the_import_check_finds_a_cycle_and_reads_grouped_and_relative_paths() {
     let c = cycles(&dir);
     assert_eq!(c.len(), 1, "{c:?}");
     assert!(c[0].contains("a → b → c → a"), "{c:?}");
-    // Without the edge back from c, none.
+    // A path through a parent's re-export is an edge to the module that defines the item.
     std::fs::write(dir.join("c.rs"), "pub fn f() {}\n").unwrap();
+    std::fs::write(dir.join("b/mod.rs"), "pub mod inner;\npub mod other;\npub use other::Thing;\n").unwrap();
+    std::fs::write(dir.join("b/other.rs"), "pub struct Thing;\nuse super::inner::helper;\n").unwrap();
+    std::fs::write(dir.join("b/inner.rs"), "pub fn helper(_: super::Thing) {}\n").unwrap();
+    let c = cycles(&dir);
+    assert!(c.len() == 1 && c[0].contains("children of b: inner → other → inner"), "{c:?}");
+    // Without the edge back, none.
+    std::fs::write(dir.join("b/other.rs"), "pub struct Thing;\n").unwrap();
     assert!(cycles(&dir).is_empty());
 }

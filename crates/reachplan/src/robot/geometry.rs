@@ -1,7 +1,7 @@
 //! The robot's collision geometry: one capsule per arm link and the tool's capsules.
 //!
 //! - **Where it comes from**: the robot description, never the robot's name. Presets carry
-//!   theirs as data ([`presets`], with the reasons for the numbers); a robot description file
+//!   theirs as data ([`presets`](super::presets), with the reasons for the numbers); a robot description file
 //!   (TOML) may give a `[geometry]` section (see `examples/robot.toml`); a robot file naming a
 //!   preset arm takes that arm's radii; anything not given falls back to
 //!   [`RobotGeometry::derived`].
@@ -11,7 +11,7 @@
 //!   tip (flange) frame grown by their radius; the last one holds the tool tip at its `b` end.
 //!   The mobile base's box is its footprint × [`MobileBase::height_m`](super::MobileBase::height_m).
 //! - **Derived default** ([`RobotGeometry::derived`]): the VS-087's link radii
-//!   ([`presets::VS087_LINK_RADII_M`]) scaled by the arm's length / [`REFERENCE_ARM_LENGTH_M`]
+//!   ([`REFERENCE_LINK_RADII_M`]) scaled by the arm's length / [`REFERENCE_ARM_LENGTH_M`]
 //!   (the length being the sum of the chain's joint offsets from joint 2 out and the tip
 //!   offset), and one capsule of radius [`DERIVED_TOOL_RADIUS_M`] from the flange centre to the
 //!   tool tip (none when the tool tip is the flange).
@@ -21,7 +21,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::{Arm, Iso3, SerialChain, presets};
+use super::{Arm, Iso3, SerialChain};
 use crate::error::{Error, Result};
 
 /// The most tool capsules a geometry may have.
@@ -32,6 +32,10 @@ pub const LINK_NAMES: [&str; 6] = ["base column", "shoulder", "upper arm", "fore
 
 /// The arm length the derived radii are scaled against: the VS-087's, m.
 pub const REFERENCE_ARM_LENGTH_M: f64 = 0.905;
+
+/// The link radii the derived ones are scaled from: the VS-087's (the preset's, see
+/// [`VS087_LINK_RADII_M`](super::presets::VS087_LINK_RADII_M) for where the numbers come from), m.
+pub const REFERENCE_LINK_RADII_M: [f64; 6] = [0.08, 0.07, 0.06, 0.05, 0.045, 0.04];
 
 /// The radius of the derived tool capsule, m.
 pub const DERIVED_TOOL_RADIUS_M: f64 = 0.02;
@@ -71,7 +75,7 @@ impl RobotGeometry {
     pub fn derived_link_radii(chain: &SerialChain) -> [f64; 6] {
         let length = arm_length(chain);
         let s = if length > 0.0 { length / REFERENCE_ARM_LENGTH_M } else { 1.0 };
-        presets::VS087_LINK_RADII_M.map(|r| r * s)
+        REFERENCE_LINK_RADII_M.map(|r| r * s)
     }
 
     /// One capsule named `tool` of radius [`DERIVED_TOOL_RADIUS_M`] from the flange centre to the

@@ -27,7 +27,7 @@ use crate::error::{Error, Result};
 /// Link capsule radii of the DENSO VS-087, m: its casting is ≈ 0.15 m wide at the base,
 /// ≈ 0.12 m at the upper arm, ≈ 0.09 m at the wrist; the 0.080 m flange disc. Also the reference
 /// that [`RobotGeometry::derived`] scales.
-pub const VS087_LINK_RADII_M: [f64; 6] = [0.08, 0.07, 0.06, 0.05, 0.045, 0.04];
+pub const VS087_LINK_RADII_M: [f64; 6] = super::geometry::REFERENCE_LINK_RADII_M;
 /// Link capsule radii of the KUKA KR 6 R900 sixx, m: its wider base and rotating column.
 pub const KR6R900SIXX_LINK_RADII_M: [f64; 6] = [0.09, 0.08, 0.065, 0.05, 0.045, 0.035];
 /// Link capsule radii of the ABB IRB 2400, m: a 1.5 m arm of 380 kg.
