@@ -178,7 +178,7 @@ fn assert_complete_plan(bytes: &[u8], n: usize) {
     visited.sort_unstable();
     assert_eq!(visited, (0..n as u64).collect::<Vec<_>>(), "the visits do not cover every target once");
     assert!(plan["trajectory"].as_array().is_some_and(|t| t.len() > 1));
-    assert_eq!(plan["metrics"]["planning_failures"].as_array().map(Vec::len), Some(0));
+    assert_eq!(plan["metrics"]["unplanned_moves"].as_array().map(Vec::len), Some(0));
 }
 
 #[test]
@@ -195,6 +195,55 @@ fn plan_refuses_bad_input_without_writing_files() {
     );
     assert_user_error(&plan_in(&dir, "1", &["--scenario", "nope"]), "unknown scenario `nope`");
     assert!(!dir.exists());
+}
+
+#[test]
+fn a_move_that_cannot_be_planned_fails_the_run_unless_partial_is_asked_for() {
+    // One RRT sample: the wing's moves whose straight segment collides cannot be planned.
+    let dir = temp_dir("plan-unplanned");
+    let out = plan_in(&dir, "2", &["--rrt-iterations", "1"]);
+    assert_user_error(&out, "could not be planned collision-free: [arm move");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("RRT-Connect found no way round in 1 samples"), "{err}");
+    assert!(!dir.exists(), "a failed run writes nothing: {:?}", files_under(&dir));
+
+    // With --allow-partial: the plan marks the moves, writes no trajectory.csv, and each piece
+    // file is continuous (no jump inside a piece); the jumps are exactly the unplanned moves.
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("trajectory.csv"), "stale\n").unwrap();
+    let out = plan_in(&dir, "2", &["--rrt-iterations", "1", "--allow-partial"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("PARTIAL"));
+    assert!(!dir.join("trajectory.csv").exists(), "a partial plan must not leave a trajectory.csv");
+    let plan: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("plan.json")).unwrap()).unwrap();
+    let unplanned = plan["metrics"]["unplanned_moves"].as_array().unwrap();
+    assert!(!unplanned.is_empty());
+    let samples = plan["trajectory"].as_array().unwrap();
+    let joints = |i: usize| -> Vec<f64> {
+        samples[i]["joints"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let jumps: Vec<u64> = unplanned.iter().map(|u| u["sample"].as_u64().unwrap()).collect();
+    let mut rows = 0;
+    for k in 1..=jumps.len() + 1 {
+        let text = std::fs::read_to_string(dir.join(format!("trajectory.part{k}.csv"))).unwrap();
+        rows += text.lines().count() - 1;
+    }
+    assert!(!dir.join(format!("trajectory.part{}.csv", jumps.len() + 2)).exists());
+    assert_eq!(rows, samples.len(), "the pieces hold every sample once");
+    for i in 1..samples.len() {
+        let step = joints(i).iter().zip(joints(i - 1)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let is_jump = jumps.contains(&(i as u64));
+        // Within a piece, 20 ms samples move a joint by far less than 0.2 rad.
+        assert!(is_jump || step < 0.2, "sample {i} moves {step} rad with no unplanned move there");
+    }
+    assert!(jumps.iter().any(|&i| {
+        let i = i as usize;
+        joints(i).iter().zip(joints(i - 1)).any(|(a, b)| (a - b).abs() > 0.2)
+    }));
+    // A complete plan written into the same folder removes the pieces of the partial one.
+    assert!(plan_in(&dir, "2", &[]).status.success());
+    assert!(dir.join("trajectory.csv").is_file() && !dir.join("trajectory.part1.csv").exists());
 }
 
 fn chromium() -> Option<&'static str> {

@@ -130,6 +130,26 @@ pub enum Error {
         /// The target's name.
         target: String,
     },
+    /// Moves of the motion stage that could not be planned collision-free (and the run does not
+    /// allow a partial plan). Nothing that looks like a plan is written.
+    #[error(
+        "{} move(s) could not be planned collision-free: {}; no trajectory was written (pass --allow-partial \
+         to write the plan with these moves marked unplanned)",
+        moves.len(),
+        listed(moves, |m| format!("[{m}]"))
+    )]
+    UnplannedMoves {
+        /// The moves, in execution order: which move, and why.
+        moves: Vec<String>,
+    },
+    /// The robot's home pose is unusable: outside a joint's limits, or in collision.
+    #[error("robot `{robot}`: the home pose {message}")]
+    BadHome {
+        /// The robot's name.
+        robot: String,
+        /// What is wrong, naming the joint or the colliding pair.
+        message: String,
+    },
     /// A chain claimed (or tested) to be an OPW arm is not one.
     #[error("`{robot}` is not an OPW arm: {reason}")]
     NotOpw {

@@ -32,7 +32,7 @@
 //!     assert!(robot.arm.within_limits(&v.joints));
 //! }
 //! let motion = plan.metrics.motion.as_ref().unwrap();
-//! assert!(motion.planning_failures.is_empty() && motion.motion_time_s > 0.0);
+//! assert!(motion.unplanned_moves.is_empty() && motion.motion_time_s > 0.0);
 //! # Ok::<(), reachplan::Error>(())
 //! ```
 //!

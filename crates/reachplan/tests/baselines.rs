@@ -104,6 +104,6 @@ fn a_baseline_plans_through_motion() {
     let task = scenarios::scenario("wing-one-side").unwrap();
     let o = baseline(&task, Method::SphereClustering, Stage::Motion);
     let m = o.plan.metrics.motion.as_ref().expect("motion");
-    assert!(m.planning_failures.is_empty(), "{:?}", m.planning_failures);
+    assert!(m.unplanned_moves.is_empty(), "{:?}", m.unplanned_moves);
     assert!(m.motion_time_s > 0.0);
 }

@@ -186,7 +186,7 @@ mod trajectory {
             let m = o.plan.metrics.motion.as_ref().unwrap();
             assert!((m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s)).abs() < 1e-6);
             assert!((m.dwell_time_s - dwell * visits.len() as f64).abs() < 1e-9);
-            assert!(m.planning_failures.is_empty(), "{:?}", m.planning_failures);
+            assert!(m.unplanned_moves.is_empty(), "{:?}", m.unplanned_moves);
             // No sample collides (the model the planner used: margin 0, the bit exempt at holes).
             let model = reachplan::motion::collision::CollisionModel::new(
                 &robot,
@@ -221,5 +221,55 @@ mod trajectory {
         let paper = run_plan(&task, &config(MotionLimits::PaperCode, 0.0));
         let t = |o: &plan::Outcome| o.plan.metrics.motion.as_ref().unwrap().motion_time_s;
         assert!(t(&paper) > 2.0 * t(&full), "{} vs {}", t(&paper), t(&full));
+    }
+}
+
+mod home {
+    use reachplan::Error;
+    use reachplan::motion::collision::CollisionModel;
+    use reachplan::plan::{self, CoverPlacement, Stage};
+    use reachplan::task::scenarios;
+
+    use crate::common::{config_to, drill_robot};
+
+    #[test]
+    fn a_home_outside_the_limits_is_refused_naming_the_joint() {
+        let mut robot = drill_robot();
+        robot.home.arm[2] = robot.arm.limits()[2][1] + 0.1;
+        let e = robot.check_home_limits().unwrap_err();
+        let joint = &robot.arm.chain.joints[2].name;
+        assert!(
+            matches!(e, Error::BadHome { .. }) && e.to_string().contains(&format!("joint `{joint}`")),
+            "{e}"
+        );
+        let task = scenarios::wing_one_side();
+        let e =
+            plan::run(&robot, &task, &config_to(Stage::Cluster), &CoverPlacement, &|_, _, _| {}).unwrap_err();
+        assert!(matches!(e, Error::BadHome { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_self_colliding_home_is_refused_naming_the_pair_before_planning() {
+        let mut robot = drill_robot();
+        let task = scenarios::wing_one_side();
+        // The model the pipeline builds (its margin).
+        let params = config_to(Stage::Cluster).collision;
+        let model = CollisionModel::new(&robot, &task.scene, params).unwrap();
+        model.check_home(&robot).expect("the preset's home is free");
+        // A configuration within the limits where the robot hits itself (seeded search).
+        let hit = reachplan::robot::random_joints(&robot.arm, 5000, 3)
+            .into_iter()
+            .find_map(|q| {
+                let c = model.collides(&robot.home.base, &q)?;
+                model.self_pairs().contains(&(c.a, c.b)).then_some((q, c))
+            })
+            .expect("some random configuration collides with the robot itself");
+        robot.home.arm = hit.0;
+        let e = model.check_home(&robot).unwrap_err();
+        let pair = model.describe(&hit.1);
+        assert!(e.to_string().contains(&pair), "`{e}` does not name {pair}");
+        let e =
+            plan::run(&robot, &task, &config_to(Stage::Cluster), &CoverPlacement, &|_, _, _| {}).unwrap_err();
+        assert!(matches!(e, Error::BadHome { .. }) && e.to_string().contains(&pair), "{e}");
     }
 }

@@ -81,6 +81,11 @@ pub struct Args {
     /// Plan the reachable targets when some are unreachable.
     #[arg(long)]
     allow_unreachable: bool,
+    /// Write the plan even when some moves cannot be planned collision-free: they are marked
+    /// unplanned in plan.json and get no motion (the trajectory is split into
+    /// trajectory.partN.csv pieces). Without it such a run fails and writes nothing.
+    #[arg(long)]
+    allow_partial: bool,
     /// Stop after this stage (default: every stage that exists).
     #[arg(long, value_parser = choice::<Stage>())]
     stage: Option<Stage>,
@@ -230,6 +235,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             dwell_s: a.dwell_s,
             sample_dt_s: a.sample_dt_s,
             topp_grid_points: a.topp_grid_points,
+            allow_partial: a.allow_partial,
         },
         collision: reachplan::motion::collision::CollisionParams {
             margin_m: a.margin_m,
@@ -288,9 +294,11 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     write("plan.json", p.to_json().as_bytes())?;
     write("timing.json", (serde_json::to_string_pretty(&outcome.timing)? + "\n").as_bytes())?;
     write("clusters.svg", reachplan::report::svg::clusters_svg(&outcome, &task, &robot).as_bytes())?;
-    if let Some(csv) = p.trajectory_csv() {
-        write("trajectory.csv", csv.as_bytes())?;
+    let trajectory_files = p.trajectory_files();
+    for (name, csv) in &trajectory_files {
+        write(name, csv.as_bytes())?;
     }
+    remove_stale_trajectories(&a.out, &trajectory_files);
     if let Some(rows) = &comparison {
         write("compare.json", (compare::rows_json(rows) + "\n").as_bytes())?;
     }
@@ -359,15 +367,24 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     }
     if let Some(m) = &p.metrics.motion {
         outln!(
-            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect), {} planning failures",
+            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
             m.motion_time_s,
             m.motion_limits,
             m.arm_time_s,
             m.base_time_s,
             m.dwell_time_s,
             m.rrt_moves,
-            m.planning_failures.len()
         );
+        if !m.unplanned_moves.is_empty() {
+            outln!(
+                "PARTIAL      {} move(s) could not be planned and have no motion (the trajectory is split into {} pieces):",
+                m.unplanned_moves.len(),
+                trajectory_files.len()
+            );
+            for u in &m.unplanned_moves {
+                outln!("             {} at t = {:.2} s", u.describe(), u.at_s);
+            }
+        }
     }
     outln!(
         "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
@@ -383,12 +400,29 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         t.config_path_s * 1e3,
         t.motion_s * 1e3
     );
-    let csv = if p.trajectory.is_some() { ", trajectory.csv" } else { "" };
+    let csv: String = trajectory_files.iter().map(|(name, _)| format!(", {name}")).collect();
     outln!(
         "wrote        {}/{{plan.json, timing.json, report.html, clusters.svg, reach.svg, robot.urdf{csv}}}",
         a.out.display()
     );
     Ok(())
+}
+
+/// Removes trajectory files of an earlier run from `out` that the plan just written does not
+/// have (a `trajectory.csv` next to a partial plan would pass for one a cell could run).
+fn remove_stale_trajectories(out: &std::path::Path, written: &[(String, String)]) {
+    let Ok(entries) = std::fs::read_dir(out) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let ours = name == "trajectory.csv"
+            || name
+                .strip_prefix("trajectory.part")
+                .and_then(|r| r.strip_suffix(".csv"))
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        if ours && !written.iter().any(|(w, _)| *w == name) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
 }
 
 /// Arguments of `reachplan init`.

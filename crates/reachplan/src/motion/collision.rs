@@ -462,6 +462,22 @@ impl CollisionModel {
         }
     }
 
+    /// Checks the robot's home pose (its base at home, the arm at its home joints) against itself
+    /// and the scene: [`Error::BadHome`] naming the two bodies that touch.
+    pub fn check_home(&self, robot: &Robot) -> Result<()> {
+        match self.collides(&robot.home.base, &robot.home.arm) {
+            None => Ok(()),
+            Some(c) => Err(Error::BadHome {
+                robot: robot.name.clone(),
+                message: format!(
+                    "collides: {} (margin {} m); give another `home` in the robot file",
+                    self.describe(&c),
+                    self.params.margin_m
+                ),
+            }),
+        }
+    }
+
     /// `"upper arm ↔ table"`.
     pub fn describe(&self, c: &Contact) -> String {
         format!("{} ↔ {}", self.name(c.a), self.name(c.b))

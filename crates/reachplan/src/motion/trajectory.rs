@@ -8,8 +8,12 @@
 //! - **Timing**: each straight joint-space piece is time-parameterised by TOPP-RA from rest to
 //!   rest (a stop at every waypoint and every hole); each straight base piece follows one
 //!   trapezoidal profile for translation and rotation together; a dwell holds still at each visit.
-//! - **Failure**: an arm piece the planner cannot find or a base move with no free path is not an
-//!   error: it is listed in `failures` by name and the motion goes straight (flagged).
+//! - **Failure**: an arm move the planner cannot find or a base move with no free path is never
+//!   replaced by a straight line. The build fails with [`Error::UnplannedMoves`] naming every
+//!   such move, unless [`MotionParams::allow_partial`]: then the move gets no samples at all (the
+//!   trajectory jumps over it, which no controller may execute) and is listed in
+//!   [`Trajectory::unplanned`] with the time and the sample index where the jump is, so the
+//!   trajectory splits into [`Trajectory::pieces`], each of them executable.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -18,7 +22,7 @@ use super::base_path;
 use super::spline::CubicSpline;
 use super::topp;
 use crate::cluster::Cluster;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::robot::{BaseLimits, BasePose, Joints, Robot, wrap_angle};
 use crate::sequence::base_motion::{profile_limits, trapezoid_position, trapezoid_time};
 use crate::sequence::plan::Visit;
@@ -52,11 +56,20 @@ pub struct MotionParams {
     pub sample_dt_s: f64,
     /// TOPP-RA grid points per piece.
     pub topp_grid_points: usize,
+    /// Write a plan whose unplannable moves are marked (and left without motion) instead of
+    /// failing the run.
+    pub allow_partial: bool,
 }
 
 impl Default for MotionParams {
     fn default() -> Self {
-        Self { limits: MotionLimits::Full, dwell_s: 0.0, sample_dt_s: 0.02, topp_grid_points: 100 }
+        Self {
+            limits: MotionLimits::Full,
+            dwell_s: 0.0,
+            sample_dt_s: 0.02,
+            topp_grid_points: 100,
+            allow_partial: false,
+        }
     }
 }
 
@@ -85,12 +98,34 @@ pub struct Trajectory {
     pub base_time_s: f64,
     /// Dwell time, s.
     pub dwell_time_s: f64,
-    /// Pieces that could not be planned (moved straight instead), by name.
-    pub failures: Vec<String>,
+    /// Moves that could not be planned (only with [`MotionParams::allow_partial`]; they have no
+    /// samples), in time order.
+    pub unplanned: Vec<UnplannedMove>,
     /// Arm moves that needed more than one straight segment (a planner's detour).
     pub detours: usize,
     /// What happens when: base moves, each cluster's arm work (dwell included), in time order.
     pub timeline: Vec<Phase>,
+}
+
+/// A move the motion stage could not plan collision-free: the trajectory jumps over it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnplannedMove {
+    /// Which move (`arm move to visit 12 of cluster 3`, `base move cluster 1 → cluster 2`).
+    #[serde(rename = "move")]
+    pub name: String,
+    /// Why the planner failed.
+    pub reason: String,
+    /// Time of the jump, s.
+    pub at_s: f64,
+    /// Index of the first sample after the jump (the previous sample is the move's start).
+    pub sample: usize,
+}
+
+impl UnplannedMove {
+    /// `move: reason`.
+    pub fn describe(&self) -> String {
+        format!("{}: {}", self.name, self.reason)
+    }
 }
 
 /// One phase of the timeline.
@@ -112,6 +147,29 @@ impl Trajectory {
     pub fn duration(&self) -> f64 {
         self.samples.last().map_or(0.0, |s| s.t)
     }
+
+    /// The executable pieces: the samples split at every unplanned move (one piece when every
+    /// move was planned).
+    pub fn pieces(&self) -> Vec<&[Sample]> {
+        split_at_jumps(&self.samples, &self.unplanned)
+    }
+}
+
+/// `samples` split at the jumps of `unplanned` (each piece non-empty).
+pub fn split_at_jumps<'a>(samples: &'a [Sample], unplanned: &[UnplannedMove]) -> Vec<&'a [Sample]> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for u in unplanned {
+        let end = u.sample.clamp(start, samples.len());
+        if end > start {
+            out.push(&samples[start..end]);
+        }
+        start = end;
+    }
+    if start < samples.len() {
+        out.push(&samples[start..]);
+    }
+    out
 }
 
 /// Samples as CSV: `t,x,y,yaw,q1..q6`.
@@ -192,7 +250,7 @@ pub fn build(
     let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
     let home = robot.home;
     let (mut arm_time, mut base_time, mut dwell_time) = (0.0, 0.0, 0.0);
-    let mut failures = Vec::new();
+    let mut unplanned: Vec<UnplannedMove> = Vec::new();
     let mut detours = 0;
     let mut timeline = Vec::new();
     let mut phase_start = 0.0;
@@ -240,20 +298,27 @@ pub fn build(
                 .map(|mb| base_path::plan(scene, mb, &from, &stops[s], &transit_free).unwrap_or_default())
         })
         .collect();
-    let mut at = home.base;
     for (s, next) in stops.iter().enumerate() {
         // Base move with the arm at home.
         if let (Some(path), Some(lim)) = (&legs[s], &base_limits) {
-            let path = if path.is_empty() {
-                failures.push(format!(
-                    "base move {} → {}",
-                    stop_name(s, base_tour, true),
-                    stop_name(s, base_tour, false)
-                ));
-                vec![at, *next]
-            } else {
-                path.clone()
-            };
+            if path.is_empty() {
+                unplanned.push(UnplannedMove {
+                    name: format!(
+                        "base move {} → {}",
+                        stop_name(s, base_tour, true),
+                        stop_name(s, base_tour, false)
+                    ),
+                    reason: "no collision-free base path on the floor grid".into(),
+                    at_s: b.t,
+                    sample: b.samples.len(),
+                });
+                b.samples.push(Sample {
+                    t: b.t,
+                    base: [next.x, next.y, next.yaw],
+                    joints: home.arm,
+                    visit: None,
+                });
+            }
             for w in path.windows(2) {
                 let (p0, p1) = (w[0], w[1]);
                 let (v, a) = profile_limits(&p0, &p1, lim);
@@ -276,11 +341,11 @@ pub fn build(
             timeline.push(Phase { kind: "base".into(), cluster: None, start_s: phase_start, end_s: b.t });
         }
         phase_start = b.t;
-        at = *next;
+        let at = *next;
         progress(moves.len() + s + 1, moves.len() + stops_count(base_tour));
         let Some(&c) = base_tour.get(s) else { break };
         // Arm: home → visits → home.
-        let mut q = home.arm;
+        let mut previous = None;
         let cluster_visits: Vec<(usize, &Visit)> =
             visits.iter().enumerate().filter(|(_, v)| v.cluster == c).collect();
         let goals: Vec<(Option<usize>, Joints)> = cluster_visits
@@ -289,14 +354,22 @@ pub fn build(
             .chain(std::iter::once((None, home.arm)))
             .collect();
         for (visit, goal) in goals {
-            let waypoints = planned.next().expect("one plan per move").unwrap_or_else(|why| {
-                failures.push(format!(
-                    "arm move to {} of cluster {}: {why}",
-                    visit.map_or("home".to_string(), |k| format!("visit {k}")),
-                    c + 1
-                ));
-                vec![q, goal]
-            });
+            let waypoints = match planned.next().expect("one plan per move") {
+                Ok(w) => w,
+                Err(why) => {
+                    let name = format!(
+                        "arm move {} → {} at cluster {}",
+                        arm_stop_name(previous),
+                        arm_stop_name(visit),
+                        c + 1
+                    );
+                    unplanned.push(UnplannedMove { name, reason: why, at_s: b.t, sample: b.samples.len() });
+                    // The jump's far side, at the same time: the next piece starts there.
+                    b.samples.push(Sample { t: b.t, base: [at.x, at.y, at.yaw], joints: goal, visit });
+                    Vec::new()
+                }
+            };
+            previous = visit;
             detours += usize::from(waypoints.len() > 2);
             for w in waypoints.windows(2) {
                 if w[0] == w[1] {
@@ -316,10 +389,10 @@ pub fn build(
                 }
                 arm_time += d;
             }
-            q = goal;
             if let Some(k) = visit {
                 // The visit's own sample (the piece's last one), then the dwell.
                 match b.samples.last_mut() {
+                    Some(last) if last.visit == Some(k) => {}
                     Some(last) if (last.t - b.t).abs() < 1e-9 && last.visit.is_none() => {
                         last.joints = goal;
                         last.visit = Some(k);
@@ -340,12 +413,15 @@ pub fn build(
         timeline.push(Phase { kind: "arm".into(), cluster: Some(c), start_s: phase_start, end_s: b.t });
         phase_start = b.t;
     }
+    if !unplanned.is_empty() && !params.allow_partial {
+        return Err(Error::UnplannedMoves { moves: unplanned.iter().map(UnplannedMove::describe).collect() });
+    }
     Ok(Trajectory {
         samples: b.samples,
         arm_time_s: arm_time,
         base_time_s: base_time,
         dwell_time_s: dwell_time,
-        failures,
+        unplanned,
         detours,
         timeline,
     })
@@ -353,6 +429,10 @@ pub fn build(
 
 fn stops_count(base_tour: &[usize]) -> usize {
     base_tour.len() + 1
+}
+
+fn arm_stop_name(visit: Option<usize>) -> String {
+    visit.map_or("home".to_string(), |k| format!("visit {k}"))
 }
 
 fn stop_name(s: usize, tour: &[usize], from: bool) -> String {

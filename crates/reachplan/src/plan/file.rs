@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cluster;
 pub use crate::error::UnreachableTarget;
-use crate::motion::trajectory::{MotionLimits, Sample};
+use crate::motion::trajectory::{MotionLimits, Sample, UnplannedMove};
 use crate::reach::ReachRegion;
 use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
 use crate::sequence::plan::{SequenceMetrics, Visit};
@@ -115,8 +115,9 @@ pub struct MotionMetrics {
     pub dwell_time_s: f64,
     /// Which limits the motion obeys.
     pub motion_limits: MotionLimits,
-    /// Pieces that could not be planned (moved straight and flagged), by name.
-    pub planning_failures: Vec<String>,
+    /// Moves that could not be planned collision-free (only in a plan made with
+    /// `motion.allow_partial`): the trajectory has no samples for them and jumps over each.
+    pub unplanned_moves: Vec<UnplannedMove>,
     /// Arm moves planned around an obstacle by RRT-Connect (their straight segment collides).
     pub rrt_moves: usize,
 }
@@ -169,9 +170,22 @@ impl Plan {
         s
     }
 
-    /// The trajectory as CSV (`trajectory.csv`), if the plan went through motion.
-    pub fn trajectory_csv(&self) -> Option<String> {
-        self.trajectory.as_deref().map(crate::motion::trajectory::samples_csv)
+    /// The trajectory as CSV files, if the plan went through motion: `trajectory.csv` when every
+    /// move was planned; otherwise (a partial plan) one file per executable piece,
+    /// `trajectory.part1.csv`, `trajectory.part2.csv`, …, split at the unplanned moves, and no
+    /// `trajectory.csv` (which would pass for a plan a cell could run).
+    pub fn trajectory_files(&self) -> Vec<(String, String)> {
+        use crate::motion::trajectory::{samples_csv, split_at_jumps};
+        let Some(samples) = self.trajectory.as_deref() else { return Vec::new() };
+        let unplanned = self.metrics.motion.as_ref().map_or(&[][..], |m| &m.unplanned_moves[..]);
+        if unplanned.is_empty() {
+            return vec![("trajectory.csv".into(), samples_csv(samples))];
+        }
+        split_at_jumps(samples, unplanned)
+            .into_iter()
+            .enumerate()
+            .map(|(i, piece)| (format!("trajectory.part{}.csv", i + 1), samples_csv(piece)))
+            .collect()
     }
 }
 

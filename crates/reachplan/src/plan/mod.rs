@@ -101,6 +101,10 @@ pub fn run(
     let scene = scene_of(task, config)?;
     // A floor that the footprint blocks everywhere is reported before the databases are built.
     let floor = timed(&mut timing.floor_s, || FloorGrid::new(&scene, &frame, robot.base.as_ref()))?;
+    // The home pose is checked before anything is computed: every plan starts and ends there.
+    robot.check_home_limits()?;
+    let model = timed(&mut timing.collision_setup_s, || collision_model(robot, &scene, config))?;
+    model.check_home(robot)?;
     let (databases, cached) = timed(&mut timing.database_s, || databases(robot, config, progress))?;
     timing.database_cached = cached;
     let t_plan = Instant::now();
@@ -115,7 +119,6 @@ pub fn run(
     }
     // The collision model filters the configurations of the placement and the sequence, and
     // checks every move.
-    let model = timed(&mut timing.collision_setup_s, || collision_model(robot, &scene, config))?;
     let accept = |base: &BasePose, q: &Joints| model.collides(base, q).is_none();
     let inputs = PlacementInputs {
         robot,
@@ -299,13 +302,24 @@ fn motion(
 ) -> Result<Trajectory> {
     let rrt = config.rrt;
     let planner: ArmPlanner = &|base, a, b| {
-        if model.segment_is_free(base, a, b) {
+        let Some(hit) = model.first_collision_on_segment(base, a, b) else {
             return Ok(vec![*a, *b]);
-        }
+        };
         let r = rrt_connect(model, base, a, b, &rrt).map_err(|e| e.to_string())?;
+        let straight = format!(
+            "the straight move collides at {:.0} % ({})",
+            100.0 * hit.s,
+            model.describe(&hit.contact)
+        );
         match r.status {
             RrtStatus::Found => Ok(r.path),
-            other => Err(format!("{other:?}")),
+            RrtStatus::BudgetExhausted => {
+                Err(format!("{straight}; RRT-Connect found no way round in {} samples", rrt.max_iterations))
+            }
+            RrtStatus::StartInCollision(c) => Err(format!("its start collides ({})", model.describe(&c))),
+            RrtStatus::GoalInCollision(c) => Err(format!("its goal collides ({})", model.describe(&c))),
+            RrtStatus::StartOutOfLimits => Err("its start is outside the joint limits".into()),
+            RrtStatus::GoalOutOfLimits => Err("its goal is outside the joint limits".into()),
         }
     };
     trajectory::build(
@@ -347,7 +361,7 @@ fn assemble(
                 base_time_s: t.base_time_s,
                 dwell_time_s: t.dwell_time_s,
                 motion_limits: config.motion.limits,
-                planning_failures: t.failures,
+                unplanned_moves: t.unplanned,
                 rrt_moves: t.detours,
             };
             (Some(t.samples), Some(m), t.timeline)

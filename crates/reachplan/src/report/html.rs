@@ -118,12 +118,16 @@ pub fn report_html(
             "times",
             format!("{:.1} s / {:.1} s / {:.1} s", m.arm_time_s, m.base_time_s, m.dwell_time_s),
         );
-        row(
-            &mut h,
-            "arm moves around obstacles, planning failures",
-            "failures",
-            format!("{}, {}", m.rrt_moves, m.planning_failures.len()),
-        );
+        row(&mut h, "arm moves around obstacles (RRT-Connect)", "rrt_moves", m.rrt_moves.to_string());
+        if !m.unplanned_moves.is_empty() {
+            let listed: Vec<String> = m.unplanned_moves.iter().map(|u| esc(&u.describe())).collect();
+            row(
+                &mut h,
+                "UNPLANNED moves (partial plan: no motion for these)",
+                "unplanned_moves",
+                format!("{}: {}", m.unplanned_moves.len(), listed.join("; ")),
+            );
+        }
     }
     row(&mut h, "planning time (database excluded)", "planning_ms", format!("{:.1} ms", t.planning_s * 1e3));
     row(

@@ -263,15 +263,17 @@ impl RobotFile {
             base: BasePose::new(self.home.base[0], self.home.base[1], deg(self.home.base[2])),
             arm: self.home.arm_deg.map(deg),
         };
-        if !arm.within_limits(&home.arm) {
-            return Err(Error::parse(
-                loc(source, "home.arm_deg"),
-                "the home configuration is outside the joint limits",
-            ));
-        }
         let tool = Iso3::from(self.tool);
         let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, source)?;
-        Ok(Robot { name: self.name.clone(), arm, mount: Iso3::from(self.mount), tool, base, home, geometry })
+        let robot =
+            Robot { name: self.name.clone(), arm, mount: Iso3::from(self.mount), tool, base, home, geometry };
+        robot.check_home_limits().map_err(|e| match e {
+            Error::BadHome { message, .. } => {
+                Error::parse(loc(source, "home.arm_deg"), format!("the home pose {message}"))
+            }
+            other => other,
+        })?;
+        Ok(robot)
     }
 }
 

@@ -378,6 +378,28 @@ pub struct Robot {
 }
 
 impl Robot {
+    /// Checks that the home configuration is within the joint limits, naming the first joint
+    /// that is not ([`Error::BadHome`]). Collision at home is checked by the collision model
+    /// ([`crate::motion::collision::CollisionModel::check_home`]).
+    pub fn check_home_limits(&self) -> Result<()> {
+        let limits = self.arm.limits();
+        for (i, (q, [lo, hi])) in self.home.arm.iter().zip(limits).enumerate() {
+            if !(q.is_finite() && *q >= lo - 1e-12 && *q <= hi + 1e-12) {
+                return Err(Error::BadHome {
+                    robot: self.name.clone(),
+                    message: format!(
+                        "puts joint `{}` at {:.3}°, outside its limits [{:.3}°, {:.3}°]",
+                        self.arm.chain.joints[i].name,
+                        q.to_degrees(),
+                        lo.to_degrees(),
+                        hi.to_degrees()
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// The arm's root frame in the world for a base pose.
     pub fn arm_base(&self, base: &BasePose) -> Iso3 {
         base.iso() * self.mount
