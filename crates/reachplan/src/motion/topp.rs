@@ -12,7 +12,9 @@
 //!   `x` form an interval whose ends are at `0`, the velocity bound, or crossings of a lower with an
 //!   upper line.
 //! - **Guarantees**: the limits hold at the grid points (between them, up to the grid's
-//!   discretisation: the toppra reference overshoots 3 % at 100 points, < 0.1 % at 1000).
+//!   discretisation: the toppra reference overshoots 3 % at 100 points, < 0.1 % at 1000), and
+//!   every segment of the path takes time: where the discretisation comes to rest at both ends
+//!   of a segment (no constant `s̈` crosses it), the segment is crossed bang-bang.
 //! - **Complexity**: O(N·J²) for N grid points and J = 6 joints.
 //! - **Failure**: an empty controllable set (the path cannot be followed from rest to rest).
 
@@ -46,6 +48,19 @@ impl Parameterisation {
             return (self.grid[0], 0.0);
         }
         let tau = t - self.times[i];
+        let span = self.times[i + 1] - self.times[i];
+        if self.x[i] == 0.0 && self.x[i + 1] == 0.0 && span > 0.0 {
+            // A segment crossed bang-bang from rest to rest: ±ū with ū = 4Δ/T².
+            let (delta, half) = (self.grid[i + 1] - self.grid[i], 0.5 * span);
+            let u = 4.0 * delta / (span * span);
+            let tau = tau.min(span);
+            return if tau <= half {
+                (self.grid[i] + 0.5 * u * tau * tau, u * tau)
+            } else {
+                let r = span - tau;
+                ((self.grid[i + 1] - 0.5 * u * r * r).min(self.grid[i + 1]), u * r)
+            };
+        }
         let sd0 = self.x[i].max(0.0).sqrt();
         let s = (self.grid[i] + sd0 * tau + 0.5 * self.u[i] * tau * tau).min(self.grid[i + 1]);
         (s, (sd0 + self.u[i] * tau).max(0.0))
@@ -129,6 +144,29 @@ fn controllable(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
     (a <= b).then_some((a, b))
 }
 
+/// The `s̈ = ±ū` of a segment `[s0, s1]` crossed from rest to rest: accelerate by `ū` to the
+/// middle, decelerate by `ū` to the end, so `ṡ² ≤ ū·Δ` on it. With `|q′_j|`, `|q″_j|` the larger
+/// of the two ends' values, `ū` keeps `|q′_j|·ū + |q″_j|·ū·Δ ≤ a_j` and `|q′_j|²·ū·Δ ≤ v_j²`
+/// for every joint (the limits at the ends, like every grid point's; between the grid points,
+/// up to the discretisation, as everywhere).
+fn rest_to_rest_acceleration(path: &dyn JointPath, s0: f64, s1: f64, v: &[f64; 6], a: &[f64; 6]) -> f64 {
+    let delta = s1 - s0;
+    let (_, dq0, ddq0) = path.eval(s0);
+    let (_, dq1, ddq1) = path.eval(s1);
+    let mut u = X_CAP;
+    for j in 0..6 {
+        let d1 = dq0[j].abs().max(dq1[j].abs());
+        let d2 = ddq0[j].abs().max(ddq1[j].abs());
+        if d1 + d2 * delta > 0.0 {
+            u = u.min(a[j] / (d1 + d2 * delta));
+        }
+        if d1 > 0.0 {
+            u = u.min((v[j] / d1).powi(2) / delta);
+        }
+    }
+    u
+}
+
 /// Time-parameterises `path` from rest to rest on `grid_points` uniform grid points (≥ 2).
 pub fn parameterise(
     path: &dyn JointPath,
@@ -188,8 +226,15 @@ pub fn parameterise(
     }
     let mut times = vec![0.0; n + 1];
     for i in 0..n {
+        let delta = grid[i + 1] - grid[i];
         let v = x[i].sqrt() + x[i + 1].sqrt();
-        let dt = if v > 0.0 { 2.0 * (grid[i + 1] - grid[i]) / v } else { 0.0 };
+        let dt = if v > 0.0 {
+            2.0 * delta / v
+        } else {
+            // At rest at both ends (the discretisation stops twice in a row): no constant s̈
+            // crosses the segment, so it is crossed bang-bang (see `rest_to_rest_acceleration`).
+            2.0 * (delta / rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration)).sqrt()
+        };
         times[i + 1] = times[i] + dt;
     }
     Ok(Parameterisation { grid, x, u, times })
@@ -199,6 +244,37 @@ pub fn parameterise(
 mod tests {
     use super::*;
     use crate::motion::spline::CubicSpline;
+
+    #[test]
+    fn a_segment_at_rest_at_both_ends_takes_time_and_the_path_ends_where_it_should() {
+        // Found by the property test (seed 0): the forward pass stops at the last interior grid
+        // point, so the last segment runs from rest to rest; it used to take no time at all
+        // (the sampled path ended at s = 0.97).
+        let z = 0.0;
+        let pts = [
+            [z, z, z, z, z, -0.7974152316480542],
+            [z, z, z, z, -1.1193158921161868, z],
+            [z; 6],
+            [z, z, z, z, z, -1.9338010537211638],
+            [z, z, z, z, z, 0.21215890624002512],
+            [z, z, z, z, z, 1.1316024240429972],
+        ];
+        let vel = [0.2, 0.2, 0.2, 0.2, 0.2, 3.246789128789655];
+        let acc = [0.5, 0.5, 0.5, 0.5, 0.5, 1.2346898258806336];
+        let path = CubicSpline::uniform(&pts).unwrap();
+        let p = parameterise(&path, &vel, &acc, 35).unwrap();
+        let n = p.grid.len();
+        assert!(p.x[n - 2] == 0.0 && p.x[n - 1] == 0.0, "the case no longer stops twice");
+        assert!(p.times.windows(2).all(|w| w[1] > w[0]), "a segment takes no time");
+        let (s, sd) = p.state_at(p.duration());
+        assert!((s - path.length()).abs() < 1e-12 && sd.abs() < 1e-12, "ends at s = {s}, ṡ = {sd}");
+        // Within the rest-to-rest segment: halfway in time is halfway in s, at the peak speed.
+        let (t0, t1) = (p.times[n - 2], p.times[n - 1]);
+        let (s_mid, sd_mid) = p.state_at(0.5 * (t0 + t1));
+        let delta = p.grid[n - 1] - p.grid[n - 2];
+        assert!((s_mid - (p.grid[n - 2] + 0.5 * delta)).abs() < 1e-12);
+        assert!((sd_mid - 2.0 * delta / (t1 - t0)).abs() < 1e-9);
+    }
 
     #[test]
     fn a_straight_line_gives_the_bang_bang_profile() {
