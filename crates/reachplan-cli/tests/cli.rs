@@ -246,6 +246,87 @@ fn a_move_that_cannot_be_planned_fails_the_run_unless_partial_is_asked_for() {
     assert!(dir.join("trajectory.csv").is_file() && !dir.join("trajectory.part1.csv").exists());
 }
 
+#[test]
+fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() {
+    let dir = temp_dir("urdf-flags");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (text, tip) = reachplan::robot::presets::builtin_urdf("vs087").unwrap();
+    let urdf = dir.join("my_arm.urdf");
+    std::fs::write(&urdf, text).unwrap();
+    let urdf_s = urdf.to_str().unwrap();
+    let parts = [
+        "--tip-link",
+        tip,
+        "--mount",
+        "0.2115,0,0.32",
+        "--tool",
+        "-0.08485,0.08485,0.15155,0,0,0",
+        "--base",
+        "ridgeback",
+        "--home-deg",
+        "0,-20,130,0,70,-45",
+        "--home-base",
+        "0,-2,90",
+        "--acceleration-limits-deg-s2",
+        "600",
+    ];
+    let with_flags = dir.join("flags");
+    let mut args = vec!["--urdf", urdf_s, "--stage", "cluster"];
+    args.extend(parts);
+    let out = plan_in(&with_flags, "2", &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    // The same parts written once into a robot file, then planned from it: the same plan.
+    let robot_toml = dir.join("robot.toml");
+    let mut init = vec!["init", "--robot-from-urdf", urdf_s];
+    init.extend(parts);
+    init.push(robot_toml.to_str().unwrap());
+    let out = reachplan(&init);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let toml = std::fs::read_to_string(&robot_toml).unwrap();
+    assert!(toml.contains("urdf = \"my_arm.urdf\"") && toml.contains("[base]"), "{toml}");
+    let from_file = dir.join("file");
+    let out = plan_in(&from_file, "2", &["--robot-file", robot_toml.to_str().unwrap(), "--stage", "cluster"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let plan = |d: &std::path::Path| -> serde_json::Value {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("plan.json")).unwrap()).unwrap();
+        v["robot"]["name"] = serde_json::Value::Null; // the file stem of the URDF vs the file's `name`
+        v
+    };
+    let (a, b) = (plan(&with_flags), plan(&from_file));
+    assert_eq!(a, b, "the flags and the robot file init wrote give different plans");
+    assert_eq!(a["robot"]["mount"]["xyz"], serde_json::json!([0.2115, 0.0, 0.32]));
+    assert!(!a["clusters"].as_array().unwrap().is_empty());
+
+    // The flags mean something only with --urdf; a bad base is named; without a mount, tool and
+    // base the unreachable targets come with what the robot lacks.
+    assert_user_error(
+        &reachplan(&["plan", "--mount", "0,0,1"]),
+        "--mount completes a URDF arm: it needs --urdf",
+    );
+    assert_user_error(
+        &plan_in(&dir.join("x"), "2", &["--urdf", urdf_s, "--base", "segway"]),
+        "--base: unknown base `segway`",
+    );
+    let bare = plan_in(
+        &dir.join("bare"),
+        "2",
+        &[
+            "--urdf",
+            urdf_s,
+            "--home-base",
+            "0,-2,90",
+            "--acceleration-limits-deg-s2",
+            "600",
+            "--stage",
+            "cluster",
+        ],
+    );
+    assert_user_error(&bare, "has no mount: its arm's root link stands at floor level (--mount");
+    assert!(!dir.join("bare").exists());
+}
+
 fn chromium() -> Option<&'static str> {
     ["/usr/bin/chromium", "/usr/bin/chromium-browser"].into_iter().find(|p| std::path::Path::new(p).exists())
 }

@@ -97,15 +97,18 @@ pub enum Error {
     },
     /// Some targets cannot be reached (and the run does not allow it).
     #[error(
-        "{} of {total} targets cannot be reached: {}; pass --allow-unreachable to plan the rest",
+        "{} of {total} targets cannot be reached: {}; pass --allow-unreachable to plan the rest{}",
         targets.len(),
-        listed(targets, |t| format!("{} ({})", t.name, t.why))
+        listed(targets, |t| format!("{} ({})", t.name, t.why)),
+        robot_hint.as_deref().map(|h| format!(" ({h})")).unwrap_or_default()
     )]
     UnreachableTargets {
         /// How many targets the task has.
         total: usize,
         /// The unreachable ones, ascending, with their reasons.
         targets: Vec<UnreachableTarget>,
+        /// What the robot lacks that may be why (no mount, no tool, no mobile base), if anything.
+        robot_hint: Option<String>,
     },
     /// The base footprint overlaps an obstacle or the workpiece at every yaw of every floor point.
     #[error(

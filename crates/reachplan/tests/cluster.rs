@@ -163,7 +163,7 @@ fn unreachable_targets_are_listed_and_refused_unless_allowed() {
     });
     task.targets.push(Target { name: "up".into(), position: DVec3::new(0.1, 0.0, 0.9), direction: DVec3::Z });
     let err = plan::run(&robot(), &task, &config(), &CoverPlacement, &|_, _, _| {}).unwrap_err();
-    let reachplan::Error::UnreachableTargets { total, targets } = &err else {
+    let reachplan::Error::UnreachableTargets { total, targets, .. } = &err else {
         panic!("not a reach error: {err}")
     };
     assert_eq!(*total, 338);

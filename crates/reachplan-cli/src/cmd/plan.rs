@@ -428,19 +428,43 @@ fn remove_stale_trajectories(out: &std::path::Path, written: &[(String, String)]
 /// Arguments of `reachplan init`.
 #[derive(Debug, clap::Args)]
 pub struct InitArgs {
-    /// Where to write the annotated configuration.
-    #[arg(default_value = "reachplan.toml")]
-    out: PathBuf,
+    /// Where to write the annotated configuration (default `reachplan.toml`; with
+    /// `--robot-from-urdf`, `robot.toml`).
+    out: Option<PathBuf>,
     /// Overwrite an existing file.
     #[arg(long)]
     force: bool,
+    /// Write a robot description file for this URDF instead: the arm from the URDF; the mount,
+    /// tool, base, home and limits from the flags below (the same flags as `plan --urdf`).
+    #[arg(long, value_name = "URDF")]
+    robot_from_urdf: Option<PathBuf>,
+    #[command(flatten)]
+    parts: super::robot_args::UrdfParts,
 }
 
-/// Writes the annotated run configuration.
+/// Writes the annotated run configuration, or a robot description file for a URDF.
 pub fn init(a: InitArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(!a.out.exists() || a.force, "{} exists (pass --force to overwrite)", a.out.display());
-    reachplan::io::write_atomic(&a.out, reachplan::config::TEMPLATE.as_bytes())?;
-    outln!("wrote {}: edit it, then run `reachplan plan --config {}`", a.out.display(), a.out.display());
+    let default = if a.robot_from_urdf.is_some() { "robot.toml" } else { "reachplan.toml" };
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(default));
+    anyhow::ensure!(!out.exists() || a.force, "{} exists (pass --force to overwrite)", out.display());
+    let Some(urdf) = &a.robot_from_urdf else {
+        if let Some(flag) = a.parts.first_given() {
+            anyhow::bail!("{flag} describes a URDF arm: it needs --robot-from-urdf");
+        }
+        reachplan::io::write_atomic(&out, reachplan::config::TEMPLATE.as_bytes())?;
+        outln!("wrote {}: edit it, then run `reachplan plan --config {}`", out.display(), out.display());
+        return Ok(());
+    };
+    // The URDF must read before anything is written.
+    reachplan::robot::SerialChain::from_urdf_file(urdf, a.parts.tip_link.as_deref())?;
+    match super::robot_args::init_robot_file(&a.parts, urdf, &out)? {
+        None => outln!(
+            "wrote {}: check it, then run `reachplan plan --robot-file {}`",
+            out.display(),
+            out.display()
+        ),
+        Some(missing) => outln!("wrote {}, which does not load yet — fill it in: {missing}", out.display()),
+    }
     Ok(())
 }
 

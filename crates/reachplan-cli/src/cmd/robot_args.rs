@@ -1,50 +1,171 @@
-//! The robot-selecting options shared by several commands.
+//! The robot-selecting options shared by several commands, and the robot file that
+//! `reachplan init --robot-from-urdf` writes from them.
+//!
+//! An arm given by `--urdf` goes through the same builder as a robot description file
+//! ([`RobotFile`]): the flags below are that file's keys, so `--urdf F --mount … --base ridgeback`
+//! and the file `init --robot-from-urdf F --mount … --base ridgeback` writes give the same robot.
 
-use reachplan::robot::{self, IkChoice, Robot};
-use std::path::PathBuf;
+use anyhow::Context;
+use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile};
+use reachplan::robot::{self, Robot, XyzRpy};
+use std::path::{Path, PathBuf};
 
-/// `--robot NAME | --urdf FILE | --robot-file FILE.toml`.
-#[derive(Debug, Clone, clap::Args)]
+use super::args::parse_list;
+
+/// `--robot NAME | --urdf FILE [--mount …] [--tool …] [--base …] | --robot-file FILE.toml`.
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct RobotArgs {
     /// A preset (see `reachplan robots`).
     #[arg(long, conflicts_with_all = ["urdf", "robot_file"])]
     pub robot: Option<String>,
-    /// An arm from a URDF file (fixed arm, no tool).
+    /// An arm from a URDF file; `--mount`, `--tool`, `--base`, `--home-deg` and the limits
+    /// complete it into a robot (or write them to a file once: `reachplan init --robot-from-urdf`).
     #[arg(long, conflicts_with = "robot_file")]
     pub urdf: Option<PathBuf>,
-    /// The URDF's tip link (default `tool0`, else `flange`).
-    #[arg(long, requires = "urdf")]
-    pub tip_link: Option<String>,
+    #[command(flatten)]
+    pub urdf_parts: UrdfParts,
     /// A robot description file (TOML; `reachplan init` writes an annotated one).
     #[arg(long)]
     pub robot_file: Option<PathBuf>,
 }
 
+/// What a URDF arm needs to become a robot (each flag a key of the robot file).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct UrdfParts {
+    /// The URDF's tip link (default `tool0`, else `flange`).
+    #[arg(long)]
+    pub tip_link: Option<String>,
+    /// The arm's base link in the mobile base frame: `x,y,z` m or `x,y,z,roll,pitch,yaw` (m,
+    /// degrees). Robot file: `[mount]`. Default: at the base frame's origin (floor level).
+    #[arg(long, allow_hyphen_values = true)]
+    pub mount: Option<String>,
+    /// The tool tip in the tip link's frame, `x,y,z` or `x,y,z,roll,pitch,yaw` (m, degrees);
+    /// its z axis is the approach direction. Robot file: `[tool]`. Default: the tip link itself.
+    #[arg(long, allow_hyphen_values = true)]
+    pub tool: Option<String>,
+    /// The mobile base: `ridgeback` (Clearpath Ridgeback, the paper's) or `none` (an arm on a
+    /// fixed stand). Robot file: `[base]`. Default: none.
+    #[arg(long)]
+    pub base: Option<String>,
+    /// The home arm configuration, six values in degrees. Robot file: `home.arm_deg`.
+    #[arg(long, allow_hyphen_values = true)]
+    pub home_deg: Option<String>,
+    /// The home base pose `x,y,yaw` (m, m, degrees). Robot file: `home.base`.
+    #[arg(long, allow_hyphen_values = true)]
+    pub home_base: Option<String>,
+    /// Joint velocity limits, degrees/s: one value for every joint or six (default: the URDF's).
+    /// Robot file: `arm.velocity_limits_deg_s`.
+    #[arg(long)]
+    pub velocity_limits_deg_s: Option<String>,
+    /// Joint acceleration limits, degrees/s²: one value for every joint or six (a URDF has none).
+    /// Robot file: `arm.acceleration_limits_deg_s2`.
+    #[arg(long)]
+    pub acceleration_limits_deg_s2: Option<String>,
+}
+
+/// The robot file's keys and the flags that give them, for error messages about a URDF arm.
+const FLAG_OF_KEY: [(&str, &str); 8] = [
+    ("arm.acceleration_limits_deg_s2", "--acceleration-limits-deg-s2"),
+    ("arm.velocity_limits_deg_s", "--velocity-limits-deg-s"),
+    ("arm.tip_link", "--tip-link"),
+    ("home.arm_deg", "--home-deg"),
+    ("home.base", "--home-base"),
+    ("mount", "--mount"),
+    ("tool", "--tool"),
+    ("base", "--base"),
+];
+
+/// `x,y,z` or `x,y,z,roll,pitch,yaw` (m, degrees) as a URDF-convention pose (radians).
+fn pose_flag(s: &str, flag: &str) -> anyhow::Result<XyzRpy> {
+    let n = s.split(',').count();
+    let v: [f64; 6] = match n {
+        3 => {
+            let [x, y, z] = parse_list::<3>(s, flag)?;
+            [x, y, z, 0.0, 0.0, 0.0]
+        }
+        _ => parse_list::<6>(s, flag).context("expected x,y,z or x,y,z,roll,pitch,yaw")?,
+    };
+    Ok(XyzRpy { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]].map(f64::to_radians) })
+}
+
+/// One value for every joint, or six.
+fn per_joint(s: &str, flag: &str) -> anyhow::Result<[f64; 6]> {
+    if s.split(',').count() == 1 {
+        let [v] = parse_list::<1>(s, flag)?;
+        return Ok([v; 6]);
+    }
+    parse_list::<6>(s, flag)
+}
+
+impl UrdfParts {
+    /// The first of these flags that was given, if any (they mean something only with a URDF).
+    pub fn first_given(&self) -> Option<&'static str> {
+        [
+            (self.tip_link.is_some(), "--tip-link"),
+            (self.mount.is_some(), "--mount"),
+            (self.tool.is_some(), "--tool"),
+            (self.base.is_some(), "--base"),
+            (self.home_deg.is_some(), "--home-deg"),
+            (self.home_base.is_some(), "--home-base"),
+            (self.velocity_limits_deg_s.is_some(), "--velocity-limits-deg-s"),
+            (self.acceleration_limits_deg_s2.is_some(), "--acceleration-limits-deg-s2"),
+        ]
+        .into_iter()
+        .find_map(|(given, flag)| given.then_some(flag))
+    }
+
+    /// The robot file these flags describe for the URDF at `urdf` (named as given).
+    pub fn robot_file(&self, urdf: &Path) -> anyhow::Result<RobotFile> {
+        let name = urdf
+            .file_name()
+            .map(|s| s.to_string_lossy().trim_end_matches(".urdf").to_string())
+            .unwrap_or_default();
+        let base = match self.base.as_deref() {
+            None | Some("none") => None,
+            Some("ridgeback") => Some(BaseSpec::from(&robot::presets::ridgeback())),
+            Some(other) => anyhow::bail!("--base: unknown base `{other}` (known: ridgeback, none)"),
+        };
+        let home_base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
+        let home_arm = self.home_deg.as_deref().map(|s| parse_list::<6>(s, "--home-deg")).transpose()?;
+        Ok(RobotFile {
+            name,
+            arm: ArmSpec {
+                urdf: Some(urdf.display().to_string()),
+                tip_link: self.tip_link.clone(),
+                velocity_limits_deg_s: self
+                    .velocity_limits_deg_s
+                    .as_deref()
+                    .map(|s| per_joint(s, "--velocity-limits-deg-s"))
+                    .transpose()?,
+                acceleration_limits_deg_s2: self
+                    .acceleration_limits_deg_s2
+                    .as_deref()
+                    .map(|s| per_joint(s, "--acceleration-limits-deg-s2"))
+                    .transpose()?,
+                ..ArmSpec::default()
+            },
+            mount: self.mount.as_deref().map(|s| pose_flag(s, "--mount")).transpose()?.unwrap_or_default(),
+            tool: self.tool.as_deref().map(|s| pose_flag(s, "--tool")).transpose()?.unwrap_or_default(),
+            base,
+            home: HomeSpec { base: home_base.unwrap_or_default(), arm_deg: home_arm.unwrap_or_default() },
+            geometry: Default::default(),
+        })
+    }
+}
+
 impl RobotArgs {
     /// Loads the robot, `default` when nothing is given.
     pub fn load(&self, default: &str) -> anyhow::Result<Robot> {
+        if let (None, Some(flag)) = (&self.urdf, self.urdf_parts.first_given()) {
+            anyhow::bail!(
+                "{flag} completes a URDF arm: it needs --urdf (a robot file or preset has its own)"
+            );
+        }
         if let Some(path) = &self.urdf {
-            let chain = robot::SerialChain::from_urdf_file(path, self.tip_link.as_deref())?;
-            let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let vel = std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0));
-            let arm = robot::Arm::new(
-                name.clone(),
-                chain,
-                vel,
-                [robot::presets::DEFAULT_ACCELERATION_RAD_S2; 6],
-                IkChoice::Auto,
-            )?;
-            // A URDF carries no collision geometry here: the documented default from the chain.
-            let geometry = robot::RobotGeometry::derived(&arm, &robot::Iso3::IDENTITY);
-            return Ok(Robot {
-                name,
-                arm,
-                mount: robot::Iso3::IDENTITY,
-                tool: robot::Iso3::IDENTITY,
-                base: None,
-                home: robot::Home { base: robot::BasePose::default(), arm: [0.0; 6] },
-                geometry,
-            });
+            let file = self.urdf_parts.robot_file(path)?;
+            // The URDF path is taken as given (relative to the working directory).
+            let source = format!("{} (with the command's flags)", path.display());
+            return file.build(&source, Path::new("")).map_err(|e| name_the_flag(e, &source));
         }
         if let Some(path) = &self.robot_file {
             // The library's errors name the file and the field.
@@ -52,4 +173,93 @@ impl RobotArgs {
         }
         Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
     }
+}
+
+/// An error about a key of the robot file built from the flags names the flag instead.
+fn name_the_flag(e: reachplan::Error, source: &str) -> anyhow::Error {
+    if let reachplan::Error::Parse { location, message } = &e
+        && location.file == source
+        && let Some(field) = &location.field
+        && let Some((_, flag)) =
+            FLAG_OF_KEY.iter().find(|(k, _)| field == k || field.starts_with(&format!("{k}.")))
+    {
+        return anyhow::anyhow!("{flag}: {message}");
+    }
+    e.into()
+}
+
+/// The annotated robot file for `urdf` and the flags, checked by loading it back.
+pub fn robot_file_text(urdf: &Path, parts: &UrdfParts, out: &Path) -> anyhow::Result<String> {
+    // The file names the URDF relative to its own folder where it can.
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let urdf_abs = std::path::absolute(urdf)?;
+    let dir_abs = std::path::absolute(dir)?;
+    let rel = urdf_abs.strip_prefix(&dir_abs).map(Path::to_path_buf).unwrap_or(urdf_abs.clone());
+    let file = parts.robot_file(&rel)?;
+    let a = &file.arm;
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let pose = |p: &XyzRpy| format!("xyz = [{}]\nrpy = [{}]\n", list(&p.xyz), list(&p.rpy));
+    let mut s = format!(
+        "# reachplan robot description written by `reachplan init --robot-from-urdf {}`.\n\
+         # Units: metres; `xyz`/`rpy` follow URDF (radians); joint quantities carry their unit in the key.\n\
+         # Check every value that did not come from the URDF (marked below) against your cell.\n\n\
+         name = \"{}\"\n\n[arm]\nurdf = \"{}\"\n",
+        urdf.display(),
+        file.name.replace('"', "'"),
+        rel.display().to_string().replace('\\', "/").replace('"', "\\\"")
+    );
+    if let Some(t) = &a.tip_link {
+        s += &format!("tip_link = \"{t}\"\n");
+    }
+    match &a.velocity_limits_deg_s {
+        Some(v) => {
+            s += &format!("velocity_limits_deg_s = [{}]       # from --velocity-limits-deg-s\n", list(v))
+        }
+        None => s += "# velocity_limits_deg_s = [...]   # from the URDF's <limit velocity>\n",
+    }
+    match &a.acceleration_limits_deg_s2 {
+        Some(v) => {
+            s += &format!("acceleration_limits_deg_s2 = [{}]  # from --acceleration-limits-deg-s2\n", list(v))
+        }
+        None => {
+            s += "# A URDF has no acceleration limits: give them from the arm's data sheet or its MoveIt\n\
+                  # joint_limits.yaml (max_acceleration, converted to degrees/s²).\n\
+                  # acceleration_limits_deg_s2 = [a1, a2, a3, a4, a5, a6]\n"
+        }
+    }
+    s += "\n# The arm's base link in the mobile base frame (floor level, under the base centre, x forward).\n[mount]\n";
+    s += &pose(&file.mount);
+    s += "\n# The tool tip in the tip link's frame; the tool's z axis is the approach direction.\n[tool]\n";
+    s += &pose(&file.tool);
+    if let Some(b) = &file.base {
+        s += &format!(
+            "\n# The mobile base (Clearpath Ridgeback). Omit the section for an arm on a fixed stand.\n[base]\n\
+             footprint_x_m = [{}]\nfootprint_y_m = [{}]\nheight_m = {}\nlinear_velocity_m_s = {}\n\
+             linear_acceleration_m_s2 = {}\nangular_velocity_rad_s = {}\nangular_acceleration_rad_s2 = {}\n",
+            list(&b.footprint_x_m),
+            list(&b.footprint_y_m),
+            b.height_m,
+            b.linear_velocity_m_s,
+            b.linear_acceleration_m_s2,
+            b.angular_velocity_rad_s,
+            b.angular_acceleration_rad_s2
+        );
+    } else {
+        s += "\n# No [base]: an arm on a fixed stand (reachplan then places the arm's stand on the floor grid).\n";
+    }
+    s += &format!(
+        "\n[home]\nbase = [{}]                # x_m, y_m, yaw_deg\narm_deg = [{}]\n",
+        list(&file.home.base),
+        list(&file.home.arm_deg)
+    );
+    Ok(s)
+}
+
+/// Writes the robot file for `reachplan init --robot-from-urdf` and loads it back; an error
+/// names what the file still needs (the acceleration limits a URDF cannot give, say), after
+/// the file is written so that the user can fill it in.
+pub fn init_robot_file(parts: &UrdfParts, urdf: &Path, out: &Path) -> anyhow::Result<Option<String>> {
+    let text = robot_file_text(urdf, parts, out)?;
+    reachplan::io::write_atomic(out, text.as_bytes())?;
+    Ok(robot::description::load(out).err().map(|e| e.to_string()))
 }

@@ -470,7 +470,8 @@ impl CollisionModel {
             Some(c) => Err(Error::BadHome {
                 robot: robot.name.clone(),
                 message: format!(
-                    "collides: {} (margin {} m); give another `home` in the robot file",
+                    "collides: {} (margin {} m): give the robot another home (`[home]` in its robot file; \
+                     `--home-base`, `--home-deg` with `--urdf`)",
                     self.describe(&c),
                     self.params.margin_m
                 ),

@@ -233,7 +233,8 @@ pub fn parameterise(
         } else {
             // At rest at both ends (the discretisation stops twice in a row): no constant s̈
             // crosses the segment, so it is crossed bang-bang (see `rest_to_rest_acceleration`).
-            2.0 * (delta / rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration)).sqrt()
+            2.0 * (delta / rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration))
+                .sqrt()
         };
         times[i + 1] = times[i] + dt;
     }

@@ -115,7 +115,7 @@ pub fn run(
         Bigraph::build(&task.targets, &tips, floor, reach, config.bigraph.mode)
     })?;
     if !config.allow_unreachable {
-        refuse_unreachable(task, &bigraph.unreachable)?;
+        refuse_unreachable(robot, task, &bigraph.unreachable)?;
     }
     // The collision model filters the configurations of the placement and the sequence, and
     // checks every move.
@@ -137,7 +137,7 @@ pub fn run(
     timing.cover_s = placement.timing.cover_s;
     timing.azimuth_split_s = placement.timing.split_s;
     timing.ik_check_s = placement.timing.ik_check_s;
-    let unreachable = unreachable_after_placement(task, &bigraph, &placement, config)?;
+    let unreachable = unreachable_after_placement(robot, task, &bigraph, &placement, config)?;
     let sequence = match (config.stage >= Stage::Sequence, placement.sequence.take()) {
         (false, _) => None,
         (true, Some(own)) => Some(own),
@@ -234,17 +234,38 @@ fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> 
         .collect()
 }
 
+/// The parts a robot lacks that a plan usually needs, as a hint for an unreachable-targets error:
+/// an arm read from a URDF alone has no mount (its root at floor level), no tool and no base.
+fn robot_hint(robot: &Robot) -> Option<String> {
+    let mut missing = Vec::new();
+    if robot.mount == crate::robot::Iso3::IDENTITY {
+        missing.push("no mount: its arm's root link stands at floor level (--mount or `[mount]`)");
+    }
+    if robot.tool == crate::robot::Iso3::IDENTITY {
+        missing.push("no tool: the tip link is the tool tip (--tool or `[tool]`)");
+    }
+    if robot.base.is_none() {
+        missing.push("no mobile base (--base ridgeback or `[base]`)");
+    }
+    (!missing.is_empty()).then(|| format!("robot `{}` has {}", robot.name, missing.join("; ")))
+}
+
 /// [`Error::UnreachableTargets`] when `list` is not empty.
-fn refuse_unreachable(task: &Task, list: &[(usize, Unreachable)]) -> Result<()> {
+fn refuse_unreachable(robot: &Robot, task: &Task, list: &[(usize, Unreachable)]) -> Result<()> {
     if list.is_empty() {
         return Ok(());
     }
-    Err(Error::UnreachableTargets { total: task.targets.len(), targets: listed(task, list) })
+    Err(Error::UnreachableTargets {
+        total: task.targets.len(),
+        targets: listed(task, list),
+        robot_hint: robot_hint(robot),
+    })
 }
 
 /// The bigraph's unreachable targets and the placement's, ascending; an error for those the
 /// placement lost, unless `allow_unreachable`.
 fn unreachable_after_placement(
+    robot: &Robot,
     task: &Task,
     bigraph: &Bigraph,
     placement: &Placement,
@@ -257,7 +278,7 @@ fn unreachable_after_placement(
             .filter(|(t, _)| bigraph.unreachable.binary_search_by_key(t, |(u, _)| *u).is_err())
             .cloned()
             .collect();
-        refuse_unreachable(task, &new)?;
+        refuse_unreachable(robot, task, &new)?;
     }
     let mut all: Vec<(usize, Unreachable)> = bigraph.unreachable.iter().chain(lost).cloned().collect();
     all.sort_by_key(|(t, _)| *t);

@@ -309,6 +309,21 @@ impl GeometrySpec {
     }
 }
 
+impl From<&MobileBase> for BaseSpec {
+    /// The file's form of a base (what `reachplan init --robot-from-urdf --base …` writes).
+    fn from(b: &MobileBase) -> Self {
+        Self {
+            footprint_x_m: b.footprint.x_m,
+            footprint_y_m: b.footprint.y_m,
+            height_m: b.height_m,
+            linear_velocity_m_s: b.limits.linear_velocity_m_s,
+            linear_acceleration_m_s2: b.limits.linear_acceleration_m_s2,
+            angular_velocity_rad_s: b.limits.angular_velocity_rad_s,
+            angular_acceleration_rad_s2: b.limits.angular_acceleration_rad_s2,
+        }
+    }
+}
+
 impl BaseSpec {
     fn build(&self, source: &str) -> Result<MobileBase> {
         for (name, [lo, hi]) in
