@@ -14,7 +14,7 @@ use crate::outln;
 #[derive(Debug, clap::Subcommand)]
 pub enum ReachCommand {
     /// Build a database (and fit the region).
-    Build(BuildArgs),
+    Build(Box<BuildArgs>),
     /// Print a database file's header and region; refuse damaged files.
     Show(ShowArgs),
 }
