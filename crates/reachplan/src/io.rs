@@ -6,6 +6,8 @@
 //! through [`write_atomic`]: a reader sees the old file or the whole new one, never a part, and a
 //! Ctrl-C handler that calls [`remove_partial_files`] leaves no temporary behind.
 
+pub mod stl;
+
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Location, Result};

@@ -5,11 +5,13 @@
 //! quantities carry their unit in the key (`_deg`, `_deg_s`, `_deg_s2`).
 
 use serde::Deserialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{
     Arm, BaseLimits, BasePose, Footprint, FrameCapsule, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot,
-    RobotGeometry, SerialChain, XyzRpy, presets,
+    RobotGeometry, XyzRpy, presets,
+    urdf::{UrdfModel, UrdfOptions},
 };
 use crate::error::{Error, Location, Result};
 
@@ -76,6 +78,12 @@ pub struct ArmSpec {
     pub urdf: Option<String>,
     /// The tip link of the URDF (default `tool0`, else `flange`).
     pub tip_link: Option<String>,
+    /// URDF joints held at a value, degrees (`lock_joints_deg = { panda_joint3 = 0.0 }`): a
+    /// 7-axis arm becomes a 6-axis one; a gripper joint off the chain is placed there.
+    pub lock_joints_deg: Option<BTreeMap<String, f64>>,
+    /// Folders searched for the URDF's `package://` meshes, relative to the description file
+    /// (before `ROS_PACKAGE_PATH` and the URDF's own folders).
+    pub package_path: Option<Vec<String>>,
     /// OPW parameters (then `joint_limits_deg` is required).
     pub opw: Option<OpwParams>,
     /// IK back-end: `auto` (default), `opw` (error if the chain is not OPW) or `numeric`.
@@ -85,7 +93,7 @@ pub struct ArmSpec {
     pub joint_limits_deg: Option<[[f64; 2]; 6]>,
     /// Joint velocity limits, degrees/s.
     pub velocity_limits_deg_s: Option<[f64; 6]>,
-    /// Joint acceleration limits, degrees/s².
+    /// Joint acceleration limits, degrees/s² (required with `urdf`: a URDF has none).
     pub acceleration_limits_deg_s2: Option<[f64; 6]>,
     /// Scale applied to the position limits, in (0, 1] (the paper uses 0.95).
     pub limit_scale: Option<f64>,
@@ -179,12 +187,58 @@ impl RobotFile {
         toml::from_str(text).map_err(|e| crate::io::toml_error(&e, text, source))
     }
 
+    /// How the arm's URDF is read: its tip link, locks (degrees here, radians there), package
+    /// path (relative to `dir`); velocities required unless `velocity_limits_deg_s` gives them.
+    pub fn urdf_options(&self, dir: &Path, collisions: bool) -> UrdfOptions {
+        let a = &self.arm;
+        UrdfOptions {
+            tip_link: a.tip_link.clone(),
+            package_path: a.package_path.iter().flatten().map(|p| dir.join(p)).collect(),
+            lock_joints: a
+                .lock_joints_deg
+                .iter()
+                .flatten()
+                .map(|(k, v)| (k.clone(), v.to_radians()))
+                .collect(),
+            velocity_required: a.velocity_limits_deg_s.is_none(),
+            collisions,
+            ..UrdfOptions::default()
+        }
+    }
+
+    /// The arm's URDF read whole (`None` when the arm is not given by `urdf`), with its
+    /// collision elements when `collisions` is set; `dir` resolves relative paths.
+    pub fn urdf_model(&self, source: &str, dir: &Path, collisions: bool) -> Result<Option<UrdfModel>> {
+        let Some(u) = &self.arm.urdf else { return Ok(None) };
+        if let Some(locks) = &self.arm.lock_joints_deg {
+            if let Some((name, v)) = locks.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(Error::parse(
+                    loc(source, "arm.lock_joints_deg"),
+                    format!("joint `{name}`: {v} is not a finite angle"),
+                ));
+            }
+        }
+        UrdfModel::load(&dir.join(u), &self.urdf_options(dir, collisions)).map(Some)
+    }
+
     /// Builds the robot; `dir` resolves relative paths.
     pub fn build(&self, source: &str, dir: &Path) -> Result<Robot> {
         let a = &self.arm;
         let given = [a.preset.is_some(), a.urdf.is_some(), a.opw.is_some()].iter().filter(|b| **b).count();
         if given != 1 {
             return Err(Error::parse(loc(source, "arm"), "give exactly one of `preset`, `urdf` or `opw`"));
+        }
+        if a.urdf.is_none() {
+            for (key, set) in
+                [("lock_joints_deg", a.lock_joints_deg.is_some()), ("package_path", a.package_path.is_some())]
+            {
+                if set {
+                    return Err(Error::parse(
+                        loc(source, &format!("arm.{key}")),
+                        "only for an arm given by `urdf`",
+                    ));
+                }
+            }
         }
         let deg = |v: f64| v.to_radians();
         if let Some(l) = &a.joint_limits_deg {
@@ -205,24 +259,35 @@ impl RobotFile {
             }
             arm
         } else {
-            let chain = if let Some(u) = &a.urdf {
-                SerialChain::from_urdf_file(&dir.join(u), a.tip_link.as_deref())?
+            let (chain, vel, acc) = if let Some(model) = self.urdf_model(source, dir, false)? {
+                // A URDF has no acceleration limits; its velocities may be missing (the reader
+                // refuses that unless `velocity_limits_deg_s` is given).
+                let acc = a.acceleration_limits_deg_s2.ok_or_else(|| {
+                    Error::parse(
+                        loc(source, "arm.acceleration_limits_deg_s2"),
+                        "a URDF gives no acceleration limits: give the arm's six, in °/s², as \
+                         `acceleration_limits_deg_s2 = [a1, a2, a3, a4, a5, a6]` under [arm]",
+                    )
+                })?;
+                let vel = match a.velocity_limits_deg_s {
+                    Some(v) => v.map(deg),
+                    None => std::array::from_fn(|i| model.chain.joints[i].velocity.unwrap_or(0.0)),
+                };
+                (model.chain, vel, acc.map(deg))
             } else {
                 let opw = a.opw.as_ref().expect("one of three is given");
                 opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
                 let limits = a.joint_limits_deg.ok_or_else(|| {
                     Error::parse(loc(source, "arm.joint_limits_deg"), "required with `opw`")
                 })?;
-                opw.chain(limits.map(|l| l.map(deg)), [None; 6])
+                let chain = opw.chain(limits.map(|l| l.map(deg)), [None; 6]);
+                let vel = a.velocity_limits_deg_s.map(|v| v.map(deg)).unwrap_or([1.0; 6]);
+                let acc = a
+                    .acceleration_limits_deg_s2
+                    .map(|v| v.map(deg))
+                    .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
+                (chain, vel, acc)
             };
-            let vel = match a.velocity_limits_deg_s {
-                Some(v) => v.map(deg),
-                None => std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0)),
-            };
-            let acc = a
-                .acceleration_limits_deg_s2
-                .map(|v| v.map(deg))
-                .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
             Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?
         };
         if let Some(l) = a.joint_limits_deg {

@@ -24,6 +24,7 @@ pub mod numeric;
 pub mod opw;
 pub mod presets;
 pub mod transform;
+pub mod urdf;
 
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
