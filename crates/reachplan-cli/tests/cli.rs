@@ -563,7 +563,7 @@ fn bad_input_cases() -> Vec<Case> {
             &["plan", "--robot-file", "r.toml", "--out", "OUT"], &["r.toml: field `arm.joint_limits_deg`: joint 1: [170, -170]° is inverted: lower must not exceed upper"]),
         case("robot non-OPW parameters given as OPW", &[("r.toml", opw_zero_c2.as_bytes())],
             &["plan", "--robot-file", "r.toml", "--out", "OUT"], &["r.toml: field `arm.opw`: c2 and c3 must be positive (c2 = 0, c3 = 0.4)"]),
-        case("robot non-OPW URDF claimed OPW", &[("r.toml", b"name = \"ur\"\n[arm]\nurdf = \"ur5e.urdf\"\nik = \"opw\"\n"), ("ur5e.urdf", ur5e)],
+        case("robot non-OPW URDF claimed OPW", &[("r.toml", b"name = \"ur\"\n[arm]\nurdf = \"ur5e.urdf\"\nik = \"opw\"\nacceleration_limits_deg_s2 = [300, 300, 300, 300, 300, 300]\n"), ("ur5e.urdf", ur5e)],
             &["plan", "--robot-file", "r.toml", "--out", "OUT"], &["r.toml: field `arm.ik`: `ur` is not an OPW arm: joint 4 is not perpendicular to joint 3"]),
         case("robot non-OPW preset claimed OPW", &[("r.toml", b"name = \"ur\"\n[arm]\npreset = \"ur5e\"\nik = \"opw\"\n")],
             &["plan", "--robot-file", "r.toml", "--out", "OUT"], &["r.toml: field `arm.ik`: `ur5e` is not an OPW arm"]),

@@ -13,3 +13,4 @@ mod robot;
 mod sequence;
 mod sequencing;
 mod task;
+mod urdf;

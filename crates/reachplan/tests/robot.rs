@@ -303,7 +303,7 @@ fn bad_robot_files_are_refused_with_the_field() {
 fn a_non_opw_urdf_claimed_as_opw_is_refused() {
     let Some(dir) = shared_or_skip("robot::a_non_opw_urdf_claimed_as_opw_is_refused") else { return };
     let text = format!(
-        "name = \"ur\"\n[arm]\nurdf = \"{}\"\nik = \"opw\"\n",
+        "name = \"ur\"\n[arm]\nurdf = \"{}\"\nik = \"opw\"\nacceleration_limits_deg_s2 = [300, 300, 300, 300, 300, 300]\n",
         dir.join("robots/ur5e.urdf").display()
     );
     let f = reachplan::robot::description::RobotFile::parse(&text, "ur.toml").unwrap();

@@ -194,11 +194,10 @@ impl SerialChain {
 fn xacro_message(source: &str) -> String {
     let name = Path::new(source).file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let name = if name.is_empty() { "robot.urdf.xacro".to_string() } else { name };
-    let stem = name.strip_suffix(".xacro").unwrap_or(&name);
-    let out = if stem.ends_with(".urdf") {
-        stem.to_string()
-    } else {
-        format!("{}.urdf", stem.strip_suffix(".urdf.xacro").unwrap_or(stem))
+    let out = match name.strip_suffix(".xacro") {
+        Some(stem) if stem.ends_with(".urdf") => stem.to_string(),
+        Some(stem) => format!("{stem}.urdf"),
+        None => format!("{}.expanded.urdf", name.strip_suffix(".urdf").unwrap_or(&name)),
     };
     format!(
         "this is a xacro file, not a URDF: expand it first with `xacro {name} > {out}` \
@@ -270,6 +269,8 @@ struct RawJoint {
     velocity: Option<f64>,
     mimic: Option<Mimic>,
     line: usize,
+    /// The line of its `<limit>`, if it has one.
+    limit_line: Option<usize>,
 }
 
 impl RawJoint {
@@ -394,6 +395,7 @@ impl<'input> Reader<'_, 'input> {
             None => DVec3::X, // the URDF default
         };
         let (mut limits, mut velocity) = (None, None);
+        let limit_line = child_el("limit").map(|l| self.line(l));
         if let Some(l) = child_el("limit") {
             let lloc = self.at(l);
             let num = |a: &str| -> Result<Option<f64>> {
@@ -440,7 +442,7 @@ impl<'input> Reader<'_, 'input> {
             }
             None => None,
         };
-        Ok(RawJoint { name, kind, parent, child, origin, axis, limits, velocity, mimic, line })
+        Ok(RawJoint { name, kind, parent, child, origin, axis, limits, velocity, mimic, line, limit_line })
     }
 
     fn read(mut self) -> Result<UrdfModel> {
@@ -673,7 +675,14 @@ impl<'input> Reader<'_, 'input> {
         match chain_joints.len() {
             6 => {}
             n if n > 6 => {
-                let example = names[names.len() / 2];
+                // The example: the joint nearest the middle whose range holds 0.
+                let mut order: Vec<usize> = (0..n).collect();
+                order.sort_by_key(|&k| (k.abs_diff(n / 2), k));
+                let holds_zero = |k: &usize| {
+                    let j = &joints[chain_joints[*k].0];
+                    j.kind == Kind::Continuous || j.limits.is_some_and(|[lo, hi]| lo <= 0.0 && 0.0 <= hi)
+                };
+                let example = names[order.iter().copied().find(holds_zero).unwrap_or(n / 2)];
                 return Err(Error::parse(
                     file(),
                     format!(
@@ -712,7 +721,9 @@ impl<'input> Reader<'_, 'input> {
             };
             if self.options.velocity_required && j.velocity.is_none() {
                 return Err(Error::parse(
-                    loc.with_field("limit.velocity"),
+                    Location::file(source)
+                        .at_line(j.limit_line.unwrap_or(j.line))
+                        .with_field("limit.velocity"),
                     format!(
                         "joint `{}` gives no velocity in its <limit>: add it there, or give the arm's \
                          velocity limits (`arm.velocity_limits_deg_s` in the robot file)",
