@@ -210,13 +210,11 @@ impl RobotFile {
     /// collision elements when `collisions` is set; `dir` resolves relative paths.
     pub fn urdf_model(&self, source: &str, dir: &Path, collisions: bool) -> Result<Option<UrdfModel>> {
         let Some(u) = &self.arm.urdf else { return Ok(None) };
-        if let Some(locks) = &self.arm.lock_joints_deg {
-            if let Some((name, v)) = locks.iter().find(|(_, v)| !v.is_finite()) {
-                return Err(Error::parse(
-                    loc(source, "arm.lock_joints_deg"),
-                    format!("joint `{name}`: {v} is not a finite angle"),
-                ));
-            }
+        if let Some((name, v)) = self.arm.lock_joints_deg.iter().flatten().find(|(_, v)| !v.is_finite()) {
+            return Err(Error::parse(
+                loc(source, "arm.lock_joints_deg"),
+                format!("joint `{name}`: {v} is not a finite angle"),
+            ));
         }
         UrdfModel::load(&dir.join(u), &self.urdf_options(dir, collisions)).map(Some)
     }

@@ -548,13 +548,13 @@ impl<'input> Reader<'_, 'input> {
                     format!("joint `{name}` mimics `{}`: lock `{}` instead", m.joint, m.joint),
                 ));
             }
-            if let (Kind::Revolute | Kind::Prismatic, Some([lo, hi])) = (j.kind, j.limits) {
-                if !(lo - 1e-12..=hi + 1e-12).contains(&v) {
-                    return Err(Error::parse(
-                        loc,
-                        format!("joint `{name}`: the lock value {v} is outside its limits [{lo}, {hi}]"),
-                    ));
-                }
+            if let (Kind::Revolute | Kind::Prismatic, Some([lo, hi])) = (j.kind, j.limits)
+                && !(lo - 1e-12..=hi + 1e-12).contains(&v)
+            {
+                return Err(Error::parse(
+                    loc,
+                    format!("joint `{name}`: the lock value {v} is outside its limits [{lo}, {hi}]"),
+                ));
             }
         }
         let locked = |j: &RawJoint| self.options.lock_joints.get(&j.name).copied();
