@@ -426,6 +426,15 @@ fn a_mesh_format_other_than_stl_is_an_error_saying_to_convert_it() {
         "{e}"
     );
     assert!(e.contains("COLLADA (.dae)") && e.contains("convert it to STL"), "{e}");
+    // A damaged STL names the STL, the link and the URDF line.
+    let text = my_robot_urdf(LINK2_MESH);
+    let path = ros_package(&d, "my_robot_support", &text);
+    let stl = d.join("ws/src/my_robot_support/meshes/collision/link_2.stl");
+    write(&stl, b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0\n");
+    let e = UrdfModel::load(&path, &options()).unwrap_err().to_string();
+    let line = line_of(&text, LINK2_MESH);
+    assert!(e.contains("meshes/collision/link_2.stl:4: a vertex needs three finite coordinates"), "{e}");
+    assert!(e.ends_with(&format!("(the collision mesh of link `link_2`, {}:{line})", path.display())), "{e}");
 }
 
 #[test]

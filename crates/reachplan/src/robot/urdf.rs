@@ -985,6 +985,12 @@ impl<'input> Reader<'_, 'input> {
             other => other,
         })?;
         let points: Vec<DVec3> = tris.iter().flatten().map(|p| *p * scale).collect();
+        if points.iter().any(|p| !p.is_finite()) {
+            return Err(Error::parse(
+                self.at(m).with_field("mesh.scale"),
+                format!("link `{link}`: `{mesh_source}` scaled by {scale} has points beyond the f64 range"),
+            ));
+        }
         let hull = match parry3d_f64::transformation::try_convex_hull(&points) {
             Ok((vertices, _)) if !vertices.is_empty() => vertices,
             _ => {
