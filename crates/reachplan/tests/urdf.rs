@@ -515,7 +515,18 @@ fn xacro_files_are_refused_with_the_command_that_expands_them() {
     assert!(e.contains("ros2 run xacro xacro robot.urdf.xacro > robot.urdf"), "{e}");
     // The same text under a .urdf name: found by its content, at its line.
     let e = reachplan::robot::SerialChain::from_urdf_str(text, "robot.urdf", None).unwrap_err().to_string();
-    assert!(e.starts_with("robot.urdf:2: this is a xacro file"), "{e}");
+    assert!(e.starts_with("robot.urdf:3: this is a xacro file"), "{e}");
+    // A `${…}` with the namespace declared, and no xacro element.
+    let subst = "<robot name=\"r\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\n<link name=\"${prefix}base\"/>\n</robot>\n";
+    let e = reachplan::robot::SerialChain::from_urdf_str(subst, "r.urdf", None).unwrap_err().to_string();
+    assert!(e.starts_with("r.urdf:2: this is a xacro file"), "{e}");
+    // xacro's output keeps the namespace declaration: that alone is a URDF.
+    let expanded = my_robot_urdf(LINK2_MESH).replace(
+        "<robot name=\"my_robot\">",
+        "<robot name=\"my_robot\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">",
+    );
+    assert!(expanded.contains("xmlns:xacro"));
+    reachplan::robot::SerialChain::from_urdf_str(&expanded, "my_robot.urdf", None).unwrap();
     let e = reachplan::robot::SerialChain::from_urdf_str(
         &text.replace(" xmlns:xacro=\"http://www.ros.org/wiki/xacro\"", ""),
         "robot.urdf",

@@ -20,7 +20,8 @@
 //!     `Π origin_i · Rot(axis_i, q_i)` with six independent `q_i`, and every consumer of
 //!     `SerialChain::joints` (FK, Jacobian, IK back-ends, limits) relies on that.
 //!   - *other off-chain movable joints* are placed at 0 (or their lock).
-//!   - *xacro files* are refused with the command that expands them.
+//!   - *xacro files* (a `.xacro` name, `<xacro:…>` elements, or `${…}` / `$(…)` with the xacro
+//!     namespace declared) are refused with the command that expands them.
 //! - **Collision meshes**: `package://pkg/rel`, `file:///abs` and paths relative to the URDF;
 //!   STL only (binary or ASCII, [`crate::io::stl`]); each mesh becomes the convex hull of its
 //!   scaled vertices.
@@ -212,8 +213,12 @@ fn refuse_xacro_name(source: &str) -> Result<()> {
     Ok(())
 }
 
+/// A xacro element, or a `${…}` / `$(…)` substitution in a file that declares the xacro
+/// namespace. The declaration alone is no sign: xacro's own output keeps it on `<robot>`.
 fn refuse_xacro_text(text: &str, source: &str) -> Result<()> {
-    let at = ["xmlns:xacro", "<xacro:"].iter().filter_map(|p| text.find(p)).min();
+    let at = text.find("<xacro:").or_else(|| {
+        text.contains("xmlns:xacro").then(|| ["${", "$("].iter().filter_map(|p| text.find(p)).min()).flatten()
+    });
     if let Some(offset) = at {
         let line = crate::io::line_of_offset(text, offset);
         return Err(Error::parse(Location::file(source).at_line(line), xacro_message(source)));
