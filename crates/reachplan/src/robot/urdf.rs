@@ -989,7 +989,15 @@ impl<'input> Reader<'_, 'input> {
             },
             other => other,
         })?;
-        let points: Vec<DVec3> = tris.iter().flatten().map(|p| *p * scale).collect();
+        // Each vertex once (an STL repeats it in every triangle around it): a third of the
+        // points for quickhull.
+        let mut seen = HashSet::new();
+        let points: Vec<DVec3> = tris
+            .iter()
+            .flatten()
+            .filter(|p| seen.insert([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]))
+            .map(|p| *p * scale)
+            .collect();
         if points.iter().any(|p| !p.is_finite()) {
             return Err(Error::parse(
                 self.at(m).with_field("mesh.scale"),
