@@ -282,8 +282,9 @@ fn the_swept_bound_holds_for_every_robot_point() {
             let f = robot.arm.link_frames(q);
             let mut v: Vec<DVec3> = f.iter().map(|t| t.translation).collect();
             for c in &m.geometry().tool {
-                v.push(f[6].transform_point(c.a));
-                v.push(f[6].transform_point(c.b));
+                let (a, b, _) = c.capsule().unwrap();
+                v.push(f[6].transform_point(a));
+                v.push(f[6].transform_point(b));
             }
             v
         };
@@ -450,4 +451,354 @@ fn the_tip_exemption_lets_the_bit_touch_the_workpiece() {
     assert!(configs.iter().all(|q| strict.collides(&base, &q.joints).is_some()));
     assert!(configs.iter().any(|q| exempt.collides(&base, &q.joints).is_none()));
     assert!(configs.iter().any(|q| strict.collides(&base, &q.joints).map(|c| c.b) == Some(Body::Workpiece)));
+}
+
+// ---- General shapes (#15): a robot built from shapes on a simple chain ----
+
+use reachplan::motion::collision::{PairRule, SELF_PAIR_SAMPLES};
+use reachplan::robot::geometry::{FLANGE, Shape, ShapeKind};
+use reachplan::robot::{Arm, Home, IkChoice, Iso3, OpwParams, RobotGeometry};
+
+/// A vertical arm: J2 0.4 m up, upper arm 0.5 m, forearm 0.4 m, flange 0.1 m past the wrist.
+fn simple_arm() -> Arm {
+    let opw = OpwParams {
+        a1: 0.0,
+        a2: 0.0,
+        b: 0.0,
+        c1: 0.4,
+        c2: 0.5,
+        c3: 0.4,
+        c4: 0.1,
+        offsets: [0.0; 6],
+        sign_corrections: [1; 6],
+    };
+    let limits = [
+        [-170f64, 170.0],
+        [-170.0, 170.0],
+        [-170.0, 170.0],
+        [-180.0, 180.0],
+        [-120.0, 120.0],
+        [-360.0, 360.0],
+    ];
+    let chain = opw.chain(limits.map(|l| l.map(f64::to_radians)), [None; 6]);
+    Arm::new("simple", chain, [1.0; 6], [5.0; 6], IkChoice::Auto).unwrap()
+}
+
+fn shape(name: &str, frame: usize, at: DVec3, kind: ShapeKind) -> Shape {
+    Shape { name: name.into(), frame, pose: Iso3::from_translation(at), kind }
+}
+
+/// A box of half extents `h` as hull points (8 corners).
+fn box_points(h: DVec3) -> Vec<DVec3> {
+    (0..8)
+        .map(|i| {
+            let s = |b: usize| if i & b == 0 { -1.0 } else { 1.0 };
+            DVec3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z)
+        })
+        .collect()
+}
+
+fn frame_names() -> [String; 7] {
+    [
+        "base_link",
+        "shoulder_link",
+        "upper_arm_link",
+        "forearm_link",
+        "wrist_1_link",
+        "wrist_2_link",
+        "wrist_3_link",
+    ]
+    .map(String::from)
+}
+
+/// Shapes on frames 0–3 and 6 (frames 4 and 5 get capsules), a box and a capsule on the tool.
+fn shape_robot() -> (Robot, Vec<String>) {
+    let links = vec![
+        shape(
+            "base_link",
+            0,
+            DVec3::new(0.0, 0.0, 0.15),
+            ShapeKind::Cylinder { radius_m: 0.12, half_length_m: 0.15 },
+        ),
+        shape("shoulder_link", 1, DVec3::new(0.0, 0.0, 0.4), ShapeKind::Sphere { radius_m: 0.1 }),
+        shape(
+            "upper_arm_link",
+            2,
+            DVec3::new(0.0, 0.0, 0.25),
+            ShapeKind::Cuboid { half_extents_m: DVec3::new(0.05, 0.05, 0.25) },
+        ),
+        shape(
+            "forearm_link",
+            3,
+            DVec3::new(0.0, 0.0, 0.2),
+            ShapeKind::ConvexHull { points: box_points(DVec3::new(0.04, 0.04, 0.18)) },
+        ),
+        // Two spheres at the wrist centre, on frames 4 and 6: they overlap whatever the joints.
+        shape("wrist_3_link", 6, DVec3::ZERO, ShapeKind::Sphere { radius_m: 0.04 }),
+        shape("wrist_1_link", 4, DVec3::ZERO, ShapeKind::Sphere { radius_m: 0.05 }),
+    ];
+    let tool = vec![
+        Shape {
+            name: "probe body".into(),
+            frame: FLANGE,
+            pose: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.05)),
+            kind: ShapeKind::Cuboid { half_extents_m: DVec3::new(0.02, 0.02, 0.05) },
+        },
+        Shape::tool_capsule("probe tip", DVec3::new(0.0, 0.0, 0.1), DVec3::new(0.0, 0.0, 0.15), 0.005),
+    ];
+    let (geometry, notes) =
+        RobotGeometry::from_shapes(frame_names(), links, tool, [0.08, 0.07, 0.06, 0.05, 0.045, 0.04])
+            .unwrap();
+    let robot = Robot {
+        name: "shapes".into(),
+        arm: simple_arm(),
+        mount: Iso3::IDENTITY,
+        tool: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.15)),
+        base: None,
+        home: Home { base: BasePose::default(), arm: [0.0; 6] },
+        geometry,
+    };
+    (robot, notes)
+}
+
+#[test]
+fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
+    let (robot, notes) = shape_robot();
+    // Frames 4 (wrist_1 has a sphere: no) … only wrist_2 (frame 5) lacks a shape.
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].contains("wrist_2_link") && notes[0].contains("frame 5"), "{notes:?}");
+    let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    // Straight up, and bent forward: free.
+    assert_eq!(m.collides(&BasePose::default(), &[0.0; 6]), None);
+    let bent = deg([30.0, 45.0, 60.0, 0.0, 30.0, 0.0]);
+    let c = m.collides(&BasePose::default(), &bent);
+    assert_eq!(c, None, "{:?}", c.map(|c| m.describe(&c)));
+    // Forearm folded back down along the upper arm: the wrist (frame 5's stand-in capsule, named
+    // after its URDF link) meets the shoulder sphere.
+    let folded = deg([0.0, 0.0, 165.0, 0.0, 0.0, 0.0]);
+    let c = m.collides(&BasePose::default(), &folded).expect("folded arm collides");
+    assert_eq!(m.describe(&c), "wrist_2_link ↔ shoulder_link");
+    assert_eq!((c.a, c.b), (Body::Link(5), Body::Shape(1)));
+    // An obstacle beside the forearm's hull.
+    let m = CollisionModel::new(&robot, &box_scene(vec![post_box()]), CollisionParams::default()).unwrap();
+    let c = m.collides(&BasePose::default(), &[0.0; 6]).expect("1 cm margin reaches the post");
+    assert_eq!(m.describe(&c), "forearm_link ↔ post");
+    let bare = CollisionModel::new(
+        &robot,
+        &box_scene(vec![post_box()]),
+        CollisionParams { margin_m: 0.0, ..CollisionParams::default() },
+    )
+    .unwrap();
+    assert_eq!(bare.collides(&BasePose::default(), &[0.0; 6]), None, "5 mm from the post without a margin");
+}
+
+fn post_box() -> BoxObstacle {
+    BoxObstacle { name: "post".into(), min: DVec3::new(0.045, -0.02, 1.0), max: DVec3::new(0.2, 0.02, 1.1) }
+}
+
+/// A robot whose one shape (of `kind`, at (1, 0, 1) in the arm root, turned by `turn`) faces a
+/// box obstacle `gap` beyond x = 1.1.
+fn margin_case(kind: ShapeKind, turn: reachplan::glam::DQuat, gap: f64, margin: f64) -> Option<Body> {
+    let mut s = shape("probe", 0, DVec3::new(1.0, 0.0, 1.0), kind);
+    s.pose.rotation = turn;
+    let (geometry, _) = RobotGeometry::from_shapes(frame_names(), vec![s], vec![], [0.05; 6]).unwrap();
+    let robot = Robot { geometry, ..shape_robot().0 };
+    let wall = BoxObstacle {
+        name: "wall".into(),
+        min: DVec3::new(1.1 + gap, -0.05, 0.95),
+        max: DVec3::new(1.3, 0.05, 1.05),
+    };
+    let m = CollisionModel::new(
+        &robot,
+        &box_scene(vec![wall]),
+        CollisionParams { margin_m: margin, ..Default::default() },
+    )
+    .unwrap();
+    m.collides(&BasePose::default(), &[0.0; 6]).map(|c| {
+        assert_eq!((m.name(c.a), c.b), ("probe", Body::Obstacle(0)));
+        c.a
+    })
+}
+
+#[test]
+fn every_shape_kind_keeps_its_margin_from_a_box() {
+    use reachplan::glam::DQuat;
+    let quarter = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
+    // Each reaches x = 1.1 in the arm root frame (the hull and the box turned a quarter about z).
+    let kinds = [
+        ("sphere", ShapeKind::Sphere { radius_m: 0.1 }, DQuat::IDENTITY),
+        ("box", ShapeKind::Cuboid { half_extents_m: DVec3::new(0.2, 0.1, 0.3) }, quarter),
+        ("cylinder", ShapeKind::Cylinder { radius_m: 0.1, half_length_m: 0.2 }, DQuat::IDENTITY),
+        ("hull", ShapeKind::ConvexHull { points: box_points(DVec3::new(0.2, 0.1, 0.1)) }, quarter),
+        (
+            "capsule",
+            ShapeKind::Capsule { a: DVec3::new(0.0, 0.0, -0.1), b: DVec3::new(0.0, 0.0, 0.1), radius_m: 0.1 },
+            DQuat::IDENTITY,
+        ),
+    ];
+    let eps = 1e-5;
+    for (name, kind, turn) in kinds {
+        for margin in [0.0, 0.02] {
+            if margin > 0.0 {
+                assert!(
+                    margin_case(kind.clone(), turn, margin - eps, margin).is_some(),
+                    "{name}: gap margin − ε"
+                );
+            }
+            assert!(
+                margin_case(kind.clone(), turn, margin + eps, margin).is_none(),
+                "{name}: gap margin + ε"
+            );
+        }
+        assert!(margin_case(kind.clone(), turn, -eps, 0.0).is_some(), "{name}: overlapping by ε");
+    }
+}
+
+/// Points of a shape's core in its frame (corners, rim points, ends, centre).
+fn core_points(s: &Shape) -> Vec<DVec3> {
+    let local = match &s.kind {
+        ShapeKind::Capsule { a, b, .. } => vec![*a, *b],
+        ShapeKind::Sphere { .. } => vec![DVec3::ZERO],
+        ShapeKind::Cuboid { half_extents_m } => box_points(*half_extents_m),
+        ShapeKind::Cylinder { radius_m, half_length_m } => (0..16)
+            .map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / 8.0;
+                let z = if i < 8 { -half_length_m } else { *half_length_m };
+                DVec3::new(radius_m * t.cos(), radius_m * t.sin(), z)
+            })
+            .collect(),
+        ShapeKind::ConvexHull { points } => points.clone(),
+    };
+    local.into_iter().map(|p| s.pose.transform_point(p)).collect()
+}
+
+#[test]
+fn the_swept_bound_holds_for_every_shape_point() {
+    let (robot, _) = shape_robot();
+    let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    let g = m.geometry();
+    let points = |q: &Joints| -> Vec<DVec3> {
+        let f = robot.arm.link_frames(q);
+        let mut v = Vec::new();
+        for s in &g.links {
+            let frame = if s.frame == 0 { Iso3::IDENTITY } else { f[s.frame - 1] };
+            v.extend(core_points(s).into_iter().map(|p| frame.transform_point(p)));
+        }
+        for s in &g.tool {
+            v.extend(core_points(s).into_iter().map(|p| f[6].transform_point(p)));
+        }
+        v
+    };
+    let qs = reachplan::robot::random_joints(&robot.arm, 30, 11);
+    for w in qs.windows(2) {
+        let bound = m.swept_bound_m(&w[0], &w[1]);
+        let steps = 300;
+        let mut prev = points(&w[0]);
+        let mut travelled = vec![0.0; prev.len()];
+        for i in 1..=steps {
+            let p = points(&lerp(&w[0], &w[1], i as f64 / steps as f64));
+            for k in 0..p.len() {
+                travelled[k] += (p[k] - prev[k]).length();
+            }
+            prev = p;
+        }
+        let longest = travelled.iter().copied().fold(0.0, f64::max);
+        assert!(longest <= bound + 1e-9, "a point travels {longest} m, bound {bound} m");
+        assert!(longest > 0.0);
+    }
+}
+
+#[test]
+fn the_sampled_pair_matrix_disables_always_touching_pairs_and_keeps_sometimes_touching_ones() {
+    let (robot, _) = shape_robot();
+    let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    let matrix = m.self_pair_matrix();
+    let find = |a: &str, b: &str| {
+        *matrix.iter().find(|p| m.name(p.a) == a && m.name(p.b) == b).unwrap_or_else(|| panic!("{a}–{b}"))
+    };
+    let checked = m.self_pairs();
+    // The two wrist-centre spheres overlap in every sample: not checked.
+    let wrist = find("wrist_3_link", "wrist_1_link");
+    assert_eq!((wrist.rule, wrist.touching_samples as usize), (PairRule::AlwaysTouching, SELF_PAIR_SAMPLES));
+    assert!(!checked.contains(&(wrist.a, wrist.b)));
+    // The probe meets the shoulder only when folded: checked.
+    let probe = find("shoulder_link", "probe body");
+    assert_eq!(probe.rule, PairRule::Checked);
+    assert!(probe.touching_samples > 0 && (probe.touching_samples as usize) < SELF_PAIR_SAMPLES);
+    assert!(checked.contains(&(probe.a, probe.b)));
+    // Neighbours are never checked; the matrix is the same every time.
+    let upper = find("shoulder_link", "upper_arm_link");
+    assert_eq!(upper.rule, PairRule::Adjacent);
+    let again = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    assert_eq!(again.self_pair_matrix(), matrix);
+    report(&format!(
+        "shape robot: {} pairs, {} checked: {:?}",
+        matrix.len(),
+        checked.len(),
+        matrix
+            .iter()
+            .map(|p| (m.name(p.a).to_string(), m.name(p.b).to_string(), p.rule, p.touching_samples))
+            .collect::<Vec<_>>()
+    ));
+}
+
+#[test]
+fn the_tip_exemption_needs_a_capsule_at_the_tip() {
+    let (mut robot, _) = shape_robot();
+    robot.geometry.tool.reverse();
+    let p = CollisionParams { tip_exempt_m: 0.01, ..CollisionParams::default() };
+    let e = CollisionModel::new(&robot, &box_scene(vec![]), p).unwrap_err().to_string();
+    assert!(e.contains("tip_exempt_m") && e.contains("probe body"), "{e}");
+    assert!(CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).is_ok());
+    // Bad shapes are errors naming the field.
+    let (mut bad, _) = shape_robot();
+    bad.geometry.links[3].kind =
+        ShapeKind::ConvexHull { points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X + DVec3::Y] };
+    let e =
+        CollisionModel::new(&bad, &box_scene(vec![]), CollisionParams::default()).unwrap_err().to_string();
+    assert!(e.contains("links[3].points") && e.contains("forearm_link"), "{e}");
+    bad.geometry.links[3].frame = 9;
+    assert!(CollisionModel::new(&bad, &box_scene(vec![]), CollisionParams::default()).is_err());
+    let (mut bad, _) = shape_robot();
+    bad.geometry.links[0].kind = ShapeKind::Cylinder { radius_m: f64::NAN, half_length_m: 0.1 };
+    let e =
+        CollisionModel::new(&bad, &box_scene(vec![]), CollisionParams::default()).unwrap_err().to_string();
+    assert!(e.contains("links[0].radius_m"), "{e}");
+}
+
+#[test]
+fn a_robot_file_tool_takes_boxes_cylinders_and_spheres() {
+    use reachplan::robot::description::RobotFile;
+    let file = |tool: &str| {
+        let text = format!("name = \"g\"\n[arm]\npreset = \"vs087\"\n[tool]\nxyz = [0.0, 0.0, 0.1]\n{tool}");
+        RobotFile::parse(&text, "g.toml").and_then(|f| f.build("g.toml", std::path::Path::new(".")))
+    };
+    let r = file(
+        "[[geometry.tool]]\nname = \"housing\"\nkind = \"box\"\nsize_m = [0.04, 0.06, 0.08]\nxyz = [0.0, 0.0, 0.04]\n\
+         [[geometry.tool]]\nkind = \"cylinder\"\nradius_m = 0.02\nlength_m = 0.1\nrpy = [0.0, 1.5707963267948966, 0.0]\n\
+         [[geometry.tool]]\nkind = \"sphere\"\nradius_m = 0.01\nxyz = [0.0, 0.0, 0.1]\n\
+         [[geometry.tool]]\na = [0.0, 0.0, 0.05]\nb = [0.0, 0.0, 0.1]\nradius_m = 0.005\n",
+    )
+    .unwrap();
+    let t = &r.geometry.tool;
+    assert_eq!(t.len(), 4);
+    assert_eq!(t[0].kind, ShapeKind::Cuboid { half_extents_m: DVec3::new(0.02, 0.03, 0.04) });
+    assert_eq!(t[0].pose.translation, DVec3::new(0.0, 0.0, 0.04));
+    assert_eq!(t[1].kind, ShapeKind::Cylinder { radius_m: 0.02, half_length_m: 0.05 });
+    assert!((t[1].pose.rotation * DVec3::Z - DVec3::X).length() < 1e-12);
+    assert_eq!((t[2].name.as_str(), &t[2].kind), ("tool 3", &ShapeKind::Sphere { radius_m: 0.01 }));
+    assert_eq!(t[3].capsule(), Some((DVec3::new(0.0, 0.0, 0.05), DVec3::new(0.0, 0.0, 0.1), 0.005)));
+    let m = CollisionModel::new(&r, &box_scene(vec![]), CollisionParams::default()).unwrap();
+    assert_eq!(m.collides(&BasePose::default(), &[0.0; 6]), None);
+    // A key of another kind, a missing key, a bad size: errors at the field.
+    let e = file("[[geometry.tool]]\nkind = \"sphere\"\nradius_m = 0.01\nsize_m = [1.0, 1.0, 1.0]\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("geometry.tool[0].size_m"), "{e}");
+    let e = file("[[geometry.tool]]\nkind = \"cylinder\"\nradius_m = 0.01\n").unwrap_err().to_string();
+    assert!(e.contains("geometry.tool[0].length_m"), "{e}");
+    let e = file("[[geometry.tool]]\nkind = \"box\"\nsize_m = [0.1, 0.0, 0.1]\n").unwrap_err().to_string();
+    assert!(e.contains("geometry.tool[0].half_extents_m"), "{e}");
+    let e = file("[[geometry.tool]]\nkind = \"cone\"\nradius_m = 0.01\n").unwrap_err().to_string();
+    assert!(e.contains("cone"), "{e}");
 }

@@ -445,13 +445,14 @@ fn presets_keep_their_collision_geometry() {
     let tool = &drill.geometry.tool;
     let names: Vec<&str> = tool.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["drill bracket", "drill housing", "drill bit"]);
-    assert_eq!(tool.iter().map(|c| c.radius_m).collect::<Vec<_>>(), [0.02, 0.04, 0.005]);
+    let caps: Vec<(DVec3, DVec3, f64)> = tool.iter().map(|c| c.capsule().unwrap()).collect();
+    assert_eq!(caps.iter().map(|c| c.2).collect::<Vec<_>>(), [0.02, 0.04, 0.005]);
     let tip = drill.tool.translation;
-    assert_eq!(tool[2].b, tip);
-    assert!((tool[1].b - (tip - 0.05 * DVec3::Z)).length() < 1e-15);
-    assert!((tool[1].a - (tip - 0.25 * DVec3::Z)).length() < 1e-15);
-    assert_eq!(tool[0].a, DVec3::new(0.0, 0.0, 0.02));
-    assert_eq!(tool[0].b, DVec3::new(tip.x, tip.y, 0.02));
+    assert_eq!(caps[2].1, tip);
+    assert!((caps[1].1 - (tip - 0.05 * DVec3::Z)).length() < 1e-15);
+    assert!((caps[1].0 - (tip - 0.25 * DVec3::Z)).length() < 1e-15);
+    assert_eq!(caps[0].0, DVec3::new(0.0, 0.0, 0.02));
+    assert_eq!(caps[0].1, DVec3::new(tip.x, tip.y, 0.02));
 }
 
 /// A fixed VS-087 (preset arm) with `geometry` appended to its description.
@@ -466,7 +467,7 @@ fn a_robot_file_without_geometry_takes_the_preset_arms_radii_or_the_derived_defa
     let r = vs087_file("").unwrap();
     assert_eq!(r.geometry.link_radii_m, presets::VS087_LINK_RADII_M);
     assert_eq!(r.geometry.tool.len(), 1);
-    assert_eq!((r.geometry.tool[0].b, r.geometry.tool[0].radius_m), (DVec3::new(0.0, 0.0, 0.1), 0.02));
+    assert_eq!(r.geometry.tool[0].capsule(), Some((DVec3::ZERO, DVec3::new(0.0, 0.0, 0.1), 0.02)));
     assert_eq!(r.geometry.tool, reachplan::robot::RobotGeometry::derived_tool(&r.tool));
     // The annotated file's OPW arm names no preset: the derived default, whatever its name.
     let from_file = reachplan::robot::description::load(&example_file()).unwrap();
@@ -481,8 +482,9 @@ fn a_robot_file_without_geometry_takes_the_preset_arms_radii_or_the_derived_defa
     assert_eq!(with.geometry.link_radii_m, paper.link_radii_m);
     assert_eq!(with.geometry.tool.len(), 3);
     for (a, b) in with.geometry.tool.iter().zip(&paper.tool) {
-        assert_eq!((&a.name, a.radius_m), (&b.name, b.radius_m));
-        assert!((a.a - b.a).length() < 1e-12 && (a.b - b.b).length() < 1e-12, "{a:?} vs {b:?}");
+        let ((a0, a1, ar), (b0, b1, br)) = (a.capsule().unwrap(), b.capsule().unwrap());
+        assert_eq!((&a.name, ar), (&b.name, br));
+        assert!((a0 - b0).length() < 1e-12 && (a1 - b1).length() < 1e-12, "{a:?} vs {b:?}");
     }
 }
 
@@ -503,8 +505,8 @@ fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
     assert_eq!(thick.geometry.link_radii_m, [0.25; 6]);
     assert_eq!(thin.geometry.tool.len(), 1);
     assert_eq!(
-        (thin.geometry.tool[0].name.as_str(), thin.geometry.tool[0].b, thin.geometry.tool[0].radius_m),
-        ("probe", DVec3::new(0.0, 0.0, 0.1), 0.01)
+        (thin.geometry.tool[0].name.as_str(), thin.geometry.tool[0].capsule()),
+        ("probe", Some((DVec3::ZERO, DVec3::new(0.0, 0.0, 0.1), 0.01)))
     );
     // A small box 0.18 m beside the upper arm's axis at the zero configuration.
     let q = [0.0; 6];

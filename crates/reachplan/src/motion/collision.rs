@@ -1,75 +1,102 @@
-//! The collision model: the robot as capsules and a box, the scene as boxes and a triangle mesh.
+//! The collision model: the robot as capsules, spheres, boxes, cylinders and convex hulls and a
+//! box for the base, the scene as boxes and a triangle mesh.
 //!
 //! - **Input**: a [`Robot`], a [`Scene`] and [`CollisionParams`]; the robot's shapes are its
 //!   own [`Robot::geometry`] (data of the robot description: presets carry theirs, a robot file
-//!   may give a `[geometry]` section, the rest is [`RobotGeometry::derived`]; see
+//!   may give a `[geometry]` section, a URDF's `<collision>` elements come through
+//!   [`RobotGeometry::from_shapes`], the rest is [`RobotGeometry::derived`]; see
 //!   [`robot::geometry`](crate::robot::geometry)) or are given ([`CollisionModel::with_geometry`]).
 //! - **Output**: a [`CollisionModel`] answering, for a base pose and arm joints, whether any two
 //!   bodies overlap ([`CollisionModel::collides`], naming the two [`Body`]s) and whether a
 //!   straight joint-space segment stays free ([`CollisionModel::first_collision_on_segment`],
 //!   [`CollisionModel::segment_is_free`]).
-//! - **Shapes** (robot shapes grow by `margin_m`, except the base box against the scene): arm
-//!   link `k` is a capsule from the origin of
-//!   joint frame `k − 1` (the arm root for `k = 0`) to the origin of joint frame `k`, the last
-//!   one to the tip frame, of radius [`RobotGeometry::link_radii_m`]`[k]`; tool capsules
-//!   ([`RobotGeometry::tool`]) ride on the tip frame; the mobile base is a box over its
-//!   footprint from the floor to `height_m`; the floor is the plane z = 0; obstacles are boxes;
-//!   the workpiece is a parry [`TriMesh`](parry3d_f64::shape::TriMesh) (surface only: a shape
-//!   wholly inside a closed mesh is not seen, which the segment check's bound rules out for
-//!   motions that start outside).
-//! - **Self-collision**: every pair of robot shapes is checked except those within one rigid
-//!   group or adjacent in the chain (link `k` and `k + 1`; the last link and every tool capsule;
-//!   tool capsules among themselves; the base column and the base) and those that overlap at
-//!   the zero configuration (they touch by construction); likewise shapes that touch the floor at
-//!   the zero configuration (an arm standing on the floor) are not tested against it; [`CollisionModel::self_pairs`] lists
-//!   the pairs checked. For the paper's robot (6 links, 3 drill capsules, the base): of the 45
-//!   pairs, 5 link–link, 3 flange–drill and 3 drill–drill neighbours and the column on the base
-//!   are excluded, none overlaps at the zero configuration, and 33 are checked.
+//! - **Shapes** (robot shapes grow by `margin_m`, except the base box against the scene): every
+//!   robot shape rides on one frame of the arm (0 = root, `k` moves with joint `k`, the tool on
+//!   the flange) at a fixed pose ([`Shape`](crate::robot::Shape)); the link capsules of the
+//!   capsule-per-link geometry run between joint-frame origins (link `k` from joint frame
+//!   `k − 1`, the arm root for `k = 0`, to joint frame `k`, the last one to the tip frame, radius
+//!   [`RobotGeometry::link_radii_m`]`[k]`) and stand in for every frame without a shape of its
+//!   own. Capsules grow their radius; spheres their radius; boxes, cylinders and hulls become
+//!   parry round shapes (`RoundCuboid`, `RoundCylinder`, `RoundConvexPolyhedron`, the margin as
+//!   border radius: the exact Minkowski sum with a ball of radius `margin_m`; a hull is built
+//!   once, at model build). The mobile base is a box over its footprint from the floor to
+//!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a parry
+//!   [`TriMesh`](parry3d_f64::shape::TriMesh) (surface only: a shape wholly inside a closed mesh
+//!   is not seen, which the segment check's bound rules out for motions that start outside).
+//! - **Narrow phase**: capsule–capsule in closed form (segment distance ≤ radius sum: the
+//!   presets' path, unchanged); every other pair by parry's `intersection_test` (GJK on the
+//!   round shapes; BVH for the mesh); a shape against the floor by its support point along −z.
+//! - **Self-collision** (MoveIt's SRDF rules, found by sampling at model build): a pair is not
+//!   checked when its shapes ride on one rigid body or on neighbouring ones (frames `k` and
+//!   `k + 1`; the tool rides with frame 6; the base is the neighbour of frame 0 only), when the
+//!   pair overlaps in every one of [`SELF_PAIR_SAMPLES`] seeded random configurations within the
+//!   limits ([`PairRule::AlwaysTouching`]), or when it overlaps at the zero configuration
+//!   ([`PairRule::TouchingAtZero`]: touching by construction). Unlike MoveIt, a pair that
+//!   touched in *none* of the samples is still checked ([`PairRule::CheckedNeverSeen`]): a
+//!   random sample rarely lands near a joint limit, where such a pair may meet, and a far pair
+//!   costs only its bounding-box test. Shapes that reach below the floor at the zero
+//!   configuration (an arm standing on it) are not tested against it.
+//!   [`CollisionModel::self_pairs`] lists the pairs checked, [`CollisionModel::self_pair_matrix`]
+//!   all with their rule and sample count. For the paper's robot (6 link capsules, 3 drill
+//!   capsules, the base): of the 45 pairs, 5 link–link, 3 flange–drill and 3 drill–drill
+//!   neighbours and the column on the base are excluded, none overlaps at the zero configuration
+//!   or in every sample, and 33 are checked (as before the sampling: the sampled rule gives the
+//!   presets what the adjacency rule gave). Sampling takes milliseconds (the bench
+//!   `build_model`), so it is done at every model build, not cached.
 //! - **Drilling**: the bit may touch the workpiece only at its own hole. Check the pose at the
 //!   standoff (tip at `target − standoff · direction`, standoff ≥ margin + bit radius clears a
 //!   surface met head-on), or set `tip_exempt_m` to leave that much of the tool's end out of the
-//!   workpiece test only (obstacles still see it).
-//! - **Swept-distance bound** (segment check): along `q(s) = q0 + s·Δq`, `s ∈ [0, 1]`, an end
-//!   point of a capsule's axis moved by joints `J` travels at most `Σ_{j ∈ J} |Δq_j| · R_j`, where
-//!   `R_j` bounds its distance from joint `j`'s axis by the sum of the joint offsets from joint
-//!   `j` out to it (configuration-independent, by the triangle inequality); every point of the
-//!   axis segment, a convex combination of the ends, travels no more than the faster end, so the
-//!   capsule stays within that distance (Hausdorff) of where it was. `D` = the largest such sum
-//!   over the shapes ([`CollisionModel::swept_bound_m`]). The segment is sampled at
-//!   `n = ⌈D / resolution_m⌉` equal steps, both ends included, so between neighbouring samples
-//!   no shape moves more than `resolution_m`, and every intermediate pose is within
+//!   workpiece test only (obstacles still see it). The tip is held by the last tool shape, which
+//!   must then be a capsule ending (`b`) at the tip; the model refuses the exemption otherwise.
+//! - **Swept-distance bound** (segment check): along `q(s) = q0 + s·Δq`, `s ∈ [0, 1]`, a point
+//!   `p` rigidly attached to a frame moved by joints `J` travels at most `Σ_{j ∈ J} |Δq_j| · R_j`,
+//!   where `R_j` bounds its distance from joint `j`'s axis: the sum of the joint offsets from
+//!   joint `j` out to the frame's origin plus `|p|` in the frame (configuration-independent, by
+//!   the triangle inequality). A shape's core (a capsule's segment, a sphere's centre, a box's,
+//!   cylinder's or hull's solid) lies within [`Shape::core_extent_m`](crate::robot::Shape::core_extent_m)
+//!   of its frame's origin (≤ the centre offset plus the bounding-sphere radius), so every core
+//!   point stays within that sum of where it was; the grown shape is the core plus a ball, which
+//!   stays within the same distance (Hausdorff). For link capsules between two frames, the
+//!   origin of joint frame `k` does not move with joint `k` itself, which the bound uses. `D` =
+//!   the largest such sum over the shapes ([`CollisionModel::swept_bound_m`]). The segment is
+//!   sampled at `n = ⌈D / resolution_m⌉` equal steps, both ends included, so between neighbouring
+//!   samples no shape moves more than `resolution_m`, and every intermediate pose is within
 //!   `resolution_m / 2` of a checked one. With `resolution_m ≤ margin_m` (the default sets both
 //!   to 0.01 m) the un-inflated robot keeps ≥ `margin_m / 2` from the scene (and robot–robot
 //!   pairs ≥ `2·margin_m − resolution_m`) along a segment whose samples are free.
 //! - **Complexity**: one call is one forward kinematics, then a broad phase (axis-aligned boxes
-//!   around every shape, the whole robot and every obstacle; a bounding box around the mesh),
-//!   closed-form segment–segment distances for self-collision, and parry's GJK (capsule–box) or
-//!   BVH (capsule–mesh) for the pairs that survive: median ≈ 1.5 µs a call on the wing scene (the
-//!   bench `collision`). A segment costs `n + 1` calls.
+//!   around every shape — a convex shape's from its local box turned into the world, no vertex
+//!   loop —, the whole robot and every obstacle; a bounding box around the mesh), closed-form
+//!   segment–segment distances for capsule pairs, and parry's GJK or BVH for the pairs that
+//!   survive: median ≈ 1.5 µs a call on the wing scene for the paper's capsules, and within
+//!   5 µs for seven 98-point hulls and the drill (the bench `collision`). A segment costs
+//!   `n + 1` calls.
 //! - **Failure**: [`CollisionModel::new`] refuses non-finite or negative parameters, a robot
-//!   whose geometry fails [`RobotGeometry::validate`], and a workpiece mesh with indices
-//!   out of range or non-finite vertices ([`Error::InvalidParameter`]). Non-finite joints or base
-//!   poses are reported as a contact of [`Body::InvalidInput`] with itself, never a panic.
+//!   whose geometry fails [`RobotGeometry::validate`], a tip exemption without a tip capsule,
+//!   and a workpiece mesh with indices out of range or non-finite vertices
+//!   ([`Error::InvalidParameter`]). Non-finite joints or base poses are reported as a contact
+//!   of [`Body::InvalidInput`] with itself, never a panic.
 
-use glam::DVec3;
+use glam::{DMat3, DQuat, DVec3};
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, TriMesh as ParryMesh};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, TriMesh as ParryMesh};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-pub use crate::robot::geometry::{FrameCapsule, LINK_NAMES, MAX_TOOL_CAPSULES, RobotGeometry};
-use crate::robot::{BasePose, Iso3, Joints, Robot, SerialChain};
+use crate::robot::ShapeKind;
+pub use crate::robot::geometry::{
+    LINK_NAMES, MAX_LINK_SHAPES, MAX_TOOL_CAPSULES, MAX_TOOL_SHAPES, RobotGeometry,
+};
+use crate::robot::{BasePose, Iso3, Joints, Robot, SerialChain, random_joints};
 use crate::task::Scene;
 
 /// The most samples one segment check takes; a segment needing more is reported as colliding
 /// (with [`Body::InvalidInput`]).
 pub const MAX_SEGMENT_STEPS: usize = 1_000_000;
 
-const LINKS: usize = 6;
 /// Slack of the self-collision broad phase, m.
 const SELF_SLACK_M: f64 = 1e-9;
-const MAX_SHAPES: usize = LINKS + MAX_TOOL_CAPSULES;
 
 /// Parameters of the collision model.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -113,10 +140,13 @@ impl CollisionParams {
 /// A body of the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Body {
-    /// Arm link capsule `0..6` (see [`LINK_NAMES`]).
+    /// The capsule standing in for arm frame `0..=6` (for the capsule-per-link geometry, link
+    /// capsule `k` of [`LINK_NAMES`]).
     Link(u8),
-    /// Tool capsule (index into [`RobotGeometry::tool`]).
+    /// Tool shape (index into [`RobotGeometry::tool`]).
     Tool(u8),
+    /// Arm shape (index into [`RobotGeometry::links`]).
+    Shape(u16),
     /// The mobile base box.
     Base,
     /// The floor, z = 0.
@@ -155,7 +185,18 @@ struct Aabb {
     hi: DVec3,
 }
 
+impl Default for Aabb {
+    fn default() -> Self {
+        Aabb::EMPTY
+    }
+}
+
 impl Aabb {
+    #[inline]
+    fn grown(&self, d: f64) -> Aabb {
+        Aabb { lo: self.lo - DVec3::splat(d), hi: self.hi + DVec3::splat(d) }
+    }
+
     const EMPTY: Aabb = Aabb { lo: DVec3::splat(f64::INFINITY), hi: DVec3::splat(f64::NEG_INFINITY) };
 
     #[inline]
@@ -186,20 +227,64 @@ struct SceneBox {
     shape: Cuboid,
 }
 
+/// How a robot shape is tested.
+#[derive(Debug, Clone)]
+enum Geom {
+    /// The segment `a`–`b` (ends on `frames[0]`, `frames[1]`) grown by `radius`: closed-form
+    /// tests against other capsules.
+    Capsule,
+    /// A parry convex shape with the margin in it (a ball's radius, a round border), at `pose`
+    /// in `frames[0]`; `local` is its bounding box in the pose's coordinates (centre, half).
+    Convex { pose: Iso3, shape: SharedShape, local: (DVec3, DVec3) },
+}
+
 #[derive(Debug, Clone)]
 struct RobotShape {
     body: Body,
+    name: String,
     /// Index of the frame it rides on: 0 = arm root, `k + 1` = joint frame `k`, 7 = tip.
     frames: [usize; 2],
-    /// Ends in their frames.
+    /// Capsule ends in their frames.
     a: DVec3,
     b: DVec3,
-    /// Radius including the margin.
+    /// Capsule radius including the margin.
     radius: f64,
+    geom: Geom,
+    /// Rigid group for adjacency: 1 + the frame (the tool rides with frame 6); the base is 0.
+    group: u8,
     /// Joints that move it (the prefix 0..moved_by).
     moved_by: usize,
-    /// `R_j` of the module doc (largest over the two ends), joint j < moved_by.
+    /// `R_j` of the module doc (largest over the shape's points), joint j < moved_by.
     reach: [f64; 6],
+}
+
+/// Why a robot pair is or is not checked (MoveIt's SRDF reasons).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PairRule {
+    /// Checked: the pair touched in some of the samples but not all.
+    Checked,
+    /// Checked although it touched in none of the samples (kept: see the module doc).
+    CheckedNeverSeen,
+    /// Not checked: the two shapes ride on one rigid body or on neighbouring ones.
+    Adjacent,
+    /// Not checked: they overlap at the zero configuration (they touch by construction).
+    TouchingAtZero,
+    /// Not checked: they overlapped in every one of the samples.
+    AlwaysTouching,
+}
+
+/// One robot–robot pair of the self-collision matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SelfPair {
+    /// The first shape (the lower index).
+    pub a: Body,
+    /// The second shape, or [`Body::Base`].
+    pub b: Body,
+    /// Whether and why (not) checked.
+    pub rule: PairRule,
+    /// In how many of the [`SELF_PAIR_SAMPLES`] samples the two overlapped (margin included);
+    /// 0 for adjacent pairs (not sampled).
+    pub touching_samples: u32,
 }
 
 /// The collision model of a robot in a scene.
@@ -216,21 +301,91 @@ pub struct CollisionModel {
     self_pairs: Vec<(u8, u8)>,
     /// Shapes checked against the base box.
     base_pairs: Vec<u8>,
+    /// The whole matrix, checked or not.
+    matrix: Vec<SelfPair>,
     /// Shapes that touch the floor at the zero configuration (an arm standing on it).
     floor_exempt: Vec<bool>,
+    /// The shape holding the tool tip (the last tool shape, a capsule), for `tip_exempt_m`.
+    tip_holder: Option<usize>,
     boxes: Vec<SceneBox>,
     scene_aabb: Aabb,
     mesh: Option<(ParryMesh, Aabb)>,
     obstacle_names: Vec<String>,
 }
 
-/// One shape's end points (world or base frame) and radius.
+/// One shape placed in the base or world frame: a capsule's ends and radius, or a convex
+/// shape's pose (`a`, `rot`); its bounding box either way.
 #[derive(Debug, Clone, Copy, Default)]
 struct Placed {
     a: DVec3,
     b: DVec3,
     r: f64,
+    rot: DQuat,
+    aabb: Aabb,
 }
+
+impl Placed {
+    fn capsule(a: DVec3, b: DVec3, r: f64) -> Self {
+        Placed { a, b, r, rot: DQuat::IDENTITY, aabb: Aabb::of_capsule(a, b, r) }
+    }
+
+    fn convex(pose: Iso3, (c, h): (DVec3, DVec3)) -> Self {
+        let m = DMat3::from_quat(pose.rotation);
+        let half = m.x_axis.abs() * h.x + m.y_axis.abs() * h.y + m.z_axis.abs() * h.z;
+        let centre = pose.transform_point(c);
+        Placed {
+            a: pose.translation,
+            b: DVec3::ZERO,
+            r: 0.0,
+            rot: pose.rotation,
+            aabb: Aabb { lo: centre - half, hi: centre + half },
+        }
+    }
+
+    fn pose(&self) -> Pose {
+        Pose::from_parts(self.a, self.rot)
+    }
+
+    /// The same shape moved by `t`.
+    fn moved(&self, t: &Iso3, geom: &Geom) -> Self {
+        match geom {
+            Geom::Capsule => Placed::capsule(t.transform_point(self.a), t.transform_point(self.b), self.r),
+            Geom::Convex { local, .. } => {
+                Placed::convex(*t * Iso3 { rotation: self.rot, translation: self.a }, *local)
+            }
+        }
+    }
+}
+
+/// Shapes placed for one call: on the stack for up to 16 shapes.
+struct Buf {
+    small: [Placed; 16],
+    big: Vec<Placed>,
+    n: usize,
+}
+
+impl Buf {
+    #[inline]
+    fn new(n: usize) -> Self {
+        let big = if n > 16 { vec![Placed::default(); n] } else { Vec::new() };
+        Buf { small: [Placed::default(); 16], big, n }
+    }
+
+    #[inline]
+    fn as_slice(&self) -> &[Placed] {
+        if self.n > 16 { &self.big } else { &self.small[..self.n] }
+    }
+
+    #[inline]
+    fn as_mut_slice(&mut self) -> &mut [Placed] {
+        if self.n > 16 { &mut self.big } else { &mut self.small[..self.n] }
+    }
+}
+
+/// The number of random configurations the self-collision matrix is sampled at.
+pub const SELF_PAIR_SAMPLES: usize = 1000;
+/// The seed of those samples ([`random_joints`]).
+pub const SELF_PAIR_SEED: u64 = 0x5e1f_c011;
 
 impl CollisionModel {
     /// The model of `robot` in `scene` with the robot's own geometry ([`Robot::geometry`]).
@@ -275,30 +430,113 @@ impl CollisionModel {
                 f => offs.get(j + 1..f).map_or(0.0, |o| o.iter().sum::<f64>()),
             }
         };
+        let capsule =
+            |body: Body, name: String, frames: [usize; 2], a: DVec3, b: DVec3, r: f64, group: u8| {
+                RobotShape {
+                    body,
+                    name,
+                    frames,
+                    a,
+                    b,
+                    radius: r + margin,
+                    geom: Geom::Capsule,
+                    group,
+                    moved_by: 0,
+                    reach: [0.0; 6],
+                }
+            };
         let mut shapes = Vec::new();
-        for k in 0..LINKS {
-            let frames = [k, if k == LINKS - 1 { 7 } else { k + 1 }];
-            shapes.push(RobotShape {
-                body: Body::Link(k as u8),
-                frames,
-                a: DVec3::ZERO,
-                b: DVec3::ZERO,
-                radius: geometry.link_radii_m[k] + margin,
-                moved_by: 0,
-                reach: [0.0; 6],
-            });
+        for (f, fallback) in geometry.fallback_frames().iter().enumerate() {
+            if let Some((k, (fa, fb))) = *fallback {
+                let name = if geometry.frame_names.is_empty() {
+                    LINK_NAMES.get(f).copied().unwrap_or(LINK_NAMES[5]).to_string()
+                } else {
+                    geometry.frame_name(f).to_string()
+                };
+                let r = geometry.link_radii_m[k];
+                shapes.push(capsule(
+                    Body::Link(f as u8),
+                    name,
+                    [fa, fb],
+                    DVec3::ZERO,
+                    DVec3::ZERO,
+                    r,
+                    1 + f as u8,
+                ));
+            }
         }
-        for (i, c) in geometry.tool.iter().enumerate() {
-            shapes.push(RobotShape {
-                body: Body::Tool(i as u8),
-                frames: [7, 7],
-                a: c.a,
-                b: c.b,
-                radius: c.radius_m + margin,
-                moved_by: 0,
-                reach: [0.0; 6],
-            });
+        let convex = |s: &crate::robot::Shape| -> Result<Geom> {
+            let shape = match &s.kind {
+                ShapeKind::Sphere { radius_m } => SharedShape::ball(radius_m + margin),
+                ShapeKind::Cuboid { half_extents_m: h } if margin > 0.0 => {
+                    SharedShape::round_cuboid(h.x, h.y, h.z, margin)
+                }
+                ShapeKind::Cuboid { half_extents_m: h } => SharedShape::cuboid(h.x, h.y, h.z),
+                ShapeKind::Cylinder { radius_m, half_length_m } => {
+                    // parry's cylinders stand along y; URDF's along z.
+                    let c = if margin > 0.0 {
+                        SharedShape::round_cylinder(*half_length_m, *radius_m, margin)
+                    } else {
+                        SharedShape::cylinder(*half_length_m, *radius_m)
+                    };
+                    return Ok(convex_geom(
+                        s.pose * Iso3::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+                        c,
+                    ));
+                }
+                ShapeKind::ConvexHull { points } => {
+                    let hull = if margin > 0.0 {
+                        SharedShape::round_convex_hull(points, margin)
+                    } else {
+                        SharedShape::convex_hull(points)
+                    };
+                    hull.ok_or_else(|| {
+                        Error::param(
+                            "geometry",
+                            format!("`{}`: no convex hull of its {} points", s.name, points.len()),
+                        )
+                    })?
+                }
+                ShapeKind::Capsule { .. } => unreachable!("capsules are not convex shapes here"),
+            };
+            Ok(convex_geom(s.pose, shape))
+        };
+        let tool_start = geometry.links.len();
+        for (i, s) in geometry.links.iter().chain(&geometry.tool).enumerate() {
+            let (body, frame, group) = if i < tool_start {
+                (Body::Shape(i as u16), s.frame, 1 + s.frame as u8)
+            } else {
+                (Body::Tool((i - tool_start) as u8), 7, 7)
+            };
+            match s.capsule() {
+                Some((a, b, r)) => shapes.push(capsule(body, s.name.clone(), [frame, frame], a, b, r, group)),
+                None => shapes.push(RobotShape {
+                    body,
+                    name: s.name.clone(),
+                    frames: [frame, frame],
+                    a: DVec3::ZERO,
+                    b: DVec3::ZERO,
+                    radius: 0.0,
+                    geom: convex(s)?,
+                    group,
+                    moved_by: 0,
+                    reach: [0.0; 6],
+                }),
+            }
         }
+        let tip_holder = match geometry.tool.last() {
+            Some(s) if s.capsule().is_some() => Some(shapes.len() - 1),
+            Some(s) if params.tip_exempt_m > 0.0 => {
+                return Err(Error::param(
+                    "tip_exempt_m",
+                    format!(
+                        "the last tool shape `{}` holds the tip and must be a capsule for the exemption",
+                        s.name
+                    ),
+                ));
+            }
+            _ => None,
+        };
         // Which joints move an end: the origin of joint frame k (index k + 1) moves with joints
         // 0..k, a point off it with 0..=k as well; the tip frame with all six.
         let movers = |frame: usize, p: DVec3| -> usize {
@@ -309,14 +547,30 @@ impl CollisionModel {
                 f => f,
             }
         };
-        for s in &mut shapes {
-            let ends = [(s.frames[0], s.a), (s.frames[1], s.b)];
-            s.moved_by = ends.iter().map(|&(f, p)| movers(f, p)).max().unwrap_or(0);
-            for j in 0..s.moved_by {
-                let end = |(f, p): (usize, DVec3)| {
-                    if j < movers(f, p) { chain_dist(j, f) + p.length() } else { 0.0 }
-                };
-                s.reach[j] = end(ends[0]).max(end(ends[1]));
+        let extents: Vec<f64> = {
+            let mut v = vec![0.0; shapes.len() - geometry.links.len() - geometry.tool.len()];
+            v.extend(geometry.links.iter().chain(&geometry.tool).map(|s| s.core_extent_m()));
+            v
+        };
+        for (s, extent) in shapes.iter_mut().zip(extents) {
+            match s.geom {
+                Geom::Capsule => {
+                    let ends = [(s.frames[0], s.a), (s.frames[1], s.b)];
+                    s.moved_by = ends.iter().map(|&(f, p)| movers(f, p)).max().unwrap_or(0);
+                    for j in 0..s.moved_by {
+                        let end = |(f, p): (usize, DVec3)| {
+                            if j < movers(f, p) { chain_dist(j, f) + p.length() } else { 0.0 }
+                        };
+                        s.reach[j] = end(ends[0]).max(end(ends[1]));
+                    }
+                }
+                Geom::Convex { .. } => {
+                    let f = s.frames[0];
+                    s.moved_by = if f == 7 { 6 } else { f };
+                    for j in 0..s.moved_by {
+                        s.reach[j] = chain_dist(j, f) + extent;
+                    }
+                }
             }
         }
         let base_box = robot.base.map(|b| {
@@ -373,51 +627,129 @@ impl CollisionModel {
             base_box,
             self_pairs: Vec::new(),
             base_pairs: Vec::new(),
+            matrix: Vec::new(),
             floor_exempt: Vec::new(),
+            tip_holder,
             boxes,
             scene_aabb,
             mesh,
             obstacle_names: scene.obstacles.iter().map(|b| b.name.clone()).collect(),
         };
-        model.choose_pairs();
+        model.choose_pairs(&robot.arm);
         Ok(model)
     }
 
-    /// Self pairs: all but rigid / adjacent ones and those overlapping at the zero configuration.
-    fn choose_pairs(&mut self) {
-        let placed = self.place(&[0.0; 6], &self.mount);
-        let n = self.shapes.len();
-        let adjacent = |i: usize, j: usize| -> bool {
-            let (bi, bj) = (self.shapes[i].body, self.shapes[j].body);
-            match (bi, bj) {
-                (Body::Link(a), Body::Link(b)) => a.abs_diff(b) <= 1,
-                (Body::Link(a), Body::Tool(_)) | (Body::Tool(_), Body::Link(a)) => a as usize == LINKS - 1,
-                (Body::Tool(_), Body::Tool(_)) => true,
-                _ => false,
+    /// Whether robot shapes `i` and `j` (placed in one frame) overlap.
+    #[inline]
+    fn pair_touches(&self, i: usize, j: usize, p: &Placed, q: &Placed) -> bool {
+        match (&self.shapes[i].geom, &self.shapes[j].geom) {
+            (Geom::Capsule, Geom::Capsule) => segment_distance(p.a, p.b, q.a, q.b) <= p.r + q.r,
+            (Geom::Capsule, Geom::Convex { shape, .. }) => capsule_convex(p, &q.pose(), shape.as_ref()),
+            (Geom::Convex { shape, .. }, Geom::Capsule) => capsule_convex(q, &p.pose(), shape.as_ref()),
+            (Geom::Convex { shape: s, .. }, Geom::Convex { shape: t, .. }) => {
+                query::intersection_test(&p.pose(), s.as_ref(), &q.pose(), t.as_ref()).unwrap_or(true)
             }
-        };
+        }
+    }
+
+    /// Whether robot shape `i` (placed) overlaps the box `centre ± half` placed by `pose`.
+    #[inline]
+    fn touches_cuboid(&self, i: usize, p: &Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
+        match &self.shapes[i].geom {
+            Geom::Capsule => capsule_cuboid(*p, pose, cuboid),
+            Geom::Convex { shape, .. } => {
+                query::intersection_test(&p.pose(), shape.as_ref(), pose, cuboid).unwrap_or(true)
+            }
+        }
+    }
+
+    /// Whether robot shape `i` (placed) reaches below z = 0.
+    #[inline]
+    fn below_floor(&self, i: usize, p: &Placed) -> bool {
+        if p.aabb.lo.z >= 0.0 {
+            return false;
+        }
+        match &self.shapes[i].geom {
+            Geom::Capsule => true,
+            Geom::Convex { shape, .. } => match shape.as_support_map() {
+                Some(sm) => sm.support_point(&p.pose(), -DVec3::Z).z < 0.0,
+                None => true,
+            },
+        }
+    }
+
+    /// The self-collision matrix (MoveIt's SRDF rules): pairs on one rigid body or on
+    /// neighbouring ones, pairs overlapping at the zero configuration and pairs overlapping in
+    /// every one of [`SELF_PAIR_SAMPLES`] seeded random configurations are not checked.
+    fn choose_pairs(&mut self, arm: &crate::robot::Arm) {
+        let zero = self.place(&[0.0; 6], &self.mount);
+        let zero = zero.as_slice();
+        let n = self.shapes.len();
+        // Candidates: (i, j) with j = n for the base, and whether they touch at zero.
+        let mut cand: Vec<(usize, usize, bool)> = Vec::new();
+        let mut matrix = Vec::new();
         for i in 0..n {
-            for j in i + 1..n {
-                if adjacent(i, j) {
+            for j in i + 1..=n {
+                let base = j == n;
+                if base && self.base_box.is_none() {
                     continue;
                 }
-                let (p, q) = (placed[i], placed[j]);
-                if segment_distance(p.a, p.b, q.a, q.b) > p.r + q.r {
+                let gj = if base { 0 } else { self.shapes[j].group };
+                let b = if base { Body::Base } else { self.shapes[j].body };
+                let rule = if self.shapes[i].group.abs_diff(gj) <= 1 {
+                    PairRule::Adjacent
+                } else {
+                    cand.push((i, j, self.touch(i, j, zero)));
+                    PairRule::Checked
+                };
+                matrix.push(SelfPair { a: self.shapes[i].body, b, rule, touching_samples: 0 });
+            }
+        }
+        let mut counts = vec![0u32; cand.len()];
+        for q in random_joints(arm, SELF_PAIR_SAMPLES, SELF_PAIR_SEED) {
+            let placed = self.place(&q, &self.mount);
+            for (c, &(i, j, _)) in counts.iter_mut().zip(&cand) {
+                if self.touch(i, j, placed.as_slice()) {
+                    *c += 1;
+                }
+            }
+        }
+        for (m, (&(i, j, at_zero), &c)) in
+            matrix.iter_mut().filter(|m| m.rule == PairRule::Checked).zip(cand.iter().zip(&counts))
+        {
+            m.touching_samples = c;
+            m.rule = if c as usize == SELF_PAIR_SAMPLES {
+                PairRule::AlwaysTouching
+            } else if at_zero {
+                PairRule::TouchingAtZero
+            } else if c == 0 {
+                PairRule::CheckedNeverSeen
+            } else {
+                PairRule::Checked
+            };
+            if matches!(m.rule, PairRule::Checked | PairRule::CheckedNeverSeen) {
+                if j == n {
+                    self.base_pairs.push(i as u8);
+                } else {
                     self.self_pairs.push((i as u8, j as u8));
                 }
             }
         }
-        self.floor_exempt = placed[..n].iter().map(|p| p.a.z.min(p.b.z) - p.r < 0.0).collect();
-        if let Some((c, h)) = self.base_box {
-            for (i, s) in self.shapes.iter().enumerate() {
-                if s.body == Body::Link(0) {
-                    continue;
-                }
-                if !capsule_box(placed[i], c, h, &Iso3::IDENTITY) {
-                    self.base_pairs.push(i as u8);
-                }
-            }
+        self.matrix = matrix;
+        self.floor_exempt = (0..n).map(|i| self.below_floor(i, &zero[i])).collect();
+    }
+
+    /// Whether shapes `i` and `j` (`j` = the number of shapes for the base box) overlap.
+    fn touch(&self, i: usize, j: usize, placed: &[Placed]) -> bool {
+        let p = &placed[i];
+        if j == self.shapes.len() {
+            let Some((c, h)) = self.base_box else { return false };
+            let bb = Aabb { lo: c - h, hi: c + h };
+            return p.aabb.overlaps(&bb)
+                && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h));
         }
+        let q = &placed[j];
+        p.aabb.overlaps(&q.aabb) && self.pair_touches(i, j, p, q)
     }
 
     /// The parameters.
@@ -446,12 +778,18 @@ impl CollisionModel {
         v
     }
 
-    /// A body's name: a link or tool capsule's, `mobile base`, `floor`, the obstacle's,
-    /// `workpiece`, or `invalid input`.
+    /// Every robot–robot pair with its rule (checked or why not), in shape order.
+    pub fn self_pair_matrix(&self) -> &[SelfPair] {
+        &self.matrix
+    }
+
+    /// A body's name: a shape's (a link capsule's [`LINK_NAMES`] or the URDF link's, a tool
+    /// shape's), `mobile base`, `floor`, the obstacle's, `workpiece`, or `invalid input`.
     pub fn name(&self, body: Body) -> &str {
         match body {
-            Body::Link(k) => LINK_NAMES.get(k as usize).copied().unwrap_or("link"),
-            Body::Tool(i) => self.geometry.tool.get(i as usize).map(|c| c.name.as_str()).unwrap_or("tool"),
+            Body::Link(_) | Body::Tool(_) | Body::Shape(_) => {
+                self.shapes.iter().find(|s| s.body == body).map(|s| s.name.as_str()).unwrap_or("robot")
+            }
             Body::Base => "mobile base",
             Body::Floor => "floor",
             Body::Obstacle(i) => {
@@ -468,7 +806,13 @@ impl CollisionModel {
     }
 
     /// The robot's shapes (margin included) in the frame `frame · arm root`.
-    fn place(&self, q: &Joints, frame: &Iso3) -> [Placed; MAX_SHAPES] {
+    fn place(&self, q: &Joints, frame: &Iso3) -> Buf {
+        let mut out = Buf::new(self.shapes.len());
+        self.place_into(q, frame, out.as_mut_slice());
+        out
+    }
+
+    fn place_into(&self, q: &Joints, frame: &Iso3, out: &mut [Placed]) {
         let lf = self.chain.link_frames(q);
         let root = *frame;
         let world = |i: usize| -> Iso3 {
@@ -495,16 +839,21 @@ impl CollisionModel {
                 _ => world(f).transform_point(p),
             }
         };
-        let mut out = [Placed::default(); MAX_SHAPES];
         for (o, s) in out.iter_mut().zip(&self.shapes) {
-            *o = Placed { a: end(s.frames[0], s.a), b: end(s.frames[1], s.b), r: s.radius };
+            *o = match &s.geom {
+                Geom::Capsule => Placed::capsule(end(s.frames[0], s.a), end(s.frames[1], s.b), s.radius),
+                Geom::Convex { pose, local, .. } => {
+                    let f = s.frames[0];
+                    let w = if f == 7 { tip } else { world(f) };
+                    Placed::convex(w * *pose, *local)
+                }
+            };
         }
-        out
     }
 
     /// The first pair of overlapping bodies at base pose `base` and joints `q`, or `None`.
     ///
-    /// Order of the tests (the first contact found is returned): floor, base box, self pairs,
+    /// Order of the tests (the first contact found is returned): base box, floor, self pairs,
     /// obstacles, workpiece. Joint limits are not checked here.
     pub fn collides(&self, base: &BasePose, q: &Joints) -> Option<Contact> {
         if !(q.iter().all(|v| v.is_finite())
@@ -517,46 +866,44 @@ impl CollisionModel {
         let base_iso = base.iso();
         // Robot-internal tests in the base frame, where the base box is axis-aligned.
         let local = self.place(q, &self.mount);
+        let local = local.as_slice();
         let n = self.shapes.len();
         if let Some((c, h)) = self.base_box {
             let bb = Aabb { lo: c - h, hi: c + h };
             for &i in &self.base_pairs {
-                let p = local[i as usize];
-                if Aabb::of_capsule(p.a, p.b, p.r).overlaps(&bb) && capsule_box(p, c, h, &Iso3::IDENTITY) {
-                    return Some(Contact { a: self.shapes[i as usize].body, b: Body::Base });
+                let i = i as usize;
+                let p = &local[i];
+                if p.aabb.overlaps(&bb)
+                    && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h))
+                {
+                    return Some(Contact { a: self.shapes[i].body, b: Body::Base });
                 }
             }
         }
         // The floor is z = 0 in the base frame too.
-        for ((p, s), skip) in local.iter().zip(&self.shapes).zip(&self.floor_exempt) {
-            if !skip && p.a.z.min(p.b.z) - p.r < 0.0 {
-                return Some(Contact { a: s.body, b: Body::Floor });
+        for (i, (p, skip)) in local.iter().zip(&self.floor_exempt).enumerate() {
+            if !skip && self.below_floor(i, p) {
+                return Some(Contact { a: self.shapes[i].body, b: Body::Floor });
             }
         }
-        // Broad phase: capsules in disjoint boxes are apart (one box grows by a nanometre, far
+        // Broad phase: shapes in disjoint boxes are apart (one box grows by a nanometre, far
         // more than the rounding of either test, so the answer is the narrow phase's).
-        let mut boxes = [Aabb::EMPTY; MAX_SHAPES];
-        for (b, p) in boxes.iter_mut().zip(&local[..n]) {
-            *b = Aabb::of_capsule(p.a, p.b, p.r + 0.5 * SELF_SLACK_M);
-        }
         for &(i, j) in &self.self_pairs {
-            let (p, r) = (local[i as usize], local[j as usize]);
-            if !boxes[i as usize].overlaps(&boxes[j as usize]) {
+            let (i, j) = (i as usize, j as usize);
+            if !local[i].aabb.grown(0.5 * SELF_SLACK_M).overlaps(&local[j].aabb.grown(0.5 * SELF_SLACK_M)) {
                 continue;
             }
-            if segment_distance(p.a, p.b, r.a, r.b) <= p.r + r.r {
-                return Some(Contact { a: self.shapes[i as usize].body, b: self.shapes[j as usize].body });
+            if self.pair_touches(i, j, &local[i], &local[j]) {
+                return Some(Contact { a: self.shapes[i].body, b: self.shapes[j].body });
             }
         }
         // Scene tests in the world frame.
-        let mut world = [Placed::default(); MAX_SHAPES];
-        let mut aabbs = [Aabb::EMPTY; MAX_SHAPES];
+        let mut world = Buf::new(n);
+        let world = world.as_mut_slice();
         let mut all = Aabb::EMPTY;
         for i in 0..n {
-            let p = local[i];
-            world[i] = Placed { a: base_iso.transform_point(p.a), b: base_iso.transform_point(p.b), r: p.r };
-            aabbs[i] = Aabb::of_capsule(world[i].a, world[i].b, p.r);
-            all = all.union(&aabbs[i]);
+            world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
+            all = all.union(&world[i].aabb);
         }
         let base_world = match (self.base_box, self.params.base_against_scene) {
             (Some((c, h)), true) => {
@@ -588,8 +935,8 @@ impl CollisionModel {
             if !all.overlaps(&ob.aabb) {
                 continue;
             }
-            for i in 0..n {
-                if aabbs[i].overlaps(&ob.aabb) && capsule_cuboid(world[i], &ob.pose, &ob.shape) {
+            for (i, p) in world[..n].iter().enumerate() {
+                if p.aabb.overlaps(&ob.aabb) && self.touches_cuboid(i, p, &ob.pose, &ob.shape) {
                     return Some(Contact { a: self.shapes[i].body, b: Body::Obstacle(k as u32) });
                 }
             }
@@ -603,17 +950,28 @@ impl CollisionModel {
             }
             if all.overlaps(maabb) {
                 let exempt = self.params.tip_exempt_m;
-                for (i, &placed) in world[..n].iter().enumerate() {
-                    let mut p = placed;
-                    if exempt > 0.0 && i == n - 1 && n > LINKS {
-                        // The last tool capsule holds the tip at its `b` end.
+                for (i, placed) in world[..n].iter().enumerate() {
+                    let mut p = *placed;
+                    if exempt > 0.0 && Some(i) == self.tip_holder {
+                        // The last tool shape, a capsule, holds the tip at its `b` end.
                         let len = (p.b - p.a).length();
                         if exempt >= len {
                             continue;
                         }
                         p.b = p.a + (p.b - p.a) * ((len - exempt) / len);
+                        p.aabb = Aabb::of_capsule(p.a, p.b, p.r);
                     }
-                    if Aabb::of_capsule(p.a, p.b, p.r).overlaps(maabb) && capsule_shape(p, mesh) {
+                    if !p.aabb.overlaps(maabb) {
+                        continue;
+                    }
+                    let hit = match &self.shapes[i].geom {
+                        Geom::Capsule => capsule_shape(p, mesh),
+                        Geom::Convex { shape, .. } => {
+                            query::intersection_test(&p.pose(), shape.as_ref(), &Pose::IDENTITY, mesh)
+                                .unwrap_or(true)
+                        }
+                    };
+                    if hit {
                         return Some(Contact { a: self.shapes[i].body, b: Body::Workpiece });
                     }
                 }
@@ -694,6 +1052,17 @@ pub fn lerp(q0: &Joints, q1: &Joints, s: f64) -> Joints {
     std::array::from_fn(|i| q0[i] + s * (q1[i] - q0[i]))
 }
 
+fn convex_geom(pose: Iso3, shape: SharedShape) -> Geom {
+    let aabb = shape.compute_local_aabb();
+    let local = (0.5 * (aabb.mins + aabb.maxs), 0.5 * (aabb.maxs - aabb.mins));
+    Geom::Convex { pose, shape, local }
+}
+
+fn capsule_convex(p: &Placed, pose: &Pose, shape: &dyn ParryShape) -> bool {
+    let cap = Capsule::new(p.a, p.b, p.r);
+    query::intersection_test(&Pose::IDENTITY, &cap, pose, shape).unwrap_or(true)
+}
+
 fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
     let cap = Capsule::new(p.a, p.b, p.r);
     query::intersection_test(&Pose::IDENTITY, &cap, pose, cuboid).unwrap_or(true)
@@ -702,12 +1071,6 @@ fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
 fn capsule_shape(p: Placed, shape: &ParryMesh) -> bool {
     let cap = Capsule::new(p.a, p.b, p.r);
     query::intersection_test(&Pose::IDENTITY, &cap, &Pose::IDENTITY, shape).unwrap_or(true)
-}
-
-/// Capsule against the box `centre ± half` placed by `frame`.
-fn capsule_box(p: Placed, centre: DVec3, half: DVec3, frame: &Iso3) -> bool {
-    let pose = Pose::from_parts(frame.transform_point(centre), frame.rotation);
-    capsule_cuboid(p, &pose, &Cuboid::new(half))
 }
 
 /// The distance between segments `p0p1` and `q0q1` (closed form, degenerate segments included).

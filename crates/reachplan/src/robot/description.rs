@@ -8,10 +8,11 @@ use serde::Deserialize;
 use std::path::Path;
 
 use super::{
-    Arm, BaseLimits, BasePose, Footprint, FrameCapsule, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot,
-    RobotGeometry, SerialChain, XyzRpy, presets,
+    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot, RobotGeometry,
+    SerialChain, Shape, ShapeKind, XyzRpy, geometry::FLANGE, presets,
 };
 use crate::error::{Error, Location, Result};
+use glam::DVec3;
 
 /// The top level of a robot description file.
 #[derive(Debug, Clone, Deserialize)]
@@ -46,24 +47,108 @@ pub struct GeometrySpec {
     /// flange). Default: the preset arm's ([`presets::arm_link_radii`]), else
     /// [`RobotGeometry::derived_link_radii`].
     pub link_radii_m: Option<[f64; 6]>,
-    /// Tool capsules in the flange frame (`[[geometry.tool]]`, at most
-    /// [`MAX_TOOL_CAPSULES`](super::geometry::MAX_TOOL_CAPSULES); `tool = []` for none), the last
+    /// Tool shapes in the flange frame (`[[geometry.tool]]`, at most
+    /// [`MAX_TOOL_SHAPES`](super::geometry::MAX_TOOL_SHAPES); `tool = []` for none), the last
     /// one holding the tool tip. Default: [`RobotGeometry::derived_tool`].
-    pub tool: Option<Vec<CapsuleSpec>>,
+    pub tool: Option<Vec<ToolShapeSpec>>,
 }
 
-/// One tool capsule: the segment `a`–`b` in the flange frame grown by `radius_m`.
+/// The kind of a tool shape (`kind = "…"`, default `capsule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum ToolShapeKind {
+    /// The segment `a`–`b` grown by `radius_m` (keys `a`, `b`, `radius_m`).
+    #[default]
+    Capsule,
+    /// A box of `size_m` (full size, as URDF) centred at `xyz`, turned by `rpy`.
+    Box,
+    /// A cylinder of `radius_m` and `length_m` along its z, centred at `xyz`, turned by `rpy`.
+    Cylinder,
+    /// A ball of `radius_m` at `xyz`.
+    Sphere,
+}
+
+/// One tool shape in the flange frame. A capsule (the default kind) is the segment `a`–`b`
+/// grown by `radius_m`; the other kinds sit at `xyz` / `rpy` (URDF conventions).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct CapsuleSpec {
+pub struct ToolShapeSpec {
     /// Name used in contacts (default `tool N`, N from 1).
     pub name: Option<String>,
-    /// One end, m.
-    pub a: [f64; 3],
-    /// The other end, m.
-    pub b: [f64; 3],
-    /// Radius, m.
-    pub radius_m: f64,
+    /// The kind (default `capsule`).
+    #[serde(default)]
+    pub kind: ToolShapeKind,
+    /// Capsule: one end, m.
+    pub a: Option<[f64; 3]>,
+    /// Capsule: the other end, m.
+    pub b: Option<[f64; 3]>,
+    /// Capsule, cylinder, sphere: radius, m.
+    pub radius_m: Option<f64>,
+    /// Box: size along x, y, z, m.
+    pub size_m: Option<[f64; 3]>,
+    /// Cylinder: length along its z, m.
+    pub length_m: Option<f64>,
+    /// Box, cylinder, sphere: centre in the flange frame, m.
+    pub xyz: Option<[f64; 3]>,
+    /// Box, cylinder: orientation, rad (`R = Rz(yaw)·Ry(pitch)·Rx(roll)`).
+    pub rpy: Option<[f64; 3]>,
+}
+
+impl ToolShapeSpec {
+    /// The shape; the error names the missing or misplaced key (`a`, `size_m`, …).
+    fn build(&self, i: usize) -> std::result::Result<Shape, (&'static str, String)> {
+        let name = self.name.clone().unwrap_or_else(|| format!("tool {}", i + 1));
+        let kind_name = match self.kind {
+            ToolShapeKind::Capsule => "capsule",
+            ToolShapeKind::Box => "box",
+            ToolShapeKind::Cylinder => "cylinder",
+            ToolShapeKind::Sphere => "sphere",
+        };
+        let need = |key: &'static str, v: Option<f64>| {
+            v.ok_or((key, format!("`{name}`: a {kind_name} needs `{key}`")))
+        };
+        let need3 = |key: &'static str, v: Option<[f64; 3]>| {
+            v.ok_or((key, format!("`{name}`: a {kind_name} needs `{key}`")))
+        };
+        let keys: [(&'static str, bool); 7] = [
+            ("a", self.a.is_some()),
+            ("b", self.b.is_some()),
+            ("radius_m", self.radius_m.is_some()),
+            ("size_m", self.size_m.is_some()),
+            ("length_m", self.length_m.is_some()),
+            ("xyz", self.xyz.is_some()),
+            ("rpy", self.rpy.is_some()),
+        ];
+        let allowed: &[&str] = match self.kind {
+            ToolShapeKind::Capsule => &["a", "b", "radius_m"],
+            ToolShapeKind::Box => &["size_m", "xyz", "rpy"],
+            ToolShapeKind::Cylinder => &["radius_m", "length_m", "xyz", "rpy"],
+            ToolShapeKind::Sphere => &["radius_m", "xyz"],
+        };
+        if let Some((key, _)) = keys.iter().find(|(k, given)| *given && !allowed.contains(k)) {
+            return Err((
+                key,
+                format!("`{name}`: a {kind_name} takes no `{key}` (it takes {})", allowed.join(", ")),
+            ));
+        }
+        let pose = Iso3::from_xyz_rpy(self.xyz.unwrap_or_default(), self.rpy.unwrap_or_default());
+        let kind = match self.kind {
+            ToolShapeKind::Capsule => ShapeKind::Capsule {
+                a: need3("a", self.a)?.into(),
+                b: need3("b", self.b)?.into(),
+                radius_m: need("radius_m", self.radius_m)?,
+            },
+            ToolShapeKind::Box => {
+                ShapeKind::Cuboid { half_extents_m: 0.5 * DVec3::from(need3("size_m", self.size_m)?) }
+            }
+            ToolShapeKind::Cylinder => ShapeKind::Cylinder {
+                radius_m: need("radius_m", self.radius_m)?,
+                half_length_m: 0.5 * need("length_m", self.length_m)?,
+            },
+            ToolShapeKind::Sphere => ShapeKind::Sphere { radius_m: need("radius_m", self.radius_m)? },
+        };
+        Ok(Shape { name, frame: FLANGE, pose, kind })
+    }
 }
 
 /// How the arm is given: exactly one of `preset`, `urdf` or `opw`.
@@ -284,19 +369,18 @@ impl GeometrySpec {
             (None, None) => RobotGeometry::derived_link_radii(&arm.chain),
         };
         let tool = match &self.tool {
-            Some(capsules) => capsules
+            Some(specs) => specs
                 .iter()
                 .enumerate()
-                .map(|(i, c)| FrameCapsule {
-                    name: c.name.clone().unwrap_or_else(|| format!("tool {}", i + 1)),
-                    a: c.a.into(),
-                    b: c.b.into(),
-                    radius_m: c.radius_m,
+                .map(|(i, c)| {
+                    c.build(i).map_err(|(key, m)| {
+                        Error::parse(loc(source, &format!("geometry.tool[{i}].{key}")), m)
+                    })
                 })
-                .collect(),
+                .collect::<Result<Vec<_>>>()?,
             None => RobotGeometry::derived_tool(tool),
         };
-        let geometry = RobotGeometry { link_radii_m, tool };
+        let geometry = RobotGeometry::capsules(link_radii_m, tool);
         geometry.validate().map_err(|e| match e {
             Error::InvalidParameter { name, message } => {
                 Error::parse(loc(source, &format!("geometry.{name}")), message)

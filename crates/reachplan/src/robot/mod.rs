@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
 pub use chain::{Joint, Joints, SerialChain};
-pub use geometry::{FrameCapsule, RobotGeometry};
+pub use geometry::{RobotGeometry, Shape, ShapeKind};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use transform::{Iso3, XyzRpy};

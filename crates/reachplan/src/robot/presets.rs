@@ -19,8 +19,8 @@
 use glam::DVec3;
 
 use super::{
-    Arm, BaseLimits, BasePose, Footprint, FrameCapsule, Home, IkChoice, Iso3, MobileBase, Robot,
-    RobotGeometry, SerialChain,
+    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, Robot, RobotGeometry,
+    SerialChain, geometry::Shape,
 };
 use crate::error::{Error, Result};
 
@@ -138,7 +138,7 @@ fn arm_alone(name: &str) -> Result<Robot> {
         tool: Iso3::IDENTITY,
         base: None,
         home: Home { base: BasePose::default(), arm: [0.0; 6] },
-        geometry: RobotGeometry { link_radii_m, tool: Vec::new() },
+        geometry: RobotGeometry::capsules(link_radii_m, Vec::new()),
     })
 }
 
@@ -162,16 +162,16 @@ pub fn ridgeback() -> MobileBase {
 /// drill axis (radius 0.02 m, 0.02 m above the flange), a housing of radius 0.04 m over 0.20 m
 /// of the axis ending 0.05 m behind the tip, and a bit of radius 0.005 m over those last
 /// 0.05 m.
-pub fn paper_drill(tool: &Iso3) -> Vec<FrameCapsule> {
+pub fn paper_drill(tool: &Iso3) -> Vec<Shape> {
     let tip = tool.translation;
     let axis = tool.rotation * DVec3::Z;
     let bit_start = tip - 0.05 * axis;
     let housing_start = bit_start - 0.20 * axis;
     let foot = DVec3::new(tip.x, tip.y, 0.0) + DVec3::new(0.0, 0.0, 0.02);
     vec![
-        FrameCapsule { name: "drill bracket".into(), a: DVec3::new(0.0, 0.0, 0.02), b: foot, radius_m: 0.02 },
-        FrameCapsule { name: "drill housing".into(), a: housing_start, b: bit_start, radius_m: 0.04 },
-        FrameCapsule { name: "drill bit".into(), a: bit_start, b: tip, radius_m: 0.005 },
+        Shape::tool_capsule("drill bracket", DVec3::new(0.0, 0.0, 0.02), foot, 0.02),
+        Shape::tool_capsule("drill housing", housing_start, bit_start, 0.04),
+        Shape::tool_capsule("drill bit", bit_start, tip, 0.005),
     ]
 }
 
@@ -194,6 +194,6 @@ pub fn vs087_ridgeback_drill() -> Result<Robot> {
             base: BasePose::new(0.0, -2.0, deg(90.0)),
             arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg),
         },
-        geometry: RobotGeometry { link_radii_m: VS087_LINK_RADII_M, tool: paper_drill(&tool) },
+        geometry: RobotGeometry::capsules(VS087_LINK_RADII_M, paper_drill(&tool)),
     })
 }
