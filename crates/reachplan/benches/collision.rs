@@ -90,6 +90,8 @@ fn wing_configs(robot: &Robot) -> Vec<Joints> {
     "hulls: home base, random q",
     "hulls: drill base, random q",
     "hulls: drill base, wing IK q",
+    "hulls, no scene: drill base, wing IK q",
+    "no scene: drill base, wing IK q",
 ])]
 fn collides(bencher: divan::Bencher, case: &str) {
     let (robot, model) = setup();

@@ -313,45 +313,52 @@ pub struct CollisionModel {
     obstacle_names: Vec<String>,
 }
 
-/// One shape placed in the base or world frame: a capsule's ends and radius, or a convex
-/// shape's pose (`a`, `rot`); its bounding box either way.
+/// One shape placed in the base or world frame: a capsule's ends and radius (for a convex
+/// shape, those of a capsule enclosing it, margin included), a convex shape's pose (`pos`,
+/// `rot`), and a bounding box.
 #[derive(Debug, Clone, Copy, Default)]
 struct Placed {
     a: DVec3,
     b: DVec3,
     r: f64,
+    pos: DVec3,
     rot: DQuat,
     aabb: Aabb,
 }
 
 impl Placed {
     fn capsule(a: DVec3, b: DVec3, r: f64) -> Self {
-        Placed { a, b, r, rot: DQuat::IDENTITY, aabb: Aabb::of_capsule(a, b, r) }
+        Placed { a, b, r, pos: DVec3::ZERO, rot: DQuat::IDENTITY, aabb: Aabb::of_capsule(a, b, r) }
     }
 
-    fn convex(pose: Iso3, (c, h): (DVec3, DVec3)) -> Self {
+    /// A convex shape at `pose` with its local box `(c, h)` and enclosing capsule `a`–`b`
+    /// (placed) of radius `r`; the bounding box is the smaller of the two boxes' overlap.
+    fn convex(pose: Iso3, (c, h): (DVec3, DVec3), a: DVec3, b: DVec3, r: f64) -> Self {
         let m = DMat3::from_quat(pose.rotation);
         let half = m.x_axis.abs() * h.x + m.y_axis.abs() * h.y + m.z_axis.abs() * h.z;
         let centre = pose.transform_point(c);
+        let cap = Aabb::of_capsule(a, b, r);
         Placed {
-            a: pose.translation,
-            b: DVec3::ZERO,
-            r: 0.0,
+            a,
+            b,
+            r,
+            pos: pose.translation,
             rot: pose.rotation,
-            aabb: Aabb { lo: centre - half, hi: centre + half },
+            aabb: Aabb { lo: (centre - half).max(cap.lo), hi: (centre + half).min(cap.hi) },
         }
     }
 
     fn pose(&self) -> Pose {
-        Pose::from_parts(self.a, self.rot)
+        Pose::from_parts(self.pos, self.rot)
     }
 
     /// The same shape moved by `t`.
     fn moved(&self, t: &Iso3, geom: &Geom) -> Self {
+        let (a, b) = (t.transform_point(self.a), t.transform_point(self.b));
         match geom {
-            Geom::Capsule => Placed::capsule(t.transform_point(self.a), t.transform_point(self.b), self.r),
+            Geom::Capsule => Placed::capsule(a, b, self.r),
             Geom::Convex { local, .. } => {
-                Placed::convex(*t * Iso3 { rotation: self.rot, translation: self.a }, *local)
+                Placed::convex(*t * Iso3 { rotation: self.rot, translation: self.pos }, *local, a, b, self.r)
             }
         }
     }
@@ -467,7 +474,6 @@ impl CollisionModel {
         }
         let convex = |s: &crate::robot::Shape| -> Result<Geom> {
             let shape = match &s.kind {
-                ShapeKind::Sphere { radius_m } => SharedShape::ball(radius_m + margin),
                 ShapeKind::Cuboid { half_extents_m: h } if margin > 0.0 => {
                     SharedShape::round_cuboid(h.x, h.y, h.z, margin)
                 }
@@ -497,7 +503,10 @@ impl CollisionModel {
                         )
                     })?
                 }
-                ShapeKind::Capsule { .. } => unreachable!("capsules are not convex shapes here"),
+                // Capsules and spheres take the closed-form path (see below).
+                ShapeKind::Capsule { .. } | ShapeKind::Sphere { .. } => {
+                    return Err(Error::param("geometry", format!("`{}` is not a convex shape", s.name)));
+                }
             };
             Ok(convex_geom(s.pose, shape))
         };
@@ -508,15 +517,19 @@ impl CollisionModel {
             } else {
                 (Body::Tool((i - tool_start) as u8), 7, 7)
             };
-            match s.capsule() {
+            let sphere = match s.kind {
+                ShapeKind::Sphere { radius_m } => Some((s.pose.translation, s.pose.translation, radius_m)),
+                _ => None,
+            };
+            match s.capsule().or(sphere) {
                 Some((a, b, r)) => shapes.push(capsule(body, s.name.clone(), [frame, frame], a, b, r, group)),
                 None => shapes.push(RobotShape {
                     body,
                     name: s.name.clone(),
                     frames: [frame, frame],
-                    a: DVec3::ZERO,
-                    b: DVec3::ZERO,
-                    radius: 0.0,
+                    a: s.pose.transform_point(enclosing_capsule(&s.kind).0),
+                    b: s.pose.transform_point(enclosing_capsule(&s.kind).1),
+                    radius: enclosing_capsule(&s.kind).2 + margin,
                     geom: convex(s)?,
                     group,
                     moved_by: 0,
@@ -642,8 +655,12 @@ impl CollisionModel {
     /// Whether robot shapes `i` and `j` (placed in one frame) overlap.
     #[inline]
     fn pair_touches(&self, i: usize, j: usize, p: &Placed, q: &Placed) -> bool {
+        // Closed form on the (enclosing) capsules: exact for capsule pairs, a filter otherwise.
+        if segment_distance(p.a, p.b, q.a, q.b) > p.r + q.r {
+            return false;
+        }
         match (&self.shapes[i].geom, &self.shapes[j].geom) {
-            (Geom::Capsule, Geom::Capsule) => segment_distance(p.a, p.b, q.a, q.b) <= p.r + q.r,
+            (Geom::Capsule, Geom::Capsule) => true,
             (Geom::Capsule, Geom::Convex { shape, .. }) => capsule_convex(p, &q.pose(), shape.as_ref()),
             (Geom::Convex { shape, .. }, Geom::Capsule) => capsule_convex(q, &p.pose(), shape.as_ref()),
             (Geom::Convex { shape: s, .. }, Geom::Convex { shape: t, .. }) => {
@@ -658,7 +675,8 @@ impl CollisionModel {
         match &self.shapes[i].geom {
             Geom::Capsule => capsule_cuboid(*p, pose, cuboid),
             Geom::Convex { shape, .. } => {
-                query::intersection_test(&p.pose(), shape.as_ref(), pose, cuboid).unwrap_or(true)
+                capsule_cuboid(*p, pose, cuboid)
+                    && query::intersection_test(&p.pose(), shape.as_ref(), pose, cuboid).unwrap_or(true)
             }
         }
     }
@@ -671,6 +689,7 @@ impl CollisionModel {
         }
         match &self.shapes[i].geom {
             Geom::Capsule => true,
+            Geom::Convex { .. } if p.a.z.min(p.b.z) - p.r >= 0.0 => false,
             Geom::Convex { shape, .. } => match shape.as_support_map() {
                 Some(sm) => sm.support_point(&p.pose(), -DVec3::Z).z < 0.0,
                 None => true,
@@ -845,7 +864,13 @@ impl CollisionModel {
                 Geom::Convex { pose, local, .. } => {
                     let f = s.frames[0];
                     let w = if f == 7 { tip } else { world(f) };
-                    Placed::convex(w * *pose, *local)
+                    Placed::convex(
+                        w * *pose,
+                        *local,
+                        w.transform_point(s.a),
+                        w.transform_point(s.b),
+                        s.radius,
+                    )
                 }
             };
         }
@@ -967,8 +992,9 @@ impl CollisionModel {
                     let hit = match &self.shapes[i].geom {
                         Geom::Capsule => capsule_shape(p, mesh),
                         Geom::Convex { shape, .. } => {
-                            query::intersection_test(&p.pose(), shape.as_ref(), &Pose::IDENTITY, mesh)
-                                .unwrap_or(true)
+                            capsule_shape(p, mesh)
+                                && query::intersection_test(&p.pose(), shape.as_ref(), &Pose::IDENTITY, mesh)
+                                    .unwrap_or(true)
                         }
                     };
                     if hit {
@@ -1050,6 +1076,47 @@ impl CollisionModel {
 /// `q0 + s · (q1 − q0)`.
 pub fn lerp(q0: &Joints, q1: &Joints, s: f64) -> Joints {
     std::array::from_fn(|i| q0[i] + s * (q1[i] - q0[i]))
+}
+
+/// A capsule enclosing a box, cylinder or hull, in its pose's coordinates: the segment along
+/// the longest side of its bounding box through the box's centre, the radius the farthest
+/// point's distance from it.
+fn enclosing_capsule(kind: &ShapeKind) -> (DVec3, DVec3, f64) {
+    let along = |c: DVec3, h: DVec3| -> (DVec3, DVec3) {
+        let k = if h.x >= h.y && h.x >= h.z {
+            DVec3::X
+        } else if h.y >= h.z {
+            DVec3::Y
+        } else {
+            DVec3::Z
+        };
+        (c - k * h, c + k * h)
+    };
+    match kind {
+        ShapeKind::Capsule { a, b, radius_m } => (*a, *b, *radius_m),
+        ShapeKind::Sphere { radius_m } => (DVec3::ZERO, DVec3::ZERO, *radius_m),
+        ShapeKind::Cuboid { half_extents_m: h } => {
+            let (a, b) = along(DVec3::ZERO, *h);
+            let r = (h.length_squared() - (b * b).max_element()).max(0.0).sqrt();
+            (a, b, r)
+        }
+        ShapeKind::Cylinder { radius_m, half_length_m } => {
+            let h = DVec3::new(*radius_m, *radius_m, *half_length_m);
+            if half_length_m >= radius_m {
+                (DVec3::new(0.0, 0.0, -half_length_m), DVec3::new(0.0, 0.0, *half_length_m), *radius_m)
+            } else {
+                let (a, b) = along(DVec3::ZERO, h);
+                (a, b, radius_m.hypot(*half_length_m))
+            }
+        }
+        ShapeKind::ConvexHull { points } => {
+            let lo = points.iter().fold(DVec3::splat(f64::INFINITY), |m, p| m.min(*p));
+            let hi = points.iter().fold(DVec3::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
+            let (a, b) = along(0.5 * (lo + hi), 0.5 * (hi - lo));
+            let r = points.iter().map(|p| segment_distance(*p, *p, a, b)).fold(0.0, f64::max);
+            (a, b, r)
+        }
+    }
 }
 
 fn convex_geom(pose: Iso3, shape: SharedShape) -> Geom {
