@@ -219,7 +219,7 @@ impl Shape {
 fn spans_a_volume(points: &[DVec3]) -> bool {
     let Some(&o) = points.first() else { return false };
     let scale = points.iter().map(|p| (*p - o).length()).fold(0.0, f64::max);
-    if !(scale > 0.0) {
+    if scale.is_nan() || scale <= 0.0 {
         return false;
     }
     let tol = 1e-9 * scale;
