@@ -413,6 +413,12 @@ fn degenerate_input_is_refused_or_reported_never_a_panic() {
         let r = presets::preset(name).unwrap();
         let m = CollisionModel::new(&r, &box_scene(vec![]), CollisionParams::default()).unwrap();
         assert_eq!(m.collides(&r.home.base, &[0.0; 6]), None, "{name}");
+        // The sampled matrix leaves the presets' adjacency rule as it was.
+        let rules = m.self_pair_matrix();
+        assert!(
+            rules.iter().all(|p| !matches!(p.rule, PairRule::AlwaysTouching | PairRule::TouchingAtZero)),
+            "{name}"
+        );
     }
 }
 
