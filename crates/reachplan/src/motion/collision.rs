@@ -285,6 +285,8 @@ pub struct SelfPair {
     /// In how many of the [`SELF_PAIR_SAMPLES`] samples the two overlapped (margin included);
     /// 0 for adjacent pairs (not sampled).
     pub touching_samples: u32,
+    /// Whether the two overlap at the zero configuration (false for adjacent pairs).
+    pub touching_at_zero: bool,
 }
 
 /// The collision model of a robot in a scene.
@@ -721,7 +723,13 @@ impl CollisionModel {
                     cand.push((i, j, self.touch(i, j, zero)));
                     PairRule::Checked
                 };
-                matrix.push(SelfPair { a: self.shapes[i].body, b, rule, touching_samples: 0 });
+                matrix.push(SelfPair {
+                    a: self.shapes[i].body,
+                    b,
+                    rule,
+                    touching_samples: 0,
+                    touching_at_zero: false,
+                });
             }
         }
         let mut counts = vec![0u32; cand.len()];
@@ -737,6 +745,7 @@ impl CollisionModel {
             matrix.iter_mut().filter(|m| m.rule == PairRule::Checked).zip(cand.iter().zip(&counts))
         {
             m.touching_samples = c;
+            m.touching_at_zero = at_zero;
             m.rule = if c as usize == SELF_PAIR_SAMPLES {
                 PairRule::AlwaysTouching
             } else if at_zero {
