@@ -570,7 +570,7 @@ fn shape_robot() -> (Robot, Vec<String>) {
 #[test]
 fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
     let (robot, notes) = shape_robot();
-    // Frames 4 (wrist_1 has a sphere: no) … only wrist_2 (frame 5) lacks a shape.
+    // Only wrist_2 (frame 5) has no shape: its capsule stands in, said once.
     assert_eq!(notes.len(), 1, "{notes:?}");
     assert!(notes[0].contains("wrist_2_link") && notes[0].contains("frame 5"), "{notes:?}");
     let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
