@@ -68,9 +68,10 @@
 //!   around every shape — a convex shape's from its local box turned into the world, no vertex
 //!   loop —, the whole robot and every obstacle; a bounding box around the mesh), closed-form
 //!   segment–segment distances for capsule pairs, and parry's GJK or BVH for the pairs that
-//!   survive: median ≈ 1.5 µs a call on the wing scene for the paper's capsules, and within
-//!   5 µs for seven 98-point hulls and the drill (the bench `collision`). A segment costs
-//!   `n + 1` calls.
+//!   survive: median ≈ 1.5 µs a call on the wing scene for the paper's capsules (quiet
+//!   machine); seven 98-point hulls and the drill cost 2.4–2.8× the capsules in the same run
+//!   (the bench `collision`, see DESIGN.md), the scene tests (GJK on the hulls near the table
+//!   and the wing) being most of the difference. A segment costs `n + 1` calls.
 //! - **Failure**: [`CollisionModel::new`] refuses non-finite or negative parameters, a robot
 //!   whose geometry fails [`RobotGeometry::validate`], a tip exemption without a tip capsule,
 //!   and a workpiece mesh with indices out of range or non-finite vertices
