@@ -79,7 +79,14 @@ fn main() -> ExitCode {
         Command::Bench(b) => cmd::bench::run(b),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => {
+            // Notes about the robot's description, once, after the command's own output (an
+            // error stays one line).
+            for note in cmd::robot_args::take_notes() {
+                eprintln!("note: {note}");
+            }
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             // One line: the library's errors already name the file, line and field.
             let msg = format!("{e:#}").replace('\n', " ");

@@ -263,9 +263,6 @@ fn a_ros_industrial_package_reads_with_its_collision_shapes_in_place() {
         "{:?}",
         m.notes
     );
-    // link_5 carries no shape and nothing else moves with joint 5; joint 6's frame has tool0's.
-    assert!(m.notes.iter().any(|n| n.contains("`link_5` has no <collision>")), "{:?}", m.notes);
-    assert!(!m.notes.iter().any(|n| n.contains("`link_6` has no")), "{:?}", m.notes);
 
     // Hand-computed frames at a known configuration.
     let q = [0.3, -0.4, 0.5, 0.7, -0.6, 0.9];
@@ -678,4 +675,50 @@ fn a_robot_file_locks_a_seven_axis_arm_in_degrees() {
     .unwrap_err()
     .to_string();
     assert_eq!(e, "x.toml: field `arm.lock_joints_deg`: only for an arm given by `urdf`");
+}
+
+/// The glue: a robot file naming the URDF gets the URDF's collision shapes (a capsule only for
+/// the frame without any, said once), and the collision model uses them: a known configuration
+/// hits an obstacle placed on link_4's sphere, the same arm turned away does not, and the
+/// contact is named by the URDF's link.
+#[test]
+fn a_robot_file_on_a_urdf_collides_with_the_urdfs_own_shapes() {
+    use reachplan::motion::collision::{CollisionModel, CollisionParams};
+    use reachplan::robot::BasePose;
+    use reachplan::task::{BoxObstacle, FloorRegion, Scene};
+    let d = tmp("glue");
+    let urdf = ros_package(&d, "my_robot_support", &my_robot_urdf(LINK2_MESH));
+    let dir = urdf.parent().unwrap();
+    let toml = "name = \"mine\"\n[arm]\nurdf = \"my_robot.urdf\"\nacceleration_limits_deg_s2 = [300, 300, 300, 300, 300, 300]\n";
+    let file = RobotFile::parse(toml, "robot.toml").unwrap();
+    let (robot, notes) = file.build_noted("robot.toml", dir).unwrap();
+    let model = UrdfModel::load(&urdf, &options()).unwrap();
+    assert_eq!(robot.geometry.links.len(), model.collisions.len(), "every <collision> becomes a shape");
+    let stand_ins: Vec<&String> = notes.iter().filter(|n| n.contains("capsule")).collect();
+    assert_eq!(stand_ins.len(), 1, "{notes:?}");
+    assert!(stand_ins[0].contains("`link_5`"), "{notes:?}");
+    assert!(notes.iter().any(|n| n.contains("tip link `tool0`")), "{notes:?}");
+
+    // link_4's sphere (r = 0.06) sits at (0.5, 0, 0.95) at q = 0, at the end of link_3's
+    // cylinder (r = 0.05, along x); link_5's stand-in capsule (r ≈ 0.048) starts there too. A
+    // small box beside it at y = 0.057 touches the sphere only.
+    let post = BoxObstacle {
+        name: "post".into(),
+        min: DVec3::new(0.49, 0.057, 0.94),
+        max: DVec3::new(0.51, 0.1, 0.96),
+    };
+    let scene = Scene {
+        floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
+        obstacles: vec![post],
+        workpiece: None,
+        base_home: None,
+        arm_home: None,
+    };
+    let m =
+        CollisionModel::new(&robot, &scene, CollisionParams { margin_m: 0.0, ..CollisionParams::default() })
+            .unwrap();
+    let at = BasePose::default();
+    let hit = m.collides(&at, &[0.0; 6]).expect("link_4's sphere reaches into the post");
+    assert!(m.describe(&hit).contains("link_4") && m.describe(&hit).contains("post"), "{}", m.describe(&hit));
+    assert!(m.collides(&at, &[FRAC_PI_2, 0.0, 0.0, 0.0, 0.0, 0.0]).is_none(), "turned away, nothing touches");
 }

@@ -165,14 +165,37 @@ impl RobotArgs {
             let file = self.urdf_parts.robot_file(path)?;
             // The URDF path is taken as given (relative to the working directory).
             let source = format!("{} (with the command's flags)", path.display());
-            return file.build(&source, Path::new("")).map_err(|e| name_the_flag(e, &source));
+            let (robot, notes) =
+                file.build_noted(&source, Path::new("")).map_err(|e| name_the_flag(e, &source))?;
+            keep_notes(&notes);
+            return Ok(robot);
         }
         if let Some(path) = &self.robot_file {
             // The library's errors name the file and the field.
-            return Ok(robot::description::load(path)?);
+            let (robot, notes) = robot::description::load_noted(path)?;
+            keep_notes(&notes);
+            return Ok(robot);
         }
         Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
     }
+}
+
+static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+/// Keeps the notes of a robot's description (tip link, stand-in capsules) for `main` to print
+/// once the command has succeeded.
+fn keep_notes(notes: &[String]) {
+    if let Ok(mut n) = NOTES.lock() {
+        n.extend(notes.iter().cloned());
+    }
+}
+
+/// The notes kept so far (each once), emptying the store.
+pub fn take_notes() -> Vec<String> {
+    let mut n = NOTES.lock().map(|mut n| std::mem::take(&mut *n)).unwrap_or_default();
+    let mut seen = std::collections::HashSet::new();
+    n.retain(|x| seen.insert(x.clone()));
+    n
 }
 
 /// An error about a key of the robot file built from the flags names the flag instead.

@@ -10,7 +10,9 @@ use std::path::Path;
 
 use super::{
     Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot, RobotGeometry,
-    Shape, ShapeKind, XyzRpy, geometry::FLANGE, presets,
+    Shape, ShapeKind, XyzRpy,
+    geometry::FLANGE,
+    presets,
     urdf::{UrdfModel, UrdfOptions},
 };
 use crate::error::{Error, Location, Result};
@@ -306,6 +308,12 @@ impl RobotFile {
 
     /// Builds the robot; `dir` resolves relative paths.
     pub fn build(&self, source: &str, dir: &Path) -> Result<Robot> {
+        self.build_noted(source, dir).map(|(robot, _)| robot)
+    }
+
+    /// As [`RobotFile::build`], with the notes a user should see once: the URDF's tip link,
+    /// locked joints, and the links whose collision shape is a stand-in capsule.
+    pub fn build_noted(&self, source: &str, dir: &Path) -> Result<(Robot, Vec<String>)> {
         let a = &self.arm;
         let given = [a.preset.is_some(), a.urdf.is_some(), a.opw.is_some()].iter().filter(|b| **b).count();
         if given != 1 {
@@ -333,6 +341,7 @@ impl RobotFile {
         if let Some(v) = &a.acceleration_limits_deg_s2 {
             check_rates_deg(v, "arm.acceleration_limits_deg_s2", source)?;
         }
+        let mut urdf_model = None;
         let mut arm = if let Some(p) = &a.preset {
             let mut arm = presets::arm(p).map_err(at(source, "arm.preset"))?;
             // The preset's back-end is `auto`'s choice; `opw` insists on it, `numeric` replaces it.
@@ -342,7 +351,9 @@ impl RobotFile {
             }
             arm
         } else {
-            let (chain, vel, acc) = if let Some(model) = self.urdf_model(source, dir, false)? {
+            // The URDF's collision elements are read unless `[geometry]` gives the link radii.
+            let model = self.urdf_model(source, dir, self.geometry.link_radii_m.is_none())?;
+            let (chain, vel, acc) = if let Some(model) = &model {
                 // A URDF has no acceleration limits; its velocities may be missing (the reader
                 // refuses that unless `velocity_limits_deg_s` is given).
                 let acc = a.acceleration_limits_deg_s2.ok_or_else(|| {
@@ -356,7 +367,7 @@ impl RobotFile {
                     Some(v) => v.map(deg),
                     None => std::array::from_fn(|i| model.chain.joints[i].velocity.unwrap_or(0.0)),
                 };
-                (model.chain, vel, acc.map(deg))
+                (model.chain.clone(), vel, acc.map(deg))
             } else {
                 let opw = a.opw.as_ref().expect("one of three is given");
                 opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
@@ -371,6 +382,7 @@ impl RobotFile {
                     .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
                 (chain, vel, acc)
             };
+            urdf_model = model;
             Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?
         };
         if let Some(l) = a.joint_limits_deg {
@@ -412,7 +424,10 @@ impl RobotFile {
             arm: self.home.arm_deg.map(deg),
         };
         let tool = Iso3::from(self.tool);
-        let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, source)?;
+        let mut notes = urdf_model.as_ref().map(|m| m.notes.clone()).unwrap_or_default();
+        let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
+        notes.extend(geometry.1);
+        let geometry = geometry.0;
         let robot =
             Robot { name: self.name.clone(), arm, mount: Iso3::from(self.mount), tool, base, home, geometry };
         robot.check_home_limits().map_err(|e| match e {
@@ -421,14 +436,21 @@ impl RobotFile {
             }
             other => other,
         })?;
-        Ok(robot)
+        Ok((robot, notes))
     }
 }
 
 impl GeometrySpec {
     /// The geometry: the given values, the rest from the preset arm `preset` or derived from the
     /// arm and the tool.
-    fn build(&self, preset: Option<&str>, arm: &Arm, tool: &Iso3, source: &str) -> Result<RobotGeometry> {
+    fn build(
+        &self,
+        preset: Option<&str>,
+        arm: &Arm,
+        tool: &Iso3,
+        urdf: Option<&UrdfModel>,
+        source: &str,
+    ) -> Result<(RobotGeometry, Vec<String>)> {
         let link_radii_m = match (self.link_radii_m, preset.and_then(presets::arm_link_radii)) {
             (Some(r), _) | (None, Some(r)) => r,
             (None, None) => RobotGeometry::derived_link_radii(&arm.chain),
@@ -445,15 +467,61 @@ impl GeometrySpec {
                 .collect::<Result<Vec<_>>>()?,
             None => RobotGeometry::derived_tool(tool),
         };
-        let geometry = RobotGeometry::capsules(link_radii_m, tool);
-        geometry.validate().map_err(|e| match e {
+        let named = |e| match e {
             Error::InvalidParameter { name, message } => {
                 Error::parse(loc(source, &format!("geometry.{name}")), message)
             }
             other => other,
-        })?;
-        Ok(geometry)
+        };
+        // A URDF's collision elements, where `[geometry]` does not give the link radii.
+        // (A URDF without any says so in its own note: one capsule per link then.)
+        if let Some(model) = urdf.filter(|m| self.link_radii_m.is_none() && !m.collisions.is_empty()) {
+            let (shapes, frame_names) = urdf_shapes(model);
+            return RobotGeometry::from_shapes(frame_names, shapes, tool, link_radii_m).map_err(
+                |e| match e {
+                    Error::InvalidParameter { message, .. } => {
+                        Error::parse(Location::file(&model.source), message)
+                    }
+                    other => other,
+                },
+            );
+        }
+        let geometry = RobotGeometry::capsules(link_radii_m, tool);
+        geometry.validate().map_err(named)?;
+        Ok((geometry, Vec::new()))
     }
+}
+
+/// A URDF's collision elements as shapes on the arm's frames, and the names of frames 0..=6 (the
+/// link at each frame's origin: the chain's root link, then each joint's child link).
+fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, [String; 7]) {
+    use super::urdf::UrdfGeometry;
+    let shapes = model
+        .collisions
+        .iter()
+        .map(|c| Shape {
+            name: c.link.clone(),
+            frame: c.frame,
+            pose: c.origin,
+            kind: match &c.geometry {
+                UrdfGeometry::Box { size } => ShapeKind::Cuboid { half_extents_m: *size / 2.0 },
+                UrdfGeometry::Cylinder { radius, length } => {
+                    ShapeKind::Cylinder { radius_m: *radius, half_length_m: length / 2.0 }
+                }
+                UrdfGeometry::Sphere { radius } => ShapeKind::Sphere { radius_m: *radius },
+                UrdfGeometry::Mesh { hull, .. } => ShapeKind::ConvexHull { points: hull.clone() },
+            },
+        })
+        .collect();
+    let names = std::array::from_fn(|f| {
+        model
+            .links
+            .iter()
+            .find(|l| l.frame == f && l.pose.distance(&Iso3::IDENTITY) == (0.0, 0.0))
+            .or_else(|| model.links.iter().find(|l| l.frame == f))
+            .map_or_else(|| format!("frame {f}"), |l| l.name.clone())
+    });
+    (shapes, names)
 }
 
 impl From<&MobileBase> for BaseSpec {
@@ -509,8 +577,13 @@ impl BaseSpec {
 
 /// Loads a robot description file.
 pub fn load(path: &Path) -> Result<Robot> {
+    load_noted(path).map(|(robot, _)| robot)
+}
+
+/// As [`load`], with the notes of [`RobotFile::build_noted`].
+pub fn load_noted(path: &Path) -> Result<(Robot, Vec<String>)> {
     let text = crate::io::read_text(path)?;
     let source = path.display().to_string();
     let file = RobotFile::parse(&text, &source)?;
-    file.build(&source, path.parent().unwrap_or(Path::new(".")))
+    file.build_noted(&source, path.parent().unwrap_or(Path::new(".")))
 }

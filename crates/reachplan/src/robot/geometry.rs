@@ -287,7 +287,7 @@ impl RobotGeometry {
             .map(|(f, c)| {
                 let (k, _) = c.expect("filtered");
                 format!(
-                    "link `{}` (frame {f}) has no collision shape: a capsule of radius {} m stands in",
+                    "link `{}` (frame {f}) has no collision shape: a capsule of radius {:.3} m stands in",
                     g.frame_name(f),
                     g.link_radii_m[k]
                 )

@@ -803,24 +803,9 @@ impl<'input> Reader<'_, 'input> {
                 self.notes.push(
                     "the URDF has no <collision> elements: every link's shape falls back to a capsule".into(),
                 );
-            } else {
-                for k in 0..=6 {
-                    if !collisions.iter().any(|c| c.frame == k) {
-                        let link = if k == 0 { &root_link } else { &joints[chain_joints[k - 1].0].child };
-                        let what = if k == 0 {
-                            "the static links".to_string()
-                        } else {
-                            format!(
-                                "the links moving with joint {k} (`{}`)",
-                                joints[chain_joints[k - 1].0].name
-                            )
-                        };
-                        self.notes.push(format!(
-                            "link `{link}` has no <collision> (nor any of {what}): its shape falls back to a capsule"
-                        ));
-                    }
-                }
             }
+            // Frames with no shape are noted where the stand-in capsules are made
+            // (`RobotGeometry::from_shapes`).
         }
         Ok(UrdfModel {
             name: robot_name,
