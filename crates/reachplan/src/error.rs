@@ -138,6 +138,14 @@ pub enum Error {
         /// Which structural condition or FK check failed.
         reason: String,
     },
+    /// A chain claimed to have the UR geometry (J2 ∥ J3 ∥ J4, J5 and J6 intersecting) does not.
+    #[error("`{robot}` does not have the UR geometry (J2 ∥ J3 ∥ J4, J5 meeting J6): {reason}")]
+    NotUr {
+        /// The robot's name.
+        robot: String,
+        /// Which structural condition or FK check failed.
+        reason: String,
+    },
 }
 
 /// Why a target cannot be planned.

@@ -6,6 +6,7 @@ mod collision;
 mod common;
 mod cover;
 mod fuzz_seeds;
+mod ik;
 mod imports;
 mod motion;
 mod reach;

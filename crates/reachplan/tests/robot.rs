@@ -60,7 +60,7 @@ fn opw_is_detected_with_the_documented_lengths() {
         }
     }
     let ur = presets::arm("ur5e").unwrap();
-    assert_eq!(ur.ik.kind(), "numeric", "the UR5e has an offset wrist and must not pass as OPW");
+    assert_eq!(ur.ik.kind(), "ur", "the UR5e has an offset wrist: not OPW, but the UR closed form");
 }
 
 fn contains(sols: &[Joints], q: &Joints, tol: f64) -> bool {
@@ -87,7 +87,7 @@ fn ik_round_trip_on_reference_poses() {
                 found += 1;
             }
         }
-        if arm.ik.kind() == "opw" {
+        if arm.ik.kind() != "numeric" {
             assert_eq!(found, rows.len(), "{preset}: the listed joints must be among the IK solutions");
         } else {
             // Numeric IK need not find every branch; it must find most of the listed ones.
@@ -120,14 +120,9 @@ fn joints_within(arm: &reachplan::robot::Arm) -> impl Strategy<Value = Joints> {
 }
 
 proptest! {
-    // A fixed seed: the same 2000 cases on every run. With random seeds a run found the wrist
-    // singularity (q5 = 0, q2 = q4 = 0) answered 3.1e-9 m off, over the 1e-9 m bound; that case
-    // is #15's (IK beyond OPW), not a flake to retry.
-    #![proptest_config(ProptestConfig {
-        cases: 2000,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(0),
-        ..ProptestConfig::default()
-    })]
+    // Random seeds again (#15): the wrist singularity (q5 = 0, q2 = q4 = 0) that was answered
+    // 3.1e-9 m off is now polished on the chain (`ik::opw_wrist_singularity_is_exact_after_polishing`).
+    #![proptest_config(ProptestConfig::with_cases(2000))]
     #[test]
     fn vs087_ik_returns_every_joint_vector(q in joints_within(&presets::arm("vs087").unwrap())) {
         opw_round_trip(&presets::arm("vs087").unwrap(), &q)?;
@@ -171,7 +166,15 @@ fn wide_joints_get_their_other_turns() {
 
 #[test]
 fn numeric_ik_solves_95_percent_of_random_ur5e_poses() {
-    let arm = presets::arm("ur5e").unwrap();
+    let ur = presets::arm("ur5e").unwrap();
+    let arm = reachplan::robot::Arm::new(
+        "ur5e-numeric",
+        ur.chain,
+        ur.velocity_limits,
+        ur.acceleration_limits,
+        reachplan::robot::IkChoice::Numeric,
+    )
+    .unwrap();
     let poses = reachplan::robot::random_reachable_poses(&arm, 300, 2026);
     let mut solved = 0;
     for pose in &poses {
@@ -309,10 +312,10 @@ fn a_non_opw_urdf_claimed_as_opw_is_refused() {
     let f = reachplan::robot::description::RobotFile::parse(&text, "ur.toml").unwrap();
     let e = f.build("ur.toml", std::path::Path::new(".")).unwrap_err().to_string();
     assert!(e.contains("not an OPW arm") && e.contains("joint 4 is not perpendicular to joint 3"), "{e}");
-    // Without the claim, the same file works with numeric IK.
+    // Without the claim, the same file gets the UR closed form.
     let f = reachplan::robot::description::RobotFile::parse(&text.replace("ik = \"opw\"", ""), "ur.toml")
         .unwrap();
-    assert_eq!(f.build("ur.toml", std::path::Path::new(".")).unwrap().arm.ik.kind(), "numeric");
+    assert_eq!(f.build("ur.toml", std::path::Path::new(".")).unwrap().arm.ik.kind(), "ur");
 }
 
 #[test]

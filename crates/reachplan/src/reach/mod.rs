@@ -148,6 +148,12 @@ impl RobotFrame {
                 tool_length_m = (tip.translation + DVec3::Z * p.c4).length();
                 reach_bound_m = p.c2 + (p.a2 * p.a2 + p.c3 * p.c3).sqrt() + p.b.abs() + tool_length_m;
             }
+            IkBackend::Ur(ik) => {
+                let tip = ik.tip_at_zero() * robot.tool;
+                tool_length_m = (tip.translation - ik.wrist_point()).length();
+                // Axis point to axis point from J2 on (the chain's lengths, whatever its frames).
+                reach_bound_m = ik.reach_from_j2() + robot.tool.translation.length();
+            }
             IkBackend::Numeric(_) | IkBackend::Custom(_) => {
                 let chain = &robot.arm.chain;
                 let frames = chain.link_frames(&[0.0; 6]);
@@ -254,10 +260,24 @@ pub struct ReachDatabase {
     pub solutions: Vec<u32>,
 }
 
-/// How a voxel's samples are solved: the lean OPW path or the generic IK.
+/// How a voxel's samples are solved: the lean OPW or UR path or the generic IK.
 enum Solver<'a> {
-    Opw { ik: &'a crate::robot::OpwIk, samples: Vec<(DMat3, DVec3)> },
-    Generic { robot: &'a Robot, samples: Vec<Iso3> },
+    /// `a`: the robot frame in the OPW base frame.
+    Opw {
+        ik: &'a crate::robot::OpwIk,
+        a: Iso3,
+        samples: Vec<(DMat3, DVec3)>,
+    },
+    /// Flange rotations in the arm's root frame, and the flange position's offset from the
+    /// voxel centre (mapped to the root frame).
+    Ur {
+        ik: &'a crate::robot::UrIk,
+        samples: Vec<(DMat3, DVec3)>,
+    },
+    Generic {
+        robot: &'a Robot,
+        samples: Vec<Iso3>,
+    },
 }
 
 impl ReachDatabase {
@@ -296,6 +316,7 @@ impl ReachDatabase {
             IkBackend::Opw(ik) => {
                 let g = (ik.post() * robot.tool).inverse();
                 let c4 = ik.params().c4;
+                let a = ik.pre().inverse() * a;
                 let samples = tool_rotations
                     .iter()
                     .map(|r| {
@@ -306,7 +327,19 @@ impl ReachDatabase {
                         (rot, offset)
                     })
                     .collect();
-                Solver::Opw { ik, samples }
+                Solver::Opw { ik, a, samples }
+            }
+            IkBackend::Ur(ik) => {
+                let g = robot.tool.inverse();
+                let samples = tool_rotations
+                    .iter()
+                    .map(|r| {
+                        // flange = a · (r, p) · g: rotation a.R·r·g.R, position a·p + a.R·r·g.t
+                        let rot = DMat3::from_quat(a.rotation * *r * g.rotation);
+                        (rot, a.rotation * (*r * g.translation))
+                    })
+                    .collect();
+                Solver::Ur { ik, samples }
             }
             IkBackend::Numeric(_) | IkBackend::Custom(_) => Solver::Generic {
                 robot,
@@ -404,7 +437,7 @@ fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], step
         }
     };
     match solver {
-        Solver::Opw { ik, samples } => {
+        Solver::Opw { ik, a, samples } => {
             let pa = a.transform_point(p);
             for (s, (rot, offset)) in samples.iter().enumerate() {
                 let mut n = 0u32;
@@ -414,6 +447,23 @@ fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], step
                     }
                 });
                 count_sample(s, n);
+            }
+        }
+        Solver::Ur { ik, samples } => {
+            let pa = a.transform_point(p);
+            for (s, (rot, offset)) in samples.iter().enumerate() {
+                // Up to 8 branches, repeated at singularities: count the distinct ones.
+                let mut seen: [crate::robot::Joints; 8] = [[0.0; 6]; 8];
+                let mut n = 0usize;
+                ik.branches_with(rot, pa + *offset, |q| {
+                    let fresh =
+                        !seen[..n].iter().any(|o| o.iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-9));
+                    if n < 8 && fresh && q.iter().zip(limits).all(|(v, l)| turn_within(*v, *l)) {
+                        seen[n] = q;
+                        n += 1;
+                    }
+                });
+                count_sample(s, n as u32);
             }
         }
         Solver::Generic { robot, samples } => {

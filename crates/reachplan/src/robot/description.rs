@@ -78,7 +78,8 @@ pub struct ArmSpec {
     pub tip_link: Option<String>,
     /// OPW parameters (then `joint_limits_deg` is required).
     pub opw: Option<OpwParams>,
-    /// IK back-end: `auto` (default), `opw` (error if the chain is not OPW) or `numeric`.
+    /// IK back-end: `auto` (default: OPW, else UR, else numeric), `opw` or `ur` (an error if the
+    /// chain does not have that geometry) or `numeric`.
     #[serde(default)]
     pub ik: IkChoice,
     /// Joint position limits, degrees, `[[lo, hi]; 6]` (overrides the URDF's).

@@ -7,11 +7,15 @@
 //!   the description, never chosen by the robot's name).
 //! - **Guarantees**: forward kinematics is a pure function of (chain, joints); every IK solution
 //!   is within the joint limits (other turns q ± 2π included where the range allows them) and
-//!   reproduces the asked pose (OPW: to ~1e-13 m; numeric: to 1e-10).
-//! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); numeric IK ≈ 32 Levenberg–Marquardt
-//!   descents, a few hundred µs.
+//!   reproduces the asked pose (OPW, UR: ≤ 1e-10 m, checked on the chain's own FK and polished
+//!   where the analytic model differs from the chain by rounding; numeric: to 1e-10).
+//! - **Choice**: [`IkChoice::Auto`] tries OPW, then the UR geometry ([`UrIk`]), then numeric;
+//!   [`ik_candidates`] says why each analytic solver was or was not taken.
+//! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); UR a few µs; numeric IK ≈ 32
+//!   Levenberg–Marquardt descents, a few hundred µs.
 //! - **Failure**: malformed files name the file, line and field; inconsistent robots are
-//!   [`Error::InvalidRobot`]; a chain claimed to be OPW that is not is [`Error::NotOpw`].
+//!   [`Error::InvalidRobot`]; a chain claimed to be OPW (UR) that is not is [`Error::NotOpw`]
+//!   ([`Error::NotUr`]).
 //!
 //! Frames: the arm's root link frame sits at `mount` in the mobile base frame; the base frame is
 //! at floor level under the base centre, x forward, z up. The world pose of the tool for joints
@@ -24,6 +28,7 @@ pub mod numeric;
 pub mod opw;
 pub mod presets;
 pub mod transform;
+pub mod ur;
 
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
@@ -34,6 +39,7 @@ pub use geometry::{FrameCapsule, RobotGeometry};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use transform::{Iso3, XyzRpy};
+pub use ur::UrIk;
 
 use crate::error::{Error, Result};
 
@@ -57,6 +63,8 @@ pub trait IkSolver: std::fmt::Debug + Send + Sync {
 pub enum IkBackend {
     /// Analytic OPW.
     Opw(Box<OpwIk>),
+    /// Closed form for three parallel axes (the UR family).
+    Ur(Box<UrIk>),
     /// Damped least squares from several seeds.
     Numeric(NumericIk),
     /// A solver of the user's ([`IkSolver`]); the database treats it like the numeric one (no
@@ -68,6 +76,7 @@ impl IkSolver for IkBackend {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
         match self {
             IkBackend::Opw(s) => s.solve(chain, tip),
+            IkBackend::Ur(s) => s.solve(chain, tip),
             IkBackend::Numeric(s) => s.solve(chain, tip),
             IkBackend::Custom(s) => s.solve(chain, tip),
         }
@@ -79,14 +88,48 @@ impl IkSolver for IkBackend {
 }
 
 impl IkBackend {
-    /// `"opw"`, `"numeric"` or the custom solver's name.
+    /// `"opw"`, `"ur"`, `"numeric"` or the custom solver's name.
     pub fn kind(&self) -> &str {
         match self {
             IkBackend::Opw(_) => "opw",
+            IkBackend::Ur(_) => "ur",
             IkBackend::Numeric(_) => "numeric",
             IkBackend::Custom(s) => s.name(),
         }
     }
+}
+
+/// One IK back-end [`IkChoice::Auto`] considered for a chain, and whether the chain passed its
+/// test.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct IkCandidate {
+    /// The back-end's name, as [`IkBackend::kind`] gives it (`opw`, `ur`, `numeric`).
+    pub name: &'static str,
+    /// `Ok` when the back-end applies to the chain, else why not.
+    pub result: std::result::Result<(), String>,
+}
+
+/// The IK back-ends in [`IkChoice::Auto`]'s order (OPW, UR, numeric), each with whether the
+/// chain passes its test or why not. Auto takes the first that passes; numeric always does.
+///
+/// # Example
+/// ```
+/// # fn main() -> reachplan::Result<()> {
+/// let arm = reachplan::robot::presets::arm("ur5e")?;
+/// let c = reachplan::robot::ik_candidates(&arm.chain);
+/// assert_eq!(c[0].name, "opw");
+/// assert!(c[0].result.is_err()); // the UR5e's wrist is not spherical
+/// assert_eq!((c[1].name, c[1].result.is_ok()), ("ur", true));
+/// assert_eq!(arm.ik.kind(), "ur");
+/// # Ok(())
+/// # }
+/// ```
+pub fn ik_candidates(chain: &SerialChain) -> Vec<IkCandidate> {
+    vec![
+        IkCandidate { name: "opw", result: OpwIk::detect(chain).map(|_| ()) },
+        IkCandidate { name: "ur", result: UrIk::detect(chain).map(|_| ()) },
+        IkCandidate { name: "numeric", result: Ok(()) },
+    ]
 }
 
 const LIMIT_EPS: f64 = 1e-12;
@@ -158,11 +201,13 @@ pub struct Arm {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IkChoice {
-    /// OPW when the chain passes the OPW test, numeric otherwise.
+    /// The first of OPW, UR and numeric whose test the chain passes (see [`ik_candidates`]).
     #[default]
     Auto,
     /// OPW; an error when the chain is not OPW.
     Opw,
+    /// The UR closed form ([`UrIk`]); an error when the chain does not have that geometry.
+    Ur,
     /// Numeric, even for OPW arms.
     Numeric,
 }
@@ -183,9 +228,15 @@ impl Arm {
             IkChoice::Opw => IkBackend::Opw(Box::new(
                 OpwIk::detect(&chain).map_err(|reason| Error::NotOpw { robot: name.clone(), reason })?,
             )),
+            IkChoice::Ur => IkBackend::Ur(Box::new(
+                UrIk::detect(&chain).map_err(|reason| Error::NotUr { robot: name.clone(), reason })?,
+            )),
             IkChoice::Auto => match OpwIk::detect(&chain) {
                 Ok(s) => IkBackend::Opw(Box::new(s)),
-                Err(_) => IkBackend::Numeric(NumericIk::default()),
+                Err(_) => match UrIk::detect(&chain) {
+                    Ok(s) => IkBackend::Ur(Box::new(s)),
+                    Err(_) => IkBackend::Numeric(NumericIk::default()),
+                },
             },
         };
         Ok(Self { name, chain, velocity_limits, acceleration_limits, ik })

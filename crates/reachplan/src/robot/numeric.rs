@@ -127,6 +127,59 @@ impl NumericIk {
         (ep < self.tolerance * 10.0 && er < self.tolerance * 10.0).then_some(q)
     }
 
+    /// Polishes a near solution `q0` on the chain itself: up to `max_iterations` damped
+    /// Gauss–Newton steps (λ = 1e-12 relative, limits not applied, so that the caller can
+    /// still add other turns), iterating to rounding level (errors below `tolerance` / 1000, or no
+    /// step improves); the joint vector when position and rotation errors end below
+    /// `tolerance`, else `None`. Converging all the way matters near singularities, where a
+    /// pose error of 1e-11 still leaves joints 1e-9 rad off.
+    ///
+    /// For analytic solvers whose model differs from the chain by rounding (a URDF's 9-digit
+    /// constants) or that lose digits near a singularity: from ≤ 1e-7 away it converges in two
+    /// or three steps.
+    pub fn refine(&self, chain: &SerialChain, target: &Iso3, q0: Joints) -> Option<Joints> {
+        let mut q = q0;
+        let mut e = pose_error(&chain.fk(&q), target);
+        let mut cost: f64 = e.iter().map(|v| v * v).sum();
+        for _ in 0..=self.max_iterations {
+            let (ep, er) = norm(&e);
+            if ep < self.tolerance * 1e-3 && er < self.tolerance * 1e-3 {
+                return Some(q);
+            }
+            let j = chain.jacobian(&q);
+            let mut jtj = [[0.0; 6]; 6];
+            let mut jte = [0.0; 6];
+            for r in 0..6 {
+                for c in 0..6 {
+                    jtj[r][c] = (0..6).map(|k| j[k][r] * j[k][c]).sum();
+                }
+                jte[r] = (0..6).map(|k| j[k][r] * e[k]).sum();
+            }
+            let mut lambda = 1e-12;
+            let mut improved = false;
+            for _ in 0..8 {
+                let mut a = jtj;
+                for (d, row) in a.iter_mut().enumerate() {
+                    row[d] += lambda * (1.0 + row[d]);
+                }
+                let Some(dq) = solve6(a, jte) else { break };
+                let trial: Joints = std::array::from_fn(|i| q[i] + dq[i]);
+                let te = pose_error(&chain.fk(&trial), target);
+                let tc: f64 = te.iter().map(|v| v * v).sum();
+                if tc < cost {
+                    (q, e, cost, improved) = (trial, te, tc, true);
+                    break;
+                }
+                lambda *= 1e3;
+            }
+            if !improved {
+                break;
+            }
+        }
+        let (ep, er) = norm(&e);
+        (ep < self.tolerance && er < self.tolerance).then_some(q)
+    }
+
     /// Starting points: the middle of the limits, then seeded uniform samples (joints with more
     /// than a full turn are sampled in (−π, π], since other turns are added afterwards).
     pub fn starts(&self, chain: &SerialChain) -> Vec<Joints> {

@@ -2,7 +2,14 @@
 //! `rs-opw-kinematics`, plus the detection of OPW structure in an arbitrary serial chain.
 //!
 //! The OPW joint angles are `θ = sign ∘ q − offset`. The OPW flange frame (z along J6) may differ
-//! from the chain's tip frame by a constant transform `post`: `tip = opw_flange · post`.
+//! from the chain's tip frame by a constant transform `post`, and the OPW base frame (J1 along
+//! +z through its origin) from the chain's root frame by a constant `pre`:
+//! `tip = pre · opw_flange · post`.
+//!
+//! The fitted parameters may differ from the chain by rounding (a URDF's π/2 written with 9
+//! digits); every solution is therefore checked on the chain's own FK and polished by a few
+//! Newton steps where it misses by more than 1e-10 (also near the wrist singularity, where the
+//! closed form loses digits).
 
 use glam::{DMat3, DVec3};
 use rand::{Rng, SeedableRng};
@@ -13,8 +20,18 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::chain::{Joint, Joints, SerialChain};
+use super::numeric::NumericIk;
 use super::transform::Iso3;
 use super::{IkSolver, expand_turns, wrap_angle};
+
+/// Relative tolerance of the FK match between the fitted model and the chain (times the arm's
+/// size for positions): accepts 9-digit constants; solutions are polished on the chain.
+const MATCH_TOL: f64 = 1e-7;
+/// What a returned solution must reproduce on the chain, m / rad.
+const VERIFY: f64 = 1e-10;
+/// Model error (m) above which every solution is polished on the chain: a pose within 1e-10
+/// may still be 1e-9 rad from the chain's exact joints.
+const EXACT: f64 = 1e-12;
 
 /// The seven OPW lengths with joint offsets and sign corrections.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -122,15 +139,46 @@ impl OpwParams {
 #[derive(Debug, Clone)]
 pub struct OpwIk {
     params: OpwParams,
+    pre: Iso3,
+    pre_inv: Iso3,
     post: Iso3,
     post_inv: Iso3,
     solver: OPWKinematics,
+    model_error: f64,
 }
 
 impl OpwIk {
-    /// From parameters and the constant transform `tip = opw_flange · post`.
+    /// From parameters and the constant transform `tip = opw_flange · post` (the OPW base is the
+    /// chain's root frame).
     pub fn new(params: OpwParams, post: Iso3) -> Self {
-        Self { params, post, post_inv: post.inverse(), solver: OPWKinematics::new(params.to_rs()) }
+        Self {
+            params,
+            pre: Iso3::IDENTITY,
+            pre_inv: Iso3::IDENTITY,
+            post,
+            post_inv: post.inverse(),
+            solver: OPWKinematics::new(params.to_rs()),
+            model_error: 0.0,
+        }
+    }
+
+    /// The same solver with the OPW base frame at `pre` in the chain's root frame
+    /// (`tip = pre · opw_flange · post`).
+    pub fn with_pre(mut self, pre: Iso3) -> Self {
+        self.pre = pre;
+        self.pre_inv = pre.inverse();
+        self
+    }
+
+    /// The OPW base frame in the chain's root frame (identity when J1 is the root's z axis).
+    pub fn pre(&self) -> Iso3 {
+        self.pre
+    }
+
+    /// The largest FK difference between the fitted model and the chain seen by
+    /// [`OpwIk::detect`], m (rotations counted times the arm's size; 0 for [`OpwIk::new`]).
+    pub fn model_error(&self) -> f64 {
+        self.model_error
     }
 
     /// The parameters.
@@ -146,12 +194,12 @@ impl OpwIk {
     /// Forward kinematics through the OPW formulas (the chain's FK is the reference).
     pub fn opw_fk(&self, q: &Joints) -> Iso3 {
         let p = self.solver.forward(q);
-        Iso3::new(p.rotation, p.translation) * self.post
+        self.pre * Iso3::new(p.rotation, p.translation) * self.post
     }
 
     /// The analytic branches, angles as the crate returns them (within (−π, π]), limits ignored.
     pub fn branches(&self, tip: &Iso3) -> Vec<Joints> {
-        let f = *tip * self.post_inv;
+        let f = self.pre_inv * *tip * self.post_inv;
         if !f.translation.is_finite() || !f.rotation.is_finite() {
             return Vec::new();
         }
@@ -160,7 +208,8 @@ impl OpwIk {
 
     /// The analytic branches without the crate's singularity handling and FK cross-check, for
     /// hot loops (the reachability database). `rot` is the OPW flange rotation and `wrist` the
-    /// wrist centre (`flange − c4·z`), both in the arm's root frame; `emit` receives each of the up
+    /// wrist centre (`flange − c4·z`), both in the OPW base frame ([`OpwIk::pre`]; the arm's
+    /// root frame unless J1 is off the root's z axis); `emit` receives each of the up
     /// to 8 branches in public joint coordinates (not wrapped, limits not applied). At a wrist
     /// singularity (q5 = 0) one of the infinitely many (q4, q6) pairs is given.
     pub fn lean_branches(&self, rot: &DMat3, wrist: DVec3, mut emit: impl FnMut(Joints)) {
@@ -211,26 +260,66 @@ impl OpwIk {
     }
 
     /// Fits OPW parameters to a chain from its geometry at q = 0, then proves them by comparing
-    /// forward kinematics at 200 seeded random joint vectors within the limits (1e-9 m / rad).
+    /// forward kinematics at 200 seeded random joint vectors within the limits (within 1e-7
+    /// relative to the arm's size, so that 9-digit URDF constants pass; solutions are then
+    /// polished on the chain). A chain whose J1 is not the root's z axis through the origin gets a
+    /// constant base transform ([`OpwIk::pre`]).
     ///
     /// Returns the reason when the chain is not OPW.
     pub fn detect(chain: &SerialChain) -> Result<Self, String> {
-        let (params, post) = fit_opw(chain)?;
+        if chain.joints.len() != 6 {
+            return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
+        }
+        let pre = base_frame(chain)?;
+        let mut local = chain.clone();
+        local.joints[0].origin = pre.inverse() * local.joints[0].origin;
+        let (params, post) = fit_opw(&local)?;
         params.validate()?;
-        let ik = OpwIk::new(params, post);
+        let mut ik = OpwIk::new(params, post).with_pre(pre);
+        let scale = [params.a1, params.a2, params.b, params.c1, params.c2, params.c3, params.c4]
+            .iter()
+            .map(|v| v.abs())
+            .sum::<f64>()
+            .max(0.1);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0b3e_7a11);
         let limits = chain.limits();
+        let mut worst = 0.0f64;
         for _ in 0..200 {
             let q: Joints = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
             let (dp, dr) = chain.fk(&q).distance(&ik.opw_fk(&q));
-            if dp > 1e-9 || dr > 1e-9 {
+            if !(dp <= MATCH_TOL * scale && dr <= MATCH_TOL) {
                 return Err(format!(
                     "fitted OPW parameters differ from the chain's FK by {dp:.2e} m / {dr:.2e} rad at q = {q:?}"
                 ));
             }
+            worst = worst.max(dp).max(dr * scale);
         }
+        ik.model_error = worst;
         Ok(ik)
     }
+}
+
+/// The OPW base frame in the chain's root frame: the identity when J1 runs along ±z through the
+/// origin; else origin at the foot of J1's axis nearest the root origin, z along J1 (pointing
+/// up where it can), x along the root's x projected off z.
+fn base_frame(chain: &SerialChain) -> Result<Iso3, String> {
+    let (h, p) = chain.axes(&[0.0; 6])[0];
+    if !h.is_finite() || !p.is_finite() || h.length() < 0.5 {
+        return Err("joint 1's axis is not a finite unit vector".into());
+    }
+    if h.cross(DVec3::Z).length() <= 1e-12 && p.truncate().length() <= 1e-12 {
+        return Ok(Iso3::IDENTITY);
+    }
+    let z = if h.z < 0.0 { -h } else { h };
+    let origin = p - h * p.dot(h);
+    let x = [DVec3::X, DVec3::Y]
+        .into_iter()
+        .map(|v| v - z * v.dot(z))
+        .find(|v| v.length() > 1e-3)
+        .ok_or("joint 1's axis has no usable x direction")?
+        .normalize();
+    let y = z.cross(x);
+    Ok(Iso3::new(glam::DQuat::from_mat3(&DMat3::from_cols(x, y, z)), origin))
 }
 
 impl IkSolver for OpwIk {
@@ -239,6 +328,26 @@ impl IkSolver for OpwIk {
         // need deduplicating: the crate repeats some at singularities.
         let mut branches = self.branches(tip);
         super::dedup_solutions(&mut branches);
+        // Checked on the chain itself; polished where the model or the closed form falls short.
+        let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
+        let mut polished = false;
+        branches.retain_mut(|q| {
+            let (dp, dr) = chain.fk(q).distance(tip);
+            if dp <= VERIFY && dr <= VERIFY && self.model_error <= EXACT {
+                return true;
+            }
+            polished = true;
+            match polish.refine(chain, tip, *q) {
+                Some(p) => {
+                    *q = p.map(wrap_angle);
+                    true
+                }
+                None => false,
+            }
+        });
+        if polished {
+            super::dedup_solutions(&mut branches);
+        }
         let limits = chain.limits();
         let mut out = Vec::with_capacity(2 * branches.len());
         for q in &branches {

@@ -41,7 +41,7 @@ pub const VS087_URDF: &str = include_str!("../../data/robots/denso_vs087.urdf");
 pub const KR6R900SIXX_URDF: &str = include_str!("../../data/robots/kuka_kr6r900sixx.urdf");
 /// Built-in URDF of the ABB IRB 2400 (tip link `tool0`).
 pub const IRB2400_URDF: &str = include_str!("../../data/robots/abb_irb2400.urdf");
-/// Built-in URDF of the Universal Robots UR5e (tip link `tool0`; not OPW).
+/// Built-in URDF of the Universal Robots UR5e (tip link `tool0`; not OPW, solved by [`UrIk`](super::UrIk)).
 pub const UR5E_URDF: &str = include_str!("../../data/robots/ur5e.urdf");
 
 /// Acceleration limit used where the arm's sources publish none, rad/s².
@@ -52,7 +52,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("vs087", "DENSO VS-087 arm alone, tip = flange (OPW, 8 branches)"),
     ("kr6r900sixx", "KUKA KR 6 R900 sixx arm alone, tip = tool0 (OPW with offsets and sign flips)"),
     ("irb2400", "ABB IRB 2400 arm alone, tip = tool0 (OPW, J3 offset, tool0 rotated from the OPW flange)"),
-    ("ur5e", "Universal Robots UR5e arm alone, tip = tool0 (not OPW: numeric IK)"),
+    ("ur5e", "Universal Robots UR5e arm alone, tip = tool0 (not OPW: the UR closed form, 8 branches)"),
     (
         "vs087-ridgeback-drill",
         "the paper's robot: VS-087 on a Clearpath Ridgeback with an offset drill, limits at 95 %",

@@ -1,0 +1,331 @@
+//! Closed-form inverse kinematics for arms with three consecutive parallel axes (J2 ∥ J3 ∥ J4)
+//! and intersecting J5, J6: the Universal Robots family (UR3/5/10/16, e-series) and its clones.
+//!
+//! # Method
+//! The model is the chain itself in product-of-exponentials form: the joint axes `hᵢ` and points
+//! `oᵢ` on them at q = 0, in the root frame, so that `FK(q) = Rot(line₁, q₁) ⋯ Rot(line₆, q₆) ·
+//! FK(0)`. Whatever frames, rpy rotations or offsets a URDF uses, only these lines matter. The
+//! solver idealises the geometry (J3, J4 along exactly ±h₂; J5 and J6 through one point `w`) and
+//! decomposes the problem into the subproblems of IK-Geo (Elias & Wen 2022, "three parallel axes,
+//! two intersecting"):
+//! - θ₁: `h₂ᵀ R₁₀ p₁₆ = h₂ᵀ(p₁₂ + p₂₃ + p₃₄ + p₄₅)` (subproblem 4, ≤ 2 solutions);
+//! - θ₅: `h₂ᵀ R₄₅ h₆ = h₂ᵀ R₁₀ R₀₆ h₆` (subproblem 4, ≤ 2);
+//! - θ₆ from `R₅₆ᵀ R₄₅ᵀ h₂ = R₀₆ᵀ R₀₁ h₂` (subproblem 1), then θ₂ + θ₃ + θ₄ from `R₁₄`;
+//! - θ₃ from the planar triangle (subproblem 3, ≤ 2), θ₂ (subproblem 1), θ₄ by difference.
+//!
+//! That is up to 8 branches; every one is checked against the chain's own FK (and polished by a
+//! few Newton steps when the chain deviates from the ideal geometry by rounding, e.g. a URDF's
+//! 9-digit π/2), and each returned joint vector reproduces the pose to ≤ 1e-10 m / rad.
+//!
+//! # Singularities
+//! - **Wrist** (θ₅ such that J6 ∥ J2–J4, for a UR q5 = 0): only θ₄ + θ₆ is determined; the solver
+//!   takes **q6 = 0** and puts the rest on θ₄ (deterministic; the other splits are the same pose).
+//! - **Shoulder** (the wrist point on J1's axis, possible only when the offsets along h₂ cancel):
+//!   θ₁ is free; the solver takes **q1 = 0**.
+//! - **Elbow** (the arm stretched or folded): the two elbow branches coincide and are returned
+//!   once. Out of reach: no solution, never NaN.
+
+use glam::{DMat3, DVec3};
+use rand::{Rng, SeedableRng};
+
+use super::chain::{Joints, SerialChain};
+use super::numeric::NumericIk;
+use super::transform::Iso3;
+use super::{IkSolver, dedup_solutions, expand_turns, wrap_angle};
+
+/// Relative tolerance of the geometric tests (parallel axes, intersecting axes), times the arm's
+/// size for lengths.
+const GEOMETRY_TOL: f64 = 1e-7;
+/// Model error (m, rad) above which solutions are polished on the chain.
+const EXACT: f64 = 1e-12;
+/// What a returned solution must reproduce, m / rad.
+const VERIFY: f64 = 1e-10;
+
+/// Closed-form IK for the UR geometry (J2 ∥ J3 ∥ J4, J5 and J6 intersecting), detected from a
+/// [`SerialChain`] by [`UrIk::detect`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrIk {
+    /// Axis directions at q = 0 in the root frame (J3 and J4 are `sign · h[1]`).
+    h: [DVec3; 6],
+    /// Points on the axes at q = 0 (o5 = o6 = the intersection of J5 and J6).
+    o: [DVec3; 6],
+    /// ±1: J3's and J4's axis directions relative to J2's.
+    signs: [f64; 2],
+    /// The tip frame at q = 0.
+    tip0: Iso3,
+    /// A unit vector perpendicular to h2.
+    perp: DVec3,
+    /// The largest FK difference between the ideal model and the chain seen at detection, m.
+    model_error: f64,
+    /// The arm's size (sum of the distances between consecutive axis points), m.
+    scale: f64,
+}
+
+/// Closest points of two lines (point, unit direction); `None` when parallel.
+fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, DVec3)> {
+    let r = p1 - p2;
+    let b = d1.dot(d2);
+    let denom = 1.0 - b * b;
+    if denom < 1e-12 {
+        return None;
+    }
+    let (d, e) = (d1.dot(r), d2.dot(r));
+    let s = (b * e - d) / denom;
+    let t = (e - b * d) / denom;
+    Some((p1 + d1 * s, p2 + d2 * t))
+}
+
+/// `Rot(k, θ)` as a matrix (k unit).
+#[inline]
+fn rot(k: DVec3, theta: f64) -> DMat3 {
+    DMat3::from_axis_angle(k, theta)
+}
+
+/// Subproblem 1: the θ turning `p1` about `k` onto `p2` (least squares when not exact; 0 when
+/// `p1` or `p2` lies on the axis).
+#[inline]
+fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> f64 {
+    let kxp = k.cross(p1);
+    let a = p2.dot(kxp);
+    let b = p2.dot(p1 - k * k.dot(p1));
+    if a.abs() < 1e-300 && b.abs() < 1e-300 { 0.0 } else { a.atan2(b) }
+}
+
+/// Subproblem 4: every θ with `hᵀ Rot(k, θ) p = d` (0, 1 or 2 values into `out`; 1 value, θ = 0,
+/// when every θ solves it).
+#[inline]
+fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [f64; 2]) -> usize {
+    let kp = k.dot(p);
+    let a = h.dot(k.cross(p));
+    let b = h.dot(p - k * kp);
+    let c = d - h.dot(k) * kp;
+    let r = a.hypot(b);
+    let scale = h.length() * p.length();
+    if r <= 1e-13 * scale.max(1e-300) {
+        // θ does not change the left side: every θ or none.
+        if c.abs() <= 1e-10 * scale.max(1.0) {
+            out[0] = 0.0;
+            return 1;
+        }
+        return 0;
+    }
+    let ratio = c / r;
+    if ratio.is_nan() || ratio.abs() > 1.0 + 1e-10 {
+        return 0;
+    }
+    let phi = a.atan2(b);
+    let delta = ratio.clamp(-1.0, 1.0).acos();
+    out[0] = phi + delta;
+    out[1] = phi - delta;
+    if delta == 0.0 { 1 } else { 2 }
+}
+
+impl UrIk {
+    /// Fits the UR geometry to a chain from its axes at q = 0 and proves it by comparing the
+    /// model's FK with the chain's at 200 seeded random joint vectors within the limits
+    /// (≤ 1e-7 relative to the arm's size; solutions are polished on the chain beyond 1e-12).
+    ///
+    /// Returns the reason when the chain does not have that geometry.
+    pub fn detect(chain: &SerialChain) -> Result<Self, String> {
+        if chain.joints.len() != 6 {
+            return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
+        }
+        let q0 = [0.0; 6];
+        let ax = chain.axes(&q0);
+        if ax.iter().any(|(h, p)| !h.is_finite() || !p.is_finite() || (h.length() - 1.0).abs() > 1e-9) {
+            return Err("a joint axis is not a finite unit vector".into());
+        }
+        let tip0 = chain.fk(&q0);
+        let mut scale = ax[0].1.length() + (tip0.translation - ax[5].1).length();
+        for i in 0..5 {
+            scale += (ax[i + 1].1 - ax[i].1).length();
+        }
+        let scale = scale.max(0.1);
+        let h2 = ax[1].0;
+        for (i, name) in [(2, "3"), (3, "4")] {
+            let angle = ax[i].0.cross(h2).length();
+            if angle > GEOMETRY_TOL {
+                return Err(format!("joint {name} is not parallel to joint 2 (off by {angle:.1e} rad)"));
+            }
+        }
+        if ax[0].0.cross(h2).length() < 1e-6 {
+            return Err("joint 1 is parallel to joint 2".into());
+        }
+        if ax[4].0.cross(h2).length() < 1e-6 {
+            return Err("joint 5 is parallel to joints 2–4".into());
+        }
+        let (w5, w6) =
+            closest_points(ax[4].1, ax[4].0, ax[5].1, ax[5].0).ok_or("joints 5 and 6 are parallel")?;
+        let miss = (w5 - w6).length();
+        if miss > GEOMETRY_TOL * scale {
+            return Err(format!("joints 5 and 6 do not intersect (they miss by {miss:.2e} m)"));
+        }
+        let w = 0.5 * (w5 + w6);
+        let signs = [ax[2].0.dot(h2).signum(), ax[3].0.dot(h2).signum()];
+        let h = [ax[0].0, h2, h2 * signs[0], h2 * signs[1], ax[4].0, ax[5].0];
+        let o = [ax[0].1, ax[1].1, ax[2].1, ax[3].1, w, w];
+        for (a, b, name) in [(1, 2, "2 and 3"), (2, 3, "3 and 4")] {
+            let d = o[b] - o[a];
+            if (d - h2 * d.dot(h2)).length() < 1e-6 * scale {
+                return Err(format!("joints {name} lie on one line"));
+            }
+        }
+        let any = if h2.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let perp = h2.cross(any).normalize();
+        let mut ik = Self { h, o, signs, tip0, perp, model_error: 0.0, scale };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0b3e_7a12);
+        let limits = chain.limits();
+        let mut worst = 0.0f64;
+        for _ in 0..200 {
+            let q: Joints = std::array::from_fn(|i| {
+                let [lo, hi] = limits[i];
+                if lo <= hi && lo.is_finite() && hi.is_finite() { rng.random_range(lo..=hi) } else { 0.0 }
+            });
+            let (dp, dr) = chain.fk(&q).distance(&ik.model_fk(&q));
+            worst = worst.max(dp).max(dr * scale);
+            if !(dp <= GEOMETRY_TOL * scale && dr <= GEOMETRY_TOL) {
+                return Err(format!(
+                    "the fitted UR model differs from the chain's FK by {dp:.2e} m / {dr:.2e} rad at q = {q:?}"
+                ));
+            }
+        }
+        ik.model_error = worst;
+        Ok(ik)
+    }
+
+    /// Forward kinematics of the ideal model (the chain's FK is the reference).
+    pub fn model_fk(&self, q: &Joints) -> Iso3 {
+        let mut rot_acc = DMat3::IDENTITY;
+        let mut t = DVec3::ZERO;
+        // T = Π (R_i, o_i − R_i o_i) · tip0
+        for ((h, o), qi) in self.h.iter().zip(&self.o).zip(q) {
+            let r = rot(*h, *qi);
+            let ti = *o - r * *o;
+            t += rot_acc * ti;
+            rot_acc *= r;
+        }
+        let rotation = glam::DQuat::from_mat3(&rot_acc) * self.tip0.rotation;
+        Iso3::new(rotation, rot_acc * self.tip0.translation + t)
+    }
+
+    /// The largest difference between the ideal model's FK and the chain's seen at detection,
+    /// m (rotations counted times the arm's size). Above 1e-12 every solution is polished.
+    pub fn model_error(&self) -> f64 {
+        self.model_error
+    }
+
+    /// The point where J5 and J6 meet at q = 0 (root frame): the wrist centre.
+    pub fn wrist_point(&self) -> DVec3 {
+        self.o[4]
+    }
+
+    /// The arm's size: the sum of the distances between consecutive axis points, m.
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// An upper bound on the distance from J2's point (the chain's J2 frame origin at q = 0)
+    /// to the tip, m: the sum of the distances between consecutive axis points from J2 on.
+    pub fn reach_from_j2(&self) -> f64 {
+        (1..4).map(|i| (self.o[i + 1] - self.o[i]).length()).sum::<f64>()
+            + (self.tip0.translation - self.o[5]).length()
+    }
+
+    /// The tip frame at q = 0 in the root frame.
+    pub fn tip_at_zero(&self) -> Iso3 {
+        self.tip0
+    }
+
+    /// The closed-form branches for a tip frame given as rotation and position (root frame), in
+    /// the chain's joint coordinates, each angle wrapped to (−π, π]; limits not applied, not
+    /// verified against the chain. Up to 8 calls of `emit`; repeated at singularities.
+    pub fn branches_with(&self, rotation: &DMat3, position: DVec3, mut emit: impl FnMut(Joints)) {
+        let [h1, h2, _, _, h5, h6] = self.h;
+        let [o1, o2, o3, o4, w, _] = self.o;
+        let (p12, p23, p34, p45) = (o2 - o1, o3 - o2, o4 - o3, w - o4);
+        let r06 = *rotation * DMat3::from_quat(self.tip0.rotation).transpose();
+        let p6t = self.tip0.translation - w;
+        let p16 = position - r06 * p6t - o1;
+        if !p16.is_finite() || !r06.is_finite() {
+            return;
+        }
+        let d1 = h2.dot(p12 + p23 + p34 + p45);
+        let mut t1 = [0.0; 2];
+        let n1 = sp4(h2, p16, -h1, d1, &mut t1);
+        for &q1 in &t1[..n1] {
+            let r10 = rot(h1, q1).transpose();
+            let m = r10 * r06;
+            let mut t5 = [0.0; 2];
+            let n5 = sp4(h2, h6, h5, h2.dot(m * h6), &mut t5);
+            let r10p16 = r10 * p16;
+            for &q5 in &t5[..n5] {
+                let r45 = rot(h5, q5);
+                let a = r45.transpose() * h2;
+                // Wrist singularity: J6 parallel to J2–J4, a planar 4R with a self-motion; take
+                // θ6 = 0. Near it θ5 comes from an acos near ±1 and is good to ~1e-8 only, so
+                // the test is that loose (the branch is then polished on the chain).
+                let q6 = if a.cross(h6).length() < 1e-7 { 0.0 } else { sp1(a, m.transpose() * h2, -h6) };
+                let r14 = m * rot(h6, q6).transpose() * r45.transpose();
+                let q14 = sp1(self.perp, r14 * self.perp, h2);
+                let delta = r10p16 - r14 * p45 - p12;
+                let e = -p23;
+                let mut t3 = [0.0; 2];
+                let d = 0.5 * (p34.length_squared() + e.length_squared() - delta.length_squared());
+                let n3 = sp4(e, p34, h2, d, &mut t3);
+                for &q3 in &t3[..n3] {
+                    let q2 = sp1(p23 + rot(h2, q3) * p34, delta, h2);
+                    let q4 = q14 - q2 - q3;
+                    emit([
+                        wrap_angle(q1),
+                        wrap_angle(q2),
+                        wrap_angle(self.signs[0] * q3),
+                        wrap_angle(self.signs[1] * q4),
+                        wrap_angle(q5),
+                        wrap_angle(q6),
+                    ]);
+                }
+            }
+        }
+    }
+
+    /// The distinct closed-form branches for a tip frame, each verified against (and if need be
+    /// polished on) the chain's FK, angles in (−π, π], limits not applied.
+    pub fn branches(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        let mut raw = Vec::with_capacity(8);
+        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
+            return raw;
+        }
+        self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q));
+        dedup_solutions(&mut raw);
+        let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
+        let mut out: Vec<Joints> = raw
+            .into_iter()
+            .filter_map(|q| {
+                let (dp, dr) = chain.fk(&q).distance(tip);
+                if dp <= VERIFY && dr <= VERIFY && self.model_error <= EXACT {
+                    return Some(q);
+                }
+                let q = polish.refine(chain, tip, q)?;
+                let (dp, dr) = chain.fk(&q).distance(tip);
+                (dp <= VERIFY && dr <= VERIFY).then(|| q.map(wrap_angle))
+            })
+            .collect();
+        dedup_solutions(&mut out);
+        out
+    }
+}
+
+impl IkSolver for UrIk {
+    fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        let limits = chain.limits();
+        let mut out = Vec::with_capacity(16);
+        for q in &self.branches(chain, tip) {
+            expand_turns(q, &limits, &mut out);
+        }
+        out
+    }
+
+    fn name(&self) -> &str {
+        "ur"
+    }
+}
