@@ -268,8 +268,8 @@ enum Solver<'a> {
         a: Iso3,
         samples: Vec<(DMat3, DVec3)>,
     },
-    /// Flange rotations in the arm's root frame, and the flange position's offset from the
-    /// voxel centre (mapped to the root frame).
+    /// Per sample `R₀₆` and the offset of `p₁₆` from the voxel centre mapped to the root frame
+    /// ([`crate::robot::UrIk::lean_inputs`]).
     Ur {
         ik: &'a crate::robot::UrIk,
         samples: Vec<(DMat3, DVec3)>,
@@ -334,9 +334,10 @@ impl ReachDatabase {
                 let samples = tool_rotations
                     .iter()
                     .map(|r| {
-                        // flange = a · (r, p) · g: rotation a.R·r·g.R, position a·p + a.R·r·g.t
+                        // flange = a · (r, p) · g: rotation a.R·r·g.R, position a·p + a.R·r·g.t;
+                        // the closed form's inputs are affine in the position.
                         let rot = DMat3::from_quat(a.rotation * *r * g.rotation);
-                        (rot, a.rotation * (*r * g.translation))
+                        ik.lean_inputs(&rot, a.rotation * (*r * g.translation))
                     })
                     .collect();
                 Solver::Ur { ik, samples }
@@ -451,15 +452,24 @@ fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], step
         }
         Solver::Ur { ik, samples } => {
             let pa = a.transform_point(p);
+            // Only joints narrower than a full turn need their angle (atan2) for the limits.
+            let narrow: [bool; 6] =
+                std::array::from_fn(|i| limits[i][1] - limits[i][0] < std::f64::consts::TAU);
             for (s, (rot, offset)) in samples.iter().enumerate() {
                 // Up to 8 branches, repeated at singularities: count the distinct ones.
-                let mut seen: [crate::robot::Joints; 8] = [[0.0; 6]; 8];
+                let mut seen = [[[0.0; 2]; 6]; 8];
                 let mut n = 0usize;
-                ik.branches_with(rot, pa + *offset, |q| {
-                    let fresh =
-                        !seen[..n].iter().any(|o| o.iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-9));
-                    if n < 8 && fresh && q.iter().zip(limits).all(|(v, l)| turn_within(*v, *l)) {
-                        seen[n] = q;
+                let keep_q1 = |[s, c]: [f64; 2]| !narrow[0] || turn_within(s.atan2(c), limits[0]);
+                ik.lean_branches_where(rot, pa + *offset, keep_q1, |sc| {
+                    let within =
+                        (1..6).all(|i| !narrow[i] || turn_within(sc[i][0].atan2(sc[i][1]), limits[i]));
+                    let same = |o: &[[f64; 2]; 6]| {
+                        o.iter()
+                            .zip(&sc)
+                            .all(|(x, y)| (x[0] - y[0]).abs() < 1e-9 && (x[1] - y[1]).abs() < 1e-9)
+                    };
+                    if within && n < 8 && !seen[..n].iter().any(same) {
+                        seen[n] = sc;
                         n += 1;
                     }
                 });

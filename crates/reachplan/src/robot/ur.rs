@@ -55,6 +55,21 @@ pub struct UrIk {
     tip0: Iso3,
     /// A unit vector perpendicular to h2.
     perp: DVec3,
+    /// `o2 − o1`, `o3 − o2`, `o4 − o3`, `w − o4`.
+    p: [DVec3; 4],
+    /// `h2 · (p12 + p23 + p34 + p45)`: the offset along the parallel axes.
+    d1: f64,
+    /// `|p23|²`, `|p34|²`, `h2 × p34`, `p34 − h2 (h2 · p34)`, `h2 · p34`.
+    p23_sq: f64,
+    p34_sq: f64,
+    h2xp34: DVec3,
+    p34_perp: DVec3,
+    h2_p34: f64,
+    /// `(|p12| + |p23| + |p34| + |p45|)²` with a hair of slack: no wrist point is farther from o1.
+    reach_sq: f64,
+    /// The tip rotation at q = 0, transposed, and `tip(0) − w`.
+    tip0_rot_t: DMat3,
+    p6t: DVec3,
     /// The largest FK difference between the ideal model and the chain seen at detection, m.
     model_error: f64,
     /// The arm's size (sum of the distances between consecutive axis points), m.
@@ -75,36 +90,42 @@ fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, 
     Some((p1 + d1 * s, p2 + d2 * t))
 }
 
-/// `Rot(k, θ)` as a matrix (k unit).
+/// `Rot(k, θ)` as a matrix from `sin θ`, `cos θ` (k unit; Rodrigues).
 #[inline]
-fn rot(k: DVec3, theta: f64) -> DMat3 {
-    DMat3::from_axis_angle(k, theta)
+fn rot_sc(k: DVec3, s: f64, c: f64) -> DMat3 {
+    let t = 1.0 - c;
+    let (x, y, z) = (k.x, k.y, k.z);
+    DMat3::from_cols(
+        DVec3::new(c + x * x * t, y * x * t + z * s, z * x * t - y * s),
+        DVec3::new(x * y * t - z * s, c + y * y * t, z * y * t + x * s),
+        DVec3::new(x * z * t + y * s, y * z * t - x * s, c + z * z * t),
+    )
 }
 
 /// Subproblem 1: the θ turning `p1` about `k` onto `p2` (least squares when not exact; 0 when
-/// `p1` or `p2` lies on the axis).
+/// `p1` or `p2` lies on the axis), as `[sin θ, cos θ]`.
 #[inline]
-fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> f64 {
-    let kxp = k.cross(p1);
-    let a = p2.dot(kxp);
+fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> [f64; 2] {
+    let a = p2.dot(k.cross(p1));
     let b = p2.dot(p1 - k * k.dot(p1));
-    if a.abs() < 1e-300 && b.abs() < 1e-300 { 0.0 } else { a.atan2(b) }
+    let r = (a * a + b * b).sqrt();
+    if r < 1e-150 { [0.0, 1.0] } else { [a / r, b / r] }
 }
 
-/// Subproblem 4: every θ with `hᵀ Rot(k, θ) p = d` (0, 1 or 2 values into `out`; 1 value, θ = 0,
-/// when every θ solves it).
+/// Subproblem 4: every θ with `hᵀ Rot(k, θ) p = d` as `[sin θ, cos θ]` (0, 1 or 2 values into
+/// `out`; 1 value, θ = 0, when every θ solves it).
 #[inline]
-fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [f64; 2]) -> usize {
+fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [[f64; 2]; 2]) -> usize {
     let kp = k.dot(p);
     let a = h.dot(k.cross(p));
     let b = h.dot(p - k * kp);
     let c = d - h.dot(k) * kp;
-    let r = a.hypot(b);
-    let scale = h.length() * p.length();
-    if r <= 1e-13 * scale.max(1e-300) {
+    let r = (a * a + b * b).sqrt();
+    let scale = (h.length_squared() * p.length_squared()).sqrt();
+    if r <= 1e-13 * scale.max(1e-150) {
         // θ does not change the left side: every θ or none.
         if c.abs() <= 1e-10 * scale.max(1.0) {
-            out[0] = 0.0;
+            out[0] = [0.0, 1.0];
             return 1;
         }
         return 0;
@@ -113,11 +134,13 @@ fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [f64; 2]) -> usize {
     if ratio.is_nan() || ratio.abs() > 1.0 + 1e-10 {
         return 0;
     }
-    let phi = a.atan2(b);
-    let delta = ratio.clamp(-1.0, 1.0).acos();
-    out[0] = phi + delta;
-    out[1] = phi - delta;
-    if delta == 0.0 { 1 } else { 2 }
+    // θ = φ ± δ with (sin φ, cos φ) = (a, b)/r and cos δ = ratio.
+    let (sp, cp) = (a / r, b / r);
+    let cd = ratio.clamp(-1.0, 1.0);
+    let sd = (1.0 - cd * cd).max(0.0).sqrt();
+    out[0] = [sp * cd + cp * sd, cp * cd - sp * sd];
+    out[1] = [sp * cd - cp * sd, cp * cd + sp * sd];
+    if sd == 0.0 { 1 } else { 2 }
 }
 
 impl UrIk {
@@ -172,7 +195,27 @@ impl UrIk {
         }
         let any = if h2.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let perp = h2.cross(any).normalize();
-        let mut ik = Self { h, o, signs, tip0, perp, model_error: 0.0, scale };
+        let p = [o[1] - o[0], o[2] - o[1], o[3] - o[2], o[4] - o[3]];
+        let p34 = p[2];
+        let mut ik = Self {
+            h,
+            o,
+            signs,
+            tip0,
+            perp,
+            p,
+            d1: h2.dot(p[0] + p[1] + p[2] + p[3]),
+            p23_sq: p[1].length_squared(),
+            p34_sq: p34.length_squared(),
+            h2xp34: h2.cross(p34),
+            p34_perp: p34 - h2 * h2.dot(p34),
+            h2_p34: h2.dot(p34),
+            reach_sq: (p.iter().map(|v| v.length()).sum::<f64>() * (1.0 + 1e-9) + 1e-12).powi(2),
+            tip0_rot_t: DMat3::from_quat(tip0.rotation).transpose(),
+            p6t: tip0.translation - w,
+            model_error: 0.0,
+            scale,
+        };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x0b3e_7a12);
         let limits = chain.limits();
         let mut worst = 0.0f64;
@@ -199,7 +242,8 @@ impl UrIk {
         let mut t = DVec3::ZERO;
         // T = Π (R_i, o_i − R_i o_i) · tip0
         for ((h, o), qi) in self.h.iter().zip(&self.o).zip(q) {
-            let r = rot(*h, *qi);
+            let (sq, cq) = qi.sin_cos();
+            let r = rot_sc(*h, sq, cq);
             let ti = *o - r * *o;
             t += rot_acc * ti;
             rot_acc *= r;
@@ -237,51 +281,83 @@ impl UrIk {
     }
 
     /// The closed-form branches for a tip frame given as rotation and position (root frame), in
-    /// the chain's joint coordinates, each angle wrapped to (−π, π]; limits not applied, not
-    /// verified against the chain. Up to 8 calls of `emit`; repeated at singularities.
+    /// the chain's joint coordinates, angles in (−π, π]; limits not applied, not verified against
+    /// the chain. Up to 8 calls of `emit`; repeated at singularities.
     pub fn branches_with(&self, rotation: &DMat3, position: DVec3, mut emit: impl FnMut(Joints)) {
+        let (r06, p16) = self.lean_inputs(rotation, position);
+        self.lean_branches(&r06, p16, |sc| emit(sc.map(|[s, c]| s.atan2(c))));
+    }
+
+    /// The inputs of [`UrIk::lean_branches`] for a tip rotation and position: `R₀₆ = R · R(0)ᵀ`
+    /// and `p₁₆ = p − R₀₆·(tip(0) − w) − o₁`. Affine in `position`, so a caller with many
+    /// positions per rotation (the reachability database) computes the offset once.
+    pub fn lean_inputs(&self, rotation: &DMat3, position: DVec3) -> (DMat3, DVec3) {
+        let r06 = *rotation * self.tip0_rot_t;
+        (r06, position - r06 * self.p6t - self.o[0])
+    }
+
+    /// The closed form on prepared inputs ([`UrIk::lean_inputs`]), for hot loops: each branch
+    /// as `[sin qᵢ, cos qᵢ]` per joint (chain coordinates), with no trigonometric call at all
+    /// (square roots only), so that a caller takes `atan2` only of the joints whose limits
+    /// matter. Up to 8 calls of `emit`.
+    pub fn lean_branches(&self, r06: &DMat3, p16: DVec3, emit: impl FnMut([[f64; 2]; 6])) {
+        self.lean_branches_where(r06, p16, |_| true, emit);
+    }
+
+    /// As [`UrIk::lean_branches`], skipping the four branches of a q1 (given as `[sin, cos]`)
+    /// that `keep_q1` refuses: a database restricting J1 (|q1| ≤ 90°) halves its work.
+    pub fn lean_branches_where(
+        &self,
+        r06: &DMat3,
+        p16: DVec3,
+        keep_q1: impl Fn([f64; 2]) -> bool,
+        mut emit: impl FnMut([[f64; 2]; 6]),
+    ) {
         let [h1, h2, _, _, h5, h6] = self.h;
-        let [o1, o2, o3, o4, w, _] = self.o;
-        let (p12, p23, p34, p45) = (o2 - o1, o3 - o2, o4 - o3, w - o4);
-        let r06 = *rotation * DMat3::from_quat(self.tip0.rotation).transpose();
-        let p6t = self.tip0.translation - w;
-        let p16 = position - r06 * p6t - o1;
-        if !p16.is_finite() || !r06.is_finite() {
+        // Beyond the chain of lengths from J1 to the wrist point (or NaN): nothing.
+        if !(p16.length_squared() <= self.reach_sq) || !r06.is_finite() {
             return;
         }
-        let d1 = h2.dot(p12 + p23 + p34 + p45);
-        let mut t1 = [0.0; 2];
-        let n1 = sp4(h2, p16, -h1, d1, &mut t1);
-        for &q1 in &t1[..n1] {
-            let r10 = rot(h1, q1).transpose();
-            let m = r10 * r06;
-            let mut t5 = [0.0; 2];
-            let n5 = sp4(h2, h6, h5, h2.dot(m * h6), &mut t5);
+        let (p12, p23, p34, p45) = (self.p[0], self.p[1], self.p[2], self.p[3]);
+        let mut t1 = [[0.0, 1.0]; 2];
+        let n1 = sp4(h2, p16, -h1, self.d1, &mut t1);
+        for &[s1, c1] in t1[..n1].iter().filter(|sc| keep_q1(**sc)) {
+            // R10 = Rot(h1, −q1)
+            let r10 = rot_sc(h1, -s1, c1);
+            let m = r10 * *r06;
+            let mt_h2 = m.transpose() * h2;
+            let mut t5 = [[0.0, 1.0]; 2];
+            let n5 = sp4(h2, h6, h5, mt_h2.dot(h6), &mut t5);
             let r10p16 = r10 * p16;
-            for &q5 in &t5[..n5] {
-                let r45 = rot(h5, q5);
-                let a = r45.transpose() * h2;
+            for &[s5, c5] in &t5[..n5] {
+                let r45t = rot_sc(h5, -s5, c5);
+                let a = r45t * h2;
                 // Wrist singularity: J6 parallel to J2–J4, a planar 4R with a self-motion; take
-                // θ6 = 0. Near it θ5 comes from an acos near ±1 and is good to ~1e-8 only, so
+                // θ6 = 0. Near it θ5 comes from a cosine near ±1 and is good to ~1e-8 only, so
                 // the test is that loose (the branch is then polished on the chain).
-                let q6 = if a.cross(h6).length() < 1e-7 { 0.0 } else { sp1(a, m.transpose() * h2, -h6) };
-                let r14 = m * rot(h6, q6).transpose() * r45.transpose();
-                let q14 = sp1(self.perp, r14 * self.perp, h2);
+                let [s6, c6] =
+                    if a.cross(h6).length_squared() < 1e-14 { [0.0, 1.0] } else { sp1(a, mt_h2, -h6) };
+                // R14 = M · R56ᵀ · R45ᵀ, R56ᵀ = Rot(h6, −q6)
+                let r14 = m * rot_sc(h6, -s6, c6) * r45t;
+                let [s14, c14] = sp1(self.perp, r14 * self.perp, h2);
                 let delta = r10p16 - r14 * p45 - p12;
-                let e = -p23;
-                let mut t3 = [0.0; 2];
-                let d = 0.5 * (p34.length_squared() + e.length_squared() - delta.length_squared());
-                let n3 = sp4(e, p34, h2, d, &mut t3);
-                for &q3 in &t3[..n3] {
-                    let q2 = sp1(p23 + rot(h2, q3) * p34, delta, h2);
-                    let q4 = q14 - q2 - q3;
+                let mut t3 = [[0.0, 1.0]; 2];
+                let d = 0.5 * (self.p34_sq + self.p23_sq - delta.length_squared());
+                let n3 = sp4(-p23, p34, h2, d, &mut t3);
+                for &[s3, c3] in &t3[..n3] {
+                    // Rot(h2, q3)·p34
+                    let v = p23 + self.p34_perp * c3 + self.h2xp34 * s3 + h2 * self.h2_p34;
+                    let [s2, c2] = sp1(v, delta, h2);
+                    // q4 = q14 − (q2 + q3)
+                    let (s23, c23) = (s2 * c3 + c2 * s3, c2 * c3 - s2 * s3);
+                    let (s4, c4) = (s14 * c23 - c14 * s23, c14 * c23 + s14 * s23);
                     emit([
-                        wrap_angle(q1),
-                        wrap_angle(q2),
-                        wrap_angle(self.signs[0] * q3),
-                        wrap_angle(self.signs[1] * q4),
-                        wrap_angle(q5),
-                        wrap_angle(q6),
+                        [s1, c1],
+                        [s2, c2],
+                        [self.signs[0] * s3, c3],
+                        [self.signs[1] * s4, c4],
+                        [s5, c5],
+                        [s6, c6],
                     ]);
                 }
             }
@@ -295,7 +371,7 @@ impl UrIk {
         if !tip.translation.is_finite() || !tip.rotation.is_finite() {
             return raw;
         }
-        self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q));
+        self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q.map(wrap_angle)));
         dedup_solutions(&mut raw);
         let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
         let mut out: Vec<Joints> = raw
