@@ -68,6 +68,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     outln!("{} solution(s) for {} ({} IK)", solutions.len(), robot.name, robot.arm.ik.kind());
+    // Why this solver: the analytic ones that were tried before it and refused the chain.
+    for c in reachplan::robot::ik_candidates(&robot.arm.chain) {
+        if c.name == robot.arm.ik.kind() {
+            break;
+        }
+        if let Err(reason) = &c.result {
+            outln!("  (not {}: {reason})", c.name);
+        }
+    }
     if solutions.is_empty() {
         return Ok(());
     }

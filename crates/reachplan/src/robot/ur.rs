@@ -166,7 +166,7 @@ impl UrIk {
         let scale = scale.max(0.1);
         let h2 = ax[1].0;
         for (i, name) in [(2, "3"), (3, "4")] {
-            let angle = ax[i].0.cross(h2).length();
+            let angle = ax[i].0.cross(h2).length().min(1.0).asin();
             if angle > GEOMETRY_TOL {
                 return Err(format!("joint {name} is not parallel to joint 2 (off by {angle:.1e} rad)"));
             }
@@ -315,7 +315,7 @@ impl UrIk {
     ) {
         let [h1, h2, _, _, h5, h6] = self.h;
         // Beyond the chain of lengths from J1 to the wrist point (or NaN): nothing.
-        if !(p16.length_squared() <= self.reach_sq) || !r06.is_finite() {
+        if !p16.is_finite() || p16.length_squared() > self.reach_sq || !r06.is_finite() {
             return;
         }
         let (p12, p23, p34, p45) = (self.p[0], self.p[1], self.p[2], self.p[3]);
