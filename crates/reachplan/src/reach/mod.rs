@@ -148,6 +148,12 @@ impl RobotFrame {
                 tool_length_m = (tip.translation + DVec3::Z * p.c4).length();
                 reach_bound_m = p.c2 + (p.a2 * p.a2 + p.c3 * p.c3).sqrt() + p.b.abs() + tool_length_m;
             }
+            IkBackend::Ur(ik) => {
+                let tip = ik.tip_at_zero() * robot.tool;
+                tool_length_m = (tip.translation - ik.wrist_point()).length();
+                // Axis point to axis point from J2 on (the chain's lengths, whatever its frames).
+                reach_bound_m = ik.reach_from_j2() + robot.tool.translation.length();
+            }
             IkBackend::Numeric(_) | IkBackend::Custom(_) => {
                 let chain = &robot.arm.chain;
                 let frames = chain.link_frames(&[0.0; 6]);
@@ -254,10 +260,24 @@ pub struct ReachDatabase {
     pub solutions: Vec<u32>,
 }
 
-/// How a voxel's samples are solved: the lean OPW path or the generic IK.
+/// How a voxel's samples are solved: the lean OPW or UR path or the generic IK.
 enum Solver<'a> {
-    Opw { ik: &'a crate::robot::OpwIk, samples: Vec<(DMat3, DVec3)> },
-    Generic { robot: &'a Robot, samples: Vec<Iso3> },
+    /// `a`: the robot frame in the OPW base frame.
+    Opw {
+        ik: &'a crate::robot::OpwIk,
+        a: Iso3,
+        samples: Vec<(DMat3, DVec3)>,
+    },
+    /// Per sample `R₀₆` and the offset of `p₁₆` from the voxel centre mapped to the root frame
+    /// ([`crate::robot::UrIk::lean_inputs`]).
+    Ur {
+        ik: &'a crate::robot::UrIk,
+        samples: Vec<(DMat3, DVec3)>,
+    },
+    Generic {
+        robot: &'a Robot,
+        samples: Vec<Iso3>,
+    },
 }
 
 impl ReachDatabase {
@@ -296,6 +316,7 @@ impl ReachDatabase {
             IkBackend::Opw(ik) => {
                 let g = (ik.post() * robot.tool).inverse();
                 let c4 = ik.params().c4;
+                let a = ik.pre().inverse() * a;
                 let samples = tool_rotations
                     .iter()
                     .map(|r| {
@@ -306,7 +327,20 @@ impl ReachDatabase {
                         (rot, offset)
                     })
                     .collect();
-                Solver::Opw { ik, samples }
+                Solver::Opw { ik, a, samples }
+            }
+            IkBackend::Ur(ik) => {
+                let g = robot.tool.inverse();
+                let samples = tool_rotations
+                    .iter()
+                    .map(|r| {
+                        // flange = a · (r, p) · g: rotation a.R·r·g.R, position a·p + a.R·r·g.t;
+                        // the closed form's inputs are affine in the position.
+                        let rot = DMat3::from_quat(a.rotation * *r * g.rotation);
+                        ik.lean_inputs(&rot, a.rotation * (*r * g.translation))
+                    })
+                    .collect();
+                Solver::Ur { ik, samples }
             }
             IkBackend::Numeric(_) | IkBackend::Custom(_) => Solver::Generic {
                 robot,
@@ -404,7 +438,7 @@ fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], step
         }
     };
     match solver {
-        Solver::Opw { ik, samples } => {
+        Solver::Opw { ik, a, samples } => {
             let pa = a.transform_point(p);
             for (s, (rot, offset)) in samples.iter().enumerate() {
                 let mut n = 0u32;
@@ -414,6 +448,32 @@ fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], step
                     }
                 });
                 count_sample(s, n);
+            }
+        }
+        Solver::Ur { ik, samples } => {
+            let pa = a.transform_point(p);
+            // Only joints narrower than a full turn need their angle (atan2) for the limits.
+            let narrow: [bool; 6] =
+                std::array::from_fn(|i| limits[i][1] - limits[i][0] < std::f64::consts::TAU);
+            for (s, (rot, offset)) in samples.iter().enumerate() {
+                // Up to 8 branches, repeated at singularities: count the distinct ones.
+                let mut seen = [[[0.0; 2]; 6]; 8];
+                let mut n = 0usize;
+                let keep_q1 = |[s, c]: [f64; 2]| !narrow[0] || turn_within(s.atan2(c), limits[0]);
+                ik.lean_branches_where(rot, pa + *offset, keep_q1, |sc| {
+                    let within =
+                        (1..6).all(|i| !narrow[i] || turn_within(sc[i][0].atan2(sc[i][1]), limits[i]));
+                    let same = |o: &[[f64; 2]; 6]| {
+                        o.iter()
+                            .zip(&sc)
+                            .all(|(x, y)| (x[0] - y[0]).abs() < 1e-9 && (x[1] - y[1]).abs() < 1e-9)
+                    };
+                    if within && n < 8 && !seen[..n].iter().any(same) {
+                        seen[n] = sc;
+                        n += 1;
+                    }
+                });
+                count_sample(s, n as u32);
             }
         }
         Solver::Generic { robot, samples } => {
