@@ -261,7 +261,7 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
         "0.2115,0,0.32",
         "--tool",
         "-0.08485,0.08485,0.15155,0,0,0",
-        "--base",
+        "--mobile-base",
         "ridgeback",
         "--home-deg",
         "0,-20,130,0,70,-45",
@@ -306,8 +306,8 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
         "--mount completes a URDF arm: it needs --urdf",
     );
     assert_user_error(
-        &plan_in(&dir.join("x"), "2", &["--urdf", urdf_s, "--base", "segway"]),
-        "--base: unknown base `segway`",
+        &plan_in(&dir.join("x"), "2", &["--urdf", urdf_s, "--mobile-base", "segway"]),
+        "--mobile-base: unknown base `segway`",
     );
     let bare = plan_in(
         &dir.join("bare"),

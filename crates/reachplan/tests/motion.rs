@@ -255,7 +255,7 @@ mod home {
         // The model the pipeline builds (its margin).
         let params = config_to(Stage::Cluster).collision;
         let model = CollisionModel::new(&robot, &task.scene, params).unwrap();
-        model.check_home(&robot).expect("the preset's home is free");
+        model.check_home(&robot, true).expect("the preset's home is free");
         // A configuration within the limits where the robot hits itself (seeded search).
         let hit = reachplan::robot::random_joints(&robot.arm, 5000, 3)
             .into_iter()
@@ -265,7 +265,7 @@ mod home {
             })
             .expect("some random configuration collides with the robot itself");
         robot.home.arm = hit.0;
-        let e = model.check_home(&robot).unwrap_err();
+        let e = model.check_home(&robot, true).unwrap_err();
         let pair = model.describe(&hit.1);
         assert!(e.to_string().contains(&pair), "`{e}` does not name {pair}");
         let e =

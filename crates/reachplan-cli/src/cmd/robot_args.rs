@@ -2,8 +2,8 @@
 //! `reachplan init --robot-from-urdf` writes from them.
 //!
 //! An arm given by `--urdf` goes through the same builder as a robot description file
-//! ([`RobotFile`]): the flags below are that file's keys, so `--urdf F --mount … --base ridgeback`
-//! and the file `init --robot-from-urdf F --mount … --base ridgeback` writes give the same robot.
+//! ([`RobotFile`]): the flags below are that file's keys, so `--urdf F --mount … --mobile-base ridgeback`
+//! and the file `init --robot-from-urdf F --mount … --mobile-base ridgeback` writes give the same robot.
 
 use anyhow::Context;
 use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile};
@@ -18,7 +18,7 @@ pub struct RobotArgs {
     /// A preset (see `reachplan robots`).
     #[arg(long, conflicts_with_all = ["urdf", "robot_file"])]
     pub robot: Option<String>,
-    /// An arm from a URDF file; `--mount`, `--tool`, `--base`, `--home-deg` and the limits
+    /// An arm from a URDF file; `--mount`, `--tool`, `--mobile-base`, `--home-deg` and the limits
     /// complete it into a robot (or write them to a file once: `reachplan init --robot-from-urdf`).
     #[arg(long, conflicts_with = "robot_file")]
     pub urdf: Option<PathBuf>,
@@ -46,7 +46,7 @@ pub struct UrdfParts {
     /// The mobile base: `ridgeback` (Clearpath Ridgeback, the paper's) or `none` (an arm on a
     /// fixed stand). Robot file: `[base]`. Default: none.
     #[arg(long)]
-    pub base: Option<String>,
+    pub mobile_base: Option<String>,
     /// The home arm configuration, six values in degrees. Robot file: `home.arm_deg`.
     #[arg(long, allow_hyphen_values = true)]
     pub home_deg: Option<String>,
@@ -72,7 +72,7 @@ const FLAG_OF_KEY: [(&str, &str); 8] = [
     ("home.base", "--home-base"),
     ("mount", "--mount"),
     ("tool", "--tool"),
-    ("base", "--base"),
+    ("base", "--mobile-base"),
 ];
 
 /// `x,y,z` or `x,y,z,roll,pitch,yaw` (m, degrees) as a URDF-convention pose (radians).
@@ -104,7 +104,7 @@ impl UrdfParts {
             (self.tip_link.is_some(), "--tip-link"),
             (self.mount.is_some(), "--mount"),
             (self.tool.is_some(), "--tool"),
-            (self.base.is_some(), "--base"),
+            (self.mobile_base.is_some(), "--mobile-base"),
             (self.home_deg.is_some(), "--home-deg"),
             (self.home_base.is_some(), "--home-base"),
             (self.velocity_limits_deg_s.is_some(), "--velocity-limits-deg-s"),
@@ -120,10 +120,10 @@ impl UrdfParts {
             .file_name()
             .map(|s| s.to_string_lossy().trim_end_matches(".urdf").to_string())
             .unwrap_or_default();
-        let base = match self.base.as_deref() {
+        let base = match self.mobile_base.as_deref() {
             None | Some("none") => None,
             Some("ridgeback") => Some(BaseSpec::from(&robot::presets::ridgeback())),
-            Some(other) => anyhow::bail!("--base: unknown base `{other}` (known: ridgeback, none)"),
+            Some(other) => anyhow::bail!("--mobile-base: unknown base `{other}` (known: ridgeback, none)"),
         };
         let home_base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
         let home_arm = self.home_deg.as_deref().map(|s| parse_list::<6>(s, "--home-deg")).transpose()?;

@@ -830,10 +830,12 @@ impl CollisionModel {
     }
 
     /// Checks the robot's home pose (its base at home, the arm at its home joints) against itself
-    /// and the scene: [`Error::BadHome`] naming the two bodies that touch.
-    pub fn check_home(&self, robot: &Robot) -> Result<()> {
+    /// and, with `scene`, against the scene: [`Error::BadHome`] naming the two bodies that touch.
+    pub fn check_home(&self, robot: &Robot, scene: bool) -> Result<()> {
+        let robot_body = |b: Body| matches!(b, Body::Link(_) | Body::Tool(_) | Body::Shape(_) | Body::Base);
         match self.collides(&robot.home.base, &robot.home.arm) {
             None => Ok(()),
+            Some(c) if !scene && !robot_body(c.b) => Ok(()),
             Some(c) => Err(Error::BadHome {
                 robot: robot.name.clone(),
                 message: format!(

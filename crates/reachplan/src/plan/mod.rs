@@ -101,10 +101,11 @@ pub fn run(
     let scene = scene_of(task, config)?;
     // A floor that the footprint blocks everywhere is reported before the databases are built.
     let floor = timed(&mut timing.floor_s, || FloorGrid::new(&scene, &frame, robot.base.as_ref()))?;
-    // The home pose is checked before anything is computed: every plan starts and ends there.
+    // The home pose is checked before anything is computed: every trajectory starts and ends
+    // there (against the scene too when the plan goes through motion).
     robot.check_home_limits()?;
     let model = timed(&mut timing.collision_setup_s, || collision_model(robot, &scene, config))?;
-    model.check_home(robot)?;
+    model.check_home(robot, config.stage >= Stage::Motion)?;
     let (databases, cached) = timed(&mut timing.database_s, || databases(robot, config, progress))?;
     timing.database_cached = cached;
     let t_plan = Instant::now();
@@ -245,7 +246,7 @@ fn robot_hint(robot: &Robot) -> Option<String> {
         missing.push("no tool: the tip link is the tool tip (--tool or `[tool]`)");
     }
     if robot.base.is_none() {
-        missing.push("no mobile base (--base ridgeback or `[base]`)");
+        missing.push("no mobile base (--mobile-base ridgeback or `[base]`)");
     }
     (!missing.is_empty()).then(|| format!("robot `{}` has {}", robot.name, missing.join("; ")))
 }
