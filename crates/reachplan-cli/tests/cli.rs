@@ -327,6 +327,40 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
     assert!(!dir.join("bare").exists());
 }
 
+#[test]
+fn bench_robots_reports_each_urdfs_solver_database_and_round_trip() {
+    let dir = temp_dir("bench-robots");
+    std::fs::create_dir_all(&dir).unwrap();
+    for arm in ["vs087", "ur5e"] {
+        std::fs::write(
+            dir.join(format!("{arm}.urdf")),
+            reachplan::robot::presets::builtin_urdf(arm).unwrap().0,
+        )
+        .unwrap();
+    }
+    std::fs::write(
+        dir.join("broken.urdf"),
+        "<robot name=\"x\"><xacro:include filename=\"a.xacro\"/></robot>",
+    )
+    .unwrap();
+    let out = reachplan(&["bench", "robots", dir.to_str().unwrap(), "--trials", "50", "--voxel-m", "0.1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = |file: &str| {
+        text.lines().find(|l| l.starts_with(&format!("| {file} |"))).unwrap_or_else(|| panic!("{text}"))
+    };
+    assert!(
+        row("vs087.urdf").starts_with("| vs087.urdf | opw |") && row("vs087.urdf").contains("| 50 / 50 |"),
+        "{text}"
+    );
+    assert!(
+        row("ur5e.urdf").starts_with("| ur5e.urdf | ur |") && row("ur5e.urdf").contains("| 50 / 50 |"),
+        "{text}"
+    );
+    assert!(row("ur5e.urdf").contains("opw: joint 4 is not perpendicular"), "{text}");
+    assert!(row("broken.urdf").contains("xacro"), "{text}");
+}
+
 fn chromium() -> Option<&'static str> {
     ["/usr/bin/chromium", "/usr/bin/chromium-browser"].into_iter().find(|p| std::path::Path::new(p).exists())
 }

@@ -19,6 +19,8 @@ pub enum BenchCommand {
     Compare(super::compare::Args),
     /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
     Tsp(super::tsp::BenchArgs),
+    /// Every URDF of DIR: the IK solver chosen, the database's build time and the IK round trip.
+    Robots(super::robots::BenchArgs),
     /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
     /// and peak memory per size, each size in a child process.
     Scale(super::scale::Args),
@@ -35,5 +37,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Tsp(a) => super::tsp::bench(a),
         BenchCommand::Compare(a) => super::compare::run(a),
         BenchCommand::Scale(a) => super::scale::run(a),
+        BenchCommand::Robots(a) => super::robots::bench(a),
     }
 }

@@ -79,3 +79,115 @@ fn describe(args: &Args) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// Arguments of `reachplan bench robots`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// A folder of URDF files (`*.urdf`, read in name order; each arm alone, tip `tool0`, else
+    /// `flange`, else the one leaf six joints out).
+    dir: std::path::PathBuf,
+    /// Voxel edge of the database built per arm, m.
+    #[arg(long, default_value_t = 0.05)]
+    voxel_m: f64,
+    /// Random configurations per arm for the IK round trip.
+    #[arg(long, default_value_t = 200)]
+    trials: usize,
+}
+
+/// One arm's row of `bench robots`.
+struct ArmRow {
+    file: String,
+    ik: String,
+    why_not: Vec<String>,
+    database_s: f64,
+    valid: usize,
+    voxels: usize,
+    branch_found: usize,
+    worst_m: f64,
+}
+
+/// For every URDF of a folder: the IK solver chosen (and why not the others), the reachability
+/// database's build time, and the IK round trip (FK of random joints, then IK: is the original
+/// branch among the solutions, modulo turns, and how far is the worst solution from the pose).
+/// An arm that cannot be read is a row with its error, not the end of the run.
+pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    use reachplan::robot::{self, Arm, IkChoice, Iso3, Robot, urdf};
+    use std::time::Instant;
+    let mut files: Vec<std::path::PathBuf> = std::fs::read_dir(&a.dir)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.dir.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "urdf"))
+        .collect();
+    files.sort();
+    anyhow::ensure!(!files.is_empty(), "{}: no *.urdf file", a.dir.display());
+    outln!(
+        "| URDF | IK | not chosen | database {} m (s) | valid / voxels | IK round trip: branch found | worst error (m) |",
+        a.voxel_m
+    );
+    outln!("|---|---|---|---:|---:|---:|---:|");
+    let params = reachplan::reach::ReachParams { voxel_m: a.voxel_m, ..Default::default() };
+    for path in files {
+        let file = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let row = (|| -> anyhow::Result<ArmRow> {
+            let model = urdf::UrdfModel::load(&path, &urdf::UrdfOptions::kinematics(None))?;
+            let why_not = robot::ik_candidates(&model.chain)
+                .into_iter()
+                .filter_map(|c| c.result.err().map(|why| format!("{}: {why}", c.name)))
+                .collect();
+            let vel = std::array::from_fn(|i| model.chain.joints[i].velocity.unwrap_or(1.0));
+            // Rates play no part in a database or an IK round trip.
+            let arm = Arm::new(file.clone(), model.chain, vel, [1.0; 6], IkChoice::Auto)?;
+            let geometry = robot::RobotGeometry::derived(&arm, &Iso3::IDENTITY);
+            let robot = Robot {
+                name: file.clone(),
+                arm,
+                mount: Iso3::IDENTITY,
+                tool: Iso3::IDENTITY,
+                base: None,
+                home: robot::Home { base: robot::BasePose::default(), arm: [0.0; 6] },
+                geometry,
+            };
+            let t = Instant::now();
+            let db = reachplan::reach::ReachDatabase::build(&robot, &params, &|_, _| {})?;
+            let database_s = t.elapsed().as_secs_f64();
+            let (mut branch_found, mut worst_m) = (0, 0.0f64);
+            for q in robot::random_joints(&robot.arm, a.trials, 1) {
+                let pose = robot.arm.fk(&q);
+                let sols = robot.arm.ik(&pose);
+                let same =
+                    |s: &robot::Joints| s.iter().zip(&q).all(|(x, y)| robot::wrap_angle(x - y).abs() < 1e-9);
+                branch_found += usize::from(sols.iter().any(same));
+                for s in &sols {
+                    worst_m = worst_m.max(robot.arm.fk(s).distance(&pose).0);
+                }
+            }
+            Ok(ArmRow {
+                file: file.clone(),
+                ik: robot.arm.ik.kind().to_string(),
+                why_not,
+                database_s,
+                valid: db.valid_count(),
+                voxels: db.grid.len(),
+                branch_found,
+                worst_m,
+            })
+        })();
+        match row {
+            Ok(r) => outln!(
+                "| {} | {} | {} | {:.2} | {} / {} | {} / {} | {:.1e} |",
+                r.file,
+                r.ik,
+                if r.why_not.is_empty() { "–".to_string() } else { r.why_not.join("; ") },
+                r.database_s,
+                r.valid,
+                r.voxels,
+                r.branch_found,
+                a.trials,
+                r.worst_m
+            ),
+            Err(e) => outln!("| {file} | – | {} | – | – | – | – |", format!("{e:#}").replace('|', "/")),
+        }
+    }
+    Ok(())
+}
