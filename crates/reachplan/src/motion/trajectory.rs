@@ -110,7 +110,8 @@ pub struct Trajectory {
 /// A move the motion stage could not plan collision-free: the trajectory jumps over it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UnplannedMove {
-    /// Which move (`arm move to visit 12 of cluster 3`, `base move cluster 1 → cluster 2`).
+    /// Which move: `arm move visit 11 → visit 12 at cluster 3` (visits are indices into the
+    /// plan's `visits`; `home` is the arm's home), `base move cluster 1 → cluster 2`.
     #[serde(rename = "move")]
     pub name: String,
     /// Why the planner failed.
