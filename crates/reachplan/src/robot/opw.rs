@@ -21,7 +21,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::chain::{Joint, Joints, SerialChain};
 use super::numeric::NumericIk;
-use super::transform::Iso3;
+use super::transform::{Iso3, closest_points};
 use super::{IkSolver, expand_turns, wrap_angle};
 
 /// Relative tolerance of the FK match between the fitted model and the chain (times the arm's
@@ -367,20 +367,6 @@ fn joint_turn(s: f64, from: f64, to: f64) -> f64 {
 
 fn sign(v: f64) -> f64 {
     if v < 0.0 { -1.0 } else { 1.0 }
-}
-
-/// Closest points of two lines (point, unit direction); `None` when parallel.
-fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, DVec3)> {
-    let r = p1 - p2;
-    let b = d1.dot(d2);
-    let denom = 1.0 - b * b;
-    if denom < 1e-12 {
-        return None;
-    }
-    let (d, e) = (d1.dot(r), d2.dot(r));
-    let s = (b * e - d) / denom;
-    let t = (e - b * d) / denom;
-    Some((p1 + d1 * s, p2 + d2 * t))
 }
 
 fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {

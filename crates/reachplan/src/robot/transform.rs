@@ -100,6 +100,20 @@ impl std::ops::Mul for Iso3 {
     }
 }
 
+/// Closest points of two lines (point, unit direction), one on each; `None` when parallel.
+pub fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, DVec3)> {
+    let r = p1 - p2;
+    let b = d1.dot(d2);
+    let denom = 1.0 - b * b;
+    if denom < 1e-12 {
+        return None;
+    }
+    let (d, e) = (d1.dot(r), d2.dot(r));
+    let s = (b * e - d) / denom;
+    let t = (e - b * d) / denom;
+    Some((p1 + d1 * s, p2 + d2 * t))
+}
+
 /// `v` scaled to unit length, or `None` when it is not finite or shorter than `min_len`.
 ///
 /// Safe for any finite input: `glam`'s `length` squares the components, so a vector such as

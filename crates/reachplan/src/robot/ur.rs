@@ -30,7 +30,7 @@ use rand::{Rng, SeedableRng};
 
 use super::chain::{Joints, SerialChain};
 use super::numeric::NumericIk;
-use super::transform::Iso3;
+use super::transform::{Iso3, closest_points};
 use super::{IkSolver, dedup_solutions, expand_turns, wrap_angle};
 
 /// Relative tolerance of the geometric tests (parallel axes, intersecting axes), times the arm's
@@ -74,20 +74,6 @@ pub struct UrIk {
     model_error: f64,
     /// The arm's size (sum of the distances between consecutive axis points), m.
     scale: f64,
-}
-
-/// Closest points of two lines (point, unit direction); `None` when parallel.
-fn closest_points(p1: DVec3, d1: DVec3, p2: DVec3, d2: DVec3) -> Option<(DVec3, DVec3)> {
-    let r = p1 - p2;
-    let b = d1.dot(d2);
-    let denom = 1.0 - b * b;
-    if denom < 1e-12 {
-        return None;
-    }
-    let (d, e) = (d1.dot(r), d2.dot(r));
-    let s = (b * e - d) / denom;
-    let t = (e - b * d) / denom;
-    Some((p1 + d1 * s, p2 + d2 * t))
 }
 
 /// `Rot(k, θ)` as a matrix from `sin θ`, `cos θ` (k unit; Rodrigues).
