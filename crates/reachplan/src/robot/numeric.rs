@@ -52,6 +52,29 @@ fn norm(v: &[f64; 6]) -> (f64, f64) {
 }
 
 /// Solves the 6×6 system `a·x = b` by Gaussian elimination with partial pivoting.
+/// `(JᵀJ, Jᵀe)` of the chain's Jacobian at `q` and the pose error `e`.
+fn normal_equations(chain: &SerialChain, q: &Joints, e: &[f64; 6]) -> ([[f64; 6]; 6], [f64; 6]) {
+    let j = chain.jacobian(q);
+    let mut jtj = [[0.0; 6]; 6];
+    let mut jte = [0.0; 6];
+    for r in 0..6 {
+        for c in 0..6 {
+            jtj[r][c] = (0..6).map(|k| j[k][r] * j[k][c]).sum();
+        }
+        jte[r] = (0..6).map(|k| j[k][r] * e[k]).sum();
+    }
+    (jtj, jte)
+}
+
+/// The Levenberg–Marquardt step `(JᵀJ + λ·(I + diag JᵀJ))⁻¹ Jᵀe`; `None` when singular.
+fn damped_step(jtj: &[[f64; 6]; 6], jte: &[f64; 6], lambda: f64) -> Option<[f64; 6]> {
+    let mut a = *jtj;
+    for (d, row) in a.iter_mut().enumerate() {
+        row[d] += lambda * (1.0 + row[d]);
+    }
+    solve6(a, *jte)
+}
+
 fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
     for c in 0..6 {
         let p = (c..6).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
@@ -90,22 +113,10 @@ impl NumericIk {
             if ep < self.tolerance && er < self.tolerance {
                 return Some(q);
             }
-            let j = chain.jacobian(&q);
-            let mut jtj = [[0.0; 6]; 6];
-            let mut jte = [0.0; 6];
-            for r in 0..6 {
-                for c in 0..6 {
-                    jtj[r][c] = (0..6).map(|k| j[k][r] * j[k][c]).sum();
-                }
-                jte[r] = (0..6).map(|k| j[k][r] * e[k]).sum();
-            }
+            let (jtj, jte) = normal_equations(chain, &q, &e);
             let mut improved = false;
             for _ in 0..12 {
-                let mut a = jtj;
-                for (d, row) in a.iter_mut().enumerate() {
-                    row[d] += lambda * (1.0 + row[d]);
-                }
-                let Some(dq) = solve6(a, jte) else { break };
+                let Some(dq) = damped_step(&jtj, &jte, lambda) else { break };
                 let trial: Joints = std::array::from_fn(|i| (q[i] + dq[i]).clamp(limits[i][0], limits[i][1]));
                 let te = pose_error(&chain.fk(&trial), target);
                 let tc: f64 = te.iter().map(|v| v * v).sum();
@@ -146,23 +157,11 @@ impl NumericIk {
             if ep < self.tolerance * 1e-3 && er < self.tolerance * 1e-3 {
                 return Some(q);
             }
-            let j = chain.jacobian(&q);
-            let mut jtj = [[0.0; 6]; 6];
-            let mut jte = [0.0; 6];
-            for r in 0..6 {
-                for c in 0..6 {
-                    jtj[r][c] = (0..6).map(|k| j[k][r] * j[k][c]).sum();
-                }
-                jte[r] = (0..6).map(|k| j[k][r] * e[k]).sum();
-            }
+            let (jtj, jte) = normal_equations(chain, &q, &e);
             let mut lambda = 1e-12;
             let mut improved = false;
             for _ in 0..8 {
-                let mut a = jtj;
-                for (d, row) in a.iter_mut().enumerate() {
-                    row[d] += lambda * (1.0 + row[d]);
-                }
-                let Some(dq) = solve6(a, jte) else { break };
+                let Some(dq) = damped_step(&jtj, &jte, lambda) else { break };
                 let trial: Joints = std::array::from_fn(|i| q[i] + dq[i]);
                 let te = pose_error(&chain.fk(&trial), target);
                 let tc: f64 = te.iter().map(|v| v * v).sum();
