@@ -139,15 +139,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             // Rates play no part in a database or an IK round trip.
             let arm = Arm::new(file.clone(), model.chain, vel, [1.0; 6], IkChoice::Auto)?;
             let geometry = robot::RobotGeometry::derived(&arm, &Iso3::IDENTITY);
-            let robot = Robot {
-                name: file.clone(),
-                arm,
-                mount: Iso3::IDENTITY,
-                tool: Iso3::IDENTITY,
-                base: None,
-                home: robot::Home { base: robot::BasePose::default(), arm: [0.0; 6] },
-                geometry,
-            };
+            let robot = Robot::arm_alone(arm, geometry);
             let t = Instant::now();
             let db = reachplan::reach::ReachDatabase::build(&robot, &params, &|_, _| {})?;
             let database_s = t.elapsed().as_secs_f64();

@@ -276,7 +276,13 @@ impl Arm {
 
     /// Whether `q` lies within the position limits (with 1e-12 rad of slack).
     pub fn within_limits(&self, q: &Joints) -> bool {
-        q.iter().zip(self.limits()).all(|(v, [lo, hi])| *v >= lo - 1e-12 && *v <= hi + 1e-12)
+        self.first_outside_limits(q).is_none()
+    }
+
+    /// The first joint of `q` outside its position limits (with 1e-12 rad of slack; not finite
+    /// counts as outside), if any.
+    pub fn first_outside_limits(&self, q: &Joints) -> Option<usize> {
+        q.iter().zip(self.limits()).position(|(v, [lo, hi])| !(*v >= lo - 1e-12 && *v <= hi + 1e-12))
     }
 
     /// Scales every position limit by `factor` (e.g. 0.95 for 95 % of the hardware range).
@@ -430,26 +436,36 @@ pub struct Robot {
 }
 
 impl Robot {
+    /// The arm alone on a fixed stand: no mount offset, no tool, no mobile base, home at zero
+    /// joints, collision shapes `geometry`; named after the arm.
+    pub fn arm_alone(arm: Arm, geometry: RobotGeometry) -> Self {
+        Self {
+            name: arm.name.clone(),
+            arm,
+            mount: Iso3::IDENTITY,
+            tool: Iso3::IDENTITY,
+            base: None,
+            home: Home { base: BasePose::default(), arm: [0.0; 6] },
+            geometry,
+        }
+    }
+
     /// Checks that the home configuration is within the joint limits, naming the first joint
     /// that is not ([`Error::BadHome`]). Collision at home is checked by the collision model
     /// ([`crate::motion::collision::CollisionModel::check_home`]).
     pub fn check_home_limits(&self) -> Result<()> {
-        let limits = self.arm.limits();
-        for (i, (q, [lo, hi])) in self.home.arm.iter().zip(limits).enumerate() {
-            if !(q.is_finite() && *q >= lo - 1e-12 && *q <= hi + 1e-12) {
-                return Err(Error::BadHome {
-                    robot: self.name.clone(),
-                    message: format!(
-                        "puts joint `{}` at {:.3}°, outside its limits [{:.3}°, {:.3}°]",
-                        self.arm.chain.joints[i].name,
-                        q.to_degrees(),
-                        lo.to_degrees(),
-                        hi.to_degrees()
-                    ),
-                });
-            }
-        }
-        Ok(())
+        let Some(i) = self.arm.first_outside_limits(&self.home.arm) else { return Ok(()) };
+        let [lo, hi] = self.arm.limits()[i];
+        Err(Error::BadHome {
+            robot: self.name.clone(),
+            message: format!(
+                "puts joint `{}` at {:.3}°, outside its limits [{:.3}°, {:.3}°]",
+                self.arm.chain.joints[i].name,
+                self.home.arm[i].to_degrees(),
+                lo.to_degrees(),
+                hi.to_degrees()
+            ),
+        })
     }
 
     /// The arm's root frame in the world for a base pose.

@@ -133,12 +133,7 @@ fn arm_alone(name: &str) -> Result<Robot> {
     })?;
     Ok(Robot {
         name: name.into(),
-        arm,
-        mount: Iso3::IDENTITY,
-        tool: Iso3::IDENTITY,
-        base: None,
-        home: Home { base: BasePose::default(), arm: [0.0; 6] },
-        geometry: RobotGeometry::capsules(link_radii_m, Vec::new()),
+        ..Robot::arm_alone(arm, RobotGeometry::capsules(link_radii_m, Vec::new()))
     })
 }
 
