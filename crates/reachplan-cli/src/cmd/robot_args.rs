@@ -206,12 +206,6 @@ fn name_the_flag(e: reachplan::Error, source: &str) -> anyhow::Error {
         && let Some((_, flag)) =
             FLAG_OF_KEY.iter().find(|(k, _)| field == k || field.starts_with(&format!("{k}.")))
     {
-        if *flag == "--acceleration-limits-deg-s2" && message.contains("no acceleration limits") {
-            return anyhow::anyhow!(
-                "a URDF gives no acceleration limits: pass --acceleration-limits-deg-s2 (one value for every \
-                 joint or six, °/s²), or use a robot file (`reachplan init --robot-from-urdf`)"
-            );
-        }
         return anyhow::anyhow!("{flag}: {message}");
     }
     e.into()

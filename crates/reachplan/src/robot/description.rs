@@ -360,8 +360,8 @@ impl RobotFile {
                 let acc = a.acceleration_limits_deg_s2.ok_or_else(|| {
                     Error::parse(
                         loc(source, "arm.acceleration_limits_deg_s2"),
-                        "a URDF gives no acceleration limits: give the arm's six, in °/s², as \
-                         `acceleration_limits_deg_s2 = [a1, a2, a3, a4, a5, a6]` under [arm]",
+                        "a URDF gives no acceleration limits: give the arm's, in °/s² (its data sheet, or \
+                         `max_acceleration` in its MoveIt joint_limits.yaml)",
                     )
                 })?;
                 let vel = match a.velocity_limits_deg_s {
