@@ -269,6 +269,21 @@ fn the_segment_check_catches_a_thin_plate_between_two_free_configurations() {
     assert_eq!(free.first_collision_on_segment(&base, &q0, &q1), None);
 }
 
+/// The longest path any of `points(q)` travels along the straight joint segment `q0`–`q1`,
+/// summed over `steps` equal steps.
+fn longest_travel(points: &dyn Fn(&Joints) -> Vec<DVec3>, q0: &Joints, q1: &Joints, steps: usize) -> f64 {
+    let mut prev = points(q0);
+    let mut travelled = vec![0.0; prev.len()];
+    for i in 1..=steps {
+        let p = points(&lerp(q0, q1, i as f64 / steps as f64));
+        for k in 0..p.len() {
+            travelled[k] += (p[k] - prev[k]).length();
+        }
+        prev = p;
+    }
+    travelled.iter().copied().fold(0.0, f64::max)
+}
+
 #[test]
 fn the_swept_bound_holds_for_every_robot_point() {
     // Sampled check of the bound: FK of link and tool end points at fine steps never move
@@ -288,18 +303,7 @@ fn the_swept_bound_holds_for_every_robot_point() {
             }
             v
         };
-        let p0 = points(&w[0]);
-        let steps = 200;
-        let mut travelled = vec![0.0; p0.len()];
-        let mut prev = p0;
-        for i in 1..=steps {
-            let p = points(&lerp(&w[0], &w[1], i as f64 / steps as f64));
-            for k in 0..p.len() {
-                travelled[k] += (p[k] - prev[k]).length();
-            }
-            prev = p;
-        }
-        let longest = travelled.iter().copied().fold(0.0, f64::max);
+        let longest = longest_travel(&points, &w[0], &w[1], 200);
         assert!(longest <= bound + 1e-9, "a point travels {longest} m, bound {bound} m");
     }
 }
@@ -698,17 +702,7 @@ fn the_swept_bound_holds_for_every_shape_point() {
     let qs = reachplan::robot::random_joints(&robot.arm, 30, 11);
     for w in qs.windows(2) {
         let bound = m.swept_bound_m(&w[0], &w[1]);
-        let steps = 300;
-        let mut prev = points(&w[0]);
-        let mut travelled = vec![0.0; prev.len()];
-        for i in 1..=steps {
-            let p = points(&lerp(&w[0], &w[1], i as f64 / steps as f64));
-            for k in 0..p.len() {
-                travelled[k] += (p[k] - prev[k]).length();
-            }
-            prev = p;
-        }
-        let longest = travelled.iter().copied().fold(0.0, f64::max);
+        let longest = longest_travel(&points, &w[0], &w[1], 300);
         assert!(longest <= bound + 1e-9, "a point travels {longest} m, bound {bound} m");
         assert!(longest > 0.0);
     }

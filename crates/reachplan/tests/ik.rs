@@ -15,22 +15,38 @@ use crate::common::{read_numeric_csv, shared_or_skip};
 const UR5E: [f64; 6] = [0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996];
 const UR10: [f64; 6] = [0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922];
 
+/// A revolute `<joint>` element with limits ±`lim`, written as a URDF writes it.
+#[allow(clippy::too_many_arguments)]
+fn revolute_xml(
+    name: &str,
+    parent: &str,
+    child: &str,
+    xyz: &str,
+    rpy: &str,
+    axis: &str,
+    lim: f64,
+    velocity: &str,
+    effort: &str,
+) -> String {
+    format!(
+        r#"  <joint name="{name}" type="revolute">
+    <parent link="{parent}"/>
+    <child link="{child}"/>
+    <origin xyz="{xyz}" rpy="{rpy}"/>
+    <axis xyz="{axis}"/>
+    <limit lower="{lo}" upper="{lim}" velocity="{velocity}" effort="{effort}"/>
+  </joint>
+"#,
+        lo = -lim
+    )
+}
+
 /// A UR arm as `ur_macro.xacro` expands it: `base_link → base_link_inertia` turned by π, six
 /// joints about their frames' z with rpy rotations between them, fixed `flange` and `tool0`.
 /// Constants are written as the description writes them (9-digit π/2, 3.14159265).
 fn ur_urdf(name: &str, [d1, a2, a3, d4, d5, d6]: [f64; 6], elbow_limit: f64) -> String {
     let joint = |n: &str, parent: &str, child: &str, xyz: String, rpy: &str, lim: f64| {
-        format!(
-            r#"  <joint name="{n}" type="revolute">
-    <parent link="{parent}"/>
-    <child link="{child}"/>
-    <origin xyz="{xyz}" rpy="{rpy}"/>
-    <axis xyz="0 0 1"/>
-    <limit lower="{lo}" upper="{lim}" velocity="3.14159265" effort="150.0"/>
-  </joint>
-"#,
-            lo = -lim
-        )
+        revolute_xml(n, parent, child, &xyz, rpy, "0 0 1", lim, "3.14159265", "150.0")
     };
     let full = 2.0 * PI;
     let mut s = format!("<?xml version=\"1.0\"?>\n<robot name=\"{name}\">\n");
@@ -393,18 +409,8 @@ fn opw_is_detected_with_joint_1_off_the_root_frame() {
 /// so the axes are off their ideal directions by 2e-10 rad, compounding over 2.5 m of arm.
 fn nine_digit_opw_urdf() -> String {
     let j = |n: usize, xyz: &str, rpy: &str, axis: &str, lim: f64| {
-        format!(
-            r#"  <joint name="joint_{n}" type="revolute">
-    <parent link="link_{}"/>
-    <child link="link_{n}"/>
-    <origin xyz="{xyz}" rpy="{rpy}"/>
-    <axis xyz="{axis}"/>
-    <limit lower="{}" upper="{lim}" velocity="2.0" effort="0"/>
-  </joint>
-"#,
-            n - 1,
-            -lim
-        )
+        let (name, parent, child) = (format!("joint_{n}"), format!("link_{}", n - 1), format!("link_{n}"));
+        revolute_xml(&name, &parent, &child, xyz, rpy, axis, lim, "2.0", "0")
     };
     let mut s = String::from("<?xml version=\"1.0\"?>\n<robot name=\"nine\">\n");
     for i in 0..=6 {
