@@ -161,6 +161,9 @@ struct Column {
     base: BasePose,
 }
 
+/// Accepts configuration `q` for target `t` at a base pose: `accept(base, t, q)`.
+pub type Accept<'a> = &'a (dyn Fn(&BasePose, usize, &Joints) -> bool + Sync);
+
 /// Floor points per parallel chunk of [`azimuth_columns`].
 const COLUMN_CHUNK: usize = 1 << 14;
 
@@ -215,8 +218,9 @@ pub struct PlacementInputs<'a> {
     pub azimuth_width: f64,
     /// Roll sampling of every IK query.
     pub roll_step: RollStep,
-    /// Accepts a configuration at a base pose (the collision model).
-    pub accept: &'a (dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    /// Accepts a configuration for a target at a base pose (the collision model; with the
+    /// drilling cycle, the hole reached from it too).
+    pub accept: Accept<'a>,
     /// Seed of every random choice.
     pub seed: u64,
 }
@@ -258,7 +262,7 @@ impl PlacementInputs<'_> {
     /// Whether some accepted (collision-free) configuration reaches target `t` from `pose`.
     pub fn reaches(&self, pose: &BasePose, t: usize) -> bool {
         self.robot.reaches_with(pose, self.tips[t], self.targets[t].direction, self.roll_step, |q| {
-            (self.accept)(pose, q)
+            (self.accept)(pose, t, q)
         })
     }
 }
@@ -326,17 +330,13 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
             }
         },
     };
-    // IK post-check.
+    // IK post-check: an accepted (collision-free, margins kept) configuration for every target.
     let t = std::time::Instant::now();
     let failing: Vec<(usize, usize)> = clusters
         .par_iter()
         .enumerate()
         .flat_map_iter(|(c, cl)| {
-            cl.targets
-                .iter()
-                .filter(|&&t| !cx.reaches_ik(&cl.base, t))
-                .map(move |&t| (c, t))
-                .collect::<Vec<_>>()
+            cl.targets.iter().filter(|&&t| !cx.reaches(&cl.base, t)).map(move |&t| (c, t)).collect::<Vec<_>>()
         })
         .collect();
     let mut ik_repairs = 0;
@@ -344,19 +344,22 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
     for &(c, t) in &failing {
         clusters[c].targets.retain(|&x| x != t);
         ik_repairs += 1;
-        if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches_ik(&clusters[o].base, t)) {
+        if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches(&clusters[o].base, t)) {
             clusters[other].targets.push(t);
             continue;
         }
         // A new cluster at a floor point of the bigraph, facing the target.
+        let mut ik_only = false;
         let placed = bigraph.target_points.row(t).iter().filter(|&&f| !banned[f as usize]).find_map(|&f| {
             let p = bigraph.floor.points[f as usize];
             let (yaw, _) = cx.free_yaw(f, cx.azimuth(t, f), 0.0)?;
             let base = frame.base_pose_for(p, yaw);
-            cx.reaches_ik(&base, t).then_some(Cluster { base, floor_point: p, targets: vec![t] })
+            ik_only |= cx.reaches_ik(&base, t);
+            cx.reaches(&base, t).then_some(Cluster { base, floor_point: p, targets: vec![t] })
         });
         match placed {
             Some(cl) => clusters.push(cl),
+            None if ik_only => lost.push((t, Unreachable::NoFreeConfiguration)),
             None => lost.push((t, Unreachable::NoIkSolution)),
         }
     }

@@ -191,6 +191,9 @@ pub enum Unreachable {
     NoFloorPoint,
     /// The region promised reach, but IK fails from every candidate base pose.
     NoIkSolution,
+    /// IK reaches it, but from every candidate base pose each configuration collides (the
+    /// margins kept) or, with the drilling cycle, cannot reach the hole from its pre-pose.
+    NoFreeConfiguration,
 }
 
 impl fmt::Display for Unreachable {
@@ -208,6 +211,11 @@ impl fmt::Display for Unreachable {
             }
             Unreachable::NoFloorPoint => write!(f, "no free floor point of the grid reaches it"),
             Unreachable::NoIkSolution => write!(f, "no IK solution from any candidate base pose"),
+            Unreachable::NoFreeConfiguration => write!(
+                f,
+                "no configuration from any candidate base pose keeps the collision margins \
+                 (or reaches the hole straight from its pre-pose)"
+            ),
         }
     }
 }

@@ -75,9 +75,19 @@ pub struct Args {
     /// Roll step of the IK checks, degrees.
     #[arg(long, default_value_t = 30.0)]
     ik_roll_step_deg: f64,
-    /// Tool-tip standoff from the target along the direction, m.
-    #[arg(long, default_value_t = 0.0)]
+    /// The pre-pose's tool-tip standoff from the target along the direction, m: the drilling
+    /// cycle approaches from there; without it the pre-pose is the visit.
+    #[arg(long, default_value_t = 0.04)]
     standoff_m: f64,
+    /// The drilling cycle: each visit moves to its pre-pose, straight along the hole's axis to
+    /// the hole, dwells and retracts the same way. `off`: point-to-point visits at the standoff
+    /// (the paper's composition; the bit's end is then exempt from the workpiece test).
+    #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    drill_cycle: bool,
+    /// Tool-tip speed limit on approach and retract, m/s.
+    #[arg(long, default_value_t = 0.1)]
+    approach_speed_m_s: f64,
     /// Plan the reachable targets when some are unreachable.
     #[arg(long)]
     allow_unreachable: bool,
@@ -110,9 +120,19 @@ pub struct Args {
     /// TOPP-RA grid points per straight piece.
     #[arg(long, default_value_t = 100)]
     topp_grid_points: usize,
-    /// Inflation of every robot shape in the collision model, m.
-    #[arg(long, default_value_t = 0.0)]
+    /// Clearance of the arm and tool from the scene and the workpiece, m.
+    #[arg(long, default_value_t = 0.01)]
     margin_m: f64,
+    /// Clearance of the robot from itself, m.
+    #[arg(long, default_value_t = 0.005)]
+    self_margin_m: f64,
+    /// Clearance of the base from the scene and the workpiece, m.
+    #[arg(long, default_value_t = 0.02)]
+    base_margin_m: f64,
+    /// Radius of the cylinder around a hole's axis inside which the bit may touch the workpiece
+    /// during that hole's drilling cycle, m.
+    #[arg(long, default_value_t = 0.01)]
+    hole_radius_m: f64,
     /// Largest motion of any robot point between two samples of a segment check, m.
     #[arg(long, default_value_t = 0.005)]
     collision_resolution_m: f64,
@@ -236,9 +256,15 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             sample_dt_s: a.sample_dt_s,
             topp_grid_points: a.topp_grid_points,
             allow_partial: a.allow_partial,
+            drill_cycle: a.drill_cycle,
+            approach_speed_m_s: a.approach_speed_m_s,
+            ..MotionParams::default()
         },
         collision: reachplan::motion::collision::CollisionParams {
             margin_m: a.margin_m,
+            self_margin_m: a.self_margin_m,
+            base_margin_m: a.base_margin_m,
+            hole_radius_m: a.hole_radius_m,
             resolution_m: a.collision_resolution_m,
             ..PlanConfig::default().collision
         },

@@ -169,7 +169,7 @@ pub fn plan(
             .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)
             .into_iter()
             .map(|c| c.joints)
-            .filter(|q| (inputs.accept)(pose, q))
+            .filter(|q| (inputs.accept)(pose, t, q))
             .collect()
     };
     // Step 1: a reference base per target and its configurations there.

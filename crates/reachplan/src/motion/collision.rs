@@ -99,42 +99,127 @@ pub const MAX_SEGMENT_STEPS: usize = 1_000_000;
 /// Slack of the self-collision broad phase, m.
 const SELF_SLACK_M: f64 = 1e-9;
 
-/// Parameters of the collision model.
+/// Parameters of the collision model: a clearance margin per pair class, the segment check's
+/// resolution and the drilling exemptions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CollisionParams {
-    /// Every robot shape grows by this much, m (robot–robot pairs thus keep 2 × apart).
+    /// Arm and tool against the scene (obstacles, workpiece, floor): every robot shape grows by
+    /// this much for those tests, m.
     pub margin_m: f64,
+    /// The robot against itself (shape pairs, and the arm against the base box): each pair keeps
+    /// this much apart, m.
+    pub self_margin_m: f64,
+    /// The base box against obstacles and the workpiece, m (the floor stage keeps the footprint
+    /// this far from them too).
+    pub base_margin_m: f64,
     /// Largest motion of any robot point between two samples of a segment check, m.
     pub resolution_m: f64,
     /// This much of the tool's end (measured back from the tool tip along the last tool
-    /// capsule) is left out of the workpiece test, m.
+    /// capsule) is left out of the workpiece test everywhere, m (the paper's composition,
+    /// `motion.drill_cycle = false`; the drilling cycle uses [`Hole`] instead).
     pub tip_exempt_m: f64,
-    /// Whether the base box is checked against obstacles and the workpiece. It is checked
-    /// without the margin: the floor stage accepts footprints by exact overlap, and a base pose
-    /// it accepted (some sit millimetres from a wall) must not collide here.
+    /// Radius of the cylinder around a hole's axis inside which the bit may touch the workpiece
+    /// while it drills that hole ([`Hole`]), m.
+    pub hole_radius_m: f64,
+    /// Whether the base box is checked against obstacles and the workpiece.
     pub base_against_scene: bool,
 }
 
 impl Default for CollisionParams {
     fn default() -> Self {
-        Self { margin_m: 0.01, resolution_m: 0.01, tip_exempt_m: 0.0, base_against_scene: true }
+        Self {
+            margin_m: 0.01,
+            self_margin_m: 0.005,
+            base_margin_m: 0.02,
+            resolution_m: 0.01,
+            tip_exempt_m: 0.0,
+            hole_radius_m: 0.01,
+            base_against_scene: true,
+        }
     }
 }
 
 impl CollisionParams {
     /// Checks that every value is finite and in range.
     pub fn validate(&self) -> Result<()> {
-        if !(self.margin_m.is_finite() && self.margin_m >= 0.0) {
-            return Err(Error::param("margin_m", format!("must be ≥ 0, got {}", self.margin_m)));
+        for (name, v) in [
+            ("margin_m", self.margin_m),
+            ("self_margin_m", self.self_margin_m),
+            ("base_margin_m", self.base_margin_m),
+            ("tip_exempt_m", self.tip_exempt_m),
+            ("hole_radius_m", self.hole_radius_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::param(name, format!("must be ≥ 0, got {v}")));
+            }
         }
         if !(self.resolution_m.is_finite() && self.resolution_m > 0.0) {
             return Err(Error::param("resolution_m", format!("must be > 0, got {}", self.resolution_m)));
         }
-        if !(self.tip_exempt_m.is_finite() && self.tip_exempt_m >= 0.0) {
-            return Err(Error::param("tip_exempt_m", format!("must be ≥ 0, got {}", self.tip_exempt_m)));
-        }
         Ok(())
+    }
+}
+
+/// A hole being drilled: the bit may touch the workpiece while its core lies within `radius_m`
+/// of the axis through `point` along `direction` (the tool's approach direction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hole {
+    /// The target point on the surface, m (world).
+    pub point: DVec3,
+    /// Unit approach direction.
+    pub direction: DVec3,
+    /// Radius of the exempt cylinder, m.
+    pub radius_m: f64,
+}
+
+impl Hole {
+    /// Whether `p` lies within the cylinder (the axis line, any depth).
+    fn holds(&self, p: DVec3) -> bool {
+        let d = p - self.point;
+        (d - self.direction * d.dot(self.direction)).length() <= self.radius_m
+    }
+}
+
+/// The smallest distances of a configuration (or a trajectory), per pair class, m: arm and tool
+/// against the scene (obstacles, workpiece, floor), the robot against itself (checked pairs and
+/// the base box), the base box against the scene. Distances beyond [`CLEARANCE_CAP_M`] are not
+/// measured: the value is then the cap.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Clearance {
+    /// Arm and tool against obstacles, the workpiece (the bit at its own hole left out) and the
+    /// floor, m.
+    pub scene_m: f64,
+    /// The robot against itself, m.
+    pub self_m: f64,
+    /// The base box against obstacles and the workpiece, m.
+    pub base_m: f64,
+}
+
+/// Distances larger than this are not measured by [`CollisionModel::clearance`], m.
+pub const CLEARANCE_CAP_M: f64 = 0.05;
+
+impl Clearance {
+    /// Every class at the cap.
+    pub const CAP: Clearance =
+        Clearance { scene_m: CLEARANCE_CAP_M, self_m: CLEARANCE_CAP_M, base_m: CLEARANCE_CAP_M };
+
+    /// The smaller of each class.
+    pub fn min(self, o: Clearance) -> Clearance {
+        Clearance {
+            scene_m: self.scene_m.min(o.scene_m),
+            self_m: self.self_m.min(o.self_m),
+            base_m: self.base_m.min(o.base_m),
+        }
+    }
+
+    /// Each class less `d` (not below 0).
+    pub fn less(self, d: f64) -> Clearance {
+        Clearance {
+            scene_m: (self.scene_m - d).max(0.0),
+            self_m: (self.self_m - d).max(0.0),
+            base_m: (self.base_m - d).max(0.0),
+        }
     }
 }
 
@@ -234,9 +319,10 @@ enum Geom {
     /// The segment `a`–`b` (ends on `frames[0]`, `frames[1]`) grown by `radius`: closed-form
     /// tests against other capsules.
     Capsule,
-    /// A parry convex shape with the margin in it (a ball's radius, a round border), at `pose`
-    /// in `frames[0]`; `local` is its bounding box in the pose's coordinates (centre, half).
-    Convex { pose: Iso3, shape: SharedShape, local: (DVec3, DVec3) },
+    /// A parry convex shape with the scene margin in it (a round border), at `pose` in
+    /// `frames[0]`, and the same with half the self margin (`self_shape`); `local` is the first
+    /// one's bounding box in the pose's coordinates (centre, half).
+    Convex { pose: Iso3, shape: SharedShape, self_shape: SharedShape, local: (DVec3, DVec3) },
 }
 
 #[derive(Debug, Clone)]
@@ -248,7 +334,7 @@ struct RobotShape {
     /// Capsule ends in their frames.
     a: DVec3,
     b: DVec3,
-    /// Capsule radius including the margin.
+    /// Capsule radius including the scene margin.
     radius: f64,
     geom: Geom,
     /// Rigid group for adjacency: 1 + the frame (the tool rides with frame 6); the base is 0.
@@ -299,8 +385,13 @@ pub struct CollisionModel {
     params: CollisionParams,
     geometry: RobotGeometry,
     shapes: Vec<RobotShape>,
-    /// Base box in the base frame: centre and half extents (margin included).
+    /// Base box in the base frame: centre and half extents (no margin).
     base_box: Option<(DVec3, DVec3)>,
+    /// What a robot shape's radius gains for a self test over its scene radius:
+    /// `self_margin_m / 2 − margin_m` (each shape of a pair grows by half the self margin).
+    self_adjust: f64,
+    /// The farthest any robot point can be from the base frame's origin, m.
+    robot_radius_m: f64,
     self_pairs: Vec<(u8, u8)>,
     /// Shapes checked against the base box.
     base_pairs: Vec<u8>,
@@ -353,6 +444,12 @@ impl Placed {
 
     fn pose(&self) -> Pose {
         Pose::from_parts(self.pos, self.rot)
+    }
+
+    /// The enclosing capsule's radius grown by `d` (the box too); the convex pose unchanged.
+    #[inline]
+    fn grown(&self, d: f64) -> Self {
+        Placed { r: self.r + d, aabb: self.aabb.grown(d.max(0.0)), ..*self }
     }
 
     /// The same shape moved by `t`.
@@ -475,7 +572,7 @@ impl CollisionModel {
                 ));
             }
         }
-        let convex = |s: &crate::robot::Shape| -> Result<Geom> {
+        let convex = |s: &crate::robot::Shape, margin: f64| -> Result<(Iso3, SharedShape)> {
             let shape = match &s.kind {
                 ShapeKind::Cuboid { half_extents_m: h } if margin > 0.0 => {
                     SharedShape::round_cuboid(h.x, h.y, h.z, margin)
@@ -488,7 +585,7 @@ impl CollisionModel {
                     } else {
                         SharedShape::cylinder(*half_length_m, *radius_m)
                     };
-                    return Ok(convex_geom(
+                    return Ok((
                         s.pose * Iso3::from_rotation(DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2)),
                         c,
                     ));
@@ -511,7 +608,12 @@ impl CollisionModel {
                     return Err(Error::param("geometry", format!("`{}` is not a convex shape", s.name)));
                 }
             };
-            Ok(convex_geom(s.pose, shape))
+            Ok((s.pose, shape))
+        };
+        let convex_pair = |s: &crate::robot::Shape| -> Result<Geom> {
+            let (pose, shape) = convex(s, margin)?;
+            let (_, self_shape) = convex(s, 0.5 * params.self_margin_m)?;
+            Ok(convex_geom(pose, shape, self_shape))
         };
         let tool_start = geometry.links.len();
         for (i, s) in geometry.links.iter().chain(&geometry.tool).enumerate() {
@@ -533,7 +635,7 @@ impl CollisionModel {
                     a: s.pose.transform_point(enclosing_capsule(&s.kind).0),
                     b: s.pose.transform_point(enclosing_capsule(&s.kind).1),
                     radius: enclosing_capsule(&s.kind).2 + margin,
-                    geom: convex(s)?,
+                    geom: convex_pair(s)?,
                     group,
                     moved_by: 0,
                     reach: [0.0; 6],
@@ -568,6 +670,9 @@ impl CollisionModel {
             v.extend(geometry.links.iter().chain(&geometry.tool).map(|s| s.core_extent_m()));
             v
         };
+        // Link capsules run along the chain; every other shape reaches this far from its frame.
+        let extents_max = extents.iter().copied().fold(0.0, f64::max)
+            + shapes.iter().map(|s| s.a.length().max(s.b.length()) + s.radius).fold(0.0, f64::max);
         for (s, extent) in shapes.iter_mut().zip(extents) {
             match s.geom {
                 Geom::Capsule => {
@@ -593,7 +698,7 @@ impl CollisionModel {
             let f = b.footprint;
             let lo = DVec3::new(f.x_m[0], f.y_m[0], 0.0);
             let hi = DVec3::new(f.x_m[1], f.y_m[1], b.height_m);
-            (0.5 * (lo + hi), 0.5 * (hi - lo) + DVec3::splat(margin))
+            (0.5 * (lo + hi), 0.5 * (hi - lo))
         });
         let mut boxes = Vec::new();
         let mut scene_aabb = Aabb::EMPTY;
@@ -633,6 +738,12 @@ impl CollisionModel {
             }
             _ => None,
         };
+        let robot_radius_m = {
+            let arm = robot.mount.translation.length() + offs.iter().sum::<f64>() + tip_off;
+            let shape = extents_max + margin;
+            let base = base_box.map_or(0.0, |(c, h)| (c.abs() + h).length());
+            (arm + shape).max(base)
+        };
         let mut model = CollisionModel {
             chain,
             mount: robot.mount,
@@ -641,6 +752,8 @@ impl CollisionModel {
             geometry,
             shapes,
             base_box,
+            self_adjust: 0.5 * params.self_margin_m - margin,
+            robot_radius_m,
             self_pairs: Vec::new(),
             base_pairs: Vec::new(),
             matrix: Vec::new(),
@@ -655,33 +768,48 @@ impl CollisionModel {
         Ok(model)
     }
 
-    /// Whether robot shapes `i` and `j` (placed in one frame) overlap.
+    /// Whether robot shapes `i` and `j` (placed in one frame) come closer than the self margin
+    /// (each grown by half of it).
     #[inline]
     fn pair_touches(&self, i: usize, j: usize, p: &Placed, q: &Placed) -> bool {
+        let adj = self.self_adjust;
         // Closed form on the (enclosing) capsules: exact for capsule pairs, a filter otherwise.
-        if segment_distance(p.a, p.b, q.a, q.b) > p.r + q.r {
+        if segment_distance(p.a, p.b, q.a, q.b) > p.r + q.r + 2.0 * adj {
             return false;
         }
+        let (p, q) = (p.grown(adj), q.grown(adj));
         match (&self.shapes[i].geom, &self.shapes[j].geom) {
             (Geom::Capsule, Geom::Capsule) => true,
-            (Geom::Capsule, Geom::Convex { shape, .. }) => capsule_convex(p, &q.pose(), shape.as_ref()),
-            (Geom::Convex { shape, .. }, Geom::Capsule) => capsule_convex(q, &p.pose(), shape.as_ref()),
-            (Geom::Convex { shape: s, .. }, Geom::Convex { shape: t, .. }) => {
+            (Geom::Capsule, Geom::Convex { self_shape, .. }) => {
+                capsule_convex(&p, &q.pose(), self_shape.as_ref())
+            }
+            (Geom::Convex { self_shape, .. }, Geom::Capsule) => {
+                capsule_convex(&q, &p.pose(), self_shape.as_ref())
+            }
+            (Geom::Convex { self_shape: s, .. }, Geom::Convex { self_shape: t, .. }) => {
                 query::intersection_test(&p.pose(), s.as_ref(), &q.pose(), t.as_ref()).unwrap_or(true)
             }
         }
     }
 
-    /// Whether robot shape `i` (placed) overlaps the box `centre ± half` placed by `pose`.
+    /// Whether robot shape `i` (placed), grown by the scene margin (or by half the self margin,
+    /// `self_class`), overlaps the box `cuboid` placed by `pose`.
     #[inline]
-    fn touches_cuboid(&self, i: usize, p: &Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
+    fn touches_cuboid(&self, i: usize, p: &Placed, pose: &Pose, cuboid: &Cuboid, self_class: bool) -> bool {
+        let p = if self_class { p.grown(self.self_adjust) } else { *p };
         match &self.shapes[i].geom {
-            Geom::Capsule => capsule_cuboid(*p, pose, cuboid),
-            Geom::Convex { shape, .. } => {
-                capsule_cuboid(*p, pose, cuboid)
+            Geom::Capsule => capsule_cuboid(p, pose, cuboid),
+            Geom::Convex { shape, self_shape, .. } => {
+                let shape = if self_class { self_shape } else { shape };
+                capsule_cuboid(p, pose, cuboid)
                     && query::intersection_test(&p.pose(), shape.as_ref(), pose, cuboid).unwrap_or(true)
             }
         }
+    }
+
+    /// The base box for self tests (grown by half the self margin): centre and half extents.
+    fn base_box_self(&self) -> Option<(DVec3, DVec3)> {
+        self.base_box.map(|(c, h)| (c, h + DVec3::splat(0.5 * self.params.self_margin_m)))
     }
 
     /// Whether robot shape `i` (placed) reaches below z = 0.
@@ -771,14 +899,15 @@ impl CollisionModel {
     /// Whether shapes `i` and `j` (`j` = the number of shapes for the base box) overlap.
     fn touch(&self, i: usize, j: usize, placed: &[Placed]) -> bool {
         let p = &placed[i];
+        let slack = self.self_adjust.max(0.0);
         if j == self.shapes.len() {
-            let Some((c, h)) = self.base_box else { return false };
+            let Some((c, h)) = self.base_box_self() else { return false };
             let bb = Aabb { lo: c - h, hi: c + h };
-            return p.aabb.overlaps(&bb)
-                && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h));
+            return p.aabb.grown(slack).overlaps(&bb)
+                && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h), true);
         }
         let q = &placed[j];
-        p.aabb.overlaps(&q.aabb) && self.pair_touches(i, j, p, q)
+        p.aabb.grown(slack).overlaps(&q.aabb.grown(slack)) && self.pair_touches(i, j, p, q)
     }
 
     /// The parameters.
@@ -910,6 +1039,14 @@ impl CollisionModel {
     /// Order of the tests (the first contact found is returned): base box, floor, self pairs,
     /// obstacles, workpiece. Joint limits are not checked here.
     pub fn collides(&self, base: &BasePose, q: &Joints) -> Option<Contact> {
+        self.collides_at(base, q, None)
+    }
+
+    /// [`CollisionModel::collides`] while drilling `hole`: the bit (the last tool shape, a
+    /// capsule) is left out of the workpiece test while its core lies within the hole's
+    /// cylinder ([`Hole`]); everything else, the bit against obstacles included, is tested as
+    /// usual.
+    pub fn collides_at(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> Option<Contact> {
         if !(q.iter().all(|v| v.is_finite())
             && base.x.is_finite()
             && base.y.is_finite()
@@ -922,13 +1059,14 @@ impl CollisionModel {
         let local = self.place(q, &self.mount);
         let local = local.as_slice();
         let n = self.shapes.len();
-        if let Some((c, h)) = self.base_box {
+        let slack = self.self_adjust.max(0.0);
+        if let Some((c, h)) = self.base_box_self() {
             let bb = Aabb { lo: c - h, hi: c + h };
             for &i in &self.base_pairs {
                 let i = i as usize;
                 let p = &local[i];
-                if p.aabb.overlaps(&bb)
-                    && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h))
+                if p.aabb.grown(slack).overlaps(&bb)
+                    && self.touches_cuboid(i, p, &Pose::from_translation(c), &Cuboid::new(h), true)
                 {
                     return Some(Contact { a: self.shapes[i].body, b: Body::Base });
                 }
@@ -944,7 +1082,8 @@ impl CollisionModel {
         // more than the rounding of either test, so the answer is the narrow phase's).
         for &(i, j) in &self.self_pairs {
             let (i, j) = (i as usize, j as usize);
-            if !local[i].aabb.grown(0.5 * SELF_SLACK_M).overlaps(&local[j].aabb.grown(0.5 * SELF_SLACK_M)) {
+            let g = 0.5 * SELF_SLACK_M + slack;
+            if !local[i].aabb.grown(g).overlaps(&local[j].aabb.grown(g)) {
                 continue;
             }
             if self.pair_touches(i, j, &local[i], &local[j]) {
@@ -961,8 +1100,9 @@ impl CollisionModel {
         }
         let base_world = match (self.base_box, self.params.base_against_scene) {
             (Some((c, h)), true) => {
-                // Without the margin: the floor stage placed the footprint by exact overlap.
-                let h = h - DVec3::splat(self.params.margin_m);
+                // The floor stage keeps the footprint as far from the scene.
+                let m = self.params.base_margin_m;
+                let h = h + DVec3::new(m, m, 0.0);
                 let corner =
                     |sx: f64, sy: f64| base_iso.transform_point(c + DVec3::new(sx * h.x, sy * h.y, 0.0));
                 let pts = [corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)];
@@ -990,7 +1130,7 @@ impl CollisionModel {
                 continue;
             }
             for (i, p) in world[..n].iter().enumerate() {
-                if p.aabb.overlaps(&ob.aabb) && self.touches_cuboid(i, p, &ob.pose, &ob.shape) {
+                if p.aabb.overlaps(&ob.aabb) && self.touches_cuboid(i, p, &ob.pose, &ob.shape, false) {
                     return Some(Contact { a: self.shapes[i].body, b: Body::Obstacle(k as u32) });
                 }
             }
@@ -1006,6 +1146,11 @@ impl CollisionModel {
                 let exempt = self.params.tip_exempt_m;
                 for (i, placed) in world[..n].iter().enumerate() {
                     let mut p = *placed;
+                    if Some(i) == self.tip_holder
+                        && hole.is_some_and(|h| h.holds(placed.a) && h.holds(placed.b))
+                    {
+                        continue;
+                    }
                     if exempt > 0.0 && Some(i) == self.tip_holder {
                         // The last tool shape, a capsule, holds the tip at its `b` end.
                         let len = (p.b - p.a).length();
@@ -1033,6 +1178,149 @@ impl CollisionModel {
             }
         }
         None
+    }
+
+    /// The smallest distance per pair class at base pose `base` and joints `q` (while drilling
+    /// `hole`, the bit against the workpiece left out inside the hole's cylinder), between the
+    /// shapes as they are, without margins: capsules and spheres exactly, boxes, cylinders and
+    /// hulls through their shapes grown by half the self margin (0 when those touch, a lower
+    /// bound). Pairs whose bounding boxes are farther apart than [`CLEARANCE_CAP_M`] are not
+    /// measured. The floor counts for the arm and tool shapes that do not stand on it.
+    pub fn clearance(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> Clearance {
+        let mut out = Clearance::CAP;
+        if !(q.iter().all(|v| v.is_finite())
+            && base.x.is_finite()
+            && base.y.is_finite()
+            && base.yaw.is_finite())
+        {
+            return Clearance { scene_m: 0.0, self_m: 0.0, base_m: 0.0 };
+        }
+        let cap = CLEARANCE_CAP_M;
+        let hs = 0.5 * self.params.self_margin_m;
+        let local = self.place(q, &self.mount);
+        let local = local.as_slice();
+        // Self pairs and the base box, in the base frame.
+        for &(i, j) in &self.self_pairs {
+            let (i, j) = (i as usize, j as usize);
+            if local[i].aabb.grown(cap).overlaps(&local[j].aabb) {
+                out.self_m = out.self_m.min(self.pair_distance(i, j, &local[i], &local[j]));
+            }
+        }
+        if let Some((c, h)) = self.base_box {
+            let bb = Aabb { lo: c - h, hi: c + h };
+            for &i in &self.base_pairs {
+                let i = i as usize;
+                if local[i].aabb.grown(cap).overlaps(&bb) {
+                    let d = self.shape_distance(i, &local[i], &Pose::from_translation(c), &Cuboid::new(h));
+                    out.self_m = out.self_m.min(d);
+                }
+            }
+        }
+        for (i, (p, skip)) in local.iter().zip(&self.floor_exempt).enumerate() {
+            if !skip && p.aabb.lo.z < cap {
+                let z = match &self.shapes[i].geom {
+                    Geom::Capsule => p.a.z.min(p.b.z) - self.raw_radius(p),
+                    Geom::Convex { self_shape, .. } => match self_shape.as_support_map() {
+                        Some(sm) => sm.support_point(&p.pose(), -DVec3::Z).z + hs,
+                        None => p.aabb.lo.z,
+                    },
+                };
+                out.scene_m = out.scene_m.min(z.max(0.0));
+            }
+        }
+        // Scene, in the world frame.
+        let base_iso = base.iso();
+        let n = self.shapes.len();
+        let mut world = Buf::new(n);
+        let world = world.as_mut_slice();
+        for i in 0..n {
+            world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
+        }
+        let base_world = self.base_box.filter(|_| self.params.base_against_scene).map(|(c, h)| {
+            let pose = Pose::from_parts(base_iso.transform_point(c), base_iso.rotation);
+            let r = h.length();
+            let centre = base_iso.transform_point(c);
+            (Aabb { lo: centre - DVec3::splat(r), hi: centre + DVec3::splat(r) }, pose, Cuboid::new(h))
+        });
+        for ob in &self.boxes {
+            for (i, p) in world.iter().enumerate() {
+                if p.aabb.grown(cap).overlaps(&ob.aabb) {
+                    out.scene_m = out.scene_m.min(self.shape_distance(i, p, &ob.pose, &ob.shape));
+                }
+            }
+            if let Some((aabb, pose, cuboid)) = &base_world
+                && aabb.grown(cap).overlaps(&ob.aabb)
+            {
+                let d = capped_distance(pose, cuboid, &ob.pose, &ob.shape);
+                out.base_m = out.base_m.min(d);
+            }
+        }
+        if let Some((mesh, maabb)) = &self.mesh {
+            for (i, p) in world.iter().enumerate() {
+                if Some(i) == self.tip_holder && hole.is_some_and(|h| h.holds(p.a) && h.holds(p.b)) {
+                    continue;
+                }
+                if p.aabb.grown(cap).overlaps(maabb) {
+                    out.scene_m = out.scene_m.min(self.shape_distance(i, p, &Pose::IDENTITY, mesh));
+                }
+            }
+            if let Some((aabb, pose, cuboid)) = &base_world
+                && aabb.grown(cap).overlaps(maabb)
+            {
+                let d = capped_distance(pose, cuboid, &Pose::IDENTITY, mesh);
+                out.base_m = out.base_m.min(d);
+            }
+        }
+        out
+    }
+
+    /// A placed shape's capsule radius without the scene margin.
+    fn raw_radius(&self, p: &Placed) -> f64 {
+        (p.r - self.params.margin_m).max(0.0)
+    }
+
+    /// The distance of robot shape `i` (placed) from `other` at `pose`, without margins (see
+    /// [`CollisionModel::clearance`]).
+    fn shape_distance(&self, i: usize, p: &Placed, pose: &Pose, other: &dyn ParryShape) -> f64 {
+        let d = match &self.shapes[i].geom {
+            Geom::Capsule => {
+                let cap = Capsule::new(p.a, p.b, self.raw_radius(p));
+                capped_distance(&Pose::IDENTITY, &cap, pose, other)
+            }
+            Geom::Convex { self_shape, .. } => {
+                let d = capped_distance(&p.pose(), self_shape.as_ref(), pose, other);
+                grown_distance(d, 0.5 * self.params.self_margin_m)
+            }
+        };
+        d.max(0.0)
+    }
+
+    /// The distance between robot shapes `i` and `j` (placed in one frame), without margins.
+    fn pair_distance(&self, i: usize, j: usize, p: &Placed, q: &Placed) -> f64 {
+        let hs = 0.5 * self.params.self_margin_m;
+        match (&self.shapes[i].geom, &self.shapes[j].geom) {
+            (Geom::Capsule, Geom::Capsule) => {
+                (segment_distance(p.a, p.b, q.a, q.b) - self.raw_radius(p) - self.raw_radius(q)).max(0.0)
+            }
+            (Geom::Capsule, Geom::Convex { self_shape, .. }) => {
+                grown_distance(self.shape_distance(i, p, &q.pose(), self_shape.as_ref()), hs)
+            }
+            (Geom::Convex { self_shape, .. }, Geom::Capsule) => {
+                grown_distance(self.shape_distance(j, q, &p.pose(), self_shape.as_ref()), hs)
+            }
+            (Geom::Convex { self_shape: s, .. }, Geom::Convex { self_shape: t, .. }) => {
+                let d = capped_distance(&p.pose(), s.as_ref(), &q.pose(), t.as_ref());
+                grown_distance(d, 2.0 * hs)
+            }
+        }
+    }
+
+    /// How far any robot point moves when the base goes from `b0` to `b1` with the arm still: the
+    /// translation plus the turn times the farthest a robot point can be from the base's origin,
+    /// m.
+    pub fn base_swept_bound_m(&self, b0: &BasePose, b1: &BasePose) -> f64 {
+        let turn = crate::robot::wrap_angle(b1.yaw - b0.yaw).abs();
+        (b1.x - b0.x).hypot(b1.y - b0.y) + turn * self.robot_radius_m
     }
 
     /// The bound `D` of the module doc for the segment `q0 → q1`: no robot point moves farther, m.
@@ -1081,8 +1369,14 @@ impl CollisionModel {
     /// [`CollisionModel::first_collision_on_segment`], visited ends first, then by bisection, so
     /// that colliding segments are usually refused after a few tests).
     pub fn segment_is_free(&self, base: &BasePose, q0: &Joints, q1: &Joints) -> bool {
+        self.segment_is_free_at(base, q0, q1, None)
+    }
+
+    /// [`CollisionModel::segment_is_free`] while drilling `hole` (see
+    /// [`CollisionModel::collides_at`]).
+    pub fn segment_is_free_at(&self, base: &BasePose, q0: &Joints, q1: &Joints, hole: Option<&Hole>) -> bool {
         let Some(n) = self.segment_steps(q0, q1) else { return false };
-        if self.collides(base, q0).is_some() || self.collides(base, q1).is_some() {
+        if self.collides_at(base, q0, hole).is_some() || self.collides_at(base, q1, hole).is_some() {
             return false;
         }
         // Visit the interior samples coarse to fine: strides n/2, n/4, … (each index once).
@@ -1091,7 +1385,7 @@ impl CollisionModel {
             let half = stride / 2;
             let mut i = half;
             while i < n {
-                if self.collides(base, &lerp(q0, q1, i as f64 / n as f64)).is_some() {
+                if self.collides_at(base, &lerp(q0, q1, i as f64 / n as f64), hole).is_some() {
                     return false;
                 }
                 i += stride;
@@ -1100,6 +1394,23 @@ impl CollisionModel {
         }
         true
     }
+}
+
+/// The distance between two shapes up to [`CLEARANCE_CAP_M`] (the cap beyond; 0 when they
+/// touch): parry's closest points with the cap as the search radius, which prunes a mesh's
+/// far triangles.
+fn capped_distance(p1: &Pose, g1: &dyn ParryShape, p2: &Pose, g2: &dyn ParryShape) -> f64 {
+    match query::closest_points(p1, g1, p2, g2, CLEARANCE_CAP_M) {
+        Ok(query::ClosestPoints::WithinMargin(a, b)) => (a - b).length().min(CLEARANCE_CAP_M),
+        Ok(query::ClosestPoints::Disjoint) => CLEARANCE_CAP_M,
+        Ok(query::ClosestPoints::Intersecting) | Err(_) => 0.0,
+    }
+}
+
+/// The distance from a shape grown by `border` to `d`: the shape's own distance (0 while they touch,
+/// a lower bound).
+fn grown_distance(d: f64, border: f64) -> f64 {
+    if d > 0.0 { d + border } else { 0.0 }
 }
 
 /// `q0 + s · (q1 − q0)`.
@@ -1148,10 +1459,10 @@ fn enclosing_capsule(kind: &ShapeKind) -> (DVec3, DVec3, f64) {
     }
 }
 
-fn convex_geom(pose: Iso3, shape: SharedShape) -> Geom {
+fn convex_geom(pose: Iso3, shape: SharedShape, self_shape: SharedShape) -> Geom {
     let aabb = shape.compute_local_aabb();
     let local = (0.5 * (aabb.mins + aabb.maxs), 0.5 * (aabb.maxs - aabb.mins));
-    Geom::Convex { pose, shape, local }
+    Geom::Convex { pose, shape, self_shape, local }
 }
 
 fn capsule_convex(p: &Placed, pose: &Pose, shape: &dyn ParryShape) -> bool {

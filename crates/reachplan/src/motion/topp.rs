@@ -174,6 +174,24 @@ pub fn parameterise(
     acceleration: &[f64; 6],
     grid_points: usize,
 ) -> Result<Parameterisation> {
+    parameterise_with_speed(path, velocity, acceleration, grid_points, None)
+}
+
+/// [`parameterise`] with the path speed `ṡ` bounded by `speed` too (a feed speed when `s` is
+/// the tool's distance along a line).
+pub fn parameterise_with_speed(
+    path: &dyn JointPath,
+    velocity: &[f64; 6],
+    acceleration: &[f64; 6],
+    grid_points: usize,
+    speed: Option<f64>,
+) -> Result<Parameterisation> {
+    if let Some(v) = speed
+        && !(v.is_finite() && v > 0.0)
+    {
+        return Err(Error::param("speed", format!("must be > 0, got {v}")));
+    }
+    let x_speed = speed.map_or(X_CAP, |v| v * v);
     if grid_points < 2 {
         return Err(Error::param("grid_points", "must be ≥ 2"));
     }
@@ -190,7 +208,9 @@ pub fn parameterise(
         .iter()
         .map(|&s| {
             let (_, dq, ddq) = path.eval(s);
-            constraints(&dq, &ddq, velocity, acceleration)
+            let mut p = constraints(&dq, &ddq, velocity, acceleration);
+            p.x_max = p.x_max.min(x_speed);
+            p
         })
         .collect();
     // Backward pass: controllable sets, ending at rest.
@@ -233,8 +253,9 @@ pub fn parameterise(
         } else {
             // At rest at both ends (the discretisation stops twice in a row): no constant s̈
             // crosses the segment, so it is crossed bang-bang (see `rest_to_rest_acceleration`).
-            2.0 * (delta / rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration))
-                .sqrt()
+            let u = rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration)
+                .min(x_speed / delta);
+            2.0 * (delta / u).sqrt()
         };
         times[i + 1] = times[i] + dt;
     }

@@ -1,10 +1,20 @@
 //! The time-stamped trajectory of a sequenced plan: base moves with the arm at home, then per
 //! cluster home → visit₁ → … → visitₘ → home, every piece time-parameterised under the limits.
 //!
-//! - **Input**: the robot, the scene, the clusters, the base tour and the visits, an arm planner
-//!   (straight segments, or collision-aware ones), [`MotionParams`].
-//! - **Output**: a [`Trajectory`]: samples `(t, base, joints, visit)` at most `sample_dt_s` apart
-//!   (each visit's configuration is a sample of its own, marked), and the times per kind.
+//! - **Input**: the robot, the scene, the clusters, the base tour and the visits, the
+//!   [`Planners`] (arm moves, the drilling approach, the robot's collision test), [`MotionParams`].
+//! - **Output**: a [`Trajectory`]: samples `(t, base, joints, phase, visit)` at most
+//!   `sample_dt_s` apart, and the times per kind.
+//! - **The drilling cycle** ([`MotionParams::drill_cycle`], on by default): a visit's
+//!   configuration is its *pre-pose* (the tool tip on the hole's axis, the plan's `standoff_m`
+//!   before the target); transfers run pre-pose to pre-pose ([`SamplePhase::Transfer`]); at each
+//!   visit the tool moves straight along the axis to the hole ([`SamplePhase::Approach`], a
+//!   [`drill::ApproachPath`] timed by TOPP-RA under the joint limits and
+//!   [`MotionParams::approach_speed_m_s`]), holds for `dwell_s` ([`SamplePhase::Dwell`], at
+//!   least one sample at the hole) and comes back the same way ([`SamplePhase::Retract`]).
+//!   Every sample of the cycle carries the visit's index. Off, a visit is the single
+//!   configuration the sequence chose (the paper's composition), its sample and dwell in
+//!   [`SamplePhase::Dwell`].
 //! - **Timing**: each straight joint-space piece is time-parameterised by TOPP-RA from rest to
 //!   rest (a stop at every waypoint and every hole); each straight base piece follows one
 //!   trapezoidal profile for translation and rotation together; a dwell holds still at each visit.
@@ -19,7 +29,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::base_path;
-use super::spline::CubicSpline;
+use super::drill::ApproachPath;
+use super::spline::{CubicSpline, JointPath};
 use super::topp;
 use crate::cluster::Cluster;
 use crate::error::{Error, Result};
@@ -59,6 +70,13 @@ pub struct MotionParams {
     /// Write a plan whose unplannable moves are marked (and left without motion) instead of
     /// failing the run.
     pub allow_partial: bool,
+    /// The drilling cycle: pre-pose, straight approach to the hole, dwell, straight retract.
+    /// Off: point-to-point visits (the paper's composition).
+    pub drill_cycle: bool,
+    /// Tool-tip speed limit along the approach and retract, m/s.
+    pub approach_speed_m_s: f64,
+    /// How far the tool tip may leave the hole's axis on approach and retract, m.
+    pub line_tolerance_m: f64,
 }
 
 impl Default for MotionParams {
@@ -69,6 +87,38 @@ impl Default for MotionParams {
             sample_dt_s: 0.02,
             topp_grid_points: 100,
             allow_partial: false,
+            drill_cycle: true,
+            approach_speed_m_s: 0.1,
+            line_tolerance_m: 1e-4,
+        }
+    }
+}
+
+/// What a trajectory sample is part of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SamplePhase {
+    /// The arm moves between pre-poses (or home) with the base still.
+    Transfer,
+    /// The tool moves straight along a hole's axis to the hole.
+    Approach,
+    /// At the hole (the visit's configuration), holding still.
+    Dwell,
+    /// The tool moves straight back along the axis to the pre-pose.
+    Retract,
+    /// The base moves (the arm at home).
+    Base,
+}
+
+impl SamplePhase {
+    /// The name in plan files and CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplePhase::Transfer => "transfer",
+            SamplePhase::Approach => "approach",
+            SamplePhase::Dwell => "dwell",
+            SamplePhase::Retract => "retract",
+            SamplePhase::Base => "base",
         }
     }
 }
@@ -82,7 +132,10 @@ pub struct Sample {
     pub base: [f64; 3],
     /// Arm joints, rad.
     pub joints: Joints,
-    /// The visit whose configuration this sample is.
+    /// What the sample is part of.
+    pub phase: SamplePhase,
+    /// The visit (index into the plan's `visits`) whose approach, dwell or retract this sample
+    /// is part of.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub visit: Option<usize>,
 }
@@ -92,8 +145,13 @@ pub struct Sample {
 pub struct Trajectory {
     /// Samples in time order.
     pub samples: Vec<Sample>,
-    /// Arm motion time, s.
+    /// Arm motion time between visits (transfers), s.
     pub arm_time_s: f64,
+    /// Approach and retract time of the drilling cycle, s.
+    pub approach_time_s: f64,
+    /// The largest distance of the tool tip from a hole's axis along the approach paths, m
+    /// (measured on their splines).
+    pub max_line_deviation_m: f64,
     /// Base motion time, s.
     pub base_time_s: f64,
     /// Dwell time, s.
@@ -173,15 +231,15 @@ pub fn split_at_jumps<'a>(samples: &'a [Sample], unplanned: &[UnplannedMove]) ->
     out
 }
 
-/// Samples as CSV: `t,x,y,yaw,q1..q6`.
+/// Samples as CSV: `t,x,y,yaw,q1..q6,phase,visit` (`visit` empty outside a drilling cycle).
 pub fn samples_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6\n");
+    let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6,phase,visit\n");
     for p in samples {
         s += &format!("{:.4},{:.6},{:.6},{:.6}", p.t, p.base[0], p.base[1], p.base[2]);
         for q in p.joints {
             s += &format!(",{q:.6}");
         }
-        s.push('\n');
+        s += &format!(",{},{}\n", p.phase.name(), p.visit.map(|k| k.to_string()).unwrap_or_default());
     }
     s
 }
@@ -189,6 +247,31 @@ pub fn samples_csv(samples: &[Sample]) -> String {
 /// An arm planner: waypoints from `from` to `to` (both included) at a base pose, or why not.
 pub type ArmPlanner<'a> =
     &'a (dyn Fn(&BasePose, &Joints, &Joints) -> std::result::Result<Vec<Joints>, String> + Sync);
+
+/// A drilling approach planner: the checked straight path from a visit's pre-pose
+/// configuration to its hole at a base pose, or why not.
+pub type ApproachPlanner<'a> =
+    &'a (dyn Fn(&BasePose, &Visit) -> std::result::Result<ApproachPath, String> + Sync);
+
+/// What the trajectory asks of the planners and the collision model.
+#[derive(Clone, Copy)]
+pub struct Planners<'a> {
+    /// Arm moves at a fixed base.
+    pub arm: ArmPlanner<'a>,
+    /// The drilling approach of a visit (used when [`MotionParams::drill_cycle`]).
+    pub approach: ApproachPlanner<'a>,
+    /// Whether the whole robot is free at a base pose with these joints (base moves keep it
+    /// true, the arm at home).
+    pub robot_free: &'a (dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    /// Progress: `(done, total)` moves.
+    pub progress: &'a (dyn Fn(usize, usize) + Sync),
+}
+
+impl std::fmt::Debug for Planners<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Planners").finish_non_exhaustive()
+    }
+}
 
 /// The limits in force.
 pub fn limits_for(robot: &Robot, which: MotionLimits) -> ([f64; 6], [f64; 6], Option<BaseLimits>) {
@@ -210,32 +293,82 @@ struct Builder {
 }
 
 impl Builder {
-    fn push(&mut self, t: f64, base: &BasePose, q: Joints, visit: Option<usize>) {
+    fn push(&mut self, t: f64, base: &BasePose, q: Joints, phase: SamplePhase, visit: Option<usize>) {
         if let Some(last) = self.samples.last()
             && (t - last.t).abs() < 1e-9
-            && visit.is_none()
         {
             return;
         }
-        self.samples.push(Sample { t, base: [base.x, base.y, base.yaw], joints: q, visit });
+        self.samples.push(Sample { t, base: [base.x, base.y, base.yaw], joints: q, phase, visit });
     }
 
     /// Samples `f(τ)` for τ ∈ (0, duration] every ≤ dt, the end exactly.
-    fn piece(&mut self, duration: f64, mut f: impl FnMut(f64) -> (BasePose, Joints)) {
+    fn piece(
+        &mut self,
+        duration: f64,
+        phase: SamplePhase,
+        visit: Option<usize>,
+        mut f: impl FnMut(f64) -> (BasePose, Joints),
+    ) {
         let n = (duration / self.dt).ceil().max(1.0) as usize;
         for k in 1..=n {
             let tau = duration * k as f64 / n as f64;
             let (b, q) = f(tau);
-            self.push(self.t + tau, &b, q, None);
+            self.push(self.t + tau, &b, q, phase, visit);
         }
         self.t += duration;
+    }
+
+    /// A sample at the current time holding `q` (turning the last sample into it when that is
+    /// at the current time already).
+    fn hold(&mut self, base: &BasePose, q: Joints, phase: SamplePhase, visit: Option<usize>) {
+        match self.samples.last_mut() {
+            Some(last) if (last.t - self.t).abs() < 1e-9 => {
+                last.joints = q;
+                last.phase = phase;
+                last.visit = visit;
+            }
+            _ => self.samples.push(Sample {
+                t: self.t,
+                base: [base.x, base.y, base.yaw],
+                joints: q,
+                phase,
+                visit,
+            }),
+        }
+    }
+}
+
+/// One visit's drilling cycle, timed: the approach path, its spline and parameterisation.
+struct Cycle {
+    path: ApproachPath,
+    timed: Option<(CubicSpline, topp::Parameterisation)>,
+}
+
+impl Cycle {
+    fn plan(
+        planner: ApproachPlanner,
+        at: &BasePose,
+        visit: &Visit,
+        (vel, acc): (&[f64; 6], &[f64; 6]),
+        params: &MotionParams,
+    ) -> std::result::Result<Cycle, String> {
+        let path = planner(at, visit)?;
+        let timed = match path.spline() {
+            None => None,
+            Some(spline) => {
+                let grid = params.topp_grid_points.max(2);
+                let tp =
+                    topp::parameterise_with_speed(&spline, vel, acc, grid, Some(params.approach_speed_m_s))
+                        .map_err(|e| format!("the approach cannot be timed: {e}"))?;
+                Some((spline, tp))
+            }
+        };
+        Ok(Cycle { path, timed })
     }
 }
 
 /// Builds the trajectory.
-#[allow(clippy::too_many_arguments)]
-/// `robot_free(base, q)` tests the whole robot against the scene; base moves keep it true for the
-/// arm at home.
 pub fn build(
     robot: &Robot,
     scene: &Scene,
@@ -243,19 +376,19 @@ pub fn build(
     base_tour: &[usize],
     visits: &[Visit],
     params: &MotionParams,
-    arm_planner: ArmPlanner,
-    robot_free: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
-    progress: &(dyn Fn(usize, usize) + Sync),
+    planners: Planners,
 ) -> Result<Trajectory> {
+    let Planners { arm: arm_planner, approach, robot_free, progress } = planners;
     let (vel, acc, base_limits) = limits_for(robot, params.limits);
     let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
     let home = robot.home;
-    let (mut arm_time, mut base_time, mut dwell_time) = (0.0, 0.0, 0.0);
+    let (mut arm_time, mut base_time, mut dwell_time, mut approach_time) = (0.0, 0.0, 0.0, 0.0);
+    let mut max_line_deviation: f64 = 0.0;
     let mut unplanned: Vec<UnplannedMove> = Vec::new();
     let mut detours = 0;
     let mut timeline = Vec::new();
     let mut phase_start = 0.0;
-    b.push(0.0, &home.base, home.arm, None);
+    b.push(0.0, &home.base, home.arm, SamplePhase::Transfer, None);
     // Every arm move, planned in parallel (each is independent), in execution order.
     let moves: Vec<(BasePose, Joints, Joints)> = base_tour
         .iter()
@@ -271,19 +404,26 @@ pub fn build(
             starts.into_iter().zip(goals).map(move |(a, b)| (at, a, b)).collect::<Vec<_>>()
         })
         .collect();
+    let total = moves.len() + stops_count(base_tour);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let planned: Vec<std::result::Result<Vec<Joints>, String>> = moves
         .par_iter()
         .map(|(at, a, b)| {
             let r = arm_planner(at, a, b);
-            progress(
-                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
-                moves.len() + stops_count(base_tour),
-            );
+            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, total);
             r
         })
         .collect();
     let mut planned = planned.into_iter();
+    // Every visit's drilling cycle, planned in parallel too.
+    let cycles: Vec<Option<std::result::Result<Cycle, String>>> = visits
+        .par_iter()
+        .map(|v| {
+            params
+                .drill_cycle
+                .then(|| Cycle::plan(approach, &clusters[v.cluster].base, v, (&vel, &acc), params))
+        })
+        .collect();
     let stops: Vec<BasePose> =
         base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
     // Every base move (arm at home), planned in parallel too: each leg is independent. An empty
@@ -317,6 +457,7 @@ pub fn build(
                     t: b.t,
                     base: [next.x, next.y, next.yaw],
                     joints: home.arm,
+                    phase: SamplePhase::Base,
                     visit: None,
                 });
             }
@@ -328,7 +469,7 @@ pub fn build(
                 }
                 let turn = wrap_angle(p1.yaw - p0.yaw);
                 let d = trapezoid_time(1.0, v, a);
-                b.piece(d, |tau| {
+                b.piece(d, SamplePhase::Base, None, |tau| {
                     let u = trapezoid_position(tau, v, a);
                     (
                         BasePose::new(p0.x + u * (p1.x - p0.x), p0.y + u * (p1.y - p0.y), p0.yaw + u * turn),
@@ -343,7 +484,7 @@ pub fn build(
         }
         phase_start = b.t;
         let at = *next;
-        progress(moves.len() + s + 1, moves.len() + stops_count(base_tour));
+        progress(moves.len() + s + 1, total);
         let Some(&c) = base_tour.get(s) else { break };
         // Arm: home → visits → home.
         let mut previous = None;
@@ -366,7 +507,13 @@ pub fn build(
                     );
                     unplanned.push(UnplannedMove { name, reason: why, at_s: b.t, sample: b.samples.len() });
                     // The jump's far side, at the same time: the next piece starts there.
-                    b.samples.push(Sample { t: b.t, base: [at.x, at.y, at.yaw], joints: goal, visit });
+                    b.samples.push(Sample {
+                        t: b.t,
+                        base: [at.x, at.y, at.yaw],
+                        joints: goal,
+                        phase: SamplePhase::Transfer,
+                        visit: None,
+                    });
                     Vec::new()
                 }
             };
@@ -380,7 +527,7 @@ pub fn build(
                 let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
                 let d = tp.duration();
                 let (q0, q1) = (w[0], w[1]);
-                b.piece(d, |tau| {
+                b.piece(d, SamplePhase::Transfer, None, |tau| {
                     let (s, _) = tp.state_at(tau);
                     (at, std::array::from_fn(|j| q0[j] + s * (q1[j] - q0[j])))
                 });
@@ -390,25 +537,45 @@ pub fn build(
                 }
                 arm_time += d;
             }
-            if let Some(k) = visit {
-                // The visit's own sample (the piece's last one), then the dwell.
-                match b.samples.last_mut() {
-                    Some(last) if last.visit == Some(k) => {}
-                    Some(last) if (last.t - b.t).abs() < 1e-9 && last.visit.is_none() => {
-                        last.joints = goal;
-                        last.visit = Some(k);
-                    }
-                    _ => b.samples.push(Sample {
-                        t: b.t,
-                        base: [at.x, at.y, at.yaw],
-                        joints: goal,
-                        visit: Some(k),
-                    }),
+            let Some(k) = visit else { continue };
+            let cycle = match cycles[k].as_ref() {
+                None => None,
+                Some(Ok(cycle)) => Some(cycle),
+                Some(Err(why)) => {
+                    let target = visits[k].target;
+                    unplanned.push(UnplannedMove {
+                        name: format!("approach of visit {k} (target {target}) at cluster {}", c + 1),
+                        reason: why.clone(),
+                        at_s: b.t,
+                        sample: b.samples.len(),
+                    });
+                    continue;
                 }
-                if params.dwell_s > 0.0 {
-                    b.piece(params.dwell_s, |_| (at, goal));
-                    dwell_time += params.dwell_s;
+            };
+            let hole = cycle.map_or(goal, |cy| cy.path.hole());
+            if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
+                // Straight to the hole, the spline's end exactly at the end.
+                let d = tp.duration();
+                b.piece(d, SamplePhase::Approach, Some(k), |tau| (at, spline.eval(tp.state_at(tau).0).0));
+                approach_time += d;
+            }
+            if let Some(cy) = cycle {
+                max_line_deviation = max_line_deviation.max(cy.path.max_deviation_m);
+            }
+            // At the hole: its own sample, then the dwell.
+            b.hold(&at, hole, SamplePhase::Dwell, Some(k));
+            if params.dwell_s > 0.0 {
+                b.piece(params.dwell_s, SamplePhase::Dwell, Some(k), |_| (at, hole));
+                dwell_time += params.dwell_s;
+            }
+            if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
+                // Back the same way: the approach reversed in time.
+                let d = tp.duration();
+                b.piece(d, SamplePhase::Retract, Some(k), |tau| (at, spline.eval(tp.state_at(d - tau).0).0));
+                if let Some(last) = b.samples.last_mut() {
+                    last.joints = goal;
                 }
+                approach_time += d;
             }
         }
         timeline.push(Phase { kind: "arm".into(), cluster: Some(c), start_s: phase_start, end_s: b.t });
@@ -420,6 +587,8 @@ pub fn build(
     Ok(Trajectory {
         samples: b.samples,
         arm_time_s: arm_time,
+        approach_time_s: approach_time,
+        max_line_deviation_m: max_line_deviation,
         base_time_s: base_time,
         dwell_time_s: dwell_time,
         unplanned,

@@ -114,7 +114,9 @@ pub struct PlanConfig {
     pub seed: u64,
     /// Roll step of the IK checks and configurations, degrees.
     pub ik_roll_step_deg: f64,
-    /// The tool tip goes to `target − standoff·direction`, m.
+    /// The pre-pose: the tool tip at `target − standoff·direction`, m. With the drilling cycle
+    /// (`motion.drill_cycle`) the tool then moves straight to the target and back; without it
+    /// the pre-pose is the visit.
     pub standoff_m: f64,
     /// Plan the reachable targets when some are unreachable (otherwise an error lists them).
     pub allow_unreachable: bool,
@@ -146,7 +148,7 @@ impl Default for PlanConfig {
             stage: Stage::Motion,
             seed: 0,
             ik_roll_step_deg: 30.0,
-            standoff_m: 0.0,
+            standoff_m: 0.04,
             allow_unreachable: false,
             reach: ReachParams::default(),
             region: RegionConfig::default(),
@@ -154,9 +156,9 @@ impl Default for PlanConfig {
             cluster: ClusterConfig::default(),
             sequence: SequenceConfig::default(),
             motion: MotionParams::default(),
-            // No inflation: the drill housing's nose sits 5 cm above a hole with a 4 cm radius, so any
-            // margin makes the tilted wing holes collide (see DESIGN.md); a finer segment check instead.
-            collision: CollisionParams { margin_m: 0.0, resolution_m: 0.005, ..CollisionParams::default() },
+            // The margins a cell engineer would accept (10 mm to the scene, 5 mm within the robot,
+            // 20 mm around the base), and a 5 mm segment check.
+            collision: CollisionParams { resolution_m: 0.005, ..CollisionParams::default() },
             rrt: RrtParams::default(),
             cache_dir: None,
         }
@@ -275,6 +277,8 @@ impl PlanConfig {
         non_negative("standoff_m", self.standoff_m)?;
         self.sequence.validate().map_err(nested("sequence"))?;
         non_negative("motion.dwell_s", self.motion.dwell_s)?;
+        positive("motion.approach_speed_m_s", self.motion.approach_speed_m_s)?;
+        positive("motion.line_tolerance_m", self.motion.line_tolerance_m)?;
         positive("motion.sample_dt_s", self.motion.sample_dt_s)?;
         if !(2..=MAX_TOPP_GRID_POINTS).contains(&self.motion.topp_grid_points) {
             return Err(Error::param(

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::cluster;
 pub use crate::error::UnreachableTarget;
+use crate::motion::collision::Clearance;
 use crate::motion::trajectory::{MotionLimits, Sample, UnplannedMove};
 use crate::reach::ReachRegion;
 use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
@@ -107,8 +108,10 @@ pub struct MethodFigures {
 pub struct MotionMetrics {
     /// The trajectory's span, s.
     pub motion_time_s: f64,
-    /// Arm motion, s.
+    /// Arm motion between visits (transfers), s.
     pub arm_time_s: f64,
+    /// Approach and retract of the drilling cycle, s.
+    pub approach_time_s: f64,
     /// Base motion, s.
     pub base_time_s: f64,
     /// Dwell at the visits, s.
@@ -120,6 +123,22 @@ pub struct MotionMetrics {
     pub unplanned_moves: Vec<UnplannedMove>,
     /// Arm moves planned around an obstacle by RRT-Connect (their straight segment collides).
     pub rrt_moves: usize,
+    /// Whether visits run the drilling cycle (pre-pose, approach, dwell, retract).
+    pub drill_cycle: bool,
+    /// The largest distance of the tool tip from a hole's axis on approach and retract, m
+    /// (measured along the approach splines).
+    pub max_line_deviation_m: f64,
+    /// Radius of the cylinder around a hole's axis inside which the bit may touch the workpiece
+    /// during that hole's cycle, m.
+    pub hole_radius_m: f64,
+    /// The margins the plan was made with, per pair class.
+    pub margins: Clearance,
+    /// The smallest clearance measured at the trajectory's samples, per pair class (distances
+    /// beyond 0.25 m are not measured).
+    pub min_clearance: Clearance,
+    /// A lower bound on the clearance between samples: each pair of neighbouring samples' smaller
+    /// clearance less half the farthest any robot point moves between them.
+    pub min_clearance_between_samples: Clearance,
 }
 
 /// The plan file (`plan.json`, format `reachplan.plan/1`).

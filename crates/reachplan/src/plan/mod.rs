@@ -21,14 +21,19 @@ use std::time::Instant;
 use crate::bigraph::{Bigraph, FloorGrid, Reach};
 use crate::cluster::PlacementInputs;
 use crate::error::{Error, Result, Unreachable, UnreachableTarget};
-use crate::motion::collision::{CollisionModel, CollisionParams};
+use crate::motion::collision::{Clearance, CollisionModel, CollisionParams, Hole, lerp};
+use crate::motion::drill;
 use crate::motion::rrt::{RrtStatus, rrt_connect};
-use crate::motion::trajectory::{self, ArmPlanner, Phase, Trajectory};
+use crate::motion::trajectory::{
+    self, ApproachPlanner, ArmPlanner, Phase, Planners, Sample, SamplePhase, Trajectory,
+};
 use crate::reach::{self, ReachDatabase, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome};
 use crate::robot::{BasePose, Joints, Robot};
 use crate::sequence::config_path::JointMetric;
+use crate::sequence::plan::Visit;
 use crate::sequence::plan::{self as seq, Sequence, SequenceParams};
 use crate::task::{Scene, Target, Task};
+use rayon::prelude::*;
 
 pub mod config;
 pub mod file;
@@ -99,14 +104,19 @@ pub fn run(
     let roll_step = config.roll_step()?;
     let frame = RobotFrame::of(robot)?;
     let scene = scene_of(task, config)?;
+    // The floor stage, the placement and the base paths keep the footprint `base_margin_m` from
+    // the scene: they see it grown by that much (the collision model adds the margin itself).
+    let full_robot = robot;
+    let grown = footprint_grown(robot, config.collision.base_margin_m);
+    let robot = &grown;
     // A floor that the footprint blocks everywhere is reported before the databases are built.
     let floor = timed(&mut timing.floor_s, || FloorGrid::new(&scene, &frame, robot.base.as_ref()))?;
     // The home pose is checked before anything is computed: every trajectory starts and ends
     // there (against the scene too when the plan goes through motion).
     robot.check_home_limits()?;
-    let model = timed(&mut timing.collision_setup_s, || collision_model(robot, &scene, config))?;
-    model.check_home(robot, config.stage >= Stage::Motion)?;
-    let (databases, cached) = timed(&mut timing.database_s, || databases(robot, config, progress))?;
+    let model = timed(&mut timing.collision_setup_s, || collision_model(full_robot, &scene, config))?;
+    model.check_home(full_robot, config.stage >= Stage::Motion)?;
+    let (databases, cached) = timed(&mut timing.database_s, || databases(full_robot, config, progress))?;
     timing.database_cached = cached;
     let t_plan = Instant::now();
     let tips = tool_tips(&task.targets, config.standoff_m);
@@ -120,7 +130,17 @@ pub fn run(
     }
     // The collision model filters the configurations of the placement and the sequence, and
     // checks every move.
-    let accept = |base: &BasePose, q: &Joints| model.collides(base, q).is_none();
+    // With the drilling cycle, a configuration at the pre-pose counts only when the hole is
+    // reached from it too (the whole line is planned in the motion stage).
+    let drill = config.stage >= Stage::Motion && config.motion.drill_cycle && config.standoff_m > 0.0;
+    let accept = |base: &BasePose, t: usize, q: &Joints| {
+        model.collides(base, q).is_none()
+            && (!drill || {
+                let hole = hole_of(&task.targets[t], &model);
+                drill::hole_configuration(robot, base, q, hole.point)
+                    .is_some_and(|qh| model.collides_at(base, &qh, Some(&hole)).is_none())
+            })
+    };
     let inputs = PlacementInputs {
         robot,
         targets: &task.targets,
@@ -146,16 +166,27 @@ pub fn run(
     };
     let trajectory = match (&sequence, config.stage >= Stage::Motion) {
         (Some(s), true) => Some(timed(&mut timing.motion_s, || {
-            motion(robot, &scene, &model, &placement.clusters.clusters, s, config, progress)
+            let t = motion(&inputs, &model, &placement.clusters.clusters, s, config, progress)?;
+            let c = clearances(&model, &t, &s.visits, &task.targets);
+            Ok::<_, Error>((t, c))
         })?),
         _ => None,
     };
     let (plan, timeline) =
-        assemble(robot, task, config, regions, &bigraph, placement, unreachable, sequence, trajectory);
+        assemble(full_robot, task, config, regions, &bigraph, placement, unreachable, sequence, trajectory);
     // Planning counts the floor grid too, though it was made before the databases.
     timing.planning_s = t_plan.elapsed().as_secs_f64() + timing.floor_s;
     timing.total_s = t_all.elapsed().as_secs_f64();
     Ok(Outcome { plan, timing, databases, bigraph, timeline })
+}
+
+/// The robot with its base footprint grown by `m` (the base's clearance from the scene).
+fn footprint_grown(robot: &Robot, m: f64) -> Robot {
+    let mut r = robot.clone();
+    if let Some(b) = r.base.as_mut() {
+        b.footprint = b.footprint.grown(m);
+    }
+    r
 }
 
 /// The task's scene with the configuration's floor grid.
@@ -213,16 +244,21 @@ fn regions(
         .collect()
 }
 
-/// ⑦ The collision model, with the drill bit's end exempt from the workpiece test where the
-/// standoff leaves it inside the hole.
+/// ⑦ The collision model. With the drilling cycle the bit touches the workpiece only at its own
+/// hole ([`Hole`]); without it (the paper's composition) the bit's end is exempt from the
+/// workpiece test everywhere where the standoff leaves it inside the hole.
 fn collision_model(robot: &Robot, scene: &Scene, config: &PlanConfig) -> Result<CollisionModel> {
-    let params = CollisionParams {
-        // The bit may touch the workpiece where it drills: with a standoff shorter than the
-        // bit, that much of its end is exempt from the workpiece test.
-        tip_exempt_m: (BIT_LENGTH_M - config.standoff_m).max(0.0),
-        ..config.collision
+    let params = if config.motion.drill_cycle {
+        config.collision
+    } else {
+        CollisionParams { tip_exempt_m: (BIT_LENGTH_M - config.standoff_m).max(0.0), ..config.collision }
     };
     CollisionModel::new(robot, scene, params)
+}
+
+/// The hole of a target: its point and direction, the model's cylinder radius.
+fn hole_of(target: &Target, model: &CollisionModel) -> Hole {
+    Hole { point: target.position, direction: target.direction, radius_m: model.params().hole_radius_m }
 }
 
 fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> {
@@ -314,14 +350,14 @@ fn sequence(
 /// ⑦ Base and arm moves (straight where free, RRT-Connect around obstacles) and their time
 /// parameterisation.
 fn motion(
-    robot: &Robot,
-    scene: &Scene,
+    inputs: &PlacementInputs,
     model: &CollisionModel,
     clusters: &[crate::cluster::Cluster],
     sequence: &Sequence,
     config: &PlanConfig,
     progress: Progress,
 ) -> Result<Trajectory> {
+    let (robot, scene, targets) = (inputs.robot, inputs.scene, inputs.targets);
     let rrt = config.rrt;
     let planner: ArmPlanner = &|base, a, b| {
         let Some(hit) = model.first_collision_on_segment(base, a, b) else {
@@ -344,6 +380,23 @@ fn motion(
             RrtStatus::GoalOutOfLimits => Err("its goal is outside the joint limits".into()),
         }
     };
+    let tolerance = config.motion.line_tolerance_m;
+    let approach: ApproachPlanner = &|base, visit| {
+        let hole = hole_of(&targets[visit.target], model);
+        let path = drill::approach_path(robot, base, &visit.joints, hole.point, tolerance)?;
+        for (k, w) in path.joints.windows(2).enumerate() {
+            if !model.segment_is_free_at(base, &w[0], &w[1], Some(&hole)) {
+                let hit = (0..=8)
+                    .find_map(|i| model.collides_at(base, &lerp(&w[0], &w[1], i as f64 / 8.0), Some(&hole)))
+                    .map_or_else(|| "a sample between".to_string(), |c| model.describe(&c));
+                return Err(format!(
+                    "the straight approach collides {:.1} mm along the axis ({hit})",
+                    1e3 * path.knots[k + 1]
+                ));
+            }
+        }
+        Ok(path)
+    };
     trajectory::build(
         robot,
         scene,
@@ -351,10 +404,93 @@ fn motion(
         &sequence.base_tour,
         &sequence.visits,
         &config.motion,
-        planner,
-        &|base, q| model.collides(base, q).is_none(),
-        &|d, n| progress("motion", d, n),
+        Planners {
+            arm: planner,
+            approach,
+            robot_free: &|base, q| model.collides(base, q).is_none(),
+            progress: &|d, n| progress("motion", d, n),
+        },
     )
+}
+
+/// The smallest clearances along a trajectory, per pair class.
+#[derive(Debug, Clone, Copy)]
+struct Clearances {
+    at_samples: Clearance,
+    between_samples: Clearance,
+}
+
+/// The smallest clearance at every sample (the bit at its own hole left out during its cycle),
+/// and a lower bound between neighbouring samples: the smaller of their clearances less half the
+/// farthest a robot point moves from one to the other (the arm's swept bound plus the base's),
+/// the interval halved (joints and base interpolated linearly) where that bound falls below
+/// half a class's margin, up to [`BETWEEN_SAMPLES_DEPTH`] times.
+fn clearances(model: &CollisionModel, t: &Trajectory, visits: &[Visit], targets: &[Target]) -> Clearances {
+    let hole = |s: &Sample| match (s.phase, s.visit) {
+        (SamplePhase::Approach | SamplePhase::Dwell | SamplePhase::Retract, Some(k)) => {
+            Some(hole_of(&targets[visits[k].target], model))
+        }
+        _ => None,
+    };
+    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
+    let at: Vec<Clearance> =
+        t.samples.par_iter().map(|s| model.clearance(&pose(s.base), &s.joints, hole(s).as_ref())).collect();
+    let at_samples = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
+    let p = model.params();
+    let wanted =
+        Clearance { scene_m: 0.5 * p.margin_m, self_m: 0.5 * p.self_margin_m, base_m: 0.5 * p.base_margin_m };
+    let between_samples = (0..t.samples.len().saturating_sub(1))
+        .into_par_iter()
+        .map(|k| {
+            let (a, b) = (&t.samples[k], &t.samples[k + 1]);
+            // The hole of the interval: the one both ends share (none at a cycle's edge).
+            let h = hole(a).filter(|_| a.visit == b.visit);
+            interval_bound(
+                model,
+                h.as_ref(),
+                (a.base, a.joints, at[k]),
+                (b.base, b.joints, at[k + 1]),
+                &wanted,
+                0,
+            )
+        })
+        .reduce(|| at_samples, Clearance::min);
+    Clearances { at_samples, between_samples }
+}
+
+/// How often [`clearances`] may halve an interval between samples.
+const BETWEEN_SAMPLES_DEPTH: u32 = 6;
+
+type State = ([f64; 3], Joints, Clearance);
+
+fn interval_bound(
+    model: &CollisionModel,
+    hole: Option<&Hole>,
+    (ba, qa, ca): State,
+    (bb, qb, cb): State,
+    wanted: &Clearance,
+    depth: u32,
+) -> Clearance {
+    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
+    let d = model.swept_bound_m(&qa, &qb) + model.base_swept_bound_m(&pose(ba), &pose(bb));
+    let bound = ca.min(cb).less(0.5 * d);
+    let enough =
+        bound.scene_m >= wanted.scene_m && bound.self_m >= wanted.self_m && bound.base_m >= wanted.base_m;
+    if enough || depth >= BETWEEN_SAMPLES_DEPTH {
+        return bound;
+    }
+    let bm =
+        [0.5 * (ba[0] + bb[0]), 0.5 * (ba[1] + bb[1]), ba[2] + 0.5 * crate::robot::wrap_angle(bb[2] - ba[2])];
+    let qm = lerp(&qa, &qb, 0.5);
+    let cm = model.clearance(&pose(bm), &qm, hole);
+    interval_bound(model, hole, (ba, qa, ca), (bm, qm, cm), wanted, depth + 1).min(interval_bound(
+        model,
+        hole,
+        (bm, qm, cm),
+        (bb, qb, cb),
+        wanted,
+        depth + 1,
+    ))
 }
 
 /// The plan file from the stages' outputs, and the trajectory's timeline.
@@ -368,7 +504,7 @@ fn assemble(
     placement: Placement,
     unreachable: Vec<(usize, Unreachable)>,
     sequence: Option<Sequence>,
-    trajectory: Option<Trajectory>,
+    trajectory: Option<(Trajectory, Clearances)>,
 ) -> (Plan, Vec<Phase>) {
     let clusters = placement.clusters;
     let (base_tour, visits, sequence_metrics) = match sequence {
@@ -376,15 +512,26 @@ fn assemble(
         None => (None, None, None),
     };
     let (samples, motion_metrics, timeline) = match trajectory {
-        Some(t) => {
+        Some((t, c)) => {
             let m = MotionMetrics {
                 motion_time_s: t.duration(),
                 arm_time_s: t.arm_time_s,
+                approach_time_s: t.approach_time_s,
                 base_time_s: t.base_time_s,
                 dwell_time_s: t.dwell_time_s,
                 motion_limits: config.motion.limits,
                 unplanned_moves: t.unplanned,
                 rrt_moves: t.detours,
+                drill_cycle: config.motion.drill_cycle,
+                max_line_deviation_m: t.max_line_deviation_m,
+                hole_radius_m: config.collision.hole_radius_m,
+                margins: Clearance {
+                    scene_m: config.collision.margin_m,
+                    self_m: config.collision.self_margin_m,
+                    base_m: config.collision.base_margin_m,
+                },
+                min_clearance: c.at_samples,
+                min_clearance_between_samples: c.between_samples,
             };
             (Some(t.samples), Some(m), t.timeline)
         }

@@ -370,6 +370,11 @@ impl Footprint {
         ];
         pts.map(|[x, y]| [pose.x + c * x - s * y, pose.y + s * x + c * y])
     }
+
+    /// The footprint grown by `m` on every side.
+    pub fn grown(&self, m: f64) -> Footprint {
+        Footprint { x_m: [self.x_m[0] - m, self.x_m[1] + m], y_m: [self.y_m[0] - m, self.y_m[1] + m] }
+    }
 }
 
 /// Velocity and acceleration limits of the base.

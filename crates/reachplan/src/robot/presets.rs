@@ -152,11 +152,12 @@ pub fn ridgeback() -> MobileBase {
     }
 }
 
-/// The paper's drill as three capsules in the flange frame, for the tool tip frame `tool` (the
-/// drill's axis is the tool's z axis through the tip): a bracket from the flange centre to the
-/// drill axis (radius 0.02 m, 0.02 m above the flange), a housing of radius 0.04 m over 0.20 m
-/// of the axis ending 0.05 m behind the tip, and a bit of radius 0.005 m over those last
-/// 0.05 m.
+/// The paper's drill in the flange frame, for the tool tip frame `tool` (the drill's axis is the
+/// tool's z axis through the tip): a bracket capsule from the flange centre to the drill axis
+/// (radius 0.02 m, 0.02 m above the flange), a housing *cylinder* of radius 0.04 m over 0.20 m
+/// of the axis ending 0.05 m behind the tip, and a bit capsule of radius 0.005 m over those last
+/// 0.05 m. The housing is a cylinder, not a capsule: a capsule's rounded nose would reach 4 cm
+/// further, to 1 cm from the tip, and no hole could be drilled with a 1 cm margin.
 pub fn paper_drill(tool: &Iso3) -> Vec<Shape> {
     let tip = tool.translation;
     let axis = tool.rotation * DVec3::Z;
@@ -165,7 +166,12 @@ pub fn paper_drill(tool: &Iso3) -> Vec<Shape> {
     let foot = DVec3::new(tip.x, tip.y, 0.0) + DVec3::new(0.0, 0.0, 0.02);
     vec![
         Shape::tool_capsule("drill bracket", DVec3::new(0.0, 0.0, 0.02), foot, 0.02),
-        Shape::tool_capsule("drill housing", housing_start, bit_start, 0.04),
+        Shape {
+            name: "drill housing".into(),
+            frame: crate::robot::geometry::FLANGE,
+            pose: Iso3 { rotation: tool.rotation, translation: 0.5 * (housing_start + bit_start) },
+            kind: crate::robot::ShapeKind::Cylinder { radius_m: 0.04, half_length_m: 0.10 },
+        },
         Shape::tool_capsule("drill bit", bit_start, tip, 0.005),
     ]
 }

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use super::base_motion::travel_time;
 use super::config_path::{JointMetric, shortest_path};
 use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, TourProblem, TourSolver};
-use crate::cluster::Cluster;
+use crate::cluster::{Accept, Cluster};
 use crate::error::{Error, Result};
 use crate::robot::{BaseLimits, BasePose, Joints, Robot, RollStep};
 use crate::task::Target;
@@ -169,7 +169,7 @@ fn ik_layers(
     tour: &[usize],
     home: Joints,
     params: &SequenceParams,
-    accept: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    accept: Accept,
 ) -> Result<Vec<Vec<Joints>>> {
     let inner: Vec<Vec<Joints>> = tour
         .par_iter()
@@ -178,7 +178,7 @@ fn ik_layers(
                 .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)
                 .into_iter()
                 .map(|c| c.joints)
-                .filter(|q| accept(&cl.base, q))
+                .filter(|q| accept(&cl.base, t, q))
                 .collect();
             if configs.is_empty() {
                 return Err(Error::NoConfiguration { target: targets[t].name.clone() });
@@ -200,7 +200,7 @@ pub fn sequence(
     tips: &[DVec3],
     clusters: &[Cluster],
     params: &SequenceParams,
-    accept: &(dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    accept: Accept,
 ) -> Result<(Sequence, SequenceTimings)> {
     if !(params.h_scale.is_finite() && params.h_scale >= 1.0) {
         return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", params.h_scale)));
