@@ -3,6 +3,11 @@
 //! `reachplan init` writes [`TEMPLATE`], an annotated file with every default; `reachplan plan
 //! --config FILE` runs one. Relative paths resolve against the file's folder. Unknown keys are
 //! errors naming the key.
+//!
+//! The home pose: a top-level `[home]` table (`base = [x_m, y_m, yaw_deg]`, `arm_deg = [six
+//! joints]`, either key optional) overrides the scene's `base_home` / `arm_home_deg`, which
+//! override the robot's own home (its preset, the `[home]` of its robot file), base and arm
+//! each on its own ([`crate::robot::home`]). [`RunConfig::robot_at_home`] resolves it.
 
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -11,7 +16,7 @@ use crate::compare::Method;
 use crate::error::{Error, Location, Result};
 use crate::plan::PlanConfig;
 use crate::plan::config::MOVED_KEYS;
-use crate::robot::{Robot, description, presets};
+use crate::robot::{BasePose, HomeOverride, HomeSource, Robot, description, presets, resolve_home};
 use crate::task::{Task, scenarios};
 
 /// The annotated template `reachplan init` writes (every value is the default).
@@ -41,6 +46,16 @@ pub struct RobotSpec {
     pub file: Option<PathBuf>,
 }
 
+/// The run's home (`[home]`): each key, where given, over the scene's and the robot's.
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct HomeTable {
+    /// Base `[x_m, y_m, yaw_deg]`.
+    pub base: Option<[f64; 3]>,
+    /// Arm joints, degrees.
+    pub arm_deg: Option<[f64; 6]>,
+}
+
 /// A run configuration.
 #[derive(Debug, Clone, PartialEq, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -54,6 +69,9 @@ pub struct RunConfig {
     /// The robot.
     #[serde(default)]
     pub robot: RobotSpec,
+    /// The home pose, over the scene's and the robot's.
+    #[serde(default)]
+    pub home: HomeTable,
     /// Every stage's parameters.
     #[serde(default)]
     pub plan: PlanConfig,
@@ -141,6 +159,13 @@ impl RunConfig {
                 "targets and scene go together",
             ));
         }
+        let base: &[f64] = c.home.base.as_ref().map_or(&[], |v| v.as_slice());
+        let arm: &[f64] = c.home.arm_deg.as_ref().map_or(&[], |v| v.as_slice());
+        for (key, v) in [("home.base", base), ("home.arm_deg", arm)] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(Error::parse(Location::file(source).with_field(key), "values must be finite"));
+            }
+        }
         if c.robot.preset.is_some() && c.robot.file.is_some() {
             return Err(Error::parse(
                 Location::file(source).with_field("robot"),
@@ -178,7 +203,30 @@ impl RunConfig {
         self.task.scene.as_ref().map(|s| self.dir.join(s))
     }
 
-    /// The robot it names (default: the paper's).
+    /// The `[home]` table as the top layer of the home's precedence.
+    pub fn home_override(&self) -> HomeOverride {
+        HomeOverride {
+            base: self.home.base.map(|[x, y, yaw]| {
+                (BasePose::new(x, y, yaw.to_radians()), HomeSource::config(&self.source, "home.base"))
+            }),
+            arm: self
+                .home
+                .arm_deg
+                .map(|a| (a.map(f64::to_radians), HomeSource::config(&self.source, "home.arm_deg"))),
+        }
+    }
+
+    /// The robot it names at the run's home: `[home]` over the scene's (of `task`, the task it
+    /// names) over the robot's own ([`resolve_home`]).
+    pub fn robot_at_home(&self, task: &Task) -> Result<Robot> {
+        let scene = match self.scene_path() {
+            Some(p) => p.display().to_string(),
+            None => format!("built-in {}", task.name),
+        };
+        resolve_home(self.robot()?, &task.scene, &scene, &self.home_override())
+    }
+
+    /// The robot it names (default: the paper's), at its own home.
     pub fn robot(&self) -> Result<Robot> {
         match &self.robot.file {
             Some(f) => description::load(&self.dir.join(f)),

@@ -566,6 +566,7 @@ fn shape_robot() -> (Robot, Vec<String>) {
         tool: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.15)),
         base: None,
         home: Home { base: BasePose::default(), arm: [0.0; 6] },
+        home_source: Default::default(),
         geometry,
     };
     (robot, notes)

@@ -485,6 +485,7 @@ fn the_reach_database_of_a_ur_uses_the_closed_form_and_agrees_with_generic_ik() 
         tool: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.1)),
         base: None,
         home: reachplan::robot::Home { base: Default::default(), arm: [0.0; 6] },
+        home_source: Default::default(),
     };
     let params = ReachParams { voxel_m: 0.2, samples: 3, roll_step_deg: 90.0, ..Default::default() };
     let db = ReachDatabase::build(&robot, &params, &|_, _| {}).unwrap();

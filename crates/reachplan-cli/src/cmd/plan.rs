@@ -23,7 +23,11 @@ use crate::outln;
 pub struct Args {
     /// A run configuration (TOML; `reachplan init` writes one). It sets the task, the robot and
     /// every parameter; the planning flags below are then not used.
-    #[arg(long, conflicts_with_all = ["scenario", "targets", "scene", "robot", "robot_file", "urdf"])]
+    /// `--home-base` and `--home-deg` go in its `[home]` table instead.
+    #[arg(
+        long,
+        conflicts_with_all = ["scenario", "targets", "scene", "robot", "robot_file", "urdf", "home_base", "home_deg"]
+    )]
     config: Option<PathBuf>,
     /// A built-in scenario (default `wing`).
     #[arg(long, conflicts_with_all = ["targets", "scene"])]
@@ -157,25 +161,38 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "{}: exists and is not a folder (--out names the output folder)",
         a.out.display()
     );
+    // The home resolves here, once, before the pipeline: flag or `[home]` over the scene's over
+    // the robot's own.
     let run = match &a.config {
         Some(path) => {
             let c = reachplan::config::RunConfig::load(path)?;
+            let task = c.task()?;
             Run {
-                robot: c.robot()?,
-                task: c.task()?,
+                robot: c.robot_at_home(&task)?,
+                task,
                 config: c.plan.clone(),
                 method: c.method,
                 files: (c.targets_path(), c.scene_path()),
             }
         }
-        None => Run {
+        None => {
             // The parameters first: a bad flag is reported before any file is read.
-            config: config_from_flags(&a)?,
-            robot: a.robot.load("vs087-ridgeback-drill")?,
-            task: load_task(&a)?,
-            method: a.method,
-            files: (a.targets.clone(), a.scene.clone()),
-        },
+            let config = config_from_flags(&a)?;
+            let robot = a.robot.load("vs087-ridgeback-drill")?;
+            let task = load_task(&a)?;
+            let scene = match &a.scene {
+                Some(p) => p.display().to_string(),
+                None => format!("built-in {}", task.name),
+            };
+            let home = a.robot.urdf_parts.home_override()?;
+            Run {
+                robot: reachplan::robot::resolve_home(robot, &task.scene, &scene, &home)?,
+                task,
+                config,
+                method: a.method,
+                files: (a.targets.clone(), a.scene.clone()),
+            }
+        }
     };
     finish(a, run)
 }
@@ -191,15 +208,40 @@ struct Run {
 }
 
 /// Names the file an error of the pipeline is about, where the task came from files: the
-/// targets file for unreachable targets, the scene file for a blocked floor.
-fn attribute(e: reachplan::Error, (targets, scene): &(Option<PathBuf>, Option<PathBuf>)) -> anyhow::Error {
+/// targets file for unreachable targets, the scene file for a blocked floor; and where the home
+/// came from for a home in collision.
+fn attribute(
+    e: reachplan::Error,
+    (targets, scene): &(Option<PathBuf>, Option<PathBuf>),
+    robot: &reachplan::robot::Robot,
+) -> anyhow::Error {
     match (&e, targets, scene) {
         (reachplan::Error::UnreachableTargets { .. }, Some(t), _) => anyhow::anyhow!("{}: {e}", t.display()),
         (reachplan::Error::BlockedFloor { .. }, _, Some(s)) => {
             anyhow::anyhow!("{}: field `floor_region`: {e}", s.display())
         }
+        (reachplan::Error::BadHome { .. }, _, _) => anyhow::anyhow!(
+            "{e} [this home: base from {}, arm from {}; a flag or `[home]` overrides the scene's, which overrides the robot's]",
+            robot.home_source.base,
+            robot.home_source.arm
+        ),
         _ => e.into(),
     }
+}
+
+/// `base (x, y) m, yaw … from …; arm (…)° from …`.
+fn home_line(robot: &reachplan::robot::Robot) -> String {
+    let (b, q) = (robot.home.base, robot.home.arm);
+    let arm: Vec<String> = q.iter().map(|v| format!("{:.1}", v.to_degrees())).collect();
+    format!(
+        "base ({:+.2}, {:+.2}) m, yaw {:+.1}° from {}; arm ({})° from {}",
+        b.x,
+        b.y,
+        b.yaw.to_degrees(),
+        robot.home_source.base,
+        arm.join(", "),
+        robot.home_source.arm
+    )
 }
 
 fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
@@ -274,12 +316,12 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     for (_, b) in bars.lock().unwrap_or_else(|e| e.into_inner()).iter() {
         b.finish();
     }
-    let outcome = outcome.map_err(|e| attribute(e, &files))?;
+    let outcome = outcome.map_err(|e| attribute(e, &files, &robot))?;
     let comparison = if a.compare {
         let quiet = |_: &str, _: usize, _: usize| {};
         Some(
             compare::compare(&robot, &task, &config, &quiet, Some((method, &outcome)))
-                .map_err(|e| attribute(e, &files))?,
+                .map_err(|e| attribute(e, &files, &robot))?,
         )
     } else {
         None
@@ -317,6 +359,7 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
             serde_json::json!({
                 "out": a.out, "targets": p.targets.len(), "unreachable": p.unreachable.len(),
                 "clusters": p.clusters.len(), "cover": p.cover, "metrics": p.metrics, "timing": t,
+                "home": p.robot.home,
             })
         );
         return Ok(());
@@ -328,6 +371,7 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         p.targets.len(),
         p.unreachable.len()
     );
+    outln!("home         {}", home_line(&robot));
     match p.cover.lower_bound {
         Some(bound) => outln!(
             "clusters     {} base poses (cover {} by {}, lower bound {bound}, {})",

@@ -7,7 +7,7 @@
 
 use anyhow::Context;
 use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile};
-use reachplan::robot::{self, Robot, XyzRpy};
+use reachplan::robot::{self, HomeOverride, HomeSource, Robot, XyzRpy};
 use std::path::{Path, PathBuf};
 
 use super::args::parse_list;
@@ -47,10 +47,14 @@ pub struct UrdfParts {
     /// fixed stand). Robot file: `[base]`. Default: none.
     #[arg(long)]
     pub mobile_base: Option<String>,
-    /// The home arm configuration, six values in degrees. Robot file: `home.arm_deg`.
+    /// The home arm configuration, six values in degrees, for any robot: over the scene's
+    /// `arm_home_deg` and the robot's own. With `--urdf` (and `init --robot-from-urdf`) the
+    /// robot file's `home.arm_deg`.
     #[arg(long, allow_hyphen_values = true)]
     pub home_deg: Option<String>,
-    /// The home base pose `x,y,yaw` (m, m, degrees). Robot file: `home.base`.
+    /// The home base pose `x,y,yaw` (m, m, degrees), for any robot: over the scene's
+    /// `base_home` and the robot's own. With `--urdf` (and `init --robot-from-urdf`) the robot
+    /// file's `home.base`.
     #[arg(long, allow_hyphen_values = true)]
     pub home_base: Option<String>,
     /// Joint velocity limits, degrees/s: one value for every joint or six (default: the URDF's).
@@ -98,20 +102,38 @@ fn per_joint(s: &str, flag: &str) -> anyhow::Result<[f64; 6]> {
 }
 
 impl UrdfParts {
-    /// The first of these flags that was given, if any (they mean something only with a URDF).
+    /// The first of these flags that was given, if any (for `init`, they describe a URDF arm).
     pub fn first_given(&self) -> Option<&'static str> {
+        [(self.home_deg.is_some(), "--home-deg"), (self.home_base.is_some(), "--home-base")]
+            .into_iter()
+            .find_map(|(given, flag)| given.then_some(flag))
+            .or_else(|| self.first_urdf_only())
+    }
+
+    /// The first flag given that means something only with a URDF (every one but the home's).
+    fn first_urdf_only(&self) -> Option<&'static str> {
         [
             (self.tip_link.is_some(), "--tip-link"),
             (self.mount.is_some(), "--mount"),
             (self.tool.is_some(), "--tool"),
             (self.mobile_base.is_some(), "--mobile-base"),
-            (self.home_deg.is_some(), "--home-deg"),
-            (self.home_base.is_some(), "--home-base"),
             (self.velocity_limits_deg_s.is_some(), "--velocity-limits-deg-s"),
             (self.acceleration_limits_deg_s2.is_some(), "--acceleration-limits-deg-s2"),
         ]
         .into_iter()
         .find_map(|(given, flag)| given.then_some(flag))
+    }
+
+    /// `--home-base` and `--home-deg` as the top layer of the home's precedence.
+    pub fn home_override(&self) -> anyhow::Result<HomeOverride> {
+        let base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
+        let arm = self.home_deg.as_deref().map(|s| parse_list::<6>(s, "--home-deg")).transpose()?;
+        Ok(HomeOverride {
+            base: base.map(|[x, y, yaw]| {
+                (robot::BasePose::new(x, y, yaw.to_radians()), HomeSource::flag("--home-base"))
+            }),
+            arm: arm.map(|a| (a.map(f64::to_radians), HomeSource::flag("--home-deg"))),
+        })
     }
 
     /// The robot file these flags describe for the URDF at `urdf` (named as given).
@@ -154,29 +176,32 @@ impl UrdfParts {
 }
 
 impl RobotArgs {
-    /// Loads the robot, `default` when nothing is given.
+    /// Loads the robot, `default` when nothing is given, at the home that `--home-base` and
+    /// `--home-deg` give (else its own; a scene's comes between them, see
+    /// [`reachplan::robot::resolve_home`]).
     pub fn load(&self, default: &str) -> anyhow::Result<Robot> {
-        if let (None, Some(flag)) = (&self.urdf, self.urdf_parts.first_given()) {
+        if let (None, Some(flag)) = (&self.urdf, self.urdf_parts.first_urdf_only()) {
             anyhow::bail!(
                 "{flag} completes a URDF arm: it needs --urdf (a robot file or preset has its own)"
             );
         }
-        if let Some(path) = &self.urdf {
+        let robot = if let Some(path) = &self.urdf {
             let file = self.urdf_parts.robot_file(path)?;
             // The URDF path is taken as given (relative to the working directory).
             let source = format!("{} (with the command's flags)", path.display());
             let (robot, notes) =
                 file.build_noted(&source, Path::new("")).map_err(|e| name_the_flag(e, &source))?;
             keep_notes(&notes);
-            return Ok(robot);
-        }
-        if let Some(path) = &self.robot_file {
+            robot
+        } else if let Some(path) = &self.robot_file {
             // The library's errors name the file and the field.
             let (robot, notes) = robot::description::load_noted(path)?;
             keep_notes(&notes);
-            return Ok(robot);
-        }
-        Ok(robot::presets::preset(self.robot.as_deref().unwrap_or(default))?)
+            robot
+        } else {
+            robot::presets::preset(self.robot.as_deref().unwrap_or(default))?
+        };
+        Ok(robot.with_home(&self.urdf_parts.home_override()?)?)
     }
 }
 

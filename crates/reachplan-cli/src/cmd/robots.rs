@@ -63,6 +63,8 @@ fn describe(args: &Args) -> anyhow::Result<()> {
             "tip_link": chain.tip_link,
             "ik": chosen,
             "candidates": c,
+            "base_limits": robot.base.map(|b| b.limits),
+            "home": reachplan::plan::file::PlanHome::of(&robot),
         });
         outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
@@ -77,6 +79,33 @@ fn describe(args: &Args) -> anyhow::Result<()> {
             Err(reason) => outln!("  {:<8} rejected: {reason}", c.name),
         }
     }
+    if let Some(b) = &robot.base {
+        let l = &b.limits;
+        outln!(
+            "base       path {} m/s, {} m/s², {} rad/s, {} rad/s²; per axis x {} m/s, {} m/s², y {} m/s, {} m/s², yaw {} rad/s, {} rad/s²",
+            l.linear_velocity_m_s,
+            l.linear_acceleration_m_s2,
+            l.angular_velocity_rad_s,
+            l.angular_acceleration_rad_s2,
+            l.x_velocity_m_s,
+            l.x_acceleration_m_s2,
+            l.y_velocity_m_s,
+            l.y_acceleration_m_s2,
+            l.yaw_velocity_rad_s,
+            l.yaw_acceleration_rad_s2
+        );
+    }
+    let (h, q) = (robot.home.base, robot.home.arm);
+    let arm: Vec<String> = q.iter().map(|v| format!("{:.1}", v.to_degrees())).collect();
+    outln!(
+        "home       base ({}, {}) m, yaw {:.1}° ({}); arm ({})° ({})",
+        h.x,
+        h.y,
+        h.yaw.to_degrees(),
+        robot.home_source.base,
+        arm.join(", "),
+        robot.home_source.arm
+    );
     Ok(())
 }
 

@@ -190,15 +190,21 @@ pub fn samples_csv(samples: &[Sample]) -> String {
 pub type ArmPlanner<'a> =
     &'a (dyn Fn(&BasePose, &Joints, &Joints) -> std::result::Result<Vec<Joints>, String> + Sync);
 
-/// The limits in force.
+/// The limits in force: arm velocity and acceleration per joint, and the base's.
+///
+/// [`MotionLimits::PaperCode`] is the paper's code (MoboTSP on OpenRAVE): arm velocities
+/// [`Arm::paper_velocity_limits`](crate::robot::Arm::paper_velocity_limits) where the robot
+/// carries them (the paper's robot: 10 % of its OpenRAVE model's), else 10 % of the robot's
+/// own; 1 rad/s² per joint; the base 0.3 (m/s, m/s, rad/s) and 0.05 (m/s², m/s², rad/s²) per
+/// axis x, y, yaw, the base's path limits its own.
 pub fn limits_for(robot: &Robot, which: MotionLimits) -> ([f64; 6], [f64; 6], Option<BaseLimits>) {
     let base = robot.base.map(|b| b.limits);
     match which {
         MotionLimits::Full => (robot.arm.velocity_limits, robot.arm.acceleration_limits, base),
         MotionLimits::PaperCode => (
-            robot.arm.velocity_limits.map(|v| 0.1 * v),
+            robot.arm.paper_velocity_limits.unwrap_or(robot.arm.velocity_limits.map(|v| 0.1 * v)),
             [1.0; 6],
-            base.map(|b| BaseLimits { linear_velocity_m_s: 0.3, linear_acceleration_m_s2: 0.05, ..b }),
+            base.map(|b| b.with_axes([0.3; 3], [0.05; 3])),
         ),
     }
 }

@@ -8,7 +8,7 @@ use crate::cluster;
 pub use crate::error::UnreachableTarget;
 use crate::motion::trajectory::{MotionLimits, Sample, UnplannedMove};
 use crate::reach::ReachRegion;
-use crate::robot::{BaseLimits, Footprint, Robot, XyzRpy};
+use crate::robot::{BaseLimits, Footprint, HomeSources, Robot, XyzRpy};
 use crate::sequence::plan::{SequenceMetrics, Visit};
 
 /// The robot as the plan file describes it.
@@ -32,6 +32,30 @@ pub struct PlanRobot {
     pub footprint: Option<Footprint>,
     /// Base limits.
     pub base_limits: Option<BaseLimits>,
+    /// The home every trajectory starts and ends at, and where it came from (absent in plans
+    /// of earlier versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home: Option<PlanHome>,
+}
+
+/// The robot's home as the plan file gives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanHome {
+    /// Base pose `[x m, y m, yaw rad]`.
+    pub base: [f64; 3],
+    /// Arm joints, rad.
+    pub arm: Vec<f64>,
+    /// Where the base pose and the arm configuration came from (the robot, the scene, the run
+    /// configuration or a flag; see [`crate::robot::home`]).
+    pub source: HomeSources,
+}
+
+impl PlanHome {
+    /// The robot's home and its sources.
+    pub fn of(robot: &Robot) -> Self {
+        let b = robot.home.base;
+        Self { base: [b.x, b.y, b.yaw], arm: robot.home.arm.to_vec(), source: robot.home_source.clone() }
+    }
 }
 
 impl PlanRobot {
@@ -47,6 +71,7 @@ impl PlanRobot {
             acceleration_limits: robot.arm.acceleration_limits.to_vec(),
             footprint: robot.base.map(|b| b.footprint),
             base_limits: robot.base.map(|b| b.limits),
+            home: Some(PlanHome::of(robot)),
         }
     }
 }

@@ -206,6 +206,24 @@ pub struct BaseSpec {
     pub angular_velocity_rad_s: f64,
     /// Angular acceleration limit, rad/s².
     pub angular_acceleration_rad_s2: f64,
+    /// Velocity limit along the world x axis, m/s (default: `linear_velocity_m_s`).
+    #[serde(default)]
+    pub x_velocity_m_s: Option<f64>,
+    /// Velocity limit along the world y axis, m/s (default: `linear_velocity_m_s`).
+    #[serde(default)]
+    pub y_velocity_m_s: Option<f64>,
+    /// Yaw rate limit, rad/s (default: `angular_velocity_rad_s`).
+    #[serde(default)]
+    pub yaw_velocity_rad_s: Option<f64>,
+    /// Acceleration limit along the world x axis, m/s² (default: `linear_acceleration_m_s2`).
+    #[serde(default)]
+    pub x_acceleration_m_s2: Option<f64>,
+    /// Acceleration limit along the world y axis, m/s² (default: `linear_acceleration_m_s2`).
+    #[serde(default)]
+    pub y_acceleration_m_s2: Option<f64>,
+    /// Yaw acceleration limit, rad/s² (default: `angular_acceleration_rad_s2`).
+    #[serde(default)]
+    pub yaw_acceleration_rad_s2: Option<f64>,
 }
 
 fn default_height() -> f64 {
@@ -429,8 +447,16 @@ impl RobotFile {
         let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
         notes.extend(geometry.1);
         let geometry = geometry.0;
-        let robot =
-            Robot { name: self.name.clone(), arm, mount: Iso3::from(self.mount), tool, base, home, geometry };
+        let robot = Robot {
+            name: self.name.clone(),
+            arm,
+            mount: Iso3::from(self.mount),
+            tool,
+            base,
+            home,
+            home_source: Default::default(),
+            geometry,
+        };
         robot.check_home_limits().map_err(|e| match e {
             Error::BadHome { message, .. } => {
                 Error::parse(loc(source, "home.arm_deg"), format!("the home pose {message}"))
@@ -536,6 +562,12 @@ impl From<&MobileBase> for BaseSpec {
             linear_acceleration_m_s2: b.limits.linear_acceleration_m_s2,
             angular_velocity_rad_s: b.limits.angular_velocity_rad_s,
             angular_acceleration_rad_s2: b.limits.angular_acceleration_rad_s2,
+            x_velocity_m_s: Some(b.limits.x_velocity_m_s),
+            y_velocity_m_s: Some(b.limits.y_velocity_m_s),
+            yaw_velocity_rad_s: Some(b.limits.yaw_velocity_rad_s),
+            x_acceleration_m_s2: Some(b.limits.x_acceleration_m_s2),
+            y_acceleration_m_s2: Some(b.limits.y_acceleration_m_s2),
+            yaw_acceleration_rad_s2: Some(b.limits.yaw_acceleration_rad_s2),
         }
     }
 }
@@ -552,12 +584,39 @@ impl BaseSpec {
                 ));
             }
         }
+        let path = BaseLimits::new(
+            self.linear_velocity_m_s,
+            self.linear_acceleration_m_s2,
+            self.angular_velocity_rad_s,
+            self.angular_acceleration_rad_s2,
+        );
+        // Per axis, each defaulting to its path limit (files without the keys keep working).
+        let [vx, vy, vw] = path.axis_velocity();
+        let [ax, ay, aw] = path.axis_acceleration();
+        let limits = path.with_axes(
+            [
+                self.x_velocity_m_s.unwrap_or(vx),
+                self.y_velocity_m_s.unwrap_or(vy),
+                self.yaw_velocity_rad_s.unwrap_or(vw),
+            ],
+            [
+                self.x_acceleration_m_s2.unwrap_or(ax),
+                self.y_acceleration_m_s2.unwrap_or(ay),
+                self.yaw_acceleration_rad_s2.unwrap_or(aw),
+            ],
+        );
         for (name, v) in [
             ("base.height_m", self.height_m),
             ("base.linear_velocity_m_s", self.linear_velocity_m_s),
             ("base.linear_acceleration_m_s2", self.linear_acceleration_m_s2),
             ("base.angular_velocity_rad_s", self.angular_velocity_rad_s),
             ("base.angular_acceleration_rad_s2", self.angular_acceleration_rad_s2),
+            ("base.x_velocity_m_s", limits.x_velocity_m_s),
+            ("base.y_velocity_m_s", limits.y_velocity_m_s),
+            ("base.yaw_velocity_rad_s", limits.yaw_velocity_rad_s),
+            ("base.x_acceleration_m_s2", limits.x_acceleration_m_s2),
+            ("base.y_acceleration_m_s2", limits.y_acceleration_m_s2),
+            ("base.yaw_acceleration_rad_s2", limits.yaw_acceleration_rad_s2),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::parse(loc(source, name), format!("must be positive, got {v}")));
@@ -566,12 +625,7 @@ impl BaseSpec {
         Ok(MobileBase {
             footprint: Footprint { x_m: self.footprint_x_m, y_m: self.footprint_y_m },
             height_m: self.height_m,
-            limits: BaseLimits {
-                linear_velocity_m_s: self.linear_velocity_m_s,
-                linear_acceleration_m_s2: self.linear_acceleration_m_s2,
-                angular_velocity_rad_s: self.angular_velocity_rad_s,
-                angular_acceleration_rad_s2: self.angular_acceleration_rad_s2,
-            },
+            limits,
         })
     }
 }

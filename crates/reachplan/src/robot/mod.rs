@@ -24,6 +24,7 @@
 pub mod chain;
 pub mod description;
 pub mod geometry;
+pub mod home;
 pub mod numeric;
 pub mod opw;
 pub mod presets;
@@ -37,6 +38,7 @@ use std::f64::consts::{PI, TAU};
 
 pub use chain::{Joint, Joints, SerialChain};
 pub use geometry::{RobotGeometry, Shape, ShapeKind};
+pub use home::{HomeOverride, HomeSource, HomeSources, resolve_home};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use transform::{Iso3, XyzRpy};
@@ -196,6 +198,11 @@ pub struct Arm {
     pub acceleration_limits: [f64; 6],
     /// The IK back-end.
     pub ik: IkBackend,
+    /// The joint velocity limits the paper's code (MoboTSP) plans this arm with, rad/s, where
+    /// they differ from 10 % of `velocity_limits` (data of the paper's robot preset);
+    /// [`MotionLimits::PaperCode`](crate::motion::trajectory::MotionLimits::PaperCode) takes
+    /// them, else 10 % of `velocity_limits`.
+    pub paper_velocity_limits: Option<[f64; 6]>,
 }
 
 /// Which IK back-end to use for an arm.
@@ -240,7 +247,7 @@ impl Arm {
                 },
             },
         };
-        Ok(Self { name, chain, velocity_limits, acceleration_limits, ik })
+        Ok(Self { name, chain, velocity_limits, acceleration_limits, ik, paper_velocity_limits: None })
     }
 
     /// The same arm solved by `solver` (a user's [`IkSolver`]).
@@ -372,17 +379,123 @@ impl Footprint {
     }
 }
 
-/// Velocity and acceleration limits of the base.
+/// Velocity and acceleration limits of the base: along its path (speed and turn rate,
+/// whatever the direction) and per axis of the world frame (x, y, yaw, as OpenRAVE's affine
+/// degrees of freedom). A move obeys both.
+///
+/// Made with [`BaseLimits::new`] (per-axis limits equal to the path limits, so they never bind
+/// alone) and [`BaseLimits::with_axes`]. A serialised form without the per-axis keys (plan files
+/// of earlier versions) reads with that default.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(from = "BaseLimitsFile")]
 pub struct BaseLimits {
-    /// Linear velocity, m/s.
+    /// Linear velocity along the path, m/s.
     pub linear_velocity_m_s: f64,
-    /// Linear acceleration, m/s².
+    /// Linear acceleration along the path, m/s².
     pub linear_acceleration_m_s2: f64,
     /// Angular velocity, rad/s.
     pub angular_velocity_rad_s: f64,
     /// Angular acceleration, rad/s².
     pub angular_acceleration_rad_s2: f64,
+    /// Velocity along the world x axis, m/s.
+    pub x_velocity_m_s: f64,
+    /// Velocity along the world y axis, m/s.
+    pub y_velocity_m_s: f64,
+    /// Yaw rate, rad/s.
+    pub yaw_velocity_rad_s: f64,
+    /// Acceleration along the world x axis, m/s².
+    pub x_acceleration_m_s2: f64,
+    /// Acceleration along the world y axis, m/s².
+    pub y_acceleration_m_s2: f64,
+    /// Yaw acceleration, rad/s².
+    pub yaw_acceleration_rad_s2: f64,
+}
+
+impl BaseLimits {
+    /// Path limits; the per-axis limits equal them (x and y the linear ones, yaw the angular).
+    pub fn new(
+        linear_velocity_m_s: f64,
+        linear_acceleration_m_s2: f64,
+        angular_velocity_rad_s: f64,
+        angular_acceleration_rad_s2: f64,
+    ) -> Self {
+        Self {
+            linear_velocity_m_s,
+            linear_acceleration_m_s2,
+            angular_velocity_rad_s,
+            angular_acceleration_rad_s2,
+            x_velocity_m_s: linear_velocity_m_s,
+            y_velocity_m_s: linear_velocity_m_s,
+            yaw_velocity_rad_s: angular_velocity_rad_s,
+            x_acceleration_m_s2: linear_acceleration_m_s2,
+            y_acceleration_m_s2: linear_acceleration_m_s2,
+            yaw_acceleration_rad_s2: angular_acceleration_rad_s2,
+        }
+    }
+
+    /// The same path limits with per-axis limits `[x m/s, y m/s, yaw rad/s]` and
+    /// `[x m/s², y m/s², yaw rad/s²]`.
+    pub fn with_axes(self, velocity: [f64; 3], acceleration: [f64; 3]) -> Self {
+        Self {
+            x_velocity_m_s: velocity[0],
+            y_velocity_m_s: velocity[1],
+            yaw_velocity_rad_s: velocity[2],
+            x_acceleration_m_s2: acceleration[0],
+            y_acceleration_m_s2: acceleration[1],
+            yaw_acceleration_rad_s2: acceleration[2],
+            ..self
+        }
+    }
+
+    /// The per-axis velocity limits `[x, y, yaw]` (m/s, m/s, rad/s).
+    pub fn axis_velocity(&self) -> [f64; 3] {
+        [self.x_velocity_m_s, self.y_velocity_m_s, self.yaw_velocity_rad_s]
+    }
+
+    /// The per-axis acceleration limits `[x, y, yaw]` (m/s², m/s², rad/s²).
+    pub fn axis_acceleration(&self) -> [f64; 3] {
+        [self.x_acceleration_m_s2, self.y_acceleration_m_s2, self.yaw_acceleration_rad_s2]
+    }
+}
+
+/// [`BaseLimits`] as read: the per-axis keys optional.
+#[derive(Deserialize)]
+struct BaseLimitsFile {
+    linear_velocity_m_s: f64,
+    linear_acceleration_m_s2: f64,
+    angular_velocity_rad_s: f64,
+    angular_acceleration_rad_s2: f64,
+    x_velocity_m_s: Option<f64>,
+    y_velocity_m_s: Option<f64>,
+    yaw_velocity_rad_s: Option<f64>,
+    x_acceleration_m_s2: Option<f64>,
+    y_acceleration_m_s2: Option<f64>,
+    yaw_acceleration_rad_s2: Option<f64>,
+}
+
+impl From<BaseLimitsFile> for BaseLimits {
+    fn from(f: BaseLimitsFile) -> Self {
+        let path = BaseLimits::new(
+            f.linear_velocity_m_s,
+            f.linear_acceleration_m_s2,
+            f.angular_velocity_rad_s,
+            f.angular_acceleration_rad_s2,
+        );
+        let [vx, vy, vw] = path.axis_velocity();
+        let [ax, ay, aw] = path.axis_acceleration();
+        path.with_axes(
+            [
+                f.x_velocity_m_s.unwrap_or(vx),
+                f.y_velocity_m_s.unwrap_or(vy),
+                f.yaw_velocity_rad_s.unwrap_or(vw),
+            ],
+            [
+                f.x_acceleration_m_s2.unwrap_or(ax),
+                f.y_acceleration_m_s2.unwrap_or(ay),
+                f.yaw_acceleration_rad_s2.unwrap_or(aw),
+            ],
+        )
+    }
 }
 
 /// A mobile base: its footprint, height (for collision checking) and limits.
@@ -429,6 +542,8 @@ pub struct Robot {
     pub base: Option<MobileBase>,
     /// The home pose.
     pub home: Home,
+    /// Where the home's base pose and arm configuration came from (see [`home`]).
+    pub home_source: HomeSources,
     /// The collision shapes of the arm and the tool (the base's box is
     /// [`MobileBase::height_m`] over its footprint). Set together with `arm` and `tool`: it is
     /// not re-derived when they change.
@@ -446,26 +561,9 @@ impl Robot {
             tool: Iso3::IDENTITY,
             base: None,
             home: Home { base: BasePose::default(), arm: [0.0; 6] },
+            home_source: HomeSources::default(),
             geometry,
         }
-    }
-
-    /// Checks that the home configuration is within the joint limits, naming the first joint
-    /// that is not ([`Error::BadHome`]). Collision at home is checked by the collision model
-    /// ([`crate::motion::collision::CollisionModel::check_home`]).
-    pub fn check_home_limits(&self) -> Result<()> {
-        let Some(i) = self.arm.first_outside_limits(&self.home.arm) else { return Ok(()) };
-        let [lo, hi] = self.arm.limits()[i];
-        Err(Error::BadHome {
-            robot: self.name.clone(),
-            message: format!(
-                "puts joint `{}` at {:.3}°, outside its limits [{:.3}°, {:.3}°]",
-                self.arm.chain.joints[i].name,
-                self.home.arm[i].to_degrees(),
-                lo.to_degrees(),
-                hi.to_degrees()
-            ),
-        })
     }
 
     /// The arm's root frame in the world for a base pose.

@@ -143,12 +143,7 @@ pub fn ridgeback() -> MobileBase {
     MobileBase {
         footprint: Footprint { x_m: [-0.48, 0.48], y_m: [-0.40, 0.40] },
         height_m: 0.32,
-        limits: BaseLimits {
-            linear_velocity_m_s: 1.1,
-            linear_acceleration_m_s2: 2.5,
-            angular_velocity_rad_s: 2.0,
-            angular_acceleration_rad_s2: 1.0,
-        },
+        limits: BaseLimits::new(1.1, 2.5, 2.0, 1.0),
     }
 }
 
@@ -170,13 +165,21 @@ pub fn paper_drill(tool: &Iso3) -> Vec<Shape> {
     ]
 }
 
+/// The VS-087's joint velocity limits in the paper's code (MoboTSP), °/s: 10 % of its OpenRAVE
+/// model's (285, 252.5, 303, 379, 379, 606 °/s), as the issue gives them from that code. 10 % of
+/// the URDF's (180, 165, 198, 247.5, 247.5, 396 °/s, from denso_robot_ros) would be ≈ 1.5 times
+/// slower, so the paper's robot carries these as data ([`Arm::paper_velocity_limits`]).
+pub const PAPER_VS087_VELOCITY_DEG_S: [f64; 6] = [28.5, 25.25, 30.3, 37.9, 37.9, 60.6];
+
 /// The paper's robot: a DENSO VS-087 on a Clearpath Ridgeback, arm base at (0.2115, 0, 0.32) m
 /// in the base frame, drill tip at flange · translate(−0.08485, 0.08485, 0.15155) m with the
-/// tool z along the flange z, arm joint limits narrowed to 95 % of the hardware limits; the
-/// VS-087's link radii ([`VS087_LINK_RADII_M`]) and the drill of [`paper_drill`].
+/// tool z along the flange z, arm joint limits narrowed to 95 % of the hardware limits, the paper
+/// code's velocity limits ([`PAPER_VS087_VELOCITY_DEG_S`]); the VS-087's link radii
+/// ([`VS087_LINK_RADII_M`]) and the drill of [`paper_drill`].
 pub fn vs087_ridgeback_drill() -> Result<Robot> {
     let mut arm = arm("vs087-ridgeback-drill")?;
     arm.scale_limits(0.95)?;
+    arm.paper_velocity_limits = Some(PAPER_VS087_VELOCITY_DEG_S.map(f64::to_radians));
     let deg = f64::to_radians;
     let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
     Ok(Robot {
@@ -189,6 +192,7 @@ pub fn vs087_ridgeback_drill() -> Result<Robot> {
             base: BasePose::new(0.0, -2.0, deg(90.0)),
             arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg),
         },
+        home_source: Default::default(),
         geometry: RobotGeometry::capsules(VS087_LINK_RADII_M, paper_drill(&tool)),
     })
 }

@@ -380,10 +380,5 @@ pub fn sequence_metrics(
 
 /// The base's limits (unit limits for a robot without a base).
 fn base_limits(robot: &Robot) -> BaseLimits {
-    robot.base.map(|b| b.limits).unwrap_or(BaseLimits {
-        linear_velocity_m_s: 1.0,
-        linear_acceleration_m_s2: 1.0,
-        angular_velocity_rad_s: 1.0,
-        angular_acceleration_rad_s2: 1.0,
-    })
+    robot.base.map(|b| b.limits).unwrap_or(BaseLimits::new(1.0, 1.0, 1.0, 1.0))
 }
