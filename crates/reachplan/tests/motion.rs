@@ -132,7 +132,7 @@ mod topp_properties {
 mod trajectory {
     use reachplan::motion::trajectory::{MotionLimits, MotionParams, limits_for};
     use reachplan::plan::{self, PlanConfig, Stage};
-    use reachplan::robot::{BasePose, presets};
+    use reachplan::robot::{BaseLimits, BasePose, presets, wrap_angle};
     use reachplan::task::scenarios;
 
     use crate::common::{config_to, plan as run_plan};
@@ -142,6 +142,70 @@ mod trajectory {
             motion: MotionParams { limits, dwell_s, ..MotionParams::default() },
             ..config_to(Stage::Motion)
         }
+    }
+
+    /// Every base sample pair within the per-axis velocity limits, every pair of consecutive
+    /// finite-difference velocities within the per-axis acceleration limits (a rest-to-rest
+    /// trapezoid sampled at any steps keeps both averages within the bounds).
+    fn assert_base_within_axis_limits(
+        s: &[reachplan::motion::trajectory::Sample],
+        l: &BaseLimits,
+        what: &str,
+    ) {
+        let velocity = |a: &reachplan::motion::trajectory::Sample,
+                        b: &reachplan::motion::trajectory::Sample| {
+            let dt = b.t - a.t;
+            [
+                (b.base[0] - a.base[0]) / dt,
+                (b.base[1] - a.base[1]) / dt,
+                wrap_angle(b.base[2] - a.base[2]) / dt,
+            ]
+        };
+        let (vmax, amax) = (l.axis_velocity(), l.axis_acceleration());
+        let mut moved = [false; 3];
+        for w in s.windows(3) {
+            let (v1, v2) = (velocity(&w[0], &w[1]), velocity(&w[1], &w[2]));
+            let dt = 0.5 * (w[2].t - w[0].t);
+            for axis in 0..3 {
+                moved[axis] |= v1[axis].abs() > 1e-9;
+                assert!(
+                    v1[axis].abs() <= vmax[axis] * (1.0 + 1e-6) + 1e-9,
+                    "{what}: axis {axis} at {:.3} s: velocity {} > {}",
+                    w[0].t,
+                    v1[axis],
+                    vmax[axis]
+                );
+                let a = (v2[axis] - v1[axis]) / dt;
+                assert!(
+                    a.abs() <= amax[axis] * (1.0 + 1e-6) + 1e-6,
+                    "{what}: axis {axis} at {:.3} s: acceleration {a} > {}",
+                    w[1].t,
+                    amax[axis]
+                );
+            }
+        }
+        assert_eq!(moved, [true; 3], "{what}: every axis moves");
+    }
+
+    #[test]
+    fn the_wing_trajectory_keeps_the_bases_per_axis_limits_with_full_and_paper_limits() {
+        let mut robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        // Per axis slower than the path limits, so that they bind.
+        let mut base = robot.base.unwrap();
+        base.limits = base.limits.with_axes([0.4, 0.25, 0.5], [0.3, 0.2, 0.4]);
+        robot.base = Some(base);
+        let task = scenarios::wing();
+        let mut times = Vec::new();
+        for limits in [MotionLimits::Full, MotionLimits::PaperCode] {
+            let o =
+                plan::run(&robot, &task, &config(limits, 0.0), &plan::CoverPlacement, &|_, _, _| {}).unwrap();
+            let s = o.plan.trajectory.as_ref().unwrap();
+            let (_, _, l) = limits_for(&robot, limits);
+            assert_base_within_axis_limits(s, &l.unwrap(), &format!("{limits:?}"));
+            times.push(o.plan.metrics.motion.as_ref().unwrap().base_time_s);
+        }
+        // The paper's 0.3 / 0.05 per axis are slower still.
+        assert!(times[1] > times[0], "{times:?}");
     }
 
     #[test]

@@ -567,3 +567,123 @@ fn bad_robot_file_geometry_is_refused_with_the_field() {
     assert_eq!(ten.geometry.tool.len(), 10);
     assert_eq!(ten.geometry.link_radii_m, presets::VS087_LINK_RADII_M);
 }
+
+/// The home's precedence: given (flag, run configuration) over the scene's over the robot's,
+/// base and arm each on its own; an arm home outside the limits is named by where it came from.
+mod home {
+    use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, presets, resolve_home};
+    use reachplan::task::scenarios::wing_scene;
+
+    #[test]
+    fn a_flag_is_over_the_scene_which_is_over_the_robot_each_part_on_its_own() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let mut scene = wing_scene();
+        (scene.base_home, scene.arm_home) = (None, None);
+        let none = HomeOverride::default();
+        // Neither the scene nor a flag: the robot's own.
+        let r = resolve_home(robot.clone(), &scene, "s.json", &none).unwrap();
+        assert_eq!((r.home, r.home_source), (robot.home, HomeSources::default()));
+        // The scene's base only: the arm stays the robot's.
+        let scene_base = BasePose::new(0.5, -1.8, 0.3);
+        scene.base_home = Some(scene_base);
+        let r = resolve_home(robot.clone(), &scene, "s.json", &none).unwrap();
+        assert_eq!((r.home.base, r.home.arm), (scene_base, robot.home.arm));
+        assert_eq!(r.home_source.base, HomeSource::scene("s.json", "base_home"));
+        assert_eq!(r.home_source.arm, HomeSource::Robot);
+        // Both of the scene's; a flag's base over the scene's, the scene's arm kept.
+        let scene_arm = [0.1, -0.3, 2.2, 0.0, 1.2, -0.8];
+        scene.arm_home = Some(scene_arm);
+        let flag_base = BasePose::new(1.0, -2.5, -0.5);
+        let given = HomeOverride { base: Some((flag_base, HomeSource::flag("--home-base"))), arm: None };
+        let r = resolve_home(robot.clone(), &scene, "s.json", &given).unwrap();
+        assert_eq!((r.home.base, r.home.arm), (flag_base, scene_arm));
+        assert_eq!(r.home_source.base, HomeSource::flag("--home-base"));
+        assert_eq!(r.home_source.arm, HomeSource::scene("s.json", "arm_home_deg"));
+        // The summary's wording.
+        assert_eq!(r.home_source.arm.to_string(), "scene `s.json` (`arm_home_deg`)");
+        assert_eq!(r.home_source.base.to_string(), "`--home-base`");
+    }
+
+    #[test]
+    fn an_arm_home_outside_the_limits_is_named_by_its_source() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let mut scene = wing_scene();
+        // Joint 3 at 170°: its limit is 0.95 · 153° ≈ 145.4°.
+        let bad = [0.0, -20.0, 170.0, 0.0, 70.0, -45.0].map(f64::to_radians);
+        scene.arm_home = Some(bad);
+        let e =
+            resolve_home(robot.clone(), &scene, "s.json", &HomeOverride::default()).unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.json: field `arm_home_deg`: the home pose puts joint `joint_3` at 170.000°"),
+            "{e}"
+        );
+        // A valid arm given over it wins, and is the one checked.
+        let good = robot.home.arm;
+        let given = HomeOverride { base: None, arm: Some((good, HomeSource::flag("--home-deg"))) };
+        let r = resolve_home(robot.clone(), &scene, "s.json", &given).unwrap();
+        assert_eq!(r.home.arm, good);
+        // A bad one given is named: the flag, the configuration's key.
+        let flag = HomeOverride { base: None, arm: Some((bad, HomeSource::flag("--home-deg"))) };
+        let e = robot.clone().with_home(&flag).unwrap_err().to_string();
+        assert!(e.starts_with("invalid parameter `--home-deg`: the home pose puts joint `joint_3`"), "{e}");
+        let config =
+            HomeOverride { base: None, arm: Some((bad, HomeSource::config("run.toml", "home.arm_deg"))) };
+        let e = robot.with_home(&config).unwrap_err().to_string();
+        assert!(e.starts_with("run.toml: field `home.arm_deg`: the home pose puts joint `joint_3`"), "{e}");
+    }
+}
+
+/// Per-axis base limits in the robot file: optional, each defaulting to its path limit.
+#[test]
+fn per_axis_base_limits_read_from_the_robot_file_and_default_to_the_path_limits() {
+    use reachplan::robot::BaseLimits;
+    let dir = example_file().parent().unwrap().to_path_buf();
+    let build = |text: &str| {
+        reachplan::robot::description::RobotFile::parse(text, "r.toml").and_then(|f| f.build("r.toml", &dir))
+    };
+    let text = std::fs::read_to_string(example_file()).unwrap();
+    // Without the keys (the example's are commented out): per axis = path.
+    let l = build(&text).unwrap().base.unwrap().limits;
+    assert_eq!(l, BaseLimits::new(1.1, 2.5, 2.0, 1.0));
+    assert_eq!((l.x_velocity_m_s, l.y_velocity_m_s, l.yaw_velocity_rad_s), (1.1, 1.1, 2.0));
+    assert_eq!((l.x_acceleration_m_s2, l.y_acceleration_m_s2, l.yaw_acceleration_rad_s2), (2.5, 2.5, 1.0));
+    // Some keys given: those set, the rest default.
+    let with = |keys: &str| text.replace("# x_velocity_m_s = 1.1\n", &format!("{keys}\n"));
+    let l = build(&with("x_velocity_m_s = 0.5\nyaw_acceleration_rad_s2 = 0.2")).unwrap().base.unwrap().limits;
+    assert_eq!(l, BaseLimits::new(1.1, 2.5, 2.0, 1.0).with_axes([0.5, 1.1, 2.0], [2.5, 2.5, 0.2]));
+    // A bad value names the file and the field; a wrong type the line too.
+    let e = build(&with("y_velocity_m_s = 0")).unwrap_err().to_string();
+    assert_eq!(e, "r.toml: field `base.y_velocity_m_s`: must be positive, got 0");
+    let line =
+        with("y_acceleration_m_s2 = \"fast\"").lines().position(|l| l.starts_with("y_acceleration")).unwrap()
+            + 1;
+    let e = build(&with("y_acceleration_m_s2 = \"fast\"")).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("r.toml:{line}:")), "{e}");
+    // Serialised limits of earlier versions (no per-axis keys) read with the default.
+    let old = r#"{"linear_velocity_m_s": 1.1, "linear_acceleration_m_s2": 2.5, "angular_velocity_rad_s": 2.0, "angular_acceleration_rad_s2": 1.0}"#;
+    assert_eq!(serde_json::from_str::<BaseLimits>(old).unwrap(), BaseLimits::new(1.1, 2.5, 2.0, 1.0));
+    let l = BaseLimits::new(1.0, 1.0, 1.0, 1.0).with_axes([0.1, 0.2, 0.3], [0.4, 0.5, 0.6]);
+    assert_eq!(serde_json::from_str::<BaseLimits>(&serde_json::to_string(&l).unwrap()).unwrap(), l);
+}
+
+/// The paper's code's arm velocities are data of the paper's robot, not 10 % of the URDF's.
+#[test]
+fn the_papers_robot_carries_the_paper_codes_velocity_limits() {
+    use reachplan::motion::trajectory::{MotionLimits, limits_for};
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let (vel, acc, base) = limits_for(&robot, MotionLimits::PaperCode);
+    let deg_s = vel.map(f64::to_degrees);
+    for (v, want) in deg_s.iter().zip([28.5, 25.25, 30.3, 37.9, 37.9, 60.6]) {
+        assert!((v - want).abs() < 1e-9, "{deg_s:?}");
+    }
+    // 10 % of the URDF's would be 18, 16.5, 19.8, 24.75, 24.75, 39.6 °/s.
+    let urdf = robot.arm.velocity_limits.map(|v| 0.1 * v.to_degrees());
+    assert!((urdf[0] - 18.0).abs() < 1e-6 && (urdf[5] - 39.6).abs() < 1e-6, "{urdf:?}");
+    assert_eq!(acc, [1.0; 6]);
+    let b = base.unwrap();
+    assert_eq!((b.axis_velocity(), b.axis_acceleration()), ([0.3; 3], [0.05; 3]));
+    assert_eq!(b.linear_velocity_m_s, robot.base.unwrap().limits.linear_velocity_m_s);
+    // Any other arm: 10 % of its own.
+    let ur = presets::preset("ur5e").unwrap();
+    assert_eq!(limits_for(&ur, MotionLimits::PaperCode).0, ur.arm.velocity_limits.map(|v| 0.1 * v));
+}

@@ -88,3 +88,36 @@ fn the_annotated_run_configuration_is_the_defaults() {
     .to_string();
     assert!(e.starts_with("r.toml:") && e.contains("sead"), "{e}");
 }
+
+#[test]
+fn the_run_configurations_home_table_is_over_the_scenes_which_is_over_the_robots() {
+    use reachplan::config::{RunConfig, TEMPLATE};
+    use reachplan::robot::HomeSource;
+    let dir = std::path::Path::new(".");
+    // The template's `[home]` keys are commented out: the wing scene's home (the robot's too).
+    let c = RunConfig::parse(TEMPLATE, "r.toml", dir).unwrap();
+    let task = c.task().unwrap();
+    let r = c.robot_at_home(&task).unwrap();
+    assert_eq!(r.home.base, task.scene.base_home.unwrap());
+    assert_eq!(r.home_source.base, HomeSource::scene("built-in wing", "base_home"));
+    // `base` given: over the scene's; the arm stays the scene's.
+    let text = TEMPLATE.replace("# base = [0.0, -2.0, 90.0]", "base = [0.5, -1.5, 45.0]");
+    let c = RunConfig::parse(&text, "r.toml", dir).unwrap();
+    let r = c.robot_at_home(&task).unwrap();
+    assert_eq!(r.home.base, reachplan::robot::BasePose::new(0.5, -1.5, 45f64.to_radians()));
+    assert_eq!(r.home_source.base, HomeSource::config("r.toml", "home.base"));
+    assert_eq!(r.home.arm, task.scene.arm_home.unwrap());
+    assert_eq!(r.home_source.arm, HomeSource::scene("built-in wing", "arm_home_deg"));
+    // An arm outside the limits is named at its key.
+    let text = TEMPLATE.replace("# arm_deg = [0.0, -20.0, 130.0", "arm_deg = [0.0, -20.0, 170.0");
+    let e = RunConfig::parse(&text, "r.toml", dir).unwrap().robot_at_home(&task).unwrap_err().to_string();
+    assert!(e.starts_with("r.toml: field `home.arm_deg`: the home pose puts joint `joint_3`"), "{e}");
+    let e = RunConfig::parse(
+        &TEMPLATE.replace("# base = [0.0, -2.0, 90.0]", "base = [nan, 0, 0]"),
+        "r.toml",
+        dir,
+    )
+    .unwrap_err()
+    .to_string();
+    assert_eq!(e, "r.toml: field `home.base`: values must be finite");
+}
