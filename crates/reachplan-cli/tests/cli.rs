@@ -292,6 +292,8 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
         let mut v: serde_json::Value =
             serde_json::from_slice(&std::fs::read(d.join("plan.json")).unwrap()).unwrap();
         v["robot"]["name"] = serde_json::Value::Null; // the file stem of the URDF vs the file's `name`
+        // The same home, from the flags in one and the wing scene's in the other.
+        v["robot"]["home"]["source"] = serde_json::Value::Null;
         v
     };
     let (a, b) = (plan(&with_flags), plan(&from_file));
@@ -325,6 +327,129 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
     );
     assert_user_error(&bare, "has no mount: its arm's root link stands at floor level (--mount");
     assert!(!dir.join("bare").exists());
+}
+
+/// The home through the binary: a flag (or the run configuration's `[home]`) over the scene's
+/// `base_home` / `arm_home_deg` over the preset's, in plan.json, the trajectory's first and last
+/// samples and the summary; a scene's arm home outside the limits is named at its key.
+#[test]
+fn the_home_is_the_flags_over_the_scenes_over_the_robots() {
+    let dir = temp_dir("home-precedence");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = |f: &str| dir.join(f).to_str().unwrap().to_string();
+    std::fs::write(dir.join("t.csv"), TARGETS).unwrap();
+    std::fs::write(dir.join("plain.json"), SCENE).unwrap();
+    let homed = r#"{"floor_region": {"x": [-2, 2], "y": [-2, 2], "grid_m": 0.1},
+        "base_home": {"x": -1.0, "y": -1.5, "yaw": 0.5}, "arm_home_deg": [0, -20, 120, 0, 80, -45]}"#;
+    std::fs::write(dir.join("homed.json"), homed).unwrap();
+    let run = |name: &str, scene: &str, extra: &[&str]| -> (serde_json::Value, String) {
+        let (t, s) = (path("t.csv"), path(scene));
+        let mut args = vec!["--targets", t.as_str(), "--scene", s.as_str()];
+        args.extend_from_slice(extra);
+        let out = plan_in(&dir.join(name), "2", &args);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let plan = serde_json::from_slice(&std::fs::read(dir.join(name).join("plan.json")).unwrap()).unwrap();
+        (plan, String::from_utf8_lossy(&out.stdout).into_owned())
+    };
+    let f = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let close =
+        |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+    let ends = |p: &serde_json::Value| {
+        let s = p["trajectory"].as_array().unwrap();
+        let (first, last) = (&s[0], &s[s.len() - 1]);
+        assert_eq!(first["base"], last["base"], "the trajectory ends where it starts");
+        assert_eq!(first["joints"], last["joints"]);
+        (f(&first["base"]), f(&first["joints"]))
+    };
+    let deg = |v: [f64; 6]| v.map(f64::to_radians).to_vec();
+    let preset_arm = deg([0.0, -20.0, 130.0, 0.0, 70.0, -45.0]);
+
+    // Neither the scene nor a flag: the preset's home.
+    let (p, _) = run("preset", "plain.json", &[]);
+    let (base, arm) = ends(&p);
+    assert!(close(&base, &[0.0, -2.0, 90f64.to_radians()]) && close(&arm, &preset_arm), "{base:?} {arm:?}");
+    assert_eq!(
+        p["robot"]["home"]["source"],
+        serde_json::json!({"base": {"from": "robot"}, "arm": {"from": "robot"}})
+    );
+
+    // The scene's home: the trajectory starts and ends there; the summary says where it came from.
+    let (p, text) = run("scene", "homed.json", &[]);
+    let (base, arm) = ends(&p);
+    assert!(close(&base, &[-1.0, -1.5, 0.5]), "{base:?}");
+    assert!(close(&arm, &deg([0.0, -20.0, 120.0, 0.0, 80.0, -45.0])), "{arm:?}");
+    assert_eq!(
+        p["robot"]["home"]["source"]["base"],
+        serde_json::json!({"from": "scene", "file": path("homed.json"), "field": "base_home"})
+    );
+    let line = format!(
+        "home         base (-1.00, -1.50) m, yaw +28.6° from scene `{}` (`base_home`)",
+        path("homed.json")
+    );
+    assert!(text.contains(&line), "{text}");
+
+    // Flags over the scene (with a preset named: the flags serve every robot source).
+    let (p, text) = run(
+        "flag",
+        "homed.json",
+        &[
+            "--robot",
+            "vs087-ridgeback-drill",
+            "--home-base",
+            "-1.2,-1.0,45",
+            "--home-deg",
+            "0,-20,130,0,70,-45",
+        ],
+    );
+    let (base, arm) = ends(&p);
+    assert!(close(&base, &[-1.2, -1.0, 45f64.to_radians()]) && close(&arm, &preset_arm), "{base:?} {arm:?}");
+    assert_eq!(
+        p["robot"]["home"]["source"]["base"],
+        serde_json::json!({"from": "flag", "flag": "--home-base"})
+    );
+    assert!(
+        text.contains("from `--home-base`; arm (0.0, -20.0, 130.0, 0.0, 70.0, -45.0)° from `--home-deg`"),
+        "{text}"
+    );
+
+    // The run configuration's `[home]` over the scene's, the arm still the scene's.
+    let cfg = dir.join("run.toml");
+    std::fs::write(
+        &cfg,
+        "[task]\ntargets = \"t.csv\"\nscene = \"homed.json\"\n\n[home]\nbase = [-0.8, -1.2, 10.0]\n\n[plan]\nstage = \"cluster\"\n",
+    )
+    .unwrap();
+    let out = plan_in(&dir.join("config"), "2", &["--config", cfg.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let p: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("config/plan.json")).unwrap()).unwrap();
+    assert!(
+        close(&f(&p["robot"]["home"]["base"]), &[-0.8, -1.2, 10f64.to_radians()]),
+        "{}",
+        p["robot"]["home"]
+    );
+    assert_eq!(p["robot"]["home"]["source"]["base"]["from"], "config");
+    assert_eq!(p["robot"]["home"]["source"]["arm"]["field"], "arm_home_deg");
+
+    // A scene's arm home outside the limits: one line naming the file and the key, nothing written.
+    let bad = homed.replace("[0, -20, 120, 0, 80, -45]", "[0, -20, 170, 0, 80, -45]");
+    std::fs::write(dir.join("bad.json"), bad).unwrap();
+    let (t, s) = (path("t.csv"), path("bad.json"));
+    let out = plan_in(&dir.join("bad"), "2", &["--targets", &t, "--scene", &s, "--stage", "cluster"]);
+    assert_user_error(
+        &out,
+        &format!("{s}: field `arm_home_deg`: the home pose puts joint `joint_3` at 170.000°"),
+    );
+    assert!(!dir.join("bad").exists());
+    // A flag's valid arm overrides it.
+    let out = plan_in(
+        &dir.join("bad"),
+        "2",
+        &["--targets", &t, "--scene", &s, "--stage", "cluster", "--home-deg", "0,-20,130,0,70,-45"],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
