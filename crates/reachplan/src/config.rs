@@ -16,7 +16,8 @@ use crate::compare::Method;
 use crate::error::{Error, Location, Result};
 use crate::plan::PlanConfig;
 use crate::plan::config::MOVED_KEYS;
-use crate::robot::{BasePose, HomeOverride, HomeSource, Robot, description, presets, resolve_home};
+use crate::plan::config::resolve_home;
+use crate::robot::{BasePose, HomeOverride, HomeSource, Robot, description, presets};
 use crate::task::{Task, scenarios};
 
 /// The annotated template `reachplan init` writes (every value is the default).

@@ -571,7 +571,8 @@ fn bad_robot_file_geometry_is_refused_with_the_field() {
 /// The home's precedence: given (flag, run configuration) over the scene's over the robot's,
 /// base and arm each on its own; an arm home outside the limits is named by where it came from.
 mod home {
-    use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, presets, resolve_home};
+    use reachplan::plan::config::resolve_home;
+    use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, presets};
     use reachplan::task::scenarios::wing_scene;
 
     #[test]

@@ -186,7 +186,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             };
             let home = a.robot.urdf_parts.home_override()?;
             Run {
-                robot: reachplan::robot::resolve_home(robot, &task.scene, &scene, &home)?,
+                robot: reachplan::plan::config::resolve_home(robot, &task.scene, &scene, &home)?,
                 task,
                 config,
                 method: a.method,

@@ -178,7 +178,7 @@ impl UrdfParts {
 impl RobotArgs {
     /// Loads the robot, `default` when nothing is given, at the home that `--home-base` and
     /// `--home-deg` give (else its own; a scene's comes between them, see
-    /// [`reachplan::robot::resolve_home`]).
+    /// [`reachplan::plan::config::resolve_home`]).
     pub fn load(&self, default: &str) -> anyhow::Result<Robot> {
         if let (None, Some(flag)) = (&self.urdf, self.urdf_parts.first_urdf_only()) {
             anyhow::bail!(

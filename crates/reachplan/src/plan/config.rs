@@ -17,8 +17,9 @@ use crate::motion::collision::CollisionParams;
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
-use crate::robot::RollStep;
+use crate::robot::{HomeOverride, Robot, RollStep};
 use crate::sequence::plan::TargetTour;
+use crate::task::Scene;
 
 /// The last stage a run goes through.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
@@ -299,4 +300,27 @@ impl PlanConfig {
             Error::param("ik_roll_step_deg", format!("must be in (0, 360], got {}", self.ik_roll_step_deg))
         })
     }
+}
+
+/// The robot at its home for a run: `given` (flags, the run configuration's `[home]`) over the
+/// scene's `base_home` / `arm_home_deg` (`scene_file` names the scene) over the robot's own, base
+/// and arm each on its own ([`crate::robot::home`]). Call it once before [`crate::plan::run`]:
+/// the run takes the robot's home as it is.
+///
+/// # Example
+/// ```
+/// use reachplan::plan::config::resolve_home;
+/// use reachplan::robot::{HomeOverride, HomeSource, presets};
+/// use reachplan::task::scenarios;
+///
+/// let task = scenarios::panel(20)?; // its scene sets `base_home` only
+/// let robot = presets::preset("vs087-ridgeback-drill")?;
+/// let robot = resolve_home(robot, &task.scene, "panel", &HomeOverride::default())?;
+/// assert_eq!(robot.home.base, task.scene.base_home.unwrap());
+/// assert_eq!(robot.home_source.base, HomeSource::scene("panel", "base_home"));
+/// assert_eq!(robot.home_source.arm, HomeSource::Robot);
+/// # Ok::<(), reachplan::Error>(())
+/// ```
+pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeOverride) -> Result<Robot> {
+    robot.with_home(&given.clone().over(scene.home_override(scene_file)))
 }

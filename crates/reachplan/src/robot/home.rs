@@ -2,8 +2,9 @@
 //!
 //! Precedence, base and arm each on its own: a value **given** for the run (a command-line
 //! flag, `--home-base` / `--home-deg`, or the run configuration's `[home]` table) over the
-//! **scene**'s (`base_home`, `arm_home_deg`) over the **robot**'s own (its preset, the `[home]`
-//! of its robot file). [`resolve_home`] applies them once, before [`crate::plan::run`], so that
+//! **scene**'s (`base_home`, `arm_home_deg`, [`crate::task::Scene::home_override`]) over the
+//! **robot**'s own (its preset, the `[home]` of its robot file).
+//! [`crate::plan::config::resolve_home`] applies them once, before [`crate::plan::run`], so that
 //! every stage (the home check, the sequence, the trajectory's start and end, the plan file)
 //! sees one home; the robot remembers where each part came from ([`Robot::home_source`]).
 
@@ -11,7 +12,6 @@ use serde::{Deserialize, Serialize};
 
 use super::{BasePose, Joints, Robot};
 use crate::error::{Error, Location, Result};
-use crate::task::Scene;
 
 /// Where one part of the home pose (the base's or the arm's) came from.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -102,14 +102,6 @@ pub struct HomeOverride {
 }
 
 impl HomeOverride {
-    /// The scene's `base_home` and `arm_home_deg`; `file` names the scene.
-    pub fn of_scene(scene: &Scene, file: &str) -> Self {
-        Self {
-            base: scene.base_home.map(|b| (b, HomeSource::scene(file, "base_home"))),
-            arm: scene.arm_home.map(|a| (a, HomeSource::scene(file, "arm_home_deg"))),
-        }
-    }
-
     /// Whether it gives neither part.
     pub fn is_empty(&self) -> bool {
         self.base.is_none() && self.arm.is_none()
@@ -175,23 +167,4 @@ impl Robot {
         );
         Err(self.home_source.arm.error(&self.name, message))
     }
-}
-
-/// The robot at its home for a run: `given` (flags, the run configuration) over the scene's
-/// (`scene_file` names it) over the robot's own, base and arm each on its own.
-///
-/// # Example
-/// ```
-/// use reachplan::robot::{HomeOverride, HomeSource, presets, resolve_home};
-/// use reachplan::task::scenarios;
-///
-/// let task = scenarios::panel(20)?; // its scene sets `base_home` only
-/// let robot = resolve_home(presets::preset("vs087-ridgeback-drill")?, &task.scene, "panel", &HomeOverride::default())?;
-/// assert_eq!(robot.home.base, task.scene.base_home.unwrap());
-/// assert_eq!(robot.home_source.base, HomeSource::scene("panel", "base_home"));
-/// assert_eq!(robot.home_source.arm, HomeSource::Robot);
-/// # Ok::<(), reachplan::Error>(())
-/// ```
-pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeOverride) -> Result<Robot> {
-    robot.with_home(&given.clone().over(HomeOverride::of_scene(scene, scene_file)))
 }

@@ -38,7 +38,7 @@ use std::f64::consts::{PI, TAU};
 
 pub use chain::{Joint, Joints, SerialChain};
 pub use geometry::{RobotGeometry, Shape, ShapeKind};
-pub use home::{HomeOverride, HomeSource, HomeSources, resolve_home};
+pub use home::{HomeOverride, HomeSource, HomeSources};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use transform::{Iso3, XyzRpy};

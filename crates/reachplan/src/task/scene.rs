@@ -7,7 +7,7 @@ use std::path::Path;
 
 use super::stl::{TriMesh, parse_stl};
 use crate::error::{Error, Location, Result};
-use crate::robot::{BasePose, Iso3, Joints, XyzRpy};
+use crate::robot::{BasePose, HomeOverride, HomeSource, Iso3, Joints, XyzRpy};
 
 /// A rectangle of the floor and the grid spacing of candidate base positions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -267,6 +267,15 @@ pub fn parse_transform_text(text: &str) -> std::result::Result<Iso3, String> {
 }
 
 impl Scene {
+    /// The scene's `base_home` and `arm_home_deg` as a layer of the home's precedence (see
+    /// [`crate::robot::home`]); `file` names the scene.
+    pub fn home_override(&self, file: &str) -> HomeOverride {
+        HomeOverride {
+            base: self.base_home.map(|b| (b, HomeSource::scene(file, "base_home"))),
+            arm: self.arm_home.map(|a| (a, HomeSource::scene(file, "arm_home_deg"))),
+        }
+    }
+
     /// Reads a scene JSON file (relative mesh paths resolve against its folder).
     pub fn load(path: &Path) -> Result<Self> {
         let text = crate::io::read_text(path)?;
