@@ -29,6 +29,38 @@ fn robots_lists_every_preset() {
 }
 
 #[test]
+fn robots_shows_the_base_limits_per_axis_and_the_home_with_its_source() {
+    // A robot file with per-axis keys: those given, the rest their path limit.
+    let dir = temp_dir("robots-axes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/robot.toml");
+    let text =
+        std::fs::read_to_string(example).unwrap().replace("# y_velocity_m_s = 1.1", "y_velocity_m_s = 0.4");
+    let file = dir.join("robot.toml");
+    std::fs::write(&file, text).unwrap();
+    let v = stdout_json(&reachplan(&[
+        "robots",
+        "--robot-file",
+        file.to_str().unwrap(),
+        "--json",
+        "--home-base",
+        "1,2,90",
+    ]));
+    let l = &v["base_limits"];
+    assert_eq!((l["x_velocity_m_s"].as_f64(), l["y_velocity_m_s"].as_f64()), (Some(1.1), Some(0.4)), "{l}");
+    assert_eq!(l["yaw_acceleration_rad_s2"].as_f64(), Some(1.0));
+    assert_eq!(v["home"]["source"]["base"], serde_json::json!({"from": "flag", "flag": "--home-base"}));
+    assert_eq!(v["home"]["source"]["arm"]["from"], "robot");
+    let out = reachplan(&["robots", "--robot", "vs087-ridgeback-drill"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("per axis x 1.1 m/s, 2.5 m/s², y 1.1 m/s, 2.5 m/s², yaw 2 rad/s, 1 rad/s²"),
+        "{text}"
+    );
+    assert!(text.contains("home       base (0, -2) m, yaw 90.0° (the robot)"), "{text}");
+}
+
+#[test]
 fn ik_pose_json_solutions_reproduce_the_pose() {
     // Flange at (0.5, 0.1, 0.6) pointing straight down (180° about x: qw = 0, qx = 1).
     let v = stdout_json(&reachplan(&["ik", "--robot", "vs087", "--pose", "0.5,0.1,0.6,0,1,0,0", "--json"]));
