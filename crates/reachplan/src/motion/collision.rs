@@ -969,7 +969,7 @@ impl CollisionModel {
                 robot: robot.name.clone(),
                 message: format!(
                     "collides: {} (margin {} m): give the robot another home (`[home]` in its robot file; \
-                     `--home-base`, `--home-deg` with `--urdf`)",
+                     `--home-base`, `--home-deg`, a scene's `base_home`)",
                     self.describe(&c),
                     self.params.margin_m
                 ),

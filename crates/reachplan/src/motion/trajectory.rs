@@ -45,14 +45,14 @@ pub enum MotionLimits {
     /// The robot's own limits.
     #[default]
     Full,
-    /// The paper's code: arm velocity 10 % of maximum, arm acceleration 1 rad/s², base 0.3 m/s
-    /// and 0.05 m/s² (angular limits unchanged).
+    /// The paper's code: arm velocity 10 % of its model's maximum, arm acceleration 1 rad/s²,
+    /// the base 0.3 and 0.05 per axis x, y, yaw (see [`limits_for`]).
     PaperCode,
 }
 
 crate::choice!(MotionLimits, "motion limits", {
     Full => "full" []: "The robot's own limits",
-    PaperCode => "paper_code" ["paper", "paper-code"]: "The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3 m/s, 0.05 m/s²",
+    PaperCode => "paper_code" ["paper", "paper-code"]: "The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3, 0.05 per axis x, y, yaw",
 });
 
 /// Parameters of the motion stage.
@@ -273,15 +273,21 @@ impl std::fmt::Debug for Planners<'_> {
     }
 }
 
-/// The limits in force.
+/// The limits in force: arm velocity and acceleration per joint, and the base's.
+///
+/// [`MotionLimits::PaperCode`] is the paper's code (MoboTSP on OpenRAVE): arm velocities
+/// [`Arm::paper_velocity_limits`](crate::robot::Arm::paper_velocity_limits) where the robot
+/// carries them (the paper's robot: 10 % of its OpenRAVE model's), else 10 % of the robot's
+/// own; 1 rad/s² per joint; the base 0.3 (m/s, m/s, rad/s) and 0.05 (m/s², m/s², rad/s²) per
+/// axis x, y, yaw, the base's path limits its own.
 pub fn limits_for(robot: &Robot, which: MotionLimits) -> ([f64; 6], [f64; 6], Option<BaseLimits>) {
     let base = robot.base.map(|b| b.limits);
     match which {
         MotionLimits::Full => (robot.arm.velocity_limits, robot.arm.acceleration_limits, base),
         MotionLimits::PaperCode => (
-            robot.arm.velocity_limits.map(|v| 0.1 * v),
+            robot.arm.paper_velocity_limits.unwrap_or(robot.arm.velocity_limits.map(|v| 0.1 * v)),
             [1.0; 6],
-            base.map(|b| BaseLimits { linear_velocity_m_s: 0.3, linear_acceleration_m_s2: 0.05, ..b }),
+            base.map(|b| b.with_axes([0.3; 3], [0.05; 3])),
         ),
     }
 }
