@@ -15,3 +15,4 @@ mod sequence;
 mod sequencing;
 mod task;
 mod urdf;
+mod verify;
