@@ -225,8 +225,8 @@ pub fn check_tip_clearance(
             continue;
         }
         let own = s[i].cycle_visit().or_else(|| if f > 0.0 { s[i + 1].cycle_visit() } else { None });
-        let exempt = own.is_some_and(|k| {
-            let (along, radial) = holes[targets[k]].axis_coordinates(tip);
+        let exempt = own.and_then(|k| holes.get(*targets.get(k)?)).is_some_and(|hole| {
+            let (along, radial) = hole.axis_coordinates(tip);
             radial <= radius && along <= PAST_TARGET_TOL_M
         });
         if !exempt {

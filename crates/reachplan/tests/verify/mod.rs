@@ -34,8 +34,8 @@
 //! **Today's default wing plan** (before the drill cycle, standoff 0, 5505 samples, 4 sub-steps
 //! per interval): no violation of checks 2–4 (largest finite-difference joint velocity and
 //! acceleration 1.000 of the limits; every visit's tip on its target by this module's FK), but the
-//! tip is below the wing's surface at 3119 samples (13 291 points with the sub-steps), max
-//! 8.37 mm (move visit 294 → 295); deeper than 1 mm in 23 moves (164 samples), than 2 mm in 9
+//! tip is below the wing's surface at 3119 samples (13 291 points with the sub-steps) in 283
+//! moves (257 of them deeper than 0.1 mm), max 8.37 mm (move visit 294 → 295); deeper than 1 mm in 23 moves (164 samples), than 2 mm in 9
 //! (65 samples), than 5 mm in 2 (294 → 295, 36 → 37; 10 samples). Most of the shallow ones
 //! (< 0.1 mm) are the tip dragging along the surface between neighbouring holes under joint
 //! interpolation. On a 288-target panel (no workpiece in its scene: the planner cannot see the
