@@ -124,14 +124,15 @@ impl FloorGrid {
             .flat_map(|j| (0..nx).map(move |i| (i, j)))
             .map(|(i, j)| scene.floor.point(i as u64, j as u64))
             .collect();
+        let obstacles = base.map(|b| (b, scene.floor_obstacles(b.height_m)));
         let free: Vec<bool> = cells
             .par_iter()
-            .map(|p| match base {
+            .map(|p| match &obstacles {
                 None => true,
-                Some(b) => (0..FOOTPRINT_YAW_SAMPLES).any(|k| {
+                Some((b, floor)) => (0..FOOTPRINT_YAW_SAMPLES).any(|k| {
                     let yaw = k as f64 * std::f64::consts::TAU / FOOTPRINT_YAW_SAMPLES as f64;
                     let pose = frame.base_pose_for(*p, yaw);
-                    scene.footprint_collision(&b.footprint.corners(&pose), b.height_m).is_none()
+                    floor.collision(&b.footprint.corners(&pose)).is_none()
                 }),
             })
             .collect();

@@ -28,7 +28,7 @@ use crate::cover::{CoverProblem, CoverResult, Limits, SolverKind};
 use crate::error::{Error, Result};
 use crate::reach::{ReachDatabase, RobotFrame};
 use crate::robot::{BasePose, Joints, Robot, RollStep, wrap_angle};
-use crate::task::{Scene, Target};
+use crate::task::{FloorObstacles, Scene, Target};
 
 /// One cluster: a base pose and the targets served from it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -164,15 +164,6 @@ struct Column {
 /// Floor points per parallel chunk of [`azimuth_columns`].
 const COLUMN_CHUNK: usize = 1 << 14;
 
-/// Whether the robot's base footprint at `pose` clears every obstacle of the scene (true for a
-/// robot without a base).
-pub(crate) fn footprint_free(robot: &Robot, scene: &Scene, pose: &BasePose) -> bool {
-    robot
-        .base
-        .as_ref()
-        .is_none_or(|b| scene.footprint_collision(&b.footprint.corners(pose), b.height_m).is_none())
-}
-
 /// A yaw whose reach (`azimuth_width` wide) holds every azimuth of the arc `(start, width)` and
 /// that `free` accepts: the arc's middle first, then steps of 1° outwards within the slack; with
 /// whether it was turned from the middle.
@@ -207,8 +198,10 @@ pub struct PlacementInputs<'a> {
     pub bigraph: &'a Bigraph,
     /// The reachability databases, one per band.
     pub databases: &'a [ReachDatabase],
-    /// The scene (footprint checks).
+    /// The scene.
     pub scene: &'a Scene,
+    /// The scene's floor obstacles for the robot's base (footprint checks).
+    pub floor: &'a FloorObstacles<'a>,
     /// The robot frame.
     pub frame: &'a RobotFrame,
     /// Reachable azimuth width per base pose `Δφ_max`, rad.
@@ -236,9 +229,10 @@ impl PlacementInputs<'_> {
         effective_azimuth(self.bigraph.azimuth[t], self.bigraph.floor.points[f as usize], self.tips[t])
     }
 
-    /// Whether the base footprint at `pose` clears every obstacle.
+    /// Whether the base footprint at `pose` clears every obstacle (true for a robot without a
+    /// base).
     pub fn footprint_free(&self, pose: &BasePose) -> bool {
-        footprint_free(self.robot, self.scene, pose)
+        self.robot.base.as_ref().is_none_or(|b| self.floor.collision(&b.footprint.corners(pose)).is_none())
     }
 
     /// A yaw at floor point `p` whose reach holds every azimuth of the arc `(start, width)` and

@@ -1,6 +1,7 @@
 //! Integration tests: one binary, one module per stage.
 
 mod baselines;
+mod cad;
 mod cluster;
 mod collision;
 mod common;

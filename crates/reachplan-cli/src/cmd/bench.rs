@@ -24,6 +24,9 @@ pub enum BenchCommand {
     /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
     /// and peak memory per size, each size in a child process.
     Scale(super::scale::Args),
+    /// The wing through motion with its workpiece mesh subdivided to CAD resolution (10⁵–10⁶
+    /// triangles, the same surface): time per stage against the coarse mesh.
+    Cad(super::cad::Args),
 }
 
 /// Runs a benchmark.
@@ -38,5 +41,6 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Compare(a) => super::compare::run(a),
         BenchCommand::Scale(a) => super::scale::run(a),
         BenchCommand::Robots(a) => super::robots::bench(a),
+        BenchCommand::Cad(a) => super::cad::run(a),
     }
 }

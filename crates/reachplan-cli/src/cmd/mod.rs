@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod cad;
 pub mod cluster;
 pub mod compare;
 pub mod cover;

@@ -112,7 +112,8 @@ fn digest(bytes: &[u8]) -> String {
     format!("{h:016x}")
 }
 
-fn load_average() -> String {
+/// The load average over 1, 5 and 15 minutes, as `/proc/loadavg` gives it.
+pub(crate) fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
         .unwrap_or_else(|_| "unknown".into())

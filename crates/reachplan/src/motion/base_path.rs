@@ -19,7 +19,7 @@ use pathfinding::prelude::astar;
 use std::f64::consts::TAU;
 
 use crate::robot::{BasePose, MobileBase, wrap_angle};
-use crate::task::Scene;
+use crate::task::{FloorObstacles, Scene};
 
 /// Lattice spacing, m.
 pub const LATTICE_M: f64 = 0.10;
@@ -29,27 +29,44 @@ pub const LATTICE_YAWS: i32 = 16;
 /// An extra test of a base pose (e.g. the arm at its transit configuration against the scene).
 pub type PoseCheck<'a> = &'a (dyn Fn(&BasePose) -> bool + Sync);
 
-fn pose_free(scene: &Scene, base: &MobileBase, p: &BasePose, extra: PoseCheck) -> bool {
-    scene.footprint_collision(&base.footprint.corners(p), base.height_m).is_none() && extra(p)
+fn pose_free(floor: &FloorObstacles, base: &MobileBase, p: &BasePose, extra: PoseCheck) -> bool {
+    floor.collision(&base.footprint.corners(p)).is_none() && extra(p)
 }
 
 /// Whether the straight move `a → b` (yaw the short way) keeps the footprint clear and every
 /// sampled pose passes `extra`.
 pub fn segment_free(scene: &Scene, base: &MobileBase, a: &BasePose, b: &BasePose, extra: PoseCheck) -> bool {
-    pose_free(scene, base, a, extra)
-        && pose_free(scene, base, b, extra)
-        && interior_free(scene, base, a, b, extra)
+    straight_free(&scene.floor_obstacles(base.height_m), base, a, b, extra)
+}
+
+/// [`segment_free`] against the scene's floor obstacles, made once.
+fn straight_free(
+    floor: &FloorObstacles,
+    base: &MobileBase,
+    a: &BasePose,
+    b: &BasePose,
+    extra: PoseCheck,
+) -> bool {
+    pose_free(floor, base, a, extra)
+        && pose_free(floor, base, b, extra)
+        && interior_free(floor, base, a, b, extra)
 }
 
 /// [`segment_free`] without its two end poses: the samples every 2 cm and 2° strictly between.
-fn interior_free(scene: &Scene, base: &MobileBase, a: &BasePose, b: &BasePose, extra: PoseCheck) -> bool {
+fn interior_free(
+    floor: &FloorObstacles,
+    base: &MobileBase,
+    a: &BasePose,
+    b: &BasePose,
+    extra: PoseCheck,
+) -> bool {
     let d = (b.x - a.x).hypot(b.y - a.y);
     let turn = wrap_angle(b.yaw - a.yaw);
     let n = ((d / 0.02).ceil().max((turn.abs() / 2f64.to_radians()).ceil()) as usize).max(1);
     (1..n).all(|k| {
         let t = k as f64 / n as f64;
         pose_free(
-            scene,
+            floor,
             base,
             &BasePose::new(a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.yaw + t * turn),
             extra,
@@ -65,7 +82,8 @@ pub fn plan(
     to: &BasePose,
     extra: PoseCheck,
 ) -> Option<Vec<BasePose>> {
-    if segment_free(scene, base, from, to, extra) {
+    let floor = scene.floor_obstacles(base.height_m);
+    if straight_free(&floor, base, from, to, extra) {
         return Some(vec![*from, *to]);
     }
     // Lattice extent.
@@ -113,7 +131,7 @@ pub fn plan(
                             && s.0 < nx
                             && s.1 >= 0
                             && s.1 < ny
-                            && segment_free(scene, base, p, &pose_of(s), extra)
+                            && straight_free(&floor, base, p, &pose_of(s), extra)
                         {
                             out.push(s);
                         }
@@ -155,13 +173,13 @@ pub fn plan(
     let mut edge_free: std::collections::HashMap<(usize, usize), bool> = std::collections::HashMap::new();
     let mut free = |a: (i32, i32, i32), b: (i32, i32, i32)| -> bool {
         let mut state = |s: (i32, i32, i32)| {
-            *state_free[index(s)].get_or_insert_with(|| pose_free(scene, base, &pose_of(s), extra))
+            *state_free[index(s)].get_or_insert_with(|| pose_free(&floor, base, &pose_of(s), extra))
         };
         if !(state(a) && state(b)) {
             return false;
         }
         let key = (index(a).min(index(b)), index(a).max(index(b)));
-        *edge_free.entry(key).or_insert_with(|| interior_free(scene, base, &pose_of(a), &pose_of(b), extra))
+        *edge_free.entry(key).or_insert_with(|| interior_free(&floor, base, &pose_of(a), &pose_of(b), extra))
     };
     let successors = |s: &State| -> Vec<(State, u64)> {
         match s {
@@ -192,16 +210,21 @@ pub fn plan(
     let mut pts: Vec<BasePose> =
         std::iter::once(*from).chain(path.into_iter().flatten().map(pose_of)).collect();
     pts.push(*to);
-    Some(shortcut(scene, base, pts, extra))
+    Some(shortcut(&floor, base, pts, extra))
 }
 
 /// Greedy shortcutting: from each kept waypoint, jump to the farthest one reachable straight.
-fn shortcut(scene: &Scene, base: &MobileBase, pts: Vec<BasePose>, extra: PoseCheck) -> Vec<BasePose> {
+fn shortcut(
+    floor: &FloorObstacles,
+    base: &MobileBase,
+    pts: Vec<BasePose>,
+    extra: PoseCheck,
+) -> Vec<BasePose> {
     let mut out = vec![pts[0]];
     let mut i = 0;
     while i + 1 < pts.len() {
         let mut j = pts.len() - 1;
-        while j > i + 1 && !segment_free(scene, base, &pts[i], &pts[j], extra) {
+        while j > i + 1 && !straight_free(floor, base, &pts[i], &pts[j], extra) {
             j -= 1;
         }
         out.push(pts[j]);

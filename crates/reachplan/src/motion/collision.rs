@@ -79,9 +79,10 @@
 //!   of [`Body::InvalidInput`] with itself, never a panic.
 
 use glam::{DMat3, DQuat, DVec3};
+use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, TriMesh as ParryMesh};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, TriMesh as ParryMesh, Triangle};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -1019,12 +1020,18 @@ impl CollisionModel {
                         continue;
                     }
                     let hit = match &self.shapes[i].geom {
-                        Geom::Capsule => capsule_shape(p, mesh),
-                        Geom::Convex { shape, .. } => {
-                            capsule_shape(p, mesh)
-                                && query::intersection_test(&p.pose(), shape.as_ref(), &Pose::IDENTITY, mesh)
+                        Geom::Capsule => {
+                            let cap = Capsule::new(p.a, p.b, p.r);
+                            mesh_near_capsule(&p, mesh, |t| {
+                                query::intersection_test(&Pose::IDENTITY, t, &Pose::IDENTITY, &cap)
                                     .unwrap_or(true)
+                            })
                         }
+                        // The enclosing capsule holds the shape: a triangle it misses, the shape misses.
+                        Geom::Convex { shape, .. } => mesh_near_capsule(&p, mesh, |t| {
+                            query::intersection_test(&Pose::IDENTITY, t, &p.pose(), shape.as_ref())
+                                .unwrap_or(true)
+                        }),
                     };
                     if hit {
                         return Some(Contact { a: self.shapes[i].body, b: Body::Workpiece });
@@ -1164,9 +1171,27 @@ fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
     query::intersection_test(&Pose::IDENTITY, &cap, pose, cuboid).unwrap_or(true)
 }
 
-fn capsule_shape(p: Placed, shape: &ParryMesh) -> bool {
-    let cap = Capsule::new(p.a, p.b, p.r);
-    query::intersection_test(&Pose::IDENTITY, &cap, &Pose::IDENTITY, shape).unwrap_or(true)
+/// Slack of [`mesh_near_capsule`]'s node test, m: far below any margin, far above rounding.
+const NEAR_SLACK_M: f64 = 1e-6;
+
+/// Whether `hit` holds for a triangle of `mesh` that may touch the capsule of `p` (the mesh's
+/// frame is the world's), visited in BVH order.
+///
+/// Parry culls a mesh's BVH by the other shape's bounding box alone, so a long slanted link near
+/// a fine mesh visits every triangle in its box: 10⁵ of them on the wing at CAD resolution. A
+/// node here must also come within the capsule's radius of its segment (by the node's bounding
+/// sphere), so the triangles visited are those near the capsule; each is tested as parry's mesh
+/// test does (triangle first), so the answers are parry's.
+fn mesh_near_capsule(p: &Placed, mesh: &ParryMesh, hit: impl Fn(&Triangle) -> bool) -> bool {
+    let cap_box = Capsule::new(p.a, p.b, p.r).compute_aabb(&Pose::IDENTITY);
+    mesh.bvh()
+        .leaves(|node| {
+            let b = node.aabb();
+            let c = b.center();
+            b.intersects(&cap_box)
+                && segment_distance(p.a, p.b, c, c) <= p.r + b.half_extents().length() + NEAR_SLACK_M
+        })
+        .any(|t| hit(&mesh.triangle(t)))
 }
 
 /// The distance between segments `p0p1` and `q0q1` (closed form, degenerate segments included).

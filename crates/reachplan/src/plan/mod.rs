@@ -121,6 +121,7 @@ pub fn run(
     // The collision model filters the configurations of the placement and the sequence, and
     // checks every move.
     let accept = |base: &BasePose, q: &Joints| model.collides(base, q).is_none();
+    let floor_obstacles = scene.floor_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
     let inputs = PlacementInputs {
         robot,
         targets: &task.targets,
@@ -128,6 +129,7 @@ pub fn run(
         bigraph: &bigraph,
         databases: &databases,
         scene: &scene,
+        floor: &floor_obstacles,
         frame: &frame,
         azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
         roll_step,

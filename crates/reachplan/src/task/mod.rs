@@ -13,7 +13,7 @@ pub mod stl;
 pub mod targets;
 
 pub use scenarios::{Task, scenario};
-pub use scene::{BoxObstacle, FloorRegion, Scene, Workpiece};
+pub use scene::{BoxObstacle, FloorObstacles, FloorRegion, Scene, Workpiece};
 pub use stl::TriMesh;
 pub use targets::Target;
 

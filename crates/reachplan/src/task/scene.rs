@@ -363,29 +363,50 @@ fn convex_overlap(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
     true
 }
 
+/// A scene's obstacles as a base of one height meets them on the floor, made once for many
+/// footprint tests ([`Scene::floor_obstacles`]).
+///
+/// The workpiece counts by its bounding box, which takes a pass over its vertices: at CAD
+/// resolution (10⁵–10⁶ triangles) that pass per test was most of the planning time.
+#[derive(Debug, Clone)]
+pub struct FloorObstacles<'a> {
+    /// Name and floor rectangle (corners counter-clockwise) of each obstacle, scene order, then
+    /// the workpiece.
+    rects: Vec<(&'a str, [[f64; 2]; 4])>,
+}
+
+impl<'a> FloorObstacles<'a> {
+    /// The name of the first obstacle (or `workpiece`) that a base footprint overlaps, given its
+    /// corners on the floor.
+    pub fn collision(&self, corners: &[[f64; 2]; 4]) -> Option<&'a str> {
+        self.rects.iter().find(|(_, rect)| convex_overlap(corners, rect)).map(|(name, _)| *name)
+    }
+}
+
 impl Scene {
-    /// The name of the first obstacle (or the workpiece) that a base footprint overlaps, given its
-    /// corners on the floor and the base height: boxes count when they reach below the base's top.
-    pub fn footprint_collision(&self, corners: &[[f64; 2]; 4], height_m: f64) -> Option<&str> {
-        for b in &self.obstacles {
-            if b.min.z >= height_m || b.max.z <= 0.0 {
-                continue;
-            }
-            let rect = [[b.min.x, b.min.y], [b.max.x, b.min.y], [b.max.x, b.max.y], [b.min.x, b.max.y]];
-            if convex_overlap(corners, &rect) {
-                return Some(&b.name);
-            }
-        }
+    /// The obstacles a base of height `height_m` can meet: boxes that reach below its top, and
+    /// the workpiece's bounding box when it does.
+    pub fn floor_obstacles(&self, height_m: f64) -> FloorObstacles<'_> {
+        let rect = |lo: DVec3, hi: DVec3| [[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]];
+        let boxes = self.obstacles.iter().filter(|b| b.min.z < height_m && b.max.z > 0.0);
+        let mut rects: Vec<_> = boxes.map(|b| (b.name.as_str(), rect(b.min, b.max))).collect();
         if let Some(w) = &self.workpiece
             && let Some((lo, hi)) = w.mesh.bounds()
             && lo.z < height_m
         {
-            let rect = [[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]];
-            if convex_overlap(corners, &rect) {
-                return Some("workpiece");
-            }
+            rects.push(("workpiece", rect(lo, hi)));
         }
-        None
+        FloorObstacles { rects }
+    }
+
+    /// The name of the first obstacle (or the workpiece) that a base footprint overlaps, given its
+    /// corners on the floor and the base height: boxes count when they reach below the base's top.
+    ///
+    /// # Performance
+    /// A pass over the workpiece's vertices; for many footprints of one base, test them against
+    /// [`Scene::floor_obstacles`] once made.
+    pub fn footprint_collision(&self, corners: &[[f64; 2]; 4], height_m: f64) -> Option<&str> {
+        self.floor_obstacles(height_m).collision(corners)
     }
 }
 

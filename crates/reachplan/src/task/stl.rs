@@ -41,6 +41,42 @@ impl TriMesh {
         }
     }
 
+    /// The same surface at `4^levels` times the triangles: each triangle split into four at its
+    /// edge midpoints, `levels` times (a shared edge gets one midpoint, so the mesh stays
+    /// indexed and a closed mesh stays closed; the winding is kept).
+    ///
+    /// Real workpieces come from CAD at 10⁵–10⁶ triangles; this makes such a mesh from a coarse
+    /// one whose collision answers must not change (`reachplan bench cad`).
+    ///
+    /// # Example
+    /// ```
+    /// use glam::DVec3;
+    /// use reachplan::task::TriMesh;
+    /// let m = TriMesh::from_triangles(&[[DVec3::ZERO, DVec3::X, DVec3::Y]]).subdivided(2);
+    /// assert_eq!((m.triangles.len(), m.vertices.len()), (16, 15));
+    /// assert_eq!(m.bounds(), Some((DVec3::ZERO, DVec3::new(1.0, 1.0, 0.0))));
+    /// ```
+    pub fn subdivided(&self, levels: u32) -> Self {
+        let mut mesh = self.clone();
+        for _ in 0..levels {
+            let mut vertices = mesh.vertices.clone();
+            let mut triangles = Vec::with_capacity(4 * mesh.triangles.len());
+            let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(2 * mesh.triangles.len());
+            let mut midpoint = |i: u32, j: u32| {
+                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
+                    vertices.push(0.5 * (mesh.vertices[i as usize] + mesh.vertices[j as usize]));
+                    (vertices.len() - 1) as u32
+                })
+            };
+            for &[a, b, c] in &mesh.triangles {
+                let (ab, bc, ca) = (midpoint(a, b), midpoint(b, c), midpoint(c, a));
+                triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+            }
+            mesh = TriMesh { vertices, triangles };
+        }
+        mesh
+    }
+
     /// Axis-aligned bounds `(min, max)`; `None` for an empty mesh.
     pub fn bounds(&self) -> Option<(DVec3, DVec3)> {
         let first = *self.vertices.first()?;

@@ -1,0 +1,146 @@
+//! The workpiece at CAD resolution: the wing's mesh subdivided is the same surface, and the
+//! collision model and the plan give the same answers on it (issue #16; timed by
+//! `reachplan bench cad`).
+
+use reachplan::glam::DVec3;
+use reachplan::motion::collision::{Body, CollisionModel, CollisionParams};
+use reachplan::plan::Stage;
+use reachplan::robot::{BasePose, presets, random_joints};
+use reachplan::task::{TriMesh, scenarios};
+
+use crate::common::{config_to, plan};
+
+fn corners(m: &TriMesh, t: &[u32; 3]) -> [DVec3; 3] {
+    t.map(|i| m.vertices[i as usize])
+}
+
+fn area(m: &TriMesh) -> f64 {
+    m.triangles.iter().map(|t| corners(m, t)).map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length()).sum()
+}
+
+/// The distance from `p` to triangle `abc` (closest point by Ericson's regions).
+fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+}
+
+/// Edges with how many triangles hold each.
+fn edge_counts(m: &TriMesh) -> std::collections::HashMap<(u32, u32), u32> {
+    let mut edges = std::collections::HashMap::new();
+    for &[a, b, c] in &m.triangles {
+        for (i, j) in [(a, b), (b, c), (c, a)] {
+            *edges.entry((i.min(j), i.max(j))).or_insert(0) += 1;
+        }
+    }
+    edges
+}
+
+#[test]
+fn the_subdivided_wing_is_the_same_closed_surface() {
+    let coarse = scenarios::wing_mesh();
+    let (n, area0) = (coarse.triangles.len(), area(&coarse));
+    assert!(edge_counts(&coarse).values().all(|&k| k == 2), "the wing is closed");
+    for levels in 1..=3 {
+        let fine = coarse.subdivided(levels);
+        assert_eq!(fine.triangles.len(), n << (2 * levels));
+        assert_eq!(fine.bounds(), coarse.bounds());
+        assert!(
+            (area(&fine) - area0).abs() <= 1e-9 * area0,
+            "{levels} levels: area {} vs {area0}",
+            area(&fine)
+        );
+        // Closed, one midpoint per shared edge: V − E + F = 2 (a sphere's).
+        let edges = edge_counts(&fine);
+        assert!(edges.values().all(|&k| k == 2), "{levels} levels: an edge not shared by two triangles");
+        let euler = fine.vertices.len() as i64 - edges.len() as i64 + fine.triangles.len() as i64;
+        assert_eq!(euler, 2);
+        // Same winding: each fine triangle's normal points as its coarse parent's (triangles are
+        // split in order, 4^levels children per parent).
+        for (k, t) in fine.triangles.iter().enumerate() {
+            let [a, b, c] = corners(&fine, t);
+            let [p, q, r] = corners(&coarse, &coarse.triangles[k >> (2 * levels)]);
+            assert!(
+                (b - a).cross(c - a).dot((q - p).cross(r - p)) > 0.0,
+                "{levels} levels: triangle {k} flipped"
+            );
+        }
+    }
+    // Every vertex lies on a coarse triangle.
+    let fine = coarse.subdivided(2);
+    for v in &fine.vertices {
+        let d = coarse
+            .triangles
+            .iter()
+            .map(|t| point_triangle_distance(*v, corners(&coarse, t)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(d < 1e-12, "vertex {v} is {d} m off the coarse surface");
+    }
+}
+
+#[test]
+fn collision_answers_do_not_depend_on_the_mesh_resolution() {
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let coarse = scenarios::wing_scene();
+    let mut fine = coarse.clone();
+    let w = fine.workpiece.as_mut().unwrap();
+    w.mesh = w.mesh.subdivided(4);
+    let [a, b] =
+        [&coarse, &fine].map(|s| CollisionModel::new(&robot, s, CollisionParams::default()).unwrap());
+    // Base poses facing the wing's front and back, near enough for the arm to reach it.
+    let bases = [
+        BasePose::new(-0.75, 0.0, 0.0),
+        BasePose::new(-0.70, -0.3, 0.2),
+        BasePose::new(-0.80, 0.3, -0.3),
+        BasePose::new(0.0, -1.05, std::f64::consts::FRAC_PI_2),
+    ];
+    let mut workpiece = 0;
+    for (k, base) in bases.iter().enumerate() {
+        for q in random_joints(&robot.arm, 4000, k as u64) {
+            let (x, y) = (a.collides(base, &q), b.collides(base, &q));
+            assert_eq!(x, y, "at {base:?}, {q:?}");
+            workpiece += usize::from(x.is_some_and(|c| c.b == Body::Workpiece));
+        }
+    }
+    assert!(workpiece > 80, "only {workpiece} workpiece contacts: the test tests little");
+}
+
+#[test]
+fn the_subdivided_wing_plans_as_the_coarse_one() {
+    let coarse = scenarios::wing();
+    let mut fine = coarse.clone();
+    let w = fine.scene.workpiece.as_mut().unwrap();
+    w.mesh = w.mesh.subdivided(3);
+    let config = config_to(Stage::Motion);
+    let [a, b] = [&coarse, &fine].map(|t| plan(t, &config).plan);
+    let bases = |p: &reachplan::plan::Plan| p.clusters.iter().map(|c| c.base).collect::<Vec<_>>();
+    assert_eq!(bases(&a), bases(&b));
+    assert_eq!(a.visits, b.visits);
+    assert_eq!(a.trajectory, b.trajectory);
+}
