@@ -20,12 +20,13 @@
 //!   parry round shapes (`RoundCuboid`, `RoundCylinder`, `RoundConvexPolyhedron`, the margin as
 //!   border radius: the exact Minkowski sum with a ball of radius `margin_m`; a hull is built
 //!   once, at model build). The mobile base is a box over its footprint from the floor to
-//!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a parry
-//!   [`TriMesh`](parry3d_f64::shape::TriMesh) (surface only: a shape wholly inside a closed mesh
+//!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a triangle
+//!   mesh, [`MeshBvh`](super::mesh_bvh::MeshBvh) (surface only: a shape wholly inside a closed mesh
 //!   is not seen, which the segment check's bound rules out for motions that start outside).
 //! - **Narrow phase**: capsule–capsule in closed form (segment distance ≤ radius sum: the
 //!   presets' path, unchanged); every other pair by parry's `intersection_test` (GJK on the
-//!   round shapes; BVH for the mesh); a shape against the floor by its support point along −z.
+//!   round shapes; against the mesh, per triangle in the BVH nodes near the shape's enclosing
+//!   capsule); a shape against the floor by its support point along −z.
 //! - **Self-collision** (MoveIt's SRDF rules, found by sampling at model build): a pair is not
 //!   checked when its shapes ride on one rigid body or on neighbouring ones (frames `k` and
 //!   `k + 1`; the tool rides with frame 6; the base is the neighbour of frame 0 only), when the
@@ -82,7 +83,9 @@ use glam::{DMat3, DQuat, DVec3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, TriMesh as ParryMesh, Triangle};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, Triangle};
+
+use super::mesh_bvh::{MeshBvh, segment_triangle_distance};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -313,7 +316,7 @@ pub struct CollisionModel {
     tip_holder: Option<usize>,
     boxes: Vec<SceneBox>,
     scene_aabb: Aabb,
-    mesh: Option<(ParryMesh, Aabb)>,
+    mesh: Option<(MeshBvh, Aabb)>,
     obstacle_names: Vec<String>,
 }
 
@@ -625,8 +628,7 @@ impl CollisionModel {
                         format!("`{}`: triangle {t:?} indexes past its {n} vertices", w.source),
                     ));
                 }
-                let pm = ParryMesh::new(m.vertices.clone(), m.triangles.clone())
-                    .map_err(|e| Error::param("workpiece", format!("`{}`: {e}", w.source)))?;
+                let pm = MeshBvh::new(&m.vertices, &m.triangles);
                 let (lo, hi) = m.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
                 let aabb = Aabb { lo, hi };
                 scene_aabb = scene_aabb.union(&aabb);
@@ -999,7 +1001,10 @@ impl CollisionModel {
         if let Some((mesh, maabb)) = &self.mesh {
             if let Some((aabb, pose, cuboid)) = &base_world
                 && aabb.overlaps(maabb)
-                && query::intersection_test(pose, cuboid, &Pose::IDENTITY, mesh).unwrap_or(true)
+                && mesh.any(
+                    |b| b.intersects(&cuboid.compute_aabb(pose)),
+                    |t| query::intersection_test(&Pose::IDENTITY, t, pose, cuboid).unwrap_or(true),
+                )
             {
                 return Some(Contact { a: Body::Base, b: Body::Workpiece });
             }
@@ -1175,23 +1180,49 @@ fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
 const NEAR_SLACK_M: f64 = 1e-6;
 
 /// Whether `hit` holds for a triangle of `mesh` that may touch the capsule of `p` (the mesh's
-/// frame is the world's), visited in BVH order.
+/// frame is the world's).
 ///
-/// Parry culls a mesh's BVH by the other shape's bounding box alone, so a long slanted link near
-/// a fine mesh visits every triangle in its box: 10⁵ of them on the wing at CAD resolution. A
-/// node here must also come within the capsule's radius of its segment (by the node's bounding
-/// sphere), so the triangles visited are those near the capsule; each is tested as parry's mesh
-/// test does (triangle first), so the answers are parry's.
-fn mesh_near_capsule(p: &Placed, mesh: &ParryMesh, hit: impl Fn(&Triangle) -> bool) -> bool {
+/// Culling by the capsule's bounding box alone (parry's mesh queries) lets a long slanted link
+/// near a fine mesh through to every triangle in its box: 10⁵ of them on the wing at CAD
+/// resolution. A node here must also come within the capsule's radius of its segment (by the
+/// node's bounding sphere), so the triangles tested are those near the capsule; each is tested
+/// as parry's mesh test does (triangle first), so the answers are parry's.
+fn mesh_near_capsule(p: &Placed, mesh: &MeshBvh, hit: impl Fn(&Triangle) -> bool) -> bool {
     let cap_box = Capsule::new(p.a, p.b, p.r).compute_aabb(&Pose::IDENTITY);
-    mesh.bvh()
-        .leaves(|node| {
-            let b = node.aabb();
+    let reach = p.r + NEAR_SLACK_M;
+    // A box grown by the radius holds every point within it (and some more, at the corners).
+    let grow = DVec3::splat(reach);
+    mesh.any(
+        |b| {
             let c = b.center();
             b.intersects(&cap_box)
-                && segment_distance(p.a, p.b, c, c) <= p.r + b.half_extents().length() + NEAR_SLACK_M
-        })
-        .any(|t| hit(&mesh.triangle(t)))
+                && segment_distance(p.a, p.b, c, c) <= reach + b.half_extents().length()
+                && segment_meets_box(p.a, p.b, b.mins - grow, b.maxs + grow)
+        },
+        // The closed-form distance first: GJK only for triangles the capsule may touch.
+        |t| segment_triangle_distance(p.a, p.b, t) <= reach && hit(t),
+    )
+}
+
+/// Whether the segment `a`–`b` meets the box `[lo, hi]` (slab test, boundary included).
+fn segment_meets_box(a: DVec3, b: DVec3, lo: DVec3, hi: DVec3) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if d[k].abs() < 1e-300 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
 }
 
 /// The distance between segments `p0p1` and `q0q1` (closed form, degenerate segments included).

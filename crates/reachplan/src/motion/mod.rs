@@ -3,6 +3,7 @@
 //!
 //! - [`collision`]: the robot (capsules, drill, base box) against the scene (boxes, workpiece
 //!   mesh) and itself, with a segment check whose resolution bounds the swept distance.
+//! - [`mesh_bvh`]: the workpiece mesh with a hierarchy of boxes that CAD resolution needs.
 //! - [`rrt`]: collision-free joint-space paths by RRT-Connect and shortcutting.
 //! - [`spline`]: joint paths (a not-a-knot cubic spline through waypoints).
 //! - [`topp`]: TOPP-RA, time-optimal parameterisation under velocity and acceleration limits.
@@ -11,6 +12,7 @@
 
 pub mod base_path;
 pub mod collision;
+pub mod mesh_bvh;
 pub mod rrt;
 pub mod spline;
 pub mod topp;

@@ -1,0 +1,191 @@
+//! The workpiece mesh with a bounding-volume hierarchy made for CAD resolution.
+//!
+//! - **Input**: vertices and triangles (checked by the caller: indices in range, finite).
+//! - **Output**: [`MeshBvh::any`]: whether a test holds for some triangle in the nodes a culling
+//!   test lets through, depth first.
+//! - **Build**: triangles sorted by the Morton code of their box centres, cut into buckets of
+//!   [`LEAF_TRIANGLES`], a complete binary tree over the buckets (implicit, heap order), boxes
+//!   merged bottom-up: O(n log n) for the sort, O(n) for the rest. Parry's
+//!   [`TriMesh::new`](parry3d_f64::shape::TriMesh::new) builds its BVH by binned splits at
+//!   about 1.5 µs a triangle, 1.3 s for the wing at 852 k triangles, more than the whole plan
+//!   on the coarse mesh; this build takes about a tenth of that.
+//! - **Culling**: the caller's test sees each node's box; parry's mesh queries cull by the other
+//!   shape's box alone, which on a fine mesh lets a long slanted link through to every triangle
+//!   in its box.
+
+use glam::DVec3;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
+use parry3d_f64::shape::Triangle;
+
+/// Triangles per leaf bucket.
+pub const LEAF_TRIANGLES: usize = 4;
+
+/// A triangle mesh and its hierarchy of boxes.
+#[derive(Debug, Clone)]
+pub struct MeshBvh {
+    vertices: Vec<DVec3>,
+    /// Triangles in Morton order of their box centres.
+    triangles: Vec<[u32; 3]>,
+    /// Boxes of a complete binary tree in heap order (children of `k` at `2k + 1`, `2k + 2`);
+    /// the last `buckets` nodes are the leaf buckets, padded with empty boxes.
+    nodes: Vec<Aabb>,
+    /// Leaf buckets, a power of two.
+    buckets: usize,
+}
+
+impl MeshBvh {
+    /// Builds the hierarchy. `triangles` must index into `vertices`.
+    pub fn new(vertices: &[DVec3], triangles: &[[u32; 3]]) -> Self {
+        let corners = |t: &[u32; 3]| t.map(|i| vertices[i as usize]);
+        let boxes: Vec<Aabb> = triangles.iter().map(|t| Triangle::from(corners(t)).local_aabb()).collect();
+        let all = boxes.iter().fold(Aabb::new_invalid(), |a, b| a.merged(b));
+        let size = (all.maxs - all.mins).max(DVec3::splat(f64::MIN_POSITIVE));
+        // 21 bits an axis, interleaved.
+        let morton = |b: &Aabb| {
+            let u = ((b.center() - all.mins) / size * ((1u64 << 21) - 1) as f64).as_u64vec3();
+            spread(u.x) | spread(u.y) << 1 | spread(u.z) << 2
+        };
+        let mut order: Vec<(u64, u32)> =
+            boxes.iter().enumerate().map(|(i, b)| (morton(b), i as u32)).collect();
+        order.sort_unstable();
+        let buckets = triangles.len().div_ceil(LEAF_TRIANGLES).max(1).next_power_of_two();
+        let mut nodes = vec![Aabb::new_invalid(); 2 * buckets - 1];
+        for (k, chunk) in order.chunks(LEAF_TRIANGLES).enumerate() {
+            nodes[buckets - 1 + k] =
+                chunk.iter().fold(Aabb::new_invalid(), |a, &(_, i)| a.merged(&boxes[i as usize]));
+        }
+        for k in (0..buckets - 1).rev() {
+            nodes[k] = nodes[2 * k + 1].merged(&nodes[2 * k + 2]);
+        }
+        MeshBvh {
+            vertices: vertices.to_vec(),
+            triangles: order.iter().map(|&(_, i)| triangles[i as usize]).collect(),
+            nodes,
+            buckets,
+        }
+    }
+
+    /// The number of triangles.
+    pub fn len(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Whether the mesh has no triangle.
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// Whether `hit` holds for a triangle of a leaf that `near` lets through with every node
+    /// above it (`near` sees a node's box; empty boxes are skipped). Stops at the first hit.
+    pub fn any(&self, near: impl Fn(&Aabb) -> bool, mut hit: impl FnMut(&Triangle) -> bool) -> bool {
+        if self.triangles.is_empty() {
+            return false;
+        }
+        let mut stack = Vec::with_capacity(64);
+        stack.push(0usize);
+        while let Some(k) = stack.pop() {
+            let b = &self.nodes[k];
+            if b.mins.x > b.maxs.x || !near(b) {
+                continue;
+            }
+            if k + 1 >= self.buckets {
+                let first = (k + 1 - self.buckets) * LEAF_TRIANGLES;
+                let last = (first + LEAF_TRIANGLES).min(self.triangles.len());
+                for t in &self.triangles[first..last] {
+                    if hit(&Triangle::from(t.map(|i| self.vertices[i as usize]))) {
+                        return true;
+                    }
+                }
+            } else {
+                stack.extend([2 * k + 2, 2 * k + 1]);
+            }
+        }
+        false
+    }
+}
+
+/// The distance from segment `a`–`b` to triangle `t` (a degenerate triangle: to its edges).
+pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
+    let [p, q, r] = [t.a, t.b, t.c];
+    let n = (q - p).cross(r - p);
+    let (da, db) = (n.dot(a - p), n.dot(b - p));
+    if da * db <= 0.0 && da != db {
+        // The segment crosses the plane: at a point inside the triangle, they meet.
+        let x = a + (b - a) * (da / (da - db));
+        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+        if inside {
+            return 0.0;
+        }
+    }
+    let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| super::collision::segment_distance(a, b, u, v));
+    let ends = [a, b].map(|x| point_triangle_distance(x, [p, q, r]));
+    edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
+}
+
+/// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
+/// else (or when the triangle is degenerate) to the nearest edge.
+fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
+    let n = (q - p).cross(r - p);
+    let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+    if inside && n.length() > 0.0 {
+        (x - p).dot(n).abs() / n.length()
+    } else {
+        [(p, q), (q, r), (r, p)]
+            .map(|(u, v)| super::collision::segment_distance(x, x, u, v))
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The low 21 bits of `x`, two zero bits after each.
+fn spread(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | x << 32) & 0x1f_0000_0000_ffff;
+    x = (x | x << 16) & 0x1f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    (x | x << 2) & 0x1249_2492_4924_9249
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_triangle_distances() {
+        let t = Triangle::new(DVec3::ZERO, DVec3::X, DVec3::Y);
+        let d = |a: [f64; 3], b: [f64; 3]| segment_triangle_distance(DVec3::from(a), DVec3::from(b), &t);
+        assert_eq!(d([0.2, 0.2, -1.0], [0.2, 0.2, 1.0]), 0.0);
+        assert!((d([0.2, 0.2, 0.5], [0.3, 0.2, 2.0]) - 0.5).abs() < 1e-15);
+        assert!((d([2.0, 0.0, 0.0], [3.0, 0.0, 0.0]) - 1.0).abs() < 1e-15);
+        assert!((d([-1.0, -1.0, 0.0], [-1.0, -1.0, 0.0]) - 2f64.sqrt()).abs() < 1e-15);
+        // Passing over an edge, above the plane.
+        assert!((d([0.5, 0.5, 0.3], [0.5, 0.5, 0.3]) - 0.3).abs() < 1e-15);
+        assert!((d([1.0, 1.0, -1.0], [1.0, 1.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-15);
+        // A degenerate triangle: its edges.
+        let line = Triangle::new(DVec3::ZERO, DVec3::X, 2.0 * DVec3::X);
+        assert!((segment_triangle_distance(DVec3::Y, DVec3::Y, &line) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn spread_interleaves() {
+        assert_eq!(spread(0b111), 0b1001001);
+        assert_eq!(spread(0x1f_ffff).count_ones(), 21);
+    }
+
+    #[test]
+    fn any_finds_what_a_scan_finds() {
+        let m = crate::task::scenarios::wing_mesh().subdivided(2);
+        let bvh = MeshBvh::new(&m.vertices, &m.triangles);
+        assert_eq!(bvh.len(), m.triangles.len());
+        for k in 0..200 {
+            let p = m.vertices[(k * 97) % m.vertices.len()] + DVec3::new(0.013, -0.007, 0.011);
+            let q = Aabb::new(p - DVec3::splat(0.01), p + DVec3::splat(0.01));
+            let scan = m
+                .triangles
+                .iter()
+                .any(|t| Triangle::from(t.map(|i| m.vertices[i as usize])).local_aabb().intersects(&q));
+            assert_eq!(bvh.any(|b| b.intersects(&q), |t| t.local_aabb().intersects(&q)), scan);
+        }
+    }
+}
