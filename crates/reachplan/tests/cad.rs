@@ -2,8 +2,9 @@
 //! collision model and the plan give the same answers on it (issue #16; timed by
 //! `reachplan bench cad`).
 
+use parry3d_f64::shape::Triangle;
 use reachplan::glam::DVec3;
-use reachplan::motion::collision::{Body, CollisionModel, CollisionParams};
+use reachplan::motion::collision::{Body, CollisionModel, CollisionParams, segment_triangle_distance};
 use reachplan::plan::Stage;
 use reachplan::robot::{BasePose, presets, random_joints};
 use reachplan::task::{TriMesh, scenarios};
@@ -143,4 +144,20 @@ fn the_subdivided_wing_plans_as_the_coarse_one() {
     assert_eq!(bases(&a), bases(&b));
     assert_eq!(a.visits, b.visits);
     assert_eq!(a.trajectory, b.trajectory);
+}
+
+#[test]
+fn segment_triangle_distances() {
+    let t = Triangle::new(DVec3::ZERO, DVec3::X, DVec3::Y);
+    let d = |a: [f64; 3], b: [f64; 3]| segment_triangle_distance(DVec3::from(a), DVec3::from(b), &t);
+    assert_eq!(d([0.2, 0.2, -1.0], [0.2, 0.2, 1.0]), 0.0);
+    assert!((d([0.2, 0.2, 0.5], [0.3, 0.2, 2.0]) - 0.5).abs() < 1e-15);
+    assert!((d([2.0, 0.0, 0.0], [3.0, 0.0, 0.0]) - 1.0).abs() < 1e-15);
+    assert!((d([-1.0, -1.0, 0.0], [-1.0, -1.0, 0.0]) - 2f64.sqrt()).abs() < 1e-15);
+    // Passing over an edge, above the plane.
+    assert!((d([0.5, 0.5, 0.3], [0.5, 0.5, 0.3]) - 0.3).abs() < 1e-15);
+    assert!((d([1.0, 1.0, -1.0], [1.0, 1.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-15);
+    // A degenerate triangle: its edges.
+    let line = Triangle::new(DVec3::ZERO, DVec3::X, 2.0 * DVec3::X);
+    assert!((segment_triangle_distance(DVec3::Y, DVec3::Y, &line) - 1.0).abs() < 1e-15);
 }

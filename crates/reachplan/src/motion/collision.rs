@@ -85,7 +85,7 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, Triangle};
 
-use super::mesh_bvh::{MeshBvh, segment_triangle_distance};
+use super::mesh_bvh::MeshBvh;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -1258,4 +1258,37 @@ pub fn segment_distance(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> f64 {
         }
     };
     ((p0 + d1 * s) - (q0 + d2 * t)).length()
+}
+
+/// The distance from segment `a`–`b` to triangle `t` (a degenerate triangle: to its edges).
+pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
+    let [p, q, r] = [t.a, t.b, t.c];
+    let n = (q - p).cross(r - p);
+    let (da, db) = (n.dot(a - p), n.dot(b - p));
+    if da * db <= 0.0 && da != db {
+        // The segment crosses the plane: at a point inside the triangle, they meet.
+        let x = a + (b - a) * (da / (da - db));
+        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+        if inside {
+            return 0.0;
+        }
+    }
+    let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| segment_distance(a, b, u, v));
+    let ends = [a, b].map(|x| point_triangle_distance(x, [p, q, r]));
+    edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
+}
+
+/// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
+/// else (or when the triangle is degenerate) to the nearest edge.
+fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
+    let n = (q - p).cross(r - p);
+    let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+    if inside && n.length() > 0.0 {
+        (x - p).dot(n).abs() / n.length()
+    } else {
+        [(p, q), (q, r), (r, p)]
+            .map(|(u, v)| segment_distance(x, x, u, v))
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
 }

@@ -7,8 +7,8 @@
 //!   [`LEAF_TRIANGLES`], a complete binary tree over the buckets (implicit, heap order), boxes
 //!   merged bottom-up: O(n log n) for the sort, O(n) for the rest. Parry's
 //!   [`TriMesh::new`](parry3d_f64::shape::TriMesh::new) builds its BVH by binned splits at
-//!   about 1.5 µs a triangle, 1.3 s for the wing at 852 k triangles, more than the whole plan
-//!   on the coarse mesh; this build takes about a tenth of that.
+//!   1.5–2.5 µs a triangle, 1.3–2.2 s for the wing at 852 k triangles, more than the whole plan
+//!   on the coarse mesh; this build takes 0.31 s there (DESIGN.md, #16).
 //! - **Culling**: the caller's test sees each node's box; parry's mesh queries cull by the other
 //!   shape's box alone, which on a fine mesh lets a long slanted link through to every triangle
 //!   in its box.
@@ -104,39 +104,6 @@ impl MeshBvh {
     }
 }
 
-/// The distance from segment `a`–`b` to triangle `t` (a degenerate triangle: to its edges).
-pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
-    let [p, q, r] = [t.a, t.b, t.c];
-    let n = (q - p).cross(r - p);
-    let (da, db) = (n.dot(a - p), n.dot(b - p));
-    if da * db <= 0.0 && da != db {
-        // The segment crosses the plane: at a point inside the triangle, they meet.
-        let x = a + (b - a) * (da / (da - db));
-        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
-        if inside {
-            return 0.0;
-        }
-    }
-    let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| super::collision::segment_distance(a, b, u, v));
-    let ends = [a, b].map(|x| point_triangle_distance(x, [p, q, r]));
-    edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
-}
-
-/// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
-/// else (or when the triangle is degenerate) to the nearest edge.
-fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
-    let n = (q - p).cross(r - p);
-    let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
-    if inside && n.length() > 0.0 {
-        (x - p).dot(n).abs() / n.length()
-    } else {
-        [(p, q), (q, r), (r, p)]
-            .map(|(u, v)| super::collision::segment_distance(x, x, u, v))
-            .into_iter()
-            .fold(f64::INFINITY, f64::min)
-    }
-}
-
 /// The low 21 bits of `x`, two zero bits after each.
 fn spread(x: u64) -> u64 {
     let mut x = x & 0x1f_ffff;
@@ -150,22 +117,6 @@ fn spread(x: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn segment_triangle_distances() {
-        let t = Triangle::new(DVec3::ZERO, DVec3::X, DVec3::Y);
-        let d = |a: [f64; 3], b: [f64; 3]| segment_triangle_distance(DVec3::from(a), DVec3::from(b), &t);
-        assert_eq!(d([0.2, 0.2, -1.0], [0.2, 0.2, 1.0]), 0.0);
-        assert!((d([0.2, 0.2, 0.5], [0.3, 0.2, 2.0]) - 0.5).abs() < 1e-15);
-        assert!((d([2.0, 0.0, 0.0], [3.0, 0.0, 0.0]) - 1.0).abs() < 1e-15);
-        assert!((d([-1.0, -1.0, 0.0], [-1.0, -1.0, 0.0]) - 2f64.sqrt()).abs() < 1e-15);
-        // Passing over an edge, above the plane.
-        assert!((d([0.5, 0.5, 0.3], [0.5, 0.5, 0.3]) - 0.3).abs() < 1e-15);
-        assert!((d([1.0, 1.0, -1.0], [1.0, 1.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-15);
-        // A degenerate triangle: its edges.
-        let line = Triangle::new(DVec3::ZERO, DVec3::X, 2.0 * DVec3::X);
-        assert!((segment_triangle_distance(DVec3::Y, DVec3::Y, &line) - 1.0).abs() < 1e-15);
-    }
 
     #[test]
     fn spread_interleaves() {
