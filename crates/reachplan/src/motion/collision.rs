@@ -20,12 +20,13 @@
 //!   parry round shapes (`RoundCuboid`, `RoundCylinder`, `RoundConvexPolyhedron`, the margin as
 //!   border radius: the exact Minkowski sum with a ball of radius `margin_m`; a hull is built
 //!   once, at model build). The mobile base is a box over its footprint from the floor to
-//!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a parry
-//!   [`TriMesh`](parry3d_f64::shape::TriMesh) (surface only: a shape wholly inside a closed mesh
+//!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a triangle
+//!   mesh, [`MeshBvh`](super::mesh_bvh::MeshBvh) (surface only: a shape wholly inside a closed mesh
 //!   is not seen, which the segment check's bound rules out for motions that start outside).
 //! - **Narrow phase**: capsule–capsule in closed form (segment distance ≤ radius sum: the
 //!   presets' path, unchanged); every other pair by parry's `intersection_test` (GJK on the
-//!   round shapes; BVH for the mesh); a shape against the floor by its support point along −z.
+//!   round shapes; against the mesh, per triangle in the BVH nodes near the shape's enclosing
+//!   capsule); a shape against the floor by its support point along −z.
 //! - **Self-collision** (MoveIt's SRDF rules, found by sampling at model build): a pair is not
 //!   checked when its shapes ride on one rigid body or on neighbouring ones (frames `k` and
 //!   `k + 1`; the tool rides with frame 6; the base is the neighbour of frame 0 only), when the
@@ -79,9 +80,12 @@
 //!   of [`Body::InvalidInput`] with itself, never a panic.
 
 use glam::{DMat3, DQuat, DVec3};
+use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, TriMesh as ParryMesh};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, Triangle};
+
+use super::mesh_bvh::MeshBvh;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -403,7 +407,7 @@ pub struct CollisionModel {
     tip_holder: Option<usize>,
     boxes: Vec<SceneBox>,
     scene_aabb: Aabb,
-    mesh: Option<(ParryMesh, Aabb)>,
+    mesh: Option<(MeshBvh, Aabb)>,
     obstacle_names: Vec<String>,
 }
 
@@ -729,8 +733,7 @@ impl CollisionModel {
                         format!("`{}`: triangle {t:?} indexes past its {n} vertices", w.source),
                     ));
                 }
-                let pm = ParryMesh::new(m.vertices.clone(), m.triangles.clone())
-                    .map_err(|e| Error::param("workpiece", format!("`{}`: {e}", w.source)))?;
+                let pm = MeshBvh::new(&m.vertices, &m.triangles);
                 let (lo, hi) = m.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
                 let aabb = Aabb { lo, hi };
                 scene_aabb = scene_aabb.union(&aabb);
@@ -1138,7 +1141,10 @@ impl CollisionModel {
         if let Some((mesh, maabb)) = &self.mesh {
             if let Some((aabb, pose, cuboid)) = &base_world
                 && aabb.overlaps(maabb)
-                && query::intersection_test(pose, cuboid, &Pose::IDENTITY, mesh).unwrap_or(true)
+                && mesh.any(
+                    |b| b.intersects(&cuboid.compute_aabb(pose)),
+                    |t| query::intersection_test(&Pose::IDENTITY, t, pose, cuboid).unwrap_or(true),
+                )
             {
                 return Some(Contact { a: Body::Base, b: Body::Workpiece });
             }
@@ -1164,12 +1170,18 @@ impl CollisionModel {
                         continue;
                     }
                     let hit = match &self.shapes[i].geom {
-                        Geom::Capsule => capsule_shape(p, mesh),
-                        Geom::Convex { shape, .. } => {
-                            capsule_shape(p, mesh)
-                                && query::intersection_test(&p.pose(), shape.as_ref(), &Pose::IDENTITY, mesh)
+                        Geom::Capsule => {
+                            let cap = Capsule::new(p.a, p.b, p.r);
+                            mesh_near_capsule(&p, mesh, |t| {
+                                query::intersection_test(&Pose::IDENTITY, t, &Pose::IDENTITY, &cap)
                                     .unwrap_or(true)
+                            })
                         }
+                        // The enclosing capsule holds the shape: a triangle it misses, the shape misses.
+                        Geom::Convex { shape, .. } => mesh_near_capsule(&p, mesh, |t| {
+                            query::intersection_test(&Pose::IDENTITY, t, &p.pose(), shape.as_ref())
+                                .unwrap_or(true)
+                        }),
                     };
                     if hit {
                         return Some(Contact { a: self.shapes[i].body, b: Body::Workpiece });
@@ -1261,14 +1273,33 @@ impl CollisionModel {
                     continue;
                 }
                 if p.aabb.grown(cap).overlaps(maabb) {
-                    out.scene_m = out.scene_m.min(self.shape_distance(i, p, &Pose::IDENTITY, mesh));
+                    // Every triangle within the cap of the shape's enclosing capsule.
+                    let best = std::cell::Cell::new(out.scene_m);
+                    mesh_near_capsule(&p.grown(cap), mesh, |t| {
+                        best.set(best.get().min(self.shape_distance(i, p, &Pose::IDENTITY, t)));
+                        false
+                    });
+                    out.scene_m = best.get();
                 }
             }
             if let Some((aabb, pose, cuboid)) = &base_world
                 && aabb.grown(cap).overlaps(maabb)
             {
-                let d = capped_distance(pose, cuboid, &Pose::IDENTITY, mesh);
-                out.base_m = out.base_m.min(d);
+                let near = aabb.grown(cap);
+                mesh.any(
+                    |b| {
+                        (b.mins.x <= near.hi.x)
+                            & (b.mins.y <= near.hi.y)
+                            & (b.mins.z <= near.hi.z)
+                            & (near.lo.x <= b.maxs.x)
+                            & (near.lo.y <= b.maxs.y)
+                            & (near.lo.z <= b.maxs.z)
+                    },
+                    |t| {
+                        out.base_m = out.base_m.min(capped_distance(pose, cuboid, &Pose::IDENTITY, t));
+                        false
+                    },
+                );
             }
         }
         out
@@ -1475,9 +1506,53 @@ fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
     query::intersection_test(&Pose::IDENTITY, &cap, pose, cuboid).unwrap_or(true)
 }
 
-fn capsule_shape(p: Placed, shape: &ParryMesh) -> bool {
-    let cap = Capsule::new(p.a, p.b, p.r);
-    query::intersection_test(&Pose::IDENTITY, &cap, &Pose::IDENTITY, shape).unwrap_or(true)
+/// Slack of [`mesh_near_capsule`]'s node test, m: far below any margin, far above rounding.
+const NEAR_SLACK_M: f64 = 1e-6;
+
+/// Whether `hit` holds for a triangle of `mesh` that may touch the capsule of `p` (the mesh's
+/// frame is the world's).
+///
+/// Culling by the capsule's bounding box alone (parry's mesh queries) lets a long slanted link
+/// near a fine mesh through to every triangle in its box: 10⁵ of them on the wing at CAD
+/// resolution. A node here must also come within the capsule's radius of its segment (by the
+/// node's bounding sphere), so the triangles tested are those near the capsule; each is tested
+/// as parry's mesh test does (triangle first), so the answers are parry's.
+fn mesh_near_capsule(p: &Placed, mesh: &MeshBvh, hit: impl Fn(&Triangle) -> bool) -> bool {
+    let cap_box = Capsule::new(p.a, p.b, p.r).compute_aabb(&Pose::IDENTITY);
+    let reach = p.r + NEAR_SLACK_M;
+    // A box grown by the radius holds every point within it (and some more, at the corners).
+    let grow = DVec3::splat(reach);
+    mesh.any(
+        |b| {
+            let c = b.center();
+            b.intersects(&cap_box)
+                && segment_distance(p.a, p.b, c, c) <= reach + b.half_extents().length()
+                && segment_meets_box(p.a, p.b, b.mins - grow, b.maxs + grow)
+        },
+        // The closed-form distance first: GJK only for triangles the capsule may touch.
+        |t| segment_triangle_distance(p.a, p.b, t) <= reach && hit(t),
+    )
+}
+
+/// Whether the segment `a`–`b` meets the box `[lo, hi]` (slab test, boundary included).
+fn segment_meets_box(a: DVec3, b: DVec3, lo: DVec3, hi: DVec3) -> bool {
+    let d = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for k in 0..3 {
+        if d[k].abs() < 1e-300 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return false;
+            }
+            continue;
+        }
+        let (u, v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
+        t0 = t0.max(u.min(v));
+        t1 = t1.min(u.max(v));
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
 }
 
 /// The distance between segments `p0p1` and `q0q1` (closed form, degenerate segments included).
@@ -1513,4 +1588,37 @@ pub fn segment_distance(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> f64 {
         }
     };
     ((p0 + d1 * s) - (q0 + d2 * t)).length()
+}
+
+/// The distance from segment `a`–`b` to triangle `t` (a degenerate triangle: to its edges).
+pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
+    let [p, q, r] = [t.a, t.b, t.c];
+    let n = (q - p).cross(r - p);
+    let (da, db) = (n.dot(a - p), n.dot(b - p));
+    if da * db <= 0.0 && da != db {
+        // The segment crosses the plane: at a point inside the triangle, they meet.
+        let x = a + (b - a) * (da / (da - db));
+        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+        if inside {
+            return 0.0;
+        }
+    }
+    let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| segment_distance(a, b, u, v));
+    let ends = [a, b].map(|x| point_triangle_distance(x, [p, q, r]));
+    edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
+}
+
+/// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
+/// else (or when the triangle is degenerate) to the nearest edge.
+fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
+    let n = (q - p).cross(r - p);
+    let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+    if inside && n.length() > 0.0 {
+        (x - p).dot(n).abs() / n.length()
+    } else {
+        [(p, q), (q, r), (r, p)]
+            .map(|(u, v)| segment_distance(x, x, u, v))
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
+    }
 }

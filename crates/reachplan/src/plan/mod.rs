@@ -141,6 +141,7 @@ pub fn run(
                     .is_some_and(|qh| model.collides_at(base, &qh, Some(&hole)).is_none())
             })
     };
+    let floor_obstacles = scene.floor_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
     let inputs = PlacementInputs {
         robot,
         targets: &task.targets,
@@ -148,6 +149,7 @@ pub fn run(
         bigraph: &bigraph,
         databases: &databases,
         scene: &scene,
+        floor: &floor_obstacles,
         frame: &frame,
         azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
         roll_step,
