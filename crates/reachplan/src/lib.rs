@@ -21,14 +21,16 @@
 //! let plan = &outcome.plan;
 //! assert!(plan.unreachable.is_empty());
 //! assert_eq!(plan.clusters.len(), 2); // the paper's two base poses
-//! // Every target is visited once, and the visit's joints put the tool on it (FK).
+//! // Every target is visited once; the visit's joints put the tool at its pre-pose (FK), the
+//! // standoff before the target, from where the drilling cycle goes straight to it.
 //! let visits = plan.visits.as_ref().unwrap();
 //! assert_eq!(visits.len(), task.targets.len());
 //! for v in visits {
 //!     let base = plan.clusters[v.cluster].base;
 //!     let tool = robot.tool_pose(&base, &v.joints);
 //!     let target = &task.targets[v.target];
-//!     assert!((tool.translation - target.position).length() < 1e-6);
+//!     let pre_pose = target.position - plan.standoff_m * target.direction;
+//!     assert!((tool.translation - pre_pose).length() < 1e-6);
 //!     assert!(robot.arm.within_limits(&v.joints));
 //! }
 //! let motion = plan.metrics.motion.as_ref().unwrap();

@@ -41,7 +41,7 @@ fn both_baselines_plan_both_wing_tasks_validly() {
     }) {
         let o = baseline(&task, method, Stage::Sequence);
         assert!(o.plan.unreachable.is_empty(), "{method:?} lost {:?}", o.plan.unreachable);
-        check_sequence(&task, &o, 0.0);
+        check_sequence(&task, &o);
         check_free(&task, &o);
         let b = o.plan.metrics.method.as_ref().expect("the method's figures");
         assert_eq!(b.method, method.name());

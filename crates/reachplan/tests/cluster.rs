@@ -4,6 +4,7 @@ use reachplan::bigraph::{BigraphMode, Unreachable};
 use reachplan::cluster::{best_window, circular_range};
 use reachplan::cover::SolverKind;
 use reachplan::glam::DVec3;
+use reachplan::motion::trajectory::MotionParams;
 use reachplan::plan::config::{BigraphConfig, ClusterConfig};
 use reachplan::plan::{self, CoverPlacement, Outcome, PlanConfig, Stage};
 use reachplan::reach::RobotFrame;
@@ -12,9 +13,12 @@ use reachplan::task::{Target, Task, scenarios};
 
 use crate::common::{ROLL_30, config_to, drill_robot as robot, plan as run};
 
-/// Every test here stops after the cluster stage.
+/// Every test here stops after the cluster stage, with the tool tips on the holes (standoff 0:
+/// the paper's placement problem; the default 0.04 m pre-pose standoff moves the tips off the
+/// surface, and the wing then needs a fifth base pose for 2 holes).
 fn config() -> PlanConfig {
-    config_to(Stage::Cluster)
+    let c = config_to(Stage::Cluster);
+    PlanConfig { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..c.motion }, ..c }
 }
 
 /// Everything a plan promises, checked independently of how it was made.

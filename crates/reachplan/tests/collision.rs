@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 
 use reachplan::glam::DVec3;
-use reachplan::motion::collision::{Body, CollisionModel, CollisionParams, lerp, segment_distance};
+use reachplan::motion::collision::{Body, CollisionModel, CollisionParams, Hole, lerp, segment_distance};
 use reachplan::motion::rrt::{RrtParams, RrtStatus, rrt_connect};
 use reachplan::plan::{self, PlanConfig};
 use reachplan::robot::{BasePose, Joints, Robot, presets};
@@ -156,8 +156,11 @@ fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
 }
 
 /// The clusters only: these tests look at the cluster stage's base poses.
+/// Without a standoff, the paper's composition (no drilling cycle: the bit's end is exempt).
 fn plan_config(standoff_m: f64) -> PlanConfig {
-    PlanConfig { standoff_m, ..crate::common::config_to(plan::Stage::Cluster) }
+    let c = crate::common::config_to(plan::Stage::Cluster);
+    let motion = reachplan::motion::trajectory::MotionParams { drill_cycle: standoff_m > 0.0, ..c.motion };
+    PlanConfig { standoff_m, motion, ..c }
 }
 
 /// For every target of a plan's clusters, the IK configurations at the standoff tip from its
@@ -297,7 +300,14 @@ fn the_swept_bound_holds_for_every_robot_point() {
             let f = robot.arm.link_frames(q);
             let mut v: Vec<DVec3> = f.iter().map(|t| t.translation).collect();
             for c in &m.geometry().tool {
-                let (a, b, _) = c.capsule().unwrap();
+                // A capsule's ends; a cylinder's (the drill housing's) ends on its axis.
+                let (a, b) = match (c.capsule(), &c.kind) {
+                    (Some((a, b, _)), _) => (a, b),
+                    (None, ShapeKind::Cylinder { half_length_m: h, .. }) => {
+                        (c.pose.transform_point(-h * DVec3::Z), c.pose.transform_point(h * DVec3::Z))
+                    }
+                    (None, _) => (c.pose.translation, c.pose.translation),
+                };
                 v.push(f[6].transform_point(a));
                 v.push(f[6].transform_point(b));
             }
@@ -439,28 +449,48 @@ fn segment_distance_handles_parallel_and_degenerate_segments() {
 }
 
 #[test]
-fn the_tip_exemption_lets_the_bit_touch_the_workpiece() {
+fn the_bit_touches_the_workpiece_only_at_its_own_hole() {
     let robot = robot();
     let task = scenarios::wing();
-    let base = BasePose::new(-0.75, 0.0, 0.0);
+    // The default plan's first base pose (0.75 m would bring the base within 2 cm of the table).
+    let base = BasePose::new(-0.81, 0.0, 0.0);
     let target = &task.targets[9 * 24 + 12]; // row 10, middle of the span
-    // No margin: with the tip on the hole, the housing's nose is 0.05 m from the surface, which
-    // the default 0.01 m margin (housing radius 0.04 m + 0.01 m) would just touch.
-    let params = CollisionParams { margin_m: 0.0, ..CollisionParams::default() };
+    let neighbour = &task.targets[9 * 24 + 13];
+    // The default margins: the flat-nosed housing ends 5 cm behind the tip, clear of a 1 cm margin.
+    let params = CollisionParams::default();
+    let m = CollisionModel::new(&robot, &scenarios::wing_scene(), params).unwrap();
     let exempt = CollisionModel::new(
         &robot,
         &scenarios::wing_scene(),
         CollisionParams { tip_exempt_m: 0.03, ..params },
     )
     .unwrap();
-    let strict = CollisionModel::new(&robot, &scenarios::wing_scene(), params).unwrap();
-    // The tool tip on the hole itself: with the bit's last 3 cm exempt some configuration is
-    // free; without, every one touches the workpiece.
+    let hole = |t: &reachplan::task::Target| Hole {
+        point: t.position,
+        direction: t.direction,
+        radius_m: params.hole_radius_m,
+    };
+    // The tool tip on the hole itself: every configuration touches the workpiece (the bit),
+    // unless the bit drills that hole (or its end is exempt everywhere); the neighbouring hole's
+    // cylinder does not exempt it.
     let configs = robot.ik_target(&base, target.position, target.direction, crate::common::ROLL_30);
     assert!(!configs.is_empty());
-    assert!(configs.iter().all(|q| strict.collides(&base, &q.joints).is_some()));
+    let contacts: Vec<String> = configs
+        .iter()
+        .filter_map(|q| m.collides_at(&base, &q.joints, Some(&hole(target))))
+        .map(|c| m.describe(&c))
+        .collect();
+    assert!(contacts.len() < configs.len(), "every configuration collides at its own hole: {contacts:?}");
+    assert!(configs.iter().all(|q| m.collides(&base, &q.joints).is_some()));
+    assert!(configs.iter().all(|q| m.collides_at(&base, &q.joints, Some(&hole(neighbour))).is_some()));
+    assert!(configs.iter().any(|q| m.collides(&base, &q.joints).map(|c| c.b) == Some(Body::Workpiece)));
     assert!(configs.iter().any(|q| exempt.collides(&base, &q.joints).is_none()));
-    assert!(configs.iter().any(|q| strict.collides(&base, &q.joints).map(|c| c.b) == Some(Body::Workpiece)));
+    // Clearance at its own hole: the bit left out, the rest keeps the margin.
+    let free =
+        configs.iter().find(|q| m.collides_at(&base, &q.joints, Some(&hole(target))).is_none()).unwrap();
+    let c = m.clearance(&base, &free.joints, Some(&hole(target)));
+    assert!(c.scene_m >= params.margin_m && c.self_m >= params.self_margin_m, "{c:?}");
+    assert_eq!(m.clearance(&base, &free.joints, None).scene_m, 0.0, "the bit touches the surface");
 }
 
 // ---- General shapes (#15): a robot built from shapes on a simple chain ----
@@ -584,12 +614,12 @@ fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
     let bent = deg([30.0, 45.0, 60.0, 0.0, 30.0, 0.0]);
     let c = m.collides(&BasePose::default(), &bent);
     assert_eq!(c, None, "{:?}", c.map(|c| m.describe(&c)));
-    // Forearm folded back down along the upper arm: the wrist (frame 5's stand-in capsule, named
-    // after its URDF link) meets the shoulder sphere.
+    // Forearm folded back down along the upper arm: the wrist (its hull, named after its URDF
+    // link) meets the shoulder sphere within the 5 mm self margin.
     let folded = deg([0.0, 0.0, 165.0, 0.0, 0.0, 0.0]);
     let c = m.collides(&BasePose::default(), &folded).expect("folded arm collides");
-    assert_eq!(m.describe(&c), "wrist_2_link ↔ shoulder_link");
-    assert_eq!((c.a, c.b), (Body::Link(5), Body::Shape(1)));
+    assert_eq!(m.describe(&c), "shoulder_link ↔ wrist_1_link");
+    assert!(m.self_pairs().contains(&(c.a, c.b)));
     // An obstacle beside the forearm's hull.
     let m = CollisionModel::new(&robot, &box_scene(vec![post_box()]), CollisionParams::default()).unwrap();
     let c = m.collides(&BasePose::default(), &[0.0; 6]).expect("1 cm margin reaches the post");

@@ -130,7 +130,8 @@ mod topp_properties {
 }
 
 mod trajectory {
-    use reachplan::motion::trajectory::{MotionLimits, MotionParams, limits_for};
+    use reachplan::motion::collision::Hole;
+    use reachplan::motion::trajectory::{MotionLimits, MotionParams, SamplePhase, limits_for};
     use reachplan::plan::{self, PlanConfig, Stage};
     use reachplan::robot::{BaseLimits, BasePose, presets, wrap_angle};
     use reachplan::task::scenarios;
@@ -216,14 +217,18 @@ mod trajectory {
             let o = run_plan(&task, &config(limits, dwell));
             let visits = o.plan.visits.as_ref().unwrap();
             let s = o.plan.trajectory.as_ref().unwrap();
-            // Every visit appears, in order, on a sample holding its configuration.
-            let marked: Vec<(usize, &reachplan::motion::trajectory::Sample)> =
-                s.iter().filter_map(|x| x.visit.map(|k| (k, x))).collect();
-            assert_eq!(marked.iter().map(|m| m.0).collect::<Vec<_>>(), (0..visits.len()).collect::<Vec<_>>());
-            for (k, x) in &marked {
-                assert_eq!(x.joints, visits[*k].joints);
-                let c = &o.plan.clusters[visits[*k].cluster].base;
-                assert_eq!(x.base, [c.x, c.y, c.yaw]);
+            // Every visit's drilling cycle appears, in order, starting from a sample holding its
+            // (pre-pose) configuration at its cluster's base.
+            let mut order: Vec<usize> = s.iter().filter_map(|x| x.visit).collect();
+            order.dedup();
+            assert_eq!(order, (0..visits.len()).collect::<Vec<_>>());
+            for (k, v) in visits.iter().enumerate() {
+                let first = s.iter().position(|x| x.visit == Some(k)).unwrap();
+                assert_eq!(s[first].joints, v.joints, "visit {k}");
+                assert_eq!(s[first].phase, SamplePhase::Approach, "visit {k}");
+                assert!(s.iter().any(|x| x.visit == Some(k) && x.phase == SamplePhase::Dwell), "visit {k}");
+                let c = &o.plan.clusters[v.cluster].base;
+                assert_eq!(s[first].base, [c.x, c.y, c.yaw]);
             }
             // Dense sampling, finite differences within the limits, footprints clear.
             let (vel, _, base_limits) = limits_for(&robot, limits);
@@ -248,25 +253,36 @@ mod trajectory {
                 );
             }
             let m = o.plan.metrics.motion.as_ref().unwrap();
-            assert!((m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s)).abs() < 1e-6);
+            assert!(
+                (m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s + m.approach_time_s)).abs()
+                    < 1e-6
+            );
+            assert!(m.drill_cycle && m.approach_time_s > 0.0);
             assert!((m.dwell_time_s - dwell * visits.len() as f64).abs() < 1e-9);
             assert!(m.unplanned_moves.is_empty(), "{:?}", m.unplanned_moves);
-            // No sample collides (the model the planner used: margin 0, the bit exempt at holes).
-            let model = reachplan::motion::collision::CollisionModel::new(
-                &robot,
-                &task.scene,
-                reachplan::motion::collision::CollisionParams {
-                    tip_exempt_m: plan::BIT_LENGTH_M,
-                    ..PlanConfig::default().collision
-                },
-            )
-            .unwrap();
-            for x in s.iter().step_by(7) {
+            // No sample collides with the margins (the bit at its own hole only in its cycle).
+            let config = PlanConfig::default();
+            let model =
+                reachplan::motion::collision::CollisionModel::new(&robot, &task.scene, config.collision)
+                    .unwrap();
+            for x in s {
                 let p = BasePose::new(x.base[0], x.base[1], x.base[2]);
-                if let Some(c) = model.collides(&p, &x.joints) {
+                let hole = x.visit.map(|k| {
+                    let t = &task.targets[visits[k].target];
+                    Hole {
+                        point: t.position,
+                        direction: t.direction,
+                        radius_m: config.collision.hole_radius_m,
+                    }
+                });
+                if let Some(c) = model.collides_at(&p, &x.joints, hole.as_ref()) {
                     panic!("sample at {:.2} s collides: {}", x.t, model.describe(&c));
                 }
             }
+            let margins = m.margins;
+            assert!(m.min_clearance.scene_m >= margins.scene_m, "{:?}", m.min_clearance);
+            assert!(m.min_clearance.self_m >= margins.self_m, "{:?}", m.min_clearance);
+            assert!(m.min_clearance.base_m >= margins.base_m, "{:?}", m.min_clearance);
             // Starts and ends at home, at rest.
             assert_eq!(s[0].joints, robot.home.arm);
             assert_eq!(s.last().unwrap().joints, robot.home.arm);
@@ -280,9 +296,11 @@ mod trajectory {
 
     #[test]
     fn the_paper_limits_are_slower_than_the_full_ones() {
+        // The paper's composition (no drilling cycle, whose feed speed both limits share).
         let task = scenarios::wing_one_side();
-        let full = run_plan(&task, &config(MotionLimits::Full, 0.0));
-        let paper = run_plan(&task, &config(MotionLimits::PaperCode, 0.0));
+        let off = |c: PlanConfig| PlanConfig { motion: MotionParams { drill_cycle: false, ..c.motion }, ..c };
+        let full = run_plan(&task, &off(config(MotionLimits::Full, 0.0)));
+        let paper = run_plan(&task, &off(config(MotionLimits::PaperCode, 0.0)));
         let t = |o: &plan::Outcome| o.plan.metrics.motion.as_ref().unwrap().motion_time_s;
         assert!(t(&paper) > 2.0 * t(&full), "{} vs {}", t(&paper), t(&full));
     }

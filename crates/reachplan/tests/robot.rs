@@ -2,7 +2,7 @@
 
 use proptest::prelude::*;
 use reachplan::glam::{DQuat, DVec3};
-use reachplan::robot::{IkBackend, Iso3, Joints, Robot, presets};
+use reachplan::robot::{IkBackend, Iso3, Joints, Robot, ShapeKind, presets};
 
 use crate::common::{read_numeric_csv, shared_or_skip};
 
@@ -448,14 +448,17 @@ fn presets_keep_their_collision_geometry() {
     let tool = &drill.geometry.tool;
     let names: Vec<&str> = tool.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["drill bracket", "drill housing", "drill bit"]);
-    let caps: Vec<(DVec3, DVec3, f64)> = tool.iter().map(|c| c.capsule().unwrap()).collect();
-    assert_eq!(caps.iter().map(|c| c.2).collect::<Vec<_>>(), [0.02, 0.04, 0.005]);
+    let (bracket, bit) = (tool[0].capsule().unwrap(), tool[2].capsule().unwrap());
+    assert_eq!((bracket.2, bit.2), (0.02, 0.005));
     let tip = drill.tool.translation;
-    assert_eq!(caps[2].1, tip);
-    assert!((caps[1].1 - (tip - 0.05 * DVec3::Z)).length() < 1e-15);
-    assert!((caps[1].0 - (tip - 0.25 * DVec3::Z)).length() < 1e-15);
-    assert_eq!(caps[0].0, DVec3::new(0.0, 0.0, 0.02));
-    assert_eq!(caps[0].1, DVec3::new(tip.x, tip.y, 0.02));
+    assert_eq!(bit.1, tip);
+    assert!((bit.0 - (tip - 0.05 * DVec3::Z)).length() < 1e-15);
+    assert_eq!(bracket.0, DVec3::new(0.0, 0.0, 0.02));
+    assert_eq!(bracket.1, DVec3::new(tip.x, tip.y, 0.02));
+    // The housing is a flat-nosed cylinder from 0.25 m to 0.05 m behind the tip.
+    assert_eq!(tool[1].kind, ShapeKind::Cylinder { radius_m: 0.04, half_length_m: 0.10 });
+    assert!((tool[1].pose.translation - (tip - 0.15 * DVec3::Z)).length() < 1e-15);
+    assert!((tool[1].pose.rotation * DVec3::Z - DVec3::Z).length() < 1e-15);
 }
 
 /// A fixed VS-087 (preset arm) with `geometry` appended to its description.
@@ -485,9 +488,18 @@ fn a_robot_file_without_geometry_takes_the_preset_arms_radii_or_the_derived_defa
     assert_eq!(with.geometry.link_radii_m, paper.link_radii_m);
     assert_eq!(with.geometry.tool.len(), 3);
     for (a, b) in with.geometry.tool.iter().zip(&paper.tool) {
-        let ((a0, a1, ar), (b0, b1, br)) = (a.capsule().unwrap(), b.capsule().unwrap());
-        assert_eq!((&a.name, ar), (&b.name, br));
-        assert!((a0 - b0).length() < 1e-12 && (a1 - b1).length() < 1e-12, "{a:?} vs {b:?}");
+        assert_eq!(a.name, b.name);
+        match (a.capsule(), b.capsule()) {
+            (Some((a0, a1, ar)), Some((b0, b1, br))) => {
+                assert_eq!(ar, br);
+                assert!((a0 - b0).length() < 1e-12 && (a1 - b1).length() < 1e-12, "{a:?} vs {b:?}");
+            }
+            _ => {
+                assert_eq!(a.kind, b.kind);
+                assert!((a.pose.translation - b.pose.translation).length() < 1e-12, "{a:?} vs {b:?}");
+                assert!(a.pose.rotation.angle_between(b.pose.rotation) < 1e-12, "{a:?} vs {b:?}");
+            }
+        }
     }
 }
 

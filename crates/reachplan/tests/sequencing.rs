@@ -1,5 +1,6 @@
 //! ⑥ Sequencing a plan: visits reach their targets, tours are permutations, costs add up.
 
+use reachplan::motion::trajectory::MotionParams;
 use reachplan::plan::config::SequenceConfig;
 use reachplan::plan::{Outcome, PlanConfig, Stage};
 use reachplan::robot::presets;
@@ -15,7 +16,9 @@ fn config() -> PlanConfig {
     config_to(Stage::Sequence)
 }
 
-pub(crate) fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
+/// The plan's visits put the tool tip at each target's pre-pose (its `standoff_m` before it).
+pub(crate) fn check_sequence(task: &Task, o: &Outcome) {
+    let standoff = o.plan.standoff_m;
     let robot = presets::preset("vs087-ridgeback-drill").unwrap();
     let p = &o.plan;
     let order = p.base_tour.as_ref().expect("a base tour");
@@ -83,7 +86,7 @@ pub(crate) fn check_sequence(task: &Task, o: &Outcome, standoff: f64) {
 fn the_wing_sequence_reaches_every_target() {
     let task = scenarios::wing();
     let o = run(&task, &config());
-    check_sequence(&task, &o, 0.0);
+    check_sequence(&task, &o);
 }
 
 #[test]
@@ -96,9 +99,15 @@ fn the_global_target_tour_and_a_standoff_also_reach_every_target() {
             ..config()
         },
     );
-    check_sequence(&task, &o, 0.0);
-    let o = run(&task, &PlanConfig { standoff_m: 0.04, ..config() });
-    check_sequence(&task, &o, 0.04);
+    check_sequence(&task, &o);
+    assert_eq!(o.plan.standoff_m, 0.04);
+    // The tips on the holes (the paper's plans).
+    let c = config();
+    let o = run(
+        &task,
+        &PlanConfig { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..c.motion }, ..c },
+    );
+    check_sequence(&task, &o);
 }
 
 #[test]
@@ -155,6 +164,7 @@ mod random_panels {
     use proptest::prelude::*;
     use reachplan::choice::Choice;
     use reachplan::cover::SolverKind;
+    use reachplan::motion::trajectory::MotionParams;
     use reachplan::plan::config::{ClusterConfig, SequenceConfig};
     use reachplan::plan::{PlanConfig, Stage};
     use reachplan::sequence::plan::TargetTour;
@@ -189,6 +199,7 @@ mod random_panels {
                     ..SequenceConfig::default()
                 },
                 standoff_m: standoff,
+                motion: MotionParams { drill_cycle: standoff > 0.0, ..MotionParams::default() },
                 seed,
                 ..config()
             };
@@ -196,7 +207,8 @@ mod random_panels {
             prop_assert!(o.plan.unreachable.is_empty(), "unreachable panel targets: {:?}", o.plan.unreachable);
             prop_assert_eq!(o.plan.visits.as_ref().map(Vec::len), Some(task.targets.len()));
             prop_assert!(o.plan.trajectory.is_none(), "the Sequence stage plans no trajectory");
-            check_sequence(&task, &o, standoff);
+            prop_assert_eq!(o.plan.standoff_m, standoff);
+            check_sequence(&task, &o);
         }
     }
 }

@@ -34,6 +34,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let task = scenarios::scenario(&a.scenario)?;
     let mut config = PlanConfig { reach: a.db.params()?, seed: a.seed, ..PlanConfig::default() };
     config.motion.limits = a.motion_limits;
+    // The paper's composition: point-to-point visits at the 0.04 m standoff, no drilling cycle.
+    config.motion.drill_cycle = false;
     config.rrt.seed = a.seed;
     let rows = compare::compare(&robot, &task, &config, &|_, _, _| {}, None)?;
     if a.json {

@@ -153,6 +153,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let one_side = reachplan::task::scenarios::scenario("wing-one-side")?;
     let mut cfg = PlanConfig::default();
     cfg.motion.limits = reachplan::motion::trajectory::MotionLimits::PaperCode;
+    // The paper's composition: point-to-point visits at the 0.04 m standoff, no drilling cycle.
+    cfg.motion.drill_cycle = false;
     let rows = compare::compare(&robot, &one_side, &cfg, &|_, _, _| {}, None)?;
     md += "\n## Table II: the baselines (`reachplan bench compare`)\n\n";
     md += &compare::table_markdown(&rows, &one_side, &robot.name);

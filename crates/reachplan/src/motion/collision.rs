@@ -21,7 +21,7 @@
 //!   border radius: the exact Minkowski sum with a ball of radius `margin_m`; a hull is built
 //!   once, at model build). The mobile base is a box over its footprint from the floor to
 //!   `height_m`; the floor is the plane z = 0; obstacles are boxes; the workpiece is a triangle
-//!   mesh, [`MeshBvh`](super::mesh_bvh::MeshBvh) (surface only: a shape wholly inside a closed mesh
+//!   mesh, [`MeshBvh`] (surface only: a shape wholly inside a closed mesh
 //!   is not seen, which the segment check's bound rules out for motions that start outside).
 //! - **Narrow phase**: capsule–capsule in closed form (segment distance ≤ radius sum: the
 //!   presets' path, unchanged); every other pair by parry's `intersection_test` (GJK on the

@@ -9,7 +9,7 @@
 //!   configuration is its *pre-pose* (the tool tip on the hole's axis, the plan's `standoff_m`
 //!   before the target); transfers run pre-pose to pre-pose ([`SamplePhase::Transfer`]); at each
 //!   visit the tool moves straight along the axis to the hole ([`SamplePhase::Approach`], a
-//!   [`drill::ApproachPath`] timed by TOPP-RA under the joint limits and
+//!   [`ApproachPath`] timed by TOPP-RA under the joint limits and
 //!   [`MotionParams::approach_speed_m_s`]), holds for `dwell_s` ([`SamplePhase::Dwell`], at
 //!   least one sample at the hole) and comes back the same way ([`SamplePhase::Retract`]).
 //!   Every sample of the cycle carries the visit's index. Off, a visit is the single
@@ -560,7 +560,9 @@ pub fn build(
             };
             let hole = cycle.map_or(goal, |cy| cy.path.hole());
             if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
-                // Straight to the hole, the spline's end exactly at the end.
+                // Straight to the hole from the pre-pose (the cycle's first sample), the spline's
+                // end exactly at the end.
+                b.hold(&at, goal, SamplePhase::Approach, Some(k));
                 let d = tp.duration();
                 b.piece(d, SamplePhase::Approach, Some(k), |tau| (at, spline.eval(tp.state_at(tau).0).0));
                 approach_time += d;

@@ -279,6 +279,14 @@ impl PlanConfig {
         self.sequence.validate().map_err(nested("sequence"))?;
         non_negative("motion.dwell_s", self.motion.dwell_s)?;
         positive("motion.approach_speed_m_s", self.motion.approach_speed_m_s)?;
+        if self.motion.drill_cycle && self.standoff_m == 0.0 {
+            return Err(Error::param(
+                "motion.drill_cycle",
+                "the drilling cycle approaches each hole from its pre-pose `standoff_m` before it, and \
+                 standoff_m = 0 leaves no approach: give a standoff (0.04 m by default) or turn the \
+                 cycle off (`drill_cycle = false`, `--drill-cycle off`)",
+            ));
+        }
         positive("motion.line_tolerance_m", self.motion.line_tolerance_m)?;
         positive("motion.sample_dt_s", self.motion.sample_dt_s)?;
         if !(2..=MAX_TOPP_GRID_POINTS).contains(&self.motion.topp_grid_points) {

@@ -498,7 +498,7 @@ pub const VISIT_TOL_RAD: f64 = 1e-6;
 
 /// Check 4: every target not in `plan.unreachable` is visited exactly once, none of those is;
 /// the visits' markers run 0, 1, … in trajectory order; visit `k` has a sample (marked `k`, and
-/// in phase dwell when phases exist) holding its joints (1e-9 rad) at its cluster's base pose
+/// in phase approach — the cycle's first sample, at the pre-pose — when phases exist) holding its joints (1e-9 rad) at its cluster's base pose
 /// (1e-9); that configuration puts the tool tip at `position − standoff_m·direction` (or, with
 /// phases, at the position itself) to [`VISIT_TOL_M`] with the tool axis along the direction to
 /// [`VISIT_TOL_RAD`] — by this module's forward kinematics; `metrics.min_clearance.*` is not
@@ -549,7 +549,7 @@ pub fn check_visits(plan: &Value, robot: &PlanRobot) -> Vec<Violation> {
         let base = [cb["x"].as_f64(), cb["y"].as_f64(), cb["yaw"].as_f64()];
         let holds = |x: &Sample| {
             x.visit == Some(k)
-                && (!phases || x.phase.as_deref() == Some("dwell"))
+                && (!phases || x.phase.as_deref() == Some("approach"))
                 && x.joints.iter().zip(&joints).all(|(a, b)| (a - b).abs() <= 1e-9)
                 && x.base.iter().zip(base).all(|(a, b)| b.is_some_and(|b| (a - b).abs() <= 1e-9))
         };

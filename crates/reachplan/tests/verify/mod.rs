@@ -207,7 +207,6 @@ fn assert_clean(name: &str, p: &Planned) {
 }
 
 #[test]
-#[ignore = "enable when the drill cycle lands (issue #16)"]
 fn the_default_wing_plan_passes_every_check() {
     assert_clean("wing", wing());
 }
@@ -330,60 +329,43 @@ fn broken_limits_and_visits_are_reported() {
     assert!(!has(&bad, Check::Visits).is_empty(), "no sample holds the changed configuration");
 }
 
-/// The wing plan in the drill-cycle format with a zero stroke: every visit sample becomes
-/// approach, dwell and retract copies at the same time, every other sample `transfer`.
-fn phased(plan: &Value) -> Value {
-    let mut out = plan.clone();
-    let mut list = Vec::new();
-    for s in plan["trajectory"].as_array().unwrap() {
-        if s.get("visit").is_some() {
-            for phase in ["approach", "dwell", "retract"] {
-                let mut c = s.clone();
-                c["phase"] = phase.into();
-                list.push(c);
-            }
-        } else {
-            let mut c = s.clone();
-            c["phase"] = "transfer".into();
-            list.push(c);
-        }
-    }
-    out["trajectory"] = Value::Array(list);
-    out["metrics"]["drill_cycle"] = true.into();
-    out["metrics"]["hole_radius_m"] = 0.005.into();
-    out
-}
-
 #[test]
 fn the_drill_cycle_checks_apply_to_phased_plans() {
     let p = wing();
     let robot = p.robot();
-    let plan = phased(&p.plan);
+    let plan = &p.plan;
     let cycle = |plan: &Value| checks::check_drill_cycle(plan, &robot, SUBSTEPS);
-    assert!(cycle(&plan).is_empty(), "{:?}", cycle(&plan).first());
-    assert!(checks::check_visits(&plan, &robot).is_empty());
-    assert!(checks::check_limits(&plan).is_empty());
-    // Today's plan claims no cycle and has none.
-    assert!(cycle(&p.plan).is_empty());
+    assert!(cycle(plan).is_empty(), "{:?}", cycle(plan).first());
     let kinds = |v: Vec<Violation>| {
         v.into_iter().map(|v| (v.check, v.sample)).collect::<std::collections::BTreeSet<_>>()
     };
-    // Turn the wrist on visit 7's approach sample: off the axis, the tool axis turned, not at the pre-pose.
+    // Turn the wrist on a sample in the middle of visit 7's approach: off the axis, the tool
+    // axis turned.
+    let mut bad = plan.clone();
+    let a = marker(&bad, 7) + 2;
+    assert_eq!(bad["trajectory"][a]["phase"], "approach");
+    let q = bad["trajectory"][a]["joints"][4].as_f64().unwrap();
+    bad["trajectory"][a]["joints"][4] = (q + 0.01).into();
+    let found = kinds(cycle(&bad));
+    for c in [Check::CycleOffAxis, Check::CycleToolAxis] {
+        assert!(found.contains(&(c, a)), "{c:?} at {a} not in {found:?}");
+    }
+    // The same on its first sample: not at the pre-pose either.
     let mut bad = plan.clone();
     let a = marker(&bad, 7);
     let q = bad["trajectory"][a]["joints"][4].as_f64().unwrap();
     bad["trajectory"][a]["joints"][4] = (q + 0.01).into();
-    let found = kinds(cycle(&bad));
-    for c in [Check::CycleOffAxis, Check::CycleToolAxis, Check::PrePose] {
-        assert!(found.contains(&(c, a)), "{c:?} at {a} not in {found:?}");
-    }
+    assert!(kinds(cycle(&bad)).contains(&(Check::PrePose, a)));
     // Visit 8 without its dwell; the claim of a cycle without phases.
     let mut bad = plan.clone();
-    let d = marker(&bad, 8) + 1;
-    bad["trajectory"][d]["phase"] = "approach".into();
+    let d =
+        checks::samples(&bad).iter().position(|s| s.visit == Some(8) && s.phase.as_deref() == Some("dwell"));
+    bad["trajectory"][d.unwrap()]["phase"] = "approach".into();
     assert!(cycle(&bad).iter().any(|v| v.check == Check::CycleShape), "{:?}", cycle(&bad));
-    let mut bad = p.plan.clone();
-    bad["metrics"]["drill_cycle"] = true.into();
+    let mut bad = plan.clone();
+    for s in bad["trajectory"].as_array_mut().unwrap() {
+        s.as_object_mut().unwrap().remove("phase");
+    }
     assert!(cycle(&bad).iter().any(|v| v.check == Check::CycleShape));
 }
 
@@ -392,11 +374,14 @@ fn the_tip_may_enter_the_workpiece_only_in_its_own_hole() {
     let p = wing();
     let robot = p.robot();
     let surface = p.surface();
-    let plan = phased(&p.plan);
+    let plan = p.plan.clone();
     let holes = checks::holes(&plan);
     let k = 40;
     let hole = holes[plan["visits"][k]["target"].as_u64().unwrap() as usize];
-    let dwell = marker(&plan, k) + 1;
+    let dwell = checks::samples(&plan)
+        .iter()
+        .position(|s| s.visit == Some(k) && s.phase.as_deref() == Some("dwell"))
+        .unwrap();
     let s = &checks::samples(&plan)[dwell];
     let at = |plan: &Value| {
         checks::check_tip_clearance(plan, &robot, &surface, SUBSTEPS)
