@@ -437,13 +437,25 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     }
     if let Some(m) = &p.metrics.motion {
         outln!(
-            "motion       {:.1} s ({:?} limits): arm {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
+            "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
             m.motion_time_s,
             m.motion_limits,
             m.arm_time_s,
+            m.approach_time_s,
             m.base_time_s,
             m.dwell_time_s,
             m.rrt_moves,
+        );
+        let (c, g) = (&m.min_clearance, &m.margins);
+        outln!(
+            "clearance    smallest {:.1} mm to the scene, {:.1} mm within the robot, {:.1} mm around the base (margins {:.0}, {:.0}, {:.0} mm); drilling cycle {}",
+            1e3 * c.scene_m,
+            1e3 * c.self_m,
+            1e3 * c.base_m,
+            1e3 * g.scene_m,
+            1e3 * g.self_m,
+            1e3 * g.base_m,
+            if m.drill_cycle { "on" } else { "off" },
         );
         if !m.unplanned_moves.is_empty() {
             outln!(

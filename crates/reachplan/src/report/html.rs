@@ -114,9 +114,36 @@ pub fn report_html(
         );
         row(
             &mut h,
-            "arm / base / dwell",
+            "transfers / approach and retract / base / dwell",
             "times",
-            format!("{:.1} s / {:.1} s / {:.1} s", m.arm_time_s, m.base_time_s, m.dwell_time_s),
+            format!(
+                "{:.1} s / {:.1} s / {:.1} s / {:.1} s",
+                m.arm_time_s, m.approach_time_s, m.base_time_s, m.dwell_time_s
+            ),
+        );
+        row(
+            &mut h,
+            "drilling cycle",
+            "drill_cycle",
+            if m.drill_cycle {
+                format!(
+                    "on: standoff {:.3} m, the tip within {:.1e} m of each hole's axis",
+                    p.standoff_m, m.max_line_deviation_m
+                )
+            } else {
+                format!("off: point-to-point visits at the standoff {:.3} m", p.standoff_m)
+            },
+        );
+        let mm = |c: &crate::motion::collision::Clearance| {
+            format!("{:.1} / {:.1} / {:.1} mm", 1e3 * c.scene_m, 1e3 * c.self_m, 1e3 * c.base_m)
+        };
+        row(&mut h, "margins (scene / self / base)", "margins", mm(&m.margins));
+        row(&mut h, "smallest clearance at the samples", "min_clearance", mm(&m.min_clearance));
+        row(
+            &mut h,
+            "smallest clearance between samples (bound)",
+            "min_clearance_between_samples",
+            mm(&m.min_clearance_between_samples),
         );
         row(&mut h, "arm moves around obstacles (RRT-Connect)", "rrt_moves", m.rrt_moves.to_string());
         if !m.unplanned_moves.is_empty() {
