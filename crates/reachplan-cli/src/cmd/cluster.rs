@@ -44,7 +44,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                         stage: Stage::Cluster,
                         bigraph: BigraphConfig { mode, grid_m: Some(g) },
                         cluster: ClusterConfig { method, solver, ..ClusterConfig::default() },
-                        ..PlanConfig::default()
+                        ..PlanConfig::paper_placement()
                     };
                     let o = plan::run(&robot, &task, &config, &CoverPlacement, &|_, _, _| {})?;
                     let p = &o.plan;

@@ -56,7 +56,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 bigraph: BigraphConfig { grid_m: Some(grid), ..BigraphConfig::default() },
                 cluster: ClusterConfig { solver, ..ClusterConfig::default() },
                 allow_unreachable: true,
-                ..PlanConfig::default()
+                ..PlanConfig::paper_placement()
             };
             let o = plan::run(&robot, task, &cfg, &CoverPlacement, &|_, _, _| {})?;
             Ok((

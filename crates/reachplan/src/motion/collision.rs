@@ -1287,14 +1287,7 @@ impl CollisionModel {
             {
                 let near = aabb.grown(cap);
                 mesh.any(
-                    |b| {
-                        (b.mins.x <= near.hi.x)
-                            & (b.mins.y <= near.hi.y)
-                            & (b.mins.z <= near.hi.z)
-                            & (near.lo.x <= b.maxs.x)
-                            & (near.lo.y <= b.maxs.y)
-                            & (near.lo.z <= b.maxs.z)
-                    },
+                    |b| near.overlaps(&Aabb { lo: b.mins, hi: b.maxs }),
                     |t| {
                         out.base_m = out.base_m.min(capped_distance(pose, cuboid, &Pose::IDENTITY, t));
                         false

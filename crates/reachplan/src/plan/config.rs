@@ -306,6 +306,13 @@ impl PlanConfig {
         Ok(())
     }
 
+    /// The paper's placement problem: the defaults with the tool tips on the holes (standoff 0)
+    /// and point-to-point visits (no drilling cycle), as its Table I and Fig. 6 count base poses.
+    pub fn paper_placement() -> Self {
+        let d = Self::default();
+        Self { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..d.motion }, ..d }
+    }
+
     /// The roll step of the IK checks ([`PlanConfig::ik_roll_step_deg`]).
     pub fn roll_step(&self) -> Result<RollStep> {
         RollStep::from_degrees(self.ik_roll_step_deg).map_err(|_| {
