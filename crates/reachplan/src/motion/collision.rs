@@ -10,7 +10,12 @@
 //!   bodies overlap ([`CollisionModel::collides`], naming the two [`Body`]s) and whether a
 //!   straight joint-space segment stays free ([`CollisionModel::first_collision_on_segment`],
 //!   [`CollisionModel::segment_is_free`]).
-//! - **Shapes** (robot shapes grow by `margin_m`, except the base box against the scene): every
+//! - **Margins per pair class** ([`CollisionParams`]): against the scene (obstacles, workpiece,
+//!   floor) every arm and tool shape grows by `margin_m`; within the robot each shape of a pair
+//!   (and the base box against the arm) grows by half of `self_margin_m`; the base box grows by
+//!   `base_margin_m` against obstacles and the workpiece. [`CollisionModel::clearance`] measures
+//!   the distances themselves, per class.
+//! - **Shapes** (grown by the margin of the test at hand): every
 //!   robot shape rides on one frame of the arm (0 = root, `k` moves with joint `k`, the tool on
 //!   the flange) at a fixed pose ([`Shape`](crate::robot::Shape)); the link capsules of the
 //!   capsule-per-link geometry run between joint-frame origins (link `k` from joint frame
@@ -44,11 +49,12 @@
 //!   or in every sample, and 33 are checked (as before the sampling: the sampled rule gives the
 //!   presets what the adjacency rule gave). Sampling takes milliseconds (the bench
 //!   `build_model`), so it is done at every model build, not cached.
-//! - **Drilling**: the bit may touch the workpiece only at its own hole. Check the pose at the
-//!   standoff (tip at `target − standoff · direction`, standoff ≥ margin + bit radius clears a
-//!   surface met head-on), or set `tip_exempt_m` to leave that much of the tool's end out of the
-//!   workpiece test only (obstacles still see it). The tip is held by the last tool shape, which
-//!   must then be a capsule ending (`b`) at the tip; the model refuses the exemption otherwise.
+//! - **Drilling**: the bit may touch the workpiece only at its own hole:
+//!   [`CollisionModel::collides_at`] with a [`Hole`] leaves the bit (the last tool shape, a
+//!   capsule ending at the tip) out of the workpiece test while its core lies within the hole's
+//!   cylinder; obstacles still see it. The paper's composition instead sets `tip_exempt_m` to
+//!   leave that much of the tool's end out of the workpiece test everywhere; the model refuses
+//!   that exemption when the last tool shape is not a capsule.
 //! - **Swept-distance bound** (segment check): along `q(s) = q0 + s·Δq`, `s ∈ [0, 1]`, a point
 //!   `p` rigidly attached to a frame moved by joints `J` travels at most `Σ_{j ∈ J} |Δq_j| · R_j`,
 //!   where `R_j` bounds its distance from joint `j`'s axis: the sum of the joint offsets from
@@ -62,9 +68,10 @@
 //!   the largest such sum over the shapes ([`CollisionModel::swept_bound_m`]). The segment is
 //!   sampled at `n = ⌈D / resolution_m⌉` equal steps, both ends included, so between neighbouring
 //!   samples no shape moves more than `resolution_m`, and every intermediate pose is within
-//!   `resolution_m / 2` of a checked one. With `resolution_m ≤ margin_m` (the default sets both
-//!   to 0.01 m) the un-inflated robot keeps ≥ `margin_m / 2` from the scene (and robot–robot
-//!   pairs ≥ `2·margin_m − resolution_m`) along a segment whose samples are free.
+//!   `resolution_m / 2` of a checked one. With `resolution_m ≤ margin_m` (the model's default sets
+//!   both to 0.01 m, the pipeline's a 5 mm resolution) the un-inflated robot keeps
+//!   ≥ `margin_m − resolution_m / 2` from the scene along a segment whose samples are free (and
+//!   robot–robot pairs ≥ `self_margin_m − resolution_m`).
 //! - **Complexity**: one call is one forward kinematics, then a broad phase (axis-aligned boxes
 //!   around every shape — a convex shape's from its local box turned into the world, no vertex
 //!   loop —, the whole robot and every obstacle; a bounding box around the mesh), closed-form
