@@ -9,6 +9,7 @@ use reachplan::plan::Stage;
 use reachplan::robot::{BasePose, presets, random_joints};
 use reachplan::task::{TriMesh, scenarios};
 
+use crate::collision::point_triangle_distance;
 use crate::common::{config_to, plan};
 
 fn corners(m: &TriMesh, t: &[u32; 3]) -> [DVec3; 3] {
@@ -17,39 +18,6 @@ fn corners(m: &TriMesh, t: &[u32; 3]) -> [DVec3; 3] {
 
 fn area(m: &TriMesh) -> f64 {
     m.triangles.iter().map(|t| corners(m, t)).map(|[a, b, c]| 0.5 * (b - a).cross(c - a).length()).sum()
-}
-
-/// The distance from `p` to triangle `abc` (closest point by Ericson's regions).
-fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
-    let (ab, ac, ap) = (b - a, c - a, p - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return ap.length();
-    }
-    let bp = p - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return bp.length();
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return (p - (a + ab * (d1 / (d1 - d3)))).length();
-    }
-    let cp = p - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return cp.length();
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return (p - (a + ac * (d2 / (d2 - d6)))).length();
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
-    }
-    let denom = 1.0 / (va + vb + vc);
-    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
 }
 
 /// Edges with how many triangles hold each.

@@ -122,8 +122,9 @@ fn the_wing_mesh_holds_every_target_and_is_closed() {
     assert!(task.scene.workpiece.is_some());
 }
 
-/// Distance from a point to a triangle (Ericson, Real-Time Collision Detection, 5.1.5).
-fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+/// Distance from a point to a triangle (Ericson, Real-Time Collision Detection, 5.1.5), written
+/// here apart from the library's.
+pub(crate) fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {

@@ -1108,22 +1108,8 @@ impl CollisionModel {
             world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
             all = all.union(&world[i].aabb);
         }
-        let base_world = match (self.base_box, self.params.base_against_scene) {
-            (Some((c, h)), true) => {
-                // The floor stage keeps the footprint as far from the scene.
-                let m = self.params.base_margin_m;
-                let h = h + DVec3::new(m, m, 0.0);
-                let corner =
-                    |sx: f64, sy: f64| base_iso.transform_point(c + DVec3::new(sx * h.x, sy * h.y, 0.0));
-                let pts = [corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)];
-                let lo = pts.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
-                let hi = pts.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
-                let aabb =
-                    Aabb { lo: DVec3::new(lo.x, lo.y, c.z - h.z), hi: DVec3::new(hi.x, hi.y, c.z + h.z) };
-                Some((aabb, Pose::from_parts(base_iso.transform_point(c), base_iso.rotation), Cuboid::new(h)))
-            }
-            _ => None,
-        };
+        // The floor stage keeps the footprint as far from the scene.
+        let base_world = self.base_in_world(&base_iso, self.params.base_margin_m);
         let reach_scene = all.overlaps(&self.scene_aabb)
             || base_world.as_ref().is_some_and(|b| b.0.overlaps(&self.scene_aabb));
         if !reach_scene {
@@ -1159,9 +1145,7 @@ impl CollisionModel {
                 let exempt = self.params.tip_exempt_m;
                 for (i, placed) in world[..n].iter().enumerate() {
                     let mut p = *placed;
-                    if Some(i) == self.tip_holder
-                        && hole.is_some_and(|h| h.holds(placed.a) && h.holds(placed.b))
-                    {
+                    if self.drills(i, placed, hole) {
                         continue;
                     }
                     if exempt > 0.0 && Some(i) == self.tip_holder {
@@ -1255,12 +1239,7 @@ impl CollisionModel {
         for i in 0..n {
             world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
         }
-        let base_world = self.base_box.filter(|_| self.params.base_against_scene).map(|(c, h)| {
-            let pose = Pose::from_parts(base_iso.transform_point(c), base_iso.rotation);
-            let r = h.length();
-            let centre = base_iso.transform_point(c);
-            (Aabb { lo: centre - DVec3::splat(r), hi: centre + DVec3::splat(r) }, pose, Cuboid::new(h))
-        });
+        let base_world = self.base_in_world(&base_iso, 0.0);
         for ob in &self.boxes {
             for (i, p) in world.iter().enumerate() {
                 if p.aabb.grown(cap).overlaps(&ob.aabb) {
@@ -1276,7 +1255,7 @@ impl CollisionModel {
         }
         if let Some((mesh, maabb)) = &self.mesh {
             for (i, p) in world.iter().enumerate() {
-                if Some(i) == self.tip_holder && hole.is_some_and(|h| h.holds(p.a) && h.holds(p.b)) {
+                if self.drills(i, p, hole) {
                     continue;
                 }
                 if p.aabb.grown(cap).overlaps(maabb) {
@@ -1303,6 +1282,25 @@ impl CollisionModel {
             }
         }
         out
+    }
+
+    /// The base box in the world (when it is tested against the scene), grown by `m` along the
+    /// floor: its bounding box (from its corners), pose and shape.
+    fn base_in_world(&self, base_iso: &Iso3, m: f64) -> Option<(Aabb, Pose, Cuboid)> {
+        let (c, h) = self.base_box.filter(|_| self.params.base_against_scene)?;
+        let h = h + DVec3::new(m, m, 0.0);
+        let corner = |sx: f64, sy: f64| base_iso.transform_point(c + DVec3::new(sx * h.x, sy * h.y, 0.0));
+        let pts = [corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)];
+        let lo = pts.iter().fold(DVec3::splat(f64::INFINITY), |a, p| a.min(*p));
+        let hi = pts.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
+        let aabb = Aabb { lo: DVec3::new(lo.x, lo.y, c.z - h.z), hi: DVec3::new(hi.x, hi.y, c.z + h.z) };
+        Some((aabb, Pose::from_parts(base_iso.transform_point(c), base_iso.rotation), Cuboid::new(h)))
+    }
+
+    /// Whether robot shape `i` (placed in the world) is the bit drilling `hole`: the tip holder
+    /// with its core inside the hole's cylinder (exempt from the workpiece).
+    fn drills(&self, i: usize, p: &Placed, hole: Option<&Hole>) -> bool {
+        Some(i) == self.tip_holder && hole.is_some_and(|h| h.holds(p.a) && h.holds(p.b))
     }
 
     /// A placed shape's capsule radius without the scene margin.

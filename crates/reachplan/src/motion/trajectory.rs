@@ -363,10 +363,9 @@ impl Cycle {
         let timed = match path.spline() {
             None => None,
             Some(spline) => {
-                let grid = params.topp_grid_points.max(2);
-                let tp =
-                    topp::parameterise_with_speed(&spline, vel, acc, grid, Some(params.approach_speed_m_s))
-                        .map_err(|e| format!("the approach cannot be timed: {e}"))?;
+                let (grid, feed) = (params.topp_grid_points, Some(params.approach_speed_m_s));
+                let tp = topp::parameterise_with_speed(&spline, vel, acc, grid, feed)
+                    .map_err(|e| format!("the approach cannot be timed: {e}"))?;
                 Some((spline, tp))
             }
         };

@@ -132,7 +132,8 @@ pub fn run(
     // checks every move.
     // With the drilling cycle, a configuration at the pre-pose counts only when the hole is
     // reached from it too (the whole line is planned in the motion stage).
-    let drill = config.stage >= Stage::Motion && config.motion.drill_cycle && config.standoff_m > 0.0;
+    // (The configuration refuses the cycle without a standoff.)
+    let drill = config.stage >= Stage::Motion && config.motion.drill_cycle;
     let accept = |base: &BasePose, t: usize, q: &Joints| {
         model.collides(base, q).is_none()
             && (!drill || {
