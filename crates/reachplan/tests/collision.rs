@@ -486,6 +486,8 @@ fn the_bit_touches_the_workpiece_only_at_its_own_hole() {
     assert!(configs.iter().all(|q| m.collides_at(&base, &q.joints, Some(&hole(neighbour))).is_some()));
     assert!(configs.iter().any(|q| m.collides(&base, &q.joints).map(|c| c.b) == Some(Body::Workpiece)));
     assert!(configs.iter().any(|q| exempt.collides(&base, &q.joints).is_none()));
+    // A move that never drills tests the whole bit, whatever the exemption.
+    assert!(configs.iter().all(|q| exempt.collides_strict(&base, &q.joints).is_some()));
     // Clearance at its own hole: the bit left out, the rest keeps the margin.
     let free =
         configs.iter().find(|q| m.collides_at(&base, &q.joints, Some(&hole(target))).is_none()).unwrap();

@@ -254,7 +254,13 @@ mod trajectory {
             }
             let m = o.plan.metrics.motion.as_ref().unwrap();
             assert!(
-                (m.motion_time_s - (m.arm_time_s + m.base_time_s + m.dwell_time_s + m.approach_time_s)).abs()
+                (m.motion_time_s
+                    - (m.arm_time_s
+                        + m.base_time_s
+                        + m.whole_body_time_s
+                        + m.dwell_time_s
+                        + m.approach_time_s))
+                    .abs()
                     < 1e-6
             );
             assert!(m.drill_cycle && m.approach_time_s > 0.0);
@@ -291,6 +297,65 @@ mod trajectory {
                 (s.last().unwrap().base[0] - h.x).abs() < 1e-9
                     && (s.last().unwrap().base[1] - h.y).abs() < 1e-9
             );
+        }
+    }
+
+    #[test]
+    fn whole_body_moves_drive_base_and_arm_together_where_free_and_save_time() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let task = scenarios::wing();
+        let with = |whole_body: bool| {
+            let mut c = config(MotionLimits::Full, 0.0);
+            c.motion.whole_body = whole_body;
+            run_plan(&task, &c)
+        };
+        let (on, off) = (with(true), with(false));
+        let (m_on, m_off) =
+            (on.plan.metrics.motion.as_ref().unwrap(), off.plan.metrics.motion.as_ref().unwrap());
+        let (s_on, s_off) = (on.plan.trajectory.as_ref().unwrap(), off.plan.trajectory.as_ref().unwrap());
+        // Off: the arm is at home whenever the base moves, and nothing moves together.
+        assert_eq!(m_off.whole_body_time_s, 0.0);
+        assert!(s_off.iter().all(|x| x.phase != SamplePhase::WholeBody));
+        for x in s_on.iter().chain(s_off).filter(|x| x.phase == SamplePhase::Base) {
+            assert_eq!(x.joints, robot.home.arm, "a base sample at {:.2} s away from home", x.t);
+        }
+        // On: some legs move base and arm in the same samples, and the plan is faster.
+        assert!(m_on.whole_body_time_s > 0.0, "{m_on:?}");
+        let together = s_on
+            .windows(2)
+            .filter(|w| w[1].phase == SamplePhase::WholeBody)
+            .filter(|w| {
+                let base = (w[1].base[0] - w[0].base[0]).hypot(w[1].base[1] - w[0].base[1]) > 1e-6;
+                let arm = (0..6).any(|j| (w[1].joints[j] - w[0].joints[j]).abs() > 1e-6);
+                base && arm
+            })
+            .count();
+        assert!(together > 10, "{together} samples move base and arm together");
+        assert!(
+            m_on.motion_time_s < m_off.motion_time_s,
+            "{} vs {}",
+            m_on.motion_time_s,
+            m_off.motion_time_s
+        );
+        // A whole-body leg ends exactly at the next cluster's base with the arm at the first
+        // visit's pre-pose: the cycle's first sample (or at home, at the end), and the margins
+        // hold on it as elsewhere.
+        let visits = on.plan.visits.as_ref().unwrap();
+        for (i, w) in s_on.windows(2).enumerate() {
+            if w[0].phase == SamplePhase::WholeBody && w[1].phase != SamplePhase::WholeBody {
+                let k = w[1].visit.expect("a cycle follows a whole-body leg");
+                let c = &on.plan.clusters[visits[k].cluster].base;
+                assert_eq!(w[1].phase, SamplePhase::Approach);
+                assert_eq!((w[1].base, w[1].joints), ([c.x, c.y, c.yaw], visits[k].joints), "sample {i}");
+            }
+        }
+        let last = s_on.last().unwrap();
+        let h = robot.home.base;
+        assert_eq!((last.base, last.joints), ([h.x, h.y, h.yaw], robot.home.arm));
+        for m in [m_on, m_off] {
+            assert!(m.min_clearance.scene_m >= m.margins.scene_m, "{:?}", m.min_clearance);
+            assert!(m.min_clearance.base_m >= m.margins.base_m, "{:?}", m.min_clearance);
+            assert!(m.min_clearance.self_m >= m.margins.self_m, "{:?}", m.min_clearance);
         }
     }
 

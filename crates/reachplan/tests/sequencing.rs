@@ -57,8 +57,18 @@ pub(crate) fn check_sequence(task: &Task, o: &Outcome) {
     for (t, n) in seen.iter().enumerate() {
         assert_eq!(*n, usize::from(!p.unreachable.contains(&t)), "target {t}");
     }
-    // The configuration cost is the metric summed along home → visits → home per cluster.
-    let metric = JointMetric::MaxTime { velocity: robot.arm.velocity_limits };
+    // The configuration cost is the metric summed along home → visits → home per cluster:
+    // reachplan's sequencing costs moves by their rest-to-rest time under the motion's limits
+    // (the full ones here), Cluster-RTSP by RoboTSP's max-time.
+    let m = p.metrics.sequence.as_ref().unwrap();
+    let metric = match m.configuration_metric.as_ref().unwrap() {
+        JointMetric::MaxTime { .. } => JointMetric::MaxTime { velocity: robot.arm.velocity_limits },
+        JointMetric::RestToRest { .. } => JointMetric::RestToRest {
+            velocity: robot.arm.velocity_limits,
+            acceleration: robot.arm.acceleration_limits,
+        },
+        other => panic!("unexpected metric {other:?}"),
+    };
     let mut cost = 0.0;
     for &c in order {
         let mut prev = robot.home.arm;
@@ -68,7 +78,6 @@ pub(crate) fn check_sequence(task: &Task, o: &Outcome) {
         }
         cost += metric.cost(&prev, &robot.home.arm);
     }
-    let m = p.metrics.sequence.as_ref().unwrap();
     assert!((cost - m.configuration_cost).abs() < 1e-9, "{cost} vs {}", m.configuration_cost);
     // Base travel adds up along home → tour → home.
     let limits = robot.base.unwrap().limits;
@@ -87,6 +96,9 @@ fn the_wing_sequence_reaches_every_target() {
     let task = scenarios::wing();
     let o = run(&task, &config());
     check_sequence(&task, &o);
+    // Moves cost what the motion stage will take for them.
+    let m = o.plan.metrics.sequence.as_ref().unwrap();
+    assert!(matches!(m.configuration_metric, Some(JointMetric::RestToRest { .. })), "{m:?}");
 }
 
 #[test]

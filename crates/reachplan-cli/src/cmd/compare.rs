@@ -23,6 +23,11 @@ pub struct Args {
     seed: u64,
     #[command(flatten)]
     db: DbArgs,
+    /// Whole-body moves between clusters (`off`: the arm goes home for every base move, the
+    /// paper's composition).
+    #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    whole_body: bool,
     /// Print `{"rows": [{"method", "base_poses", "planning_time_s", "motion_time_s", …}]}`.
     #[arg(long)]
     json: bool,
@@ -36,6 +41,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     config.motion.limits = a.motion_limits;
     // The paper's composition: point-to-point visits at the 0.04 m standoff, no drilling cycle.
     config.motion.drill_cycle = false;
+    config.motion.whole_body = a.whole_body;
     config.rrt.seed = a.seed;
     let rows = compare::compare(&robot, &task, &config, &|_, _, _| {}, None)?;
     if a.json {

@@ -89,6 +89,12 @@ pub struct Args {
     #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
           action = clap::ArgAction::Set, value_name = "on|off")]
     drill_cycle: bool,
+    /// Whole-body moves: between clusters the base and the arm move together where that is
+    /// collision-free (else the arm goes home for the base move). `off`: the arm goes home for
+    /// every base move (the paper's composition).
+    #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    whole_body: bool,
     /// Tool-tip speed limit on approach and retract, m/s.
     #[arg(long, default_value_t = 0.1)]
     approach_speed_m_s: f64,
@@ -299,6 +305,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             topp_grid_points: a.topp_grid_points,
             allow_partial: a.allow_partial,
             drill_cycle: a.drill_cycle,
+            whole_body: a.whole_body,
             approach_speed_m_s: a.approach_speed_m_s,
             ..MotionParams::default()
         },
@@ -437,12 +444,13 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     }
     if let Some(m) = &p.metrics.motion {
         outln!(
-            "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
+            "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, base and arm together {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
             m.motion_time_s,
             m.motion_limits,
             m.arm_time_s,
             m.approach_time_s,
             m.base_time_s,
+            m.whole_body_time_s,
             m.dwell_time_s,
             m.rrt_moves,
         );

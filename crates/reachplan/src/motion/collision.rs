@@ -1057,6 +1057,23 @@ impl CollisionModel {
     /// cylinder ([`Hole`]); everything else, the bit against obstacles included, is tested as
     /// usual.
     pub fn collides_at(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> Option<Contact> {
+        self.collides_exempting(base, q, hole, self.params.tip_exempt_m)
+    }
+
+    /// [`CollisionModel::collides`] with the whole bit tested against the workpiece, even where
+    /// [`CollisionParams::tip_exempt_m`] exempts its end (moves that never drill: whole-body
+    /// moves between clusters).
+    pub fn collides_strict(&self, base: &BasePose, q: &Joints) -> Option<Contact> {
+        self.collides_exempting(base, q, None, 0.0)
+    }
+
+    fn collides_exempting(
+        &self,
+        base: &BasePose,
+        q: &Joints,
+        hole: Option<&Hole>,
+        exempt: f64,
+    ) -> Option<Contact> {
         if !(q.iter().all(|v| v.is_finite())
             && base.x.is_finite()
             && base.y.is_finite()
@@ -1142,7 +1159,6 @@ impl CollisionModel {
                 return Some(Contact { a: Body::Base, b: Body::Workpiece });
             }
             if all.overlaps(maabb) {
-                let exempt = self.params.tip_exempt_m;
                 for (i, placed) in world[..n].iter().enumerate() {
                     let mut p = *placed;
                     if self.drills(i, placed, hole) {

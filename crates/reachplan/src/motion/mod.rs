@@ -19,3 +19,4 @@ pub mod rrt;
 pub mod spline;
 pub mod topp;
 pub mod trajectory;
+pub mod whole_body;

@@ -10,19 +10,19 @@ pub trait JointPath {
     fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]);
 }
 
-/// A C² cubic spline through waypoints at given knots, per joint, with not-a-knot ends (as
-/// `scipy.interpolate.CubicSpline`'s default); two waypoints give a straight line, three a
-/// parabola.
+/// A C² cubic spline through waypoints at given knots, per coordinate (`N` of them: six joints
+/// by default), with not-a-knot ends (as `scipy.interpolate.CubicSpline`'s default); two
+/// waypoints give a straight line, three a parabola.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CubicSpline {
+pub struct CubicSpline<const N: usize = 6> {
     knots: Vec<f64>,
-    /// Per segment and joint: coefficients `a + b·τ + c·τ² + d·τ³`, τ = s − knot.
-    coeffs: Vec<[[f64; 4]; 6]>,
+    /// Per segment and coordinate: coefficients `a + b·τ + c·τ² + d·τ³`, τ = s − knot.
+    coeffs: Vec<[[f64; 4]; N]>,
 }
 
-impl CubicSpline {
+impl<const N: usize> CubicSpline<N> {
     /// A spline through `points` at increasing `knots`.
-    pub fn new(knots: &[f64], points: &[[f64; 6]]) -> Result<Self> {
+    pub fn new(knots: &[f64], points: &[[f64; N]]) -> Result<Self> {
         let n = knots.len();
         if n < 2 || points.len() != n {
             return Err(Error::param(
@@ -39,8 +39,8 @@ impl CubicSpline {
             return Err(Error::param("spline", "waypoints must be finite"));
         }
         let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
-        let mut coeffs = vec![[[0.0; 4]; 6]; n - 1];
-        for j in 0..6 {
+        let mut coeffs = vec![[[0.0; 4]; N]; n - 1];
+        for j in 0..N {
             let y: Vec<f64> = points.iter().map(|p| p[j]).collect();
             let m = second_derivatives(&h, &y);
             for i in 0..n - 1 {
@@ -55,10 +55,37 @@ impl CubicSpline {
     }
 
     /// A spline through `points` at uniformly spaced knots on `[0, 1]`.
-    pub fn uniform(points: &[[f64; 6]]) -> Result<Self> {
+    pub fn uniform(points: &[[f64; N]]) -> Result<Self> {
         let n = points.len().max(2);
         let knots: Vec<f64> = (0..points.len()).map(|i| i as f64 / (n - 1) as f64).collect();
         Self::new(&knots, points)
+    }
+
+    /// The parameter range's end (it starts at 0).
+    pub fn span(&self) -> f64 {
+        self.knots[self.knots.len() - 1] - self.knots[0]
+    }
+
+    /// The knots, shifted to start at 0.
+    pub fn knots(&self) -> impl Iterator<Item = f64> + '_ {
+        self.knots.iter().map(|k| k - self.knots[0])
+    }
+
+    /// `(c, c′, c″)` at `s ∈ [0, span]`.
+    pub fn evaluate(&self, s: f64) -> ([f64; N], [f64; N], [f64; N]) {
+        let s = s + self.knots[0];
+        let i = self.knots.partition_point(|k| *k <= s).saturating_sub(1).min(self.coeffs.len() - 1);
+        let t = s - self.knots[i];
+        let mut q = [0.0; N];
+        let mut dq = [0.0; N];
+        let mut ddq = [0.0; N];
+        for j in 0..N {
+            let [a, b, c, d] = self.coeffs[i][j];
+            q[j] = a + t * (b + t * (c + t * d));
+            dq[j] = b + t * (2.0 * c + 3.0 * d * t);
+            ddq[j] = 2.0 * c + 6.0 * d * t;
+        }
+        (q, dq, ddq)
     }
 }
 
@@ -122,23 +149,11 @@ fn second_derivatives(h: &[f64], y: &[f64]) -> Vec<f64> {
 
 impl JointPath for CubicSpline {
     fn length(&self) -> f64 {
-        self.knots[self.knots.len() - 1] - self.knots[0]
+        self.span()
     }
 
     fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
-        let s = s + self.knots[0];
-        let i = self.knots.partition_point(|k| *k <= s).saturating_sub(1).min(self.coeffs.len() - 1);
-        let t = s - self.knots[i];
-        let mut q = [0.0; 6];
-        let mut dq = [0.0; 6];
-        let mut ddq = [0.0; 6];
-        for j in 0..6 {
-            let [a, b, c, d] = self.coeffs[i][j];
-            q[j] = a + t * (b + t * (c + t * d));
-            dq[j] = b + t * (2.0 * c + 3.0 * d * t);
-            ddq[j] = 2.0 * c + 6.0 * d * t;
-        }
-        (q, dq, ddq)
+        self.evaluate(s)
     }
 }
 

@@ -1,6 +1,8 @@
 //! Time-optimal path parameterisation by reachability analysis (TOPP-RA, Pham & Pham 2018).
 //!
-//! - **Input**: a [`JointPath`] `q(s)`, joint velocity and acceleration limits, a grid size.
+//! - **Input**: a [`JointPath`] `q(s)`, joint velocity and acceleration limits, a grid size; or
+//!   any path's [`Constraints`] per grid point ([`parameterise_constrained`]: a whole-body path's
+//!   joints and base axes, its planar speed and acceleration).
 //! - **Output**: [`Parameterisation`]: `x_i = ṡ²` at every grid point and a constant `u_i = s̈`
 //!   per grid segment, the duration, and sampling by time.
 //! - **Algorithm**: with `x = ṡ²`, `u = s̈`, the constraints at grid point `i` are
@@ -38,6 +40,34 @@ impl Parameterisation {
     /// The duration, s.
     pub fn duration(&self) -> f64 {
         self.times.last().copied().unwrap_or(0.0)
+    }
+
+    /// The same path `k ≥ 1` times slower: every time multiplied by `k`, so velocities divide by
+    /// `k` and accelerations by `k²`.
+    pub fn slowed(mut self, k: f64) -> Self {
+        let k2 = k * k;
+        self.times.iter_mut().for_each(|t| *t *= k);
+        self.x.iter_mut().for_each(|x| *x /= k2);
+        self.u.iter_mut().for_each(|u| *u /= k2);
+        self
+    }
+
+    /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, duration]`).
+    pub fn motion_at(&self, t: f64) -> (f64, f64, f64) {
+        let (s, sd) = self.state_at(t);
+        let t = t.clamp(0.0, self.duration());
+        let i = self.times.partition_point(|x| *x <= t).saturating_sub(1).min(self.u.len().saturating_sub(1));
+        if self.u.is_empty() {
+            return (s, sd, 0.0);
+        }
+        let span = self.times[i + 1] - self.times[i];
+        let sdd = if self.x[i] == 0.0 && self.x[i + 1] == 0.0 && span > 0.0 {
+            let u = 4.0 * (self.grid[i + 1] - self.grid[i]) / (span * span);
+            if t - self.times[i] <= 0.5 * span { u } else { -u }
+        } else {
+            self.u[i]
+        };
+        (s, sd, sdd)
     }
 
     /// `(s, ṡ)` at time `t` (clamped to `[0, duration]`).
@@ -80,6 +110,74 @@ impl Line {
     }
 }
 
+/// The constraints at one grid point of a path: linear inequalities `du·s̈ + dx·ṡ² ≤ bound`
+/// and a bound on `ṡ²`. Build them with [`Constraints::coordinate`] for each coordinate of the
+/// path (a joint, a base axis), [`Constraints::speed`] for a bound on the path's own speed, and
+/// [`Constraints::inequality`] for anything else that is linear in `(s̈, ṡ²)` (e.g. one side
+/// of a polygon bounding a planar acceleration).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Constraints {
+    inequalities: Vec<[f64; 3]>,
+    x_max: f64,
+}
+
+impl Default for Constraints {
+    fn default() -> Self {
+        Self { inequalities: Vec::with_capacity(20), x_max: X_CAP }
+    }
+}
+
+impl Constraints {
+    /// A coordinate with derivatives `d1 = c′(s)`, `d2 = c″(s)` along the path, its velocity
+    /// bounded by `v` and its acceleration `c′·s̈ + c″·ṡ²` by `a` (both ways).
+    pub fn coordinate(&mut self, d1: f64, d2: f64, v: f64, a: f64) {
+        if d1.abs() > 1e-12 {
+            self.speed((v / d1).powi(2));
+            self.inequality(d1, d2, a);
+            self.inequality(-d1, -d2, a);
+        } else if d2.abs() > 1e-12 {
+            self.speed(a / d2.abs());
+        }
+    }
+
+    /// `ṡ² ≤ x_max`.
+    pub fn speed(&mut self, x_max: f64) {
+        self.x_max = self.x_max.min(x_max);
+    }
+
+    /// `du·s̈ + dx·ṡ² ≤ bound` (`bound > 0`: rest is admissible).
+    pub fn inequality(&mut self, du: f64, dx: f64, bound: f64) {
+        if du.abs() > 1e-12 {
+            self.inequalities.push([du, dx, bound]);
+        } else if dx > 1e-12 {
+            self.speed(bound / dx);
+        }
+    }
+
+    /// The lines bounding `s̈` below and above as functions of `ṡ²`.
+    fn point(&self) -> Point {
+        let mut p = Point { lower: Vec::new(), upper: Vec::new(), x_max: self.x_max };
+        for &[du, dx, bound] in &self.inequalities {
+            let line = Line { a: bound / du, b: -dx / du };
+            if du > 0.0 { p.upper.push(line) } else { p.lower.push(line) }
+        }
+        p
+    }
+
+    /// The largest `ū` such that `s̈ ∈ [−ū, ū]` with `ṡ² ≤ ū·delta` meets every constraint:
+    /// `|du|·ū + max(dx, 0)·ū·delta ≤ bound` and `ū·delta ≤ x_max`.
+    fn rest_to_rest(&self, delta: f64) -> f64 {
+        let mut u = self.x_max / delta;
+        for &[du, dx, bound] in &self.inequalities {
+            let w = du.abs() + dx.max(0.0) * delta;
+            if w > 0.0 {
+                u = u.min(bound / w);
+            }
+        }
+        u
+    }
+}
+
 /// The constraints at one grid point: lower and upper lines of `u` in `x`, and `x`'s bound.
 struct Point {
     lower: Vec<Line>,
@@ -88,29 +186,6 @@ struct Point {
 }
 
 const X_CAP: f64 = 1e12;
-
-fn constraints(dq: &[f64; 6], ddq: &[f64; 6], v: &[f64; 6], a: &[f64; 6]) -> Point {
-    let mut p = Point { lower: Vec::with_capacity(7), upper: Vec::with_capacity(7), x_max: X_CAP };
-    for j in 0..6 {
-        let (d1, d2) = (dq[j], ddq[j]);
-        if d1.abs() > 1e-12 {
-            p.x_max = p.x_max.min((v[j] / d1).powi(2));
-            // −a ≤ d1·u + d2·x ≤ a
-            let lo = Line { a: -a[j] / d1, b: -d2 / d1 };
-            let hi = Line { a: a[j] / d1, b: -d2 / d1 };
-            if d1 > 0.0 {
-                p.lower.push(lo);
-                p.upper.push(hi);
-            } else {
-                p.lower.push(hi);
-                p.upper.push(lo);
-            }
-        } else if d2.abs() > 1e-12 {
-            p.x_max = p.x_max.min(a[j] / d2.abs());
-        }
-    }
-    p
-}
 
 /// The interval of `x ∈ [0, x_max]` with an admissible `u` that lands in `[lo, hi]` after a step
 /// of `2·delta·u`; `None` if empty.
@@ -144,29 +219,6 @@ fn controllable(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
     (a <= b).then_some((a, b))
 }
 
-/// The `s̈ = ±ū` of a segment `[s0, s1]` crossed from rest to rest: accelerate by `ū` to the
-/// middle, decelerate by `ū` to the end, so `ṡ² ≤ ū·Δ` on it. With `|q′_j|`, `|q″_j|` the larger
-/// of the two ends' values, `ū` keeps `|q′_j|·ū + |q″_j|·ū·Δ ≤ a_j` and `|q′_j|²·ū·Δ ≤ v_j²`
-/// for every joint (the limits at the ends, like every grid point's; between the grid points,
-/// up to the discretisation, as everywhere).
-fn rest_to_rest_acceleration(path: &dyn JointPath, s0: f64, s1: f64, v: &[f64; 6], a: &[f64; 6]) -> f64 {
-    let delta = s1 - s0;
-    let (_, dq0, ddq0) = path.eval(s0);
-    let (_, dq1, ddq1) = path.eval(s1);
-    let mut u = X_CAP;
-    for j in 0..6 {
-        let d1 = dq0[j].abs().max(dq1[j].abs());
-        let d2 = ddq0[j].abs().max(ddq1[j].abs());
-        if d1 + d2 * delta > 0.0 {
-            u = u.min(a[j] / (d1 + d2 * delta));
-        }
-        if d1 > 0.0 {
-            u = u.min((v[j] / d1).powi(2) / delta);
-        }
-    }
-    u
-}
-
 /// Time-parameterises `path` from rest to rest on `grid_points` uniform grid points (≥ 2).
 pub fn parameterise(
     path: &dyn JointPath,
@@ -191,28 +243,45 @@ pub fn parameterise_with_speed(
     {
         return Err(Error::param("speed", format!("must be > 0, got {v}")));
     }
-    let x_speed = speed.map_or(X_CAP, |v| v * v);
+    check_limits(velocity.iter().chain(acceleration))?;
+    parameterise_constrained(path.length(), grid_points, |s| {
+        let (_, dq, ddq) = path.eval(s);
+        let mut c = Constraints::default();
+        for j in 0..6 {
+            c.coordinate(dq[j], ddq[j], velocity[j], acceleration[j]);
+        }
+        if let Some(v) = speed {
+            c.speed(v * v);
+        }
+        c
+    })
+}
+
+/// An error unless every limit is finite and positive.
+pub fn check_limits<'a>(limits: impl IntoIterator<Item = &'a f64>) -> Result<()> {
+    if limits.into_iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(Error::param("limits", "velocity and acceleration limits must be positive"));
+    }
+    Ok(())
+}
+
+/// Time-parameterises a path of parameter range `[0, length]` from rest to rest on
+/// `grid_points` uniform grid points (≥ 2), under the [`Constraints`] `at(s)` gives at each.
+pub fn parameterise_constrained(
+    length: f64,
+    grid_points: usize,
+    at: impl Fn(f64) -> Constraints,
+) -> Result<Parameterisation> {
     if grid_points < 2 {
         return Err(Error::param("grid_points", "must be ≥ 2"));
     }
-    if velocity.iter().chain(acceleration).any(|v| !(v.is_finite() && *v > 0.0)) {
-        return Err(Error::param("limits", "velocity and acceleration limits must be positive"));
-    }
-    let length = path.length();
     let n = grid_points - 1;
     let grid: Vec<f64> = (0..=n).map(|i| length * i as f64 / n as f64).collect();
     if length <= 0.0 {
         return Ok(Parameterisation { grid: vec![0.0], x: vec![0.0], u: vec![], times: vec![0.0] });
     }
-    let points: Vec<Point> = grid
-        .iter()
-        .map(|&s| {
-            let (_, dq, ddq) = path.eval(s);
-            let mut p = constraints(&dq, &ddq, velocity, acceleration);
-            p.x_max = p.x_max.min(x_speed);
-            p
-        })
-        .collect();
+    let constraints: Vec<Constraints> = grid.iter().map(|&s| at(s)).collect();
+    let points: Vec<Point> = constraints.iter().map(Constraints::point).collect();
     // Backward pass: controllable sets, ending at rest.
     let mut k = vec![(0.0, 0.0); n + 1];
     for i in (0..n).rev() {
@@ -252,9 +321,10 @@ pub fn parameterise_with_speed(
             2.0 * delta / v
         } else {
             // At rest at both ends (the discretisation stops twice in a row): no constant s̈
-            // crosses the segment, so it is crossed bang-bang (see `rest_to_rest_acceleration`).
-            let u = rest_to_rest_acceleration(path, grid[i], grid[i + 1], velocity, acceleration)
-                .min(x_speed / delta);
+            // crosses the segment, so it is crossed bang-bang from rest to rest: accelerate by
+            // ū to the middle, decelerate by ū to the end (ṡ² ≤ ū·Δ on it), ū meeting the
+            // constraints of both ends (the limits at the ends, like every grid point's).
+            let u = constraints[i].rest_to_rest(delta).min(constraints[i + 1].rest_to_rest(delta));
             2.0 * (delta / u).sqrt()
         };
         times[i + 1] = times[i] + dt;

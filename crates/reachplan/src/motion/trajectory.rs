@@ -1,5 +1,6 @@
-//! The time-stamped trajectory of a sequenced plan: base moves with the arm at home, then per
-//! cluster home → visit₁ → … → visitₘ → home, every piece time-parameterised under the limits.
+//! The time-stamped trajectory of a sequenced plan: a leg from each stop (home, the clusters'
+//! base poses in tour order, home) to the next, and per cluster visit₁ → … → visitₘ, every piece
+//! time-parameterised under the limits.
 //!
 //! - **Input**: the robot, the scene, the clusters, the base tour and the visits, the
 //!   [`Planners`] (arm moves, the drilling approach, the robot's collision test), [`MotionParams`].
@@ -15,9 +16,18 @@
 //!   Every sample of the cycle carries the visit's index. Off, a visit is the single
 //!   configuration the sequence chose (the paper's composition), its sample and dwell in
 //!   [`SamplePhase::Dwell`].
+//! - **Legs** ([`MotionParams::whole_body`], on by default): the base path (straight, else the
+//!   lattice's, with the arm at home) carries a [`BodyPath`]: base and arm together from the last
+//!   visit's configuration to the next cluster's first ([`SamplePhase::WholeBody`]) where that is
+//!   collision-free ([`Planners::move_free`]); else the arm goes to its travel pose (home) and
+//!   back around the base move ([`SamplePhase::Base`]), the base path smoothed the same way, and
+//!   stopping at each of its waypoints only where the smooth path collides too. Off: the arm goes
+//!   home for every base move (the paper's composition).
 //! - **Timing**: each straight joint-space piece is time-parameterised by TOPP-RA from rest to
-//!   rest (a stop at every waypoint and every hole); each straight base piece follows one
-//!   trapezoidal profile for translation and rotation together; a dwell holds still at each visit.
+//!   rest (a stop at every waypoint and every hole); each leg's path by TOPP-RA under the joint
+//!   and base limits at once ([`BodyPath::parameterise`]); a base path that stops at its
+//!   waypoints follows one trapezoidal profile per straight piece, translation and rotation
+//!   together; a dwell holds still at each visit.
 //! - **Failure**: an arm move the planner cannot find or a base move with no free path is never
 //!   replaced by a straight line. The build fails with [`Error::UnplannedMoves`] naming every
 //!   such move, unless [`MotionParams::allow_partial`]: then the move gets no samples at all (the
@@ -32,6 +42,7 @@ use super::base_path;
 use super::drill::ApproachPath;
 use super::spline::{CubicSpline, JointPath};
 use super::topp;
+use super::whole_body::{BodyPath, BodyState};
 use crate::cluster::Cluster;
 use crate::error::{Error, Result};
 use crate::robot::{BaseLimits, BasePose, Joints, Robot, wrap_angle};
@@ -77,6 +88,10 @@ pub struct MotionParams {
     pub approach_speed_m_s: f64,
     /// How far the tool tip may leave the hole's axis on approach and retract, m.
     pub line_tolerance_m: f64,
+    /// Between clusters, the base and the arm move together where that is collision-free
+    /// (else the arm goes to its travel pose, home, for the base move). Off: the arm goes home
+    /// for every base move (the paper's composition).
+    pub whole_body: bool,
 }
 
 impl Default for MotionParams {
@@ -90,6 +105,7 @@ impl Default for MotionParams {
             drill_cycle: true,
             approach_speed_m_s: 0.1,
             line_tolerance_m: 1e-4,
+            whole_body: true,
         }
     }
 }
@@ -106,8 +122,10 @@ pub enum SamplePhase {
     Dwell,
     /// The tool moves straight back along the axis to the pre-pose.
     Retract,
-    /// The base moves (the arm at home).
+    /// The base moves (the arm at its travel pose, home).
     Base,
+    /// The base and the arm move together between clusters.
+    WholeBody,
 }
 
 impl SamplePhase {
@@ -119,6 +137,7 @@ impl SamplePhase {
             SamplePhase::Dwell => "dwell",
             SamplePhase::Retract => "retract",
             SamplePhase::Base => "base",
+            SamplePhase::WholeBody => "whole_body",
         }
     }
 }
@@ -152,8 +171,10 @@ pub struct Trajectory {
     /// The largest distance of the tool tip from a hole's axis along the approach paths, m
     /// (measured on their splines).
     pub max_line_deviation_m: f64,
-    /// Base motion time, s.
+    /// Base motion time with the arm still at its travel pose, s.
     pub base_time_s: f64,
+    /// Time the base and the arm move together (whole-body moves between clusters), s.
+    pub whole_body_time_s: f64,
     /// Dwell time, s.
     pub dwell_time_s: f64,
     /// Moves that could not be planned (only with [`MotionParams::allow_partial`]; they have no
@@ -263,6 +284,10 @@ pub struct Planners<'a> {
     /// Whether the whole robot is free at a base pose with these joints (base moves keep it
     /// true, the arm at home).
     pub robot_free: &'a (dyn Fn(&BasePose, &Joints) -> bool + Sync),
+    /// Whether the whole robot, its footprint included, stays free along states, each to the
+    /// next in a straight line (base and joints interpolated together), checked at the
+    /// collision model's resolution (whole-body moves).
+    pub move_free: &'a (dyn Fn(&[BodyState]) -> bool + Sync),
     /// Progress: `(done, total)` moves.
     pub progress: &'a (dyn Fn(usize, usize) + Sync),
 }
@@ -373,6 +398,80 @@ impl Cycle {
     }
 }
 
+/// How the robot goes from one stop (home, or a cluster's base pose with the arm at its last
+/// visit there) to the next.
+enum Leg {
+    /// No mobile base: the base never moves (the arm goes home between clusters).
+    Fixed,
+    /// The base and the arm together along one path, timed as one piece.
+    WholeBody(BodyPath, topp::Parameterisation),
+    /// The arm at its travel pose (home), the base along one smooth path timed as one piece.
+    Smooth(BodyPath, topp::Parameterisation),
+    /// The arm at home, the base stopping at every waypoint of its straight pieces (where the
+    /// smooth path through them collides).
+    StopAndGo(Vec<BasePose>),
+    /// No collision-free base path on the floor grid.
+    NoPath,
+}
+
+impl Leg {
+    /// Whether the arm goes to its travel pose for this leg.
+    fn folds(&self) -> bool {
+        !matches!(self, Leg::WholeBody(..))
+    }
+}
+
+/// How often a smooth base or whole-body path is pulled towards its straight pieces before it
+/// is given up (see [`BodyPath::through`]).
+const MAX_REFINEMENT: u32 = 3;
+
+/// The spacing of the states a whole-body path is checked at (the check interpolates between
+/// them at the collision model's resolution): base translation, m; yaw, rad; joints, rad.
+const BODY_STATE_STEPS: (f64, f64, f64) = (0.02, 0.0175, 0.02);
+
+/// The leg from `from` to `to`: whole-body where that is collision-free (and asked for), else
+/// folded with the smoothest free base path.
+#[allow(clippy::too_many_arguments)]
+fn plan_leg(
+    robot: &Robot,
+    scene: &Scene,
+    base_limits: Option<&BaseLimits>,
+    (from, q_from): (BasePose, Joints),
+    (to, q_to): (BasePose, Joints),
+    (vel, acc): (&[f64; 6], &[f64; 6]),
+    params: &MotionParams,
+    planners: &Planners,
+) -> Leg {
+    let (Some(mb), Some(lim)) = (robot.base.as_ref(), base_limits) else { return Leg::Fixed };
+    let home = robot.home.arm;
+    let transit_free = |p: &BasePose| (planners.robot_free)(p, &home);
+    let Some(path) = base_path::plan(scene, mb, &from, &to, &transit_free) else { return Leg::NoPath };
+    let (db, dy, dq) = BODY_STATE_STEPS;
+    // Refinement changes nothing on a straight path.
+    let refinements = if path.len() > 2 { MAX_REFINEMENT } else { 0 };
+    let smooth = |q0: &Joints, q1: &Joints, checked: bool| {
+        (0..=refinements).find_map(|r| {
+            let body = BodyPath::through(&path, q0, q1, lim, r).ok()?;
+            if checked && !(planners.move_free)(&body.states(db, dy, dq)) {
+                return None;
+            }
+            let grid = params.topp_grid_points.max(100 * body.knot_count()).min(4000);
+            let timed = body.parameterise(vel, acc, lim, grid).ok()?;
+            Some((body, timed))
+        })
+    };
+    if params.whole_body
+        && let Some((body, timed)) = smooth(&q_from, &q_to, true)
+    {
+        return Leg::WholeBody(body, timed);
+    }
+    // Straight (two waypoints), the base path's own check covers the smooth path.
+    match smooth(&home, &home, path.len() > 2) {
+        Some((body, timed)) => Leg::Smooth(body, timed),
+        None => Leg::StopAndGo(path),
+    }
+}
+
 /// Builds the trajectory.
 pub fn build(
     robot: &Robot,
@@ -383,33 +482,59 @@ pub fn build(
     params: &MotionParams,
     planners: Planners,
 ) -> Result<Trajectory> {
-    let Planners { arm: arm_planner, approach, robot_free, progress } = planners;
+    let Planners { arm: arm_planner, approach, progress, .. } = planners;
     let (vel, acc, base_limits) = limits_for(robot, params.limits);
     let mut b = Builder { samples: Vec::new(), t: 0.0, dt: params.sample_dt_s.clamp(1e-3, 0.02) };
     let home = robot.home;
     let (mut arm_time, mut base_time, mut dwell_time, mut approach_time) = (0.0, 0.0, 0.0, 0.0);
+    let mut whole_body_time = 0.0;
     let mut max_line_deviation: f64 = 0.0;
     let mut unplanned: Vec<UnplannedMove> = Vec::new();
     let mut detours = 0;
     let mut timeline = Vec::new();
     let mut phase_start = 0.0;
     b.push(0.0, &home.base, home.arm, SamplePhase::Transfer, None);
-    // Every arm move, planned in parallel (each is independent), in execution order.
-    let moves: Vec<(BasePose, Joints, Joints)> = base_tour
+    // Each cluster's visits in order, and the stops: every cluster's base pose, then home.
+    let cluster_visits: Vec<Vec<(usize, Joints)>> = base_tour
         .iter()
-        .flat_map(|&c| {
-            let at = clusters[c].base;
-            let goals: Vec<Joints> = visits
-                .iter()
-                .filter(|v| v.cluster == c)
-                .map(|v| v.joints)
-                .chain(std::iter::once(home.arm))
-                .collect();
-            let starts: Vec<Joints> = std::iter::once(home.arm).chain(goals.iter().copied()).collect();
-            starts.into_iter().zip(goals).map(move |(a, b)| (at, a, b)).collect::<Vec<_>>()
+        .map(|&c| {
+            visits.iter().enumerate().filter(|(_, v)| v.cluster == c).map(|(k, v)| (k, v.joints)).collect()
         })
         .collect();
-    let total = moves.len() + stops_count(base_tour);
+    let stops: Vec<BasePose> =
+        base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
+    // Every leg, planned in parallel (each is independent): from the previous stop with the
+    // arm at its last visit there (home at the start) to the next with the arm at its first
+    // visit (home at the end).
+    let legs: Vec<Leg> = (0..stops.len())
+        .into_par_iter()
+        .map(|s| {
+            let from = if s == 0 {
+                (home.base, home.arm)
+            } else {
+                (stops[s - 1], cluster_visits[s - 1].last().map_or(home.arm, |v| v.1))
+            };
+            let to = (stops[s], cluster_visits.get(s).and_then(|v| v.first()).map_or(home.arm, |v| v.1));
+            plan_leg(robot, scene, base_limits.as_ref(), from, to, (&vel, &acc), params, &planners)
+        })
+        .collect();
+    // Each cluster's arm stops: home where a leg folds, then the visits.
+    let arm_stops: Vec<Vec<(Option<usize>, Joints)>> = cluster_visits
+        .iter()
+        .enumerate()
+        .map(|(i, vs)| {
+            let fold_in = legs[i].folds().then_some((None, home.arm));
+            let fold_out = legs[i + 1].folds().then_some((None, home.arm));
+            fold_in.into_iter().chain(vs.iter().map(|&(k, q)| (Some(k), q))).chain(fold_out).collect()
+        })
+        .collect();
+    // Every arm move, planned in parallel too, in execution order.
+    let moves: Vec<(BasePose, Joints, Joints)> = arm_stops
+        .iter()
+        .zip(&stops)
+        .flat_map(|(seq, at)| seq.windows(2).map(move |w| (*at, w[0].1, w[1].1)))
+        .collect();
+    let total = moves.len() + stops.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let planned: Vec<std::result::Result<Vec<Joints>, String>> = moves
         .par_iter()
@@ -429,118 +554,129 @@ pub fn build(
                 .then(|| Cycle::plan(approach, &clusters[v.cluster].base, v, (&vel, &acc), params))
         })
         .collect();
-    let stops: Vec<BasePose> =
-        base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
-    // Every base move (arm at home), planned in parallel too: each leg is independent. An empty
-    // path marks a leg without one.
-    let transit_free = |p: &BasePose| robot_free(p, &home.arm);
-    let legs: Vec<Option<Vec<BasePose>>> = (0..stops.len())
-        .into_par_iter()
-        .map(|s| {
-            let from = if s == 0 { home.base } else { stops[s - 1] };
-            robot
-                .base
-                .as_ref()
-                .map(|mb| base_path::plan(scene, mb, &from, &stops[s], &transit_free).unwrap_or_default())
-        })
-        .collect();
     for (s, next) in stops.iter().enumerate() {
-        // Base move with the arm at home.
-        if let (Some(path), Some(lim)) = (&legs[s], &base_limits) {
-            if path.is_empty() {
+        let leg_kind = match &legs[s] {
+            Leg::WholeBody(..) => "whole_body",
+            _ => "base",
+        };
+        let leg_name =
+            || format!("base move {} → {}", stop_name(s, base_tour, true), stop_name(s, base_tour, false));
+        match &legs[s] {
+            Leg::Fixed => {}
+            Leg::NoPath => {
                 unplanned.push(UnplannedMove {
-                    name: format!(
-                        "base move {} → {}",
-                        stop_name(s, base_tour, true),
-                        stop_name(s, base_tour, false)
-                    ),
+                    name: leg_name(),
                     reason: "no collision-free base path on the floor grid".into(),
                     at_s: b.t,
                     sample: b.samples.len(),
                 });
+                let q = arm_stops.get(s).and_then(|a| a.first()).map_or(home.arm, |a| a.1);
                 b.samples.push(Sample {
                     t: b.t,
                     base: [next.x, next.y, next.yaw],
-                    joints: home.arm,
+                    joints: q,
                     phase: SamplePhase::Base,
                     visit: None,
                 });
             }
-            for w in path.windows(2) {
-                let (p0, p1) = (w[0], w[1]);
-                let (v, a) = profile_limits(&p0, &p1, lim);
-                if v.is_infinite() {
-                    continue;
+            Leg::WholeBody(body, tp) | Leg::Smooth(body, tp) => {
+                let phase = if leg_kind == "whole_body" { SamplePhase::WholeBody } else { SamplePhase::Base };
+                let d = tp.duration();
+                b.piece(d, phase, None, |tau| body.state(tp.state_at(tau).0));
+                // The piece ends exactly on its stop.
+                if let Some(last) = b.samples.last_mut() {
+                    let (end, q) = body.state(body.length());
+                    last.base = [end.x, end.y, end.yaw];
+                    last.joints = q;
                 }
-                let turn = wrap_angle(p1.yaw - p0.yaw);
-                let d = trapezoid_time(1.0, v, a);
-                b.piece(d, SamplePhase::Base, None, |tau| {
-                    let u = trapezoid_position(tau, v, a);
-                    (
-                        BasePose::new(p0.x + u * (p1.x - p0.x), p0.y + u * (p1.y - p0.y), p0.yaw + u * turn),
-                        home.arm,
-                    )
-                });
-                base_time += d;
+                if phase == SamplePhase::WholeBody {
+                    whole_body_time += d;
+                } else {
+                    base_time += d;
+                }
+            }
+            Leg::StopAndGo(path) => {
+                let lim = base_limits.as_ref().expect("a leg with a path has base limits");
+                for w in path.windows(2) {
+                    let (p0, p1) = (w[0], w[1]);
+                    let (v, a) = profile_limits(&p0, &p1, lim);
+                    if v.is_infinite() {
+                        continue;
+                    }
+                    let turn = wrap_angle(p1.yaw - p0.yaw);
+                    let d = trapezoid_time(1.0, v, a);
+                    b.piece(d, SamplePhase::Base, None, |tau| {
+                        let u = trapezoid_position(tau, v, a);
+                        (
+                            BasePose::new(
+                                p0.x + u * (p1.x - p0.x),
+                                p0.y + u * (p1.y - p0.y),
+                                p0.yaw + u * turn,
+                            ),
+                            home.arm,
+                        )
+                    });
+                    base_time += d;
+                }
             }
         }
         if b.t > phase_start {
-            timeline.push(Phase { kind: "base".into(), cluster: None, start_s: phase_start, end_s: b.t });
+            timeline.push(Phase { kind: leg_kind.into(), cluster: None, start_s: phase_start, end_s: b.t });
         }
         phase_start = b.t;
         let at = *next;
         progress(moves.len() + s + 1, total);
         let Some(&c) = base_tour.get(s) else { break };
-        // Arm: home → visits → home.
-        let mut previous = None;
-        let cluster_visits: Vec<(usize, &Visit)> =
-            visits.iter().enumerate().filter(|(_, v)| v.cluster == c).collect();
-        let goals: Vec<(Option<usize>, Joints)> = cluster_visits
-            .iter()
-            .map(|(k, v)| (Some(*k), v.joints))
-            .chain(std::iter::once((None, home.arm)))
-            .collect();
-        for (visit, goal) in goals {
-            let waypoints = match planned.next().expect("one plan per move") {
-                Ok(w) => w,
-                Err(why) => {
-                    let name = format!(
-                        "arm move {} → {} at cluster {}",
-                        arm_stop_name(previous),
-                        arm_stop_name(visit),
-                        c + 1
-                    );
-                    unplanned.push(UnplannedMove { name, reason: why, at_s: b.t, sample: b.samples.len() });
-                    // The jump's far side, at the same time: the next piece starts there.
-                    b.samples.push(Sample {
-                        t: b.t,
-                        base: [at.x, at.y, at.yaw],
-                        joints: goal,
-                        phase: SamplePhase::Transfer,
-                        visit: None,
+        // Arm: (home →) visits (→ home), each visit's cycle after the move to it.
+        let seq = &arm_stops[s];
+        for (e, &(visit, goal)) in seq.iter().enumerate() {
+            if e > 0 {
+                let previous = seq[e - 1].0;
+                let waypoints = match planned.next().expect("one plan per move") {
+                    Ok(w) => w,
+                    Err(why) => {
+                        let name = format!(
+                            "arm move {} → {} at cluster {}",
+                            arm_stop_name(previous),
+                            arm_stop_name(visit),
+                            c + 1
+                        );
+                        unplanned.push(UnplannedMove {
+                            name,
+                            reason: why,
+                            at_s: b.t,
+                            sample: b.samples.len(),
+                        });
+                        // The jump's far side, at the same time: the next piece starts there.
+                        b.samples.push(Sample {
+                            t: b.t,
+                            base: [at.x, at.y, at.yaw],
+                            joints: goal,
+                            phase: SamplePhase::Transfer,
+                            visit: None,
+                        });
+                        Vec::new()
+                    }
+                };
+                detours += usize::from(waypoints.len() > 2);
+                for w in waypoints.windows(2) {
+                    if w[0] == w[1] {
+                        continue;
+                    }
+                    let path = CubicSpline::uniform(&[w[0], w[1]])?;
+                    let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
+                    let d = tp.duration();
+                    let (q0, q1) = (w[0], w[1]);
+                    b.piece(d, SamplePhase::Transfer, None, |tau| {
+                        let (s, _) = tp.state_at(tau);
+                        (at, std::array::from_fn(|j| q0[j] + s * (q1[j] - q0[j])))
                     });
-                    Vec::new()
+                    // The piece ends exactly on its waypoint.
+                    if let Some(last) = b.samples.last_mut() {
+                        last.joints = q1;
+                    }
+                    arm_time += d;
                 }
-            };
-            previous = visit;
-            detours += usize::from(waypoints.len() > 2);
-            for w in waypoints.windows(2) {
-                if w[0] == w[1] {
-                    continue;
-                }
-                let path = CubicSpline::uniform(&[w[0], w[1]])?;
-                let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
-                let d = tp.duration();
-                let (q0, q1) = (w[0], w[1]);
-                b.piece(d, SamplePhase::Transfer, None, |tau| {
-                    let (s, _) = tp.state_at(tau);
-                    (at, std::array::from_fn(|j| q0[j] + s * (q1[j] - q0[j])))
-                });
-                // The piece ends exactly on its waypoint.
-                if let Some(last) = b.samples.last_mut() {
-                    last.joints = q1;
-                }
-                arm_time += d;
             }
             let Some(k) = visit else { continue };
             let cycle = match cycles[k].as_ref() {
@@ -597,15 +733,12 @@ pub fn build(
         approach_time_s: approach_time,
         max_line_deviation_m: max_line_deviation,
         base_time_s: base_time,
+        whole_body_time_s: whole_body_time,
         dwell_time_s: dwell_time,
         unplanned,
         detours,
         timeline,
     })
-}
-
-fn stops_count(base_tour: &[usize]) -> usize {
-    base_tour.len() + 1
 }
 
 fn arm_stop_name(visit: Option<usize>) -> String {

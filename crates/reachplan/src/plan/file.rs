@@ -137,8 +137,14 @@ pub struct MotionMetrics {
     pub arm_time_s: f64,
     /// Approach and retract of the drilling cycle, s.
     pub approach_time_s: f64,
-    /// Base motion, s.
+    /// Base motion with the arm still at its travel pose, s.
     pub base_time_s: f64,
+    /// The base and the arm moving together between clusters, s.
+    #[serde(default)]
+    pub whole_body_time_s: f64,
+    /// Whether the base and the arm move together between clusters where that is free.
+    #[serde(default)]
+    pub whole_body: bool,
     /// Dwell at the visits, s.
     pub dwell_time_s: f64,
     /// Which limits the motion obeys.

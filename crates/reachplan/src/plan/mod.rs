@@ -27,6 +27,7 @@ use crate::motion::rrt::{RrtStatus, rrt_connect};
 use crate::motion::trajectory::{
     self, ApproachPlanner, ArmPlanner, Phase, Planners, Sample, SamplePhase, Trajectory,
 };
+use crate::motion::whole_body::BodyState;
 use crate::reach::{self, ReachDatabase, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome};
 use crate::robot::{BasePose, Joints, Robot};
 use crate::sequence::config_path::JointMetric;
@@ -338,7 +339,11 @@ fn sequence(
         target_tour: s.target_tour,
         h_scale: s.h_scale,
         roll_step: inputs.roll_step,
-        metric: JointMetric::max_time(inputs.robot),
+        metric: {
+            // The time each move will take under the limits the motion obeys.
+            let (velocity, acceleration, _) = trajectory::limits_for(inputs.robot, config.motion.limits);
+            JointMetric::RestToRest { velocity, acceleration }
+        },
         seed: config.seed,
         tour_kicks_per_node: s.tour_kicks_per_node,
     };
@@ -411,9 +416,56 @@ fn motion(
             arm: planner,
             approach,
             robot_free: &|base, q| model.collides(base, q).is_none(),
+            move_free: &|states| states_free(model, inputs, states),
             progress: &|d, n| progress("motion", d, n),
         },
     )
+}
+
+/// Whether the robot stays free from each state to the next, base and joints interpolated
+/// together in equal steps no robot point moves more than the model's resolution in (the arm's
+/// swept bound plus the base's), the footprint clear of the floor obstacles and the whole bit
+/// kept from the workpiece (no tip exemption: these moves never drill): the ends first,
+/// then the interior coarse to fine, so that a colliding move is usually refused after a few
+/// tests.
+fn states_free(model: &CollisionModel, inputs: &PlacementInputs, states: &[BodyState]) -> bool {
+    let footprint = inputs.robot.base.as_ref().map(|b| &b.footprint);
+    let free = |(b, q): &BodyState| {
+        footprint.is_none_or(|f| inputs.floor.collision(&f.corners(b)).is_none())
+            && model.collides_strict(b, q).is_none()
+    };
+    let resolution = model.params().resolution_m;
+    let mut all = Vec::new();
+    for w in states.windows(2) {
+        let ((b0, q0), (b1, q1)) = (w[0], w[1]);
+        let d = model.swept_bound_m(&q0, &q1) + model.base_swept_bound_m(&b0, &b1);
+        let n = ((d / resolution).ceil() as usize).clamp(1, 10_000);
+        let turn = crate::robot::wrap_angle(b1.yaw - b0.yaw);
+        all.extend((0..n).map(|i| {
+            let f = i as f64 / n as f64;
+            (
+                BasePose::new(b0.x + f * (b1.x - b0.x), b0.y + f * (b1.y - b0.y), b0.yaw + f * turn),
+                lerp(&q0, &q1, f),
+            )
+        }));
+    }
+    all.extend(states.last().copied());
+    let n = all.len();
+    if n == 0 {
+        return true;
+    }
+    if !free(&all[0]) || !free(&all[n - 1]) {
+        return false;
+    }
+    let mut stride = n.next_power_of_two();
+    while stride > 1 {
+        let half = stride / 2;
+        if !(half..n).step_by(stride).all(|i| free(&all[i])) {
+            return false;
+        }
+        stride = half;
+    }
+    true
 }
 
 /// The smallest clearances along a trajectory, per pair class.
@@ -521,6 +573,8 @@ fn assemble(
                 arm_time_s: t.arm_time_s,
                 approach_time_s: t.approach_time_s,
                 base_time_s: t.base_time_s,
+                whole_body_time_s: t.whole_body_time_s,
+                whole_body: config.motion.whole_body,
                 dwell_time_s: t.dwell_time_s,
                 motion_limits: config.motion.limits,
                 unplanned_moves: t.unplanned,

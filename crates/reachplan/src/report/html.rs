@@ -114,11 +114,11 @@ pub fn report_html(
         );
         row(
             &mut h,
-            "transfers / approach and retract / base / dwell",
+            "transfers / approach and retract / base / base and arm together / dwell",
             "times",
             format!(
-                "{:.1} s / {:.1} s / {:.1} s / {:.1} s",
-                m.arm_time_s, m.approach_time_s, m.base_time_s, m.dwell_time_s
+                "{:.1} s / {:.1} s / {:.1} s / {:.1} s / {:.1} s",
+                m.arm_time_s, m.approach_time_s, m.base_time_s, m.whole_body_time_s, m.dwell_time_s
             ),
         );
         row(

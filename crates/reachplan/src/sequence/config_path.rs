@@ -22,6 +22,15 @@ pub enum JointMetric {
         /// Velocity limits, rad/s.
         velocity: [f64; 6],
     },
+    /// `max_j T(|Δq_j|, v_j, a_j)`, `T` the rest-to-rest time of one joint under its velocity
+    /// and acceleration limits (trapezoidal, triangular when short): exactly the time of the
+    /// straight joint move timed under those limits, stops at both ends, seconds.
+    RestToRest {
+        /// Velocity limits, rad/s.
+        velocity: [f64; 6],
+        /// Acceleration limits, rad/s².
+        acceleration: [f64; 6],
+    },
     /// `√(Σ w_j·Δq_j²)`.
     WeightedEuclidean {
         /// Weights.
@@ -48,6 +57,18 @@ impl JointMetric {
                 }
                 m
             }
+            JointMetric::RestToRest { velocity, acceleration } => {
+                let mut m = 0.0f64;
+                for j in 0..6 {
+                    let t = crate::sequence::base_motion::trapezoid_time(
+                        (a[j] - b[j]).abs(),
+                        velocity[j],
+                        acceleration[j],
+                    );
+                    m = m.max(t);
+                }
+                m
+            }
             JointMetric::WeightedEuclidean { weights } => {
                 (0..6).map(|j| weights[j] * (a[j] - b[j]).powi(2)).sum::<f64>().sqrt()
             }
@@ -71,11 +92,18 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
     if layers.is_empty() || layers.iter().any(|l| l.is_empty()) {
         return None;
     }
-    // Both metrics become plain norms of differences after scaling each joint once:
-    // max-time by 1 / v_j (L∞), weighted Euclidean by √w_j (L2).
-    let (scale, linf) = match metric {
-        JointMetric::MaxTime { velocity } => (velocity.map(|v| 1.0 / v), true),
-        JointMetric::WeightedEuclidean { weights } => (weights.map(f64::sqrt), false),
+    // Max-time and weighted Euclidean become plain norms of differences after scaling each
+    // joint once: max-time by 1 / v_j (L∞), weighted Euclidean by √w_j (L2); rest-to-rest is
+    // evaluated as it is.
+    enum Norm {
+        Linf,
+        L2,
+        Metric,
+    }
+    let (scale, norm) = match metric {
+        JointMetric::MaxTime { velocity } => (velocity.map(|v| 1.0 / v), Norm::Linf),
+        JointMetric::WeightedEuclidean { weights } => (weights.map(f64::sqrt), Norm::L2),
+        JointMetric::RestToRest { .. } => ([1.0; 6], Norm::Metric),
     };
     let scaled: Vec<Vec<[f64; 6]>> =
         layers.iter().map(|l| l.iter().map(|q| std::array::from_fn(|j| q[j] * scale[j])).collect()).collect();
@@ -88,14 +116,16 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
         let relax = |q: &[f64; 6]| {
             let (mut best, mut arg) = (f64::INFINITY, 0u32);
             for (i, r) in prev.iter().enumerate() {
-                let d = if linf {
-                    let mut m = 0.0f64;
-                    for j in 0..6 {
-                        m = m.max((r[j] - q[j]).abs());
+                let d = match norm {
+                    Norm::Linf => {
+                        let mut m = 0.0f64;
+                        for j in 0..6 {
+                            m = m.max((r[j] - q[j]).abs());
+                        }
+                        m
                     }
-                    m
-                } else {
-                    (0..6).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt()
+                    Norm::L2 => (0..6).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt(),
+                    Norm::Metric => metric.cost(r, q),
                 };
                 let v = cost[i] + d;
                 if v < best {

@@ -81,6 +81,9 @@ pub struct SequenceMetrics {
     pub task_path_m: f64,
     /// Summed configuration-path cost (s for the default metric).
     pub configuration_cost: f64,
+    /// The metric of the configuration path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub configuration_metric: Option<JointMetric>,
     /// Base path length of the base tour (straight lines), m.
     pub base_travel_m: f64,
     /// Base travel time of the base tour, s.
@@ -351,6 +354,7 @@ pub fn sequence_metrics(
     let mut m = SequenceMetrics {
         task_path_m: 0.0,
         configuration_cost: 0.0,
+        configuration_metric: Some(metric.clone()),
         base_travel_m: 0.0,
         base_travel_s: 0.0,
         configurations: 0,
