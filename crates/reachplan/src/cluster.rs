@@ -27,7 +27,7 @@ use crate::bigraph::{Bigraph, Csr, Unreachable, effective_azimuth};
 use crate::cover::{CoverProblem, CoverResult, Limits, SolverKind};
 use crate::error::{Error, Result};
 use crate::reach::{ReachDatabase, RobotFrame};
-use crate::robot::{BasePose, Joints, Robot, RollStep, wrap_angle};
+use crate::robot::{BasePose, BaseTolerance, Joints, Robot, RollStep, wrap_angle};
 use crate::task::{FloorObstacles, Scene, Target};
 
 /// One cluster: a base pose and the targets served from it.
@@ -71,6 +71,75 @@ pub struct Clusters {
     pub banned_floor_points: usize,
     /// Targets lost in the post-check (no IK solution from any candidate base).
     pub unreachable: Vec<(usize, Unreachable)>,
+}
+
+/// What one base pose survives of the base's localisation error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PoseRobustness {
+    /// The cluster (index into the plan's `clusters`).
+    pub cluster: usize,
+    /// The share of its targets reached (collision-free IK, footprint clear) from every check
+    /// pose of the plan's tolerance ([`BaseTolerance::check_poses`]).
+    pub robust_share: f64,
+    /// Its targets that are not.
+    pub fragile_targets: Vec<usize>,
+    /// The largest multiple of the tolerance (up to [`MAX_SURVIVED_SCALE`]×, resolved to 1/8 of
+    /// it; 0 when even 1/8 of it fails) at whose check poses every target is still reached.
+    pub survives: BaseTolerance,
+}
+
+/// The largest multiple of the tolerance [`robustness`] looks for.
+pub const MAX_SURVIVED_SCALE: f64 = 4.0;
+
+/// The robustness of every cluster's base pose to `tolerance` (the default tolerance's shape
+/// when it is zero, so that a plan made without one still says what it survives).
+pub fn robustness(
+    inputs: &PlacementInputs,
+    clusters: &[Cluster],
+    tolerance: BaseTolerance,
+) -> Vec<PoseRobustness> {
+    let unit = if tolerance.is_zero() { BaseTolerance::default() } else { tolerance };
+    clusters
+        .iter()
+        .enumerate()
+        .map(|(c, cl)| {
+            let all_within = |k: f64| {
+                let tol = unit.scaled(k);
+                cl.targets.par_iter().all(|&t| inputs.reaches_within(&cl.base, t, &tol))
+            };
+            let fragile: Vec<usize> = cl
+                .targets
+                .par_iter()
+                .copied()
+                .filter(|&t| !inputs.reaches_within(&cl.base, t, &unit))
+                .collect();
+            // Doubling from 1 while it holds, then halving the bracket down to 1/8.
+            let (mut lo, mut hi) = if fragile.is_empty() { (1.0, 2.0) } else { (0.0, 1.0) };
+            if fragile.is_empty() {
+                while hi <= MAX_SURVIVED_SCALE && all_within(hi) {
+                    lo = hi;
+                    hi *= 2.0;
+                }
+            }
+            if lo < MAX_SURVIVED_SCALE {
+                while hi - lo > 0.125 {
+                    let m = 0.5 * (lo + hi);
+                    if all_within(m) {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
+                }
+            }
+            let n = cl.targets.len().max(1) as f64;
+            PoseRobustness {
+                cluster: c,
+                robust_share: 1.0 - fragile.len() as f64 / n,
+                fragile_targets: fragile,
+                survives: unit.scaled(lo.min(MAX_SURVIVED_SCALE)),
+            }
+        })
+        .collect()
 }
 
 /// Wall time of the cluster stage's steps, seconds (reported in `timing.json`, never in the plan).
@@ -214,6 +283,9 @@ pub struct PlacementInputs<'a> {
     /// Accepts a configuration for a target at a base pose (the collision model; with the
     /// drilling cycle, the hole reached from it too).
     pub accept: Accept<'a>,
+    /// The base's localisation error a target's reach must survive
+    /// ([`PlacementInputs::reaches_robustly`]).
+    pub tolerance: BaseTolerance,
     /// Seed of every random choice.
     pub seed: u64,
 }
@@ -258,6 +330,22 @@ impl PlacementInputs<'_> {
         self.robot.reaches_with(pose, self.tips[t], self.targets[t].direction, self.roll_step, |q| {
             (self.accept)(pose, t, q)
         })
+    }
+
+    /// Whether target `t` is reached ([`PlacementInputs::reaches`]) from `pose` and from every
+    /// check pose of `tolerance` around it ([`BaseTolerance::check_poses`]: the box's corners),
+    /// and the footprint stays clear at each.
+    pub fn reaches_within(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance) -> bool {
+        tolerance
+            .check_poses(pose)
+            .iter()
+            .enumerate()
+            .all(|(k, p)| (k == 0 || self.footprint_free(p)) && self.reaches(p, t))
+    }
+
+    /// [`PlacementInputs::reaches_within`] the plan's [`PlacementInputs::tolerance`].
+    pub fn reaches_robustly(&self, pose: &BasePose, t: usize) -> bool {
+        self.reaches_within(pose, t, &self.tolerance)
     }
 }
 
@@ -324,18 +412,40 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
             }
         },
     };
-    // IK post-check: an accepted (collision-free, margins kept) configuration for every target.
+    // IK post-check: an accepted (collision-free, margins kept) configuration for every target,
+    // from every check pose of the localisation tolerance around its base pose.
     let t = std::time::Instant::now();
     let failing: Vec<(usize, usize)> = clusters
         .par_iter()
         .enumerate()
         .flat_map_iter(|(c, cl)| {
-            cl.targets.iter().filter(|&&t| !cx.reaches(&cl.base, t)).map(move |&t| (c, t)).collect::<Vec<_>>()
+            cl.targets
+                .iter()
+                .filter(|&&t| !cx.reaches_robustly(&cl.base, t))
+                .map(move |&t| (c, t))
+                .collect::<Vec<_>>()
         })
         .collect();
     let mut ik_repairs = 0;
     let mut lost = Vec::new();
+    // A target that is not reached robustly moves to another cluster that reaches it robustly;
+    // where none does, it stays in its own cluster if that reaches it at all (the robustness
+    // figure then counts it as fragile: the tolerance never opens a cluster here); else it
+    // moves to any cluster that reaches it, or a new one.
     for &(c, t) in &failing {
+        if !inputs.tolerance.is_zero() {
+            if let Some(other) =
+                (0..clusters.len()).find(|&o| o != c && cx.reaches_robustly(&clusters[o].base, t))
+            {
+                clusters[c].targets.retain(|&x| x != t);
+                clusters[other].targets.push(t);
+                ik_repairs += 1;
+                continue;
+            }
+            if cx.reaches(&clusters[c].base, t) {
+                continue;
+            }
+        }
         clusters[c].targets.retain(|&x| x != t);
         ik_repairs += 1;
         if let Some(other) = (0..clusters.len()).find(|&o| o != c && cx.reaches(&clusters[o].base, t)) {

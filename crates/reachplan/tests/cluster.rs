@@ -101,6 +101,9 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
                 &PlanConfig {
                     cluster: ClusterConfig { solver, ..ClusterConfig::default() },
                     bigraph: BigraphConfig { mode, grid_m: None },
+                    // Without a localisation tolerance the post-check repairs only what IK
+                    // cannot reach (with one it also moves targets to robust clusters).
+                    base_tolerance: reachplan::robot::BaseTolerance::ZERO,
                     ..config()
                 },
             );
@@ -259,4 +262,105 @@ fn a_placement_method_of_the_users_own_is_what_the_pipeline_plans_with() {
     let o = plan::run(&robot(), &task, &config(), &OnePerTarget, &|_, _, _| {}).unwrap();
     assert_eq!(o.plan.clusters.len(), task.targets.len());
     check_plan(&task, &o);
+}
+
+/// The base's localisation error (#17): what the plan reports as robust is robust when sampled
+/// densely, and a plan made without a tolerance is caught fragile.
+mod robustness {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use reachplan::bigraph::BigraphMode;
+    use reachplan::motion::collision::CollisionModel;
+    use reachplan::plan::config::BigraphConfig;
+    use reachplan::plan::{PlanConfig, Stage};
+    use reachplan::robot::{BasePose, BaseTolerance};
+    use reachplan::task::{Task, scenarios};
+
+    use crate::common::{ROLL_30, config_to, drill_robot, plan};
+
+    /// Per target, how many of `samples` random poses inside the tolerance box around its base
+    /// pose reach it with a collision-free configuration, the footprint (grown by the base
+    /// margin, as the planner sees it) clear: `(target, poses that fail)` for each that fails any.
+    fn sampled_failures(
+        task: &Task,
+        o: &reachplan::plan::Outcome,
+        c: &PlanConfig,
+        tol: BaseTolerance,
+        samples: usize,
+    ) -> Vec<(usize, usize)> {
+        let robot = drill_robot();
+        let model = CollisionModel::new(&robot, &task.scene, c.collision).unwrap();
+        let base = robot.base.unwrap();
+        let footprint = base.footprint.grown(c.collision.base_margin_m);
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let mut out = Vec::new();
+        for cl in &o.plan.clusters {
+            for &t in &cl.targets {
+                let target = &task.targets[t];
+                let tip = target.position - c.standoff_m * target.direction;
+                let fails = (0..samples)
+                    .filter(|_| {
+                        let p = BasePose::new(
+                            cl.base.x + rng.random_range(-tol.xy_m..=tol.xy_m),
+                            cl.base.y + rng.random_range(-tol.xy_m..=tol.xy_m),
+                            cl.base.yaw + rng.random_range(-tol.yaw_deg..=tol.yaw_deg).to_radians(),
+                        );
+                        let clear =
+                            task.scene.footprint_collision(&footprint.corners(&p), base.height_m).is_none();
+                        !(clear
+                            && robot.reaches_with(&p, tip, target.direction, ROLL_30, |q| {
+                                model.collides(&p, q).is_none()
+                            }))
+                    })
+                    .count();
+                if fails > 0 {
+                    out.push((t, fails));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_target_reported_robust_is_reached_from_64_random_poses_in_the_box() {
+        for task in [scenarios::wing(), scenarios::wing_one_side()] {
+            let c = config_to(Stage::Cluster);
+            let o = plan(&task, &c);
+            let r = &o.plan.metrics.robustness;
+            assert_eq!(r.tolerance, BaseTolerance::default());
+            let fragile: Vec<usize> = r.per_base.iter().flat_map(|b| b.fragile_targets.clone()).collect();
+            assert_eq!(r.robust_targets + fragile.len(), r.targets);
+            let failures: Vec<(usize, usize)> = sampled_failures(&task, &o, &c, r.tolerance, 64)
+                .into_iter()
+                .filter(|(t, _)| !fragile.contains(t))
+                .collect();
+            assert!(
+                failures.is_empty(),
+                "{}: targets reported robust fail at sampled poses: {failures:?}",
+                task.name
+            );
+            // The one-sided wing is robust throughout, on 2 base poses.
+            if task.name.contains("one") {
+                assert_eq!((o.plan.clusters.len(), r.robust_targets), (2, 264), "{}", r.summary());
+            }
+        }
+    }
+
+    #[test]
+    fn a_plan_made_without_a_tolerance_on_the_exact_bigraph_is_caught_fragile() {
+        // The negative control: 3 base poses on the exact bigraph at 0.05 m, the first 5 cm
+        // nearer the table than the geometric plan's, with no tolerance.
+        let task = scenarios::wing();
+        let c = PlanConfig {
+            base_tolerance: BaseTolerance::ZERO,
+            bigraph: BigraphConfig { mode: BigraphMode::Exact, grid_m: Some(0.05) },
+            ..config_to(Stage::Cluster)
+        };
+        let o = plan(&task, &c);
+        assert_eq!(o.plan.clusters.len(), 3);
+        let r = &o.plan.metrics.robustness;
+        assert!(r.robust_targets < r.targets, "{}", r.summary());
+        let failures = sampled_failures(&task, &o, &c, BaseTolerance::default(), 64);
+        assert!(failures.len() > 100, "only {} targets fail at sampled poses", failures.len());
+    }
 }

@@ -101,6 +101,11 @@ pub struct Args {
     /// Plan the reachable targets when some are unreachable.
     #[arg(long)]
     allow_unreachable: bool,
+    /// The base's localisation error `xy_m,yaw_deg`: every target must stay reachable
+    /// (collision-free IK) from the corners of the box `±xy_m` in x and y, `±yaw_deg` in yaw
+    /// around its base pose; the plan reports what each base pose survives. `0,0`: off.
+    #[arg(long, default_value = "0.02,1", value_name = "XY_M,YAW_DEG")]
+    base_tolerance: String,
     /// Write the plan even when some moves cannot be planned collision-free: they are marked
     /// unplanned in plan.json and get no motion (the trajectory is split into
     /// trajectory.partN.csv pieces). Without it such a run fails and writes nothing.
@@ -277,6 +282,10 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
         ik_roll_step_deg: a.ik_roll_step_deg,
         standoff_m: a.standoff_m,
         allow_unreachable: a.allow_unreachable,
+        base_tolerance: {
+            let [xy_m, yaw_deg] = super::args::parse_list::<2>(&a.base_tolerance, "--base-tolerance")?;
+            reachplan::robot::BaseTolerance { xy_m, yaw_deg }
+        },
         reach: a.db.params()?,
         region: RegionConfig {
             band_width_deg: a.band_width_deg,
@@ -405,9 +414,14 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         p.unreachable.len()
     );
     outln!("home         {}", home_line(&robot));
+    // The IK post-check may empty a cluster by moving its targets to others that reach them
+    // beyond what the bigraph (and so its bound) knows.
+    let emptied = (p.cover.cost as usize).saturating_sub(p.clusters.len());
+    let emptied =
+        if emptied > 0 { format!("; {emptied} emptied by the IK post-check") } else { String::new() };
     match p.cover.lower_bound {
         Some(bound) => outln!(
-            "clusters     {} base poses (cover {} by {}, lower bound {bound}, {})",
+            "clusters     {} base poses (cover {} by {}, lower bound {bound} on the bigraph, {}{emptied})",
             p.clusters.len(),
             p.cover.cost,
             p.cover.solver,
@@ -420,16 +434,19 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
             p.cover.status
         ),
     }
+    let robust = &p.metrics.robustness;
     for (k, c) in p.clusters.iter().enumerate() {
         outln!(
-            "  {:>2}. base ({:+.2}, {:+.2}) m, yaw {:+6.1}°, {} targets",
+            "  {:>2}. base ({:+.2}, {:+.2}) m, yaw {:+6.1}°, {} targets, {}",
             k + 1,
             c.base.x,
             c.base.y,
             c.base.yaw.to_degrees(),
-            c.targets.len()
+            c.targets.len(),
+            robust.survives(k).unwrap_or_default()
         );
     }
+    outln!("robustness   {}", robust.summary());
     if let (Some(order), Some(m)) = (&p.base_tour, &p.metrics.sequence) {
         let names: Vec<String> = order.iter().map(|c| (c + 1).to_string()).collect();
         outln!(

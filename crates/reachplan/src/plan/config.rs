@@ -17,7 +17,7 @@ use crate::motion::collision::CollisionParams;
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
-use crate::robot::{HomeOverride, Robot, RollStep};
+use crate::robot::{BaseTolerance, HomeOverride, Robot, RollStep};
 use crate::sequence::plan::TargetTour;
 use crate::task::Scene;
 
@@ -121,6 +121,9 @@ pub struct PlanConfig {
     pub standoff_m: f64,
     /// Plan the reachable targets when some are unreachable (otherwise an error lists them).
     pub allow_unreachable: bool,
+    /// The base's localisation error: each target's reach is checked from the box's corners
+    /// around its base pose too, and the plan reports what each base pose survives.
+    pub base_tolerance: BaseTolerance,
     /// Reachability database parameters (its polar band may be wider than
     /// `region.band_width_deg`).
     pub reach: ReachParams,
@@ -151,6 +154,7 @@ impl Default for PlanConfig {
             ik_roll_step_deg: 30.0,
             standoff_m: 0.04,
             allow_unreachable: false,
+            base_tolerance: BaseTolerance::default(),
             reach: ReachParams::default(),
             region: RegionConfig::default(),
             bigraph: BigraphConfig::default(),
@@ -276,6 +280,7 @@ impl PlanConfig {
         positive("cluster.cover_time_limit_s", self.cluster.cover_time_limit_s)?;
         self.roll_step()?;
         non_negative("standoff_m", self.standoff_m)?;
+        self.base_tolerance.validate()?;
         self.sequence.validate().map_err(nested("sequence"))?;
         non_negative("motion.dwell_s", self.motion.dwell_s)?;
         positive("motion.approach_speed_m_s", self.motion.approach_speed_m_s)?;
@@ -306,11 +311,17 @@ impl PlanConfig {
         Ok(())
     }
 
-    /// The paper's placement problem: the defaults with the tool tips on the holes (standoff 0)
-    /// and point-to-point visits (no drilling cycle), as its Table I and Fig. 6 count base poses.
+    /// The paper's placement problem: the defaults with the tool tips on the holes (standoff 0),
+    /// point-to-point visits (no drilling cycle) and no localisation tolerance, as its Table I
+    /// and Fig. 6 count base poses.
     pub fn paper_placement() -> Self {
         let d = Self::default();
-        Self { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..d.motion }, ..d }
+        Self {
+            standoff_m: 0.0,
+            base_tolerance: BaseTolerance::ZERO,
+            motion: MotionParams { drill_cycle: false, ..d.motion },
+            ..d
+        }
     }
 
     /// The roll step of the IK checks ([`PlanConfig::ik_roll_step_deg`]).

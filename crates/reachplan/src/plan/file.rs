@@ -105,6 +105,8 @@ pub struct Metrics {
     pub yaw_repairs: usize,
     /// Floor points banned (footprint) and the cover solved again.
     pub banned_floor_points: usize,
+    /// What the base poses survive of the base's localisation error.
+    pub robustness: Robustness,
     /// Sequencing's numbers (absent before that stage).
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub sequence: Option<SequenceMetrics>,
@@ -114,6 +116,51 @@ pub struct Metrics {
     /// The figures of a placement method other than reachplan's own (a baseline of Table II).
     #[serde(rename = "baseline", skip_serializing_if = "Option::is_none")]
     pub method: Option<MethodFigures>,
+}
+
+/// The robustness figure of a plan: the tolerance it was made with and what each base pose
+/// survives of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Robustness {
+    /// The tolerance the plan was made with (zero: made without one; the figure then measures
+    /// against the default ±2 cm, ±1°).
+    pub tolerance: crate::robot::BaseTolerance,
+    /// Targets reached from every check pose of the tolerance around their base pose.
+    pub robust_targets: usize,
+    /// Targets in clusters.
+    pub targets: usize,
+    /// Per base pose.
+    pub per_base: Vec<cluster::PoseRobustness>,
+}
+
+impl Robustness {
+    /// `tolerance ±20 mm, ±1.0° (…): 336 of 336 targets reached from every check pose`.
+    pub fn summary(&self) -> String {
+        let t = &self.tolerance;
+        let made = if t.is_zero() {
+            "planned without a tolerance; measured at ±20 mm, ±1.0°".to_string()
+        } else {
+            format!("tolerance ±{:.0} mm, ±{:.1}°", 1e3 * t.xy_m, t.yaw_deg)
+        };
+        format!(
+            "{made}: {} of {} targets reached from the box's 8 corners and centre",
+            self.robust_targets, self.targets
+        )
+    }
+
+    /// What base pose `c` survives: `±40 mm, ±2.0°` (`≥` at the search's cap).
+    pub fn survives(&self, c: usize) -> Option<String> {
+        let r = self.per_base.iter().find(|r| r.cluster == c)?;
+        let unit =
+            if self.tolerance.is_zero() { crate::robot::BaseTolerance::default() } else { self.tolerance };
+        let at_cap = r.survives.xy_m >= cluster::MAX_SURVIVED_SCALE * unit.xy_m - 1e-12;
+        Some(format!(
+            "survives {}±{:.0} mm, ±{:.1}°",
+            if at_cap { "≥ " } else { "" },
+            1e3 * r.survives.xy_m,
+            r.survives.yaw_deg
+        ))
+    }
 }
 
 /// What a placement method reports of itself beyond the clusters: its name and figures of its
@@ -262,6 +309,9 @@ pub struct Timing {
     pub azimuth_split_s: f64,
     /// IK post-check.
     pub ik_check_s: f64,
+    /// What each base pose survives of the localisation error (the robustness figure).
+    #[serde(default)]
+    pub robustness_s: f64,
     /// Base and target tours.
     pub tours_s: f64,
     /// IK configurations of the sequence.

@@ -41,7 +41,7 @@ pub mod file;
 pub mod method;
 
 pub use config::{PlanConfig, Stage};
-pub use file::{MethodFigures, Metrics, MotionMetrics, Plan, PlanRobot, PlanTarget, Timing};
+pub use file::{MethodFigures, Metrics, MotionMetrics, Plan, PlanRobot, PlanTarget, Robustness, Timing};
 pub use method::{CoverPlacement, Placement, PlacementMethod};
 
 /// Length of the paper's drill bit, m (the part that may touch the workpiece at a target).
@@ -156,12 +156,20 @@ pub fn run(
         azimuth_width: regions.iter().map(|r| r.azimuth_width).fold(f64::INFINITY, f64::min),
         roll_step,
         accept: &accept,
+        tolerance: config.base_tolerance,
         seed: config.seed,
     };
     let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
     timing.cover_s = placement.timing.cover_s;
     timing.azimuth_split_s = placement.timing.split_s;
     timing.ik_check_s = placement.timing.ik_check_s;
+    let robustness = timed(&mut timing.robustness_s, || {
+        let per_base =
+            crate::cluster::robustness(&inputs, &placement.clusters.clusters, config.base_tolerance);
+        let targets = placement.clusters.clusters.iter().map(|c| c.targets.len()).sum();
+        let fragile: usize = per_base.iter().map(|r| r.fragile_targets.len()).sum();
+        Robustness { tolerance: config.base_tolerance, robust_targets: targets - fragile, targets, per_base }
+    });
     let unreachable = unreachable_after_placement(robot, task, &bigraph, &placement, config)?;
     let sequence = match (config.stage >= Stage::Sequence, placement.sequence.take()) {
         (false, _) => None,
@@ -176,8 +184,17 @@ pub fn run(
         })?),
         _ => None,
     };
-    let (plan, timeline) =
-        assemble(full_robot, task, config, regions, &bigraph, placement, unreachable, sequence, trajectory);
+    let (plan, timeline) = assemble(
+        full_robot,
+        task,
+        config,
+        regions,
+        &bigraph,
+        (placement, robustness),
+        unreachable,
+        sequence,
+        trajectory,
+    );
     // Planning counts the floor grid too, though it was made before the databases.
     timing.planning_s = t_plan.elapsed().as_secs_f64() + timing.floor_s;
     timing.total_s = t_all.elapsed().as_secs_f64();
@@ -556,7 +573,7 @@ fn assemble(
     config: &PlanConfig,
     regions: Vec<ReachRegion>,
     bigraph: &Bigraph,
-    placement: Placement,
+    (placement, robustness): (Placement, Robustness),
     unreachable: Vec<(usize, Unreachable)>,
     sequence: Option<Sequence>,
     trajectory: Option<(Trajectory, Clearances)>,
@@ -619,6 +636,7 @@ fn assemble(
             ik_repairs: clusters.ik_repairs,
             yaw_repairs: clusters.yaw_repairs,
             banned_floor_points: clusters.banned_floor_points,
+            robustness,
             sequence: sequence_metrics,
             motion: motion_metrics,
             method: placement.figures,

@@ -73,6 +73,15 @@ pub fn report_html(
     row(&mut h, "targets", "targets", p.targets.len().to_string());
     row(&mut h, "unreachable targets", "unreachable", p.unreachable.len().to_string());
     row(&mut h, "base poses (clusters)", "clusters", p.clusters.len().to_string());
+    let r = &p.metrics.robustness;
+    let per_base: Vec<String> =
+        (0..p.clusters.len()).map(|c| format!("{}: {}", c + 1, r.survives(c).unwrap_or_default())).collect();
+    row(
+        &mut h,
+        "robustness to the base's localisation error",
+        "robustness",
+        format!("{}; {}", r.summary(), per_base.join("; ")),
+    );
     if let Some(bound) = p.cover.lower_bound {
         row(
             &mut h,

@@ -626,6 +626,71 @@ impl Robot {
     }
 }
 
+/// How far the base may land from where it was sent (its localisation error): up to `xy_m` in
+/// each of x and y and `yaw_deg` in yaw, both ways. Zero turns robustness off.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BaseTolerance {
+    /// Position error along each floor axis, m.
+    pub xy_m: f64,
+    /// Heading error, degrees.
+    pub yaw_deg: f64,
+}
+
+impl Default for BaseTolerance {
+    /// ±2 cm, ±1°: a Ridgeback-class platform with a laser localiser.
+    fn default() -> Self {
+        Self { xy_m: 0.02, yaw_deg: 1.0 }
+    }
+}
+
+impl BaseTolerance {
+    /// No tolerance.
+    pub const ZERO: BaseTolerance = BaseTolerance { xy_m: 0.0, yaw_deg: 0.0 };
+
+    /// Whether it is zero (robustness off).
+    pub fn is_zero(&self) -> bool {
+        self.xy_m == 0.0 && self.yaw_deg == 0.0
+    }
+
+    /// The tolerance `k` times as large.
+    pub fn scaled(&self, k: f64) -> Self {
+        Self { xy_m: k * self.xy_m, yaw_deg: k * self.yaw_deg }
+    }
+
+    /// The poses a target's reach is checked at: `centre` and the 8 corners of the box
+    /// `centre ± (xy_m, xy_m, yaw_deg)` (the centre alone when zero).
+    pub fn check_poses(&self, centre: &BasePose) -> Vec<BasePose> {
+        let mut out = vec![*centre];
+        if self.is_zero() {
+            return out;
+        }
+        let yaw = self.yaw_deg.to_radians();
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sw in [-1.0, 1.0] {
+                    out.push(BasePose::new(
+                        centre.x + sx * self.xy_m,
+                        centre.y + sy * self.xy_m,
+                        centre.yaw + sw * yaw,
+                    ));
+                }
+            }
+        }
+        out
+    }
+
+    /// An error unless both are finite and ≥ 0.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [("base_tolerance.xy_m", self.xy_m), ("base_tolerance.yaw_deg", self.yaw_deg)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::param(name, format!("must be a finite number ≥ 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The sampling of the free roll about the tool axis: `n` equal steps dividing 2π, the step
 /// asked for rounded so that they do (at most 3600 samples). Made only by [`RollStep::new`], so
 /// a query that takes one cannot fail.

@@ -260,21 +260,26 @@ fn a_tip_pushed_5_mm_into_the_wing_between_two_holes_is_reported() {
     let robot = p.robot();
     let surface = p.surface();
     let holes = checks::holes(&p.plan);
-    let k = 100;
-    let target = p.plan["visits"][k]["target"].as_u64().unwrap() as usize;
-    let here = holes[target].position;
-    let neighbour = holes
-        .iter()
-        .enumerate()
-        .filter(|(t, _)| *t != target)
-        .min_by(|a, b| a.1.position.distance(here).total_cmp(&b.1.position.distance(here)))
-        .unwrap()
-        .1
-        .position;
-    let on = surface.nearest(0.5 * (here + neighbour));
-    let goal = on.point - 0.005 * surface.normal(on.triangle);
-    let clear = holes.iter().map(|h| h.axis_coordinates(goal).1).fold(f64::INFINITY, f64::min);
-    assert!(clear > 0.01, "the point is {clear} m from a hole's axis");
+    // From visit 100 on, the first whose hole and nearest neighbour have a point 5 mm under the
+    // surface between them more than 1 cm from every hole's axis (outside every exemption).
+    let (k, goal) = (100..holes.len())
+        .find_map(|k| {
+            let target = p.plan["visits"][k]["target"].as_u64().unwrap() as usize;
+            let here = holes[target].position;
+            let neighbour = holes
+                .iter()
+                .enumerate()
+                .filter(|(t, _)| *t != target)
+                .min_by(|a, b| a.1.position.distance(here).total_cmp(&b.1.position.distance(here)))
+                .unwrap()
+                .1
+                .position;
+            let on = surface.nearest(0.5 * (here + neighbour));
+            let goal = on.point - 0.005 * surface.normal(on.triangle);
+            let clear = holes.iter().map(|h| h.axis_coordinates(goal).1).fold(f64::INFINITY, f64::min);
+            (clear > 0.01).then_some((k, goal))
+        })
+        .expect("a point between two holes away from every axis");
     let i = marker(&p.plan, k) + 1;
     let s = &checks::samples(&p.plan)[i];
     let mut bad = p.plan.clone();
