@@ -350,6 +350,18 @@ impl Builder {
         self.t += duration;
     }
 
+    /// The far side of a jump over an unplanned move, at the current time: the next piece
+    /// starts there.
+    fn jump(&mut self, base: &BasePose, q: Joints, phase: SamplePhase) {
+        self.samples.push(Sample {
+            t: self.t,
+            base: [base.x, base.y, base.yaw],
+            joints: q,
+            phase,
+            visit: None,
+        });
+    }
+
     /// A sample at the current time holding `q` (turning the last sample into it when that is
     /// at the current time already).
     fn hold(&mut self, base: &BasePose, q: Joints, phase: SamplePhase, visit: Option<usize>) {
@@ -571,13 +583,7 @@ pub fn build(
                     sample: b.samples.len(),
                 });
                 let q = arm_stops.get(s).and_then(|a| a.first()).map_or(home.arm, |a| a.1);
-                b.samples.push(Sample {
-                    t: b.t,
-                    base: [next.x, next.y, next.yaw],
-                    joints: q,
-                    phase: SamplePhase::Base,
-                    visit: None,
-                });
+                b.jump(next, q, SamplePhase::Base);
             }
             Leg::WholeBody(body, tp) | Leg::Smooth(body, tp) => {
                 let phase = if leg_kind == "whole_body" { SamplePhase::WholeBody } else { SamplePhase::Base };
@@ -647,14 +653,7 @@ pub fn build(
                             at_s: b.t,
                             sample: b.samples.len(),
                         });
-                        // The jump's far side, at the same time: the next piece starts there.
-                        b.samples.push(Sample {
-                            t: b.t,
-                            base: [at.x, at.y, at.yaw],
-                            joints: goal,
-                            phase: SamplePhase::Transfer,
-                            visit: None,
-                        });
+                        b.jump(&at, goal, SamplePhase::Transfer);
                         Vec::new()
                     }
                 };

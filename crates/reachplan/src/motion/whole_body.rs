@@ -175,17 +175,7 @@ impl BodyPath {
         acceleration: &[f64; 6],
         limits: &BaseLimits,
     ) -> (f64, f64) {
-        let (axis_v, axis_a) = (limits.axis_velocity(), limits.axis_acceleration());
-        let v_lim: [f64; 9] = std::array::from_fn(|i| match i {
-            0 | 1 => axis_v[i],
-            2 => axis_v[2].min(limits.angular_velocity_rad_s),
-            _ => velocity[i - 3],
-        });
-        let a_lim: [f64; 9] = std::array::from_fn(|i| match i {
-            0 | 1 => axis_a[i],
-            2 => axis_a[2].min(limits.angular_acceleration_rad_s2),
-            _ => acceleration[i - 3],
-        });
+        let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
         let (mut pv, mut pa) = (0.0f64, 0.0f64);
         for w in tp.times.windows(2) {
             for k in 0..=16 {
@@ -212,26 +202,16 @@ impl BodyPath {
         limits: &BaseLimits,
         grid_points: usize,
     ) -> Result<Parameterisation> {
-        topp::check_limits(velocity.iter().chain(acceleration))?;
-        let axis_v = limits.axis_velocity();
-        let axis_a = limits.axis_acceleration();
-        topp::check_limits(axis_v.iter().chain(&axis_a).chain(&[
-            limits.linear_velocity_m_s,
-            limits.linear_acceleration_m_s2,
-            limits.angular_velocity_rad_s,
-            limits.angular_acceleration_rad_s2,
-        ]))?;
-        let yaw_v = axis_v[2].min(limits.angular_velocity_rad_s);
-        let yaw_a = axis_a[2].min(limits.angular_acceleration_rad_s2);
+        let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
+        topp::check_limits(
+            v_lim.iter().chain(&a_lim).chain(&[limits.linear_velocity_m_s, limits.linear_acceleration_m_s2]),
+        )?;
         let side = limits.linear_acceleration_m_s2 * (PI / ACCELERATION_POLYGON_SIDES as f64).cos();
         topp::parameterise_constrained(self.length(), grid_points, |s| {
             let (_, d1, d2) = self.spline.evaluate(s);
             let mut c = Constraints::default();
-            c.coordinate(d1[0], d2[0], axis_v[0], axis_a[0]);
-            c.coordinate(d1[1], d2[1], axis_v[1], axis_a[1]);
-            c.coordinate(d1[2], d2[2], yaw_v, yaw_a);
-            for j in 0..6 {
-                c.coordinate(d1[3 + j], d2[3 + j], velocity[j], acceleration[j]);
+            for i in 0..9 {
+                c.coordinate(d1[i], d2[i], v_lim[i], a_lim[i]);
             }
             let planar = d1[0].hypot(d1[1]);
             if planar > 1e-12 {
@@ -247,6 +227,27 @@ impl BodyPath {
             c
         })
     }
+}
+
+/// The velocity and acceleration limits of the nine coordinates: the base's world x and y, its
+/// yaw (the per-axis limit or the turn limit, the smaller), the six joints.
+fn coordinate_limits(
+    velocity: &[f64; 6],
+    acceleration: &[f64; 6],
+    limits: &BaseLimits,
+) -> ([f64; 9], [f64; 9]) {
+    let (axis_v, axis_a) = (limits.axis_velocity(), limits.axis_acceleration());
+    let v = std::array::from_fn(|i| match i {
+        0 | 1 => axis_v[i],
+        2 => axis_v[2].min(limits.angular_velocity_rad_s),
+        _ => velocity[i - 3],
+    });
+    let a = std::array::from_fn(|i| match i {
+        0 | 1 => axis_a[i],
+        2 => axis_a[2].min(limits.angular_acceleration_rad_s2),
+        _ => acceleration[i - 3],
+    });
+    (v, a)
 }
 
 #[cfg(test)]
