@@ -13,10 +13,15 @@
 //!   becomes a cluster; repeat; (3) the base pose puts joint 1's axis on the floor point with x′
 //!   at the yaw; (4) a footprint that overlaps an obstacle is turned to another yaw that keeps
 //!   every azimuth within reach, or the floor point is banned and the cover solved again;
-//!   (5) every target is checked by IK from its cluster's base (roll sampled); a failure moves
-//!   the target to a cluster that reaches it or opens a new cluster, and is counted.
+//!   (5) every target is checked by IK from its cluster's base (roll sampled) and from the
+//!   corners of the localisation tolerance's box around it ([`PlacementInputs::tolerance`]); a
+//!   target not reached from all of them moves to a cluster that reaches it so, else stays where
+//!   it is reached at all (fragile), else moves to a cluster that reaches it or opens a new one,
+//!   and is counted; (6) [`robustness`] measures what each base pose survives.
 //! - **Guarantees**: every reachable target is in exactly one cluster and has an IK solution from
-//!   its base pose; no base footprint overlaps an obstacle; deterministic for a given seed.
+//!   its base pose; no base footprint overlaps an obstacle; the targets [`robustness`] does not
+//!   list as fragile are reached from every corner of the tolerance's box (the interior is
+//!   sampled in the tests, not guaranteed); deterministic for a given seed.
 
 use glam::DVec3;
 use rayon::prelude::*;
