@@ -1424,21 +1424,25 @@ impl CollisionModel {
         if self.collides_at(base, q0, hole).is_some() || self.collides_at(base, q1, hole).is_some() {
             return false;
         }
-        // Visit the interior samples coarse to fine: strides n/2, n/4, … (each index once).
-        let mut stride = n.next_power_of_two();
-        while stride > 1 {
-            let half = stride / 2;
-            let mut i = half;
-            while i < n {
-                if self.collides_at(base, &lerp(q0, q1, i as f64 / n as f64), hole).is_some() {
-                    return false;
-                }
-                i += stride;
-            }
-            stride = half;
-        }
-        true
+        interior_coarse_to_fine(n, |i| {
+            self.collides_at(base, &lerp(q0, q1, i as f64 / n as f64), hole).is_none()
+        })
     }
+}
+
+/// Whether `free(i)` holds for every interior index `0 < i < n`, visited coarse to fine
+/// (strides n/2, n/4, …, each index once), so that a sampled move that collides somewhere is
+/// usually refused after a few tests. The ends are the caller's to test first.
+pub fn interior_coarse_to_fine(n: usize, mut free: impl FnMut(usize) -> bool) -> bool {
+    let mut stride = n.next_power_of_two();
+    while stride > 1 {
+        let half = stride / 2;
+        if !(half..n).step_by(stride).all(&mut free) {
+            return false;
+        }
+        stride = half;
+    }
+    true
 }
 
 /// The distance between two shapes up to [`CLEARANCE_CAP_M`] (the cap beyond; 0 when they

@@ -52,11 +52,16 @@ impl Parameterisation {
         self
     }
 
+    /// The grid segment holding time `t` (the last one from its end on).
+    fn segment_at(&self, t: f64) -> usize {
+        self.times.partition_point(|x| *x <= t).saturating_sub(1).min(self.u.len().saturating_sub(1))
+    }
+
     /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, duration]`).
     pub fn motion_at(&self, t: f64) -> (f64, f64, f64) {
         let (s, sd) = self.state_at(t);
         let t = t.clamp(0.0, self.duration());
-        let i = self.times.partition_point(|x| *x <= t).saturating_sub(1).min(self.u.len().saturating_sub(1));
+        let i = self.segment_at(t);
         if self.u.is_empty() {
             return (s, sd, 0.0);
         }
@@ -73,7 +78,7 @@ impl Parameterisation {
     /// `(s, ṡ)` at time `t` (clamped to `[0, duration]`).
     pub fn state_at(&self, t: f64) -> (f64, f64) {
         let t = t.clamp(0.0, self.duration());
-        let i = self.times.partition_point(|x| *x <= t).saturating_sub(1).min(self.u.len().saturating_sub(1));
+        let i = self.segment_at(t);
         if self.u.is_empty() {
             return (self.grid[0], 0.0);
         }

@@ -567,10 +567,7 @@ pub fn build(
         })
         .collect();
     for (s, next) in stops.iter().enumerate() {
-        let leg_kind = match &legs[s] {
-            Leg::WholeBody(..) => "whole_body",
-            _ => "base",
-        };
+        let leg_phase = if legs[s].folds() { SamplePhase::Base } else { SamplePhase::WholeBody };
         let leg_name =
             || format!("base move {} → {}", stop_name(s, base_tour, true), stop_name(s, base_tour, false));
         match &legs[s] {
@@ -586,16 +583,15 @@ pub fn build(
                 b.jump(next, q, SamplePhase::Base);
             }
             Leg::WholeBody(body, tp) | Leg::Smooth(body, tp) => {
-                let phase = if leg_kind == "whole_body" { SamplePhase::WholeBody } else { SamplePhase::Base };
                 let d = tp.duration();
-                b.piece(d, phase, None, |tau| body.state(tp.state_at(tau).0));
+                b.piece(d, leg_phase, None, |tau| body.state(tp.state_at(tau).0));
                 // The piece ends exactly on its stop.
                 if let Some(last) = b.samples.last_mut() {
                     let (end, q) = body.state(body.length());
                     last.base = [end.x, end.y, end.yaw];
                     last.joints = q;
                 }
-                if phase == SamplePhase::WholeBody {
+                if leg_phase == SamplePhase::WholeBody {
                     whole_body_time += d;
                 } else {
                     base_time += d;
@@ -627,7 +623,12 @@ pub fn build(
             }
         }
         if b.t > phase_start {
-            timeline.push(Phase { kind: leg_kind.into(), cluster: None, start_s: phase_start, end_s: b.t });
+            timeline.push(Phase {
+                kind: leg_phase.name().into(),
+                cluster: None,
+                start_s: phase_start,
+                end_s: b.t,
+            });
         }
         phase_start = b.t;
         let at = *next;

@@ -159,7 +159,30 @@ impl BodyPath {
         limits: &BaseLimits,
         grid_points: usize,
     ) -> Result<Parameterisation> {
-        let tp = self.parameterise_on_grid(velocity, acceleration, limits, grid_points)?;
+        let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
+        topp::check_limits(
+            v_lim.iter().chain(&a_lim).chain(&[limits.linear_velocity_m_s, limits.linear_acceleration_m_s2]),
+        )?;
+        let side = limits.linear_acceleration_m_s2 * (PI / ACCELERATION_POLYGON_SIDES as f64).cos();
+        let tp = topp::parameterise_constrained(self.length(), grid_points, |s| {
+            let (_, d1, d2) = self.spline.evaluate(s);
+            let mut c = Constraints::default();
+            for i in 0..9 {
+                c.coordinate(d1[i], d2[i], v_lim[i], a_lim[i]);
+            }
+            let planar = d1[0].hypot(d1[1]);
+            if planar > 1e-12 {
+                c.speed((limits.linear_velocity_m_s / planar).powi(2));
+            }
+            // A vertex along the tangent: a straight move may use all of `a`.
+            let tangent = d1[1].atan2(d1[0]);
+            for k in 0..ACCELERATION_POLYGON_SIDES {
+                let a = tangent + PI * (2 * k + 1) as f64 / ACCELERATION_POLYGON_SIDES as f64;
+                let (dx, dy) = (a.cos(), a.sin());
+                c.inequality(dx * d1[0] + dy * d1[1], dx * d2[0] + dy * d2[1], side);
+            }
+            c
+        })?;
         let (v, a) = self.peak_load(&tp, velocity, acceleration, limits);
         let peak = v.max(a.sqrt());
         Ok(if peak > 1.0 + 1e-9 { tp.slowed(peak / 0.999) } else { tp })
@@ -193,39 +216,6 @@ impl BodyPath {
             }
         }
         (pv, pa)
-    }
-
-    fn parameterise_on_grid(
-        &self,
-        velocity: &[f64; 6],
-        acceleration: &[f64; 6],
-        limits: &BaseLimits,
-        grid_points: usize,
-    ) -> Result<Parameterisation> {
-        let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
-        topp::check_limits(
-            v_lim.iter().chain(&a_lim).chain(&[limits.linear_velocity_m_s, limits.linear_acceleration_m_s2]),
-        )?;
-        let side = limits.linear_acceleration_m_s2 * (PI / ACCELERATION_POLYGON_SIDES as f64).cos();
-        topp::parameterise_constrained(self.length(), grid_points, |s| {
-            let (_, d1, d2) = self.spline.evaluate(s);
-            let mut c = Constraints::default();
-            for i in 0..9 {
-                c.coordinate(d1[i], d2[i], v_lim[i], a_lim[i]);
-            }
-            let planar = d1[0].hypot(d1[1]);
-            if planar > 1e-12 {
-                c.speed((limits.linear_velocity_m_s / planar).powi(2));
-            }
-            // A vertex along the tangent: a straight move may use all of `a`.
-            let tangent = d1[1].atan2(d1[0]);
-            for k in 0..ACCELERATION_POLYGON_SIDES {
-                let a = tangent + PI * (2 * k + 1) as f64 / ACCELERATION_POLYGON_SIDES as f64;
-                let (dx, dy) = (a.cos(), a.sin());
-                c.inequality(dx * d1[0] + dy * d1[1], dx * d2[0] + dy * d2[1], side);
-            }
-            c
-        })
     }
 }
 

@@ -21,7 +21,9 @@ use std::time::Instant;
 use crate::bigraph::{Bigraph, FloorGrid, Reach};
 use crate::cluster::PlacementInputs;
 use crate::error::{Error, Result, Unreachable, UnreachableTarget};
-use crate::motion::collision::{Clearance, CollisionModel, CollisionParams, Hole, lerp};
+use crate::motion::collision::{
+    Clearance, CollisionModel, CollisionParams, Hole, interior_coarse_to_fine, lerp,
+};
 use crate::motion::drill;
 use crate::motion::rrt::{RrtStatus, rrt_connect};
 use crate::motion::trajectory::{
@@ -471,18 +473,7 @@ fn states_free(model: &CollisionModel, inputs: &PlacementInputs, states: &[BodyS
     if n == 0 {
         return true;
     }
-    if !free(&all[0]) || !free(&all[n - 1]) {
-        return false;
-    }
-    let mut stride = n.next_power_of_two();
-    while stride > 1 {
-        let half = stride / 2;
-        if !(half..n).step_by(stride).all(|i| free(&all[i])) {
-            return false;
-        }
-        stride = half;
-    }
-    true
+    free(&all[0]) && free(&all[n - 1]) && interior_coarse_to_fine(n - 1, |i| free(&all[i]))
 }
 
 /// The smallest clearances along a trajectory, per pair class.
