@@ -84,15 +84,16 @@ impl Csr {
 /// How edges are decided.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BigraphMode {
-    /// The fitted region (conservative).
-    #[default]
+    /// The fitted region (conservative; the paper's).
     Geometric,
-    /// The database's valid voxels.
+    /// IK from each floor point, pruned by the database (the default: with the localisation
+    /// tolerance, the cover then asks each candidate base pose for robust reach).
+    #[default]
     Exact,
 }
 
 crate::choice!(BigraphMode, "bigraph mode", {
-    Geometric => "geometric" []: "The fitted region: 3 planes and 2 spheres (the paper's)",
+    Geometric => "geometric" ["paper"]: "The fitted region: 3 planes and 2 spheres (the paper's)",
     Exact => "exact" []: "IK from each floor point, pruned by the database's voxels",
 });
 

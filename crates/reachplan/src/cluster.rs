@@ -17,7 +17,12 @@
 //!   corners of the localisation tolerance's box around it ([`PlacementInputs::tolerance`]); a
 //!   target not reached from all of them moves to a cluster that reaches it so, else stays where
 //!   it is reached at all (fragile), else moves to a cluster that reaches it or opens a new one,
-//!   and is counted; (6) [`robustness`] measures what each base pose survives.
+//!   and is counted; (6) the refinement off the grid empties small clusters into neighbours
+//!   moved to a pose that reaches both ([`ClusterParams::refine`]); (7) [`robustness`] measures
+//!   what each base pose survives. With the default azimuth-window columns, steps (1)–(2) are
+//!   one cover whose columns are base poses, and with a tolerance each column holds only the
+//!   targets it reaches robustly (asked lazily, `cover_robustly`), so step (5) has nothing left
+//!   to check but the fragile targets.
 //! - **Guarantees**: every reachable target is in exactly one cluster and has an IK solution from
 //!   its base pose; no base footprint overlaps an obstacle; the targets [`robustness`] does not
 //!   list as fragile are reached from every corner of the tolerance's box (the interior is
@@ -70,6 +75,9 @@ pub struct Clusters {
     /// Targets that passed the bigraph but failed the IK post-check and were moved or given a
     /// new cluster.
     pub ik_repairs: usize,
+    /// Clusters emptied into a neighbour moved off the grid (`refine_by_merging`).
+    #[serde(default)]
+    pub refined_away: usize,
     /// Clusters turned to another yaw because the footprint collided.
     pub yaw_repairs: usize,
     /// Floor points banned because no allowed yaw cleared the footprint.
@@ -156,6 +164,10 @@ pub struct ClusterTimings {
     pub split_s: f64,
     /// IK post-check and repairs.
     pub ik_check_s: f64,
+    /// The columns' robust reach (with a tolerance).
+    pub robust_s: f64,
+    /// Refinement off the grid.
+    pub refine_s: f64,
 }
 
 /// How the cover and the azimuth constraint are combined.
@@ -185,6 +197,10 @@ pub struct ClusterParams {
     pub solver: SolverKind,
     /// The cover solver's limits and seed.
     pub limits: Limits,
+    /// After the cover, try to empty each cluster, smallest first, into a neighbour moved off
+    /// the grid to a pose that reaches both clusters' targets as they were reached
+    /// (`refine_by_merging`).
+    pub refine: bool,
 }
 
 /// The circular range of a set of angles: `(start, width)`, the arc running counter-clockwise
@@ -339,13 +355,10 @@ impl PlacementInputs<'_> {
 
     /// Whether target `t` is reached ([`PlacementInputs::reaches`]) from `pose` and from every
     /// check pose of `tolerance` around it ([`BaseTolerance::check_poses`]: the box's corners),
-    /// and the footprint stays clear at each.
+    /// and the footprint stays clear at each (asked first: it is the cheap test).
     pub fn reaches_within(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance) -> bool {
-        tolerance
-            .check_poses(pose)
-            .iter()
-            .enumerate()
-            .all(|(k, p)| (k == 0 || self.footprint_free(p)) && self.reaches(p, t))
+        let poses = tolerance.check_poses(pose);
+        poses[1..].iter().all(|p| self.footprint_free(p)) && poses.iter().all(|p| self.reaches(p, t))
     }
 
     /// [`PlacementInputs::reaches_within`] the plan's [`PlacementInputs::tolerance`].
@@ -383,16 +396,18 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
     let reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
     let mut banned = vec![false; bigraph.floor.points.len()];
     let (mut yaw_repairs, mut banned_count) = (0usize, 0usize);
+    // Targets known to be reached robustly from their cluster's base pose.
+    let mut known_robust = vec![false; n];
     let (mut clusters, summary) = match params.method {
         ClusterMethod::AzimuthColumns => {
             let t = std::time::Instant::now();
             let (columns, members) = azimuth_columns(&cx, &reachable);
             timings.split_s += t.elapsed().as_secs_f64();
+            let (cover, chosen, robust) = cover_robustly(&cx, &columns, members, &reachable, &mut timings)?;
+            known_robust = robust;
             let t = std::time::Instant::now();
-            let (cover, chosen) = cover_columns(&cx, members, &reachable)?;
-            timings.cover_s += t.elapsed().as_secs_f64();
-            let t = std::time::Instant::now();
-            let (clusters, repairs) = assign_chosen(&cx, &columns, &cover.columns, &chosen, &reachable);
+            let (clusters, repairs) =
+                assign_chosen(&cx, &columns, &cover.columns, &chosen, &reachable, &known_robust);
             yaw_repairs += repairs;
             timings.split_s += t.elapsed().as_secs_f64();
             (clusters, summarize(params, &cover))
@@ -418,7 +433,8 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         },
     };
     // IK post-check: an accepted (collision-free, margins kept) configuration for every target,
-    // from every check pose of the localisation tolerance around its base pose.
+    // from every check pose of the localisation tolerance around its base pose (the targets the
+    // robust cover has checked there already are skipped).
     let t = std::time::Instant::now();
     let failing: Vec<(usize, usize)> = clusters
         .par_iter()
@@ -426,18 +442,21 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         .flat_map_iter(|(c, cl)| {
             cl.targets
                 .iter()
-                .filter(|&&t| !cx.reaches_robustly(&cl.base, t))
+                .filter(|&&t| !known_robust[t] && !cx.reaches_robustly(&cl.base, t))
                 .map(move |&t| (c, t))
                 .collect::<Vec<_>>()
         })
         .collect();
     let mut ik_repairs = 0;
     let mut lost = Vec::new();
+    // The targets left without robust reach at their cluster's pose.
+    let mut fragile = vec![false; n];
     // A target that is not reached robustly moves to another cluster that reaches it robustly;
     // where none does, it stays in its own cluster if that reaches it at all (the robustness
     // figure then counts it as fragile: the tolerance never opens a cluster here); else it
     // moves to any cluster that reaches it, or a new one.
     for &(c, t) in &failing {
+        fragile[t] = true;
         if !inputs.tolerance.is_zero() {
             if let Some(other) =
                 (0..clusters.len()).find(|&o| o != c && cx.reaches_robustly(&clusters[o].base, t))
@@ -445,6 +464,7 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
                 clusters[c].targets.retain(|&x| x != t);
                 clusters[other].targets.push(t);
                 ik_repairs += 1;
+                fragile[t] = false;
                 continue;
             }
             if cx.reaches(&clusters[c].base, t) {
@@ -473,19 +493,137 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         }
     }
     clusters.retain(|c| !c.targets.is_empty());
+    timings.ik_check_s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let refined_away = if params.refine { refine_by_merging(&cx, &mut clusters, &fragile) } else { 0 };
+    timings.refine_s = t.elapsed().as_secs_f64();
     for c in &mut clusters {
         c.targets.sort_unstable();
     }
-    timings.ik_check_s = t.elapsed().as_secs_f64();
     let clusters = Clusters {
         clusters,
         cover: summary,
         ik_repairs,
+        refined_away,
         yaw_repairs,
         banned_floor_points: banned_count,
         unreachable: lost,
     };
     Ok((clusters, timings))
+}
+
+/// How far the refinement moves a host cluster's pose: ±[`REFINE_XY_STEPS`] steps of
+/// [`REFINE_XY_STEP_M`] in x and y, ±[`REFINE_YAW_STEPS`] of [`REFINE_YAW_STEP_DEG`] in yaw.
+const REFINE_XY_STEP_M: f64 = 0.01;
+/// See [`REFINE_XY_STEP_M`].
+const REFINE_XY_STEPS: i32 = 6;
+/// See [`REFINE_XY_STEP_M`].
+const REFINE_YAW_STEP_DEG: f64 = 0.5;
+/// See [`REFINE_XY_STEP_M`].
+const REFINE_YAW_STEPS: i32 = 5;
+/// The nearest clusters tried as hosts of each cluster the refinement tries to empty…
+const REFINE_HOSTS: usize = 3;
+/// … whose poses are at most this far from its own, m.
+const REFINE_MAX_DISTANCE_M: f64 = 0.3;
+/// Candidate poses tested in parallel between two updates of the order targets are asked in.
+const REFINE_CHUNK: usize = 64;
+
+/// Refinement off the grid: each cluster, smallest first, is emptied into one of its
+/// [`REFINE_HOSTS`] nearest clusters within [`REFINE_MAX_DISTANCE_M`] that are at least as large
+/// when a pose on a lattice around the host's, or around the middle of the two poses (nearest
+/// first, up to ±6 cm and ±2.5°), clears the footprint, holds every azimuth of both within the reach `Δφ_max` and reaches their targets as they were
+/// reached — robustly ([`PlacementInputs::reaches_robustly`]) unless `fragile` — and the host
+/// moves there. A refinement never loses a target, nor the robust reach of one. Returns how
+/// many clusters it emptied (they are removed).
+fn refine_by_merging(cx: &Context, clusters: &mut Vec<Cluster>, fragile: &[bool]) -> usize {
+    let mut offsets = Vec::new();
+    for i in -REFINE_XY_STEPS..=REFINE_XY_STEPS {
+        for j in -REFINE_XY_STEPS..=REFINE_XY_STEPS {
+            for k in -REFINE_YAW_STEPS..=REFINE_YAW_STEPS {
+                offsets.push([i, j, k]);
+            }
+        }
+    }
+    offsets.sort_by_key(|o| (o[0].abs() + o[1].abs() + o[2].abs(), *o));
+    // Every azimuth within the reach Δφ_max of the pose's heading, as in the cover's clusters.
+    let in_window = |p: &BasePose, t: usize| {
+        let az = effective_azimuth(cx.bigraph.azimuth[t], cx.frame.floor_point_of(p), cx.tips[t]);
+        wrap_angle(az - p.yaw - cx.frame.yaw_in_base).abs() <= 0.5 * cx.azimuth_width + 1e-9
+    };
+    let holds =
+        |p: &BasePose, t: usize| if fragile[t] { cx.reaches(p, t) } else { cx.reaches_robustly(p, t) };
+    let mut order: Vec<usize> = (0..clusters.len()).collect();
+    order.sort_by_key(|&c| (clusters[c].targets.len(), c));
+    let mut emptied = 0;
+    for s in order {
+        let at = clusters[s].base;
+        let mut hosts: Vec<usize> =
+            (0..clusters.len()).filter(|&h| h != s && !clusters[h].targets.is_empty()).collect();
+        let d = |h: usize| (clusters[h].base.x - at.x).hypot(clusters[h].base.y - at.y);
+        hosts.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+        let n = clusters[s].targets.len();
+        let fits = |h: &usize| d(*h) <= REFINE_MAX_DISTANCE_M && clusters[*h].targets.len() >= n;
+        let hosts: Vec<usize> = hosts.into_iter().filter(fits).take(REFINE_HOSTS).collect();
+        for h in hosts {
+            let base = clusters[h].base;
+            // Around the host's pose, then around the middle of the two.
+            let middle = BasePose::new(
+                0.5 * (base.x + at.x),
+                0.5 * (base.y + at.y),
+                wrap_angle(base.yaw + 0.5 * wrap_angle(at.yaw - base.yaw)),
+            );
+            let candidates: Vec<BasePose> = [base, middle]
+                .iter()
+                .flat_map(|c| {
+                    offsets.iter().map(move |o| {
+                        BasePose::new(
+                            c.x + f64::from(o[0]) * REFINE_XY_STEP_M,
+                            c.y + f64::from(o[1]) * REFINE_XY_STEP_M,
+                            wrap_angle(c.yaw + (f64::from(o[2]) * REFINE_YAW_STEP_DEG).to_radians()),
+                        )
+                    })
+                })
+                .collect();
+            let (small, host) = (&clusters[s].targets, &clusters[h].targets);
+            // The cheap tests first (footprint, azimuths, the small cluster's IK), then reach;
+            // the targets that failed the last candidates are asked first (which targets are
+            // asked first changes the time, not the answer: the first candidate that holds).
+            let mut asked: Vec<usize> = small.iter().chain(host).copied().collect();
+            let test = |p: &BasePose, asked: &[usize]| -> std::result::Result<(), Option<usize>> {
+                let cheap = cx.footprint_free(p)
+                    && asked.iter().all(|&t| in_window(p, t))
+                    && small.iter().all(|&t| cx.reaches_ik(p, t));
+                if !cheap {
+                    return Err(None);
+                }
+                asked.iter().find(|&&t| !holds(p, t)).map_or(Ok(()), |&t| Err(Some(t)))
+            };
+            let mut found = None;
+            for chunk in candidates.chunks(REFINE_CHUNK) {
+                let answers: Vec<_> = chunk.par_iter().map(|p| test(p, &asked)).collect();
+                if let Some(k) = answers.iter().position(|a| a.is_ok()) {
+                    found = Some(chunk[k]);
+                    break;
+                }
+                for t in answers.into_iter().filter_map(|a| a.err().flatten()) {
+                    if let Some(k) = asked.iter().position(|&x| x == t) {
+                        asked[..=k].rotate_right(1);
+                    }
+                }
+            }
+            if let Some(p) = found {
+                let moved = std::mem::take(&mut clusters[s].targets);
+                let host = &mut clusters[h];
+                host.targets.extend(moved);
+                host.base = p;
+                host.floor_point = cx.frame.floor_point_of(&p);
+                emptied += 1;
+                break;
+            }
+        }
+    }
+    clusters.retain(|c| !c.targets.is_empty());
+    emptied
 }
 
 fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {
@@ -532,7 +670,12 @@ fn solve_sets<'a>(
 
 /// As [`solve_sets`] with the sets given as the rows of `members`, which becomes the problem
 /// without a copy; also returns the targets of each chosen set (in the result's column order).
-fn cover_columns(cx: &Context, members: Csr, reachable: &[bool]) -> Result<(CoverResult, Vec<Vec<u32>>)> {
+fn cover_columns(
+    cx: &Context,
+    members: Csr,
+    reachable: &[bool],
+    (solver, limits): (SolverKind, Limits),
+) -> Result<(CoverResult, Vec<Vec<u32>>)> {
     let (row_of, rows) = rows_of(reachable);
     let Csr { offsets, mut items } = members;
     let mut col_start = Vec::with_capacity(offsets.len());
@@ -551,7 +694,7 @@ fn cover_columns(cx: &Context, members: Csr, reachable: &[bool]) -> Result<(Cove
     items.truncate(k);
     let n_sets = col_start.len() - 1;
     let problem = CoverProblem::from_compressed(rows, col_start, items, vec![1.0; n_sets])?;
-    let result = solve_problem(cx, &problem, &row_of)?;
+    let result = solve_with(cx, &problem, &row_of, solver, limits)?;
     let mut target_of = vec![0u32; rows];
     for (t, &r) in row_of.iter().enumerate() {
         if r != u32::MAX {
@@ -568,7 +711,18 @@ fn cover_columns(cx: &Context, members: Csr, reachable: &[bool]) -> Result<(Cove
 
 /// Runs the solver; an uncoverable row is an error naming its target.
 fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result<CoverResult> {
-    let result = cx.params.solver.solver(cx.params.limits).solve(problem);
+    solve_with(cx, problem, row_of, cx.params.solver, cx.params.limits)
+}
+
+/// [`solve_problem`] with another solver and limits.
+fn solve_with(
+    cx: &Context,
+    problem: &CoverProblem,
+    row_of: &[u32],
+    solver: SolverKind,
+    limits: Limits,
+) -> Result<CoverResult> {
+    let result = solver.solver(limits).solve(problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
         // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad
@@ -673,6 +827,155 @@ fn azimuth_columns(cx: &Context, reachable: &[bool]) -> (Vec<Column>, Csr) {
     (columns, members)
 }
 
+/// What is known of one column member's robust reach.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Known {
+    Unchecked,
+    Robust,
+    Fragile,
+}
+
+/// The cover over the columns with robust reach ([`PlacementInputs::reaches_robustly`] at the
+/// column's own pose) asked lazily: an unchecked member counts as robust, so each solve is a
+/// relaxation of the robust cover and its lower bound holds for it. The chosen columns' members
+/// are then checked, and every column of a target found fragile in one of them; this repeats
+/// until a cover uses checked members only. A target that no column reaches robustly keeps
+/// every column it had (it will be fragile: the tolerance never loses a target). Returns the
+/// cover, the chosen columns' targets and which targets are known to be reached robustly from
+/// every chosen column that holds them. Without a tolerance, one plain cover (and no target
+/// known robust).
+fn cover_robustly(
+    cx: &Context,
+    columns: &[Column],
+    members: Csr,
+    reachable: &[bool],
+    timings: &mut ClusterTimings,
+) -> Result<(CoverResult, Vec<Vec<u32>>, Vec<bool>)> {
+    let n = cx.targets.len();
+    if cx.tolerance.is_zero() {
+        let t = std::time::Instant::now();
+        let (cover, chosen) = cover_columns(cx, members, reachable, (cx.params.solver, cx.params.limits))?;
+        timings.cover_s += t.elapsed().as_secs_f64();
+        return Ok((cover, chosen, vec![false; n]));
+    }
+    let t = std::time::Instant::now();
+    let column_of: Vec<u32> =
+        (0..members.rows()).flat_map(|j| std::iter::repeat_n(j as u32, members.row(j).len())).collect();
+    let mut lazy = LazyReach {
+        known: vec![Known::Unchecked; members.items.len()],
+        robust: vec![false; n],
+        unchecked: vec![0; n],
+    };
+    for &t in &members.items {
+        lazy.unchecked[t as usize] += 1;
+    }
+    // A column whose footprint meets an obstacle at some corner is fragile for all its members.
+    let clear: Vec<bool> = columns
+        .par_iter()
+        .map(|c| cx.tolerance.check_poses(&c.base)[1..].iter().all(|p| cx.footprint_free(p)))
+        .collect();
+    let blocked: Vec<usize> = (0..columns.len())
+        .filter(|&j| !clear[j])
+        .flat_map(|j| members.offsets[j]..members.offsets[j + 1])
+        .collect();
+    lazy.record(&members, blocked.iter().map(|&i| (i, Known::Fragile)));
+    timings.robust_s += t.elapsed().as_secs_f64();
+    let check = |lazy: &mut LazyReach, items: &[usize]| {
+        let answers: Vec<(usize, Known)> = items
+            .par_iter()
+            .map(|&i| {
+                let (j, t) = (column_of[i] as usize, members.items[i] as usize);
+                (i, if cx.reaches_robustly(&columns[j].base, t) { Known::Robust } else { Known::Fragile })
+            })
+            .collect();
+        lazy.record(&members, answers.into_iter());
+    };
+    // Up to ROBUST_SOLVER_ROUNDS of the configured solver (each within its own time limit);
+    // then greedy rounds (cheap) until a cover of checked columns. Counted, not timed, so that
+    // the plan does not depend on the machine's speed. Every round's bound holds.
+    let mut bound = 0f64;
+    let mut round = 0;
+    loop {
+        round += 1;
+        let t = std::time::Instant::now();
+        let rows = (0..members.rows())
+            .map(|j| {
+                let span = members.offsets[j]..members.offsets[j + 1];
+                span.filter(|&i| lazy.counts(i, members.items[i] as usize))
+                    .map(|i| members.items[i])
+                    .collect()
+            })
+            .collect();
+        let solver = if round <= ROBUST_SOLVER_ROUNDS { cx.params.solver } else { SolverKind::Greedy };
+        let (mut cover, chosen) =
+            cover_columns(cx, Csr::from_rows(rows), reachable, (solver, cx.params.limits))?;
+        timings.cover_s += t.elapsed().as_secs_f64();
+        bound = bound.max(cover.lower_bound);
+        let t = std::time::Instant::now();
+        let unchecked: Vec<usize> = cover
+            .columns
+            .iter()
+            .flat_map(|&j| members.offsets[j]..members.offsets[j + 1])
+            .filter(|&i| lazy.known[i] == Known::Unchecked)
+            .collect();
+        if unchecked.is_empty() {
+            timings.robust_s += t.elapsed().as_secs_f64();
+            cover.lower_bound = bound.min(cover.cost);
+            cover.gap = if cover.cost > 0.0 { (cover.cost - cover.lower_bound) / cover.cost } else { 0.0 };
+            if cover.gap <= 0.0 {
+                cover.status = crate::cover::Status::Optimal;
+            } else if solver != cx.params.solver {
+                cover.status = crate::cover::Status::IterationLimit;
+            }
+            return Ok((cover, chosen, lazy.robust));
+        }
+        check(&mut lazy, &unchecked);
+        // A target fragile where it was chosen and robust nowhere yet has all its columns
+        // checked, so that it either finds a robust one or settles as fragile.
+        let mut doubtful = vec![false; n];
+        for &i in &unchecked {
+            let t = members.items[i] as usize;
+            doubtful[t] |= lazy.known[i] == Known::Fragile && !lazy.robust[t] && lazy.unchecked[t] > 0;
+        }
+        let rest: Vec<usize> = (0..members.items.len())
+            .filter(|&i| lazy.known[i] == Known::Unchecked && doubtful[members.items[i] as usize])
+            .collect();
+        check(&mut lazy, &rest);
+        timings.robust_s += t.elapsed().as_secs_f64();
+    }
+}
+
+/// Rounds of the configured solver in [`cover_robustly`] before greedy ones.
+const ROBUST_SOLVER_ROUNDS: usize = 6;
+
+/// What [`cover_robustly`] knows: per column member its robust reach; per target whether some
+/// member is robust and how many are unchecked.
+struct LazyReach {
+    known: Vec<Known>,
+    robust: Vec<bool>,
+    unchecked: Vec<u32>,
+}
+
+impl LazyReach {
+    /// Records answers for members not known before.
+    fn record(&mut self, members: &Csr, answers: impl Iterator<Item = (usize, Known)>) {
+        for (i, a) in answers {
+            if self.known[i] == Known::Unchecked {
+                let t = members.items[i] as usize;
+                self.known[i] = a;
+                self.unchecked[t] -= 1;
+                self.robust[t] |= a == Known::Robust;
+            }
+        }
+    }
+
+    /// Whether member `i` (of target `t`) counts in the cover: unless known fragile, or when
+    /// every member of `t` is known fragile (it keeps them all).
+    fn counts(&self, i: usize, t: usize) -> bool {
+        self.known[i] != Known::Fragile || (self.unchecked[t] == 0 && !self.robust[t])
+    }
+}
+
 /// Turns the chosen columns into clusters: the largest first takes its targets, the next its
 /// remaining ones, …; each cluster's yaw is re-centred on the targets it kept.
 fn assign_chosen(
@@ -681,6 +984,7 @@ fn assign_chosen(
     chosen: &[usize],
     targets: &[Vec<u32>],
     reachable: &[bool],
+    robust: &[bool],
 ) -> (Vec<Cluster>, usize) {
     // Positions into `chosen` (and `targets`), the largest set first, then the lower column.
     let mut order: Vec<usize> = (0..chosen.len()).collect();
@@ -698,10 +1002,18 @@ fn assign_chosen(
         }
         let a: Vec<f64> = members.iter().map(|&t| cx.azimuth(t, f)).collect();
         let (start, width) = circular_range(&a);
+        // Re-centred on the targets it kept, unless that loses the robust reach of one (the
+        // column's members were checked at the column's pose).
         let base = match cx.free_yaw(f, start, width) {
             Some((yaw, turned)) => {
-                repairs += usize::from(turned);
-                cx.frame.base_pose_for(floor_point, yaw)
+                let base = cx.frame.base_pose_for(floor_point, yaw);
+                let keeps = |t: &usize| !robust[*t] || cx.reaches_robustly(&base, *t);
+                if base == col.base || members.par_iter().all(keeps) {
+                    repairs += usize::from(turned);
+                    base
+                } else {
+                    col.base
+                }
             }
             None => col.base,
         };

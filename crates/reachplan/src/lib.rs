@@ -20,7 +20,7 @@
 //! let outcome = reachplan::plan::run(&robot, &task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})?;
 //! let plan = &outcome.plan;
 //! assert!(plan.unreachable.is_empty());
-//! assert_eq!(plan.clusters.len(), 2); // the paper's two base poses
+//! assert_eq!(plan.clusters.len(), 1); // one base pose robust to ±2 cm, ±1° (the paper: 2)
 //! // Every target is visited once; the visit's joints put the tool at its pre-pose (FK), the
 //! // standoff before the target, from where the drilling cycle goes straight to it.
 //! let visits = plan.visits.as_ref().unwrap();

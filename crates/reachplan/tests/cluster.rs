@@ -69,7 +69,8 @@ fn check_plan(task: &Task, o: &Outcome) {
     }
     let bound = p.cover.lower_bound.expect("a cover certifies a lower bound");
     assert!(bound <= p.cover.cost + 1e-9);
-    assert!(bound <= p.clusters.len() as f64 + 1e-9);
+    // The bound is on the grid's columns: the refinement may empty clusters beyond it.
+    assert!(bound <= (p.clusters.len() + p.metrics.refined_away) as f64 + 1e-9);
 }
 
 #[test]
@@ -113,8 +114,10 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
                 assert_eq!(o.plan.metrics.ik_repairs, 0, "{solver}");
             }
             if o.plan.metrics.ik_repairs == 0 {
-                // With azimuth-window columns the cover is the clustering.
-                assert_eq!(o.plan.cover.cost, o.plan.clusters.len() as f64, "{solver} {mode:?}");
+                // With azimuth-window columns the cover is the clustering, less the clusters the
+                // refinement emptied.
+                let m = &o.plan.metrics;
+                assert_eq!(o.plan.cover.cost, (m.clusters + m.refined_away) as f64, "{solver} {mode:?}");
             }
         }
     }
@@ -134,7 +137,8 @@ fn every_solver_and_both_bigraph_modes_give_valid_plans() {
 #[test]
 fn the_exact_bigraph_contains_the_geometric_one() {
     let task = scenarios::wing();
-    let geo = run(&task, &config()).bigraph;
+    let geometric = BigraphConfig { mode: BigraphMode::Geometric, grid_m: None };
+    let geo = run(&task, &PlanConfig { bigraph: geometric, ..config() }).bigraph;
     let exact = run(
         &task,
         &PlanConfig { bigraph: BigraphConfig { mode: BigraphMode::Exact, grid_m: None }, ..config() },
@@ -191,7 +195,8 @@ fn unreachable_targets_are_listed_and_refused_unless_allowed() {
 #[test]
 fn the_bigraph_enumeration_matches_a_brute_force_scan() {
     let task = scenarios::wing();
-    let o = run(&task, &config());
+    let geometric = BigraphConfig { mode: BigraphMode::Geometric, grid_m: None };
+    let o = run(&task, &PlanConfig { bigraph: geometric, ..config() });
     let bg = &o.bigraph;
     let r = &o.plan.regions[0];
     for (t, target) in task.targets.iter().enumerate() {
@@ -339,11 +344,55 @@ mod robustness {
                 "{}: targets reported robust fail at sampled poses: {failures:?}",
                 task.name
             );
-            // The one-sided wing is robust throughout, on 2 base poses.
+            // The one-sided wing is robust throughout, on 1 base pose: the cover's 2 on the
+            // grid, one emptied into the other moved off it.
             if task.name.contains("one") {
-                assert_eq!((o.plan.clusters.len(), r.robust_targets), (2, 264), "{}", r.summary());
+                assert_eq!((o.plan.clusters.len(), r.robust_targets), (1, 264), "{}", r.summary());
+                assert_eq!((o.plan.cover.cost, o.plan.metrics.refined_away), (2.0, 1));
             }
         }
+    }
+
+    #[test]
+    fn the_default_cover_asks_each_base_pose_for_robust_reach() {
+        // The wing: without the tolerance the exact bigraph's 3 base poses leave targets fragile;
+        // with it, the cover picks 3 that reach all 336 robustly, and proves 3 the fewest.
+        let task = scenarios::wing();
+        let c = config_to(Stage::Cluster);
+        let o = plan(&task, &c);
+        let r = &o.plan.metrics.robustness;
+        assert_eq!((o.plan.clusters.len(), r.robust_targets, r.targets), (3, 336, 336), "{}", r.summary());
+        assert_eq!(o.plan.cover.lower_bound, Some(3.0));
+        assert_eq!(o.plan.metrics.ik_repairs, 0, "the post-check found nothing to move");
+        let plain = plan(&task, &PlanConfig { base_tolerance: BaseTolerance::ZERO, ..c.clone() });
+        let p = &plain.plan.metrics.robustness;
+        assert!(p.robust_targets < p.targets, "{}", p.summary());
+        assert!(!sampled_failures(&task, &plain, &c, BaseTolerance::default(), 64).is_empty());
+    }
+
+    #[test]
+    fn the_refinement_never_loses_a_target_nor_its_robust_reach() {
+        // With the refinement off, the one-sided wing keeps the cover's 2 base poses; with it,
+        // the same targets on 1, every one still robust.
+        let task = scenarios::wing_one_side();
+        let on = config_to(Stage::Cluster);
+        let mut off = on.clone();
+        off.cluster.refine = false;
+        let (a, b) = (plan(&task, &off), plan(&task, &on));
+        assert_eq!((a.plan.clusters.len(), b.plan.clusters.len()), (2, 1));
+        let targets = |o: &reachplan::plan::Outcome| {
+            let mut t: Vec<usize> = o.plan.clusters.iter().flat_map(|c| c.targets.clone()).collect();
+            t.sort_unstable();
+            t
+        };
+        assert_eq!(targets(&a), targets(&b));
+        let (ra, rb) = (&a.plan.metrics.robustness, &b.plan.metrics.robustness);
+        assert_eq!((ra.robust_targets, rb.robust_targets), (264, 264));
+        // Off the grid: joint 1's axis is on no floor point.
+        let g = task.scene.floor.grid_m;
+        let [x, y] = b.plan.clusters[0].floor_point;
+        let off_grid = |v: f64, o: f64| ((v - o) / g - ((v - o) / g).round()).abs() > 1e-6;
+        assert!(off_grid(x, task.scene.floor.x_m[0]) || off_grid(y, task.scene.floor.y_m[0]), "{x}, {y}");
     }
 
     #[test]

@@ -223,7 +223,8 @@ fn the_wing_mesh_does_not_change_the_plan() {
     let (a, b) = (run(&with), run(&without));
     assert_eq!(a.clusters, b.clusters);
     assert_eq!(a.metrics, b.metrics);
-    assert_eq!(a.clusters.len(), 4);
+    // The robust cover of the IK-exact bigraph (the default).
+    assert_eq!(a.clusters.len(), 3);
 }
 
 fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {

@@ -203,9 +203,11 @@ mod trajectory {
             let s = o.plan.trajectory.as_ref().unwrap();
             let (_, _, l) = limits_for(&robot, limits);
             assert_base_within_axis_limits(s, &l.unwrap(), &format!("{limits:?}"));
-            times.push(o.plan.metrics.motion.as_ref().unwrap().base_time_s);
+            let m = o.plan.metrics.motion.as_ref().unwrap();
+            times.push(m.base_time_s + m.whole_body_time_s);
         }
-        // The paper's 0.3 / 0.05 per axis are slower still.
+        // The paper's 0.3 / 0.05 per axis are slower still (the base moves alone or with the
+        // arm, whichever the legs allow under each).
         assert!(times[1] > times[0], "{times:?}");
     }
 

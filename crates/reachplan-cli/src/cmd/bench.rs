@@ -19,6 +19,9 @@ pub enum BenchCommand {
     Compare(super::compare::Args),
     /// TSP solvers on the TSPLIB instances of DIR: gap to the optimum and time, with anchors.
     Tsp(super::tsp::BenchArgs),
+    /// Base poses, lower bound, robust targets and time with and without the localisation
+    /// tolerance on the wing, the one-sided wing and a 10⁴-target panel.
+    Robust(super::robust::Args),
     /// Every URDF of DIR: the IK solver chosen, the database's build time and the IK round trip.
     Robots(super::robots::BenchArgs),
     /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
@@ -41,6 +44,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Compare(a) => super::compare::run(a),
         BenchCommand::Scale(a) => super::scale::run(a),
         BenchCommand::Robots(a) => super::robots::bench(a),
+        BenchCommand::Robust(a) => super::robust::run(a),
         BenchCommand::Cad(a) => super::cad::run(a),
     }
 }

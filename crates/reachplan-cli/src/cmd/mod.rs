@@ -13,5 +13,6 @@ pub mod progress;
 pub mod reach;
 pub mod robot_args;
 pub mod robots;
+pub mod robust;
 pub mod scale;
 pub mod tsp;

@@ -60,9 +60,13 @@ pub struct Args {
     /// Floor grid spacing, m (default: the scene's).
     #[arg(long, allow_hyphen_values = true)]
     grid_m: Option<f64>,
-    /// Decide reach by the database's voxels instead of the fitted region.
-    #[arg(long)]
-    exact_bigraph: bool,
+    /// How the bigraph decides reach: exact (IK from each floor point) or geometric (the
+    /// paper's fitted region).
+    #[arg(long, default_value = "exact", value_parser = choice::<BigraphMode>())]
+    bigraph: BigraphMode,
+    /// The paper's geometric reachable region (`--bigraph geometric`).
+    #[arg(long, conflicts_with = "bigraph")]
+    paper_region: bool,
     /// Set-cover solver.
     #[arg(long, default_value = "lrg", value_parser = choice::<SolverKind>())]
     solver: SolverKind,
@@ -73,6 +77,11 @@ pub struct Args {
     /// (floor point, azimuth window) columns.
     #[arg(long)]
     paper_split: bool,
+    /// Refinement off the grid: empty the smallest clusters into neighbours moved (±6 cm, ±2.5°)
+    /// to a pose that reaches both clusters' targets as they were reached.
+    #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    refine: bool,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -294,13 +303,14 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             x_min_m: a.x_min_m,
         },
         bigraph: BigraphConfig {
-            mode: if a.exact_bigraph { BigraphMode::Exact } else { BigraphMode::Geometric },
+            mode: if a.paper_region { BigraphMode::Geometric } else { a.bigraph },
             grid_m: a.grid_m,
         },
         cluster: ClusterConfig {
             method: if a.paper_split { ClusterMethod::CoverThenSplit } else { ClusterMethod::AzimuthColumns },
             solver: a.solver,
             cover_time_limit_s: a.cover_time_limit_s,
+            refine: a.refine,
         },
         sequence: SequenceConfig {
             target_tour: a.target_tour,
@@ -416,12 +426,18 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     outln!("home         {}", home_line(&robot));
     // The IK post-check may empty a cluster by moving its targets to others that reach them
     // beyond what the bigraph (and so its bound) knows.
-    let emptied = (p.cover.cost as usize).saturating_sub(p.clusters.len());
-    let emptied =
+    let refined = p.metrics.refined_away;
+    let emptied = (p.cover.cost as usize).saturating_sub(p.clusters.len() + refined);
+    let mut emptied =
         if emptied > 0 { format!("; {emptied} emptied by the IK post-check") } else { String::new() };
+    if refined > 0 {
+        emptied += &format!("; {refined} emptied by the refinement off the grid");
+    }
+    // With a tolerance the cover's columns hold the targets they reach robustly.
+    let over = if p.metrics.robustness.tolerance.is_zero() { "the bigraph" } else { "robust reach" };
     match p.cover.lower_bound {
         Some(bound) => outln!(
-            "clusters     {} base poses (cover {} by {}, lower bound {bound} on the bigraph, {}{emptied})",
+            "clusters     {} base poses (cover {} by {}, lower bound {bound} on {over}, {}{emptied})",
             p.clusters.len(),
             p.cover.cost,
             p.cover.solver,
@@ -494,14 +510,17 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         }
     }
     outln!(
-        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, split {:.1}, IK check {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
+        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, robust reach {:.1}, split {:.1}, IK check {:.1}, refinement {:.1}, robustness {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
         t.database_s,
         if t.database_cached { " (cached)" } else { " (built)" },
         t.planning_s * 1e3,
         t.bigraph_s * 1e3,
         t.cover_s * 1e3,
+        t.robust_reach_s * 1e3,
         t.azimuth_split_s * 1e3,
         t.ik_check_s * 1e3,
+        t.refine_s * 1e3,
+        t.robustness_s * 1e3,
         t.tours_s * 1e3,
         t.ik_s * 1e3,
         t.config_path_s * 1e3,

@@ -8,6 +8,7 @@
 //! the children find it in the cache and its build time and memory are not part of a size.
 
 use anyhow::Context;
+use reachplan::bigraph::BigraphMode;
 use reachplan::cover::SolverKind;
 use reachplan::plan::config::{BigraphConfig, ClusterConfig};
 use reachplan::plan::{self, CoverPlacement, PlanConfig};
@@ -63,10 +64,14 @@ fn config(a: &Args) -> PlanConfig {
             ScaleStage::Cluster => plan::Stage::Cluster,
             ScaleStage::Sequence => plan::Stage::Sequence,
         },
-        bigraph: BigraphConfig { grid_m: Some(a.grid_m), ..BigraphConfig::default() },
+        // The geometric bigraph without the tolerance or the refinement: the stages whose scaling
+        // this measures (IK per edge and robust reach are `bench robust`'s, at 10⁴).
+        bigraph: BigraphConfig { mode: BigraphMode::Geometric, grid_m: Some(a.grid_m) },
+        base_tolerance: reachplan::robot::BaseTolerance::ZERO,
         cluster: ClusterConfig {
             solver: a.solver,
             cover_time_limit_s: a.cover_time_limit_s,
+            refine: false,
             ..ClusterConfig::default()
         },
         seed: a.seed,

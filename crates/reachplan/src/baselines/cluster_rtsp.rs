@@ -304,6 +304,7 @@ pub fn plan(
         clusters,
         cover: summary,
         ik_repairs: 0,
+        refined_away: 0,
         yaw_repairs: 0,
         banned_floor_points: 0,
         unreachable: lost,

@@ -196,6 +196,7 @@ pub fn cluster(inputs: &PlacementInputs, method: &str) -> Result<Clusters> {
         cover: summary(method, clusters.len()),
         clusters,
         ik_repairs: repairs,
+        refined_away: 0,
         yaw_repairs: 0,
         banned_floor_points: 0,
         unreachable: lost,

@@ -79,11 +79,19 @@ pub struct ClusterConfig {
     pub solver: SolverKind,
     /// Set-cover time limit, s.
     pub cover_time_limit_s: f64,
+    /// After the cover, empty the smallest clusters into neighbours moved off the grid
+    /// ([`crate::cluster::ClusterParams::refine`]).
+    pub refine: bool,
 }
 
 impl Default for ClusterConfig {
     fn default() -> Self {
-        Self { method: ClusterMethod::AzimuthColumns, solver: SolverKind::Lrg, cover_time_limit_s: 10.0 }
+        Self {
+            method: ClusterMethod::AzimuthColumns,
+            solver: SolverKind::Lrg,
+            cover_time_limit_s: 10.0,
+            refine: true,
+        }
     }
 }
 
@@ -311,14 +319,17 @@ impl PlanConfig {
         Ok(())
     }
 
-    /// The paper's placement problem: the defaults with the tool tips on the holes (standoff 0),
-    /// point-to-point visits (no drilling cycle) and no localisation tolerance, as its Table I
-    /// and Fig. 6 count base poses.
+    /// The paper's placement problem: the defaults with the paper's geometric region, the tool
+    /// tips on the holes (standoff 0), point-to-point visits (no drilling cycle), no
+    /// localisation tolerance and no refinement off the grid, as its Table I and Fig. 6 count
+    /// base poses.
     pub fn paper_placement() -> Self {
         let d = Self::default();
         Self {
             standoff_m: 0.0,
             base_tolerance: BaseTolerance::ZERO,
+            bigraph: BigraphConfig { mode: BigraphMode::Geometric, ..d.bigraph },
+            cluster: ClusterConfig { refine: false, ..d.cluster },
             motion: MotionParams { drill_cycle: false, ..d.motion },
             ..d
         }

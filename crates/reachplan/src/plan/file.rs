@@ -101,6 +101,9 @@ pub struct Metrics {
     pub bigraph_edges: usize,
     /// Targets moved or given a new cluster by the IK post-check.
     pub ik_repairs: usize,
+    /// Clusters emptied into a neighbour moved off the grid by the refinement.
+    #[serde(default)]
+    pub refined_away: usize,
     /// Clusters turned to another yaw to clear the footprint.
     pub yaw_repairs: usize,
     /// Floor points banned (footprint) and the cover solved again.
@@ -305,10 +308,16 @@ pub struct Timing {
     pub placement_s: f64,
     /// Set cover.
     pub cover_s: f64,
+    /// The cover columns' robust reach, checked lazily ([`crate::robot::BaseTolerance`]).
+    #[serde(default)]
+    pub robust_reach_s: f64,
     /// Azimuth split and base poses.
     pub azimuth_split_s: f64,
     /// IK post-check.
     pub ik_check_s: f64,
+    /// Refinement off the grid.
+    #[serde(default)]
+    pub refine_s: f64,
     /// What each base pose survives of the localisation error (the robustness figure).
     #[serde(default)]
     pub robustness_s: f64,

@@ -55,6 +55,7 @@ impl PlacementMethod for CoverPlacement {
             method: c.method,
             solver: c.solver,
             limits: Limits::default().with_time_limit_s(c.cover_time_limit_s)?.with_seed(config.seed),
+            refine: c.refine,
         };
         let (clusters, timing) = cluster::assign(inputs, &params)?;
         Ok(Placement { clusters, sequence: None, figures: None, timing })

@@ -90,7 +90,7 @@ fn timed<T>(slot: &mut f64, f: impl FnOnce() -> T) -> T {
 /// let task = reachplan::task::scenarios::scenario("wing-one-side")?;
 /// let config = PlanConfig { stage: Stage::Cluster, ..PlanConfig::default() };
 /// let outcome = plan::run(&robot, &task, &config, &CoverPlacement, &|_, _, _| {})?;
-/// assert_eq!(outcome.plan.clusters.len(), 2); // the paper's two base poses
+/// assert_eq!(outcome.plan.clusters.len(), 1); // one base pose robust to ±2 cm, ±1° (the paper: 2)
 /// # Ok::<(), reachplan::Error>(())
 /// ```
 pub fn run(
@@ -164,6 +164,8 @@ pub fn run(
     let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
     timing.cover_s = placement.timing.cover_s;
     timing.azimuth_split_s = placement.timing.split_s;
+    timing.robust_reach_s = placement.timing.robust_s;
+    timing.refine_s = placement.timing.refine_s;
     timing.ik_check_s = placement.timing.ik_check_s;
     let robustness = timed(&mut timing.robustness_s, || {
         let per_base =
@@ -625,6 +627,7 @@ fn assemble(
             floor_points_blocked: bigraph.floor.dropped,
             bigraph_edges: bigraph.edges(),
             ik_repairs: clusters.ik_repairs,
+            refined_away: clusters.refined_away,
             yaw_repairs: clusters.yaw_repairs,
             banned_floor_points: clusters.banned_floor_points,
             robustness,

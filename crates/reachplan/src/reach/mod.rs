@@ -184,6 +184,14 @@ impl RobotFrame {
         )
     }
 
+    /// The floor point under the robot frame's origin at base pose `base` (the inverse of
+    /// [`RobotFrame::base_pose_for`]).
+    pub fn floor_point_of(&self, base: &crate::robot::BasePose) -> [f64; 2] {
+        let (s, c) = base.yaw.sin_cos();
+        let [ox, oy] = self.origin_in_base_m;
+        [base.x + c * ox - s * oy, base.y + s * ox + c * oy]
+    }
+
     /// The base pose that puts the robot frame's origin at floor point `(x, y)` with x′ at `yaw`.
     pub fn base_pose_for(&self, floor: [f64; 2], yaw: f64) -> crate::robot::BasePose {
         let base_yaw = yaw - self.yaw_in_base;
