@@ -890,9 +890,10 @@ fn cover_robustly(
             .collect();
         lazy.record(&members, answers.into_iter());
     };
-    // Up to ROBUST_SOLVER_ROUNDS of the configured solver (each within its own time limit);
-    // then greedy rounds (cheap) until a cover of checked columns. Counted, not timed, so that
-    // the plan does not depend on the machine's speed. Every round's bound holds.
+    // A few rounds of the configured solver (each within its own time limit; fewer on large
+    // problems); then greedy rounds (cheap) until a cover of checked columns. Counted, not
+    // timed, so that the plan does not depend on the machine's speed. Every round's bound holds.
+    let solver_rounds = (ROBUST_SOLVER_WORK / members.items.len().max(1)).clamp(1, ROBUST_SOLVER_ROUNDS);
     let mut bound = 0f64;
     let mut round = 0;
     loop {
@@ -906,7 +907,7 @@ fn cover_robustly(
                     .collect()
             })
             .collect();
-        let solver = if round <= ROBUST_SOLVER_ROUNDS { cx.params.solver } else { SolverKind::Greedy };
+        let solver = if round <= solver_rounds { cx.params.solver } else { SolverKind::Greedy };
         let (mut cover, chosen) =
             cover_columns(cx, Csr::from_rows(rows), reachable, (solver, cx.params.limits))?;
         timings.cover_s += t.elapsed().as_secs_f64();
@@ -945,8 +946,11 @@ fn cover_robustly(
     }
 }
 
-/// Rounds of the configured solver in [`cover_robustly`] before greedy ones.
-const ROBUST_SOLVER_ROUNDS: usize = 6;
+/// The configured solver's rounds in [`cover_robustly`] before greedy ones: this much work
+/// (rounds × column members) …
+const ROBUST_SOLVER_WORK: usize = 2_000_000;
+/// … and between 1 and this many rounds.
+const ROBUST_SOLVER_ROUNDS: usize = 8;
 
 /// What [`cover_robustly`] knows: per column member its robust reach; per target whether some
 /// member is robust and how many are unchecked.
