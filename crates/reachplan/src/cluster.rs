@@ -836,11 +836,12 @@ enum Known {
 }
 
 /// The cover over the columns with robust reach ([`PlacementInputs::reaches_robustly`] at the
-/// column's own pose) asked lazily: an unchecked member counts as robust, so each solve is a
-/// relaxation of the robust cover and its lower bound holds for it. The chosen columns' members
-/// are then checked, and every column of a target found fragile in one of them; this repeats
-/// until a cover uses checked members only. A target that no column reaches robustly keeps
-/// every column it had (it will be fragile: the tolerance never loses a target). Returns the
+/// column's own pose) asked lazily: an unchecked member counts as robust. The chosen columns'
+/// members are then checked, and every column of a target found fragile in one of them; this
+/// repeats until a cover uses checked members only. A target that no column reaches robustly
+/// keeps every column it had (it will be fragile: the tolerance never loses a target). The
+/// bound is one more solve on a relaxation of the robust cover (`LazyReach::may_count`).
+/// Returns the
 /// cover, the chosen columns' targets and which targets are known to be reached robustly from
 /// every chosen column that holds them. Without a tolerance, one plain cover (and no target
 /// known robust).
@@ -892,26 +893,23 @@ fn cover_robustly(
     };
     // A few rounds of the configured solver (each within its own time limit; fewer on large
     // problems); then greedy rounds (cheap) until a cover of checked columns. Counted, not
-    // timed, so that the plan does not depend on the machine's speed. Every round's bound holds.
+    // timed, so that the plan does not depend on the machine's speed.
     let solver_rounds = (ROBUST_SOLVER_WORK / members.items.len().max(1)).clamp(1, ROBUST_SOLVER_ROUNDS);
-    let mut bound = 0f64;
+    let rows = |lazy: &LazyReach, counts: fn(&LazyReach, usize, usize) -> bool| {
+        let rows = (0..members.rows()).map(|j| {
+            let span = members.offsets[j]..members.offsets[j + 1];
+            span.filter(|&i| counts(lazy, i, members.items[i] as usize)).map(|i| members.items[i]).collect()
+        });
+        Csr::from_rows(rows.collect())
+    };
     let mut round = 0;
     loop {
         round += 1;
         let t = std::time::Instant::now();
-        let rows = (0..members.rows())
-            .map(|j| {
-                let span = members.offsets[j]..members.offsets[j + 1];
-                span.filter(|&i| lazy.counts(i, members.items[i] as usize))
-                    .map(|i| members.items[i])
-                    .collect()
-            })
-            .collect();
         let solver = if round <= solver_rounds { cx.params.solver } else { SolverKind::Greedy };
         let (mut cover, chosen) =
-            cover_columns(cx, Csr::from_rows(rows), reachable, (solver, cx.params.limits))?;
+            cover_columns(cx, rows(&lazy, LazyReach::counts), reachable, (solver, cx.params.limits))?;
         timings.cover_s += t.elapsed().as_secs_f64();
-        bound = bound.max(cover.lower_bound);
         let t = std::time::Instant::now();
         let unchecked: Vec<usize> = cover
             .columns
@@ -921,7 +919,14 @@ fn cover_robustly(
             .collect();
         if unchecked.is_empty() {
             timings.robust_s += t.elapsed().as_secs_f64();
-            cover.lower_bound = bound.min(cover.cost);
+            // The bound: the configured solver's on what is known now, every unchecked member
+            // counted robust and every member of a target robust nowhere yet counted (it may
+            // be fragile everywhere and keep them all) — a relaxation of the robust cover.
+            let t = std::time::Instant::now();
+            let relaxed = rows(&lazy, LazyReach::may_count);
+            let (bound, _) = cover_columns(cx, relaxed, reachable, (cx.params.solver, cx.params.limits))?;
+            timings.cover_s += t.elapsed().as_secs_f64();
+            cover.lower_bound = bound.lower_bound.min(cover.cost);
             cover.gap = if cover.cost > 0.0 { (cover.cost - cover.lower_bound) / cover.cost } else { 0.0 };
             if cover.gap <= 0.0 {
                 cover.status = crate::cover::Status::Optimal;
@@ -977,6 +982,12 @@ impl LazyReach {
     /// every member of `t` is known fragile (it keeps them all).
     fn counts(&self, i: usize, t: usize) -> bool {
         self.known[i] != Known::Fragile || (self.unchecked[t] == 0 && !self.robust[t])
+    }
+
+    /// Whether member `i` (of target `t`) may count in the robust cover once everything is
+    /// checked: unless known fragile while `t` is known robust elsewhere.
+    fn may_count(&self, i: usize, t: usize) -> bool {
+        self.known[i] != Known::Fragile || !self.robust[t]
     }
 }
 
