@@ -840,8 +840,8 @@ enum Known {
 /// members are then checked, and every column of a target found fragile in one of them; this
 /// repeats until a cover uses checked members only. A target that no column reaches robustly
 /// keeps every column it had (it will be fragile: the tolerance never loses a target). The
-/// bound is one more solve on a relaxation of the robust cover (`LazyReach::may_count`).
-/// Returns the
+/// bound is the last solve's, which is a relaxation of the fully checked robust cover. Returns
+/// the
 /// cover, the chosen columns' targets and which targets are known to be reached robustly from
 /// every chosen column that holds them. Without a tolerance, one plain cover (and no target
 /// known robust).
@@ -895,10 +895,10 @@ fn cover_robustly(
     // problems); then greedy rounds (cheap) until a cover of checked columns. Counted, not
     // timed, so that the plan does not depend on the machine's speed.
     let solver_rounds = (ROBUST_SOLVER_WORK / members.items.len().max(1)).clamp(1, ROBUST_SOLVER_ROUNDS);
-    let rows = |lazy: &LazyReach, counts: fn(&LazyReach, usize, usize) -> bool| {
+    let rows = |lazy: &LazyReach| {
         let rows = (0..members.rows()).map(|j| {
             let span = members.offsets[j]..members.offsets[j + 1];
-            span.filter(|&i| counts(lazy, i, members.items[i] as usize)).map(|i| members.items[i]).collect()
+            span.filter(|&i| lazy.counts(i, members.items[i] as usize)).map(|i| members.items[i]).collect()
         });
         Csr::from_rows(rows.collect())
     };
@@ -907,8 +907,7 @@ fn cover_robustly(
         round += 1;
         let t = std::time::Instant::now();
         let solver = if round <= solver_rounds { cx.params.solver } else { SolverKind::Greedy };
-        let (mut cover, chosen) =
-            cover_columns(cx, rows(&lazy, LazyReach::counts), reachable, (solver, cx.params.limits))?;
+        let (mut cover, chosen) = cover_columns(cx, rows(&lazy), reachable, (solver, cx.params.limits))?;
         timings.cover_s += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         let unchecked: Vec<usize> = cover
@@ -919,14 +918,12 @@ fn cover_robustly(
             .collect();
         if unchecked.is_empty() {
             timings.robust_s += t.elapsed().as_secs_f64();
-            // The bound: the configured solver's on what is known now, every unchecked member
-            // counted robust and every member of a target robust nowhere yet counted (it may
-            // be fragile everywhere and keep them all) — a relaxation of the robust cover.
-            let t = std::time::Instant::now();
-            let relaxed = rows(&lazy, LazyReach::may_count);
-            let (bound, _) = cover_columns(cx, relaxed, reachable, (cx.params.solver, cx.params.limits))?;
-            timings.cover_s += t.elapsed().as_secs_f64();
-            cover.lower_bound = bound.lower_bound.min(cover.cost);
+            // This last solve's bound holds for the robust cover: every target is now robust in
+            // some checked column (its fragile members left out, as the fully checked cover
+            // would) or checked everywhere (all its members in, as it would), and an unchecked
+            // member only counts one more. (An earlier solve's need not: it leaves out the
+            // fragile members of a target that may yet keep them all.)
+            cover.lower_bound = cover.lower_bound.min(cover.cost);
             cover.gap = if cover.cost > 0.0 { (cover.cost - cover.lower_bound) / cover.cost } else { 0.0 };
             if cover.gap <= 0.0 {
                 cover.status = crate::cover::Status::Optimal;
@@ -982,12 +979,6 @@ impl LazyReach {
     /// every member of `t` is known fragile (it keeps them all).
     fn counts(&self, i: usize, t: usize) -> bool {
         self.known[i] != Known::Fragile || (self.unchecked[t] == 0 && !self.robust[t])
-    }
-
-    /// Whether member `i` (of target `t`) may count in the robust cover once everything is
-    /// checked: unless known fragile while `t` is known robust elsewhere.
-    fn may_count(&self, i: usize, t: usize) -> bool {
-        self.known[i] != Known::Fragile || !self.robust[t]
     }
 }
 
