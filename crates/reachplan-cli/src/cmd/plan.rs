@@ -433,8 +433,10 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     if refined > 0 {
         emptied += &format!("; {refined} emptied by the refinement off the grid");
     }
-    // With a tolerance the cover's columns hold the targets they reach robustly.
-    let over = if p.metrics.robustness.tolerance.is_zero() { "the bigraph" } else { "robust reach" };
+    // With a tolerance the azimuth-window columns hold the targets they reach robustly.
+    let robust_columns = !p.metrics.robustness.tolerance.is_zero()
+        && config.cluster.method == reachplan::cluster::ClusterMethod::AzimuthColumns;
+    let over = if robust_columns { "robust reach" } else { "the bigraph" };
     match p.cover.lower_bound {
         Some(bound) => outln!(
             "clusters     {} base poses (cover {} by {}, lower bound {bound} on {over}, {}{emptied})",
