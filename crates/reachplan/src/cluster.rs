@@ -165,7 +165,7 @@ pub struct ClusterTimings {
     /// IK post-check and repairs.
     pub ik_check_s: f64,
     /// The columns' robust reach (with a tolerance).
-    pub robust_s: f64,
+    pub robust_reach_s: f64,
     /// Refinement off the grid.
     pub refine_s: f64,
 }
@@ -557,13 +557,13 @@ fn refine_by_merging(cx: &Context, clusters: &mut Vec<Cluster>, fragile: &[bool]
     let mut emptied = 0;
     for s in order {
         let at = clusters[s].base;
-        let mut hosts: Vec<usize> =
-            (0..clusters.len()).filter(|&h| h != s && !clusters[h].targets.is_empty()).collect();
         let d = |h: usize| (clusters[h].base.x - at.x).hypot(clusters[h].base.y - at.y);
-        hosts.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
         let n = clusters[s].targets.len();
-        let fits = |h: &usize| d(*h) <= REFINE_MAX_DISTANCE_M && clusters[*h].targets.len() >= n;
-        let hosts: Vec<usize> = hosts.into_iter().filter(fits).take(REFINE_HOSTS).collect();
+        let mut hosts: Vec<usize> = (0..clusters.len())
+            .filter(|&h| h != s && clusters[h].targets.len() >= n && d(h) <= REFINE_MAX_DISTANCE_M)
+            .collect();
+        hosts.sort_by(|&a, &b| d(a).total_cmp(&d(b)).then(a.cmp(&b)));
+        hosts.truncate(REFINE_HOSTS);
         for h in hosts {
             let base = clusters[h].base;
             // Around the host's pose, then around the middle of the two.
@@ -880,7 +880,7 @@ fn cover_robustly(
         .flat_map(|j| members.offsets[j]..members.offsets[j + 1])
         .collect();
     lazy.record(&members, blocked.iter().map(|&i| (i, Known::Fragile)));
-    timings.robust_s += t.elapsed().as_secs_f64();
+    timings.robust_reach_s += t.elapsed().as_secs_f64();
     let check = |lazy: &mut LazyReach, items: &[usize]| {
         let answers: Vec<(usize, Known)> = items
             .par_iter()
@@ -917,7 +917,7 @@ fn cover_robustly(
             .filter(|&i| lazy.known[i] == Known::Unchecked)
             .collect();
         if unchecked.is_empty() {
-            timings.robust_s += t.elapsed().as_secs_f64();
+            timings.robust_reach_s += t.elapsed().as_secs_f64();
             // This last solve's bound holds for the robust cover: every target is now robust in
             // some checked column (its fragile members left out, as the fully checked cover
             // would) or checked everywhere (all its members in, as it would), and an unchecked
@@ -944,7 +944,7 @@ fn cover_robustly(
             .filter(|&i| lazy.known[i] == Known::Unchecked && doubtful[members.items[i] as usize])
             .collect();
         check(&mut lazy, &rest);
-        timings.robust_s += t.elapsed().as_secs_f64();
+        timings.robust_reach_s += t.elapsed().as_secs_f64();
     }
 }
 

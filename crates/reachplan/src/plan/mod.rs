@@ -164,7 +164,7 @@ pub fn run(
     let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
     timing.cover_s = placement.timing.cover_s;
     timing.azimuth_split_s = placement.timing.split_s;
-    timing.robust_reach_s = placement.timing.robust_s;
+    timing.robust_reach_s = placement.timing.robust_reach_s;
     timing.refine_s = placement.timing.refine_s;
     timing.ik_check_s = placement.timing.ik_check_s;
     let robustness = timed(&mut timing.robustness_s, || {
