@@ -273,6 +273,27 @@ fn a_move_that_cannot_be_planned_fails_the_run_unless_partial_is_asked_for() {
         let i = i as usize;
         joints(i).iter().zip(joints(i - 1)).any(|(a, b)| (a - b).abs() > 0.2)
     }));
+    // trajectory.yaml says so, lists the moves, and no segment runs across a jump (its points
+    // move less than 0.2 rad per sample, as the pieces do).
+    let yaml = std::fs::read_to_string(dir.join("trajectory.yaml")).unwrap();
+    let doc = &yaml_rust2::YamlLoader::load_from_str(&yaml).unwrap()[0];
+    assert_eq!(doc["complete"].as_bool(), Some(false));
+    assert_eq!(doc["unplanned"].as_vec().map(Vec::len), Some(unplanned.len()));
+    let mut points = 0;
+    for seg in doc["segments"].as_vec().unwrap() {
+        let q: Vec<Vec<f64>> = seg["joint_trajectory"]["points"]
+            .as_vec()
+            .unwrap()
+            .iter()
+            .map(|p| p["positions"].as_vec().unwrap().iter().map(|v| v.as_f64().unwrap()).collect())
+            .collect();
+        points += q.len();
+        for w in q.windows(2) {
+            let step = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(step < 0.2, "a segment of trajectory.yaml jumps {step} rad");
+        }
+    }
+    assert!(points >= samples.len());
     // A complete plan written into the same folder removes the pieces of the partial one.
     assert!(plan_in(&dir, "2", &[]).status.success());
     assert!(dir.join("trajectory.csv").is_file() && !dir.join("trajectory.part1.csv").exists());

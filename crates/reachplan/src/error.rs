@@ -145,6 +145,14 @@ pub enum Error {
         /// The moves, in execution order: which move, and why.
         moves: Vec<String>,
     },
+    /// An output file could not be encoded.
+    #[error("{file}: {message}")]
+    Export {
+        /// The file's name.
+        file: String,
+        /// What went wrong.
+        message: String,
+    },
     /// The robot's home pose is unusable: outside a joint's limits, or in collision.
     #[error("robot `{robot}`: the home pose {message}")]
     BadHome {

@@ -68,6 +68,7 @@ pub mod config;
 pub mod cover;
 pub(crate) mod deadline;
 pub mod error;
+pub mod export;
 pub mod io;
 pub mod motion;
 pub mod plan;

@@ -6,6 +6,7 @@ mod cluster;
 mod collision;
 mod common;
 mod cover;
+mod export;
 mod fuzz_seeds;
 mod ik;
 mod imports;

@@ -1,7 +1,6 @@
 //! `reachplan plan` and `reachplan init`: the whole pipeline on a built-in scenario or your own
 //! files.
 
-use anyhow::Context;
 use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
 use reachplan::compare::{self, Method};
@@ -379,28 +378,10 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         None
     };
     // Everything is computed: now write, each file atomically.
-    let write = |name: &str, bytes: &[u8]| -> anyhow::Result<()> {
-        let path = a.out.join(name);
-        reachplan::io::write_atomic(&path, bytes).with_context(|| format!("writing {}", path.display()))
-    };
+    let files = reachplan::export::files(&outcome, &task, &robot, comparison.as_deref())?;
+    reachplan::export::write_all(&a.out, &files)?;
     let p = &outcome.plan;
-    write("robot.urdf", robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).as_bytes())?;
-    write("plan.json", p.to_json().as_bytes())?;
-    write("timing.json", (serde_json::to_string_pretty(&outcome.timing)? + "\n").as_bytes())?;
-    write("clusters.svg", reachplan::report::svg::clusters_svg(&outcome, &task, &robot).as_bytes())?;
     let trajectory_files = p.trajectory_files();
-    for (name, csv) in &trajectory_files {
-        write(name, csv.as_bytes())?;
-    }
-    remove_stale_trajectories(&a.out, &trajectory_files);
-    if let Some(rows) = &comparison {
-        write("compare.json", (compare::rows_json(rows) + "\n").as_bytes())?;
-    }
-    let report = reachplan::report::html::report_html(&outcome, &task, &robot, comparison.as_deref());
-    write("report.html", report.as_bytes())?;
-    if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
-        write("reach.svg", reachplan::reach::plot::svg(db, Some(r), None).as_bytes())?;
-    }
     let t = &outcome.timing;
     if a.quiet && !a.json {
         return Ok(());
@@ -528,29 +509,9 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         t.config_path_s * 1e3,
         t.motion_s * 1e3
     );
-    let csv: String = trajectory_files.iter().map(|(name, _)| format!(", {name}")).collect();
-    outln!(
-        "wrote        {}/{{plan.json, timing.json, report.html, clusters.svg, reach.svg, robot.urdf{csv}}}",
-        a.out.display()
-    );
+    let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
+    outln!("wrote        {}/{{{}}}", a.out.display(), names.join(", "));
     Ok(())
-}
-
-/// Removes trajectory files of an earlier run from `out` that the plan just written does not
-/// have (a `trajectory.csv` next to a partial plan would pass for one a cell could run).
-fn remove_stale_trajectories(out: &std::path::Path, written: &[(String, String)]) {
-    let Ok(entries) = std::fs::read_dir(out) else { return };
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let ours = name == "trajectory.csv"
-            || name
-                .strip_prefix("trajectory.part")
-                .and_then(|r| r.strip_suffix(".csv"))
-                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
-        if ours && !written.iter().any(|(w, _)| *w == name) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
 }
 
 /// Arguments of `reachplan init`.

@@ -151,6 +151,13 @@ pub struct Sample {
     pub base: [f64; 3],
     /// Arm joints, rad.
     pub joints: Joints,
+    /// Arm joint velocities, rad/s: the derivative of the timed path at `t` (not in the plan
+    /// file, which keeps positions only; the ROS export writes them).
+    #[serde(skip)]
+    pub velocities: Joints,
+    /// Arm joint accelerations, rad/s² (as [`Sample::velocities`]).
+    #[serde(skip)]
+    pub accelerations: Joints,
     /// What the sample is part of.
     pub phase: SamplePhase,
     /// The visit (index into the plan's `visits`) whose approach, dwell or retract this sample
@@ -324,13 +331,22 @@ struct Builder {
 }
 
 impl Builder {
-    fn push(&mut self, t: f64, base: &BasePose, q: Joints, phase: SamplePhase, visit: Option<usize>) {
+    fn push(&mut self, t: f64, base: &BasePose, m: Motion, phase: SamplePhase, visit: Option<usize>) {
         if let Some(last) = self.samples.last()
             && (t - last.t).abs() < 1e-9
         {
             return;
         }
-        self.samples.push(Sample { t, base: [base.x, base.y, base.yaw], joints: q, phase, visit });
+        let Motion { q, dq, ddq } = m;
+        self.samples.push(Sample {
+            t,
+            base: [base.x, base.y, base.yaw],
+            joints: q,
+            velocities: dq,
+            accelerations: ddq,
+            phase,
+            visit,
+        });
     }
 
     /// Samples `f(τ)` for τ ∈ (0, duration] every ≤ dt, the end exactly.
@@ -339,13 +355,13 @@ impl Builder {
         duration: f64,
         phase: SamplePhase,
         visit: Option<usize>,
-        mut f: impl FnMut(f64) -> (BasePose, Joints),
+        mut f: impl FnMut(f64) -> (BasePose, Motion),
     ) {
         let n = (duration / self.dt).ceil().max(1.0) as usize;
         for k in 1..=n {
             let tau = duration * k as f64 / n as f64;
-            let (b, q) = f(tau);
-            self.push(self.t + tau, &b, q, phase, visit);
+            let (b, m) = f(tau);
+            self.push(self.t + tau, &b, m, phase, visit);
         }
         self.t += duration;
     }
@@ -357,6 +373,8 @@ impl Builder {
             t: self.t,
             base: [base.x, base.y, base.yaw],
             joints: q,
+            velocities: [0.0; 6],
+            accelerations: [0.0; 6],
             phase,
             visit: None,
         });
@@ -375,9 +393,36 @@ impl Builder {
                 t: self.t,
                 base: [base.x, base.y, base.yaw],
                 joints: q,
+                velocities: [0.0; 6],
+                accelerations: [0.0; 6],
                 phase,
                 visit,
             }),
+        }
+    }
+}
+
+/// The arm's joints and their first two time derivatives at a sample.
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    q: Joints,
+    dq: Joints,
+    ddq: Joints,
+}
+
+impl Motion {
+    /// Held still at `q`.
+    fn at_rest(q: Joints) -> Self {
+        Self { q, dq: [0.0; 6], ddq: [0.0; 6] }
+    }
+
+    /// Along a path `p(s)` with derivatives `p'`, `p''`, timed by `(ṡ, s̈)`: `q̇ = p'ṡ`,
+    /// `q̈ = p''ṡ² + p's̈`.
+    fn along(p: [f64; 6], dp: [f64; 6], ddp: [f64; 6], (sd, sdd): (f64, f64)) -> Self {
+        Self {
+            q: p,
+            dq: std::array::from_fn(|j| dp[j] * sd),
+            ddq: std::array::from_fn(|j| ddp[j] * sd * sd + dp[j] * sdd),
         }
     }
 }
@@ -505,7 +550,7 @@ pub fn build(
     let mut detours = 0;
     let mut timeline = Vec::new();
     let mut phase_start = 0.0;
-    b.push(0.0, &home.base, home.arm, SamplePhase::Transfer, None);
+    b.push(0.0, &home.base, Motion::at_rest(home.arm), SamplePhase::Transfer, None);
     // Each cluster's visits in order, and the stops: every cluster's base pose, then home.
     let cluster_visits: Vec<Vec<(usize, Joints)>> = base_tour
         .iter()
@@ -584,7 +629,12 @@ pub fn build(
             }
             Leg::WholeBody(body, tp) | Leg::Smooth(body, tp) => {
                 let d = tp.duration();
-                b.piece(d, leg_phase, None, |tau| body.state(tp.state_at(tau).0));
+                b.piece(d, leg_phase, None, |tau| {
+                    let (s, sd, sdd) = tp.motion_at(tau);
+                    let (base, q) = body.state(s);
+                    let (_, dp, ddp) = body.joint_derivatives(s);
+                    (base, Motion::along(q, dp, ddp, (sd, sdd)))
+                });
                 // The piece ends exactly on its stop.
                 if let Some(last) = b.samples.last_mut() {
                     let (end, q) = body.state(body.length());
@@ -615,7 +665,7 @@ pub fn build(
                                 p0.y + u * (p1.y - p0.y),
                                 p0.yaw + u * turn,
                             ),
-                            home.arm,
+                            Motion::at_rest(home.arm),
                         )
                     });
                     base_time += d;
@@ -668,8 +718,10 @@ pub fn build(
                     let d = tp.duration();
                     let (q0, q1) = (w[0], w[1]);
                     b.piece(d, SamplePhase::Transfer, None, |tau| {
-                        let (s, _) = tp.state_at(tau);
-                        (at, std::array::from_fn(|j| q0[j] + s * (q1[j] - q0[j])))
+                        let (s, sd, sdd) = tp.motion_at(tau);
+                        let dp = std::array::from_fn(|j| q1[j] - q0[j]);
+                        let p = std::array::from_fn(|j| q0[j] + s * dp[j]);
+                        (at, Motion::along(p, dp, [0.0; 6], (sd, sdd)))
                     });
                     // The piece ends exactly on its waypoint.
                     if let Some(last) = b.samples.last_mut() {
@@ -699,7 +751,11 @@ pub fn build(
                 // end exactly at the end.
                 b.hold(&at, goal, SamplePhase::Approach, Some(k));
                 let d = tp.duration();
-                b.piece(d, SamplePhase::Approach, Some(k), |tau| (at, spline.eval(tp.state_at(tau).0).0));
+                b.piece(d, SamplePhase::Approach, Some(k), |tau| {
+                    let (s, sd, sdd) = tp.motion_at(tau);
+                    let (p, dp, ddp) = spline.eval(s);
+                    (at, Motion::along(p, dp, ddp, (sd, sdd)))
+                });
                 approach_time += d;
             }
             if let Some(cy) = cycle {
@@ -708,13 +764,18 @@ pub fn build(
             // At the hole: its own sample, then the dwell.
             b.hold(&at, hole, SamplePhase::Dwell, Some(k));
             if params.dwell_s > 0.0 {
-                b.piece(params.dwell_s, SamplePhase::Dwell, Some(k), |_| (at, hole));
+                b.piece(params.dwell_s, SamplePhase::Dwell, Some(k), |_| (at, Motion::at_rest(hole)));
                 dwell_time += params.dwell_s;
             }
             if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
                 // Back the same way: the approach reversed in time.
                 let d = tp.duration();
-                b.piece(d, SamplePhase::Retract, Some(k), |tau| (at, spline.eval(tp.state_at(d - tau).0).0));
+                // Reversed in time: d/dτ s(d − τ) = −ṡ, d²/dτ² s(d − τ) = s̈.
+                b.piece(d, SamplePhase::Retract, Some(k), |tau| {
+                    let (s, sd, sdd) = tp.motion_at(d - tau);
+                    let (p, dp, ddp) = spline.eval(s);
+                    (at, Motion::along(p, dp, ddp, (-sd, sdd)))
+                });
                 if let Some(last) = b.samples.last_mut() {
                     last.joints = goal;
                 }

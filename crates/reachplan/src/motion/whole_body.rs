@@ -110,6 +110,16 @@ impl BodyPath {
         (BasePose::new(c[0], c[1], wrap_angle(c[2])), std::array::from_fn(|j| c[3 + j]))
     }
 
+    /// The joints and their first two derivatives with respect to `s` (clamped to the path).
+    pub fn joint_derivatives(&self, s: f64) -> (Joints, Joints, Joints) {
+        let (c, d, dd) = self.spline.evaluate(s.clamp(0.0, self.length()));
+        (
+            std::array::from_fn(|j| c[3 + j]),
+            std::array::from_fn(|j| d[3 + j]),
+            std::array::from_fn(|j| dd[3 + j]),
+        )
+    }
+
     /// States along the path, the ends included, no two neighbours farther apart than
     /// `base_step_m` in translation, `yaw_step_rad` in yaw or `joint_step_rad` in any joint (for
     /// a collision check that interpolates between them).

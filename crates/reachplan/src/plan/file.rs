@@ -19,6 +19,9 @@ pub struct PlanRobot {
     pub name: String,
     /// A URDF of the arm (root = arm base link, tip = flange/tool0), next to the plan file.
     pub urdf: String,
+    /// The arm's joint names, from its description (absent in plans of earlier versions).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub joint_names: Vec<String>,
     /// Arm root in the base frame.
     pub mount: XyzRpy,
     /// Tool tip in the arm's tip frame.
@@ -65,6 +68,7 @@ impl PlanRobot {
         Self {
             name: robot.name.clone(),
             urdf: "robot.urdf".into(),
+            joint_names: robot.arm.chain.joints.iter().map(|j| j.name.clone()).collect(),
             mount: robot.mount.into(),
             tool: robot.tool.into(),
             joint_limits: robot.arm.limits().to_vec(),

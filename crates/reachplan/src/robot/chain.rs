@@ -90,6 +90,22 @@ impl SerialChain {
 }
 
 impl SerialChain {
+    /// The links of [`SerialChain::to_urdf`]'s text: the root, the child of each of the six
+    /// joints, then the tip. The joints' children are `link_1` … `link_6`, with a longer prefix
+    /// where one of those is the root's or the tip's own name (a chain read up to `link_6` has
+    /// tip `link_6`).
+    pub fn urdf_link_names(&self) -> [String; 8] {
+        let mut prefix = "link_".to_string();
+        while (1..=6).any(|i| [&self.root_link, &self.tip_link].contains(&&format!("{prefix}{i}"))) {
+            prefix.insert_str(0, "rp_");
+        }
+        std::array::from_fn(|i| match i {
+            0 => self.root_link.clone(),
+            7 => self.tip_link.clone(),
+            i => format!("{prefix}{i}"),
+        })
+    }
+
     /// The chain as URDF text (kinematics only): root link, six revolute joints with their
     /// limits, and the tip link. Reading it back gives the same forward kinematics.
     pub fn to_urdf(&self, robot_name: &str, velocity: &[f64; 6]) -> String {
@@ -98,17 +114,11 @@ impl SerialChain {
             "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
             xml_escape(robot_name)
         );
-        // Intermediate links are `link_1` … `link_6`, with a longer prefix where one of those
-        // is the root's or the tip's own name (a chain read up to `link_6` has tip `link_6`).
-        let mut prefix = "link_".to_string();
-        while (1..=6).any(|i| [&self.root_link, &self.tip_link].contains(&&format!("{prefix}{i}"))) {
-            prefix.insert_str(0, "rp_");
+        let links = self.urdf_link_names();
+        let link = |i: usize| links[i].clone();
+        for name in &links {
+            s += &format!("  <link name=\"{}\"/>\n", xml_escape(name));
         }
-        let link = |i: usize| if i == 0 { self.root_link.clone() } else { format!("{prefix}{i}") };
-        for i in 0..=6 {
-            s += &format!("  <link name=\"{}\"/>\n", xml_escape(&link(i)));
-        }
-        s += &format!("  <link name=\"{}\"/>\n", xml_escape(&self.tip_link));
         for (i, j) in self.joints.iter().enumerate() {
             s += &format!(
                 "  <joint name=\"{}\" type=\"revolute\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \

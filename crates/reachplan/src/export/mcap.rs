@@ -1,0 +1,306 @@
+//! `plan.mcap`: the plan as an MCAP recording, JSON-encoded with JSON schemas, for Foxglove (or
+//! any MCAP reader) next to the robot's URDF.
+//!
+//! | topic | schema | when |
+//! |---|---|---|
+//! | `/robot_description` | `std_msgs/msg/String` | once, at 0: `robot.urdf` |
+//! | `/tf_static` | `tf2_msgs/msg/TFMessage` | once: base → arm root (the mount), arm tip → `tool_tip` |
+//! | `/markers` | `visualization_msgs/msg/MarkerArray` | once: each target (an arrow from its pre-pose, coloured by cluster), each base pose's footprint, the obstacles, the workpiece |
+//! | `/joint_states` | `sensor_msgs/msg/JointState` | every trajectory sample: positions and velocities |
+//! | `/tf` | `tf2_msgs/msg/TFMessage` | `map` → base and every arm link, as `robot_state_publisher` would: at the first and last sample, after every jump, and at most every [`TF_PERIOD_S`] in between |
+//!
+//! Log and publish times are the samples' times since the plan's start in nanoseconds (rounded
+//! once); a message's `header.stamp` is the same time. Chunks are not compressed (the default
+//! build links no C compression library).
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+
+use glam::{DQuat, DVec3};
+use serde_json::{Value, json};
+
+use super::{Frames, nanoseconds, sec_nanosec};
+use crate::error::{Error, Result};
+use crate::plan::Plan;
+use crate::robot::{Iso3, Robot};
+use crate::task::Task;
+
+/// The file's name.
+pub const FILE: &str = "plan.mcap";
+
+/// The longest time between two `/tf` messages, s (the joint states come at every sample).
+pub const TF_PERIOD_S: f64 = 0.1;
+
+fn time(ns: u64) -> Value {
+    let (sec, nanosec) = sec_nanosec(ns);
+    json!({ "sec": sec, "nanosec": nanosec })
+}
+
+fn header(ns: u64, frame: &str) -> Value {
+    json!({ "stamp": time(ns), "frame_id": frame })
+}
+
+fn transform(ns: u64, parent: &str, child: &str, iso: &Iso3) -> Value {
+    let (t, q) = (iso.translation, iso.rotation);
+    json!({
+        "header": header(ns, parent),
+        "child_frame_id": child,
+        "transform": {
+            "translation": { "x": t.x, "y": t.y, "z": t.z },
+            "rotation": { "x": q.x, "y": q.y, "z": q.z, "w": q.w },
+        },
+    })
+}
+
+fn point(p: DVec3) -> Value {
+    json!({ "x": p.x, "y": p.y, "z": p.z })
+}
+
+/// A `visualization_msgs/msg/Marker` in `map`.
+fn marker(ns: &str, id: usize, kind: u8, points: Vec<Value>, scale: [f64; 3], rgba: [f64; 4]) -> Value {
+    json!({
+        "header": header(0, "map"),
+        "ns": ns,
+        "id": id,
+        "type": kind,
+        "action": 0,
+        "pose": { "position": point(DVec3::ZERO), "orientation": { "x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0 } },
+        "scale": { "x": scale[0], "y": scale[1], "z": scale[2] },
+        "color": { "r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3] },
+        "lifetime": time(0),
+        "frame_locked": false,
+        "points": points,
+        "colors": [],
+        "text": "",
+        "mesh_resource": "",
+        "mesh_use_embedded_materials": false,
+    })
+}
+
+/// Cluster colours (the report's palette).
+const PALETTE: [[f64; 3]; 8] = [
+    [0.12, 0.47, 0.71],
+    [1.00, 0.50, 0.05],
+    [0.17, 0.63, 0.17],
+    [0.84, 0.15, 0.16],
+    [0.58, 0.40, 0.74],
+    [0.55, 0.34, 0.29],
+    [0.89, 0.47, 0.76],
+    [0.50, 0.50, 0.50],
+];
+
+/// The JSON schemas, by message name.
+fn schemas() -> Vec<(&'static str, Value)> {
+    let num = json!({ "type": "number" });
+    let time = json!({ "type": "object", "properties": { "sec": { "type": "integer" }, "nanosec": { "type": "integer" } } });
+    let header =
+        json!({ "type": "object", "properties": { "stamp": time, "frame_id": { "type": "string" } } });
+    let vec3 = json!({ "type": "object", "properties": { "x": num, "y": num, "z": num } });
+    let quat = json!({ "type": "object", "properties": { "x": num, "y": num, "z": num, "w": num } });
+    let numbers = json!({ "type": "array", "items": num });
+    let strings = json!({ "type": "array", "items": { "type": "string" } });
+    let transform = json!({
+        "type": "object",
+        "properties": {
+            "header": header,
+            "child_frame_id": { "type": "string" },
+            "transform": { "type": "object", "properties": { "translation": vec3, "rotation": quat } },
+        },
+    });
+    let color = json!({ "type": "object", "properties": { "r": num, "g": num, "b": num, "a": num } });
+    let marker = json!({
+        "type": "object",
+        "properties": {
+            "header": header, "ns": { "type": "string" }, "id": { "type": "integer" },
+            "type": { "type": "integer" }, "action": { "type": "integer" },
+            "pose": { "type": "object", "properties": { "position": vec3, "orientation": quat } },
+            "scale": vec3, "color": color, "lifetime": time, "frame_locked": { "type": "boolean" },
+            "points": { "type": "array", "items": vec3 }, "colors": { "type": "array", "items": color },
+            "text": { "type": "string" }, "mesh_resource": { "type": "string" },
+            "mesh_use_embedded_materials": { "type": "boolean" },
+        },
+    });
+    let object = |props: Value| json!({ "type": "object", "properties": props });
+    vec![
+        ("std_msgs/msg/String", object(json!({ "data": { "type": "string" } }))),
+        ("tf2_msgs/msg/TFMessage", object(json!({ "transforms": { "type": "array", "items": transform } }))),
+        (
+            "sensor_msgs/msg/JointState",
+            object(
+                json!({ "header": header, "name": strings, "position": numbers, "velocity": numbers, "effort": numbers }),
+            ),
+        ),
+        (
+            "visualization_msgs/msg/MarkerArray",
+            object(json!({ "markers": { "type": "array", "items": marker } })),
+        ),
+    ]
+}
+
+struct Recorder {
+    writer: ::mcap::Writer<Cursor<Vec<u8>>>,
+    channels: BTreeMap<&'static str, (u16, u32)>,
+}
+
+fn mcap_error(e: ::mcap::McapError) -> Error {
+    Error::Export { file: FILE.into(), message: e.to_string() }
+}
+
+impl Recorder {
+    fn new(plan: &Plan) -> Result<Self> {
+        let options = ::mcap::WriteOptions::new().compression(None);
+        let mut writer = options.create(Cursor::new(Vec::new())).map_err(mcap_error)?;
+        let ids: BTreeMap<&str, u16> = schemas()
+            .into_iter()
+            .map(|(name, schema)| {
+                let id = writer
+                    .add_schema(name, "jsonschema", schema.to_string().as_bytes())
+                    .map_err(mcap_error)?;
+                Ok((name, id))
+            })
+            .collect::<Result<_>>()?;
+        let mut channels = BTreeMap::new();
+        for (topic, schema) in [
+            ("/robot_description", "std_msgs/msg/String"),
+            ("/tf_static", "tf2_msgs/msg/TFMessage"),
+            ("/markers", "visualization_msgs/msg/MarkerArray"),
+            ("/joint_states", "sensor_msgs/msg/JointState"),
+            ("/tf", "tf2_msgs/msg/TFMessage"),
+        ] {
+            let id = writer.add_channel(ids[schema], topic, "json", &BTreeMap::new()).map_err(mcap_error)?;
+            channels.insert(topic, (id, 0));
+        }
+        let metadata = ::mcap::records::Metadata {
+            name: "reachplan".into(),
+            metadata: BTreeMap::from([
+                ("format".to_string(), crate::plan::file::PLAN_FORMAT.to_string()),
+                ("task".to_string(), plan.task.clone()),
+                ("robot".to_string(), plan.robot.name.clone()),
+            ]),
+        };
+        writer.write_metadata(&metadata).map_err(mcap_error)?;
+        Ok(Self { writer, channels })
+    }
+
+    fn write(&mut self, topic: &'static str, ns: u64, message: &Value) -> Result<()> {
+        let (channel_id, sequence) = self.channels.get_mut(topic).expect("every topic has a channel");
+        let header = ::mcap::records::MessageHeader {
+            channel_id: *channel_id,
+            sequence: *sequence,
+            log_time: ns,
+            publish_time: ns,
+        };
+        *sequence += 1;
+        self.writer.write_to_known_channel(&header, message.to_string().as_bytes()).map_err(mcap_error)
+    }
+
+    fn finish(mut self) -> Result<Vec<u8>> {
+        self.writer.finish().map_err(mcap_error)?;
+        Ok(self.writer.into_inner().into_inner())
+    }
+}
+
+/// The markers: targets, base poses' footprints, obstacles, workpiece.
+fn markers(plan: &Plan, task: &Task, robot: &Robot) -> Value {
+    let mut out = Vec::new();
+    let cluster_of: BTreeMap<usize, usize> = plan
+        .clusters
+        .iter()
+        .enumerate()
+        .flat_map(|(c, cl)| cl.targets.iter().map(move |&t| (t, c)))
+        .collect();
+    for (k, t) in plan.targets.iter().enumerate() {
+        let (p, d) = (DVec3::from(t.position), DVec3::from(t.direction));
+        let rgb = cluster_of.get(&k).map_or([0.3, 0.3, 0.3], |&c| PALETTE[c % PALETTE.len()]);
+        let from = p - plan.standoff_m.max(0.02) * d;
+        out.push(marker(
+            "targets",
+            k,
+            0,
+            vec![point(from), point(p)],
+            [0.003, 0.008, 0.01],
+            [rgb[0], rgb[1], rgb[2], 1.0],
+        ));
+    }
+    if let Some(base) = robot.base.as_ref() {
+        let f = base.footprint;
+        for (c, cl) in plan.clusters.iter().enumerate() {
+            let iso = cl.base.iso();
+            let corners = [
+                [f.x_m[0], f.y_m[0]],
+                [f.x_m[1], f.y_m[0]],
+                [f.x_m[1], f.y_m[1]],
+                [f.x_m[0], f.y_m[1]],
+                [f.x_m[0], f.y_m[0]],
+            ];
+            let points =
+                corners.iter().map(|&[x, y]| point(iso.transform_point(DVec3::new(x, y, 0.01)))).collect();
+            let rgb = PALETTE[c % PALETTE.len()];
+            out.push(marker("base_poses", c, 4, points, [0.01, 0.0, 0.0], [rgb[0], rgb[1], rgb[2], 1.0]));
+        }
+    }
+    for (k, b) in task.scene.obstacles.iter().enumerate() {
+        let mut m = marker("obstacles", k, 1, Vec::new(), (b.max - b.min).to_array(), [0.6, 0.6, 0.6, 0.5]);
+        m["pose"]["position"] = point(0.5 * (b.min + b.max));
+        out.push(m);
+    }
+    if let Some(w) = &task.scene.workpiece {
+        let points = w
+            .mesh
+            .triangles
+            .iter()
+            .flat_map(|t| t.iter().map(|&i| point(w.mesh.vertices[i as usize])))
+            .collect();
+        out.push(marker("workpiece", 0, 11, points, [1.0, 1.0, 1.0], [0.75, 0.75, 0.8, 0.6]));
+    }
+    json!({ "markers": out })
+}
+
+/// `plan.mcap` for a plan with a trajectory (see the module's documentation).
+pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
+    let frames = Frames::of(robot);
+    let samples = plan.trajectory.as_deref().unwrap_or(&[]);
+    let mut rec = Recorder::new(plan)?;
+    let urdf = robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits);
+    rec.write("/robot_description", 0, &json!({ "data": urdf }))?;
+    let links = &frames.links;
+    let chain = &robot.arm.chain;
+    let statics = vec![
+        transform(0, &frames.base, &links[0], &robot.mount),
+        transform(0, &links[6], &links[7], &chain.tip),
+        transform(0, &links[7], &frames.tool, &robot.tool),
+    ];
+    rec.write("/tf_static", 0, &json!({ "transforms": statics }))?;
+    rec.write("/markers", 0, &markers(plan, task, robot))?;
+    let jumps: Vec<usize> = plan
+        .metrics
+        .motion
+        .as_ref()
+        .map_or_else(Vec::new, |m| m.unplanned_moves.iter().map(|u| u.sample).collect());
+    let mut last_tf: Option<f64> = None;
+    for (i, s) in samples.iter().enumerate() {
+        let ns = nanoseconds(s.t);
+        let state = json!({
+            "header": header(ns, ""),
+            "name": frames.joints,
+            "position": s.joints,
+            "velocity": s.velocities,
+            "effort": [],
+        });
+        rec.write("/joint_states", ns, &state)?;
+        let due = last_tf.is_none_or(|t| s.t - t >= TF_PERIOD_S - 1e-9)
+            || i + 1 == samples.len()
+            || jumps.contains(&i);
+        if due {
+            let base = Iso3::new(DQuat::from_rotation_z(s.base[2]), DVec3::new(s.base[0], s.base[1], 0.0));
+            let mut tfs = vec![transform(ns, &frames.world, &frames.base, &base)];
+            for (j, (joint, &q)) in chain.joints.iter().zip(&s.joints).enumerate() {
+                let iso = joint.origin * Iso3::from_rotation(DQuat::from_axis_angle(joint.axis, q));
+                tfs.push(transform(ns, &links[j], &links[j + 1], &iso));
+            }
+            rec.write("/tf", ns, &json!({ "transforms": tfs }))?;
+            last_tf = Some(s.t);
+        }
+    }
+    rec.finish()
+}

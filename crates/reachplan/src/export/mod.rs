@@ -1,0 +1,140 @@
+//! What `plan` writes, and the exports for ROS 2 users.
+//!
+//! - [`files`]: every file of a plan's output folder, as bytes, and [`write_all`] writing them
+//!   atomically (the CLI and the Python package write the same files through it);
+//! - [`ros`]: `trajectory.yaml`, the trajectory as `trajectory_msgs/JointTrajectory` segments and
+//!   the base path as a `nav_msgs/Path`;
+//! - [`mcap`]: `plan.mcap`, the plan as an MCAP recording (`/joint_states`, `/tf`, the targets as
+//!   markers, the robot description), JSON-encoded with JSON schemas, for Foxglove.
+//!
+//! Both exports name the frames the same way ([`Frames`]): `map` (the scene), the mobile base
+//! (`base_footprint`), the arm's own links from its description, then `tool_tip`.
+
+use std::path::Path;
+
+use crate::compare::{self, CompareRow};
+use crate::error::Result;
+use crate::plan::Outcome;
+use crate::robot::Robot;
+use crate::task::Task;
+
+pub mod mcap;
+pub mod ros;
+
+/// The frames the exports use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frames {
+    /// The scene's frame (`map`).
+    pub world: String,
+    /// The mobile base (`base_footprint`, or `reachplan_base` where the arm's description has
+    /// a link of that name).
+    pub base: String,
+    /// The arm's links as `robot.urdf` names them: root, the six joints' children, the tip.
+    pub links: [String; 8],
+    /// The tool tip (`tool_tip`), fixed in the arm's tip frame.
+    pub tool: String,
+    /// The arm's six joint names, from the robot description.
+    pub joints: [String; 6],
+}
+
+impl Frames {
+    /// The frames of `robot`.
+    pub fn of(robot: &Robot) -> Self {
+        let links = robot.arm.chain.urdf_link_names();
+        let free = |name: &str| {
+            let mut n = name.to_string();
+            while links.contains(&n) || n == "map" {
+                n.insert_str(0, "reachplan_");
+            }
+            n
+        };
+        Self {
+            world: "map".into(),
+            base: free("base_footprint"),
+            tool: free("tool_tip"),
+            joints: std::array::from_fn(|i| robot.arm.chain.joints[i].name.clone()),
+            links,
+        }
+    }
+}
+
+/// One file of a plan's output folder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputFile {
+    /// File name in the folder.
+    pub name: String,
+    /// Content.
+    pub bytes: Vec<u8>,
+}
+
+/// Every file `plan` writes for an outcome: `robot.urdf`, `plan.json`, `timing.json`,
+/// `clusters.svg`, the trajectory CSV (or its pieces), `trajectory.yaml` and `plan.mcap` (with a
+/// trajectory), `compare.json` (with a comparison), `report.html`, `reach.svg`.
+pub fn files(
+    outcome: &Outcome,
+    task: &Task,
+    robot: &Robot,
+    comparison: Option<&[CompareRow]>,
+) -> Result<Vec<OutputFile>> {
+    let p = &outcome.plan;
+    let mut out = Vec::new();
+    let mut add = |name: &str, bytes: Vec<u8>| out.push(OutputFile { name: name.into(), bytes });
+    add("robot.urdf", robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).into_bytes());
+    add("plan.json", p.to_json().into_bytes());
+    let timing = serde_json::to_string_pretty(&outcome.timing).expect("the timing serialises") + "\n";
+    add("timing.json", timing.into_bytes());
+    add("clusters.svg", crate::report::svg::clusters_svg(outcome, task, robot).into_bytes());
+    for (name, csv) in p.trajectory_files() {
+        add(&name, csv.into_bytes());
+    }
+    if let Some(yaml) = ros::trajectory_yaml(p, robot) {
+        add(ros::FILE, yaml.into_bytes());
+    }
+    if p.trajectory.is_some() {
+        add(mcap::FILE, mcap::plan_mcap(p, task, robot)?);
+    }
+    if let Some(rows) = comparison {
+        add("compare.json", (compare::rows_json(rows) + "\n").into_bytes());
+    }
+    add("report.html", crate::report::html::report_html(outcome, task, robot, comparison).into_bytes());
+    if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
+        add("reach.svg", crate::reach::plot::svg(db, Some(r), None).into_bytes());
+    }
+    Ok(out)
+}
+
+/// Writes `files` into `dir` (created if missing), each atomically, then removes the trajectory
+/// files of an earlier run that these do not have: a `trajectory.csv` left next to a partial
+/// plan would pass for one a cell could run, a `plan.mcap` next to a plan without motion for
+/// its recording.
+pub fn write_all(dir: &Path, files: &[OutputFile]) -> Result<()> {
+    for f in files {
+        crate::io::write_atomic(&dir.join(&f.name), &f.bytes)?;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(()) };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let ours = name == "trajectory.csv"
+            || name == ros::FILE
+            || name == mcap::FILE
+            || name
+                .strip_prefix("trajectory.part")
+                .and_then(|r| r.strip_suffix(".csv"))
+                .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()));
+        if ours && !files.iter().any(|f| f.name == name) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    Ok(())
+}
+
+/// Nanoseconds since the plan's start, rounded (both exports stamp with it: a time read back is
+/// within 0.5 ns of the sample's).
+pub fn nanoseconds(t: f64) -> u64 {
+    (t.max(0.0) * 1e9).round() as u64
+}
+
+/// `{sec, nanosec}` of a time in nanoseconds.
+pub fn sec_nanosec(ns: u64) -> (u64, u32) {
+    (ns / 1_000_000_000, (ns % 1_000_000_000) as u32)
+}
