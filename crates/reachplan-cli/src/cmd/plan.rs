@@ -246,26 +246,13 @@ struct Run {
     files: (Option<PathBuf>, Option<PathBuf>),
 }
 
-/// Names the file an error of the pipeline is about, where the task came from files: the
-/// targets file for unreachable targets, the scene file for a blocked floor; and where the home
-/// came from for a home in collision.
+/// Names the file an error of the pipeline is about (see [`reachplan::plan::describe_error`]).
 fn attribute(
     e: reachplan::Error,
     (targets, scene): &(Option<PathBuf>, Option<PathBuf>),
     robot: &reachplan::robot::Robot,
 ) -> anyhow::Error {
-    match (&e, targets, scene) {
-        (reachplan::Error::UnreachableTargets { .. }, Some(t), _) => anyhow::anyhow!("{}: {e}", t.display()),
-        (reachplan::Error::BlockedFloor { .. }, _, Some(s)) => {
-            anyhow::anyhow!("{}: field `floor_region`: {e}", s.display())
-        }
-        (reachplan::Error::BadHome { .. }, _, _) => anyhow::anyhow!(
-            "{e} [this home: base from {}, arm from {}; a flag or `[home]` overrides the scene's, which overrides the robot's]",
-            robot.home_source.base,
-            robot.home_source.arm
-        ),
-        _ => e.into(),
-    }
+    anyhow::anyhow!(reachplan::plan::describe_error(&e, targets.as_deref(), scene.as_deref(), robot))
 }
 
 /// `base (x, y) m, yaw … from …; arm (…)° from …`.

@@ -67,6 +67,26 @@ pub struct Outcome {
 /// Progress reports: `(stage, done, total)`.
 pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
 
+/// The one-line message of a pipeline error as the CLI prints it: the targets file named for
+/// unreachable targets, the scene file for a blocked floor (where the task came from files), and
+/// where the home came from for a home in collision.
+pub fn describe_error(
+    e: &Error,
+    targets: Option<&std::path::Path>,
+    scene: Option<&std::path::Path>,
+    robot: &Robot,
+) -> String {
+    match (e, targets, scene) {
+        (Error::UnreachableTargets { .. }, Some(t), _) => format!("{}: {e}", t.display()),
+        (Error::BlockedFloor { .. }, _, Some(s)) => format!("{}: field `floor_region`: {e}", s.display()),
+        (Error::BadHome { .. }, _, _) => format!(
+            "{e} [this home: base from {}, arm from {}; a flag or `[home]` overrides the scene's, which overrides the robot's]",
+            robot.home_source.base, robot.home_source.arm
+        ),
+        _ => e.to_string(),
+    }
+}
+
 /// The tool-tip points of the targets for a standoff.
 pub fn tool_tips(targets: &[Target], standoff_m: f64) -> Vec<DVec3> {
     targets.iter().map(|t| t.position - standoff_m * t.direction).collect()

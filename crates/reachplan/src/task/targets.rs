@@ -174,6 +174,38 @@ pub fn parse_csv(text: &str, source: &str) -> Result<Vec<Target>> {
     finish(out, source)
 }
 
+/// Targets from rows `[x, y, z, dx, dy, dz]` (an array a program holds; the Python package's
+/// `targets=`), named `names` or `t0001`, `t0002`, …. The checks are the files' own: finite
+/// numbers, a non-zero direction (normalised), unique names; an error names `source`, the row
+/// (from 0) and the field.
+pub fn from_rows(rows: &[[f64; 6]], names: Option<&[String]>, source: &str) -> Result<Vec<Target>> {
+    const FIELDS: [&str; 6] = ["x", "y", "z", "dx", "dy", "dz"];
+    if let Some(n) = names
+        && n.len() != rows.len()
+    {
+        return Err(Error::parse(
+            Location::file(source).with_field("names"),
+            format!("{} names for {} rows", n.len(), rows.len()),
+        ));
+    }
+    let mut out = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        let at = |field: &str| Location::file(format!("{source} row {i}")).with_field(field);
+        if let Some(c) = r.iter().position(|v| !v.is_finite()) {
+            return Err(Error::parse(at(FIELDS[c]), format!("`{}` is not finite", r[c])));
+        }
+        let direction = unit_vector(DVec3::new(r[3], r[4], r[5]), 1e-12)
+            .ok_or_else(|| Error::parse(at("dx"), "the direction is zero"))?;
+        let name = match names {
+            Some(n) if n[i].is_empty() => return Err(Error::parse(at("name"), "empty name")),
+            Some(n) => n[i].clone(),
+            None => format!("t{:04}", i + 1),
+        };
+        out.push((i, Target { name, position: DVec3::new(r[0], r[1], r[2]), direction }));
+    }
+    finish(out, source)
+}
+
 fn csv_error(e: csv::Error, source: &str) -> Error {
     let line = e.position().map(|p| p.line() as usize);
     let mut l = Location::file(source);

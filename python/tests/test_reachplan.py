@@ -1,0 +1,214 @@
+"""The Python package against the command line: the same plan, the same errors, and the
+package's own promises (import time, the GIL released, arrays that mean what they say).
+
+The CLI is ``$REACHPLAN_BIN``, else ``target/release/reachplan`` of this checkout; the tests
+that compare with it skip, saying so, where neither exists (``cargo build --release`` makes it).
+"""
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import reachplan
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENE = '{"floor_region": {"x": [-2, 2], "y": [-2, 2], "grid_m": 0.1}}'
+TARGETS = "name,x,y,z,dx,dy,dz\na,0.8,0,0.6,1,0,-1\nb,0.8,0.2,1.0,1,0,-1\n"
+
+
+def cli():
+    path = os.environ.get("REACHPLAN_BIN") or str(ROOT / "target" / "release" / "reachplan")
+    if not os.path.isfile(path):
+        pytest.skip(f"no reachplan binary at {path} (cargo build --release, or set REACHPLAN_BIN)")
+    return path
+
+
+def run_cli(*args):
+    return subprocess.run([cli(), *args], capture_output=True, text=True)
+
+
+@pytest.fixture(scope="module")
+def wing(tmp_path_factory):
+    """The default wing plan, from Python and from the CLI, each written to its own folder."""
+    out = tmp_path_factory.mktemp("wing")
+    py = reachplan.plan(progress=False)
+    written = py.write(out / "py")
+    r = run_cli("plan", "--out", str(out / "cli"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    return py, written, out
+
+
+def test_the_python_plan_is_the_clis_on_the_wing(wing):
+    py, written, out = wing
+    cli_plan = json.loads((out / "cli" / "plan.json").read_text())
+    # The same numbers: base poses, visit order, motion time ...
+    poses = np.array([[c["base"]["x"], c["base"]["y"], c["base"]["yaw"]] for c in cli_plan["clusters"]])
+    np.testing.assert_array_equal(py.base_poses, poses)
+    visits = np.array([[v["target"], v["cluster"]] for v in cli_plan["visits"]])
+    np.testing.assert_array_equal(py.visits, visits)
+    assert py.metrics["motion_time_s"] == cli_plan["metrics"]["motion_time_s"]
+    traj = np.array([[s["t"], *s["base"], *s["joints"]] for s in cli_plan["trajectory"]])
+    np.testing.assert_array_equal(py.trajectory, traj)
+    assert py.phases == [s["phase"] for s in cli_plan["trajectory"]]
+    for k, c in enumerate(cli_plan["clusters"]):
+        np.testing.assert_array_equal(py.clusters[k], c["targets"])
+    # ... and the same files, byte for byte (but the wall times and the report that shows them).
+    names = set(written)
+    assert {"plan.json", "trajectory.csv", "trajectory.yaml", "plan.mcap", "report.html"} <= names
+    assert names == {p.name for p in (out / "cli").iterdir()}
+    for name in names - {"timing.json", "report.html"}:
+        assert (out / "py" / name).read_bytes() == (out / "cli" / name).read_bytes(), name
+
+
+def test_the_arrays_mean_what_they_say(wing):
+    py, _, _ = wing
+    robot = reachplan.Robot.preset("vs087-ridgeback-drill")
+    n = len(py.target_names)
+    assert py.base_poses.shape == (len(py.clusters), 3)
+    assert sorted(np.concatenate(py.clusters).tolist()) == list(range(n))
+    assert py.cluster_of.shape == (n,) and (py.cluster_of >= 0).all()
+    assert py.visits.shape == (n, 2) and py.visit_joints.shape == (n, 6)
+    assert py.trajectory.shape[1] == 10 and py.velocities.shape == (len(py.trajectory), 6)
+    limits = robot.joint_limits
+    q = py.trajectory[:, 4:]
+    assert (q >= limits[:, 0] - 1e-9).all() and (q <= limits[:, 1] + 1e-9).all()
+    assert np.all(np.diff(py.trajectory[:, 0]) >= 0)
+    # Each visit's joints put the tool at its target's pre-pose (the standoff before it).
+    plan = json.loads(py.to_json())
+    for (t, c), qv in zip(py.visits[:20], py.visit_joints[:20]):
+        target = plan["targets"][t]
+        pose = robot.tool_pose(qv, tuple(py.base_poses[c]))
+        pre = np.array(target["position"]) - plan["standoff_m"] * np.array(target["direction"])
+        assert np.linalg.norm(pose[:3, 3] - pre) < 1e-6
+        assert np.dot(pose[:3, 2], target["direction"]) > 1 - 1e-9
+
+
+def test_trajectory_yaml_reads_in_pyyaml_with_every_sample(wing):
+    yaml = pytest.importorskip("yaml", reason="PyYAML is not installed (pip install pyyaml)")
+    py, _, out = wing
+    doc = yaml.safe_load((out / "py" / "trajectory.yaml").read_text())
+    assert doc["joint_names"] == reachplan.Robot.preset("vs087-ridgeback-drill").joint_names
+    times = {}
+    for seg in doc["segments"]:
+        jt = seg["joint_trajectory"]
+        stamp = jt["header"]["stamp"]["sec"] * 10**9 + jt["header"]["stamp"]["nanosec"]
+        for p in jt["points"]:
+            assert all(isinstance(v, float) for v in p["positions"] + p["velocities"]), "floats in YAML 1.1"
+            d = p["time_from_start"]
+            times[stamp + d["sec"] * 10**9 + d["nanosec"]] = p["positions"]
+    traj = py.trajectory
+    assert len(times) == len(traj)
+    for (ns, q), row in zip(sorted(times.items()), traj):
+        assert abs(ns * 1e-9 - row[0]) <= 1e-9
+        assert np.max(np.abs(np.array(q) - row[4:])) <= 1e-9
+
+
+def test_bad_input_raises_the_clis_message(tmp_path):
+    targets = tmp_path / "t.csv"
+    targets.write_text("name,x,y,z,dx,dy,dz\na,0,0,1,0,0,0\n")
+    cases = [
+        (dict(targets=targets, scene="/nonexistent.json"), ["--targets", str(targets), "--scene", "/nonexistent.json"]),
+        (dict(grid_m=0), ["--grid-m", "0"]),
+        (dict(scenario="nope"), ["--scenario", "nope"]),
+    ]
+    far = tmp_path / "far.csv"
+    far.write_text(TARGETS + "z,30,0,0.8,1,0,0\n")
+    scene = tmp_path / "s.json"
+    scene.write_text(SCENE)
+    cases.append((dict(targets=far, scene=scene, stage="cluster"), ["--targets", str(far), "--scene", str(scene), "--stage", "cluster"]))
+    for kwargs, args in cases:
+        with pytest.raises(reachplan.ReachplanError) as e:
+            reachplan.plan(progress=False, **kwargs)
+        r = run_cli("plan", "--out", str(tmp_path / "out"), *args)
+        assert r.returncode == 2, r.stderr
+        assert r.stderr.strip() == f"error: {e.value}", (kwargs, r.stderr)
+    assert not (tmp_path / "out").exists()
+    # An array's bad row is named by its row and field.
+    with pytest.raises(reachplan.ReachplanError, match=r"targets row 1: field `dx`: the direction is zero"):
+        reachplan.plan(np.array([[0.8, 0, 0.6, 1, 0, -1], [0.8, 0.2, 1.0, 0, 0, 0]]), scene=scene, progress=False)
+    # Parameters: unknown names and bad values are refused before anything is computed.
+    with pytest.raises(reachplan.ReachplanError, match=r"invalid parameter `nope`: unknown"):
+        reachplan.plan(nope=1)
+    with pytest.raises(reachplan.ReachplanError, match=r"invalid parameter `motion.nope`: unknown"):
+        reachplan.plan(**{"motion.nope": 1})
+    with pytest.raises(reachplan.ReachplanError, match="invalid parameter"):
+        reachplan.plan(grid_m="fine")
+
+
+def test_a_plan_from_arrays_is_the_plan_from_the_same_file(tmp_path):
+    targets = tmp_path / "t.csv"
+    targets.write_text(TARGETS)
+    scene = tmp_path / "s.json"
+    scene.write_text(SCENE)
+    a = reachplan.plan(targets, scene=scene, stage="sequence", progress=False)
+    rows = np.array([[0.8, 0, 0.6, 1, 0, -1], [0.8, 0.2, 1.0, 1, 0, -1]])
+    b = reachplan.plan(rows, scene=scene, names=["a", "b"], stage="sequence", progress=False)
+    np.testing.assert_array_equal(a.base_poses, b.base_poses)
+    np.testing.assert_array_equal(a.visit_joints, b.visit_joints)
+    assert a.trajectory.shape == (0, 10)
+
+
+def test_ik_fk_tsp_cover_and_the_database():
+    robot = reachplan.Robot.preset("vs087-ridgeback-drill")
+    base = robot.home_base
+    p, d = np.array([0.6, -1.1, 0.7]), np.array([0.0, 1.0, -0.3])
+    d /= np.linalg.norm(d)
+    configs = reachplan.ik(robot, p, d, base=base)
+    assert len(configs) > 0
+    for q in configs:
+        pose = robot.tool_pose(q, base)
+        assert np.linalg.norm(pose[:3, 3] - p) < 1e-9 and np.dot(pose[:3, 2], d) > 1 - 1e-12
+    # A square's tour, and a cover whose optimum is known.
+    order, length = reachplan.tsp(np.array([[0, 0], [2, 0], [1, 0.1], [2, 2], [0, 2]]), seed=1)
+    assert sorted(order.tolist()) == [0, 1, 2, 3, 4]
+    assert abs(length - (6 + 2 * np.hypot(1, 0.1))) < 1e-9  # the optimum: round the square via (1, 0.1)
+    c = reachplan.cover([[0, 1], [1, 2], [2, 3], [3, 0], [0, 1, 2]], n_rows=4, solver="exact")
+    assert c.cost == 2 and c.lower_bound == 2 and c.status == "optimal"
+    with pytest.raises(reachplan.ReachplanError, match="no column covers rows"):
+        reachplan.cover([[0]], n_rows=2)
+    db = reachplan.reach_database(robot, voxel_m=0.1, progress=False)
+    assert db.points.shape[1] == 3 and len(db.points) == len(db.reached_fraction) > 100
+    region = db.fit_region()
+    assert region["r_min"] < region["r_max"]
+
+
+def test_the_gil_is_released_while_planning():
+    ticks = 0
+    done = threading.Event()
+
+    def work():
+        reachplan.plan(scenario="wing-one-side", stage="cluster", progress=False)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    t.join()
+    assert ticks > 20, f"the main thread ran {ticks} times while planning"
+
+
+def test_the_package_imports_in_a_fresh_interpreter_in_under_0_2_s():
+    code = "import time; t = time.perf_counter(); import reachplan; print(time.perf_counter() - t)"
+    best = min(float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout) for _ in range(3))
+    assert best < 0.2, f"import reachplan took {best:.3f} s"
+    # numpy waits until an array is made.
+    r = subprocess.run([sys.executable, "-c", "import sys, reachplan; print('numpy' in sys.modules)"], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "False"
+
+
+def test_readme_example_runs(tmp_path):
+    """The README's example, as written there."""
+    text = (ROOT / "README.md").read_text()
+    start = text.index("```python\nimport reachplan")
+    code = text[start + len("```python\n") : text.index("```", start + 3)]
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, capture_output=True, text=True)
+    assert (tmp_path / "out" / "plan.json").is_file()
