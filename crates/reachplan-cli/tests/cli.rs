@@ -576,8 +576,21 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
             && html.contains("Motion timeline")
             && html.matches("<svg").count() >= 4
     );
-    // Self-contained: no scripts, no links to anything outside the file (the SVG namespace is not a fetch).
-    assert!(!html.contains("<script") && !html.contains("<link") && !html.contains("src=\""));
+    // The robot at each base pose, top and side, and the replay of every frame.
+    assert_eq!(html.matches("<div class=\"views\" data-cluster=").count(), clusters);
+    assert_eq!(html.matches("<figure data-view=\"top\">").count(), clusters);
+    assert_eq!(html.matches("<figure data-view=\"side\">").count(), clusters);
+    let frames: usize = html
+        .split("data-frames=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the replay says how many frames it holds");
+    assert!(frames > 100, "{frames} replay frames");
+    // Self-contained: one inline script, no links to anything outside the file (the SVG namespace
+    // is not a fetch).
+    assert_eq!(html.matches("<script").count(), 1);
+    assert!(!html.contains("<link") && !html.contains("src=\"") && !html.contains("<script src"));
     assert!(
         !html
             .replace("http://www.w3.org/2000/svg", "")
@@ -601,6 +614,17 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
         dom.contains(&format!("data-metric=\"clusters\">{clusters}<")),
         "the rendered DOM lacks the cluster count"
     );
+    // The replay steps through its frames by itself (timers run in virtual time).
+    let dom = headless(&["--virtual-time-budget=3000", "--dump-dom", &url], &profile);
+    let dom = String::from_utf8_lossy(&dom.stdout);
+    let frame: usize = dom
+        .split("id=\"replay-view\" data-frame=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the replay's frame in the DOM");
+    assert!(frame > 5, "the replay is at frame {frame} after 3 s");
+    assert!(dom.contains("<g id=\"replay-robot\"><polygon"), "the replay draws the robot");
     // A screenshot of the report against one of an empty page of the same size: not blank.
     let blank = dir.join("blank.html");
     std::fs::write(&blank, "<!DOCTYPE html><html><body></body></html>").unwrap();
@@ -621,6 +645,15 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
     assert!(
         full > 10 * empty,
         "the report screenshot ({full} bytes) looks blank (an empty page: {empty} bytes)"
+    );
+    // The arm shows: the same page with the arm and tool hidden renders differently.
+    let armless = dir.join("armless.html");
+    std::fs::write(&armless, html.replace("</style>", ".ra,.rt{display:none}</style>")).unwrap();
+    let (with, without) = (dir.join("report.png"), dir.join("armless.png"));
+    shot(&armless, &without);
+    assert!(
+        std::fs::read(&with).unwrap() != std::fs::read(&without).unwrap(),
+        "the screenshot does not show the arm"
     );
 }
 

@@ -1,9 +1,12 @@
-//! `report.html`: one self-contained page (inline SVG and CSS, no scripts, no network) with the
-//! summary, the top view with the base tour, the reachable region, a table per cluster, the
-//! planning-time breakdown (the paper's Fig. 7), the motion timeline and the cover's bound.
+//! `report.html`: one self-contained page (inline SVG, CSS and one inline script, no network)
+//! with the summary, the robot at each base pose (its collision shapes at a representative
+//! configuration, top and side), a replay of the whole trajectory, the top view with the base
+//! tour, the reachable region, a table per cluster, the planning-time breakdown (the paper's
+//! Fig. 7), the motion timeline and the cover's bound.
 
 use std::fmt::Write as _;
 
+use super::robot_view::{self, Frame2, Outline, View};
 use super::svg::{PALETTE, clusters_svg};
 use crate::plan::Outcome;
 use crate::robot::Robot;
@@ -64,6 +67,7 @@ pub fn report_html(
          body{{font-family:sans-serif;margin:24px;max-width:1000px;color:#222}}h1{{font-size:22px}}h2{{font-size:17px;margin-top:28px}}\
          table{{border-collapse:collapse;margin:8px 0}}th,td{{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}}\
          th{{background:#f4f4f4}}td{{font-variant-numeric:tabular-nums}}.swatch{{display:inline-block;width:10px;height:10px;margin-right:4px}}\
+         {ROBOT_CSS}\
          </style></head><body>\n<h1>reachplan: {} on {}</h1>\n",
         esc(&p.task),
         esc(&p.task),
@@ -172,7 +176,10 @@ pub fn report_html(
         "database",
         format!("{:.3} s ({})", t.database_s, if t.database_cached { "cached" } else { "built" }),
     );
-    h += "</table>\n<h2>Top view: floor points, clusters, bases and the base tour</h2>\n";
+    h += "</table>\n";
+    h += &robot_section(outcome, task, robot);
+    h += &replay_section(outcome, task, robot);
+    h += "<h2>Top view: floor points, clusters, bases and the base tour</h2>\n";
     h += inline_svg(&clusters_svg(outcome, task, robot));
     if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
         h += "\n<h2>Reachable region (robot frame)</h2>\n";
@@ -255,6 +262,198 @@ pub fn report_html(
     h += "\n</body></html>\n";
     h
 }
+
+/// The styles of the robot's pictures: base grey, arm orange, tool red, obstacles grey,
+/// workpiece blue-grey.
+const ROBOT_CSS: &str = ".rb{fill:#c8c8c8;stroke:#555;stroke-width:.6}polygon.ra,circle.ra{fill:#e8a33d;fill-opacity:.85;stroke:#8a5a10;stroke-width:.6}\
+line.ra{stroke:#e8a33d;stroke-opacity:.85;stroke-linecap:round}polygon.rt,circle.rt{fill:#c0392b;stroke:#7b241c;stroke-width:.5}\
+line.rt{stroke:#c0392b;stroke-linecap:round}.so{fill:#dddddd;stroke:#999;stroke-width:.5}.sw{fill:#cfd8e3;stroke:#9aa8b8;stroke-width:.3}\
+.views{display:flex;gap:12px;flex-wrap:wrap;align-items:flex-start}.views figure{margin:0}.views figcaption{font-size:12px;color:#555}";
+
+/// The outlines `(class, outline)` of a view in frame `f` as an SVG `width` × `height` px, then
+/// `extra` (the closing tag left to the caller).
+fn view_svg(items: &[(&str, &Outline)], f: &Frame2, (width, height): (f64, f64), extra: &str) -> String {
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {width:.0} {height:.0}\" role=\"img\">"
+    );
+    for (class, o) in items {
+        s += &robot_view::svg_element(o, f, class);
+    }
+    s + extra
+}
+
+/// The targets of `cluster` as dots in `view`.
+fn target_dots(task: &Task, targets: &[usize], view: View, f: &Frame2, colour: &str) -> String {
+    let mut s = String::new();
+    for &t in targets {
+        let [x, y] = f.px(view.project(task.targets[t].position));
+        let _ = write!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2\" fill=\"{colour}\"/>");
+    }
+    s
+}
+
+/// "The robot at each base pose": per cluster its collision shapes at the configuration of the
+/// cluster's middle visit (home before the sequence stage), with the workpiece, obstacles and the
+/// cluster's targets, from above and from the base's side.
+fn robot_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
+    let p = &outcome.plan;
+    if p.clusters.is_empty() {
+        return String::new();
+    }
+    let mut h = String::from(
+        "<h2 id=\"robot\">The robot at each base pose</h2>\n<p>Its collision shapes (from the robot description) at the \
+         configuration of the cluster's middle visit, with the workpiece and obstacles: from above, and from the base's \
+         left side (horizontal: along its heading). Dots: the cluster's targets.</p>\n",
+    );
+    let visits = p.visits.as_deref().unwrap_or(&[]);
+    for (c, cl) in p.clusters.iter().enumerate() {
+        let mine: Vec<_> = visits.iter().filter(|v| v.cluster == c).collect();
+        let (q, which) = match mine.get(mine.len() / 2) {
+            Some(v) => (v.joints, format!("visit of target {}", esc(&p.targets[v.target].name))),
+            None => (robot.home.arm, "home configuration (no sequence yet)".to_string()),
+        };
+        let colour = hex(PALETTE[c % PALETTE.len()]);
+        let _ = write!(
+            h,
+            "<h3 style=\"font-size:14px\"><span class=\"swatch\" style=\"background:{colour}\"></span>Base pose {}: ({:+.2}, {:+.2}) m, yaw {:+.1}°, {} targets; the arm at the {which}</h3>\n<div class=\"views\" data-cluster=\"{c}\">",
+            c + 1,
+            cl.base.x,
+            cl.base.y,
+            cl.base.yaw.to_degrees(),
+            cl.targets.len()
+        );
+        let side = View::Side { yaw: cl.base.yaw, origin: [cl.base.x, cl.base.y] };
+        for (view, name) in [(View::Top, "top"), (side, "side")] {
+            let robot_o = robot_view::robot_outlines(robot, &cl.base, &q, view);
+            let scene_o = robot_view::scene_outlines(&task.scene, view);
+            let pts: Vec<Outline> = cl
+                .targets
+                .iter()
+                .map(|&t| Outline::Disc(view.project(task.targets[t].position), 0.0))
+                .collect();
+            let (mut lo, mut hi) = robot_view::bounds(robot_o.iter().map(|(_, o)| o).chain(&pts));
+            for k in 0..2 {
+                lo[k] -= 0.15;
+                hi[k] += 0.15;
+            }
+            // Only what falls in the window is drawn: a big workpiece's far triangles are left out.
+            let inside = |o: &Outline| {
+                let (a, b) = robot_view::bounds([o]);
+                a[0] <= hi[0] && b[0] >= lo[0] && a[1] <= hi[1] && b[1] >= lo[1]
+            };
+            let mut items: Vec<(&str, &Outline)> =
+                scene_o.iter().filter(|(_, o)| inside(o)).map(|(k, o)| (*k, o)).collect();
+            items.extend(robot_o.iter().map(|(part, o)| (part.class(), o)));
+            let width = if name == "top" { 420.0 } else { 480.0 };
+            let (f, height) = Frame2::fit(lo, hi, width);
+            let dots = target_dots(task, &cl.targets, view, &f, &colour);
+            let svg = view_svg(&items, &f, (width, height), &dots);
+            let _ = write!(
+                h,
+                "<figure data-view=\"{name}\">{svg}</svg><figcaption>{name} view</figcaption></figure>"
+            );
+        }
+        h += "</div>\n";
+    }
+    h
+}
+
+/// The most frames the replay holds (evenly spread in time).
+pub const REPLAY_FRAMES: usize = 300;
+
+/// "Replay": the whole trajectory from above, the robot's collision shapes at up to
+/// [`REPLAY_FRAMES`] instants, stepped by an inline script (play/pause, a slider).
+fn replay_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
+    let Some(samples) = outcome.plan.trajectory.as_deref().filter(|s| !s.is_empty()) else {
+        return String::new();
+    };
+    let frames = robot_view::replay_frames(samples, REPLAY_FRAMES);
+    let posed: Vec<Vec<(robot_view::Part, Outline)>> = frames
+        .iter()
+        .map(|&i| {
+            let s = &samples[i];
+            let base = crate::robot::BasePose::new(s.base[0], s.base[1], s.base[2]);
+            robot_view::robot_outlines(robot, &base, &s.joints, View::Top)
+        })
+        .collect();
+    let scene_o = robot_view::scene_outlines(&task.scene, View::Top);
+    let target_o: Vec<Outline> =
+        task.targets.iter().map(|t| Outline::Disc(View::Top.project(t.position), 0.0)).collect();
+    let (mut lo, mut hi) = robot_view::bounds(
+        posed.iter().flatten().map(|(_, o)| o).chain(&target_o).chain(scene_o.iter().map(|(_, o)| o)),
+    );
+    for k in 0..2 {
+        lo[k] -= 0.2;
+        hi[k] += 0.2;
+    }
+    let width = 760.0;
+    let (f, height) = Frame2::fit(lo, hi, width);
+    let mut cluster_of = vec![usize::MAX; task.targets.len()];
+    for (c, cl) in outcome.plan.clusters.iter().enumerate() {
+        for &t in &cl.targets {
+            cluster_of[t] = c;
+        }
+    }
+    let mut dots = String::new();
+    for (t, target) in task.targets.iter().enumerate() {
+        let [x, y] = f.px(View::Top.project(target.position));
+        let colour = cluster_of
+            .get(t)
+            .filter(|c| **c != usize::MAX)
+            .map_or("#444".to_string(), |c| hex(PALETTE[c % PALETTE.len()]));
+        let _ = write!(dots, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"1.5\" fill=\"{colour}\"/>");
+    }
+    let items: Vec<(&str, &Outline)> = scene_o.iter().map(|(k, o)| (*k, o)).collect();
+    let mut svg = view_svg(&items, &f, (width, height), &dots);
+    let _ = write!(
+        svg,
+        "<g id=\"replay-robot\"></g><text id=\"replay-time\" x=\"8\" y=\"{:.0}\" font-size=\"13\"></text></svg>",
+        height - 8.0
+    );
+    let data: Vec<String> = posed.iter().map(|o| robot_view::frame_json(o, &f)).collect();
+    let times: Vec<String> = frames.iter().map(|&i| format!("{:.2}", samples[i].t)).collect();
+    let phases: Vec<String> = frames.iter().map(|&i| format!("\"{}\"", samples[i].phase.name())).collect();
+    let mut h = format!(
+        "<h2 id=\"replay\">Replay</h2>\n<p>The whole trajectory from above ({} s), the robot's collision shapes at {} instants evenly \
+         spread in time.</p>\n<p><button id=\"replay-play\" type=\"button\">pause</button> \
+         <input id=\"replay-slider\" type=\"range\" min=\"0\" max=\"{}\" value=\"0\" style=\"width:600px\"></p>\n\
+         <div id=\"replay-view\" data-frame=\"0\" data-frames=\"{}\">{svg}</div>\n",
+        format_args!("{:.1}", samples.last().map_or(0.0, |s| s.t)),
+        frames.len(),
+        frames.len() - 1,
+        frames.len()
+    );
+    let _ = write!(
+        h,
+        "<script>\n(function(){{\nconst F=[{}];\nconst T=[{}];\nconst P=[{}];\n{REPLAY_JS}\n}})();\n</script>\n",
+        data.join(",\n"),
+        times.join(","),
+        phases.join(",")
+    );
+    h
+}
+
+/// Steps the replay: draws frame `k` of `F` into `#replay-robot`, `data-frame` on the view
+/// follows it; plays by itself at 20 frames a second, looping; the button pauses, the slider
+/// picks a frame.
+const REPLAY_JS: &str = r#"const NS="http://www.w3.org/2000/svg";
+const g=document.getElementById("replay-robot"),view=document.getElementById("replay-view"),
+  label=document.getElementById("replay-time"),slider=document.getElementById("replay-slider"),
+  button=document.getElementById("replay-play");
+function el(name,attrs,cls){const e=document.createElementNS(NS,name);e.setAttribute("class",cls);
+  for(const k in attrs)e.setAttribute(k,attrs[k]);return e;}
+function draw(k){g.replaceChildren();
+  for(const s of F[k]){const c=s[0],v=s.slice(2);
+    if(s[1]===0){const p=[];for(let i=0;i<v.length;i+=2)p.push(v[i]+","+v[i+1]);g.appendChild(el("polygon",{points:p.join(" ")},c));}
+    else if(s[1]===1)g.appendChild(el("line",{x1:v[0],y1:v[1],x2:v[2],y2:v[3],"stroke-width":v[4]},c));
+    else g.appendChild(el("circle",{cx:v[0],cy:v[1],r:v[2]},c));}
+  label.textContent="t = "+T[k]+" s ("+P[k]+")";view.dataset.frame=k;slider.value=k;}
+let k=0,timer=null;
+function play(){timer=setInterval(()=>{k=(k+1)%F.length;draw(k);},50);button.textContent="pause";}
+function pause(){clearInterval(timer);timer=null;button.textContent="play";}
+button.addEventListener("click",()=>timer?pause():play());
+slider.addEventListener("input",()=>{pause();k=+slider.value;draw(k);});
+draw(0);play();"#;
 
 /// Table II: every method beside the paper's figures (the paper's are for the one-sided wing).
 fn comparison_table(rows: &[crate::compare::CompareRow], task: &str) -> String {

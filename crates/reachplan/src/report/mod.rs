@@ -1,4 +1,5 @@
 //! ⑧ What a person looks at: SVG plots and the self-contained HTML report.
 
 pub mod html;
+pub mod robot_view;
 pub mod svg;
