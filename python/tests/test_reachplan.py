@@ -110,6 +110,23 @@ def test_trajectory_yaml_reads_in_pyyaml_with_every_sample(wing):
         assert np.max(np.abs(np.array(q) - row[4:])) <= 1e-9
 
 
+def test_plan_mcap_reads_in_the_mcap_package_with_every_sample(wing):
+    mcap_reader = pytest.importorskip("mcap.reader", reason="the mcap package is not installed (pip install mcap)")
+    py, _, out = wing
+    topics = {}
+    with open(out / "py" / "plan.mcap", "rb") as f:
+        for schema, channel, message in mcap_reader.make_reader(f).iter_messages():
+            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
+            topics.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+    states = topics["/joint_states"]
+    assert len(states) == len(py.trajectory)
+    for (ns, msg), row in zip(states, py.trajectory):
+        assert abs(ns * 1e-9 - row[0]) <= 1e-9
+        assert np.max(np.abs(np.array(msg["position"]) - row[4:])) <= 1e-9
+    assert states[0][1]["name"] == reachplan.Robot.preset("vs087-ridgeback-drill").joint_names
+    assert len(topics["/tf"]) > 1000 and len(topics["/markers"]) == 1 and "/robot_description" in topics
+
+
 def test_bad_input_raises_the_clis_message(tmp_path):
     targets = tmp_path / "t.csv"
     targets.write_text("name,x,y,z,dx,dy,dz\na,0,0,1,0,0,0\n")
