@@ -580,12 +580,11 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
     assert_eq!(html.matches("<div class=\"views\" data-cluster=").count(), clusters);
     assert_eq!(html.matches("<figure data-view=\"top\">").count(), clusters);
     assert_eq!(html.matches("<figure data-view=\"side\">").count(), clusters);
-    let frames: usize = html
-        .split("data-frames=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|n| n.parse().ok())
-        .expect("the replay says how many frames it holds");
+    // The number in the first `prefix"…"` of a page.
+    let number_after = |text: &str, prefix: &str| -> Option<usize> {
+        text.split(prefix).nth(1).and_then(|r| r.split('"').next()).and_then(|n| n.parse().ok())
+    };
+    let frames = number_after(&html, "data-frames=\"").expect("the replay says how many frames it holds");
     assert!(frames > 100, "{frames} replay frames");
     // Self-contained: one inline script, no links to anything outside the file (the SVG namespace
     // is not a fetch).
@@ -617,12 +616,8 @@ fn the_report_is_self_contained_holds_the_plans_numbers_and_renders() {
     // The replay steps through its frames by itself (timers run in virtual time).
     let dom = headless(&["--virtual-time-budget=3000", "--dump-dom", &url], &profile);
     let dom = String::from_utf8_lossy(&dom.stdout);
-    let frame: usize = dom
-        .split("id=\"replay-view\" data-frame=\"")
-        .nth(1)
-        .and_then(|r| r.split('"').next())
-        .and_then(|n| n.parse().ok())
-        .expect("the replay's frame in the DOM");
+    let frame =
+        number_after(&dom, "id=\"replay-view\" data-frame=\"").expect("the replay's frame in the DOM");
     assert!(frame > 5, "the replay is at frame {frame} after 3 s");
     assert!(dom.contains("<g id=\"replay-robot\"><polygon"), "the replay draws the robot");
     // A screenshot of the report against one of an empty page of the same size: not blank.

@@ -368,7 +368,8 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     let files = reachplan::export::files(&outcome, &task, &robot, comparison.as_deref())?;
     reachplan::export::write_all(&a.out, &files)?;
     let p = &outcome.plan;
-    let trajectory_files = p.trajectory_files();
+    let pieces =
+        files.iter().filter(|f| f.name.starts_with("trajectory") && f.name.ends_with(".csv")).count();
     let t = &outcome.timing;
     if a.quiet && !a.json {
         return Ok(());
@@ -472,7 +473,7 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
             outln!(
                 "PARTIAL      {} move(s) could not be planned and have no motion (the trajectory is split into {} pieces):",
                 m.unplanned_moves.len(),
-                trajectory_files.len()
+                pieces
             );
             for u in &m.unplanned_moves {
                 outln!("             {} at t = {:.2} s", u.describe(), u.at_s);
