@@ -151,7 +151,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     outln!(
         "TSP (closed tours): gap to the optimum (%), ILS wall time (s), budget {} kicks (default: {}) and {} s",
         args.iterations.map_or("default".to_string(), |n| n.to_string()),
-        "20 n, ≥ 10 000",
+        "100 n, ≥ 100 000",
         args.time_limit_s
     );
     outln!(

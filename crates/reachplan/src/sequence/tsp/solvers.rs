@@ -174,10 +174,12 @@ impl Default for IteratedLocalSearch {
 }
 
 impl IteratedLocalSearch {
-    /// The default iteration budget for `n` nodes: `20 n`, at least 10 000 (about 0.15 s at
-    /// 1000 nodes on one core of the development machine).
+    /// The default iteration budget for `n` nodes: `100 n`, at least 100 000 (about 1.5 s at
+    /// 1000 nodes on one core of the development machine, so that a 2 s limit is used rather than
+    /// cut; past about 1500 nodes the time limit ends the search first). The planner's tours set
+    /// their own budget ([`crate::plan::config::SequenceConfig::tour_kicks_per_node`]).
     pub fn default_iterations(n: usize) -> u64 {
-        (20 * n as u64).max(10_000)
+        (100 * n as u64).max(100_000)
     }
 
     /// The same solver scanning the `k` nearest neighbours of each node; fails for `k = 0`.
