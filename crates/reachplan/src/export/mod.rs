@@ -26,12 +26,12 @@ pub mod ros;
 pub struct Frames {
     /// The scene's frame (`map`).
     pub world: String,
-    /// The mobile base (`base_footprint`, or `reachplan_base` where the arm's description has
-    /// a link of that name).
+    /// The mobile base (`base_footprint`, prefixed by `reachplan_` until it names no link of
+    /// the arm's description).
     pub base: String,
     /// The arm's links as `robot.urdf` names them: root, the six joints' children, the tip.
     pub links: [String; 8],
-    /// The tool tip (`tool_tip`), fixed in the arm's tip frame.
+    /// The tool tip (`tool_tip`, prefixed as the base's), fixed in the arm's tip frame.
     pub tool: String,
     /// The arm's six joint names, from the robot description.
     pub joints: [String; 6],
