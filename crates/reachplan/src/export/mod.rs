@@ -69,36 +69,64 @@ pub struct OutputFile {
 
 /// Every file `plan` writes for an outcome: `robot.urdf`, `plan.json`, `timing.json`,
 /// `clusters.svg`, the trajectory CSV (or its pieces), `trajectory.yaml` and `plan.mcap` (with a
-/// trajectory), `compare.json` (with a comparison), `report.html`, `reach.svg`.
+/// trajectory), `compare.json` (with a comparison), `report.html`, `reach.svg`, in that order;
+/// each is built on its own, in parallel.
 pub fn files(
     outcome: &Outcome,
     task: &Task,
     robot: &Robot,
     comparison: Option<&[CompareRow]>,
 ) -> Result<Vec<OutputFile>> {
+    use rayon::prelude::*;
     let p = &outcome.plan;
+    let one = |name: &str, bytes: Vec<u8>| Ok(vec![OutputFile { name: name.into(), bytes }]);
+    type Job<'a> = Box<dyn Fn() -> Result<Vec<OutputFile>> + Sync + 'a>;
+    let jobs: Vec<Job> = vec![
+        Box::new(|| {
+            one(
+                "robot.urdf",
+                robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).into_bytes(),
+            )
+        }),
+        Box::new(|| one("plan.json", p.to_json().into_bytes())),
+        Box::new(|| {
+            let timing = serde_json::to_string_pretty(&outcome.timing).expect("the timing serialises") + "\n";
+            one("timing.json", timing.into_bytes())
+        }),
+        Box::new(|| one("clusters.svg", crate::report::svg::clusters_svg(outcome, task, robot).into_bytes())),
+        Box::new(|| {
+            Ok(p.trajectory_files()
+                .into_iter()
+                .map(|(name, csv)| OutputFile { name, bytes: csv.into_bytes() })
+                .collect())
+        }),
+        Box::new(|| match ros::trajectory_yaml(p, robot) {
+            Some(yaml) => one(ros::FILE, yaml.into_bytes()),
+            None => Ok(Vec::new()),
+        }),
+        Box::new(|| match p.trajectory {
+            Some(_) => one(mcap::FILE, mcap::plan_mcap(p, task, robot)?),
+            None => Ok(Vec::new()),
+        }),
+        Box::new(|| match comparison {
+            Some(rows) => one("compare.json", (compare::rows_json(rows) + "\n").into_bytes()),
+            None => Ok(Vec::new()),
+        }),
+        Box::new(|| {
+            one(
+                "report.html",
+                crate::report::html::report_html(outcome, task, robot, comparison).into_bytes(),
+            )
+        }),
+        Box::new(|| match (outcome.databases.first(), p.regions.first()) {
+            (Some(db), Some(r)) => one("reach.svg", crate::reach::plot::svg(db, Some(r), None).into_bytes()),
+            _ => Ok(Vec::new()),
+        }),
+    ];
+    let built: Vec<Result<Vec<OutputFile>>> = jobs.par_iter().map(|job| job()).collect();
     let mut out = Vec::new();
-    let mut add = |name: &str, bytes: Vec<u8>| out.push(OutputFile { name: name.into(), bytes });
-    add("robot.urdf", robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).into_bytes());
-    add("plan.json", p.to_json().into_bytes());
-    let timing = serde_json::to_string_pretty(&outcome.timing).expect("the timing serialises") + "\n";
-    add("timing.json", timing.into_bytes());
-    add("clusters.svg", crate::report::svg::clusters_svg(outcome, task, robot).into_bytes());
-    for (name, csv) in p.trajectory_files() {
-        add(&name, csv.into_bytes());
-    }
-    if let Some(yaml) = ros::trajectory_yaml(p, robot) {
-        add(ros::FILE, yaml.into_bytes());
-    }
-    if p.trajectory.is_some() {
-        add(mcap::FILE, mcap::plan_mcap(p, task, robot)?);
-    }
-    if let Some(rows) = comparison {
-        add("compare.json", (compare::rows_json(rows) + "\n").into_bytes());
-    }
-    add("report.html", crate::report::html::report_html(outcome, task, robot, comparison).into_bytes());
-    if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
-        add("reach.svg", crate::reach::plot::svg(db, Some(r), None).into_bytes());
+    for b in built {
+        out.extend(b?);
     }
     Ok(out)
 }
