@@ -386,3 +386,20 @@ fn lrg_is_deterministic_on_an_orlib_instance() {
     let b = s.solve(&p);
     assert_eq!(a, CoverResult { time_s: a.time_s, ..b });
 }
+
+#[test]
+fn the_unit_cost_lagrangian_bound_reaches_the_lp_bound_on_scpnrg1() {
+    let Some(dir) = shared_or_skip("cover::the_unit_cost_lagrangian_bound_reaches_the_lp_bound_on_scpnrg1")
+    else {
+        return;
+    };
+    // The root phase prices every column for unit costs; with each row's 10 cheapest columns as
+    // a core the bound stalled at 30. The LP optimum is 36.15 (#19), 37 rounded up; the
+    // iteration limit ends the run, not the clock.
+    let p = orlib(&dir, "scpnrg1").with_unit_costs();
+    let limits = Limits::default().with_time_limit_s(120.0).unwrap().with_iteration_limit(1500).unwrap();
+    let r = Lagrangian::new(limits).with_local_search_steps(0).solve(&p);
+    assert!(p.is_cover(&r.columns));
+    assert!(r.lower_bound >= 37.0, "bound {} below the rounded LP bound 37", r.lower_bound);
+    assert!(r.lower_bound <= 60.0, "bound {} above the best known cover 60", r.lower_bound);
+}

@@ -29,7 +29,8 @@
 //! uncovered rows. The bound is rounded up for integral costs. The schedule is fixed by the seed
 //! and iteration counts, so the answer is deterministic unless the time limit (default 2 s)
 //! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
-//! weighted (0.8–1.1 s mean), 1.7–2.0 % unit cost (1.5–1.6 s mean) over the 65 instances.
+//! weighted (0.8–1.1 s mean), 1.6 % unit cost (1.6 s mean; 1.7–2.0 % before the root phase
+//! priced every column for unit costs) over the 65 instances.
 
 use std::collections::BinaryHeap;
 use std::time::Instant;
@@ -271,12 +272,23 @@ fn refine_stream<'a>(
     (out, Incumbent { cols: i.cols.iter().map(|&j| core.cols[j]).collect(), cost: i.cost })
 }
 
-/// Subgradient optimisation from CFT's start on the whole problem (or its priced core), with a
-/// Lagrangian greedy every 10 iterations. Returns the best multipliers.
+/// With unit costs the root phase prices every column, without a core, up to this many nonzeros
+/// (all of OR-Library). Measured (`reachplan cover FILE --unicost --json`, 2 s): a core of each
+/// row's 10 cheapest columns held the bound at 30–32 on scpnrg1–5 (30 after 73 000 iterations on
+/// scpnrg1), the whole problem reaches 37, the LP optimum rounded up; scpnrh 15 → 17, scpnre
+/// 8 → 9; no unit-cost cover got worse, six got better. With weights the core stays: without it
+/// the weighted bounds rose on scpnrf (by 1–2) but four covers got worse (scpnrf5, scpnrh2–4),
+/// the root phase eating the time of the heuristic one.
+const UNICOST_ROOT_CORE_NNZ: usize = 1_000_000;
+
+/// Subgradient optimisation from CFT's start on the whole problem (or its priced core: past
+/// 120 000 nonzeros, past [`UNICOST_ROOT_CORE_NNZ`] with unit costs), with a Lagrangian greedy
+/// every 10 iterations. Returns the best multipliers.
 fn root_phase(ctx: &mut Ctx, inc: &mut Incumbent) -> Vec<f64> {
     let p = ctx.p;
     let u0 = subgradient::initial_multipliers(p);
-    let opts = SgOptions { max_iter: ctx.budget(1500), ..SgOptions::default() };
+    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    let opts = SgOptions { max_iter: ctx.budget(1500), core_nnz, ..SgOptions::default() };
     let root = subgradient::optimize(p, &u0, inc.cost, &opts, &ctx.deadline, |core, u, it| {
         if it > 50 && it.is_multiple_of(10) {
             let cols: Vec<usize> = lagr_greedy(&core.problem, u).into_iter().map(|j| core.cols[j]).collect();
