@@ -403,3 +403,32 @@ fn the_unit_cost_lagrangian_bound_reaches_the_lp_bound_on_scpnrg1() {
     assert!(r.lower_bound >= 37.0, "bound {} below the rounded LP bound 37", r.lower_bound);
     assert!(r.lower_bound <= 60.0, "bound {} above the best known cover 60", r.lower_bound);
 }
+
+#[test]
+fn the_lp_optima_fixture_covers_orlib_and_bounds_lrg_from_above() {
+    // Every instance has both variants, and the weighted scp41's LP is integral (429).
+    let rows: Vec<&str> = orlib::LP_OPTIMA.lines().skip(1).collect();
+    assert_eq!(rows.len(), 130, "65 instances × 2 variants");
+    assert_eq!(orlib::lp_optimum("scp41", false), Some(429.0));
+    assert!(orlib::lp_optimum("scpnrg1", true).is_some_and(|v| (v - 36.15).abs() < 0.01));
+    let Some(dir) = shared_or_skip("cover::the_lp_optima_fixture_covers_orlib_and_bounds_lrg_from_above")
+    else {
+        return;
+    };
+    // A Lagrangian bound never exceeds the LP optimum (rounded up for integral costs), and the
+    // LP never exceeds a cover.
+    for name in ["scp41", "scp48", "scpa1"] {
+        for unit in [false, true] {
+            let p = orlib(&dir, name);
+            let p = if unit { p.with_unit_costs() } else { p };
+            let lp = orlib::lp_optimum(name, unit).unwrap();
+            let r = Lagrangian::new(Limits::default().with_iteration_limit(3000).unwrap()).solve(&p);
+            assert!(
+                r.lower_bound <= (lp - 1e-6).ceil(),
+                "{name} {unit}: bound {} above the LP {lp}",
+                r.lower_bound
+            );
+            assert!(lp <= r.cost + 1e-9, "{name} {unit}: LP {lp} above the cover {}", r.cost);
+        }
+    }
+}

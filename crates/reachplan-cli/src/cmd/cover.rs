@@ -261,6 +261,8 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     outln!("");
     // family → solver → (gaps, times, proven)
     let mut stats: BTreeMap<(usize, String), BTreeMap<String, Tally>> = BTreeMap::new();
+    // lrg's bound against the LP optimum: (instance, bound, LP).
+    let mut bounds: Vec<(String, f64, f64)> = Vec::new();
     for (name, path) in &files {
         let p = load(path, "scp", args.unicost)?;
         let best = anchors.best.get(name).copied();
@@ -288,6 +290,10 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
             anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
             let g = best.map_or(f64::NAN, |b| 100.0 * (r.cost - b) / b);
             out!(" | {:>6} {:>6.2} {:>6.2}", r.cost, g, r.time_s);
+            if let (SolverKind::Lrg, Some(lp)) = (s, reachplan::cover::orlib::lp_optimum(name, args.unicost))
+            {
+                bounds.push((name.clone(), r.lower_bound, lp));
+            }
             let e = fam_stats.entry(s.to_string()).or_default();
             e.0.push(g);
             e.1.push(r.time_s);
@@ -354,6 +360,23 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
         }
     }
     outln!("");
+    if !bounds.is_empty() {
+        let short = |b: f64, lp: f64| (100.0 * (lp - b) / lp).max(0.0);
+        let shortfalls: Vec<f64> = bounds.iter().map(|(_, b, lp)| short(*b, *lp)).collect();
+        let far: Vec<String> = bounds
+            .iter()
+            .filter(|(_, b, lp)| short(*b, *lp) > 1.0)
+            .map(|(n, b, lp)| format!("{n} ({b} / {lp:.2})"))
+            .collect();
+        outln!("");
+        outln!(
+            "lrg lower bound against the LP optimum (cover::orlib::LP_OPTIMA): within 1 % on {} of {}, mean shortfall {:.2} %{}",
+            bounds.len() - far.len(),
+            bounds.len(),
+            mean(&shortfalls),
+            if far.is_empty() { String::new() } else { format!("; more than 1 % below: {}", far.join(", ")) }
+        );
+    }
     Ok(())
 }
 

@@ -29,8 +29,8 @@
 //! uncovered rows. The bound is rounded up for integral costs. The schedule is fixed by the seed
 //! and iteration counts, so the answer is deterministic unless the time limit (default 2 s)
 //! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
-//! weighted (0.8–1.1 s mean), 1.6 % unit cost (1.6 s mean; 1.7–2.0 % before the root phase
-//! priced every column for unit costs) over the 65 instances.
+//! weighted (0.8–1.1 s mean), 1.6–1.8 % unit cost (1.6–1.8 s mean; 1.7–2.0 % before the root
+//! phase priced every column for unit costs) over the 65 instances.
 
 use std::collections::BinaryHeap;
 use std::time::Instant;

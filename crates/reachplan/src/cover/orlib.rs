@@ -45,6 +45,23 @@ impl FromStr for Format {
     }
 }
 
+/// The LP optimum of every OR-Library `scp*` instance, weighted and with unit costs
+/// (`instance,variant,lp_optimum`), computed once by the simplex of `good_lp` + `microlp`
+/// (`cargo run --release -p reachplan --example orlib_lp -- DIR`): the reference a Lagrangian
+/// bound is measured against. The instances themselves are not in this repository.
+pub const LP_OPTIMA: &str = include_str!("orlib-lp.csv");
+
+/// The LP optimum of OR-Library instance `name` (`scp41`, …) from [`LP_OPTIMA`], with unit costs
+/// if `unit_costs`.
+pub fn lp_optimum(name: &str, unit_costs: bool) -> Option<f64> {
+    let variant = if unit_costs { "unicost" } else { "weighted" };
+    LP_OPTIMA.lines().skip(1).find_map(|l| {
+        let mut f = l.split(',');
+        let (n, v, x) = (f.next()?, f.next()?, f.next()?);
+        (n == name && v == variant).then(|| x.parse().ok()).flatten()
+    })
+}
+
 /// Reads a file in the given format.
 pub fn read(path: &Path, format: Format) -> Result<CoverProblem> {
     let text = read_text(path)?;
