@@ -771,8 +771,17 @@ fn plan(
         (None, Some(c)) => c.method,
         (None, None) => Method::default(),
     };
-    // The task: an array, files, a configuration's or a scenario.
+    // The task: an array, files, a configuration's or a scenario (as the CLI's flags: a scene
+    // needs targets, a scenario has its own).
     let from_array = targets.is_some();
+    if scene_path.is_some() && !from_array && targets_path.is_none() {
+        return Err(fail("scene: needs targets= (a targets file or an (N, 6) array)"));
+    }
+    if scenario.is_some() && (from_array || targets_path.is_some()) {
+        return Err(fail(
+            "scenario: a built-in task has its own targets; give targets= and scene=, or scenario=",
+        ));
+    }
     let task = match (targets, &targets_path, &scene_path, &run) {
         (Some(a), None, Some(s), _) => {
             let a = a.as_array();

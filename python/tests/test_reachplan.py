@@ -150,6 +150,11 @@ def test_bad_input_raises_the_clis_message(tmp_path):
     # An array's bad row is named by its row and field.
     with pytest.raises(reachplan.ReachplanError, match=r"targets row 1: field `dx`: the direction is zero"):
         reachplan.plan(np.array([[0.8, 0, 0.6, 1, 0, -1], [0.8, 0.2, 1.0, 0, 0, 0]]), scene=scene, progress=False)
+    # A scene needs targets; a scenario has its own (the CLI's flags refuse the same).
+    with pytest.raises(reachplan.ReachplanError, match="scene: needs targets"):
+        reachplan.plan(scene=scene, progress=False)
+    with pytest.raises(reachplan.ReachplanError, match="scenario: a built-in task has its own targets"):
+        reachplan.plan(far, scene=scene, scenario="wing", progress=False)
     # Parameters: unknown names and bad values are refused before anything is computed.
     with pytest.raises(reachplan.ReachplanError, match=r"invalid parameter `nope`: unknown"):
         reachplan.plan(nope=1)
