@@ -338,6 +338,17 @@ struct ReachDatabase {
     inner: reachplan::reach::ReachDatabase,
 }
 
+impl ReachDatabase {
+    /// The valid voxels, x fastest: index and grid cell.
+    fn valid(&self) -> impl Iterator<Item = (usize, [usize; 3])> + '_ {
+        let g = &self.inner.grid;
+        (0..g.nz)
+            .flat_map(move |k| (0..g.ny).flat_map(move |j| (0..g.nx).map(move |i| [i, j, k])))
+            .map(move |[i, j, k]| (g.index(i, j, k), [i, j, k]))
+            .filter(|(idx, _)| self.inner.is_valid(*idx))
+    }
+}
+
 #[pymethods]
 impl ReachDatabase {
     /// Voxel edge, m.
@@ -350,34 +361,13 @@ impl ReachDatabase {
     #[getter]
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let g = &self.inner.grid;
-        let mut out = Vec::new();
-        for k in 0..g.nz {
-            for j in 0..g.ny {
-                for i in 0..g.nx {
-                    if self.inner.is_valid(g.index(i, j, k)) {
-                        out.extend(g.center(i, j, k).to_array());
-                    }
-                }
-            }
-        }
-        rows(py, out, 3)
+        rows(py, self.valid().flat_map(|(_, [i, j, k])| g.center(i, j, k).to_array()).collect(), 3)
     }
 
     /// Per valid voxel (as `points`), the share of sampled directions reached.
     #[getter]
     fn reached_fraction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let g = &self.inner.grid;
-        let mut out = Vec::new();
-        for k in 0..g.nz {
-            for j in 0..g.ny {
-                for i in 0..g.nx {
-                    let idx = g.index(i, j, k);
-                    if self.inner.is_valid(idx) {
-                        out.push(self.inner.reached_fraction(idx));
-                    }
-                }
-            }
-        }
+        let out: Vec<f64> = self.valid().map(|(idx, _)| self.inner.reached_fraction(idx)).collect();
         Array1::from(out).into_pyarray(py)
     }
 

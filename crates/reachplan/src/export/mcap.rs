@@ -77,17 +77,11 @@ fn marker(ns: &str, id: usize, kind: u8, points: Vec<Value>, scale: [f64; 3], rg
     })
 }
 
-/// Cluster colours (the report's palette).
-const PALETTE: [[f64; 3]; 8] = [
-    [0.12, 0.47, 0.71],
-    [1.00, 0.50, 0.05],
-    [0.17, 0.63, 0.17],
-    [0.84, 0.15, 0.16],
-    [0.58, 0.40, 0.74],
-    [0.55, 0.34, 0.29],
-    [0.89, 0.47, 0.76],
-    [0.50, 0.50, 0.50],
-];
+/// The colour of cluster `c`, as the report draws it (`[r, g, b]` in 0–1).
+fn cluster_rgb(c: usize) -> [f64; 3] {
+    let p = crate::report::svg::PALETTE[c % crate::report::svg::PALETTE.len()];
+    [p.0, p.1, p.2].map(|v| f64::from(v) / 255.0)
+}
 
 /// The JSON schemas, by message name.
 fn schemas() -> Vec<(&'static str, Value)> {
@@ -211,7 +205,7 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot) -> Value {
         .collect();
     for (k, t) in plan.targets.iter().enumerate() {
         let (p, d) = (DVec3::from(t.position), DVec3::from(t.direction));
-        let rgb = cluster_of.get(&k).map_or([0.3, 0.3, 0.3], |&c| PALETTE[c % PALETTE.len()]);
+        let rgb = cluster_of.get(&k).map_or([0.3, 0.3, 0.3], |&c| cluster_rgb(c));
         let from = p - plan.standoff_m.max(0.02) * d;
         out.push(marker(
             "targets",
@@ -235,7 +229,7 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot) -> Value {
             ];
             let points =
                 corners.iter().map(|&[x, y]| point(iso.transform_point(DVec3::new(x, y, 0.01)))).collect();
-            let rgb = PALETTE[c % PALETTE.len()];
+            let rgb = cluster_rgb(c);
             out.push(marker("base_poses", c, 4, points, [0.01, 0.0, 0.0], [rgb[0], rgb[1], rgb[2], 1.0]));
         }
     }

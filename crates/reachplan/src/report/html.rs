@@ -282,12 +282,12 @@ fn view_svg(items: &[(&str, &Outline)], f: &Frame2, (width, height): (f64, f64),
     s + extra
 }
 
-/// The targets of `cluster` as dots in `view`.
-fn target_dots(task: &Task, targets: &[usize], view: View, f: &Frame2, colour: &str) -> String {
+/// Targets `targets` as dots of radius `r` px in `view`.
+fn target_dots(task: &Task, targets: &[usize], view: View, f: &Frame2, colour: &str, r: f64) -> String {
     let mut s = String::new();
     for &t in targets {
         let [x, y] = f.px(view.project(task.targets[t].position));
-        let _ = write!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2\" fill=\"{colour}\"/>");
+        let _ = write!(s, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"{r}\" fill=\"{colour}\"/>");
     }
     s
 }
@@ -346,7 +346,7 @@ fn robot_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
             items.extend(robot_o.iter().map(|(part, o)| (part.class(), o)));
             let width = if name == "top" { 420.0 } else { 480.0 };
             let (f, height) = Frame2::fit(lo, hi, width);
-            let dots = target_dots(task, &cl.targets, view, &f, &colour);
+            let dots = target_dots(task, &cl.targets, view, &f, &colour, 2.0);
             let svg = view_svg(&items, &f, (width, height), &dots);
             let _ = write!(
                 h,
@@ -388,20 +388,10 @@ fn replay_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     }
     let width = 760.0;
     let (f, height) = Frame2::fit(lo, hi, width);
-    let mut cluster_of = vec![usize::MAX; task.targets.len()];
+    // Each cluster's targets in its colour, the unreachable ones grey.
+    let mut dots = target_dots(task, &outcome.plan.unreachable, View::Top, &f, "#444", 1.5);
     for (c, cl) in outcome.plan.clusters.iter().enumerate() {
-        for &t in &cl.targets {
-            cluster_of[t] = c;
-        }
-    }
-    let mut dots = String::new();
-    for (t, target) in task.targets.iter().enumerate() {
-        let [x, y] = f.px(View::Top.project(target.position));
-        let colour = cluster_of
-            .get(t)
-            .filter(|c| **c != usize::MAX)
-            .map_or("#444".to_string(), |c| hex(PALETTE[c % PALETTE.len()]));
-        let _ = write!(dots, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"1.5\" fill=\"{colour}\"/>");
+        dots += &target_dots(task, &cl.targets, View::Top, &f, &hex(PALETTE[c % PALETTE.len()]), 1.5);
     }
     let items: Vec<(&str, &Outline)> = scene_o.iter().map(|(k, o)| (*k, o)).collect();
     let mut svg = view_svg(&items, &f, (width, height), &dots);
