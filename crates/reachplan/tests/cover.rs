@@ -405,6 +405,22 @@ fn the_unit_cost_lagrangian_bound_reaches_the_lp_bound_on_scpnrg1() {
 }
 
 #[test]
+fn the_weighted_lagrangian_bound_reaches_the_lp_bound_on_scpnrf1() {
+    let Some(dir) = shared_or_skip("cover::the_weighted_lagrangian_bound_reaches_the_lp_bound_on_scpnrf1")
+    else {
+        return;
+    };
+    // The root phase prices a core for weighted costs, which held the bound at 7; the bound
+    // phase after the search prices every column. The LP optimum is 8.80, 9 rounded up. The run
+    // completes its schedule (about 1.5 s here), so the clock does not end it.
+    let p = orlib(&dir, "scpnrf1");
+    let r = Lagrangian::new(Limits::default().with_time_limit_s(120.0).unwrap()).solve(&p);
+    assert!(p.is_cover(&r.columns));
+    assert!(r.lower_bound >= 9.0, "bound {} below the rounded LP bound 9", r.lower_bound);
+    assert!(r.cost <= 14.0, "cover {} worse than the best known 14", r.cost);
+}
+
+#[test]
 fn the_lp_optima_fixture_covers_orlib_and_bounds_lrg_from_above() {
     // Every instance has both variants, and the weighted scp41's LP is integral (429).
     let rows: Vec<&str> = orlib::LP_OPTIMA.lines().skip(1).collect();

@@ -23,13 +23,17 @@
 //!    perturbed `u*`; for unit costs, refinement on one core and a row-weighting local search
 //!    (RWLS, Gao et al. 2015) from the greedy cover on the other, from the start, then RWLS again
 //!    from the best cover while time remains.
+//! 6. A bound phase, where the root phase priced a core: subgradient optimisation from `u*` over
+//!    every column, while time and iterations remain (at most 3000 steps). It runs after every
+//!    cover has been found, so it changes no cover, only the bound: weighted scpnrf1–5 6–9 →
+//!    8–10, the LP optimum rounded up on each.
 //!
 //! Every cover found has its redundant columns removed. The greedy scores a column by
 //! `γ_j / μ_j` if `γ_j > 0` and `γ_j μ_j` otherwise, `γ_j = c_j − Σ u_i` over its `μ_j` still
 //! uncovered rows. The bound is rounded up for integral costs. The schedule is fixed by the seed
 //! and iteration counts, so the answer is deterministic unless the time limit (default 2 s)
 //! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
-//! weighted (0.8–1.1 s mean), 1.6–1.8 % unit cost (1.6–1.8 s mean; 1.7–2.0 % before the root
+//! weighted (0.8–1.1 s mean; 1.0 s with the bound phase), 1.6–1.8 % unit cost (1.6–1.8 s mean; 1.7–2.0 % before the root
 //! phase priced every column for unit costs) over the 65 instances.
 
 use std::collections::BinaryHeap;
@@ -225,6 +229,10 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
             (c, if ib.cost < ia.cost - 1e-9 { ib } else { ia }, u)
         }
     };
+    let mut ctx = ctx;
+    if ctx.stop.is_none() {
+        bound_phase(&mut ctx, &inc, &u_star);
+    }
     let lb = ctx.lb;
     let mut status = ctx.stop.clone().unwrap_or(Status::Completed);
     if local && !deadline.passed() && inc.cost - p.round_bound(lb) > 1e-9 {
@@ -302,6 +310,29 @@ fn root_phase(ctx: &mut Ctx, inc: &mut Incumbent) -> Vec<f64> {
     ctx.lb = ctx.lb.max(root.lb);
     root.u
 }
+
+/// After the search, while time and iterations remain, raises the bound by subgradient
+/// optimisation from `u_star` over every column, where the root phase priced a core only.
+/// It runs after every cover has been found, so it changes no cover, only the bound (and the
+/// status, when the bound proves the incumbent).
+fn bound_phase(ctx: &mut Ctx, inc: &Incumbent, u_star: &[f64]) {
+    let p = ctx.p;
+    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    if p.nnz() <= core_nnz || ctx.deadline.passed() || ctx.iters >= ctx.limits.iteration_limit {
+        return;
+    }
+    if inc.cost - p.round_bound(ctx.lb) <= 1e-9 * inc.cost.max(1.0) {
+        return;
+    }
+    let opts =
+        SgOptions { max_iter: ctx.budget(BOUND_PHASE_ITERS), core_nnz: usize::MAX, ..SgOptions::default() };
+    let sg = subgradient::optimize(p, u_star, inc.cost, &opts, &ctx.deadline, |_, _, _| None);
+    ctx.iters += sg.iters;
+    ctx.lb = ctx.lb.max(sg.lb);
+}
+
+/// Most iterations of [`bound_phase`].
+const BOUND_PHASE_ITERS: u64 = 3000;
 
 /// CFT's refinement loop from `u_star`, restarted `solver.restarts` times from perturbed
 /// multipliers (`perturb_first`: the first pass too).
