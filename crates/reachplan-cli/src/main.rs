@@ -52,7 +52,7 @@ pub(crate) enum Command {
     Reach(cmd::reach::ReachCommand),
     /// Set cover on an OR-Library file: greedy, LP rounding, Lagrangian (default) or exact.
     Cover(cmd::cover::Args),
-    /// Travelling-salesman tour of a TSPLIB file (iterated 2-opt + Or-opt local search).
+    /// Travelling-salesman tour of a TSPLIB file (iterated local search: 2-opt, Or-opt, Lin–Kernighan chains).
     Tsp(cmd::tsp::Args),
     /// Benchmarks that print tables (with published or measured anchors beside them).
     #[command(subcommand)]

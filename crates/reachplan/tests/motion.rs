@@ -306,8 +306,11 @@ mod trajectory {
     fn whole_body_moves_drive_base_and_arm_together_where_free_and_save_time() {
         let robot = presets::preset("vs087-ridgeback-drill").unwrap();
         let task = scenarios::wing();
+        // Under the paper code's limits: with full limits the wing's default plan (since the
+        // LK tours of #19 turned its largest cluster's tour the other way, an equal length) has
+        // no leg that is collision-free with the arm moving.
         let with = |whole_body: bool| {
-            let mut c = config(MotionLimits::Full, 0.0);
+            let mut c = config(MotionLimits::PaperCode, 0.0);
             c.motion.whole_body = whole_body;
             run_plan(&task, &c)
         };

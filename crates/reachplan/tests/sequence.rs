@@ -197,6 +197,32 @@ fn same_seed_same_tour_and_the_chain_of_solvers() {
 }
 
 #[test]
+fn ils_joins_tight_clusters_as_the_tour_of_their_centres() {
+    // 14 places, 40 points within 0.01 of each: every node's 10 nearest are its own place. A
+    // tour entering each place once is within 14 · (40 · 0.02 + 0.02) of the Held–Karp tour of
+    // the centres; one that splits a place pays a trip between places (more than 10 here).
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let places: Vec<[f64; 2]> =
+        (0..14).map(|_| [rng.random_range(0.0..1000.0), rng.random_range(0.0..1000.0)]).collect();
+    let r = 0.01;
+    let all: Vec<[f64; 2]> = places
+        .iter()
+        .flat_map(|&c| {
+            (0..40)
+                .map(|_| [c[0] + rng.random_range(-r..r), c[1] + rng.random_range(-r..r)])
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let centres = Euclidean::new(places);
+    let optimum = HeldKarp.solve(&TourProblem::closed(&centres)).unwrap().length;
+    let pts = Euclidean::new(all);
+    let ils = IteratedLocalSearch::default().with_iterations(2000).with_seed(1);
+    let got = ils.solve(&TourProblem::closed(&pts)).unwrap().length;
+    let slack = 14.0 * (40.0 * 2.0 * r + 2.0 * r) * std::f64::consts::SQRT_2;
+    assert!((got - optimum).abs() <= slack, "ILS {got} against the centres' optimum {optimum} ± {slack}");
+}
+
+#[test]
 fn bad_input_is_an_error() {
     let pts = Euclidean::new(points(20, 1));
     let e = |r: reachplan::Result<TourResult>| r.unwrap_err().to_string();
@@ -334,7 +360,14 @@ fn tsplib_tours_are_valid_and_never_below_the_optimum() {
     let Some(dir) = shared_or_skip("tsplib_tours_are_valid_and_never_below_the_optimum") else {
         return;
     };
-    for (name, opt) in tsplib::KNOWN_OPTIMA {
+    // The shared folder holds 15 of the instances whose optima the library lists.
+    let here: Vec<(&str, u64)> = tsplib::KNOWN_OPTIMA
+        .iter()
+        .copied()
+        .filter(|(name, _)| dir.join(format!("tsplib/{name}.tsp")).exists())
+        .collect();
+    assert_eq!(here.len(), 15, "TSPLIB files with a listed optimum in the shared folder");
+    for (name, opt) in here {
         let inst = tsplib::read(&dir.join(format!("tsplib/{name}.tsp"))).unwrap();
         let p = TourProblem::closed(&inst);
         let s = IteratedLocalSearch::default().with_iterations(2000).with_seed(1);

@@ -4,9 +4,11 @@
 //! - **Output**: an [`Engine`]: the cycle as an [`ArrayTour`] (an array plus a position index),
 //!   its tracked length, and a queue of active nodes (don't-look bits). [`Engine::run`] applies
 //!   the best improving 2-opt move (and, with `or_opt`, Or-opt move: a segment of 1–3 nodes
-//!   moved elsewhere in either orientation) found from each queued node until the queue is empty
-//!   or the deadline passes; [`Engine::kick`] makes a double bridge on three short consecutive
-//!   blocks after a random position, and [`Engine::undo`] reverts the journaled reversals.
+//!   moved elsewhere in either orientation) found from each queued node, and with `lk`, where
+//!   there is none, a Lin–Kernighan chain ([`Engine::lk_move`]), until the queue is empty or the
+//!   deadline passes; [`Engine::kick`] makes a double bridge on three short consecutive blocks
+//!   after a random position, [`Engine::kick_close`] a segment swap between cuts near one another
+//!   in the plane, and [`Engine::undo`] reverts the journaled reversals.
 //! - **Complexity**: a move `O(k)` to find (only the `k` neighbours of a node are scanned, and
 //!   the scan stops once no gain is possible) and `O(n)` at worst to apply (a move reverses the
 //!   shorter side of the cycle); a kick `O(max_segment)`.
@@ -115,6 +117,15 @@ enum Move {
     Or { p: u32, a: u32, b: u32, q: u32, c: u32, d: u32 },
 }
 
+/// The deepest level of a Lin–Kernighan chain ([`Engine::lk_move`]).
+const LK_DEPTH: usize = 12;
+
+/// How many `(t3, t4)` a Lin–Kernighan chain tries at its first level (one at every deeper
+/// level). Measured on 15 TSPLIB instances of 439–2392 nodes in 2 s (`bench tsp`): breadth
+/// 5, 3, 1 by level ran about half as many kicks for no better tours; depth 6 or 3 left d1291
+/// and pr439 ~2 % above the optimum.
+const LK_BREADTH: usize = 5;
+
 /// Local search state: the tour, its tracked length and the queue of active nodes.
 pub(super) struct Engine<'a, M> {
     aug: &'a Aug<'a, M>,
@@ -123,8 +134,15 @@ pub(super) struct Engine<'a, M> {
     queue: VecDeque<u32>,
     queued: Vec<bool>,
     pub(super) or_opt: bool,
+    /// Also try a Lin–Kernighan chain from a node without an improving 2-opt or Or-opt move.
+    pub(super) lk: bool,
     pub(super) len: f64,
     pub(super) tol: f64,
+    /// The LK chain's scratch: its best closed gain, the journal length there, and the nodes the
+    /// chain touched up to it.
+    lk_best: (f64, usize, usize),
+    lk_nodes: Vec<u32>,
+    lk_added: Vec<(u32, u32)>,
 }
 
 impl<'a, M: Metric> Engine<'a, M> {
@@ -139,8 +157,12 @@ impl<'a, M: Metric> Engine<'a, M> {
             queue: VecDeque::with_capacity(big),
             queued: vec![false; big],
             or_opt: false,
+            lk: false,
             len,
             tol,
+            lk_best: (0.0, 0, 0),
+            lk_nodes: Vec::new(),
+            lk_added: Vec::new(),
         };
         e.push_all();
         e
@@ -177,6 +199,8 @@ impl<'a, M: Metric> Engine<'a, M> {
             if let Some((m, delta)) = self.best_move(a) {
                 self.apply(m);
                 self.len += delta;
+                moves += 1;
+            } else if self.lk && self.lk_move(a) {
                 moves += 1;
             }
         }
@@ -283,6 +307,124 @@ impl<'a, M: Metric> Engine<'a, M> {
         mv.map(|m| (m, best))
     }
 
+    /// A Lin–Kernighan chain of 2-opt moves from `t1`, in either direction: remove `(t1, t2)`,
+    /// then repeatedly add `(t2, t3)` for a neighbour `t3` of `t2` and remove `(t3, t4)`, `t4`
+    /// the neighbour of `t3` that keeps a cycle when `(t4, t1)` closes it, while the partial gain
+    /// stays positive ([`LK_BREADTH`] tries at the first level, one deeper, depth ≤
+    /// [`LK_DEPTH`]; an edge added by the chain is never removed by it). Applies the chain up to
+    /// its best closed gain if that improves the tour; returns whether it did. The tour, the
+    /// journal (if not recording) and the length are unchanged when it returns false.
+    fn lk_move(&mut self, t1: u32) -> bool {
+        if self.tour.n() < 8 {
+            return false;
+        }
+        let record = std::mem::replace(&mut self.tour.record, true);
+        let j0 = self.tour.journal.len();
+        let mut done = false;
+        for fwd in [true, false] {
+            let t2 = self.tour.next(t1, fwd);
+            self.lk_best = (self.tol, usize::MAX, 0);
+            self.lk_nodes.clear();
+            self.lk_added.clear();
+            self.lk_nodes.push(t2);
+            let g = self.aug.d(t1, t2);
+            self.lk_step(1, t1, t2, g);
+            let (gain, at, nodes) = self.lk_best;
+            if at != usize::MAX {
+                self.rollback(at);
+                self.len -= gain;
+                self.push(t1);
+                for k in 0..nodes {
+                    self.push(self.lk_nodes[k]);
+                }
+                done = true;
+                break;
+            }
+            self.rollback(j0);
+        }
+        self.tour.record = record;
+        if !record {
+            self.tour.journal.truncate(j0);
+        }
+        done
+    }
+
+    /// One level of [`Engine::lk_move`]: `(t1, t2)` is the edge to remove, `g` the gain so far
+    /// with it removed. Returns true once an improving chain is recorded in `lk_best`.
+    fn lk_step(&mut self, level: usize, t1: u32, t2: u32, g: f64) -> bool {
+        let breadth = if level == 1 { LK_BREADTH } else { 1 };
+        let aug = self.aug;
+        let d = |i: u32, j: u32| aug.d(i, j);
+        let fwd = self.tour.succ(t1) == t2;
+        let t2_next = self.tour.next(t2, fwd);
+        let nb = self.nb;
+        let (ns, nd) = nb.of(t2);
+        // Candidates (t3, t4) by the LKH rule: the largest d(t3, t4) − d(t2, t3).
+        let mut cands = [(f64::NEG_INFINITY, 0u32, 0u32); LK_BREADTH];
+        let mut nc = 0usize;
+        for (&t3, &d23) in ns.iter().zip(nd) {
+            if g - d23 <= self.tol {
+                break;
+            }
+            if t3 == t1 || t3 == t2_next {
+                continue;
+            }
+            let t4 = self.tour.next(t3, !fwd);
+            if t4 == t2 || self.lk_added.iter().any(|&(a, b)| (a == t3 && b == t4) || (a == t4 && b == t3)) {
+                continue;
+            }
+            let key = d(t3, t4) - d23;
+            if nc < breadth {
+                cands[nc] = (key, t3, t4);
+                nc += 1;
+            } else if key > cands[nc - 1].0 {
+                cands[nc - 1] = (key, t3, t4);
+            } else {
+                continue;
+            }
+            cands[..nc].sort_by(|a, b| b.0.total_cmp(&a.0));
+        }
+        for &(_, t3, t4) in &cands[..nc] {
+            let g_new = g - d(t2, t3) + d(t3, t4);
+            let closed = g_new - d(t4, t1);
+            let improves = closed > self.lk_best.0;
+            // The next level needs g_new > d(t4, t5) for a neighbour t5 of t4: without an
+            // improvement here and a chance there, the move is not even made.
+            let deeper = level < LK_DEPTH && nb.of(t4).1.first().is_some_and(|&d45| g_new - d45 > self.tol);
+            if !improves && !deeper {
+                continue;
+            }
+            let j = self.tour.journal.len();
+            let n_nodes = self.lk_nodes.len();
+            self.tour.move2(t1, t2, t4, t3);
+            self.lk_added.push((t2, t3));
+            self.lk_nodes.extend([t3, t4]);
+            if improves {
+                self.lk_best = (closed, self.tour.journal.len(), self.lk_nodes.len());
+            }
+            if deeper && self.lk_step(level + 1, t1, t4, g_new) {
+                return true;
+            }
+            if self.lk_best.1 != usize::MAX {
+                return true;
+            }
+            self.lk_added.pop();
+            self.lk_nodes.truncate(n_nodes);
+            self.rollback(j);
+        }
+        false
+    }
+
+    /// Undoes the journaled reversals past the first `at`.
+    fn rollback(&mut self, at: usize) {
+        while self.tour.journal.len() > at {
+            let (s, l) = self.tour.journal.pop().expect("journal longer than at");
+            let record = std::mem::replace(&mut self.tour.record, false);
+            self.tour.reverse_positions(s as usize, l as usize);
+            self.tour.record = record;
+        }
+    }
+
     fn apply(&mut self, m: Move) {
         match m {
             Move::Two { x, y, z, w } => {
@@ -356,6 +498,59 @@ impl<'a, M: Metric> Engine<'a, M> {
         true
     }
 
+    /// A segment swap between three cuts near one another in the plane but anywhere in the tour:
+    /// a random node and two nodes a short random walk away over the neighbour lists; the cycle
+    /// `A B C`, cut after each of the three, becomes `A C B` (the two shorter segments swap).
+    /// Returns false, changing nothing, when the cuts are not three distinct edges or the swap
+    /// would use a forbidden edge.
+    pub(super) fn kick_close(&mut self, rng: &mut ChaCha8Rng) -> bool {
+        let n = self.tour.n();
+        if n < 8 {
+            return false;
+        }
+        let a = self.tour.t[rng.random_range(0..n)];
+        let walk = |from: u32, rng: &mut ChaCha8Rng| {
+            let mut v = from;
+            for _ in 0..3 {
+                let (ns, _) = self.nb.of(v);
+                if ns.is_empty() {
+                    break;
+                }
+                v = ns[rng.random_range(0..ns.len())];
+            }
+            v
+        };
+        let b = walk(a, rng);
+        let c = walk(b, rng);
+        let mut cut = [a, b, c].map(|v| self.tour.pos[v as usize] as usize);
+        cut.sort_unstable();
+        if cut[0] == cut[1] || cut[1] == cut[2] {
+            return false;
+        }
+        let [p1, p2, p3] = cut;
+        let at = |k: usize| self.tour.t[k % n];
+        let (a2, b1, b2, c1, c2, a1) = (at(p1), at(p1 + 1), at(p2), at(p2 + 1), at(p3), at(p3 + 1));
+        let d = |i: u32, j: u32| self.aug.d(i, j);
+        let delta = d(a2, c1) + d(c2, b1) + d(b2, a1) - d(a2, b1) - d(b2, c1) - d(c2, a1);
+        if !delta.is_finite() {
+            return false;
+        }
+        // Segments as (start position, length): B = p1+1..=p2, C = p2+1..=p3, A the rest; swapping
+        // any two neighbours gives the same cycle, so swap the two shortest.
+        let segs = [(p1 + 1, p2 - p1), (p2 + 1, p3 - p2), ((p3 + 1) % n, n - (p3 - p1))];
+        let k = (0..3).max_by_key(|&k| (segs[k].1, k)).unwrap();
+        let (x, y) = (segs[(k + 1) % 3], segs[(k + 2) % 3]);
+        let (start, lx, ly) = (x.0, x.1, y.1);
+        self.tour.reverse_positions(start, lx + ly);
+        self.tour.reverse_positions(start, ly);
+        self.tour.reverse_positions(start + ly, lx);
+        self.len += delta;
+        for v in [a2, b1, b2, c1, c2, a1] {
+            self.push(v);
+        }
+        true
+    }
+
     /// Undoes every journaled reversal and stops journaling.
     pub(super) fn undo(&mut self) {
         self.tour.record = false;
@@ -405,12 +600,18 @@ mod tests {
             let nb = Neighbours::new(&aug, 8);
             let mut e = nn_engine(&aug, &nb);
             e.descend(true, &Deadline::never());
+            // Lin–Kernighan chains on top, and both kinds of kick.
+            e.lk = true;
+            e.push_all();
+            let (moves, _) = e.run(&Deadline::never());
+            assert!(moves > 0, "{ends:?}: no LK chain improved the 2-opt + Or-opt optimum");
             let mut rng = ChaCha8Rng::seed_from_u64(1);
-            for _ in 0..300 {
+            for it in 0..300 {
                 e.tour.journal.clear();
                 e.tour.record = true;
                 let before = e.len;
-                if e.kick(&mut rng, 10) {
+                let kicked = if it % 2 == 0 { e.kick_close(&mut rng) } else { e.kick(&mut rng, 10) };
+                if kicked {
                     e.run(&Deadline::never());
                 }
                 if e.len > before {
@@ -422,6 +623,39 @@ mod tests {
             let exact: f64 = (0..big).map(|k| aug.d(e.tour.t[k], e.tour.t[(k + 1) % big])).sum();
             assert!((exact - e.len).abs() < 1e-6, "{exact} vs {}", e.len);
             assert!(p.check_tour(&aug.cycle_to_route(&e.tour.t)).is_ok());
+            for (k, &v) in e.tour.t.iter().enumerate() {
+                assert_eq!(e.tour.pos[v as usize] as usize, k);
+            }
+        }
+    }
+
+    #[test]
+    fn a_failed_lk_chain_leaves_the_tour_and_the_journal_as_they_were() {
+        let m = random_points(150, 8);
+        let p = TourProblem { metric: &m, ends: Ends::Closed };
+        let aug = Aug::new(&p);
+        let nb = Neighbours::new(&aug, 8);
+        let mut e = nn_engine(&aug, &nb);
+        e.lk = true;
+        e.descend(true, &Deadline::never());
+        // Chains from every node until none improves (don't-look bits only approximate this).
+        let mut passes = 0;
+        while (0..150).map(|v| e.lk_move(v)).filter(|&improved| improved).count() > 0 {
+            passes += 1;
+            assert!(passes < 100, "LK keeps improving");
+        }
+        // At an LK local optimum no chain improves: each try must undo itself exactly.
+        let (tour, len) = (e.tour.t.clone(), e.len);
+        for record in [false, true] {
+            e.tour.record = record;
+            e.tour.journal.clear();
+            for v in 0..150 {
+                assert!(!e.lk_move(v), "node {v}: an improving chain at an LK optimum");
+            }
+            assert_eq!(e.tour.t, tour);
+            assert_eq!(e.len, len);
+            assert!(e.tour.journal.is_empty(), "record {record}: {} reversals left", e.tour.journal.len());
+            assert_eq!(e.tour.record, record);
         }
     }
 }

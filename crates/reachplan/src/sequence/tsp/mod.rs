@@ -14,15 +14,19 @@
 //!     - [`LocalSearch::two_opt`] (`2opt`): nearest neighbour, then 2-opt to a local optimum.
 //!     - [`LocalSearch::or_opt`] (`oropt`): the same, then 2-opt and Or-opt (moving a segment of
 //!       1–3 nodes elsewhere, in either orientation) together to a local optimum.
-//!   - [`IteratedLocalSearch`]: [`LocalSearch::or_opt`], then repeated kicks, each a double bridge confined to a
-//!     short stretch of the tour around a random position, re-optimised through the
-//!     don't-look bits of the touched nodes only; a kicked tour is kept when it is no longer
-//!     than the current one, and the best tour seen is returned.
+//!   - [`IteratedLocalSearch`]: [`LocalSearch::or_opt`], then Lin–Kernighan chains (sequences
+//!     of 2-opt moves from a node while the partial gain stays positive, depth ≤ 12, five tries
+//!     at the first level) to a local optimum, then repeated kicks: three in four a double
+//!     bridge confined to a short stretch of the tour around a random position, one in four a
+//!     segment swap between three cuts near one another in the plane but anywhere in the tour.
+//!     Each kick is re-optimised by 2-opt, Or-opt and LK chains through the don't-look bits of
+//!     the touched nodes only; a kicked tour is kept when it is no longer than the current one,
+//!     and the best tour seen is returned.
 //!   - [`HeldKarp`]: exact dynamic programme over subsets, for at most
 //!     [`HeldKarp::MAX_NODES`] nodes.
 //!
-//!   The local searches scan, for each node, only its `k` nearest neighbours (default 10), and
-//!   keep a queue of nodes whose neighbourhood may hold an improving move (don't-look bits).
+//!   The local searches scan, for each node, only its `k` nearest neighbours (default 10; for
+//!   planar points also the 2 nearest in each quadrant around it), and keep a queue of nodes whose neighbourhood may hold an improving move (don't-look bits).
 //!   The tour is an array with a position index; a move reverses the shorter side.
 //! - **Guarantees**: every returned tour is a permutation of `0..n` that respects the fixed ends,
 //!   and its `length` is recomputed from the metric. Local search never lengthens its starting
@@ -32,7 +36,7 @@
 //!   solver**: only the iteration budget is reproducible; the time limit is a safety net.
 //! - **Complexity**: neighbour lists `O(n²)` distance evaluations (no `n × n` matrix is stored, so
 //!   tens of thousands of nodes fit); a 2-opt or Or-opt move `O(k)` to find and `O(n)` at worst to
-//!   apply; an ILS iteration `O(max_segment)` plus its local repair; Held–Karp `O(2ⁿ n²)` time and
+//!   apply, an LK chain `O(k)` per level to find and `O(n)` per level to try; an ILS iteration `O(max_segment)` plus its local repair; Held–Karp `O(2ⁿ n²)` time and
 //!   `O(2ⁿ n)` memory.
 //! - **Parameters**: `neighbours` (`k`, count), `iterations` (ILS kicks; by default
 //!   [`IteratedLocalSearch::default_iterations`], which grows with `n`), `time_limit_s` (wall
@@ -50,7 +54,7 @@
 //! The module's files follow the pipeline of a solve: `metric` (the [`Metric`] trait and its
 //! implementations), `solvers` (the front ends above), `augment` (the dummy nodes of an open
 //! path), `neighbours` (the `k`-nearest lists, by a grid for planar points), `engine` (the array
-//! tour, the 2-opt and Or-opt moves, the kicks) and `held_karp` (the exact programme).
+//! tour, the 2-opt, Or-opt and LK moves, the kicks) and `held_karp` (the exact programme).
 //!
 //! ```
 //! use reachplan::sequence::tsp::{FnMetric, IteratedLocalSearch, TourProblem, TourSolver};

@@ -2,6 +2,7 @@
 //!
 //! - **Input**: an [`Aug`] and `k`.
 //! - **Output**: [`Neighbours`]: for each node its `k` nearest other nodes at a finite distance,
+//!   and for planar points also the [`QUADRANT_NEIGHBOURS`] nearest in each quadrant around it,
 //!   nearest first (ties: the lower index; with the grid, ties between equal rounded distances
 //!   may be broken differently), with their distances.
 //! - **Complexity**: `O(n²)` distance evaluations in general; for metrics with
@@ -55,6 +56,16 @@ impl Neighbours {
                         for j in aug.n as u32..big as u32 {
                             offer(&mut top, aug.d(i, j), j);
                         }
+                        // The nearest in each quadrant, so that a node of a tight cluster also
+                        // sees the clusters around it.
+                        g.quadrant_nearest(i, QUADRANT_NEIGHBOURS, &mut near);
+                        for &j in &near {
+                            let dj = aug.d(i, j);
+                            if dj.is_finite() && !top.iter().any(|x| x.1 == j) {
+                                let at = top.partition_point(|x| (x.0, x.1) <= (dj, j));
+                                top.insert(at, (dj, j));
+                            }
+                        }
                     }
                     _ => {
                         for j in (0..big as u32).filter(|&j| j != i) {
@@ -76,6 +87,13 @@ impl Neighbours {
         (&self.node[a..b], &self.dist[a..b])
     }
 }
+
+/// For planar points, each node also lists this many nearest nodes per quadrant around it (when
+/// they are not among its `k` nearest already), as LKH's quadrant candidates do: on clustered
+/// instances the `k` nearest all lie in the node's own cluster. Measured on TSPLIB's fl1577
+/// (clusters of coincident points), ILS in 2 s: 13.3 % above the optimum without them, 3.5 % with
+/// them (fl417 2.2 → 0.0 %, fl1400 3.2 → 1.0 %).
+const QUADRANT_NEIGHBOURS: usize = 2;
 
 /// A uniform grid over planar points, about two points per cell, for k-nearest queries.
 struct Grid {
@@ -179,5 +197,85 @@ impl Grid {
         }
         out.clear();
         out.extend(top.iter().map(|x| x.1));
+    }
+
+    /// The `q` nearest other points of point `i` in each of the four quadrants around it (points
+    /// at the same place belong to none), in `out`, quadrant by quadrant, nearest first.
+    fn quadrant_nearest(&self, i: u32, q: usize, out: &mut Vec<u32>) {
+        let p = self.pts[i as usize];
+        let (cx, cy) = (self.coord(&p, 0) as isize, self.coord(&p, 1) as isize);
+        let mut top: [Vec<(f64, u32)>; 4] = Default::default();
+        let max_r = self.side[0].max(self.side[1]) as isize;
+        for r in 0..=max_r {
+            let reach = (r - 1).max(0) as f64 * self.cell;
+            if top.iter().all(|t| t.len() == q && reach * reach > t[q - 1].0) {
+                break;
+            }
+            for y in cy - r..=cy + r {
+                if y < 0 || y >= self.side[1] as isize {
+                    continue;
+                }
+                let ring_row = y == cy - r || y == cy + r;
+                let step = if ring_row || r == 0 { 1 } else { 2 * r };
+                let mut x = cx - r;
+                while x <= cx + r {
+                    if x >= 0 && x < self.side[0] as isize {
+                        let c = y as usize * self.side[0] + x as usize;
+                        for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
+                            let o = self.pts[j as usize];
+                            let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+                            let quadrant = match (dx, dy) {
+                                _ if dx == 0.0 && dy == 0.0 => continue,
+                                _ if dx > 0.0 && dy >= 0.0 => 0,
+                                _ if dx <= 0.0 && dy > 0.0 => 1,
+                                _ if dx < 0.0 && dy <= 0.0 => 2,
+                                _ => 3,
+                            };
+                            let t = &mut top[quadrant];
+                            let d2 = dx * dx + dy * dy;
+                            if t.len() == q && (d2, j) >= t[q - 1] {
+                                continue;
+                            }
+                            let at = t.partition_point(|&x| x < (d2, j));
+                            if t.len() == q {
+                                t.pop();
+                            }
+                            t.insert(at, (d2, j));
+                        }
+                    }
+                    x += step;
+                }
+            }
+        }
+        out.clear();
+        out.extend(top.iter().flatten().map(|x| x.1));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Euclidean, TourProblem};
+    use super::*;
+
+    #[test]
+    fn a_node_of_a_stack_of_coincident_points_sees_the_stacks_in_every_quadrant() {
+        // 30 points at each of five places, as TSPLIB's fl instances stack holes: the 10 nearest
+        // of a node at the origin are its own place, and the quadrants (which skip points at
+        // the same place) reach the four places around it.
+        let places = [[0.0, 0.0], [50.0, 20.0], [-30.0, 60.0], [-40.0, -10.0], [10.0, -70.0]];
+        let pts: Vec<[f64; 2]> = places.iter().flat_map(|&c| std::iter::repeat_n(c, 30)).collect();
+        let m = Euclidean::new(pts);
+        let p = TourProblem::closed(&m);
+        let aug = Aug::new(&p);
+        let nb = Neighbours::new(&aug, 10);
+        for v in 0..30u32 {
+            let (ns, ds) = nb.of(v);
+            assert!(ds.windows(2).all(|w| w[0] <= w[1]), "node {v}: not nearest first");
+            assert_eq!(ns.iter().filter(|&&j| (j as usize) < 30).count(), 10, "node {v}: its 10 nearest");
+            for place in 1..5 {
+                let seen = ns.iter().filter(|&&j| j as usize / 30 == place).count();
+                assert_eq!(seen, QUADRANT_NEIGHBOURS, "node {v} lists {seen} nodes of place {place}");
+            }
+        }
     }
 }

@@ -148,9 +148,11 @@ impl TourSolver for LocalSearch {
     }
 }
 
-/// Iterated local search: [`LocalSearch::or_opt`], then localized double-bridge kicks, each repaired by 2-opt +
-/// Or-opt on the touched nodes only, under an iteration budget (reproducible) and a time limit
-/// (a safety net).
+/// Iterated local search: [`LocalSearch::or_opt`], then Lin–Kernighan chains to a local optimum,
+/// then kicks (three in four a double bridge of short consecutive blocks, one in four a segment
+/// swap between cuts near one another in the plane), each repaired by 2-opt, Or-opt and LK chains
+/// from the touched nodes only, under an iteration budget (reproducible) and a time limit (a
+/// safety net).
 #[derive(Debug, Clone, Copy)]
 pub struct IteratedLocalSearch {
     neighbours: usize,
@@ -161,7 +163,7 @@ pub struct IteratedLocalSearch {
 }
 
 impl Default for IteratedLocalSearch {
-    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 50 nodes.
+    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
     fn default() -> Self {
         Self {
             neighbours: DEFAULT_NEIGHBOURS,
@@ -174,9 +176,9 @@ impl Default for IteratedLocalSearch {
 }
 
 impl IteratedLocalSearch {
-    /// The default iteration budget for `n` nodes: `100 n`, at least 100 000 (about 1.5 s at
-    /// 1000 nodes on one core of the development machine, so that a 2 s limit is used rather than
-    /// cut; past about 1500 nodes the time limit ends the search first). The planner's tours set
+    /// The default iteration budget for `n` nodes: `100 n`, at least 100 000 (with LK chains
+    /// about 3 s at 1000 nodes on one core of the development machine: a 2 s limit ends the
+    /// search first, the CLI's default 10 s does not up to a few thousand nodes). The planner's tours set
     /// their own budget ([`crate::plan::config::SequenceConfig::tour_kicks_per_node`]).
     pub fn default_iterations(n: usize) -> u64 {
         (100 * n as u64).max(100_000)
@@ -237,7 +239,12 @@ impl TourSolver for IteratedLocalSearch {
         let aug = Aug::new(problem);
         let nb = Neighbours::new(&aug, self.neighbours);
         let mut e = nn_engine(&aug, &nb);
-        let (_, timed_out) = e.descend(true, &deadline);
+        let (_, mut timed_out) = e.descend(true, &deadline);
+        if !timed_out {
+            e.lk = true;
+            e.push_all();
+            timed_out = e.run(&deadline).1;
+        }
         if timed_out {
             return Ok(finish(problem, aug.cycle_to_route(&e.tour.t), 0, t0, Termination::TimeLimit));
         }
@@ -256,7 +263,12 @@ impl TourSolver for IteratedLocalSearch {
             it += 1;
             e.tour.journal.clear();
             e.tour.record = true;
-            if !e.kick(&mut rng, self.max_segment) {
+            let kicked = if it.is_multiple_of(CLOSE_KICK_EVERY) {
+                e.kick_close(&mut rng)
+            } else {
+                e.kick(&mut rng, self.max_segment)
+            };
+            if !kicked {
                 e.undo();
                 e.len = cur;
                 continue;
@@ -280,6 +292,12 @@ impl TourSolver for IteratedLocalSearch {
         Ok(finish(problem, aug.cycle_to_route(&best), it, t0, termination))
     }
 }
+
+/// Every this many kicks of [`IteratedLocalSearch`] is a segment swap between cuts near one
+/// another in the plane ([`Engine::kick_close`]) rather than a double bridge of consecutive
+/// blocks. Measured on TSPLIB in 2 s (`bench tsp`): fl1577 (clusters of coincident points)
+/// 3.5 % → 1.2–1.6 % above the optimum; every second kick made the others worse.
+const CLOSE_KICK_EVERY: u64 = 4;
 
 /// Exact Held–Karp dynamic programme: `O(2ⁿ n²)` time, `O(2ⁿ n)` memory; at most
 /// [`HeldKarp::MAX_NODES`] nodes.
