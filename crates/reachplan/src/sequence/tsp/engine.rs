@@ -8,10 +8,11 @@
 //!   there is none, a Lin–Kernighan chain ([`Engine::lk_move`]), until the queue is empty or the
 //!   deadline passes; [`Engine::kick`] makes a double bridge on three short consecutive blocks
 //!   after a random position, [`Engine::kick_close`] a segment swap between cuts near one another
-//!   in the plane, and [`Engine::undo`] reverts the journaled reversals.
+//!   in the plane, [`Engine::kick_long`] a 3-opt move on three of the longest edges, and
+//!   [`Engine::undo`] reverts the journaled reversals.
 //! - **Complexity**: a move `O(k)` to find (only the `k` neighbours of a node are scanned, and
 //!   the scan stops once no gain is possible) and `O(n)` at worst to apply (a move reverses the
-//!   shorter side of the cycle); a kick `O(max_segment)`.
+//!   shorter side of the cycle); a kick `O(max_segment)`, [`Engine::kick_long`] `O(n)`.
 //! - **Failure**: none; the tracked length drifts from the exact one only by rounding.
 
 use rand::Rng;
@@ -126,6 +127,11 @@ const LK_DEPTH: usize = 12;
 /// and pr439 ~2 % above the optimum.
 const LK_BREADTH: usize = 5;
 
+/// How many of the tour's longest edges [`Engine::kick_long`] draws its three cuts from.
+/// Measured on fl1577 (clusters joined by long edges), 2 s, seeds 0–7 (`bench tsp`): without
+/// the kick 0.02–2.05 % above the optimum (five seeds ≥ 2 %), with it 0.00–0.09 %.
+const LONG_EDGES: usize = 16;
+
 /// Local search state: the tour, its tracked length and the queue of active nodes.
 pub(super) struct Engine<'a, M> {
     aug: &'a Aug<'a, M>,
@@ -143,6 +149,8 @@ pub(super) struct Engine<'a, M> {
     lk_best: (f64, usize, usize),
     lk_nodes: Vec<u32>,
     lk_added: Vec<(u32, u32)>,
+    /// [`Engine::kick_long`]'s scratch: the tour's finite edges as (length, position).
+    edges: Vec<(f64, usize)>,
 }
 
 impl<'a, M: Metric> Engine<'a, M> {
@@ -163,6 +171,7 @@ impl<'a, M: Metric> Engine<'a, M> {
             lk_best: (0.0, 0, 0),
             lk_nodes: Vec::new(),
             lk_added: Vec::new(),
+            edges: Vec::new(),
         };
         e.push_all();
         e
@@ -551,6 +560,83 @@ impl<'a, M: Metric> Engine<'a, M> {
         true
     }
 
+    /// A 3-opt move on three of the tour's [`LONG_EDGES`] longest edges, drawn at random: the
+    /// cycle `A B C`, cut at the three, reconnected in the best of the four ways that replace
+    /// all three edges (`A C B`, `A C' B`, `A C B'`, `A B' C'`; `'` reversed; two edges where
+    /// a segment is one node), improving or not. Where the tour joins clusters of points, the edges between clusters are the
+    /// longest, and this kick reorders how the clusters are joined, which kicks of nearby cuts
+    /// do not. Returns false, changing nothing, when the tour has fewer than `4 LONG_EDGES`
+    /// nodes or every reconnection would use a forbidden edge.
+    pub(super) fn kick_long(&mut self, rng: &mut ChaCha8Rng) -> bool {
+        let n = self.tour.n();
+        if n < 4 * LONG_EDGES {
+            return false;
+        }
+        let aug = self.aug;
+        let d = |i: u32, j: u32| aug.d(i, j);
+        let t = &self.tour.t;
+        let edges = &mut self.edges;
+        edges.clear();
+        // Infinite (forbidden) edges are never removed, so they stay out of the draw.
+        edges.extend((0..n).map(|k| (d(t[k], t[(k + 1) % n]), k)).filter(|e| e.0.is_finite()));
+        if edges.len() < LONG_EDGES {
+            return false;
+        }
+        let m = edges.len() - LONG_EDGES;
+        edges.select_nth_unstable_by(m, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let long = &mut edges[m..];
+        long.sort_unstable_by_key(|e| e.1);
+        let mut pick = [0usize; 3];
+        let mut k = 0;
+        while k < 3 {
+            let c = long[rng.random_range(0..LONG_EDGES)].1;
+            if !pick[..k].contains(&c) {
+                pick[k] = c;
+                k += 1;
+            }
+        }
+        pick.sort_unstable();
+        let [p1, p2, p3] = pick;
+        let at = |k: usize| t[k % n];
+        // A = the rest, B = p1+1..=p2, C = p2+1..=p3.
+        let (a1, b0, b1, c0, c1, a0) = (at(p1), at(p1 + 1), at(p2), at(p2 + 1), at(p3), at(p3 + 1));
+        let removed = d(a1, b0) + d(b1, c0) + d(c1, a0);
+        // The four reconnections that replace all three edges: A C B, A C' B, A C B', A B' C'.
+        let deltas = [
+            d(a1, c0) + d(c1, b0) + d(b1, a0),
+            d(a1, c1) + d(c0, b0) + d(b1, a0),
+            d(a1, c0) + d(c1, b1) + d(b0, a0),
+            d(a1, b1) + d(b0, c1) + d(c0, a0),
+        ]
+        .map(|x| x - removed);
+        let kind = (0..4).min_by(|&x, &y| deltas[x].total_cmp(&deltas[y])).unwrap();
+        let delta = deltas[kind];
+        if !delta.is_finite() {
+            return false;
+        }
+        let (start, lb, lc) = (p1 + 1, p2 - p1, p3 - p2);
+        if kind == 3 {
+            self.tour.reverse_positions(start, lb);
+            self.tour.reverse_positions(start + lb, lc);
+        } else {
+            // Swap: B C → C B.
+            self.tour.reverse_positions(start, lb + lc);
+            self.tour.reverse_positions(start, lc);
+            self.tour.reverse_positions(start + lc, lb);
+            // Now C occupies start..start+lc, B the next lb.
+            match kind {
+                1 => self.tour.reverse_positions(start, lc),
+                2 => self.tour.reverse_positions(start + lc, lb),
+                _ => {}
+            }
+        }
+        self.len += delta;
+        for v in [a1, b0, b1, c0, c1, a0] {
+            self.push(v);
+        }
+        true
+    }
+
     /// Undoes every journaled reversal and stops journaling.
     pub(super) fn undo(&mut self) {
         self.tour.record = false;
@@ -600,7 +686,7 @@ mod tests {
             let nb = Neighbours::new(&aug, 8);
             let mut e = nn_engine(&aug, &nb);
             e.descend(true, &Deadline::never());
-            // Lin–Kernighan chains on top, and both kinds of kick.
+            // Lin–Kernighan chains on top, and all three kinds of kick.
             e.lk = true;
             e.push_all();
             let (moves, _) = e.run(&Deadline::never());
@@ -610,7 +696,11 @@ mod tests {
                 e.tour.journal.clear();
                 e.tour.record = true;
                 let before = e.len;
-                let kicked = if it % 2 == 0 { e.kick_close(&mut rng) } else { e.kick(&mut rng, 10) };
+                let kicked = match it % 3 {
+                    0 => e.kick_close(&mut rng),
+                    1 => e.kick_long(&mut rng),
+                    _ => e.kick(&mut rng, 10),
+                };
                 if kicked {
                     e.run(&Deadline::never());
                 }
@@ -626,6 +716,41 @@ mod tests {
             for (k, &v) in e.tour.t.iter().enumerate() {
                 assert_eq!(e.tour.pos[v as usize] as usize, k);
             }
+        }
+    }
+
+    #[test]
+    fn the_long_kick_cuts_three_of_the_longest_edges_and_tracks_its_change() {
+        let m = random_points(300, 5);
+        let p = TourProblem { metric: &m, ends: Ends::Closed };
+        let aug = Aug::new(&p);
+        let nb = Neighbours::new(&aug, 8);
+        let mut e = nn_engine(&aug, &nb);
+        e.descend(true, &Deadline::never());
+        let edges = |t: &[u32]| {
+            let n = t.len();
+            let mut v: Vec<(u32, u32)> =
+                (0..n).map(|k| (t[k].min(t[(k + 1) % n]), t[k].max(t[(k + 1) % n]))).collect();
+            v.sort_unstable();
+            v
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..50 {
+            let before = edges(&e.tour.t);
+            let mut by_length: Vec<f64> = before.iter().map(|&(a, b)| aug.d(a, b)).collect();
+            by_length.sort_unstable_by(|a, b| b.total_cmp(a));
+            let sixteenth = by_length[LONG_EDGES - 1];
+            assert!(e.kick_long(&mut rng));
+            let after = edges(&e.tour.t);
+            let removed: Vec<_> = before.iter().filter(|x| after.binary_search(x).is_err()).collect();
+            // Three, or two where a one-node segment makes a reconnection re-add an edge.
+            assert!((2..=3).contains(&removed.len()), "{removed:?}");
+            for &&(a, b) in &removed {
+                assert!(aug.d(a, b) >= sixteenth, "({a}, {b}) is not among the {LONG_EDGES} longest");
+            }
+            let exact: f64 = (0..300).map(|k| aug.d(e.tour.t[k], e.tour.t[(k + 1) % 300])).sum();
+            assert!((exact - e.len).abs() < 1e-6, "{exact} vs {}", e.len);
+            e.run(&Deadline::never());
         }
     }
 

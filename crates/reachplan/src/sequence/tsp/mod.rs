@@ -16,9 +16,11 @@
 //!       1–3 nodes elsewhere, in either orientation) together to a local optimum.
 //!   - [`IteratedLocalSearch`]: [`LocalSearch::or_opt`], then Lin–Kernighan chains (sequences
 //!     of 2-opt moves from a node while the partial gain stays positive, depth ≤ 12, five tries
-//!     at the first level) to a local optimum, then repeated kicks: three in four a double
-//!     bridge confined to a short stretch of the tour around a random position, one in four a
-//!     segment swap between three cuts near one another in the plane but anywhere in the tour.
+//!     at the first level) to a local optimum, then repeated kicks; of every eight, five a
+//!     double bridge confined to a stretch of the tour (blocks of ≤ 200 nodes) around a random
+//!     position, two a segment swap between three cuts near one another in the plane but
+//!     anywhere in the tour, one a 3-opt move on three of the tour's 16 longest edges (how
+//!     clusters of points are joined).
 //!     Each kick is re-optimised by 2-opt, Or-opt and LK chains through the don't-look bits of
 //!     the touched nodes only; a kicked tour is kept when it is no longer than the current one,
 //!     and the best tour seen is returned.

@@ -149,10 +149,10 @@ impl TourSolver for LocalSearch {
 }
 
 /// Iterated local search: [`LocalSearch::or_opt`], then Lin–Kernighan chains to a local optimum,
-/// then kicks (three in four a double bridge of short consecutive blocks, one in four a segment
-/// swap between cuts near one another in the plane), each repaired by 2-opt, Or-opt and LK chains
-/// from the touched nodes only, under an iteration budget (reproducible) and a time limit (a
-/// safety net).
+/// then kicks (of every eight, five a double bridge of consecutive blocks, two a segment swap
+/// between cuts near one another in the plane, one a 3-opt move on three of the longest edges),
+/// each repaired by 2-opt, Or-opt and LK chains from the touched nodes only and kept if no
+/// longer, under an iteration budget (reproducible) and a time limit (a safety net).
 #[derive(Debug, Clone, Copy)]
 pub struct IteratedLocalSearch {
     neighbours: usize,
@@ -163,14 +163,16 @@ pub struct IteratedLocalSearch {
 }
 
 impl Default for IteratedLocalSearch {
-    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 30 nodes.
+    /// `k = 10`, the default iteration budget, a 10 s time limit, seed 0, blocks of ≤ 200 nodes
+    /// (measured on 64 TSPLIB instances of 100–2392 nodes in 2 s, `bench tsp`: ≤ 30 left four
+    /// 1.0–1.6 % above the optimum, ≤ 100 and ≤ 400 two, ≤ 200 none).
     fn default() -> Self {
         Self {
             neighbours: DEFAULT_NEIGHBOURS,
             iterations: None,
             time_limit_s: 10.0,
             seed: 0,
-            max_segment: 30,
+            max_segment: 200,
         }
     }
 }
@@ -263,7 +265,9 @@ impl TourSolver for IteratedLocalSearch {
             it += 1;
             e.tour.journal.clear();
             e.tour.record = true;
-            let kicked = if it.is_multiple_of(CLOSE_KICK_EVERY) {
+            let kicked = if it % LONG_KICK_EVERY == 1 {
+                e.kick_long(&mut rng)
+            } else if it.is_multiple_of(CLOSE_KICK_EVERY) {
                 e.kick_close(&mut rng)
             } else {
                 e.kick(&mut rng, self.max_segment)
@@ -292,6 +296,10 @@ impl TourSolver for IteratedLocalSearch {
         Ok(finish(problem, aug.cycle_to_route(&best), it, t0, termination))
     }
 }
+
+/// Of every this many kicks of [`IteratedLocalSearch`], one (the second) is a 3-opt move on
+/// three of the longest edges ([`Engine::kick_long`]).
+const LONG_KICK_EVERY: u64 = 8;
 
 /// Every this many kicks of [`IteratedLocalSearch`] is a segment swap between cuts near one
 /// another in the plane ([`Engine::kick_close`]) rather than a double bridge of consecutive
