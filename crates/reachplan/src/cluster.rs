@@ -18,8 +18,10 @@
 //!   target not reached from all of them moves to a cluster that reaches it so, else stays where
 //!   it is reached at all (fragile), else moves to a cluster that reaches it or opens a new one,
 //!   and is counted; (6) the refinement off the grid empties small clusters into neighbours
-//!   moved to a pose that reaches both ([`ClusterParams::refine`]); (7) [`robustness`] measures
-//!   what each base pose survives. With the default azimuth-window columns, steps (1)–(2) are
+//!   moved to a pose that reaches both ([`ClusterParams::refine`]); (7) optionally, each base
+//!   pose moves to where it survives the largest multiple of the tolerance
+//!   ([`ClusterParams::maximise_margin`]); (8) [`robustness`] measures what each base pose
+//!   survives. With the default azimuth-window columns, steps (1)–(2) are
 //!   one cover whose columns are base poses, and with a tolerance each column holds only the
 //!   targets it reaches robustly (asked lazily, `cover_robustly`), so step (5) has nothing left
 //!   to check but the fragile targets.
@@ -78,6 +80,9 @@ pub struct Clusters {
     /// Clusters emptied into a neighbour moved off the grid (`refine_by_merging`).
     #[serde(default)]
     pub refined_away: usize,
+    /// Base poses moved off the grid to a larger margin (`maximise_margins`).
+    #[serde(default)]
+    pub moved_for_margin: usize,
     /// Clusters turned to another yaw because the footprint collided.
     pub yaw_repairs: usize,
     /// Floor points banned because no allowed yaw cleared the footprint.
@@ -168,6 +173,9 @@ pub struct ClusterTimings {
     pub robust_reach_s: f64,
     /// Refinement off the grid.
     pub refine_s: f64,
+    /// Moving the base poses to their largest margin.
+    #[serde(default)]
+    pub margin_s: f64,
 }
 
 /// How the cover and the azimuth constraint are combined.
@@ -201,6 +209,9 @@ pub struct ClusterParams {
     /// the grid to a pose that reaches both clusters' targets as they were reached
     /// (`refine_by_merging`).
     pub refine: bool,
+    /// Then move each base pose whose targets are all reached robustly, off the grid, to where
+    /// it survives the largest multiple of the tolerance (`maximise_margins`).
+    pub maximise_margin: bool,
 }
 
 /// The circular range of a set of angles: `(start, width)`, the arc running counter-clockwise
@@ -497,6 +508,10 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
     let t = std::time::Instant::now();
     let refined_away = if params.refine { refine_by_merging(&cx, &mut clusters, &fragile) } else { 0 };
     timings.refine_s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let moved_for_margin =
+        if params.maximise_margin { maximise_margins(&cx, &mut clusters, &fragile) } else { 0 };
+    timings.margin_s = t.elapsed().as_secs_f64();
     for c in &mut clusters {
         c.targets.sort_unstable();
     }
@@ -505,6 +520,7 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         cover: summary,
         ik_repairs,
         refined_away,
+        moved_for_margin,
         yaw_repairs,
         banned_floor_points: banned_count,
         unreachable: lost,
@@ -624,6 +640,108 @@ fn refine_by_merging(cx: &Context, clusters: &mut Vec<Cluster>, fragile: &[bool]
     }
     clusters.retain(|c| !c.targets.is_empty());
     emptied
+}
+
+/// The margin search's first step, as a multiple of the tolerance; it halves down to
+/// [`MARGIN_SCALE_STEP`].
+const MARGIN_FIRST_STEP: f64 = 0.5;
+/// The margin's resolution, a multiple of the tolerance (as [`robustness`] resolves it).
+const MARGIN_SCALE_STEP: f64 = 0.125;
+/// The margin search's moves in (x, y, yaw) steps: staying first, then the 6 along one axis,
+/// the 12 along two, the 8 along three.
+const MARGIN_MOVES: [[i8; 3]; 27] = {
+    let mut out = [[0i8; 3]; 27];
+    let mut n = 0;
+    let mut l1 = 0;
+    while l1 <= 3 {
+        let mut c = 0;
+        while c < 27 {
+            let o = [(c / 9) as i8 - 1, (c / 3 % 3) as i8 - 1, (c % 3) as i8 - 1];
+            if (o[0].abs() + o[1].abs() + o[2].abs()) as usize == l1 {
+                out[n] = o;
+                n += 1;
+            }
+            c += 1;
+        }
+        l1 += 1;
+    }
+    out
+};
+
+/// Moves each base pose whose targets are all reached robustly (none `fragile`) to where it
+/// survives a larger multiple of the plan's tolerance, up to [`MAX_SURVIVED_SCALE`]: a pattern
+/// search in x, y and yaw ([`MARGIN_MOVES`], steps of 1/2, 1/4, 1/8 of the tolerance) that takes the first move when, at
+/// the new pose, the footprint is clear, every azimuth stays within the reach `Δφ_max` and every
+/// target is reached from the check poses of the next multiple ([`PlacementInputs::reaches_within`],
+/// 1/8 more), so the margin grows with each move and no target loses its robust reach. Nothing
+/// moves without a tolerance. Returns how many poses moved.
+fn maximise_margins(cx: &Context, clusters: &mut [Cluster], fragile: &[bool]) -> usize {
+    let unit = cx.tolerance;
+    if unit.is_zero() {
+        return 0;
+    }
+    let in_window = |p: &BasePose, t: usize| {
+        let az = effective_azimuth(cx.bigraph.azimuth[t], cx.frame.floor_point_of(p), cx.tips[t]);
+        wrap_angle(az - p.yaw - cx.frame.yaw_in_base).abs() <= 0.5 * cx.azimuth_width + 1e-9
+    };
+    let mut moved = 0;
+    for cl in clusters.iter_mut() {
+        if cl.targets.iter().any(|&t| fragile[t]) {
+            continue;
+        }
+        // The targets that failed last are asked first (the time changes, not the answer).
+        let mut asked = cl.targets.clone();
+        let test = |p: &BasePose, k: f64, asked: &[usize]| -> std::result::Result<(), Option<usize>> {
+            if !cx.footprint_free(p) || !asked.iter().all(|&t| in_window(p, t)) {
+                return Err(None);
+            }
+            let tol = unit.scaled(k);
+            asked.iter().find(|&&t| !cx.reaches_within(p, t, &tol)).map_or(Ok(()), |&t| Err(Some(t)))
+        };
+        let promote = |asked: &mut Vec<usize>, t: usize| {
+            if let Some(k) = asked.iter().position(|&x| x == t) {
+                asked[..=k].rotate_right(1);
+            }
+        };
+        let (mut pose, mut scale, mut step) = (cl.base, 1.0, MARGIN_FIRST_STEP);
+        while scale + MARGIN_SCALE_STEP <= MAX_SURVIVED_SCALE + 1e-9 && step >= MARGIN_SCALE_STEP - 1e-9 {
+            let next = scale + MARGIN_SCALE_STEP;
+            let (dx, dyaw) = (step * unit.xy_m, (step * unit.yaw_deg).to_radians());
+            let candidates: Vec<BasePose> = MARGIN_MOVES
+                .iter()
+                .map(|o| {
+                    let [i, j, k] = o.map(f64::from);
+                    BasePose::new(pose.x + i * dx, pose.y + j * dx, wrap_angle(pose.yaw + k * dyaw))
+                })
+                .collect();
+            // Staying and the axis moves first, then the rest: the first that holds is taken.
+            let mut found = None;
+            for range in [0..7, 7..27] {
+                let answers: Vec<_> =
+                    candidates[range.clone()].par_iter().map(|p| test(p, next, &asked)).collect();
+                found = answers.iter().position(|a| a.is_ok()).map(|k| candidates[range.start + k]);
+                for t in answers.into_iter().filter_map(|a| a.err().flatten()) {
+                    promote(&mut asked, t);
+                }
+                if found.is_some() {
+                    break;
+                }
+            }
+            match found {
+                Some(p) => {
+                    pose = p;
+                    scale = next;
+                }
+                None => step *= 0.5,
+            }
+        }
+        if pose != cl.base {
+            cl.base = pose;
+            cl.floor_point = cx.frame.floor_point_of(&pose);
+            moved += 1;
+        }
+    }
+    moved
 }
 
 fn summarize(params: &ClusterParams, cover: &CoverResult) -> CoverSummary {

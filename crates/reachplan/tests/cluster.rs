@@ -290,7 +290,7 @@ mod robustness {
         task: &Task,
         o: &reachplan::plan::Outcome,
         c: &PlanConfig,
-        tol: BaseTolerance,
+        tol_of: impl Fn(usize) -> BaseTolerance,
         samples: usize,
     ) -> Vec<(usize, usize)> {
         let robot = drill_robot();
@@ -299,7 +299,8 @@ mod robustness {
         let footprint = base.footprint.grown(c.collision.base_margin_m);
         let mut rng = ChaCha8Rng::seed_from_u64(17);
         let mut out = Vec::new();
-        for cl in &o.plan.clusters {
+        for (k, cl) in o.plan.clusters.iter().enumerate() {
+            let tol = tol_of(k);
             for &t in &cl.targets {
                 let target = &task.targets[t];
                 let tip = target.position - c.standoff_m * target.direction;
@@ -335,7 +336,7 @@ mod robustness {
             assert_eq!(r.tolerance, BaseTolerance::default());
             let fragile: Vec<usize> = r.per_base.iter().flat_map(|b| b.fragile_targets.clone()).collect();
             assert_eq!(r.robust_targets + fragile.len(), r.targets);
-            let failures: Vec<(usize, usize)> = sampled_failures(&task, &o, &c, r.tolerance, 64)
+            let failures: Vec<(usize, usize)> = sampled_failures(&task, &o, &c, |_| r.tolerance, 64)
                 .into_iter()
                 .filter(|(t, _)| !fragile.contains(t))
                 .collect();
@@ -367,7 +368,7 @@ mod robustness {
         let plain = plan(&task, &PlanConfig { base_tolerance: BaseTolerance::ZERO, ..c.clone() });
         let p = &plain.plan.metrics.robustness;
         assert!(p.robust_targets < p.targets, "{}", p.summary());
-        assert!(!sampled_failures(&task, &plain, &c, BaseTolerance::default(), 64).is_empty());
+        assert!(!sampled_failures(&task, &plain, &c, |_| BaseTolerance::default(), 64).is_empty());
     }
 
     #[test]
@@ -396,6 +397,44 @@ mod robustness {
     }
 
     #[test]
+    fn moving_the_poses_for_margin_widens_what_they_survive_and_loses_no_target() {
+        // The wing's 3 poses survive the tolerance itself (±2 cm, ±1°) as the cover picks them;
+        // moved for margin, each survives at least that and the three together more, the same
+        // targets each, and what each is said to survive holds at 64 random poses per target.
+        let task = scenarios::wing();
+        let c = config_to(Stage::Cluster);
+        let mut m = c.clone();
+        m.cluster.maximise_margin = true;
+        let (a, b) = (plan(&task, &c), plan(&task, &m));
+        let targets = |o: &reachplan::plan::Outcome| {
+            o.plan.clusters.iter().map(|c| c.targets.clone()).collect::<Vec<_>>()
+        };
+        assert_eq!(targets(&a), targets(&b));
+        assert_eq!((a.plan.metrics.moved_for_margin, b.plan.metrics.moved_for_margin), (0, 3));
+        let survives = |o: &reachplan::plan::Outcome| -> Vec<BaseTolerance> {
+            let per_base = &o.plan.metrics.robustness.per_base;
+            (0..o.plan.clusters.len())
+                .map(|k| per_base.iter().find(|r| r.cluster == k).unwrap().survives)
+                .collect()
+        };
+        let (sa, sb) = (survives(&a), survives(&b));
+        for (k, (x, y)) in sa.iter().zip(&sb).enumerate() {
+            assert!(
+                y.xy_m >= x.xy_m - 1e-12 && y.xy_m >= BaseTolerance::default().xy_m,
+                "pose {k}: {x:?} → {y:?}"
+            );
+        }
+        let total = |s: &[BaseTolerance]| s.iter().map(|t| t.xy_m).sum::<f64>();
+        assert!(total(&sb) > total(&sa) + 0.01, "{sa:?} → {sb:?}");
+        assert_eq!(b.plan.metrics.robustness.robust_targets, 336);
+        let failures = sampled_failures(&task, &b, &m, |k| sb[k], 64);
+        assert!(
+            failures.is_empty(),
+            "targets fail inside the box each pose is said to survive: {failures:?}"
+        );
+    }
+
+    #[test]
     fn a_plan_made_without_a_tolerance_on_the_exact_bigraph_is_caught_fragile() {
         // The negative control: 3 base poses on the exact bigraph at 0.05 m, the first 5 cm
         // nearer the table than the geometric plan's, with no tolerance.
@@ -409,7 +448,7 @@ mod robustness {
         assert_eq!(o.plan.clusters.len(), 3);
         let r = &o.plan.metrics.robustness;
         assert!(r.robust_targets < r.targets, "{}", r.summary());
-        let failures = sampled_failures(&task, &o, &c, BaseTolerance::default(), 64);
+        let failures = sampled_failures(&task, &o, &c, |_| BaseTolerance::default(), 64);
         assert!(failures.len() > 100, "only {} targets fail at sampled poses", failures.len());
     }
 }

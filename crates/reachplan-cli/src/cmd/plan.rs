@@ -81,6 +81,11 @@ pub struct Args {
     #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
           action = clap::ArgAction::Set, value_name = "on|off")]
     refine: bool,
+    /// Then move each base pose whose targets are all reached robustly, off the grid, to where
+    /// it survives the largest multiple of the localisation tolerance (up to 4×).
+    #[arg(long, default_value = "off", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    maximise_margin: bool,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -297,6 +302,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             solver: a.solver,
             cover_time_limit_s: a.cover_time_limit_s,
             refine: a.refine,
+            maximise_margin: a.maximise_margin,
         },
         sequence: SequenceConfig {
             target_tour: a.target_tour,
@@ -402,6 +408,10 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     if refined > 0 {
         emptied += &format!("; {refined} emptied by the refinement off the grid");
     }
+    let moved = p.metrics.moved_for_margin;
+    if moved > 0 {
+        emptied += &format!("; {moved} moved off the grid to a larger margin");
+    }
     // With a tolerance the azimuth-window columns hold the targets they reach robustly.
     let robust_columns = !p.metrics.robustness.tolerance.is_zero()
         && config.cluster.method == reachplan::cluster::ClusterMethod::AzimuthColumns;
@@ -481,7 +491,7 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         }
     }
     outln!(
-        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, robust reach {:.1}, split {:.1}, IK check {:.1}, refinement {:.1}, robustness {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
+        "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, robust reach {:.1}, split {:.1}, IK check {:.1}, refinement {:.1}, margin {:.1}, robustness {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
         t.database_s,
         if t.database_cached { " (cached)" } else { " (built)" },
         t.planning_s * 1e3,
@@ -491,6 +501,7 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         t.azimuth_split_s * 1e3,
         t.ik_check_s * 1e3,
         t.refine_s * 1e3,
+        t.margin_s * 1e3,
         t.robustness_s * 1e3,
         t.tours_s * 1e3,
         t.ik_s * 1e3,

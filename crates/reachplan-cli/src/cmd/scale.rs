@@ -72,6 +72,7 @@ fn config(a: &Args) -> PlanConfig {
             solver: a.solver,
             cover_time_limit_s: a.cover_time_limit_s,
             refine: false,
+            maximise_margin: false,
             ..ClusterConfig::default()
         },
         seed: a.seed,

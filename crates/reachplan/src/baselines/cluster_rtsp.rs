@@ -305,6 +305,7 @@ pub fn plan(
         cover: summary,
         ik_repairs: 0,
         refined_away: 0,
+        moved_for_margin: 0,
         yaw_repairs: 0,
         banned_floor_points: 0,
         unreachable: lost,

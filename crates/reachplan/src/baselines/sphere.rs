@@ -197,6 +197,7 @@ pub fn cluster(inputs: &PlacementInputs, method: &str) -> Result<Clusters> {
         clusters,
         ik_repairs: repairs,
         refined_away: 0,
+        moved_for_margin: 0,
         yaw_repairs: 0,
         banned_floor_points: 0,
         unreachable: lost,

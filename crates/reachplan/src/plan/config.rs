@@ -82,6 +82,10 @@ pub struct ClusterConfig {
     /// After the cover, empty the smallest clusters into neighbours moved off the grid
     /// ([`crate::cluster::ClusterParams::refine`]).
     pub refine: bool,
+    /// Then move each base pose, off the grid, to where it survives the largest multiple of the
+    /// localisation tolerance ([`crate::cluster::ClusterParams::maximise_margin`]). Off by
+    /// default: it moves poses the cover chose, and costs planning time.
+    pub maximise_margin: bool,
 }
 
 impl Default for ClusterConfig {
@@ -91,6 +95,7 @@ impl Default for ClusterConfig {
             solver: SolverKind::Lrg,
             cover_time_limit_s: 10.0,
             refine: true,
+            maximise_margin: false,
         }
     }
 }

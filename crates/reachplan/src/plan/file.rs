@@ -108,6 +108,9 @@ pub struct Metrics {
     /// Clusters emptied into a neighbour moved off the grid by the refinement.
     #[serde(default)]
     pub refined_away: usize,
+    /// Base poses moved off the grid to a larger margin (`cluster.maximise_margin`).
+    #[serde(default)]
+    pub moved_for_margin: usize,
     /// Clusters turned to another yaw to clear the footprint.
     pub yaw_repairs: usize,
     /// Floor points banned (footprint) and the cover solved again.
@@ -322,6 +325,9 @@ pub struct Timing {
     /// Refinement off the grid.
     #[serde(default)]
     pub refine_s: f64,
+    /// Moving the base poses to their largest margin.
+    #[serde(default)]
+    pub margin_s: f64,
     /// What each base pose survives of the localisation error (the robustness figure).
     #[serde(default)]
     pub robustness_s: f64,

@@ -56,6 +56,7 @@ impl PlacementMethod for CoverPlacement {
             solver: c.solver,
             limits: Limits::default().with_time_limit_s(c.cover_time_limit_s)?.with_seed(config.seed),
             refine: c.refine,
+            maximise_margin: c.maximise_margin,
         };
         let (clusters, timing) = cluster::assign(inputs, &params)?;
         Ok(Placement { clusters, sequence: None, figures: None, timing })

@@ -186,6 +186,7 @@ pub fn run(
     timing.azimuth_split_s = placement.timing.split_s;
     timing.robust_reach_s = placement.timing.robust_reach_s;
     timing.refine_s = placement.timing.refine_s;
+    timing.margin_s = placement.timing.margin_s;
     timing.ik_check_s = placement.timing.ik_check_s;
     let robustness = timed(&mut timing.robustness_s, || {
         let per_base =
@@ -648,6 +649,7 @@ fn assemble(
             bigraph_edges: bigraph.edges(),
             ik_repairs: clusters.ik_repairs,
             refined_away: clusters.refined_away,
+            moved_for_margin: clusters.moved_for_margin,
             yaw_repairs: clusters.yaw_repairs,
             banned_floor_points: clusters.banned_floor_points,
             robustness,
