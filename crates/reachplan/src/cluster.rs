@@ -396,6 +396,13 @@ impl Context<'_> {
     fn free_yaw(&self, f: u32, start: f64, width: f64) -> Option<(f64, bool)> {
         self.inputs.free_yaw(self.bigraph.floor.points[f as usize], start, width)
     }
+
+    /// Whether target `t`'s azimuth is within the reach `Δφ_max` of pose `p`'s heading, as in
+    /// the cover's clusters.
+    fn in_window(&self, p: &BasePose, t: usize) -> bool {
+        let az = effective_azimuth(self.bigraph.azimuth[t], self.frame.floor_point_of(p), self.tips[t]);
+        wrap_angle(az - p.yaw - self.frame.yaw_in_base).abs() <= 0.5 * self.azimuth_width + 1e-9
+    }
 }
 
 /// Solves the cover and forms the clusters.
@@ -561,11 +568,6 @@ fn refine_by_merging(cx: &Context, clusters: &mut Vec<Cluster>, fragile: &[bool]
         }
     }
     offsets.sort_by_key(|o| (o[0].abs() + o[1].abs() + o[2].abs(), *o));
-    // Every azimuth within the reach Δφ_max of the pose's heading, as in the cover's clusters.
-    let in_window = |p: &BasePose, t: usize| {
-        let az = effective_azimuth(cx.bigraph.azimuth[t], cx.frame.floor_point_of(p), cx.tips[t]);
-        wrap_angle(az - p.yaw - cx.frame.yaw_in_base).abs() <= 0.5 * cx.azimuth_width + 1e-9
-    };
     let holds =
         |p: &BasePose, t: usize| if fragile[t] { cx.reaches(p, t) } else { cx.reaches_robustly(p, t) };
     let mut order: Vec<usize> = (0..clusters.len()).collect();
@@ -607,7 +609,7 @@ fn refine_by_merging(cx: &Context, clusters: &mut Vec<Cluster>, fragile: &[bool]
             let mut asked: Vec<usize> = small.iter().chain(host).copied().collect();
             let test = |p: &BasePose, asked: &[usize]| -> std::result::Result<(), Option<usize>> {
                 let cheap = cx.footprint_free(p)
-                    && asked.iter().all(|&t| in_window(p, t))
+                    && asked.iter().all(|&t| cx.in_window(p, t))
                     && small.iter().all(|&t| cx.reaches_ik(p, t));
                 if !cheap {
                     return Err(None);
@@ -680,10 +682,6 @@ fn maximise_margins(cx: &Context, clusters: &mut [Cluster], fragile: &[bool]) ->
     if unit.is_zero() {
         return 0;
     }
-    let in_window = |p: &BasePose, t: usize| {
-        let az = effective_azimuth(cx.bigraph.azimuth[t], cx.frame.floor_point_of(p), cx.tips[t]);
-        wrap_angle(az - p.yaw - cx.frame.yaw_in_base).abs() <= 0.5 * cx.azimuth_width + 1e-9
-    };
     let mut moved = 0;
     for cl in clusters.iter_mut() {
         if cl.targets.iter().any(|&t| fragile[t]) {
@@ -692,7 +690,7 @@ fn maximise_margins(cx: &Context, clusters: &mut [Cluster], fragile: &[bool]) ->
         // The targets that failed last are asked first (the time changes, not the answer).
         let mut asked = cl.targets.clone();
         let test = |p: &BasePose, k: f64, asked: &[usize]| -> std::result::Result<(), Option<usize>> {
-            if !cx.footprint_free(p) || !asked.iter().all(|&t| in_window(p, t)) {
+            if !cx.footprint_free(p) || !asked.iter().all(|&t| cx.in_window(p, t)) {
                 return Err(None);
             }
             let tol = unit.scaled(k);

@@ -181,14 +181,7 @@ impl Grid {
                             }
                             let q = self.pts[j as usize];
                             let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-                            if top.len() == k && (d2, j) >= top[k - 1] {
-                                continue;
-                            }
-                            let at = top.partition_point(|&x| x < (d2, j));
-                            if top.len() == k {
-                                top.pop();
-                            }
-                            top.insert(at, (d2, j));
+                            keep_smallest(&mut top, k, (d2, j));
                         }
                     }
                     x += step;
@@ -231,16 +224,7 @@ impl Grid {
                                 _ if dx < 0.0 && dy <= 0.0 => 2,
                                 _ => 3,
                             };
-                            let t = &mut top[quadrant];
-                            let d2 = dx * dx + dy * dy;
-                            if t.len() == q && (d2, j) >= t[q - 1] {
-                                continue;
-                            }
-                            let at = t.partition_point(|&x| x < (d2, j));
-                            if t.len() == q {
-                                t.pop();
-                            }
-                            t.insert(at, (d2, j));
+                            keep_smallest(&mut top[quadrant], q, (dx * dx + dy * dy, j));
                         }
                     }
                     x += step;
@@ -250,6 +234,18 @@ impl Grid {
         out.clear();
         out.extend(top.iter().flatten().map(|x| x.1));
     }
+}
+
+/// Inserts `x` into `top`, ascending and at most `k` long, if it is among the `k` smallest.
+fn keep_smallest(top: &mut Vec<(f64, u32)>, k: usize, x: (f64, u32)) {
+    if top.len() == k && x >= top[k - 1] {
+        return;
+    }
+    let at = top.partition_point(|&y| y < x);
+    if top.len() == k {
+        top.pop();
+    }
+    top.insert(at, x);
 }
 
 #[cfg(test)]
