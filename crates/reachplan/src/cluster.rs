@@ -672,11 +672,11 @@ const MARGIN_MOVES: [[i8; 3]; 27] = {
 
 /// Moves each base pose whose targets are all reached robustly (none `fragile`) to where it
 /// survives a larger multiple of the plan's tolerance, up to [`MAX_SURVIVED_SCALE`]: a pattern
-/// search in x, y and yaw ([`MARGIN_MOVES`], steps of 1/2, 1/4, 1/8 of the tolerance) that takes the first move when, at
-/// the new pose, the footprint is clear, every azimuth stays within the reach `Δφ_max` and every
-/// target is reached from the check poses of the next multiple ([`PlacementInputs::reaches_within`],
-/// 1/8 more), so the margin grows with each move and no target loses its robust reach. Nothing
-/// moves without a tolerance. Returns how many poses moved.
+/// search in x, y and yaw ([`MARGIN_MOVES`], steps of 1/2, 1/4, 1/8 of the tolerance) that
+/// takes the first move where the footprint is clear, every azimuth stays within the reach
+/// `Δφ_max` and every target is reached from the check poses of the next multiple, 1/8 more
+/// ([`PlacementInputs::reaches_within`]); so the margin grows with each move and no target
+/// loses its robust reach. Nothing moves without a tolerance. Returns how many poses moved.
 fn maximise_margins(cx: &Context, clusters: &mut [Cluster], fragile: &[bool]) -> usize {
     let unit = cx.tolerance;
     if unit.is_zero() {
