@@ -563,10 +563,11 @@ impl<'a, M: Metric> Engine<'a, M> {
     /// A 3-opt move on three of the tour's [`LONG_EDGES`] longest edges, drawn at random: the
     /// cycle `A B C`, cut at the three, reconnected in the best of the four ways that replace
     /// all three edges (`A C B`, `A C' B`, `A C B'`, `A B' C'`; `'` reversed; two edges where
-    /// a segment is one node), improving or not. Where the tour joins clusters of points, the edges between clusters are the
-    /// longest, and this kick reorders how the clusters are joined, which kicks of nearby cuts
-    /// do not. Returns false, changing nothing, when the tour has fewer than `4 LONG_EDGES`
-    /// nodes or every reconnection would use a forbidden edge.
+    /// a segment is one node), improving or not. Where the tour joins clusters of points, the
+    /// edges between clusters are the longest, and this kick reorders how the clusters are
+    /// joined, which kicks of nearby cuts do not. Returns false, changing nothing, when the
+    /// tour has fewer than `4 LONG_EDGES` nodes or every reconnection would use a forbidden
+    /// edge.
     pub(super) fn kick_long(&mut self, rng: &mut ChaCha8Rng) -> bool {
         let n = self.tour.n();
         if n < 4 * LONG_EDGES {
