@@ -33,8 +33,9 @@
 //! uncovered rows. The bound is rounded up for integral costs. The schedule is fixed by the seed
 //! and iteration counts, so the answer is deterministic unless the time limit (default 2 s)
 //! stops it. Measured on OR-Library (2 shared cores): mean gap to best known 0.09–0.14 %
-//! weighted (0.8–1.1 s mean; 1.0 s with the bound phase), 1.6–1.8 % unit cost (1.6–1.8 s mean; 1.7–2.0 % before the root
-//! phase priced every column for unit costs) over the 65 instances.
+//! weighted (0.8–1.1 s mean; 1.0 s with the bound phase), 1.6–1.8 % unit cost (1.6–1.8 s
+//! mean; 1.7–2.0 % before the root phase priced every column for unit costs) over the 65
+//! instances.
 
 use std::collections::BinaryHeap;
 use std::time::Instant;
@@ -180,7 +181,7 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
         return LrgOutcome { cols: Vec::new(), lb: 0.0, u: Vec::new(), iters: 0, status: Status::Optimal };
     }
     let local = p.is_unicost() && solver.local_search_steps > 0;
-    let (ctx, mut inc, u_star) = if local {
+    let (mut ctx, mut inc, u_star) = if local {
         // Unit costs: the row-weighting local search is the stronger method (the Lagrangian
         // bound is weak there), so it gets the second core from the start.
         let proved = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -229,7 +230,6 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
             (c, if ib.cost < ia.cost - 1e-9 { ib } else { ia }, u)
         }
     };
-    let mut ctx = ctx;
     if ctx.stop.is_none() {
         bound_phase(&mut ctx, &inc, &u_star);
     }

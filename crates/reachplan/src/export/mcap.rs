@@ -79,7 +79,7 @@ fn marker(ns: &str, id: usize, kind: u8, points: Vec<Value>, scale: [f64; 3], rg
 
 /// The colour of cluster `c`, as the report draws it (`[r, g, b]` in 0–1).
 fn cluster_rgb(c: usize) -> [f64; 3] {
-    let p = crate::report::svg::PALETTE[c % crate::report::svg::PALETTE.len()];
+    let p = crate::report::svg::cluster_colour(c);
     [p.0, p.1, p.2].map(|v| f64::from(v) / 255.0)
 }
 

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 
 use super::robot_view::{self, Frame2, Outline, View};
-use super::svg::{PALETTE, clusters_svg};
+use super::svg::{cluster_colour, clusters_svg};
 use crate::plan::Outcome;
 use crate::robot::Robot;
 use crate::task::Task;
@@ -201,7 +201,7 @@ pub fn report_html(
         let _ = writeln!(
             h,
             "<tr><td><span class=\"swatch\" style=\"background:{}\"></span>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.1}</td><td>{}</td><td>{}</td></tr>",
-            hex(PALETTE[k % PALETTE.len()]),
+            hex(cluster_colour(k)),
             k + 1,
             c.base.x,
             c.base.y,
@@ -243,7 +243,7 @@ pub fn report_html(
             let x = 740.0 * ph.start_s / total;
             let w = (740.0 * (ph.end_s - ph.start_s) / total).max(0.5);
             let colour = match ph.cluster {
-                Some(c) => hex(PALETTE[c % PALETTE.len()]),
+                Some(c) => hex(cluster_colour(c)),
                 None => "#999999".into(),
             };
             let _ = write!(
@@ -312,7 +312,7 @@ fn robot_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
             Some(v) => (v.joints, format!("visit of target {}", esc(&p.targets[v.target].name))),
             None => (robot.home.arm, "home configuration (no sequence yet)".to_string()),
         };
-        let colour = hex(PALETTE[c % PALETTE.len()]);
+        let colour = hex(cluster_colour(c));
         let _ = write!(
             h,
             "<h3 style=\"font-size:14px\"><span class=\"swatch\" style=\"background:{colour}\"></span>Base pose {}: ({:+.2}, {:+.2}) m, yaw {:+.1}°, {} targets; the arm at the {which}</h3>\n<div class=\"views\" data-cluster=\"{c}\">",
@@ -391,7 +391,7 @@ fn replay_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     // Each cluster's targets in its colour, the unreachable ones grey.
     let mut dots = target_dots(task, &outcome.plan.unreachable, View::Top, &f, "#444", 1.5);
     for (c, cl) in outcome.plan.clusters.iter().enumerate() {
-        dots += &target_dots(task, &cl.targets, View::Top, &f, &hex(PALETTE[c % PALETTE.len()]), 1.5);
+        dots += &target_dots(task, &cl.targets, View::Top, &f, &hex(cluster_colour(c)), 1.5);
     }
     let items: Vec<(&str, &Outline)> = scene_o.iter().map(|(k, o)| (*k, o)).collect();
     let mut svg = view_svg(&items, &f, (width, height), &dots);

@@ -21,6 +21,11 @@ pub const PALETTE: [RGBColor; 10] = [
     RGBColor(23, 190, 207),
 ];
 
+/// The colour of cluster (or series) `k`: [`PALETTE`], repeating.
+pub fn cluster_colour(k: usize) -> RGBColor {
+    PALETTE[k % PALETTE.len()]
+}
+
 /// The clusters plot as an SVG document.
 pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
     let plan = &outcome.plan;
@@ -102,7 +107,7 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         }
         // Targets by cluster; unreachable ones as black crosses.
         for (k, cl) in plan.clusters.iter().enumerate() {
-            let col = PALETTE[k % PALETTE.len()];
+            let col = cluster_colour(k);
             let _ = c.draw_series(cl.targets.iter().map(|&t| {
                 let p = task.targets[t].position;
                 Circle::new((p.x, p.y), 3, col.filled())
@@ -125,7 +130,7 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         // Bases: footprint, yaw arrow, the floor point.
         if let Some(base) = &robot.base {
             for (k, cl) in plan.clusters.iter().enumerate() {
-                let col = PALETTE[k % PALETTE.len()];
+                let col = cluster_colour(k);
                 let corners = base.footprint.corners(&cl.base);
                 let mut ring: Vec<(f64, f64)> = corners.iter().map(|p| (p[0], p[1])).collect();
                 ring.push(ring[0]);
@@ -186,7 +191,7 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(String, 
         };
         let _ = c.configure_mesh().x_desc(x_label).y_desc(y_label).draw();
         for (k, (name, data)) in series.iter().enumerate() {
-            let col = PALETTE[k % PALETTE.len()];
+            let col = cluster_colour(k);
             if let Ok(a) = c.draw_series(LineSeries::new(data.iter().copied(), col.stroke_width(2))) {
                 a.label(name.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], col.stroke_width(2)));

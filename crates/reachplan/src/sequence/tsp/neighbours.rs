@@ -146,6 +146,28 @@ impl Grid {
         (((p[a] - self.lo[a]) / self.cell) as usize).min(self.side[a] - 1)
     }
 
+    /// Calls `f` with every point in the cells of ring `r` around cell `(cx, cy)` (the cells at
+    /// Chebyshev distance `r`; the cell itself for `r = 0`) that lie in the grid.
+    fn for_ring(&self, cx: isize, cy: isize, r: isize, mut f: impl FnMut(u32)) {
+        for y in cy - r..=cy + r {
+            if y < 0 || y >= self.side[1] as isize {
+                continue;
+            }
+            let ring_row = y == cy - r || y == cy + r;
+            let step = if ring_row || r == 0 { 1 } else { 2 * r };
+            let mut x = cx - r;
+            while x <= cx + r {
+                if x >= 0 && x < self.side[0] as isize {
+                    let c = y as usize * self.side[0] + x as usize;
+                    for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
+                        f(j);
+                    }
+                }
+                x += step;
+            }
+        }
+    }
+
     fn cell_of(&self, p: &[f64; 2]) -> usize {
         self.coord(p, 1) * self.side[0] + self.coord(p, 0)
     }
@@ -165,28 +187,12 @@ impl Grid {
                     break;
                 }
             }
-            for y in cy - r..=cy + r {
-                if y < 0 || y >= self.side[1] as isize {
-                    continue;
+            self.for_ring(cx, cy, r, |j| {
+                if j != i {
+                    let q = self.pts[j as usize];
+                    keep_smallest(&mut top, k, ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2), j));
                 }
-                let ring_row = y == cy - r || y == cy + r;
-                let step = if ring_row || r == 0 { 1 } else { 2 * r };
-                let mut x = cx - r;
-                while x <= cx + r {
-                    if x >= 0 && x < self.side[0] as isize {
-                        let c = y as usize * self.side[0] + x as usize;
-                        for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                            if j == i {
-                                continue;
-                            }
-                            let q = self.pts[j as usize];
-                            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-                            keep_smallest(&mut top, k, (d2, j));
-                        }
-                    }
-                    x += step;
-                }
-            }
+            });
         }
         out.clear();
         out.extend(top.iter().map(|x| x.1));
@@ -204,32 +210,18 @@ impl Grid {
             if top.iter().all(|t| t.len() == q && reach * reach > t[q - 1].0) {
                 break;
             }
-            for y in cy - r..=cy + r {
-                if y < 0 || y >= self.side[1] as isize {
-                    continue;
-                }
-                let ring_row = y == cy - r || y == cy + r;
-                let step = if ring_row || r == 0 { 1 } else { 2 * r };
-                let mut x = cx - r;
-                while x <= cx + r {
-                    if x >= 0 && x < self.side[0] as isize {
-                        let c = y as usize * self.side[0] + x as usize;
-                        for &j in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                            let o = self.pts[j as usize];
-                            let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
-                            let quadrant = match (dx, dy) {
-                                _ if dx == 0.0 && dy == 0.0 => continue,
-                                _ if dx > 0.0 && dy >= 0.0 => 0,
-                                _ if dx <= 0.0 && dy > 0.0 => 1,
-                                _ if dx < 0.0 && dy <= 0.0 => 2,
-                                _ => 3,
-                            };
-                            keep_smallest(&mut top[quadrant], q, (dx * dx + dy * dy, j));
-                        }
-                    }
-                    x += step;
-                }
-            }
+            self.for_ring(cx, cy, r, |j| {
+                let o = self.pts[j as usize];
+                let (dx, dy) = (o[0] - p[0], o[1] - p[1]);
+                let quadrant = match (dx, dy) {
+                    _ if dx == 0.0 && dy == 0.0 => return,
+                    _ if dx > 0.0 && dy >= 0.0 => 0,
+                    _ if dx <= 0.0 && dy > 0.0 => 1,
+                    _ if dx < 0.0 && dy <= 0.0 => 2,
+                    _ => 3,
+                };
+                keep_smallest(&mut top[quadrant], q, (dx * dx + dy * dy, j));
+            });
         }
         out.clear();
         out.extend(top.iter().flatten().map(|x| x.1));
