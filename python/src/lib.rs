@@ -110,8 +110,11 @@ fn json_to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
     py.import("json")?.call_method1("loads", (v.to_string(),))
 }
 
-fn joints6(q: &[f64], what: &str) -> PyResult<[f64; 6]> {
-    <[f64; 6]>::try_from(q).map_err(|_| fail(format!("{what}: six joint values, got {}", q.len())))
+fn joints_of(q: &[f64], dof: usize, what: &str) -> PyResult<reachplan::robot::Joints> {
+    if q.len() != dof {
+        return Err(fail(format!("{what}: {dof} joint values, got {}", q.len())));
+    }
+    Ok(reachplan::robot::Joints::from_slice(q))
 }
 
 fn pose6(v: Option<Vec<f64>>, what: &str) -> PyResult<XyzRpy> {
@@ -128,11 +131,12 @@ fn pose6(v: Option<Vec<f64>>, what: &str) -> PyResult<XyzRpy> {
     }
 }
 
-fn per_joint(v: Option<Vec<f64>>, what: &str) -> PyResult<Option<[f64; 6]>> {
-    match v.as_deref() {
-        None => Ok(None),
-        Some([x]) => Ok(Some([*x; 6])),
-        Some(q) => joints6(q, what).map(Some),
+fn per_joint(v: Option<Vec<f64>>, what: &str) -> PyResult<Option<Vec<f64>>> {
+    match v {
+        Some(q) if q.is_empty() || q.len() > reachplan::robot::MAX_JOINTS => {
+            Err(fail(format!("{what}: one value, or one per joint, got {}", q.len())))
+        }
+        v => Ok(v),
     }
 }
 
@@ -211,10 +215,7 @@ impl Robot {
             mount: pose6(mount, "mount")?,
             tool: pose6(tool, "tool")?,
             base,
-            home: HomeSpec {
-                base: home_base,
-                arm_deg: home_deg.as_deref().map(|q| joints6(q, "home_deg")).transpose()?.unwrap_or_default(),
-            },
+            home: HomeSpec { base: home_base, arm_deg: per_joint(home_deg, "home_deg")? },
             geometry: Default::default(),
         };
         let (inner, notes) = file.build_noted(&path.display().to_string(), Path::new("")).map_err(err)?;
@@ -283,7 +284,7 @@ impl Robot {
 
     /// Forward kinematics: the flange (tip link) in the arm's root frame, a 4×4 matrix.
     fn fk<'py>(&self, py: Python<'py>, q: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(matrix4(py, &self.inner.arm.fk(&joints6(&q, "q")?)))
+        Ok(matrix4(py, &self.inner.arm.fk(&joints_of(&q, self.inner.arm.dof(), "q")?)))
     }
 
     /// The tool tip in the world for a base pose `(x, y, yaw)` (default: the home base), 4×4.
@@ -295,7 +296,7 @@ impl Robot {
         base: Option<(f64, f64, f64)>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let b = base.map_or(self.inner.home.base, |(x, y, yaw)| BasePose::new(x, y, yaw));
-        Ok(matrix4(py, &self.inner.tool_pose(&b, &joints6(&q, "q")?)))
+        Ok(matrix4(py, &self.inner.tool_pose(&b, &joints_of(&q, self.inner.arm.dof(), "q")?)))
     }
 
     fn __repr__(&self) -> String {
@@ -321,7 +322,7 @@ fn ik<'py>(
         .ok_or_else(|| fail("direction: the direction is zero"))?;
     let step = RollStep::from_degrees(roll_step_deg).map_err(err)?;
     let configs = py.detach(|| r.ik_target(&b, DVec3::from(position), d, step));
-    rows(py, configs.iter().flat_map(|c| c.joints).collect(), 6)
+    rows(py, configs.iter().flat_map(|c| c.joints.to_vec()).collect(), r.arm.dof())
 }
 
 /// The names of the built-in robots.
@@ -539,6 +540,13 @@ struct Plan {
     robot: reachplan::robot::Robot,
 }
 
+impl Plan {
+    /// The robot's number of joints (the width of the joint arrays).
+    fn dof(&self) -> usize {
+        self.robot.arm.dof()
+    }
+}
+
 #[pymethods]
 impl Plan {
     /// Base poses `(C, 3)`: x, y (m), yaw (rad), one per cluster.
@@ -581,10 +589,10 @@ impl Plan {
     #[getter]
     fn visit_joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v = self.outcome.plan.visits.as_deref().unwrap_or(&[]);
-        rows(py, v.iter().flat_map(|v| v.joints).collect(), 6)
+        rows(py, v.iter().flat_map(|v| v.joints.to_vec()).collect(), self.dof())
     }
 
-    /// The trajectory `(S, 10)`: t (s), base x, y (m), yaw (rad), six joints (rad); empty
+    /// The trajectory `(S, 4 + n)`: t (s), base x, y (m), yaw (rad), the n joints (rad); empty
     /// before the motion stage.
     #[getter]
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -593,23 +601,23 @@ impl Plan {
         for s in s {
             out.push(s.t);
             out.extend(s.base);
-            out.extend(s.joints);
+            out.extend(s.joints.iter());
         }
-        rows(py, out, 10)
+        rows(py, out, 4 + self.dof())
     }
 
     /// Joint velocities `(S, 6)` at the trajectory's samples, rad/s.
     #[getter]
     fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let s = self.outcome.plan.trajectory.as_deref().unwrap_or(&[]);
-        rows(py, s.iter().flat_map(|s| s.velocities).collect(), 6)
+        rows(py, s.iter().flat_map(|s| s.velocities.to_vec()).collect(), self.dof())
     }
 
     /// Joint accelerations `(S, 6)` at the trajectory's samples, rad/s².
     #[getter]
     fn accelerations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let s = self.outcome.plan.trajectory.as_deref().unwrap_or(&[]);
-        rows(py, s.iter().flat_map(|s| s.accelerations).collect(), 6)
+        rows(py, s.iter().flat_map(|s| s.accelerations.to_vec()).collect(), self.dof())
     }
 
     /// Per sample, its phase: `transfer`, `approach`, `dwell`, `retract`, `base`, `whole_body`.

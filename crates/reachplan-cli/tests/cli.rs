@@ -74,7 +74,7 @@ fn ik_pose_json_solutions_reproduce_the_pose() {
     );
     for s in sols {
         let q: Vec<f64> = s.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-        let (dp, dr) = arm.fk(&std::array::from_fn(|i| q[i])).distance(&want);
+        let (dp, dr) = arm.fk(&reachplan::robot::Joints::from_slice(&q)).distance(&want);
         assert!(dp < 1e-9 && dr < 1e-9, "{q:?}");
     }
 }

@@ -54,7 +54,7 @@ fn hull_robot() -> Robot {
             }
         })
         .collect();
-    let names = std::array::from_fn(|f| format!("link {f}"));
+    let names = (0..7).map(|f| format!("link {f}")).collect();
     let tool = robot.geometry.tool.clone();
     robot.geometry = RobotGeometry::from_shapes(names, links, tool, radii).unwrap().0;
     robot

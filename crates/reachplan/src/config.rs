@@ -17,7 +17,7 @@ use crate::error::{Error, Location, Result};
 use crate::plan::PlanConfig;
 use crate::plan::config::MOVED_KEYS;
 use crate::plan::config::resolve_home;
-use crate::robot::{BasePose, HomeOverride, HomeSource, Robot, description, presets};
+use crate::robot::{BasePose, HomeOverride, HomeSource, Joints, MAX_JOINTS, Robot, description, presets};
 use crate::task::{Task, scenarios};
 
 /// The annotated template `reachplan init` writes (every value is the default).
@@ -54,7 +54,7 @@ pub struct HomeTable {
     /// Base `[x_m, y_m, yaw_deg]`.
     pub base: Option<[f64; 3]>,
     /// Arm joints, degrees.
-    pub arm_deg: Option<[f64; 6]>,
+    pub arm_deg: Option<Vec<f64>>,
 }
 
 /// A run configuration.
@@ -167,6 +167,12 @@ impl RunConfig {
                 return Err(Error::parse(Location::file(source).with_field(key), "values must be finite"));
             }
         }
+        if arm.len() > MAX_JOINTS {
+            return Err(Error::parse(
+                Location::file(source).with_field("home.arm_deg"),
+                format!("{} joint values: an arm has at most {MAX_JOINTS}", arm.len()),
+            ));
+        }
         if c.robot.preset.is_some() && c.robot.file.is_some() {
             return Err(Error::parse(
                 Location::file(source).with_field("robot"),
@@ -210,10 +216,9 @@ impl RunConfig {
             base: self.home.base.map(|[x, y, yaw]| {
                 (BasePose::new(x, y, yaw.to_radians()), HomeSource::config(&self.source, "home.base"))
             }),
-            arm: self
-                .home
-                .arm_deg
-                .map(|a| (a.map(f64::to_radians), HomeSource::config(&self.source, "home.arm_deg"))),
+            arm: self.home.arm_deg.as_ref().map(|a| {
+                (Joints::from_slice(a).map(f64::to_radians), HomeSource::config(&self.source, "home.arm_deg"))
+            }),
         }
     }
 

@@ -22,7 +22,7 @@ fn wing_model(robot: &Robot) -> CollisionModel {
 }
 
 fn deg(q: [f64; 6]) -> Joints {
-    q.map(f64::to_radians)
+    reachplan::robot::Joints::from(q.map(f64::to_radians))
 }
 
 /// Reported past the harness's capture, so that `cargo test` shows the measured numbers.
@@ -37,7 +37,7 @@ fn the_home_pose_is_free_in_the_wing_scene() {
     let c = m.collides(&robot.home.base, &robot.home.arm);
     assert_eq!(c, None, "{:?}", c.map(|c| m.describe(&c)));
     // The zero configuration (arm straight up) is free too, and far from the wing.
-    assert_eq!(m.collides(&robot.home.base, &[0.0; 6]), None);
+    assert_eq!(m.collides(&robot.home.base, &reachplan::robot::Joints::from([0.0; 6])), None);
 }
 
 #[test]
@@ -78,7 +78,7 @@ fn an_arm_driven_into_the_table_collides_with_the_table() {
     let table = scene.obstacles.iter().position(|b| b.name == "table").unwrap() as u32;
     // Base facing the table (+x), 0.10 m from its front edge; the arm reaches forward and down.
     let base = BasePose::new(-0.25 - 0.48 - 0.10, 0.0, 0.0);
-    assert_eq!(m.collides(&base, &[0.0; 6]), None);
+    assert_eq!(m.collides(&base, &reachplan::robot::Joints::from([0.0; 6])), None);
     let q = deg([0.0, 75.0, 45.0, 0.0, 30.0, 0.0]);
     let c = m.collides(&base, &q).expect("arm in the table must collide");
     assert_eq!(c.b, Body::Obstacle(table), "{}", m.describe(&c));
@@ -405,22 +405,29 @@ fn degenerate_input_is_refused_or_reported_never_a_panic() {
     assert_eq!(m.collides(&robot.home.base, &robot.home.arm), None);
     let flat = TriMesh { vertices: vec![DVec3::splat(0.5); 3], triangles: vec![[0, 1, 2]] };
     let m = CollisionModel::new(&robot, &mesh_scene(flat), CollisionParams::default()).unwrap();
-    let _ = m.collides(&BasePose::default(), &[0.0; 6]);
+    let _ = m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6]));
     let boxes = vec![
         BoxObstacle { name: "inverted".into(), min: DVec3::splat(1.0), max: DVec3::splat(0.5) },
         BoxObstacle { name: "flat".into(), min: DVec3::new(0.5, 0.5, 0.0), max: DVec3::new(0.5, 0.6, 0.1) },
     ];
     let m = CollisionModel::new(&robot, &box_scene(boxes), CollisionParams::default()).unwrap();
-    let _ = m.collides(&BasePose::default(), &[0.0; 6]);
+    let _ = m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6]));
     // Non-finite joints and base poses are contacts of InvalidInput; so are endless segments.
     let m = wing_model(&robot);
     let invalid =
         Some(reachplan::motion::collision::Contact { a: Body::InvalidInput, b: Body::InvalidInput });
-    assert_eq!(m.collides(&robot.home.base, &[f64::NAN; 6]), invalid);
-    assert_eq!(m.collides(&BasePose::new(f64::INFINITY, 0.0, 0.0), &[0.0; 6]), invalid);
-    let far = [1e300; 6];
-    assert_eq!(m.first_collision_on_segment(&robot.home.base, &[0.0; 6], &far).map(|h| h.contact), invalid);
-    assert!(!m.segment_is_free(&robot.home.base, &[0.0; 6], &far));
+    assert_eq!(m.collides(&robot.home.base, &reachplan::robot::Joints::from([f64::NAN; 6])), invalid);
+    assert_eq!(
+        m.collides(&BasePose::new(f64::INFINITY, 0.0, 0.0), &reachplan::robot::Joints::from([0.0; 6])),
+        invalid
+    );
+    let far = reachplan::robot::Joints::from([1e300; 6]);
+    assert_eq!(
+        m.first_collision_on_segment(&robot.home.base, &reachplan::robot::Joints::from([0.0; 6]), &far)
+            .map(|h| h.contact),
+        invalid
+    );
+    assert!(!m.segment_is_free(&robot.home.base, &reachplan::robot::Joints::from([0.0; 6]), &far));
     // A zero-length segment is one sample.
     assert_eq!(m.segment_steps(&robot.home.arm, &robot.home.arm), Some(1));
     assert!(m.segment_is_free(&robot.home.base, &robot.home.arm, &robot.home.arm));
@@ -428,7 +435,7 @@ fn degenerate_input_is_refused_or_reported_never_a_panic() {
     for name in ["vs087", "kr6r900sixx", "irb2400", "ur5e"] {
         let r = presets::preset(name).unwrap();
         let m = CollisionModel::new(&r, &box_scene(vec![]), CollisionParams::default()).unwrap();
-        assert_eq!(m.collides(&r.home.base, &[0.0; 6]), None, "{name}");
+        assert_eq!(m.collides(&r.home.base, &reachplan::robot::Joints::from([0.0; 6])), None, "{name}");
         // The sampled matrix checks what the old rule (not adjacent, apart at the zero
         // configuration) checked: whatever always touches touches at zero too (the KR 6's short
         // links: J2 sits 2.5 cm off J1, the elbow link is 3.5 cm long).
@@ -542,7 +549,7 @@ fn box_points(h: DVec3) -> Vec<DVec3> {
         .collect()
 }
 
-fn frame_names() -> [String; 7] {
+fn frame_names() -> Vec<String> {
     [
         "base_link",
         "shoulder_link",
@@ -553,6 +560,7 @@ fn frame_names() -> [String; 7] {
         "wrist_3_link",
     ]
     .map(String::from)
+    .to_vec()
 }
 
 /// Shapes on frames 0–3 and 6 (frames 4 and 5 get capsules), a box and a capsule on the tool.
@@ -599,7 +607,7 @@ fn shape_robot() -> (Robot, Vec<String>) {
         mount: Iso3::IDENTITY,
         tool: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.15)),
         base: None,
-        home: Home { base: BasePose::default(), arm: [0.0; 6] },
+        home: Home { base: BasePose::default(), arm: reachplan::robot::Joints::from([0.0; 6]) },
         home_source: Default::default(),
         geometry,
     };
@@ -614,7 +622,7 @@ fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
     assert!(notes[0].contains("wrist_2_link") && notes[0].contains("frame 5"), "{notes:?}");
     let m = CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).unwrap();
     // Straight up, and bent forward: free.
-    assert_eq!(m.collides(&BasePose::default(), &[0.0; 6]), None);
+    assert_eq!(m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6])), None);
     let bent = deg([30.0, 45.0, 60.0, 0.0, 30.0, 0.0]);
     let c = m.collides(&BasePose::default(), &bent);
     assert_eq!(c, None, "{:?}", c.map(|c| m.describe(&c)));
@@ -626,7 +634,9 @@ fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
     assert!(m.self_pairs().contains(&(c.a, c.b)));
     // An obstacle beside the forearm's hull.
     let m = CollisionModel::new(&robot, &box_scene(vec![post_box()]), CollisionParams::default()).unwrap();
-    let c = m.collides(&BasePose::default(), &[0.0; 6]).expect("1 cm margin reaches the post");
+    let c = m
+        .collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6]))
+        .expect("1 cm margin reaches the post");
     assert_eq!(m.describe(&c), "forearm_link ↔ post");
     let bare = CollisionModel::new(
         &robot,
@@ -634,7 +644,11 @@ fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
         CollisionParams { margin_m: 0.0, ..CollisionParams::default() },
     )
     .unwrap();
-    assert_eq!(bare.collides(&BasePose::default(), &[0.0; 6]), None, "5 mm from the post without a margin");
+    assert_eq!(
+        bare.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6])),
+        None,
+        "5 mm from the post without a margin"
+    );
 }
 
 fn post_box() -> BoxObstacle {
@@ -659,7 +673,7 @@ fn margin_case(kind: ShapeKind, turn: reachplan::glam::DQuat, gap: f64, margin: 
         CollisionParams { margin_m: margin, ..Default::default() },
     )
     .unwrap();
-    m.collides(&BasePose::default(), &[0.0; 6]).map(|c| {
+    m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6])).map(|c| {
         assert_eq!((m.name(c.a), c.b), ("probe", Body::Obstacle(0)));
         c.a
     })
@@ -824,7 +838,7 @@ fn a_robot_file_tool_takes_boxes_cylinders_and_spheres() {
     assert_eq!((t[2].name.as_str(), &t[2].kind), ("tool 3", &ShapeKind::Sphere { radius_m: 0.01 }));
     assert_eq!(t[3].capsule(), Some((DVec3::new(0.0, 0.0, 0.05), DVec3::new(0.0, 0.0, 0.1), 0.005)));
     let m = CollisionModel::new(&r, &box_scene(vec![]), CollisionParams::default()).unwrap();
-    assert_eq!(m.collides(&BasePose::default(), &[0.0; 6]), None);
+    assert_eq!(m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6])), None);
     // A key of another kind, a missing key, a bad size: errors at the field.
     let e = file("[[geometry.tool]]\nkind = \"sphere\"\nradius_m = 0.01\nsize_m = [1.0, 1.0, 1.0]\n")
         .unwrap_err()

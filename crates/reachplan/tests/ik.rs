@@ -17,7 +17,7 @@ const UR10: [f64; 6] = [0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922];
 
 /// A revolute `<joint>` element with limits ±`lim`, written as a URDF writes it.
 #[allow(clippy::too_many_arguments)]
-fn revolute_xml(
+pub fn revolute_xml(
     name: &str,
     parent: &str,
     child: &str,
@@ -161,11 +161,18 @@ fn ur_urdfs_are_solved_by_the_ur_closed_form() {
         assert_eq!(arm.ik.kind(), "ur", "{}", arm.name);
         let c = ik_candidates(&arm.chain);
         let names: Vec<&str> = c.iter().map(|c| c.name).collect();
-        assert_eq!(names, ["opw", "ur", "numeric"]);
+        assert_eq!(names, ["opw", "ur", "spherical", "numeric"]);
         let opw = c[0].result.as_ref().unwrap_err();
         assert!(opw.contains("joint 4 is not perpendicular to joint 3"), "{}: {opw}", arm.name);
         assert_eq!(c[1].result, Ok(()), "{}", arm.name);
-        assert_eq!(c[2].result, Ok(()));
+        // A UR wrist is not spherical, read from either end.
+        let spherical = c[2].result.as_ref().unwrap_err();
+        assert!(
+            spherical.contains("do not") && spherical.contains("read from the tip"),
+            "{}: {spherical}",
+            arm.name
+        );
+        assert_eq!(c[3].result, Ok(()));
         let IkBackend::Ur(ik) = &arm.ik else { unreachable!() };
         assert!(ik.model_error() < 1e-7, "{}: model off by {:.1e}", arm.name, ik.model_error());
     }
@@ -208,7 +215,7 @@ fn ur_ik_returns_the_original_configuration_on_every_trial() {
 fn a_generic_pose_has_eight_branches() {
     for arm in ur_arms() {
         let q = [0.4, -1.1, 1.3, -0.7, 0.9, 0.3];
-        let pose = arm.fk(&q);
+        let pose = arm.fk(&reachplan::robot::Joints::from(q));
         let sols = arm.ik(&pose);
         assert_reproduces(&arm, &sols, &pose, &arm.name);
         let b = branches(&sols);
@@ -240,11 +247,14 @@ fn the_closed_form_agrees_with_the_urdfs_own_fk_at_raw_branch_level() {
 fn ur_singular_poses_give_finite_solutions_that_reproduce_the_pose() {
     for arm in ur_arms() {
         let cases: [(&str, Joints); 5] = [
-            ("wrist q5 = 0", [0.3, -1.0, 1.2, 0.4, 0.0, 0.7]),
-            ("wrist q5 = π", [0.3, -1.0, 1.2, 0.4, PI, 0.7]),
-            ("elbow stretched q3 = 0", [0.3, -1.0, 0.0, 0.4, 0.8, 0.7]),
-            ("all zero", [0.0; 6]),
-            ("wrist over the shoulder", [0.0, -PI / 2.0, 0.0, -PI / 2.0, 0.0, 0.0]),
+            ("wrist q5 = 0", reachplan::robot::Joints::from([0.3, -1.0, 1.2, 0.4, 0.0, 0.7])),
+            ("wrist q5 = π", Joints::from([0.3, -1.0, 1.2, 0.4, PI, 0.7])),
+            ("elbow stretched q3 = 0", reachplan::robot::Joints::from([0.3, -1.0, 0.0, 0.4, 0.8, 0.7])),
+            ("all zero", reachplan::robot::Joints::from([0.0; 6])),
+            (
+                "wrist over the shoulder",
+                reachplan::robot::Joints::from([0.0, -PI / 2.0, 0.0, -PI / 2.0, 0.0, 0.0]),
+            ),
         ];
         for (what, q) in cases {
             let pose = arm.fk(&q);
@@ -285,7 +295,7 @@ fn ur_shoulder_singularity_where_the_wrist_lies_on_joint_1() {
     let arm = ur_arm("ur-no-shoulder-offset", dh);
     assert_eq!(arm.ik.kind(), "ur");
     let ik = UrIk::detect(&arm.chain).unwrap();
-    let (h1, o1) = arm.chain.axes(&[0.0; 6])[0];
+    let (h1, o1) = arm.chain.axes(&reachplan::robot::Joints::from([0.0; 6]))[0];
     let tip0 = ik.tip_at_zero();
     let mut solved = 0;
     for (k, target) in reachplan::robot::random_reachable_poses(&arm, 20, 6).iter().enumerate() {
@@ -314,7 +324,7 @@ fn ur5e_reference_poses_are_solved_with_their_listed_joints() {
     let rows = read_numeric_csv(&dir.join("robots/fk_reference_ur5e.csv"));
     assert!(rows.len() >= 100);
     for r in &rows {
-        let q: Joints = std::array::from_fn(|i| r[i]);
+        let q: Joints = reachplan::robot::Joints::from_fn(6, |i| r[i]);
         let pose = Iso3::new(DQuat::from_xyzw(r[10], r[11], r[12], r[9]), DVec3::new(r[6], r[7], r[8]));
         let sols = arm.ik(&pose);
         // The reference is pinocchio's FK, printed to 12 digits: 1e-9 against it.
@@ -465,7 +475,7 @@ fn opw_wrist_singularity_is_exact_after_polishing() {
             [-1.2, 0.0, 0.3, 0.0, 1e-9, -0.8],
             [0.3, 0.2, 0.5, 0.1, 1e-6, 0.2],
         ] {
-            let pose = arm.fk(&q);
+            let pose = arm.fk(&reachplan::robot::Joints::from(q));
             let sols = arm.ik(&pose);
             assert!(!sols.is_empty(), "{name} {q:?}");
             assert_reproduces(&arm, &sols, &pose, name);
@@ -484,7 +494,10 @@ fn the_reach_database_of_a_ur_uses_the_closed_form_and_agrees_with_generic_ik() 
         mount: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.4)),
         tool: Iso3::from_translation(DVec3::new(0.0, 0.0, 0.1)),
         base: None,
-        home: reachplan::robot::Home { base: Default::default(), arm: [0.0; 6] },
+        home: reachplan::robot::Home {
+            base: Default::default(),
+            arm: reachplan::robot::Joints::from([0.0; 6]),
+        },
         home_source: Default::default(),
     };
     let params = ReachParams { voxel_m: 0.2, samples: 3, roll_step_deg: 90.0, ..Default::default() };

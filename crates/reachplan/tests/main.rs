@@ -12,6 +12,7 @@ mod ik;
 mod imports;
 mod motion;
 mod reach;
+mod redundant;
 mod robot;
 mod sequence;
 mod sequencing;

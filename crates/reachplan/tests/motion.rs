@@ -1,21 +1,22 @@
 //! ⑦ Motion: TOPP-RA against the Python toppra reference.
 
-use reachplan::motion::spline::{CubicSpline, JointPath};
+use reachplan::motion::spline::{JointPath, JointSpline};
 use reachplan::motion::topp;
+use reachplan::robot::Joints;
 
 use crate::common::shared_or_skip;
 
-fn reference() -> Option<(CubicSpline, [f64; 6], [f64; 6], f64)> {
+fn reference() -> Option<(JointSpline, [f64; 6], [f64; 6], f64)> {
     let dir = shared_or_skip("motion::reference")?;
     let text = std::fs::read_to_string(dir.join("topp/reference_case.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let pts: Vec<[f64; 6]> = v["waypoints_rad"]
+    let pts: Vec<Joints> = v["waypoints_rad"]
         .as_array()
         .unwrap()
         .iter()
         .map(|w| {
             let a: Vec<f64> = w.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-            std::array::from_fn(|i| a[i])
+            Joints::from_slice(&a[..6])
         })
         .collect();
     let arr = |k: &str| -> [f64; 6] {
@@ -24,7 +25,7 @@ fn reference() -> Option<(CubicSpline, [f64; 6], [f64; 6], f64)> {
     };
     let expected = v["toppra_duration_s"]["gridpoints_1000_const_accel"].as_f64().unwrap();
     Some((
-        CubicSpline::uniform(&pts).unwrap(),
+        JointSpline::uniform(&pts).unwrap(),
         arr("velocity_limits_rad_s"),
         arr("acceleration_limits_rad_s2"),
         expected,
@@ -73,8 +74,9 @@ fn sampling_by_time_is_monotone_and_ends_at_rest() {
 /// its time sampling runs forward along the whole path.
 mod topp_properties {
     use proptest::prelude::*;
-    use reachplan::motion::spline::{CubicSpline, JointPath};
+    use reachplan::motion::spline::{JointPath, JointSpline};
     use reachplan::motion::topp;
+    use reachplan::robot::Joints;
 
     fn case() -> impl Strategy<Value = (Vec<[f64; 6]>, [f64; 6], [f64; 6], usize)> {
         (
@@ -90,7 +92,8 @@ mod topp_properties {
 
         #[test]
         fn topp_ra_respects_the_limits_from_rest_to_rest((pts, vel, acc, grid) in case()) {
-            let path = CubicSpline::uniform(&pts).unwrap();
+            let pts: Vec<Joints> = pts.iter().map(|p| Joints::from(*p)).collect();
+            let path = JointSpline::uniform(&pts).unwrap();
             let p = topp::parameterise(&path, &vel, &acc, grid).unwrap();
             let n = p.grid.len();
             prop_assert_eq!(n, grid);

@@ -19,7 +19,7 @@ fn reference(file: &str) -> Option<Vec<(Joints, Iso3)>> {
     Some(
         rows.iter()
             .map(|r| {
-                let q: Joints = std::array::from_fn(|i| r[i]);
+                let q: Joints = reachplan::robot::Joints::from_fn(6, |i| r[i]);
                 let rot = DQuat::from_xyzw(r[10], r[11], r[12], r[9]);
                 (q, Iso3::new(rot, DVec3::new(r[6], r[7], r[8])))
             })
@@ -116,7 +116,7 @@ fn joints_within(arm: &reachplan::robot::Arm) -> impl Strategy<Value = Joints> {
     let l = arm.limits();
     // Stay 1e-6 rad inside the limits: a turn variant exactly at a limit is a rounding question.
     let r = |i: usize| (l[i][0] + 1e-6)..(l[i][1] - 1e-6);
-    (r(0), r(1), r(2), r(3), r(4), r(5)).prop_map(|(a, b, c, d, e, f)| [a, b, c, d, e, f])
+    (r(0), r(1), r(2), r(3), r(4), r(5)).prop_map(|(a, b, c, d, e, f)| Joints::from([a, b, c, d, e, f]))
 }
 
 proptest! {
@@ -147,17 +147,20 @@ fn wide_joints_get_their_other_turns() {
     // q4 = 100° has the twin −260°; q6 = 30° has −330°.
     let arm = presets::arm("vs087").unwrap();
     let q = [0.3, 0.2, 0.9, 100f64.to_radians(), 0.7, 30f64.to_radians()];
-    let sols = arm.ik(&arm.fk(&q));
+    let sols = arm.ik(&arm.fk(&reachplan::robot::Joints::from(q)));
     let tau = std::f64::consts::TAU;
     for twin in [
         [q[0], q[1], q[2], q[3] - tau, q[4], q[5]],
         [q[0], q[1], q[2], q[3], q[4], q[5] - tau],
         [q[0], q[1], q[2], q[3] - tau, q[4], q[5] - tau],
     ] {
-        assert!(contains(&sols, &twin, 1e-7), "missing turn variant {twin:?}");
+        assert!(
+            contains(&sols, &reachplan::robot::Joints::from(twin), 1e-7),
+            "missing turn variant {twin:?}"
+        );
     }
     let q4_small = [0.3, 0.2, 0.9, 10f64.to_radians(), 0.7, 30f64.to_radians()];
-    let sols = arm.ik(&arm.fk(&q4_small));
+    let sols = arm.ik(&arm.fk(&reachplan::robot::Joints::from(q4_small)));
     assert!(
         !sols.iter().any(|s| (s[3] - (10f64.to_radians() - tau)).abs() < 1e-6),
         "−350° is outside J4's range"
@@ -369,7 +372,8 @@ fn written_urdf_reads_back_whatever_the_link_names() {
         assert_eq!((back.root_link.as_str(), back.tip_link.as_str()), (c.root_link.as_str(), tip));
         assert_eq!(back.limits(), c.limits());
         for q in [[0.0; 6], [0.3, -0.5, 0.7, 1.1, -0.9, 2.0]] {
-            let (a, b) = (c.fk(&q), back.fk(&q));
+            let (a, b) =
+                (c.fk(&reachplan::robot::Joints::from(q)), back.fk(&reachplan::robot::Joints::from(q)));
             assert!((a.translation - b.translation).length() < 1e-9, "tip {tip}: {q:?}");
         }
     }
@@ -525,7 +529,7 @@ fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
     );
     // A small box 0.18 m beside the upper arm's axis at the zero configuration.
     let q = [0.0; 6];
-    let frames = thin.arm.link_frames(&q);
+    let frames = thin.arm.link_frames(&reachplan::robot::Joints::from(q));
     let (f1, f2) = (frames[1].translation, frames[2].translation);
     let side = (f2 - f1).cross(DVec3::X).normalize();
     let centre = 0.5 * (f1 + f2) + 0.2 * side;
@@ -543,10 +547,10 @@ fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
     let base = reachplan::robot::BasePose::default();
     let free = CollisionModel::new(&thin, &scene, CollisionParams::default()).unwrap();
     assert_eq!(free.geometry(), &thin.geometry);
-    assert_eq!(free.collides(&base, &q), None);
+    assert_eq!(free.collides(&base, &reachplan::robot::Joints::from(q)), None);
     assert_eq!(free.name(Body::Tool(0)), "probe");
     let hit = CollisionModel::new(&thick, &scene, CollisionParams::default()).unwrap();
-    let c = hit.collides(&base, &q).expect("0.25 m links reach the post");
+    let c = hit.collides(&base, &reachplan::robot::Joints::from(q)).expect("0.25 m links reach the post");
     assert_eq!((c.a, c.b), (Body::Link(2), Body::Obstacle(0)), "{}", hit.describe(&c));
 }
 
@@ -604,7 +608,7 @@ mod home {
         assert_eq!(r.home_source.base, HomeSource::scene("s.json", "base_home"));
         assert_eq!(r.home_source.arm, HomeSource::Robot);
         // Both of the scene's; a flag's base over the scene's, the scene's arm kept.
-        let scene_arm = [0.1, -0.3, 2.2, 0.0, 1.2, -0.8];
+        let scene_arm = reachplan::robot::Joints::from([0.1, -0.3, 2.2, 0.0, 1.2, -0.8]);
         scene.arm_home = Some(scene_arm);
         let flag_base = BasePose::new(1.0, -2.5, -0.5);
         let given = HomeOverride { base: Some((flag_base, HomeSource::flag("--home-base"))), arm: None };
@@ -623,7 +627,7 @@ mod home {
         let mut scene = wing_scene();
         // Joint 3 at 170°: its limit is 0.95 · 153° ≈ 145.4°.
         let bad = [0.0, -20.0, 170.0, 0.0, 70.0, -45.0].map(f64::to_radians);
-        scene.arm_home = Some(bad);
+        scene.arm_home = Some(reachplan::robot::Joints::from(bad));
         let e =
             resolve_home(robot.clone(), &scene, "s.json", &HomeOverride::default()).unwrap_err().to_string();
         assert!(
@@ -636,11 +640,16 @@ mod home {
         let r = resolve_home(robot.clone(), &scene, "s.json", &given).unwrap();
         assert_eq!(r.home.arm, good);
         // A bad one given is named: the flag, the configuration's key.
-        let flag = HomeOverride { base: None, arm: Some((bad, HomeSource::flag("--home-deg"))) };
+        let flag = HomeOverride {
+            base: None,
+            arm: Some((reachplan::robot::Joints::from(bad), HomeSource::flag("--home-deg"))),
+        };
         let e = robot.clone().with_home(&flag).unwrap_err().to_string();
         assert!(e.starts_with("invalid parameter `--home-deg`: the home pose puts joint `joint_3`"), "{e}");
-        let config =
-            HomeOverride { base: None, arm: Some((bad, HomeSource::config("run.toml", "home.arm_deg"))) };
+        let config = HomeOverride {
+            base: None,
+            arm: Some((reachplan::robot::Joints::from(bad), HomeSource::config("run.toml", "home.arm_deg"))),
+        };
         let e = robot.with_home(&config).unwrap_err().to_string();
         assert!(e.starts_with("run.toml: field `home.arm_deg`: the home pose puts joint `joint_3`"), "{e}");
     }
@@ -692,7 +701,7 @@ fn the_papers_robot_carries_the_paper_codes_velocity_limits() {
     // 10 % of the URDF's would be 18, 16.5, 19.8, 24.75, 24.75, 39.6 °/s.
     let urdf = robot.arm.velocity_limits.map(|v| 0.1 * v.to_degrees());
     assert!((urdf[0] - 18.0).abs() < 1e-6 && (urdf[5] - 39.6).abs() < 1e-6, "{urdf:?}");
-    assert_eq!(acc, [1.0; 6]);
+    assert_eq!(acc, reachplan::robot::Joints::from([1.0; 6]));
     let b = base.unwrap();
     assert_eq!((b.axis_velocity(), b.axis_acceleration()), ([0.3; 3], [0.05; 3]));
     assert_eq!(b.linear_velocity_m_s, robot.base.unwrap().limits.linear_velocity_m_s);

@@ -273,8 +273,8 @@ fn a_ros_industrial_package_reads_with_its_collision_shapes_in_place() {
     let f5 = f4 * rot(DVec3::Y, q[4]);
     let f6 = f5 * xyz_rpy([0.08, 0.0, 0.0], [0.0; 3]) * rot(DVec3::X, q[5]);
     let tool0 = f6 * xyz_rpy([0.0; 3], [0.0, FRAC_PI_2, 0.0]);
-    close(&c.fk(&q), &tool0, "tool0");
-    let frames = c.link_frames(&q);
+    close(&c.fk(&reachplan::robot::Joints::from(q)), &tool0, "tool0");
+    let frames = c.link_frames(&reachplan::robot::Joints::from(q));
     let world = |frame: usize, origin: &Iso3| if frame == 0 { *origin } else { frames[frame - 1] * *origin };
 
     let by_link = |l: &str| m.collisions.iter().find(|c| c.link == l).unwrap_or_else(|| panic!("no {l}"));
@@ -535,7 +535,7 @@ fn xacro_files_are_refused_with_the_command_that_expands_them() {
 }
 
 /// A Panda-like 7-axis arm (franka_description's kinematics) with a hand and mimic fingers.
-fn panda_urdf() -> String {
+pub fn panda_urdf() -> String {
     let joint = |i: usize, xyz: &str, rpy: &str, lo: f64, hi: f64| {
         format!(
             "  <joint name=\"panda_joint{i}\" type=\"revolute\">\n    <origin rpy=\"{rpy}\" xyz=\"{xyz}\"/>\n    \
@@ -594,18 +594,40 @@ fn panda_fk(q: [f64; 7]) -> Iso3 {
 }
 
 #[test]
-fn a_seven_axis_arm_needs_a_lock_and_then_has_the_seven_joint_kinematics() {
+fn a_seven_axis_arm_is_read_whole_or_locked_and_has_the_seven_joint_kinematics() {
     let text = panda_urdf();
-    let e = UrdfModel::parse(&text, "panda.urdf", None, &options()).unwrap_err().to_string();
+    // Whole: seven joints, the hand frame as composed by hand.
+    let m = UrdfModel::parse(&text, "panda.urdf", None, &options()).unwrap();
+    assert_eq!(m.chain.dof(), 7);
+    for q in [[0.1, -0.2, 0.3, -1.5, 0.4, 1.2, -0.7], [1.0, 1.0, -0.4, -2.0, -1.0, 2.0, 2.5]] {
+        close(&m.chain.fk(&reachplan::robot::Joints::from(q)), &panda_fk(q), &format!("{q:?}"));
+        let hand = &m.collisions[0];
+        assert_eq!((hand.link.as_str(), hand.frame), ("panda_hand", 7));
+        close(
+            &(m.chain.link_frames(&reachplan::robot::Joints::from(q))[6] * hand.origin),
+            &panda_fk(q),
+            "hand box",
+        );
+    }
+    // Eight movable joints (the flange joint made revolute) need a lock, and the error says so.
+    let eight = text.replace(
+        "<joint name=\"panda_joint8\" type=\"fixed\">",
+        "<joint name=\"panda_joint8\" type=\"revolute\"><limit lower=\"-1\" upper=\"1\" velocity=\"1\" effort=\"1\"/>",
+    )
+    .replacen("<axis xyz=\"0 0 0\"/>", "<axis xyz=\"0 0 1\"/>", 1);
+    let e = UrdfModel::parse(&eight, "panda.urdf", None, &options()).unwrap_err().to_string();
     assert!(
         e.starts_with(
-            "panda.urdf: the chain from `panda_link0` to `panda_hand` has 7 independent revolute joints \
+            "panda.urdf: the chain from `panda_link0` to `panda_hand` has 8 independent revolute joints \
              (`panda_joint1`, `panda_joint2`, `panda_joint3`, `panda_joint4`, `panda_joint5`, `panda_joint6`, \
-             `panda_joint7`)"
+             `panda_joint7`, `panda_joint8`)"
         ),
         "{e}"
     );
-    assert!(e.contains("arm.lock_joints_deg = { panda_joint3 = 0.0 }") && e.contains("degrees"), "{e}");
+    assert!(
+        e.contains("arm.lock_joints_deg = {") && e.contains("degrees") && e.contains("lock 1 of them"),
+        "{e}"
+    );
     let mut o = options();
     o.lock_joints.insert("panda_joint3".into(), 0.3);
     let m = UrdfModel::parse(&text, "panda.urdf", None, &o).unwrap();
@@ -623,11 +645,11 @@ fn a_seven_axis_arm_needs_a_lock_and_then_has_the_seven_joint_kinematics() {
         [[0.1, -0.2, -1.5, 0.4, 1.2, -0.7], [0.0, 0.0, -0.5, 0.0, 0.5, 0.0], [1.0, 1.0, -2.0, -1.0, 2.0, 2.5]]
     {
         let full = panda_fk([q[0], q[1], 0.3, q[2], q[3], q[4], q[5]]);
-        close(&m.chain.fk(&q), &full, &format!("{q:?}"));
+        close(&m.chain.fk(&reachplan::robot::Joints::from(q)), &full, &format!("{q:?}"));
         // The hand's box moves with joint 7's frame (link 7 → link 8 → hand, fixed).
         let hand = &m.collisions[0];
         assert_eq!((hand.link.as_str(), hand.frame), ("panda_hand", 6));
-        close(&(m.chain.link_frames(&q)[5] * hand.origin), &full, "hand box");
+        close(&(m.chain.link_frames(&reachplan::robot::Joints::from(q))[5] * hand.origin), &full, "hand box");
     }
     // A lock outside the joint's range, and one on a joint that does not exist.
     o.lock_joints.insert("panda_joint4".into(), 0.0);
@@ -653,15 +675,47 @@ fn a_robot_file_locks_a_seven_axis_arm_in_degrees() {
     let d = tmp("panda-file");
     write(&d.join("panda.urdf"), panda_urdf().as_bytes());
     let base = "name = \"panda\"\n[arm]\nurdf = \"panda.urdf\"\nacceleration_limits_deg_s2 = [300, 300, 300, 300, 300, 300]\n";
+    // Six accelerations for seven joints: the count is the error.
     let e = RobotFile::parse(base, "p.toml").unwrap().build("p.toml", &d).unwrap_err().to_string();
-    assert!(e.contains("7 independent revolute joints") && e.contains("lock_joints_deg"), "{e}");
+    assert_eq!(
+        e,
+        "p.toml: field `arm.acceleration_limits_deg_s2`: gives 6 values; the arm has 7 joints (give one per \
+         joint, or one for all)"
+    );
+    // One value for all: the whole arm, its redundancy resolved as the note says.
+    let whole = base.replace("[300, 300, 300, 300, 300, 300]", "[300]");
+    let home = "[home]\narm_deg = [0, 0, 0, -90, 0, 90, 45]\n";
+    let (robot, notes) =
+        RobotFile::parse(&format!("{whole}{home}"), "p.toml").unwrap().build_noted("p.toml", &d).unwrap();
+    assert_eq!((robot.arm.dof(), robot.arm.ik.kind(), robot.home.arm.len()), (7, "redundant", 7));
+    assert!(
+        notes.iter().any(|n| n.contains("joint `panda_joint7` held at 12 values 27.7° apart")),
+        "{notes:?}"
+    );
+    let held = format!("{whole}redundant_joint = \"panda_joint1\"\nredundant_step_deg = 60\n");
+    let with_home = |extra: &str| format!("{held}{extra}{home}");
+    // Joint 1 held leaves no closed form (the Panda's wrist is offset): numeric, and said so.
+    let (robot, notes) =
+        RobotFile::parse(&with_home(""), "p.toml").unwrap().build_noted("p.toml", &d).unwrap();
+    assert_eq!(robot.arm.ik.kind(), "redundant");
+    assert!(
+        notes.iter().any(|n| n
+            .contains("joint `panda_joint1` held at 6 values 55.3° apart, the other six by `numeric` IK")),
+        "{notes:?}"
+    );
+    let e = RobotFile::parse(&with_home("ik = \"spherical\"\n"), "p.toml")
+        .unwrap()
+        .build("p.toml", &d)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("p.toml: field `arm.redundant_joint`: joint `panda_joint1` held at"), "{e}");
     let text = format!(
         "{base}lock_joints_deg = {{ panda_joint3 = 30.0 }}\n[home]\narm_deg = [0, 0, -90, 0, 90, 0]\n"
     );
     let robot = RobotFile::parse(&text, "p.toml").unwrap().build("p.toml", &d).unwrap();
     let q = [0.1, -0.2, -1.5, 0.4, 1.2, -0.7];
     close(
-        &robot.arm.fk(&q),
+        &robot.arm.fk(&reachplan::robot::Joints::from(q)),
         &panda_fk([q[0], q[1], 30f64.to_radians(), q[2], q[3], q[4], q[5]]),
         "robot file",
     );
@@ -718,7 +772,12 @@ fn a_robot_file_on_a_urdf_collides_with_the_urdfs_own_shapes() {
         CollisionModel::new(&robot, &scene, CollisionParams { margin_m: 0.0, ..CollisionParams::default() })
             .unwrap();
     let at = BasePose::default();
-    let hit = m.collides(&at, &[0.0; 6]).expect("link_4's sphere reaches into the post");
+    let hit = m
+        .collides(&at, &reachplan::robot::Joints::from([0.0; 6]))
+        .expect("link_4's sphere reaches into the post");
     assert!(m.describe(&hit).contains("link_4") && m.describe(&hit).contains("post"), "{}", m.describe(&hit));
-    assert!(m.collides(&at, &[FRAC_PI_2, 0.0, 0.0, 0.0, 0.0, 0.0]).is_none(), "turned away, nothing touches");
+    assert!(
+        m.collides(&at, &reachplan::robot::Joints::from([FRAC_PI_2, 0.0, 0.0, 0.0, 0.0, 0.0])).is_none(),
+        "turned away, nothing touches"
+    );
 }

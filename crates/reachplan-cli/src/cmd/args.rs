@@ -53,11 +53,17 @@ impl DbArgs {
 
 /// Parses `N` comma-separated finite numbers.
 pub fn parse_list<const N: usize>(s: &str, what: &str) -> anyhow::Result<[f64; N]> {
+    let v = parse_values(s, what)?;
+    anyhow::ensure!(v.len() == N, "{what}: expected {N} comma-separated numbers, got {}", v.len());
+    Ok(std::array::from_fn(|i| v[i]))
+}
+
+/// Comma-separated finite numbers, as many as given.
+pub fn parse_values(s: &str, what: &str) -> anyhow::Result<Vec<f64>> {
     let v: Vec<f64> = s
         .split(',')
         .map(|t| t.trim().parse::<f64>().with_context(|| format!("{what}: `{t}` is not a number")))
         .collect::<anyhow::Result<_>>()?;
-    anyhow::ensure!(v.len() == N, "{what}: expected {N} comma-separated numbers, got {}", v.len());
     anyhow::ensure!(v.iter().all(|x| x.is_finite()), "{what}: values must be finite");
-    Ok(std::array::from_fn(|i| v[i]))
+    Ok(v)
 }

@@ -12,7 +12,7 @@ pub enum BenchCommand {
     /// Clusters, lower bound and time per solver and bigraph mode on the paper's tasks.
     Cluster(super::cluster::BenchArgs),
     /// The paper's Table I: database build time and voxel count per voxel size.
-    Reach(super::reach::BenchArgs),
+    Reach(Box<super::reach::BenchArgs>),
     /// Set-cover solvers on the OR-Library instances of DIR, with the anchors of DIR/anchors.csv.
     Cover(super::cover::BenchArgs),
     /// The paper's Table II: reachplan and both baselines on the one-sided wing.
@@ -38,7 +38,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Ik(a) => super::ik::bench(a),
         BenchCommand::Paper(a) => super::paper::run(a),
         BenchCommand::Cluster(a) => super::cluster::bench(a),
-        BenchCommand::Reach(a) => super::reach::bench(a),
+        BenchCommand::Reach(a) => super::reach::bench(*a),
         BenchCommand::Cover(a) => super::cover::bench(a),
         BenchCommand::Tsp(a) => super::tsp::bench(a),
         BenchCommand::Compare(a) => super::compare::run(a),

@@ -10,7 +10,7 @@ use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile};
 use reachplan::robot::{self, HomeOverride, HomeSource, Robot, XyzRpy};
 use std::path::{Path, PathBuf};
 
-use super::args::parse_list;
+use super::args::{parse_list, parse_values};
 
 /// `--robot NAME | --urdf FILE [--mount …] [--tool …] [--base …] | --robot-file FILE.toml`.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -47,7 +47,15 @@ pub struct UrdfParts {
     /// fixed stand). Robot file: `[base]`. Default: none.
     #[arg(long)]
     pub mobile_base: Option<String>,
-    /// The home arm configuration, six values in degrees, for any robot: over the scene's
+    /// A 7-axis arm's redundant joint, held on a grid by its IK (default: chosen so that the
+    /// other six have a closed form). Robot file: `arm.redundant_joint`.
+    #[arg(long)]
+    pub redundant_joint: Option<String>,
+    /// The step of the redundant joint's grid, degrees (default 30). Robot file:
+    /// `arm.redundant_step_deg`.
+    #[arg(long)]
+    pub redundant_step_deg: Option<f64>,
+    /// The home arm configuration, one value per joint in degrees, for any robot: over the scene's
     /// `arm_home_deg` and the robot's own. With `--urdf` (and `init --robot-from-urdf`) the
     /// robot file's `home.arm_deg`.
     #[arg(long, allow_hyphen_values = true)]
@@ -57,18 +65,22 @@ pub struct UrdfParts {
     /// file's `home.base`.
     #[arg(long, allow_hyphen_values = true)]
     pub home_base: Option<String>,
-    /// Joint velocity limits, degrees/s: one value for every joint or six (default: the URDF's).
+    /// Joint velocity limits, degrees/s: one value for every joint or one per joint (default:
+    /// the URDF's).
     /// Robot file: `arm.velocity_limits_deg_s`.
     #[arg(long)]
     pub velocity_limits_deg_s: Option<String>,
-    /// Joint acceleration limits, degrees/s²: one value for every joint or six (a URDF has none).
+    /// Joint acceleration limits, degrees/s²: one value for every joint or one per joint (a URDF
+    /// has none).
     /// Robot file: `arm.acceleration_limits_deg_s2`.
     #[arg(long)]
     pub acceleration_limits_deg_s2: Option<String>,
 }
 
 /// The robot file's keys and the flags that give them, for error messages about a URDF arm.
-const FLAG_OF_KEY: [(&str, &str); 8] = [
+const FLAG_OF_KEY: [(&str, &str); 10] = [
+    ("arm.redundant_joint", "--redundant-joint"),
+    ("arm.redundant_step_deg", "--redundant-step-deg"),
     ("arm.acceleration_limits_deg_s2", "--acceleration-limits-deg-s2"),
     ("arm.velocity_limits_deg_s", "--velocity-limits-deg-s"),
     ("arm.tip_link", "--tip-link"),
@@ -92,13 +104,16 @@ fn pose_flag(s: &str, flag: &str) -> anyhow::Result<XyzRpy> {
     Ok(XyzRpy { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]].map(f64::to_radians) })
 }
 
-/// One value for every joint, or six.
-fn per_joint(s: &str, flag: &str) -> anyhow::Result<[f64; 6]> {
-    if s.split(',').count() == 1 {
-        let [v] = parse_list::<1>(s, flag)?;
-        return Ok([v; 6]);
-    }
-    parse_list::<6>(s, flag)
+/// One value for every joint, or one per joint (the robot file checks the count).
+fn per_joint(s: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
+    let v = parse_values(s, flag)?;
+    anyhow::ensure!(
+        v.len() <= robot::MAX_JOINTS,
+        "{flag}: at most {} values, got {}",
+        robot::MAX_JOINTS,
+        v.len()
+    );
+    Ok(v)
 }
 
 impl UrdfParts {
@@ -119,6 +134,8 @@ impl UrdfParts {
             (self.mobile_base.is_some(), "--mobile-base"),
             (self.velocity_limits_deg_s.is_some(), "--velocity-limits-deg-s"),
             (self.acceleration_limits_deg_s2.is_some(), "--acceleration-limits-deg-s2"),
+            (self.redundant_joint.is_some(), "--redundant-joint"),
+            (self.redundant_step_deg.is_some(), "--redundant-step-deg"),
         ]
         .into_iter()
         .find_map(|(given, flag)| given.then_some(flag))
@@ -127,12 +144,14 @@ impl UrdfParts {
     /// `--home-base` and `--home-deg` as the top layer of the home's precedence.
     pub fn home_override(&self) -> anyhow::Result<HomeOverride> {
         let base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
-        let arm = self.home_deg.as_deref().map(|s| parse_list::<6>(s, "--home-deg")).transpose()?;
+        let arm = self.home_deg.as_deref().map(|s| per_joint(s, "--home-deg")).transpose()?;
         Ok(HomeOverride {
             base: base.map(|[x, y, yaw]| {
                 (robot::BasePose::new(x, y, yaw.to_radians()), HomeSource::flag("--home-base"))
             }),
-            arm: arm.map(|a| (a.map(f64::to_radians), HomeSource::flag("--home-deg"))),
+            arm: arm.map(|a| {
+                (robot::Joints::from_slice(&a).map(f64::to_radians), HomeSource::flag("--home-deg"))
+            }),
         })
     }
 
@@ -148,12 +167,14 @@ impl UrdfParts {
             Some(other) => anyhow::bail!("--mobile-base: unknown base `{other}` (known: ridgeback, none)"),
         };
         let home_base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
-        let home_arm = self.home_deg.as_deref().map(|s| parse_list::<6>(s, "--home-deg")).transpose()?;
+        let home_arm = self.home_deg.as_deref().map(|s| per_joint(s, "--home-deg")).transpose()?;
         Ok(RobotFile {
             name,
             arm: ArmSpec {
                 urdf: Some(urdf.display().to_string()),
                 tip_link: self.tip_link.clone(),
+                redundant_joint: self.redundant_joint.clone(),
+                redundant_step_deg: self.redundant_step_deg,
                 velocity_limits_deg_s: self
                     .velocity_limits_deg_s
                     .as_deref()
@@ -169,7 +190,7 @@ impl UrdfParts {
             mount: self.mount.as_deref().map(|s| pose_flag(s, "--mount")).transpose()?.unwrap_or_default(),
             tool: self.tool.as_deref().map(|s| pose_flag(s, "--tool")).transpose()?.unwrap_or_default(),
             base,
-            home: HomeSpec { base: home_base.unwrap_or_default(), arm_deg: home_arm.unwrap_or_default() },
+            home: HomeSpec { base: home_base.unwrap_or_default(), arm_deg: home_arm },
             geometry: Default::default(),
         })
     }
@@ -259,6 +280,12 @@ pub fn robot_file_text(urdf: &Path, parts: &UrdfParts, out: &Path) -> anyhow::Re
     if let Some(t) = &a.tip_link {
         s += &format!("tip_link = \"{t}\"\n");
     }
+    if let Some(j) = &a.redundant_joint {
+        s += &format!("redundant_joint = \"{}\"  # from --redundant-joint\n", j.replace('"', "\\\""));
+    }
+    if let Some(v) = a.redundant_step_deg {
+        s += &format!("redundant_step_deg = {v}  # from --redundant-step-deg\n");
+    }
     match &a.velocity_limits_deg_s {
         Some(v) => {
             s += &format!("velocity_limits_deg_s = [{}]       # from --velocity-limits-deg-s\n", list(v))
@@ -295,11 +322,11 @@ pub fn robot_file_text(urdf: &Path, parts: &UrdfParts, out: &Path) -> anyhow::Re
     } else {
         s += "\n# No [base]: an arm on a fixed stand (reachplan then places the arm's stand on the floor grid).\n";
     }
-    s += &format!(
-        "\n[home]\nbase = [{}]                # x_m, y_m, yaw_deg\narm_deg = [{}]\n",
-        list(&file.home.base),
-        list(&file.home.arm_deg)
-    );
+    s += &format!("\n[home]\nbase = [{}]                # x_m, y_m, yaw_deg\n", list(&file.home.base));
+    s += &match &file.home.arm_deg {
+        Some(v) => format!("arm_deg = [{}]\n", list(v)),
+        None => "# arm_deg = [...]             # one per joint, degrees; default: all zero\n".to_string(),
+    };
     Ok(s)
 }
 

@@ -164,16 +164,31 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 .into_iter()
                 .filter_map(|c| c.result.err().map(|why| format!("{}: {why}", c.name)))
                 .collect();
-            let vel = std::array::from_fn(|i| model.chain.joints[i].velocity.unwrap_or(1.0));
+            let dof = model.chain.dof();
+            let vel = robot::Joints::from_fn(dof, |i| model.chain.joints[i].velocity.unwrap_or(1.0));
             // Rates play no part in a database or an IK round trip.
-            let arm = Arm::new(file.clone(), model.chain, vel, [1.0; 6], IkChoice::Auto)?;
+            let arm = Arm::new(
+                file.clone(),
+                model.chain,
+                vel,
+                robot::Joints::from_fn(dof, |_| 1.0),
+                IkChoice::Auto,
+            )?;
             let geometry = robot::RobotGeometry::derived(&arm, &Iso3::IDENTITY);
             let robot = Robot::arm_alone(arm, geometry);
             let t = Instant::now();
             let db = reachplan::reach::ReachDatabase::build(&robot, &params, &|_, _| {})?;
             let database_s = t.elapsed().as_secs_f64();
             let (mut branch_found, mut worst_m) = (0, 0.0f64);
-            for q in robot::random_joints(&robot.arm, a.trials, 1) {
+            for mut q in robot::random_joints(&robot.arm, a.trials, 1) {
+                // A 7-axis arm's IK holds one joint on a grid: the trial's is put on the nearest value.
+                if let robot::IkBackend::Redundant(r) = &robot.arm.ik {
+                    let k = r.joint();
+                    q[k] = r
+                        .values()
+                        .min_by(|x, y| (x - q[k]).abs().total_cmp(&(y - q[k]).abs()))
+                        .unwrap_or(q[k]);
+                }
                 let pose = robot.arm.fk(&q);
                 let sols = robot.arm.ik(&pose);
                 let same =

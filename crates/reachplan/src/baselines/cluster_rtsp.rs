@@ -163,7 +163,19 @@ pub fn plan(
 ) -> Result<(Clusters, Sequence, RtspStats)> {
     let robot = inputs.robot;
     let n = inputs.targets.len();
-    let home: Point = robot.home.arm;
+    if robot.arm.dof() != 6 {
+        return Err(Error::param(
+            "method",
+            format!(
+                "Baseline 2 (Cluster-RTSP) is defined for six-joint arms (its similarity weights are the \
+                 paper's, one per joint); `{}` has {}",
+                robot.arm.name,
+                robot.arm.dof()
+            ),
+        ));
+    }
+    let point = |q: &Joints| -> Point { std::array::from_fn(|i| q[i]) };
+    let home: Point = point(&robot.home.arm);
     let ik = |pose: &BasePose, t: usize, roll_step: RollStep| -> Vec<Joints> {
         robot
             .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)
@@ -196,8 +208,10 @@ pub fn plan(
             (t, why)
         })
         .collect();
-    let configs: Vec<Vec<Point>> =
-        planned.iter().map(|&t| reference[t].as_ref().map(|r| r.1.clone()).unwrap_or_default()).collect();
+    let configs: Vec<Vec<Point>> = planned
+        .iter()
+        .map(|&t| reference[t].as_ref().map(|r| r.1.iter().map(point).collect()).unwrap_or_default())
+        .collect();
     let mut stats = RtspStats {
         configurations: configs.iter().map(Vec::len).sum(),
         finer_roll_targets: reference.iter().flatten().filter(|r| r.2).count(),
@@ -273,15 +287,15 @@ pub fn plan(
             let mut visits = Vec::with_capacity(cl.targets.len());
             for &t in &cl.targets {
                 let want = selected_of[t].unwrap_or(home);
-                let q = ik(&cl.base, t, inputs.roll_step)
-                    .into_iter()
-                    .min_by(|a, b| wd2(&params.weights, a, &want).total_cmp(&wd2(&params.weights, b, &want)));
+                let q = ik(&cl.base, t, inputs.roll_step).into_iter().min_by(|a, b| {
+                    wd2(&params.weights, &point(a), &want).total_cmp(&wd2(&params.weights, &point(b), &want))
+                });
                 // The split kept only targets reached from this pose by an accepted configuration.
                 let q = q.ok_or_else(|| Error::NoConfiguration { target: inputs.targets[t].name.clone() })?;
                 visits.push((t, q));
             }
             let pts: Vec<Point> = std::iter::once(home)
-                .chain(visits.iter().map(|v| v.1))
+                .chain(visits.iter().map(|v| point(&v.1)))
                 .chain(std::iter::once(home))
                 .collect();
             let path = two_opt_path(pts.len(), |a, b| dist(&pts[a], &pts[b]))?;

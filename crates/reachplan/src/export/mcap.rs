@@ -261,8 +261,8 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
     let chain = &robot.arm.chain;
     let statics = vec![
         transform(0, &frames.base, &links[0], &robot.mount),
-        transform(0, &links[6], &links[7], &chain.tip),
-        transform(0, &links[7], &frames.tool, &robot.tool),
+        transform(0, &links[chain.dof()], &links[chain.dof() + 1], &chain.tip),
+        transform(0, &links[chain.dof() + 1], &frames.tool, &robot.tool),
     ];
     rec.write("/tf_static", 0, &json!({ "transforms": statics }))?;
     rec.write("/markers", 0, &markers(plan, task, robot))?;

@@ -29,12 +29,12 @@ pub struct Frames {
     /// The mobile base (`base_footprint`, prefixed by `reachplan_` until it names no link of
     /// the arm's description).
     pub base: String,
-    /// The arm's links as `robot.urdf` names them: root, the six joints' children, the tip.
-    pub links: [String; 8],
+    /// The arm's links as `robot.urdf` names them: root, each joint's child, the tip.
+    pub links: Vec<String>,
     /// The tool tip (`tool_tip`, prefixed as the base's), fixed in the arm's tip frame.
     pub tool: String,
-    /// The arm's six joint names, from the robot description.
-    pub joints: [String; 6],
+    /// The arm's joint names, from the robot description.
+    pub joints: Vec<String>,
 }
 
 impl Frames {
@@ -52,7 +52,7 @@ impl Frames {
             world: "map".into(),
             base: free("base_footprint"),
             tool: free("tool_tip"),
-            joints: std::array::from_fn(|i| robot.arm.chain.joints[i].name.clone()),
+            joints: robot.arm.chain.joints.iter().map(|j| j.name.clone()).collect(),
             links,
         }
     }

@@ -97,10 +97,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::robot::ShapeKind;
+use crate::robot::geometry::FLANGE;
 pub use crate::robot::geometry::{
     LINK_NAMES, MAX_LINK_SHAPES, MAX_TOOL_CAPSULES, MAX_TOOL_SHAPES, RobotGeometry,
 };
-use crate::robot::{BasePose, Iso3, Joints, Robot, SerialChain, random_joints};
+use crate::robot::{BasePose, Iso3, Joints, MAX_JOINTS, Robot, SerialChain, random_joints};
 use crate::task::Scene;
 
 /// The most samples one segment check takes; a segment needing more is reported as colliding
@@ -353,7 +354,7 @@ struct RobotShape {
     /// Joints that move it (the prefix 0..moved_by).
     moved_by: usize,
     /// `R_j` of the module doc (largest over the shape's points), joint j < moved_by.
-    reach: [f64; 6],
+    reach: [f64; MAX_JOINTS],
 }
 
 /// Why a robot pair is or is not checked (MoveIt's SRDF reasons).
@@ -392,7 +393,7 @@ pub struct SelfPair {
 pub struct CollisionModel {
     chain: SerialChain,
     mount: Iso3,
-    limits: [[f64; 2]; 6],
+    limits: Vec<[f64; 2]>,
     params: CollisionParams,
     geometry: RobotGeometry,
     shapes: Vec<RobotShape>,
@@ -518,7 +519,7 @@ impl CollisionModel {
     /// let model = CollisionModel::new(&robot, &scenarios::wing_scene(), CollisionParams::default())?;
     /// assert_eq!(model.collides(&robot.home.base, &robot.home.arm), None);
     /// // Folded down through the base.
-    /// assert!(model.collides(&robot.home.base, &[0.0, 1.9, 1.2, 0.0, 0.0, 0.0]).is_some());
+    /// assert!(model.collides(&robot.home.base, &[0.0, 1.9, 1.2, 0.0, 0.0, 0.0].into()).is_some());
     /// # Ok::<(), reachplan::Error>(())
     /// ```
     pub fn new(robot: &Robot, scene: &Scene, params: CollisionParams) -> Result<Self> {
@@ -540,11 +541,21 @@ impl CollisionModel {
         // and to the tip.
         let offs: Vec<f64> = chain.joints.iter().map(|j| j.origin.translation.length()).collect();
         let tip_off = chain.tip.translation.length();
+        let dof = chain.dof();
+        if let Some(s) = geometry.links.iter().find(|s| s.frame > dof) {
+            return Err(Error::param(
+                "geometry",
+                format!(
+                    "`{}` rides on frame {}, but the arm has {dof} joints (frames 0 to {dof})",
+                    s.name, s.frame
+                ),
+            ));
+        }
         let chain_dist = |j: usize, frame: usize| -> f64 {
-            // frame: 0 = root, k + 1 = joint frame k, 7 = tip.
+            // frame: 0 = root, k + 1 = joint frame k, FLANGE = tip.
             match frame {
                 0 => 0.0,
-                7 => offs[j + 1..].iter().sum::<f64>() + tip_off,
+                FLANGE => offs[j + 1..].iter().sum::<f64>() + tip_off,
                 f => offs.get(j + 1..f).map_or(0.0, |o| o.iter().sum::<f64>()),
             }
         };
@@ -560,11 +571,11 @@ impl CollisionModel {
                     geom: Geom::Capsule,
                     group,
                     moved_by: 0,
-                    reach: [0.0; 6],
+                    reach: [0.0; MAX_JOINTS],
                 }
             };
         let mut shapes = Vec::new();
-        for (f, fallback) in geometry.fallback_frames().iter().enumerate() {
+        for (f, fallback) in geometry.fallback_frames(dof).iter().enumerate() {
             if let Some((k, (fa, fb))) = *fallback {
                 let name = if geometry.frame_names.is_empty() {
                     LINK_NAMES.get(f).copied().unwrap_or(LINK_NAMES[5]).to_string()
@@ -631,7 +642,7 @@ impl CollisionModel {
             let (body, frame, group) = if i < tool_start {
                 (Body::Shape(i as u16), s.frame, 1 + s.frame as u8)
             } else {
-                (Body::Tool((i - tool_start) as u8), 7, 7)
+                (Body::Tool((i - tool_start) as u8), FLANGE, 1 + dof as u8)
             };
             let sphere = match s.kind {
                 ShapeKind::Sphere { radius_m } => Some((s.pose.translation, s.pose.translation, radius_m)),
@@ -649,7 +660,7 @@ impl CollisionModel {
                     geom: convex_pair(s)?,
                     group,
                     moved_by: 0,
-                    reach: [0.0; 6],
+                    reach: [0.0; MAX_JOINTS],
                 }),
             }
         }
@@ -667,11 +678,11 @@ impl CollisionModel {
             _ => None,
         };
         // Which joints move an end: the origin of joint frame k (index k + 1) moves with joints
-        // 0..k, a point off it with 0..=k as well; the tip frame with all six.
+        // 0..k, a point off it with 0..=k as well; the tip frame with all of them.
         let movers = |frame: usize, p: DVec3| -> usize {
             match frame {
                 0 => 0,
-                7 => 6,
+                FLANGE => dof,
                 f if p == DVec3::ZERO => f - 1,
                 f => f,
             }
@@ -698,7 +709,7 @@ impl CollisionModel {
                 }
                 Geom::Convex { .. } => {
                     let f = s.frames[0];
-                    s.moved_by = if f == 7 { 6 } else { f };
+                    s.moved_by = if f == FLANGE { dof } else { f };
                     for j in 0..s.moved_by {
                         s.reach[j] = chain_dist(j, f) + extent;
                     }
@@ -842,7 +853,7 @@ impl CollisionModel {
     /// neighbouring ones, pairs overlapping at the zero configuration and pairs overlapping in
     /// every one of [`SELF_PAIR_SAMPLES`] seeded random configurations are not checked.
     fn choose_pairs(&mut self, arm: &crate::robot::Arm) {
-        let zero = self.place(&[0.0; 6], &self.mount);
+        let zero = self.place(&Joints::zeros(self.chain.dof()), &self.mount);
         let zero = zero.as_slice();
         let n = self.shapes.len();
         // Candidates: (i, j) with j = n for the base, and whether they touch at zero.
@@ -931,8 +942,8 @@ impl CollisionModel {
     }
 
     /// The joint position limits of the arm, rad.
-    pub fn limits(&self) -> [[f64; 2]; 6] {
-        self.limits
+    pub fn limits(&self) -> &[[f64; 2]] {
+        &self.limits
     }
 
     /// The robot–robot pairs that are checked (the base is [`Body::Base`]).
@@ -1005,23 +1016,23 @@ impl CollisionModel {
         let world = |i: usize| -> Iso3 {
             match i {
                 0 => root,
-                7 => root * lf[6],
+                FLANGE => root * lf.tip(),
                 k => root * lf[k - 1],
             }
         };
-        let tip = world(7);
+        let tip = world(FLANGE);
         // A frame's origin is the translation of `root · frame`, the same numbers as the whole
         // product's, without its rotation (link capsules only need origins).
         let origin = |i: usize| -> DVec3 {
             match i {
                 0 => root.translation,
-                7 => tip.translation,
+                FLANGE => tip.translation,
                 k => root.rotation * lf[k - 1].translation + root.translation,
             }
         };
         let end = |f: usize, p: DVec3| -> DVec3 {
             match f {
-                7 => tip.transform_point(p),
+                FLANGE => tip.transform_point(p),
                 _ if p == DVec3::ZERO => origin(f),
                 _ => world(f).transform_point(p),
             }
@@ -1031,7 +1042,7 @@ impl CollisionModel {
                 Geom::Capsule => Placed::capsule(end(s.frames[0], s.a), end(s.frames[1], s.b), s.radius),
                 Geom::Convex { pose, local, .. } => {
                     let f = s.frames[0];
-                    let w = if f == 7 { tip } else { world(f) };
+                    let w = if f == FLANGE { tip } else { world(f) };
                     Placed::convex(
                         w * *pose,
                         *local,
@@ -1464,7 +1475,7 @@ fn grown_distance(d: f64, border: f64) -> f64 {
 
 /// `q0 + s · (q1 − q0)`.
 pub fn lerp(q0: &Joints, q1: &Joints, s: f64) -> Joints {
-    std::array::from_fn(|i| q0[i] + s * (q1[i] - q0[i]))
+    q0.zip_map(q1, |a, b| a + s * (b - a))
 }
 
 /// A capsule enclosing a box, cylinder or hull, in its pose's coordinates: the segment along

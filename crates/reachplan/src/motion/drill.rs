@@ -19,8 +19,8 @@
 
 use glam::DVec3;
 
-use super::spline::{CubicSpline, JointPath};
-use crate::robot::{BasePose, Iso3, Joints, NumericIk, Robot};
+use super::spline::{JointPath, JointSpline};
+use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot};
 
 /// Spline evaluations per step when the deviation is measured.
 pub const CHECKS_PER_STEP: usize = 8;
@@ -52,16 +52,25 @@ impl ApproachPath {
 
     /// The cubic spline through the waypoints, parameterised by the tip's distance, or `None`
     /// for a path of one point.
-    pub fn spline(&self) -> Option<CubicSpline> {
-        (self.joints.len() > 1).then(|| CubicSpline::new(&self.knots, &self.joints).ok()).flatten()
+    pub fn spline(&self) -> Option<JointSpline> {
+        (self.joints.len() > 1).then(|| JointSpline::new(&self.knots, &self.joints).ok()).flatten()
     }
 }
 
 /// The IK solution at `tool` (world) nearest `near` (largest joint difference), within the
 /// limits, with that difference.
 pub fn nearest_ik(robot: &Robot, base: &BasePose, tool: &Iso3, near: &Joints) -> Option<(Joints, f64)> {
-    robot
-        .ik_tool(base, tool)
+    let solutions = match &robot.arm.ik {
+        // A 7-joint arm keeps its redundant joint where `near` has it: the path stays on one
+        // value of the self motion (a straight line of the tool has a solution there wherever
+        // it has one near `near`).
+        IkBackend::Redundant(r) if near.len() == 7 => {
+            let flange = robot.arm_base(base).inverse() * *tool * robot.tool.inverse();
+            r.solve_at(&robot.arm.chain, &flange, near[r.joint()])
+        }
+        _ => robot.ik_tool(base, tool),
+    };
+    solutions
         .into_iter()
         .filter(|q| robot.arm.within_limits(q))
         .map(|q| (q, joint_distance(&q, near)))
@@ -77,10 +86,11 @@ fn continue_ik(robot: &Robot, base: &BasePose, tool: &Iso3, prev: &Joints) -> Op
         return analytic;
     }
     let flange = robot.arm_base(base).inverse() * *tool * robot.tool.inverse();
-    let numeric = NumericIk::default()
-        .descend(&robot.arm.chain, &flange, *prev)
-        .filter(|q| robot.arm.within_limits(q))
-        .map(|q| (q, joint_distance(&q, prev)));
+    let numeric = match &robot.arm.ik {
+        IkBackend::Redundant(r) => r.descend(&robot.arm.chain, &flange, prev),
+        _ => NumericIk::default().descend(&robot.arm.chain, &flange, *prev),
+    };
+    let numeric = numeric.filter(|q| robot.arm.within_limits(q)).map(|q| (q, joint_distance(&q, prev)));
     match (analytic, numeric) {
         (Some(a), Some(n)) => Some(if n.1 < a.1 { n } else { a }),
         (a, n) => a.or(n),
@@ -148,7 +158,7 @@ pub fn approach_path(
             }
             joints.push(q);
         }
-        let spline = CubicSpline::new(&knots, &joints).map_err(|e| e.to_string())?;
+        let spline = JointSpline::new(&knots, &joints).map_err(|e| e.to_string())?;
         let (mut dev, mut turn) = (0.0f64, 0.0f64);
         let checks = steps * CHECKS_PER_STEP;
         for k in 0..=checks {

@@ -193,7 +193,7 @@ impl Ctx<'_> {
 /// let robot = presets::preset("vs087-ridgeback-drill")?;
 /// let model = CollisionModel::new(&robot, &scenarios::wing_scene(), CollisionParams::default())?;
 /// let start = robot.home.arm;
-/// let goal = [0.5, 0.2, 1.6, 0.0, 0.8, 0.0];
+/// let goal = reachplan::robot::Joints::from([0.5, 0.2, 1.6, 0.0, 0.8, 0.0]);
 /// let r = rrt_connect(&model, &robot.home.base, &start, &goal, &RrtParams::default())?;
 /// assert_eq!(r.status, RrtStatus::Found);
 /// assert_eq!((r.path[0], *r.path.last().unwrap()), (start, goal));
@@ -209,7 +209,7 @@ pub fn rrt_connect(
     params.validate()?;
     let limits = model.limits();
     let within =
-        |q: &Joints| q.iter().zip(&limits).all(|(v, [lo, hi])| v.is_finite() && *v >= *lo && *v <= *hi);
+        |q: &Joints| q.iter().zip(limits).all(|(v, [lo, hi])| v.is_finite() && *v >= *lo && *v <= *hi);
     let fail = |status| RrtResult {
         status,
         path: Vec::new(),
@@ -245,7 +245,7 @@ pub fn rrt_connect(
         let mut a_is_start = true;
         while iterations < params.max_iterations {
             iterations += 1;
-            let sample: Joints = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            let sample = Joints::from_fn(limits.len(), |i| rng.random_range(limits[i][0]..=limits[i][1]));
             let new = match ctx.extend(&mut a, &sample) {
                 Extend::Trapped => None,
                 Extend::Reached(i) | Extend::Advanced(i) => Some(i),

@@ -1,21 +1,24 @@
 //! Joint-space paths for time parameterisation: a cubic spline through waypoints.
 
 use crate::error::{Error, Result};
+use crate::robot::{Joints, MAX_JOINTS};
 
 /// A geometric path `q(s)`, `s ∈ [0, length]`, with its first two derivatives.
 pub trait JointPath {
     /// The path parameter's range end (it starts at 0).
     fn length(&self) -> f64;
     /// `(q, q′, q″)` at `s`.
-    fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]);
+    fn eval(&self, s: f64) -> (Joints, Joints, Joints);
 }
 
-/// A C² cubic spline through waypoints at given knots, per coordinate (`N` of them: six joints
-/// by default), with not-a-knot ends (as `scipy.interpolate.CubicSpline`'s default); two
+/// A C² cubic spline through waypoints at given knots, per coordinate (`N` of them), with
+/// not-a-knot ends (as `scipy.interpolate.CubicSpline`'s default); two
 /// waypoints give a straight line, three a parabola.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CubicSpline<const N: usize = 6> {
+pub struct CubicSpline<const N: usize> {
     knots: Vec<f64>,
+    /// The coordinates in use (≤ `N`; the others are zero).
+    dims: usize,
     /// Per segment and coordinate: coefficients `a + b·τ + c·τ² + d·τ³`, τ = s − knot.
     coeffs: Vec<[[f64; 4]; N]>,
 }
@@ -23,6 +26,12 @@ pub struct CubicSpline<const N: usize = 6> {
 impl<const N: usize> CubicSpline<N> {
     /// A spline through `points` at increasing `knots`.
     pub fn new(knots: &[f64], points: &[[f64; N]]) -> Result<Self> {
+        Self::with_dims(knots, points, N)
+    }
+
+    /// As [`CubicSpline::new`], fitting only the first `dims` coordinates (the others zero).
+    pub fn with_dims(knots: &[f64], points: &[[f64; N]], dims: usize) -> Result<Self> {
+        let dims = dims.min(N);
         let n = knots.len();
         if n < 2 || points.len() != n {
             return Err(Error::param(
@@ -40,7 +49,7 @@ impl<const N: usize> CubicSpline<N> {
         }
         let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
         let mut coeffs = vec![[[0.0; 4]; N]; n - 1];
-        for j in 0..N {
+        for j in 0..dims {
             let y: Vec<f64> = points.iter().map(|p| p[j]).collect();
             let m = second_derivatives(&h, &y);
             for i in 0..n - 1 {
@@ -51,7 +60,7 @@ impl<const N: usize> CubicSpline<N> {
                 coeffs[i][j] = [a, b, c, d];
             }
         }
-        Ok(Self { knots: knots.to_vec(), coeffs })
+        Ok(Self { knots: knots.to_vec(), dims, coeffs })
     }
 
     /// A spline through `points` at uniformly spaced knots on `[0, 1]`.
@@ -79,7 +88,7 @@ impl<const N: usize> CubicSpline<N> {
         let mut q = [0.0; N];
         let mut dq = [0.0; N];
         let mut ddq = [0.0; N];
-        for j in 0..N {
+        for j in 0..self.dims {
             let [a, b, c, d] = self.coeffs[i][j];
             q[j] = a + t * (b + t * (c + t * d));
             dq[j] = b + t * (2.0 * c + 3.0 * d * t);
@@ -147,13 +156,51 @@ fn second_derivatives(h: &[f64], y: &[f64]) -> Vec<f64> {
     m
 }
 
-impl JointPath for CubicSpline {
+/// A [`CubicSpline`] through joint vectors (of one arm: all of the same length).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSpline {
+    spline: CubicSpline<MAX_JOINTS>,
+    dof: usize,
+}
+
+impl JointSpline {
+    /// A spline through `points` at increasing `knots`.
+    pub fn new(knots: &[f64], points: &[Joints]) -> Result<Self> {
+        let dof = points.first().map_or(0, |p| p.len());
+        if points.iter().any(|p| p.len() != dof) {
+            return Err(Error::param("spline", "waypoints must have the same number of joints"));
+        }
+        let padded: Vec<[f64; MAX_JOINTS]> = points.iter().map(Joints::padded).collect();
+        Ok(Self { spline: CubicSpline::with_dims(knots, &padded, dof)?, dof })
+    }
+
+    /// A spline through `points` at uniformly spaced knots on `[0, 1]`.
+    pub fn uniform(points: &[Joints]) -> Result<Self> {
+        let n = points.len().max(2);
+        let knots: Vec<f64> = (0..points.len()).map(|i| i as f64 / (n - 1) as f64).collect();
+        Self::new(&knots, points)
+    }
+
+    /// The parameter range's end (it starts at 0).
+    pub fn span(&self) -> f64 {
+        self.spline.span()
+    }
+
+    /// The knots, shifted to start at 0.
+    pub fn knots(&self) -> impl Iterator<Item = f64> + '_ {
+        self.spline.knots()
+    }
+}
+
+impl JointPath for JointSpline {
     fn length(&self) -> f64 {
         self.span()
     }
 
-    fn eval(&self, s: f64) -> ([f64; 6], [f64; 6], [f64; 6]) {
-        self.evaluate(s)
+    fn eval(&self, s: f64) -> (Joints, Joints, Joints) {
+        let (q, dq, ddq) = self.spline.evaluate(s);
+        let cut = |v: [f64; MAX_JOINTS]| Joints::from_slice(&v[..self.dof]);
+        (cut(q), cut(dq), cut(ddq))
     }
 }
 
@@ -166,8 +213,8 @@ mod tests {
         // A cubic polynomial is reproduced exactly by a not-a-knot spline.
         let f = |s: f64| 1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s;
         let knots: Vec<f64> = (0..7).map(|i| i as f64 * 0.5).collect();
-        let pts: Vec<[f64; 6]> = knots.iter().map(|&s| [f(s); 6]).collect();
-        let sp = CubicSpline::new(&knots, &pts).unwrap();
+        let pts: Vec<Joints> = knots.iter().map(|&s| Joints::from([f(s); 6])).collect();
+        let sp = JointSpline::new(&knots, &pts).unwrap();
         for k in 0..60 {
             let s = k as f64 * 0.05;
             let (q, dq, ddq) = sp.eval(s);
@@ -175,8 +222,10 @@ mod tests {
             assert!((dq[0] - (2.0 - 6.0 * s + 1.5 * s * s)).abs() < 1e-8);
             assert!((ddq[3] - (-6.0 + 3.0 * s)).abs() < 1e-7);
         }
-        let line = CubicSpline::uniform(&[[0.0; 6], [1.0; 6]]).unwrap();
-        assert!((line.eval(0.25).0[2] - 0.25).abs() < 1e-12);
-        assert!(CubicSpline::new(&[0.0, 0.0], &[[0.0; 6], [1.0; 6]]).is_err());
+        assert_eq!(sp.eval(0.3).0.len(), 6);
+        let line = JointSpline::uniform(&[[0.0; 7].into(), [1.0; 7].into()]).unwrap();
+        assert!((line.eval(0.25).0[6] - 0.25).abs() < 1e-12);
+        assert!(JointSpline::new(&[0.0, 0.0], &[[0.0; 6].into(), [1.0; 6].into()]).is_err());
+        assert!(JointSpline::uniform(&[[0.0; 6].into(), [1.0; 7].into()]).is_err());
     }
 }

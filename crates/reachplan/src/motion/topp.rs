@@ -170,9 +170,10 @@ impl Constraints {
     }
 
     /// The largest `ū` such that `s̈ ∈ [−ū, ū]` with `ṡ² ≤ ū·delta` meets every constraint:
-    /// `|du|·ū + max(dx, 0)·ū·delta ≤ bound` and `ū·delta ≤ x_max`.
+    /// `|du|·ū + max(dx, 0)·ū·delta ≤ bound` and `ū·delta ≤ x_max` (unless `x_max` is 0: a
+    /// stop imposed at this end, which the crossing keeps, being at rest there).
     fn rest_to_rest(&self, delta: f64) -> f64 {
-        let mut u = self.x_max / delta;
+        let mut u = if self.x_max > 0.0 { self.x_max / delta } else { f64::INFINITY };
         for &[du, dx, bound] in &self.inequalities {
             let w = du.abs() + dx.max(0.0) * delta;
             if w > 0.0 {
@@ -227,8 +228,8 @@ fn controllable(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
 /// Time-parameterises `path` from rest to rest on `grid_points` uniform grid points (≥ 2).
 pub fn parameterise(
     path: &dyn JointPath,
-    velocity: &[f64; 6],
-    acceleration: &[f64; 6],
+    velocity: &[f64],
+    acceleration: &[f64],
     grid_points: usize,
 ) -> Result<Parameterisation> {
     parameterise_with_speed(path, velocity, acceleration, grid_points, None)
@@ -236,10 +237,15 @@ pub fn parameterise(
 
 /// [`parameterise`] with the path speed `ṡ` bounded by `speed` too (a feed speed when `s` is
 /// the tool's distance along a line).
+///
+/// TOPP-RA holds the limits at its grid points; on a path curved in joint space (a straight line
+/// of the tool) they can be exceeded a little between them. So the result is measured
+/// ([`peak_load`]) and, where it exceeds a limit, slowed uniformly until every limit holds with
+/// 0.1 % to spare at the points measured (on a straight joint move nothing changes).
 pub fn parameterise_with_speed(
     path: &dyn JointPath,
-    velocity: &[f64; 6],
-    acceleration: &[f64; 6],
+    velocity: &[f64],
+    acceleration: &[f64],
     grid_points: usize,
     speed: Option<f64>,
 ) -> Result<Parameterisation> {
@@ -249,17 +255,44 @@ pub fn parameterise_with_speed(
         return Err(Error::param("speed", format!("must be > 0, got {v}")));
     }
     check_limits(velocity.iter().chain(acceleration))?;
-    parameterise_constrained(path.length(), grid_points, |s| {
+    let tp = parameterise_constrained(path.length(), grid_points, |s| {
         let (_, dq, ddq) = path.eval(s);
         let mut c = Constraints::default();
-        for j in 0..6 {
+        for j in 0..dq.len() {
             c.coordinate(dq[j], ddq[j], velocity[j], acceleration[j]);
         }
         if let Some(v) = speed {
             c.speed(v * v);
         }
         c
-    })
+    })?;
+    let (v, a) = peak_load(path, &tp, velocity, acceleration);
+    let peak = v.max(a.sqrt());
+    Ok(if peak > 1.0 + 1e-9 { tp.slowed(peak / 0.999) } else { tp })
+}
+
+/// The largest share of its limit any joint's velocity and any joint's acceleration take along
+/// `tp` on `path`, measured exactly (from the path's derivatives and `ṡ`, `s̈`) at 16 times per
+/// grid segment: `(velocity, acceleration)`.
+pub fn peak_load(
+    path: &dyn JointPath,
+    tp: &Parameterisation,
+    velocity: &[f64],
+    acceleration: &[f64],
+) -> (f64, f64) {
+    let (mut pv, mut pa) = (0.0f64, 0.0f64);
+    for w in tp.times.windows(2) {
+        for k in 0..=16 {
+            let t = w[0] + (w[1] - w[0]) * k as f64 / 16.0;
+            let (s, sd, sdd) = tp.motion_at(t);
+            let (_, d1, d2) = path.eval(s);
+            for j in 0..d1.len() {
+                pv = pv.max((d1[j] * sd).abs() / velocity[j]);
+                pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / acceleration[j]);
+            }
+        }
+    }
+    (pv, pa)
 }
 
 /// An error unless every limit is finite and positive.
@@ -286,7 +319,20 @@ pub fn parameterise_constrained(
         return Ok(Parameterisation { grid: vec![0.0], x: vec![0.0], u: vec![], times: vec![0.0] });
     }
     let constraints: Vec<Constraints> = grid.iter().map(|&s| at(s)).collect();
-    let points: Vec<Point> = constraints.iter().map(Constraints::point).collect();
+    // Each segment's constraints on its (s̈, ṡ²): its start's, and its end's with the end's
+    // ṡ² = ṡ² + 2Δ·s̈ (toppra's interpolation discretisation), so that the limits hold at both
+    // ends of the segment, where s̈ is the segment's, not only at its start.
+    let points: Vec<Point> = (0..=n)
+        .map(|i| {
+            let Some(next) = constraints.get(i + 1) else { return constraints[i].point() };
+            let delta = grid[i + 1] - grid[i];
+            let mut c = constraints[i].clone();
+            for &[du, dx, bound] in &next.inequalities {
+                c.inequality(du + 2.0 * delta * dx, dx, bound);
+            }
+            c.point()
+        })
+        .collect();
     // Backward pass: controllable sets, ending at rest.
     let mut k = vec![(0.0, 0.0); n + 1];
     for i in (0..n).rev() {
@@ -330,6 +376,12 @@ pub fn parameterise_constrained(
             // ū to the middle, decelerate by ū to the end (ṡ² ≤ ū·Δ on it), ū meeting the
             // constraints of both ends (the limits at the ends, like every grid point's).
             let u = constraints[i].rest_to_rest(delta).min(constraints[i + 1].rest_to_rest(delta));
+            if !(u.is_finite() && u > 0.0) {
+                return Err(Error::param(
+                    "path",
+                    format!("not time-parameterisable: nothing bounds s̈ from rest at s = {:.4}", grid[i]),
+                ));
+            }
             2.0 * (delta / u).sqrt()
         };
         times[i + 1] = times[i] + dt;
@@ -340,13 +392,15 @@ pub fn parameterise_constrained(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::motion::spline::CubicSpline;
+    use crate::motion::spline::JointSpline;
+    use crate::robot::Joints;
 
     #[test]
     fn a_segment_at_rest_at_both_ends_takes_time_and_the_path_ends_where_it_should() {
-        // Found by the property test (seed 0): the forward pass stops at the last interior grid
-        // point, so the last segment runs from rest to rest; it used to take no time at all
-        // (the sampled path ended at s = 0.97).
+        // The property test once found this path (seed 0, when only a segment's start was
+        // constrained) stopping at the last interior grid point, so that the last segment runs
+        // from rest to rest; such a segment used to take no time at all (the sampled path ended
+        // at s = 0.97). The stop is imposed here (ṡ = 0 there), so the case stays.
         let z = 0.0;
         let pts = [
             [z, z, z, z, z, -0.7974152316480542],
@@ -358,8 +412,20 @@ mod tests {
         ];
         let vel = [0.2, 0.2, 0.2, 0.2, 0.2, 3.246789128789655];
         let acc = [0.5, 0.5, 0.5, 0.5, 0.5, 1.2346898258806336];
-        let path = CubicSpline::uniform(&pts).unwrap();
-        let p = parameterise(&path, &vel, &acc, 35).unwrap();
+        let path = JointSpline::uniform(&pts.map(Joints::from)).unwrap();
+        let stop = path.length() * 33.0 / 34.0;
+        let p = parameterise_constrained(path.length(), 35, |s| {
+            let (_, dq, ddq) = path.eval(s);
+            let mut c = Constraints::default();
+            for j in 0..6 {
+                c.coordinate(dq[j], ddq[j], vel[j], acc[j]);
+            }
+            if (s - stop).abs() < 1e-12 {
+                c.speed(0.0);
+            }
+            c
+        })
+        .unwrap();
         let n = p.grid.len();
         assert!(p.x[n - 2] == 0.0 && p.x[n - 1] == 0.0, "the case no longer stops twice");
         assert!(p.times.windows(2).all(|w| w[1] > w[0]), "a segment takes no time");
@@ -374,9 +440,39 @@ mod tests {
     }
 
     #[test]
+    fn between_its_grid_points_a_curved_path_keeps_the_limits_too() {
+        // A joint-space arc on a coarse grid: TOPP-RA alone (the limits held at both ends of
+        // every segment) exceeds the acceleration limit a little between grid points (the
+        // measured load says so: 0.5 %); the result does not.
+        let pts: Vec<Joints> = (0..7)
+            .map(|k| {
+                let a = k as f64 * 0.5;
+                Joints::from([a.sin(), a.cos(), 0.3 * a, 0.0, 0.5 * (2.0 * a).sin(), 0.0])
+            })
+            .collect();
+        let path = JointSpline::uniform(&pts).unwrap();
+        let (vel, acc) = ([1.0; 6], [2.0; 6]);
+        let raw = parameterise_constrained(path.length(), 12, |s| {
+            let (_, dq, ddq) = path.eval(s);
+            let mut c = Constraints::default();
+            for j in 0..6 {
+                c.coordinate(dq[j], ddq[j], vel[j], acc[j]);
+            }
+            c
+        })
+        .unwrap();
+        let (_, a_raw) = peak_load(&path, &raw, &vel, &acc);
+        assert!(a_raw > 1.001, "the case no longer exceeds between grid points: {a_raw}");
+        let p = parameterise(&path, &vel, &acc, 12).unwrap();
+        let (v, a) = peak_load(&path, &p, &vel, &acc);
+        assert!(v <= 1.0 && a <= 1.0, "{v} {a}");
+        assert!(p.duration() > raw.duration());
+    }
+
+    #[test]
     fn a_straight_line_gives_the_bang_bang_profile() {
         // One joint moves 1 rad, v = 1, a = 1: trapezoid of duration 1 + 1 = 2 s.
-        let path = CubicSpline::uniform(&[[0.0; 6], [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]).unwrap();
+        let path = JointSpline::uniform(&[[0.0; 6].into(), [1.0, 0.0, 0.0, 0.0, 0.0, 0.0].into()]).unwrap();
         let p = parameterise(&path, &[1.0; 6], &[1.0; 6], 2001).unwrap();
         assert!((p.duration() - 2.0).abs() < 2e-3, "{}", p.duration());
         // Triangular when the limit is not reached: 2·√(1/a) with a = 1, v = 10.

@@ -40,7 +40,7 @@ use serde::{Deserialize, Serialize};
 
 use super::base_path;
 use super::drill::ApproachPath;
-use super::spline::{CubicSpline, JointPath};
+use super::spline::{JointPath, JointSpline};
 use super::topp;
 use super::whole_body::{BodyPath, BodyState};
 use crate::cluster::Cluster;
@@ -259,12 +259,18 @@ pub fn split_at_jumps<'a>(samples: &'a [Sample], unplanned: &[UnplannedMove]) ->
     out
 }
 
-/// Samples as CSV: `t,x,y,yaw,q1..q6,phase,visit` (`visit` empty outside a drilling cycle).
+/// Samples as CSV: `t,x,y,yaw,q1..qn,phase,visit` (`n` the arm's joints, six when there are no
+/// samples; `visit` empty outside a drilling cycle).
 pub fn samples_csv(samples: &[Sample]) -> String {
-    let mut s = String::from("t,x,y,yaw,q1,q2,q3,q4,q5,q6,phase,visit\n");
+    let dof = samples.first().map_or(6, |p| p.joints.len());
+    let mut s = String::from("t,x,y,yaw,");
+    for j in 1..=dof {
+        s += &format!("q{j},");
+    }
+    s += "phase,visit\n";
     for p in samples {
         s += &format!("{:.4},{:.6},{:.6},{:.6}", p.t, p.base[0], p.base[1], p.base[2]);
-        for q in p.joints {
+        for q in &p.joints {
             s += &format!(",{q:.6}");
         }
         s += &format!(",{},{}\n", p.phase.name(), p.visit.map(|k| k.to_string()).unwrap_or_default());
@@ -312,13 +318,13 @@ impl std::fmt::Debug for Planners<'_> {
 /// carries them (the paper's robot: 10 % of its OpenRAVE model's), else 10 % of the robot's
 /// own; 1 rad/s² per joint; the base 0.3 (m/s, m/s, rad/s) and 0.05 (m/s², m/s², rad/s²) per
 /// axis x, y, yaw, the base's path limits its own.
-pub fn limits_for(robot: &Robot, which: MotionLimits) -> ([f64; 6], [f64; 6], Option<BaseLimits>) {
+pub fn limits_for(robot: &Robot, which: MotionLimits) -> (Joints, Joints, Option<BaseLimits>) {
     let base = robot.base.map(|b| b.limits);
     match which {
         MotionLimits::Full => (robot.arm.velocity_limits, robot.arm.acceleration_limits, base),
         MotionLimits::PaperCode => (
             robot.arm.paper_velocity_limits.unwrap_or(robot.arm.velocity_limits.map(|v| 0.1 * v)),
-            [1.0; 6],
+            Joints::from_fn(robot.arm.dof(), |_| 1.0),
             base.map(|b| b.with_axes([0.3; 3], [0.05; 3])),
         ),
     }
@@ -373,8 +379,8 @@ impl Builder {
             t: self.t,
             base: [base.x, base.y, base.yaw],
             joints: q,
-            velocities: [0.0; 6],
-            accelerations: [0.0; 6],
+            velocities: Joints::zeros(q.len()),
+            accelerations: Joints::zeros(q.len()),
             phase,
             visit: None,
         });
@@ -393,8 +399,8 @@ impl Builder {
                 t: self.t,
                 base: [base.x, base.y, base.yaw],
                 joints: q,
-                velocities: [0.0; 6],
-                accelerations: [0.0; 6],
+                velocities: Joints::zeros(q.len()),
+                accelerations: Joints::zeros(q.len()),
                 phase,
                 visit,
             }),
@@ -413,24 +419,21 @@ struct Motion {
 impl Motion {
     /// Held still at `q`.
     fn at_rest(q: Joints) -> Self {
-        Self { q, dq: [0.0; 6], ddq: [0.0; 6] }
+        let zero = Joints::zeros(q.len());
+        Self { q, dq: zero, ddq: zero }
     }
 
     /// Along a path `p(s)` with derivatives `p'`, `p''`, timed by `(ṡ, s̈)`: `q̇ = p'ṡ`,
     /// `q̈ = p''ṡ² + p's̈`.
-    fn along(p: [f64; 6], dp: [f64; 6], ddp: [f64; 6], (sd, sdd): (f64, f64)) -> Self {
-        Self {
-            q: p,
-            dq: std::array::from_fn(|j| dp[j] * sd),
-            ddq: std::array::from_fn(|j| ddp[j] * sd * sd + dp[j] * sdd),
-        }
+    fn along(p: Joints, dp: Joints, ddp: Joints, (sd, sdd): (f64, f64)) -> Self {
+        Self { q: p, dq: dp.map(|v| v * sd), ddq: ddp.zip_map(&dp, |dd, d| dd * sd * sd + d * sdd) }
     }
 }
 
 /// One visit's drilling cycle, timed: the approach path, its spline and parameterisation.
 struct Cycle {
     path: ApproachPath,
-    timed: Option<(CubicSpline, topp::Parameterisation)>,
+    timed: Option<(JointSpline, topp::Parameterisation)>,
 }
 
 impl Cycle {
@@ -438,7 +441,7 @@ impl Cycle {
         planner: ApproachPlanner,
         at: &BasePose,
         visit: &Visit,
-        (vel, acc): (&[f64; 6], &[f64; 6]),
+        (vel, acc): (&[f64], &[f64]),
         params: &MotionParams,
     ) -> std::result::Result<Cycle, String> {
         let path = planner(at, visit)?;
@@ -495,7 +498,7 @@ fn plan_leg(
     base_limits: Option<&BaseLimits>,
     (from, q_from): (BasePose, Joints),
     (to, q_to): (BasePose, Joints),
-    (vel, acc): (&[f64; 6], &[f64; 6]),
+    (vel, acc): (&[f64], &[f64]),
     params: &MotionParams,
     planners: &Planners,
 ) -> Leg {
@@ -713,15 +716,15 @@ pub fn build(
                     if w[0] == w[1] {
                         continue;
                     }
-                    let path = CubicSpline::uniform(&[w[0], w[1]])?;
+                    let path = JointSpline::uniform(&[w[0], w[1]])?;
                     let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
                     let d = tp.duration();
                     let (q0, q1) = (w[0], w[1]);
                     b.piece(d, SamplePhase::Transfer, None, |tau| {
                         let (s, sd, sdd) = tp.motion_at(tau);
-                        let dp = std::array::from_fn(|j| q1[j] - q0[j]);
-                        let p = std::array::from_fn(|j| q0[j] + s * dp[j]);
-                        (at, Motion::along(p, dp, [0.0; 6], (sd, sdd)))
+                        let dp = q1.zip_map(&q0, |a, b| a - b);
+                        let p = q0.zip_map(&dp, |a, d| a + s * d);
+                        (at, Motion::along(p, dp, Joints::zeros(dp.len()), (sd, sdd)))
                     });
                     // The piece ends exactly on its waypoint.
                     if let Some(last) = b.samples.last_mut() {

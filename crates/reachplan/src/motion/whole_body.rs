@@ -1,5 +1,5 @@
-//! Paths of the whole robot: the base `(x, y, yaw)` and the six joints as one 9-D curve, timed as
-//! one piece.
+//! Paths of the whole robot: the base `(x, y, yaw)` and the arm's joints as one curve (9-D for
+//! six joints), timed as one piece.
 //!
 //! - **Input**: base waypoints (a base path's, straight pieces), the arm's configurations at the
 //!   two ends, the limits.
@@ -24,18 +24,23 @@ use std::f64::consts::PI;
 use super::spline::CubicSpline;
 use super::topp::{self, Constraints, Parameterisation};
 use crate::error::{Error, Result};
-use crate::robot::{BaseLimits, BasePose, Joints, wrap_angle};
+use crate::robot::{BaseLimits, BasePose, Joints, MAX_JOINTS, wrap_angle};
 
 /// The whole robot's state: the base pose and the arm's joints.
 pub type BodyState = (BasePose, Joints);
 
+/// The coordinates of a whole-body path: the base's x, y, yaw and up to [`MAX_JOINTS`] joints.
+const BODY: usize = 3 + MAX_JOINTS;
+
 /// Sides of the polygon bounding the base's planar acceleration.
 const ACCELERATION_POLYGON_SIDES: usize = 16;
 
-/// A whole-body path: `(x, y, yaw, q₁…q₆)(s)`.
+/// A whole-body path: `(x, y, yaw, q₁…qₙ)(s)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyPath {
-    spline: CubicSpline<9>,
+    spline: CubicSpline<BODY>,
+    /// The arm's joints, `n`.
+    dof: usize,
     /// The two ends exactly (yaw wrapped).
     ends: [BodyState; 2],
 }
@@ -72,12 +77,20 @@ impl BodyPath {
             knots.push(knots.last().expect("one knot") + h);
         }
         let span = *knots.last().expect("one knot");
-        let points: Vec<[f64; 9]> = poses
+        let dof = q0.len();
+        if q1.len() != dof {
+            return Err(Error::param("whole-body path", "the two ends have different numbers of joints"));
+        }
+        let points: Vec<[f64; BODY]> = poses
             .iter()
             .zip(&knots)
             .map(|(p, k)| {
                 let f = k / span;
-                std::array::from_fn(|i| if i < 3 { p[i] } else { q0[i - 3] + f * (q1[i - 3] - q0[i - 3]) })
+                std::array::from_fn(|i| match i {
+                    0..3 => p[i],
+                    i if i < 3 + dof => q0[i - 3] + f * (q1[i - 3] - q0[i - 3]),
+                    _ => 0.0,
+                })
             })
             .collect();
         let last = base[base.len() - 1];
@@ -85,7 +98,7 @@ impl BodyPath {
             (BasePose::new(base[0].x, base[0].y, wrap_angle(base[0].yaw)), *q0),
             (BasePose::new(last.x, last.y, wrap_angle(last.yaw)), *q1),
         ];
-        Ok(Self { spline: CubicSpline::new(&knots, &points)?, ends })
+        Ok(Self { spline: CubicSpline::with_dims(&knots, &points, 3 + dof)?, dof, ends })
     }
 
     /// The parameter range's end.
@@ -107,17 +120,14 @@ impl BodyPath {
             return self.ends[1];
         }
         let (c, _, _) = self.spline.evaluate(s);
-        (BasePose::new(c[0], c[1], wrap_angle(c[2])), std::array::from_fn(|j| c[3 + j]))
+        (BasePose::new(c[0], c[1], wrap_angle(c[2])), Joints::from_slice(&c[3..3 + self.dof]))
     }
 
     /// The joints and their first two derivatives with respect to `s` (clamped to the path).
     pub fn joint_derivatives(&self, s: f64) -> (Joints, Joints, Joints) {
         let (c, d, dd) = self.spline.evaluate(s.clamp(0.0, self.length()));
-        (
-            std::array::from_fn(|j| c[3 + j]),
-            std::array::from_fn(|j| d[3 + j]),
-            std::array::from_fn(|j| dd[3 + j]),
-        )
+        let joints = |v: [f64; BODY]| Joints::from_slice(&v[3..3 + self.dof]);
+        (joints(c), joints(d), joints(dd))
     }
 
     /// States along the path, the ends included, no two neighbours farther apart than
@@ -127,7 +137,7 @@ impl BodyPath {
         let far = |a: &BodyState, b: &BodyState| {
             (b.0.x - a.0.x).hypot(b.0.y - a.0.y) > base_step_m
                 || wrap_angle(b.0.yaw - a.0.yaw).abs() > yaw_step_rad
-                || (0..6).any(|j| (b.1[j] - a.1[j]).abs() > joint_step_rad)
+                || b.1.iter().zip(&a.1).any(|(x, y)| (x - y).abs() > joint_step_rad)
         };
         // Each knot interval bisected until its neighbours are near enough.
         fn split(
@@ -164,8 +174,8 @@ impl BodyPath {
     /// limit, slowed uniformly until every limit holds with 0.1 % to spare at the points measured.
     pub fn parameterise(
         &self,
-        velocity: &[f64; 6],
-        acceleration: &[f64; 6],
+        velocity: &[f64],
+        acceleration: &[f64],
         limits: &BaseLimits,
         grid_points: usize,
     ) -> Result<Parameterisation> {
@@ -177,7 +187,7 @@ impl BodyPath {
         let tp = topp::parameterise_constrained(self.length(), grid_points, |s| {
             let (_, d1, d2) = self.spline.evaluate(s);
             let mut c = Constraints::default();
-            for i in 0..9 {
+            for i in 0..3 + self.dof {
                 c.coordinate(d1[i], d2[i], v_lim[i], a_lim[i]);
             }
             let planar = d1[0].hypot(d1[1]);
@@ -204,8 +214,8 @@ impl BodyPath {
     pub fn peak_load(
         &self,
         tp: &Parameterisation,
-        velocity: &[f64; 6],
-        acceleration: &[f64; 6],
+        velocity: &[f64],
+        acceleration: &[f64],
         limits: &BaseLimits,
     ) -> (f64, f64) {
         let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
@@ -215,9 +225,9 @@ impl BodyPath {
                 let t = w[0] + (w[1] - w[0]) * k as f64 / 16.0;
                 let (s, sd, sdd) = tp.motion_at(t);
                 let (_, d1, d2) = self.spline.evaluate(s);
-                let vel: [f64; 9] = std::array::from_fn(|i| d1[i] * sd);
-                let acc: [f64; 9] = std::array::from_fn(|i| d1[i] * sdd + d2[i] * sd * sd);
-                for i in 0..9 {
+                let vel: [f64; BODY] = std::array::from_fn(|i| d1[i] * sd);
+                let acc: [f64; BODY] = std::array::from_fn(|i| d1[i] * sdd + d2[i] * sd * sd);
+                for i in 0..3 + self.dof {
                     pv = pv.max(vel[i].abs() / v_lim[i]);
                     pa = pa.max(acc[i].abs() / a_lim[i]);
                 }
@@ -229,23 +239,23 @@ impl BodyPath {
     }
 }
 
-/// The velocity and acceleration limits of the nine coordinates: the base's world x and y, its
-/// yaw (the per-axis limit or the turn limit, the smaller), the six joints.
+/// The velocity and acceleration limits of the coordinates: the base's world x and y, its yaw
+/// (the per-axis limit or the turn limit, the smaller), the joints (1 past them: unused).
 fn coordinate_limits(
-    velocity: &[f64; 6],
-    acceleration: &[f64; 6],
+    velocity: &[f64],
+    acceleration: &[f64],
     limits: &BaseLimits,
-) -> ([f64; 9], [f64; 9]) {
+) -> ([f64; BODY], [f64; BODY]) {
     let (axis_v, axis_a) = (limits.axis_velocity(), limits.axis_acceleration());
     let v = std::array::from_fn(|i| match i {
         0 | 1 => axis_v[i],
         2 => axis_v[2].min(limits.angular_velocity_rad_s),
-        _ => velocity[i - 3],
+        _ => velocity.get(i - 3).copied().unwrap_or(1.0),
     });
     let a = std::array::from_fn(|i| match i {
         0 | 1 => axis_a[i],
         2 => axis_a[2].min(limits.angular_acceleration_rad_s2),
-        _ => acceleration[i - 3],
+        _ => acceleration.get(i - 3).copied().unwrap_or(1.0),
     });
     (v, a)
 }
@@ -263,13 +273,13 @@ mod tests {
         // 2 m at v = 1, a = 0.5: 2 s to full speed (1 m), ... a triangle: 2·√(2/0.5) = 4 s.
         let a = BasePose::new(0.0, 0.0, 0.0);
         let b = BasePose::new(2.0, 0.0, 0.0);
-        let q = [0.0; 6];
+        let q = Joints::zeros(6);
         let p = BodyPath::through(&[a, b], &q, &q, &limits(), 0).unwrap();
         let t = p.parameterise(&[1.0; 6], &[1.0; 6], &limits(), 2001).unwrap();
         assert!((t.duration() - 4.0).abs() < 1e-2, "{}", t.duration());
         // The arm moving 3 rad at 1 rad/s, 1 rad/s² needs 4 s (1 + 2 + 1): the slower wins, and
         // both end together.
-        let q1 = [3.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let q1 = Joints::from([3.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let p = BodyPath::through(&[a, b], &q, &q1, &limits(), 0).unwrap();
         let t = p.parameterise(&[1.0; 6], &[1.0; 6], &limits(), 2001).unwrap();
         assert!(t.duration() >= 4.0 - 1e-2, "{}", t.duration());
@@ -281,7 +291,7 @@ mod tests {
     fn a_corner_is_rounded_and_refinement_pulls_the_curve_to_the_corner() {
         let l = limits();
         let pts = [BasePose::new(0.0, 0.0, 0.0), BasePose::new(1.0, 0.0, 0.0), BasePose::new(1.0, 1.0, 0.0)];
-        let q = [0.0; 6];
+        let q = Joints::zeros(6);
         // The largest distance of the curve from the polyline.
         let off = |r: u32| {
             let p = BodyPath::through(&pts, &q, &q, &l, r).unwrap();
@@ -297,7 +307,7 @@ mod tests {
         let (o0, o2) = (off(0), off(2));
         assert!(o0 > 0.01 && o2 < 0.5 * o0, "{o0} {o2}");
         // Its states are within the steps asked, the ends exact.
-        let p = BodyPath::through(&pts, &q, &[1.0; 6], &l, 1).unwrap();
+        let p = BodyPath::through(&pts, &q, &[1.0; 6].into(), &l, 1).unwrap();
         let s = p.states(0.02, 0.05, 0.01);
         assert_eq!(s[0].0, pts[0]);
         assert!((s.last().unwrap().0.y - 1.0).abs() < 1e-12);

@@ -94,6 +94,11 @@ impl Fingerprint {
         }
         hash_iso(&mut kin, &robot.arm.chain.tip);
         kin.bytes(robot.arm.ik.kind().as_bytes());
+        if let crate::robot::IkBackend::Redundant(r) = &robot.arm.ik {
+            // The held joint and its grid decide which configurations exist.
+            kin.bytes(r.inner_kind().as_bytes());
+            kin.f64s(&[r.joint() as f64, r.step_rad()]);
+        }
         let mut lim = Fnv::default();
         for l in robot.arm.limits() {
             lim.f64s(&l);

@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::error::{Error, Result};
-use crate::robot::{IkBackend, Iso3, Robot, roll_steps, transform::frame_with_z, turn_within};
+use crate::robot::{IkBackend, Iso3, Joints, Robot, roll_steps, transform::frame_with_z, turn_within};
 
 pub use region::{ReachRegion, RegionParams};
 
@@ -126,7 +126,7 @@ pub struct RobotFrame {
 impl RobotFrame {
     /// Derives the frame from a robot; an error when joint 1 is not vertical.
     pub fn of(robot: &Robot) -> Result<Self> {
-        let axes = robot.arm.chain.axes(&[0.0; 6]);
+        let axes = robot.arm.chain.axes(&Joints::zeros(robot.arm.dof()));
         let (a1, p1) = (robot.mount.transform_vector(axes[0].0), robot.mount.transform_point(axes[0].1));
         if a1.cross(DVec3::Z).length() > 1e-9 {
             return Err(Error::InvalidRobot {
@@ -154,12 +154,15 @@ impl RobotFrame {
                 // Axis point to axis point from J2 on (the chain's lengths, whatever its frames).
                 reach_bound_m = ik.reach_from_j2() + robot.tool.translation.length();
             }
-            IkBackend::Numeric(_) | IkBackend::Custom(_) => {
+            IkBackend::Spherical(_)
+            | IkBackend::Redundant(_)
+            | IkBackend::Numeric(_)
+            | IkBackend::Custom(_) => {
                 let chain = &robot.arm.chain;
-                let frames = chain.link_frames(&[0.0; 6]);
-                let tip = frames[6] * robot.tool;
-                // Joint 5's origin stands in for the wrist.
-                tool_length_m = (tip.translation - frames[4].translation).length();
+                let frames = chain.link_frames(&Joints::zeros(chain.dof()));
+                let tip = frames.tip() * robot.tool;
+                // The second-last joint's origin (joint 5 of six) stands in for the wrist.
+                tool_length_m = (tip.translation - frames[chain.dof() - 2].translation).length();
                 reach_bound_m = chain.joints[2..].iter().map(|j| j.origin.translation.length()).sum::<f64>()
                     + chain.tip.translation.length()
                     + robot.tool.translation.length();
@@ -350,7 +353,10 @@ impl ReachDatabase {
                     .collect();
                 Solver::Ur { ik, samples }
             }
-            IkBackend::Numeric(_) | IkBackend::Custom(_) => Solver::Generic {
+            IkBackend::Spherical(_)
+            | IkBackend::Redundant(_)
+            | IkBackend::Numeric(_)
+            | IkBackend::Custom(_) => Solver::Generic {
                 robot,
                 samples: tool_rotations.iter().map(|r| Iso3::from_rotation(*r)).collect(),
             },
@@ -431,7 +437,7 @@ impl ReachDatabase {
 }
 
 /// Counts, for one voxel centre `p` (robot frame), the directions reached and the solutions.
-fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]; 6], steps: usize) -> (u8, u32) {
+fn solve_voxel(solver: &Solver, a: &Iso3, p: DVec3, limits: &[[f64; 2]], steps: usize) -> (u8, u32) {
     let mut reached = 0u8;
     let mut total = 0u32;
     let mut direction_hit = false;

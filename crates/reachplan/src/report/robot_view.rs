@@ -160,15 +160,19 @@ pub fn robot_outlines(robot: &Robot, base: &BasePose, q: &Joints, view: View) ->
     }
     let root = world * robot.mount;
     let links = robot.arm.chain.link_frames(q);
-    // Frame numbering of the geometry: 0 = root, k = 1..=6 the joint frames, 7 = the tip.
-    let frame = |f: usize| if f == 0 { root } else { root * links[(f - 1).min(6)] };
+    // Frame numbering of the geometry: 0 = root, k = 1..=n the joint frames, FLANGE the tip.
+    let frame = |f: usize| match f {
+        0 => root,
+        FLANGE => root * links.tip(),
+        f => root * links[(f - 1).min(links.len() - 1)],
+    };
     let g = &robot.geometry;
-    for (k, (from, to)) in g.fallback_frames().iter().flatten() {
+    for (k, (from, to)) in g.fallback_frames(robot.arm.dof()).iter().flatten() {
         let (a, b) = (frame(*from).translation, frame(*to).translation);
         out.push((Part::Arm, Outline::Stroke(view.project(a), view.project(b), 2.0 * g.link_radii_m[*k])));
     }
     for s in &g.links {
-        out.push((Part::Arm, shape_outline(s, &frame(s.frame.min(6)), view)));
+        out.push((Part::Arm, shape_outline(s, &frame(s.frame.min(robot.arm.dof())), view)));
     }
     for s in &g.tool {
         out.push((Part::Tool, shape_outline(s, &frame(FLANGE), view)));
@@ -373,11 +377,11 @@ mod tests {
         robot.geometry = RobotGeometry { links: links.clone(), ..robot.geometry.clone() };
         let base = BasePose::new(0.0, 0.0, 0.0);
         let q = [0.3, -0.2, 0.5, 0.1, 0.4, 0.0];
-        let o = robot_outlines(&robot, &base, &q, View::Top);
+        let o = robot_outlines(&robot, &base, &crate::robot::Joints::from(q), View::Top);
         // The base, the stand-in capsules of frames 4–6, the four shapes, the tool.
         assert_eq!(o.iter().filter(|(p, _)| *p == Part::Base).count(), 1);
         let arm: Vec<&Outline> = o.iter().filter(|(p, _)| *p == Part::Arm).map(|(_, o)| o).collect();
-        let stand_ins = robot.geometry.fallback_frames().iter().flatten().count();
+        let stand_ins = robot.geometry.fallback_frames(robot.arm.dof()).iter().flatten().count();
         assert_eq!(arm.len(), stand_ins + links.len());
         // The box's outline holds the projection of each of its corners.
         let root = base.iso() * robot.mount;

@@ -9,8 +9,8 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::{
-    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, MobileBase, OpwParams, Robot, RobotGeometry,
-    Shape, ShapeKind, XyzRpy,
+    Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, Joints, MobileBase, OpwParams, Robot,
+    RobotGeometry, Shape, ShapeKind, XyzRpy,
     geometry::FLANGE,
     presets,
     urdf::{UrdfModel, UrdfOptions},
@@ -168,6 +168,12 @@ pub struct ArmSpec {
     /// URDF joints held at a value, degrees (`lock_joints_deg = { panda_joint3 = 0.0 }`): a
     /// 7-axis arm becomes a 6-axis one; a gripper joint off the chain is placed there.
     pub lock_joints_deg: Option<BTreeMap<String, f64>>,
+    /// A 7-axis arm's redundant joint, the one its IK holds on a grid (default: chosen so that
+    /// the other six have a closed form; see [`super::redundant`]).
+    pub redundant_joint: Option<String>,
+    /// The step of that joint's grid, degrees (default
+    /// [`DEFAULT_STEP_DEG`](super::redundant::DEFAULT_STEP_DEG)).
+    pub redundant_step_deg: Option<f64>,
     /// Folders searched for the URDF's `package://` meshes, relative to the description file
     /// (before `ROS_PACKAGE_PATH` and the URDF's own folders).
     pub package_path: Option<Vec<String>>,
@@ -177,12 +183,13 @@ pub struct ArmSpec {
     /// chain does not have that geometry) or `numeric`.
     #[serde(default)]
     pub ik: IkChoice,
-    /// Joint position limits, degrees, `[[lo, hi]; 6]` (overrides the URDF's).
-    pub joint_limits_deg: Option<[[f64; 2]; 6]>,
-    /// Joint velocity limits, degrees/s.
-    pub velocity_limits_deg_s: Option<[f64; 6]>,
-    /// Joint acceleration limits, degrees/s² (required with `urdf`: a URDF has none).
-    pub acceleration_limits_deg_s2: Option<[f64; 6]>,
+    /// Joint position limits, degrees, `[lo, hi]` per joint (overrides the URDF's).
+    pub joint_limits_deg: Option<Vec<[f64; 2]>>,
+    /// Joint velocity limits, degrees/s: one per joint, or one for every joint.
+    pub velocity_limits_deg_s: Option<Vec<f64>>,
+    /// Joint acceleration limits, degrees/s² (required with `urdf`: a URDF has none): one per
+    /// joint, or one for every joint.
+    pub acceleration_limits_deg_s2: Option<Vec<f64>>,
     /// Scale applied to the position limits, in (0, 1] (the paper uses 0.95).
     pub limit_scale: Option<f64>,
 }
@@ -237,9 +244,9 @@ pub struct HomeSpec {
     /// Base `[x_m, y_m, yaw_deg]`.
     #[serde(default)]
     pub base: [f64; 3],
-    /// Arm joints, degrees.
+    /// Arm joints, degrees, one per joint (default: all zero).
     #[serde(default)]
-    pub arm_deg: [f64; 6],
+    pub arm_deg: Option<Vec<f64>>,
 }
 
 fn loc(file: &str, field: &str) -> Location {
@@ -259,7 +266,7 @@ fn at(file: &str, field: &str) -> impl Fn(Error) -> Error {
 }
 
 /// Checks `[lo, hi]` pairs given in degrees, naming the joint.
-fn check_limits_deg(limits: &[[f64; 2]; 6], source: &str) -> Result<()> {
+fn check_limits_deg(limits: &[[f64; 2]], source: &str) -> Result<()> {
     for (i, [lo, hi]) in limits.iter().enumerate() {
         let bad = |m: String| {
             Err(Error::parse(loc(source, "arm.joint_limits_deg"), format!("joint {}: {m}", i + 1)))
@@ -274,8 +281,20 @@ fn check_limits_deg(limits: &[[f64; 2]; 6], source: &str) -> Result<()> {
     Ok(())
 }
 
+/// Per-joint values of a field that gives one per joint, or one for every joint (`dof` joints).
+fn per_joint(v: &[f64], dof: usize, field: &str, source: &str) -> Result<Joints> {
+    match v.len() {
+        1 => Ok(Joints::from_fn(dof, |_| v[0])),
+        n if n == dof => Ok(Joints::from_slice(v)),
+        n => Err(Error::parse(
+            loc(source, field),
+            format!("gives {n} values; the arm has {dof} joints (give one per joint, or one for all)"),
+        )),
+    }
+}
+
 /// Checks per-joint rates given in degrees, naming the joint.
-fn check_rates_deg(rates: &[f64; 6], field: &str, source: &str) -> Result<()> {
+fn check_rates_deg(rates: &[f64], field: &str, source: &str) -> Result<()> {
     for (i, v) in rates.iter().enumerate() {
         if !(v.is_finite() && *v > 0.0) {
             return Err(Error::parse(
@@ -375,46 +394,75 @@ impl RobotFile {
             let (chain, vel, acc) = if let Some(model) = &model {
                 // A URDF has no acceleration limits; its velocities may be missing (the reader
                 // refuses that unless `velocity_limits_deg_s` is given).
-                let acc = a.acceleration_limits_deg_s2.ok_or_else(|| {
+                let acc = a.acceleration_limits_deg_s2.as_deref().ok_or_else(|| {
                     Error::parse(
                         loc(source, "arm.acceleration_limits_deg_s2"),
                         "a URDF gives no acceleration limits: give the arm's, in °/s² (its data sheet, or \
                          `max_acceleration` in its MoveIt joint_limits.yaml)",
                     )
                 })?;
-                let vel = match a.velocity_limits_deg_s {
-                    Some(v) => v.map(deg),
-                    None => std::array::from_fn(|i| model.chain.joints[i].velocity.unwrap_or(0.0)),
+                let dof = model.chain.dof();
+                let vel = match &a.velocity_limits_deg_s {
+                    Some(v) => per_joint(v, dof, "arm.velocity_limits_deg_s", source)?.map(deg),
+                    None => Joints::from_fn(dof, |i| model.chain.joints[i].velocity.unwrap_or(0.0)),
                 };
-                (model.chain.clone(), vel, acc.map(deg))
+                let acc = per_joint(acc, dof, "arm.acceleration_limits_deg_s2", source)?.map(deg);
+                (model.chain.clone(), vel, acc)
             } else {
                 let opw = a.opw.as_ref().expect("one of three is given");
                 opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
-                let limits = a.joint_limits_deg.ok_or_else(|| {
+                let limits = a.joint_limits_deg.as_deref().ok_or_else(|| {
                     Error::parse(loc(source, "arm.joint_limits_deg"), "required with `opw`")
                 })?;
+                let limits: [[f64; 2]; 6] = limits.try_into().map_err(|_| {
+                    Error::parse(
+                        loc(source, "arm.joint_limits_deg"),
+                        format!("an OPW arm has six joints: give six [lo, hi] pairs, got {}", limits.len()),
+                    )
+                })?;
                 let chain = opw.chain(limits.map(|l| l.map(deg)), [None; 6]);
-                let vel = a.velocity_limits_deg_s.map(|v| v.map(deg)).unwrap_or([1.0; 6]);
-                let acc = a
-                    .acceleration_limits_deg_s2
-                    .map(|v| v.map(deg))
-                    .unwrap_or([presets::DEFAULT_ACCELERATION_RAD_S2; 6]);
+                let rate = |v: &Option<Vec<f64>>, field: &str, default: f64| match v {
+                    Some(v) => per_joint(v, 6, field, source).map(|v| v.map(deg)),
+                    None => Ok(Joints::from([default; 6])),
+                };
+                let vel = rate(&a.velocity_limits_deg_s, "arm.velocity_limits_deg_s", 1.0)?;
+                let acc = rate(
+                    &a.acceleration_limits_deg_s2,
+                    "arm.acceleration_limits_deg_s2",
+                    presets::DEFAULT_ACCELERATION_RAD_S2,
+                )?;
                 (chain, vel, acc)
             };
             urdf_model = model;
             Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?
         };
-        if let Some(l) = a.joint_limits_deg {
+        if let Some(l) = &a.joint_limits_deg {
+            if l.len() != arm.dof() {
+                return Err(Error::parse(
+                    loc(source, "arm.joint_limits_deg"),
+                    format!("gives {} [lo, hi] pairs; the arm has {} joints", l.len(), arm.dof()),
+                ));
+            }
             for (i, lim) in l.iter().enumerate() {
                 arm.set_limits(i, lim.map(deg))
                     .map_err(|e| Error::parse(loc(source, "arm.joint_limits_deg"), e.to_string()))?;
             }
         }
-        if let Some(v) = a.velocity_limits_deg_s {
-            arm.velocity_limits = v.map(deg);
+        if let Some(v) = &a.velocity_limits_deg_s {
+            arm.velocity_limits = per_joint(v, arm.dof(), "arm.velocity_limits_deg_s", source)?.map(deg);
         }
-        if let Some(v) = a.acceleration_limits_deg_s2 {
-            arm.acceleration_limits = v.map(deg);
+        if let Some(v) = &a.acceleration_limits_deg_s2 {
+            arm.acceleration_limits =
+                per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(deg);
+        }
+        if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() || arm.dof() == 7 {
+            let field =
+                if a.redundant_joint.is_some() { "arm.redundant_joint" } else { "arm.redundant_step_deg" };
+            let step = a.redundant_step_deg.unwrap_or(super::redundant::DEFAULT_STEP_DEG);
+            arm = arm.with_redundancy(a.redundant_joint.as_deref(), step, a.ik).map_err(|e| match e {
+                Error::InvalidRobot { message, .. } => Error::parse(loc(source, field), message),
+                other => other,
+            })?;
         }
         if let Some(s) = a.limit_scale {
             arm.scale_limits(s).map_err(|e| Error::parse(loc(source, "arm.limit_scale"), e.to_string()))?;
@@ -437,13 +485,34 @@ impl RobotFile {
         finite(&self.tool.xyz, "tool.xyz")?;
         finite(&self.tool.rpy, "tool.rpy")?;
         finite(&self.home.base, "home.base")?;
-        finite(&self.home.arm_deg, "home.arm_deg")?;
+        let home_arm = match &self.home.arm_deg {
+            None => Joints::zeros(arm.dof()),
+            Some(v) => {
+                finite(v, "home.arm_deg")?;
+                if v.len() != arm.dof() {
+                    return Err(Error::parse(
+                        loc(source, "home.arm_deg"),
+                        format!("gives {} joint values; the arm has {} joints", v.len(), arm.dof()),
+                    ));
+                }
+                Joints::from_slice(v).map(deg)
+            }
+        };
         let home = Home {
             base: BasePose::new(self.home.base[0], self.home.base[1], deg(self.home.base[2])),
-            arm: self.home.arm_deg.map(deg),
+            arm: home_arm,
         };
         let tool = Iso3::from(self.tool);
         let mut notes = urdf_model.as_ref().map(|m| m.notes.clone()).unwrap_or_default();
+        if let super::IkBackend::Redundant(r) = &arm.ik {
+            notes.push(format!(
+                "7-axis arm: joint `{}` held at {} values {:.1}° apart, the other six by `{}` IK",
+                arm.chain.joints[r.joint()].name,
+                r.values().count(),
+                r.spacing_rad().to_degrees(),
+                r.inner_kind()
+            ));
+        }
         let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
         notes.extend(geometry.1);
         let geometry = geometry.0;
@@ -519,9 +588,9 @@ impl GeometrySpec {
     }
 }
 
-/// A URDF's collision elements as shapes on the arm's frames, and the names of frames 0..=6 (the
+/// A URDF's collision elements as shapes on the arm's frames, and the names of frames 0..=n (the
 /// link at each frame's origin: the chain's root link, then each joint's child link).
-fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, [String; 7]) {
+fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, Vec<String>) {
     use super::urdf::UrdfGeometry;
     let shapes = model
         .collisions
@@ -540,14 +609,16 @@ fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, [String; 7]) {
             },
         })
         .collect();
-    let names = std::array::from_fn(|f| {
-        model
-            .links
-            .iter()
-            .find(|l| l.frame == f && l.pose.distance(&Iso3::IDENTITY) == (0.0, 0.0))
-            .or_else(|| model.links.iter().find(|l| l.frame == f))
-            .map_or_else(|| format!("frame {f}"), |l| l.name.clone())
-    });
+    let names = (0..=model.chain.dof())
+        .map(|f| {
+            model
+                .links
+                .iter()
+                .find(|l| l.frame == f && l.pose.distance(&Iso3::IDENTITY) == (0.0, 0.0))
+                .or_else(|| model.links.iter().find(|l| l.frame == f))
+                .map_or_else(|| format!("frame {f}"), |l| l.name.clone())
+        })
+        .collect();
     (shapes, names)
 }
 

@@ -6,20 +6,22 @@
 //!   file naming a preset arm takes that arm's radii; a URDF's `<collision>` elements become
 //!   [`Shape`]s through [`RobotGeometry::from_shapes`]; anything not given falls back to
 //!   [`RobotGeometry::derived`].
-//! - **Frames** ([`Shape::frame`]): `0` is the arm root (static), `k = 1..=6` moves with joint
-//!   `k` (`SerialChain::link_frames(q)[k − 1]`), [`FLANGE`] (7) is the flange / tip frame
-//!   (`link_frames(q)[6]` = frame 6 · `chain.tip`), where every tool shape lives. A shape sits at
-//!   [`Shape::pose`] in its frame.
+//! - **Frames** ([`Shape::frame`]): `0` is the arm root (static), `k = 1..=n` moves with joint
+//!   `k` of the arm's `n` (`SerialChain::link_frames(q)[k − 1]`), [`FLANGE`] (8, past any joint
+//!   frame) is the flange / tip frame (`link_frames(q).tip()` = frame n · `chain.tip`), where
+//!   every tool shape lives. A shape sits at [`Shape::pose`] in its frame.
 //! - **Kinds** ([`ShapeKind`]): capsule (segment + radius), sphere, cuboid (half extents),
 //!   cylinder (radius, half-length, along the pose's z, as URDF), convex hull (points).
 //! - **Link capsules** (the capsule-per-link representation, [`RobotGeometry::capsules`]): arm
 //!   link `k` (`k = 0..6`, [`LINK_NAMES`]) is a capsule from the origin of joint frame `k − 1`
 //!   (the arm root for `k = 0`) to the origin of joint frame `k`, the last one to the tip frame,
 //!   of radius `link_radii_m[k]`. They stand in for every frame that has no [`Shape`] of its own
-//!   (all frames when [`RobotGeometry::links`] is empty): capsule `k` for frame `k` (`k ≤ 4`);
-//!   frames 5 and 6 share the last capsule when both have none, else the one without shapes gets
-//!   its part of it (frame 5: joint frame 4 → joint frame 5, frame 6: joint frame 5 → the tip,
-//!   both of radius `link_radii_m[5]`; see [`RobotGeometry::fallback_frames`]).
+//!   (all frames when [`RobotGeometry::links`] is empty): capsule `k` for frame `k` (`k ≤ n − 2`,
+//!   the radius `link_radii_m[min(k, 4)]`); frames `n − 1` and `n` share the last capsule when
+//!   both have none, else the one without shapes gets its part of it (frame n − 1: joint frame
+//!   n − 2 → joint frame n − 1, frame n: joint frame n − 1 → the tip, both of radius
+//!   `link_radii_m[5]`; see [`RobotGeometry::fallback_frames`]). For six joints: capsule `k` for
+//!   frame `k ≤ 4`, frames 5 and 6 sharing the flange's.
 //! - **The tool tip** is held by the *last* tool shape; [`CollisionParams::tip_exempt_m`]
 //!   (the drilling exemption) needs it to be a capsule whose `b` end is the tip (the collision
 //!   model refuses an exemption otherwise).
@@ -30,14 +32,15 @@
 //!   tool tip (none when the tool tip is the flange).
 //! - **Validation** ([`RobotGeometry::validate`]): every size positive and finite, every point
 //!   and pose finite, hulls of at least four points not all in a plane, link shapes on frames
-//!   `0..=6`, tool shapes on [`FLANGE`], at most [`MAX_TOOL_SHAPES`] tool shapes and
+//!   `0..=MAX_JOINTS` (the collision model checks them against the arm's joints), tool shapes on
+//!   [`FLANGE`], at most [`MAX_TOOL_SHAPES`] tool shapes and
 //!   [`MAX_LINK_SHAPES`] link shapes.
 //!
 //! [`CollisionParams::tip_exempt_m`]: crate::motion::collision::CollisionParams::tip_exempt_m
 
 use glam::DVec3;
 
-use super::{Arm, Iso3, SerialChain};
+use super::{Arm, Iso3, MAX_JOINTS, SerialChain};
 use crate::error::{Error, Result};
 
 /// The most tool shapes a geometry may have.
@@ -48,8 +51,9 @@ pub const MAX_TOOL_CAPSULES: usize = MAX_TOOL_SHAPES;
 /// The most link shapes ([`RobotGeometry::links`]) a geometry may have.
 pub const MAX_LINK_SHAPES: usize = 48;
 
-/// The frame of the tool's shapes: the flange (the arm's tip frame).
-pub const FLANGE: usize = 7;
+/// The frame of the tool's shapes: the flange (the arm's tip frame), numbered past every joint
+/// frame of the longest arm.
+pub const FLANGE: usize = MAX_JOINTS + 1;
 
 /// The names of the six link capsules.
 pub const LINK_NAMES: [&str; 6] = ["base column", "shoulder", "upper arm", "forearm", "wrist", "flange"];
@@ -245,10 +249,10 @@ pub struct RobotGeometry {
     /// Radii of the six link capsules, m (base column, shoulder, upper arm, forearm, wrist,
     /// flange); used for the frames without a shape of their own.
     pub link_radii_m: [f64; 6],
-    /// Shapes on the arm's frames 0..=6 (a URDF's `<collision>` elements); empty = one capsule
+    /// Shapes on the arm's frames 0..=n (a URDF's `<collision>` elements); empty = one capsule
     /// per link.
     pub links: Vec<Shape>,
-    /// Names of frames 0..=6 (the URDF's links), for the capsules that stand in for them; empty =
+    /// Names of frames 0..=n (the URDF's links), for the capsules that stand in for them; empty =
     /// [`LINK_NAMES`].
     pub frame_names: Vec<String>,
     /// Tool shapes in the flange frame ([`FLANGE`]); the last one holds the tool tip.
@@ -262,8 +266,8 @@ impl RobotGeometry {
     }
 
     /// The geometry of a robot description that gives shapes per frame (what the URDF reader
-    /// calls): `links` on frames 0..=6, the tool's shapes on [`FLANGE`], `frame_names` the names
-    /// of frames 0..=6 (the root link, then each joint's child link), and capsules of
+    /// calls): `links` on frames 0..=n, the tool's shapes on [`FLANGE`], `frame_names` the names
+    /// of frames 0..=n (the root link, then each joint's child link), and capsules of
     /// `fallback_radii_m` for the frames with no shape (see the module doc). Returns the geometry
     /// and one note per frame that got a capsule instead (for the caller to print), in frame
     /// order.
@@ -272,15 +276,16 @@ impl RobotGeometry {
     /// [`Error::InvalidParameter`] when a shape fails [`RobotGeometry::validate`] (named
     /// `links[i]…` / `tool[i]…`).
     pub fn from_shapes(
-        frame_names: [String; 7],
+        frame_names: Vec<String>,
         links: Vec<Shape>,
         tool: Vec<Shape>,
         fallback_radii_m: [f64; 6],
     ) -> Result<(Self, Vec<String>)> {
-        let g = Self { link_radii_m: fallback_radii_m, links, frame_names: frame_names.to_vec(), tool };
+        let dof = frame_names.len().saturating_sub(1);
+        let g = Self { link_radii_m: fallback_radii_m, links, frame_names, tool };
         g.validate()?;
         let notes = g
-            .fallback_frames()
+            .fallback_frames(dof)
             .iter()
             .enumerate()
             .filter(|(_, c)| c.is_some())
@@ -296,7 +301,7 @@ impl RobotGeometry {
         Ok((g, notes))
     }
 
-    /// The name of frame `f` (0..=6): [`RobotGeometry::frame_names`]'s, else the link capsule's.
+    /// The name of frame `f` (0..=n): [`RobotGeometry::frame_names`]'s, else the link capsule's.
     pub fn frame_name(&self, f: usize) -> &str {
         match self.frame_names.get(f) {
             Some(n) => n,
@@ -304,28 +309,29 @@ impl RobotGeometry {
         }
     }
 
-    /// For frames 0..=6, the capsule that stands in for it, or `None` when it has shapes:
-    /// `(radius index, span)` with span `(from, to)` in the collision model's frame numbering
-    /// (0 = root, `k` = joint frame `k − 1` = `link_frames[k − 1]`, 7 = tip; the capsule runs
-    /// between the two frames' origins). Frames 5 and 6 without shapes share one capsule, listed
-    /// at frame 5.
-    pub fn fallback_frames(&self) -> [Option<(usize, (usize, usize))>; 7] {
-        let mut has = [false; 7];
+    /// For frames 0..=n of an arm of `dof` = n joints, the capsule that stands in for it, or
+    /// `None` when it has shapes: `(radius index, span)` with span `(from, to)` in the collision
+    /// model's frame numbering (0 = root, `k` = joint frame `k − 1` = `link_frames[k − 1]`,
+    /// [`FLANGE`] = tip; the capsule runs between the two frames' origins). Frames n − 1 and n
+    /// without shapes share one capsule, listed at frame n − 1.
+    pub fn fallback_frames(&self, dof: usize) -> Vec<Option<(usize, (usize, usize))>> {
+        let n = dof.max(1);
+        let mut has = vec![false; n + 1];
         for s in &self.links {
             if let Some(h) = has.get_mut(s.frame) {
                 *h = true;
             }
         }
-        let mut out = [None; 7];
-        for (k, o) in out.iter_mut().enumerate().take(5) {
+        let mut out = vec![None; n + 1];
+        for (k, o) in out.iter_mut().enumerate().take(n - 1) {
             if !has[k] {
-                *o = Some((k, (k, k + 1)));
+                *o = Some((k.min(4), (k, k + 1)));
             }
         }
-        match (has[5], has[6]) {
-            (false, false) => out[5] = Some((5, (5, 7))),
-            (false, true) => out[5] = Some((5, (5, 6))),
-            (true, false) => out[6] = Some((5, (6, 7))),
+        match (has[n - 1], has[n]) {
+            (false, false) => out[n - 1] = Some((5, (n - 1, FLANGE))),
+            (false, true) => out[n - 1] = Some((5, (n - 1, n))),
+            (true, false) => out[n] = Some((5, (n, FLANGE))),
             (true, true) => {}
         }
         out
@@ -357,7 +363,7 @@ impl RobotGeometry {
     }
 
     /// Checks every radius (positive, finite), every shape ([`Shape::validate`]), the frames
-    /// (links on 0..=6, tool on [`FLANGE`]) and the counts; the error's parameter names the field
+    /// (links on 0..=[`MAX_JOINTS`], tool on [`FLANGE`]) and the counts; the error's parameter names the field
     /// (`link_radii_m`, `tool`, `tool[i].radius_m`, `tool[i].a`, `links[i].frame`, …, `i` from 0).
     pub fn validate(&self) -> Result<()> {
         for (k, r) in self.link_radii_m.iter().enumerate() {
@@ -381,10 +387,10 @@ impl RobotGeometry {
             ));
         }
         for (i, s) in self.links.iter().enumerate() {
-            if s.frame > 6 {
+            if s.frame > MAX_JOINTS {
                 return Err(Error::param(
                     format!("links[{i}].frame"),
-                    format!("`{}`: frames are 0 (root) to 6, got {}", s.name, s.frame),
+                    format!("`{}`: frames are 0 (root) to {MAX_JOINTS}, got {}", s.name, s.frame),
                 ));
             }
             s.validate(&format!("links[{i}]"))?;

@@ -143,6 +143,15 @@ impl Robot {
             self.home_source.base = source.clone();
         }
         if let Some((a, source)) = &layer.arm {
+            if a.len() != self.arm.dof() {
+                let message = format!(
+                    "gives {} joint values; the arm has {} joints (give its home with `--home-deg`, or \
+                     `arm_deg` in a `[home]` table)",
+                    a.len(),
+                    self.arm.dof()
+                );
+                return Err(source.error(&self.name, message));
+            }
             self.home.arm = *a;
             self.home_source.arm = source.clone();
         }

@@ -28,6 +28,8 @@ pub mod home;
 pub mod numeric;
 pub mod opw;
 pub mod presets;
+pub mod redundant;
+pub mod spherical;
 pub mod transform;
 pub mod ur;
 pub mod urdf;
@@ -36,11 +38,13 @@ use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
-pub use chain::{Joint, Joints, SerialChain};
+pub use chain::{Joint, Joints, LinkFrames, MAX_JOINTS, SerialChain};
 pub use geometry::{RobotGeometry, Shape, ShapeKind};
 pub use home::{HomeOverride, HomeSource, HomeSources};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
+pub use redundant::RedundantIk;
+pub use spherical::SphericalIk;
 pub use transform::{Iso3, XyzRpy};
 pub use ur::UrIk;
 
@@ -68,6 +72,10 @@ pub enum IkBackend {
     Opw(Box<OpwIk>),
     /// Closed form for three parallel axes (the UR family).
     Ur(Box<UrIk>),
+    /// Closed form for a spherical wrist at one end and two intersecting axes at the other.
+    Spherical(Box<SphericalIk>),
+    /// A 7-joint arm: one joint held on a grid, the other six by one of the others.
+    Redundant(Box<RedundantIk>),
     /// Damped least squares from several seeds.
     Numeric(NumericIk),
     /// A solver of the user's ([`IkSolver`]); the database treats it like the numeric one (no
@@ -80,6 +88,8 @@ impl IkSolver for IkBackend {
         match self {
             IkBackend::Opw(s) => s.solve(chain, tip),
             IkBackend::Ur(s) => s.solve(chain, tip),
+            IkBackend::Spherical(s) => s.solve(chain, tip),
+            IkBackend::Redundant(s) => s.solve(chain, tip),
             IkBackend::Numeric(s) => s.solve(chain, tip),
             IkBackend::Custom(s) => s.solve(chain, tip),
         }
@@ -91,11 +101,13 @@ impl IkSolver for IkBackend {
 }
 
 impl IkBackend {
-    /// `"opw"`, `"ur"`, `"numeric"` or the custom solver's name.
+    /// `"opw"`, `"ur"`, `"spherical"`, `"redundant"`, `"numeric"` or the custom solver's name.
     pub fn kind(&self) -> &str {
         match self {
             IkBackend::Opw(_) => "opw",
             IkBackend::Ur(_) => "ur",
+            IkBackend::Spherical(_) => "spherical",
+            IkBackend::Redundant(_) => "redundant",
             IkBackend::Numeric(_) => "numeric",
             IkBackend::Custom(s) => s.name(),
         }
@@ -112,7 +124,8 @@ pub struct IkCandidate {
     pub result: std::result::Result<(), String>,
 }
 
-/// The IK back-ends in [`IkChoice::Auto`]'s order (OPW, UR, numeric), each with whether the
+/// The IK back-ends in [`IkChoice::Auto`]'s order (OPW, UR, spherical, numeric; for a 7-joint
+/// chain the redundant one, whose inner solver is chosen the same way), each with whether the
 /// chain passes its test or why not. Auto takes the first that passes; numeric always does.
 ///
 /// # Example
@@ -128,20 +141,33 @@ pub struct IkCandidate {
 /// # }
 /// ```
 pub fn ik_candidates(chain: &SerialChain) -> Vec<IkCandidate> {
-    vec![
+    let mut v = vec![
         IkCandidate { name: "opw", result: OpwIk::detect(chain).map(|_| ()) },
         IkCandidate { name: "ur", result: UrIk::detect(chain).map(|_| ()) },
-        IkCandidate { name: "numeric", result: Ok(()) },
-    ]
+        IkCandidate { name: "spherical", result: SphericalIk::detect(chain).map(|_| ()) },
+    ];
+    if chain.dof() == 7 {
+        let step = redundant::DEFAULT_STEP_DEG.to_radians();
+        let r = RedundantIk::new(chain, None, step, IkChoice::Auto);
+        let result = match &r {
+            Ok(r) if r.inner_kind() != "numeric" => Ok(()),
+            Ok(_) => Err("no joint leaves an analytic six-joint chain when held".into()),
+            Err(e) => Err(e.clone()),
+        };
+        v.insert(0, IkCandidate { name: "redundant", result });
+    }
+    v.push(IkCandidate { name: "numeric", result: Ok(()) });
+    v
 }
 
 const LIMIT_EPS: f64 = 1e-12;
 
 /// Appends to `out` every joint vector equal to `q` modulo 2π per joint that lies within `limits`.
-pub fn expand_turns(q: &Joints, limits: &[[f64; 2]; 6], out: &mut Vec<Joints>) {
-    let mut options: [[f64; 4]; 6] = [[0.0; 4]; 6];
-    let mut counts = [0usize; 6];
-    for i in 0..6 {
+pub fn expand_turns(q: &Joints, limits: &[[f64; 2]], out: &mut Vec<Joints>) {
+    let n = q.len();
+    let mut options: [[f64; 4]; MAX_JOINTS] = [[0.0; 4]; MAX_JOINTS];
+    let mut counts = [0usize; MAX_JOINTS];
+    for i in 0..n {
         let [lo, hi] = limits[i];
         let mut v = q[i] - TAU * ((q[i] - lo + LIMIT_EPS) / TAU).floor();
         while v <= hi + LIMIT_EPS && counts[i] < 4 {
@@ -153,11 +179,11 @@ pub fn expand_turns(q: &Joints, limits: &[[f64; 2]; 6], out: &mut Vec<Joints>) {
             return;
         }
     }
-    let mut idx = [0usize; 6];
+    let mut idx = [0usize; MAX_JOINTS];
     loop {
-        out.push(std::array::from_fn(|i| options[i][idx[i]]));
+        out.push(Joints::from_fn(n, |i| options[i][idx[i]]));
         let mut k = 0;
-        while k < 6 {
+        while k < n {
             idx[k] += 1;
             if idx[k] < counts[k] {
                 break;
@@ -165,10 +191,56 @@ pub fn expand_turns(q: &Joints, limits: &[[f64; 2]; 6], out: &mut Vec<Joints>) {
             idx[k] = 0;
             k += 1;
         }
-        if k == 6 {
+        if k == n {
             return;
         }
     }
+}
+
+/// What a closed-form solution must reproduce on the chain's own FK, m / rad.
+const VERIFY: f64 = 1e-10;
+
+/// The branches `raw` of an analytic model (angles in (−π, π]), each checked on the chain's own
+/// FK: kept as it is where it reproduces `tip` to 1e-10 m / rad and `exact` (the model is the
+/// chain to rounding), else polished by a few Newton steps and kept if it then does, unless it
+/// is more than `far` m or rad off (a branch of an idealised model that the chain lacks);
+/// sorted and deduplicated.
+fn verified_branches(
+    chain: &SerialChain,
+    tip: &Iso3,
+    mut raw: Vec<Joints>,
+    exact: bool,
+    far: f64,
+) -> Vec<Joints> {
+    dedup_solutions(&mut raw);
+    let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
+    let mut out: Vec<Joints> = raw
+        .into_iter()
+        .filter_map(|q| {
+            let (dp, dr) = chain.fk(&q).distance(tip);
+            if dp <= VERIFY && dr <= VERIFY && exact {
+                return Some(q);
+            }
+            if dp > far || dr > far {
+                return None;
+            }
+            let q = polish.refine(chain, tip, q)?;
+            let (dp, dr) = chain.fk(&q).distance(tip);
+            (dp <= VERIFY && dr <= VERIFY).then(|| q.map(wrap_angle))
+        })
+        .collect();
+    dedup_solutions(&mut out);
+    out
+}
+
+/// Every turn within the chain's limits of each of `branches`.
+fn with_turns(chain: &SerialChain, branches: &[Joints]) -> Vec<Joints> {
+    let limits = chain.limits();
+    let mut out = Vec::with_capacity(2 * branches.len());
+    for q in branches {
+        expand_turns(q, &limits, &mut out);
+    }
+    out
 }
 
 /// Sorts solutions and removes those within 1e-9 rad (every joint) of an earlier one.
@@ -185,7 +257,7 @@ pub fn dedup_solutions(v: &mut Vec<Joints>) {
     *v = out;
 }
 
-/// A six-joint arm: its chain, limits and IK back-end.
+/// An arm of six (or seven) joints: its chain, limits and IK back-end.
 #[derive(Debug, Clone)]
 pub struct Arm {
     /// Arm name (from the URDF or preset).
@@ -193,16 +265,16 @@ pub struct Arm {
     /// The kinematic chain (joint limits included).
     pub chain: SerialChain,
     /// Joint velocity limits, rad/s.
-    pub velocity_limits: [f64; 6],
+    pub velocity_limits: Joints,
     /// Joint acceleration limits, rad/s².
-    pub acceleration_limits: [f64; 6],
+    pub acceleration_limits: Joints,
     /// The IK back-end.
     pub ik: IkBackend,
     /// The joint velocity limits the paper's code (MoboTSP) plans this arm with, rad/s, where
     /// they differ from 10 % of `velocity_limits` (data of the paper's robot preset);
     /// [`MotionLimits::PaperCode`](crate::motion::trajectory::MotionLimits::PaperCode) takes
     /// them, else 10 % of `velocity_limits`.
-    pub paper_velocity_limits: Option<[f64; 6]>,
+    pub paper_velocity_limits: Option<Joints>,
 }
 
 /// Which IK back-end to use for an arm.
@@ -216,21 +288,39 @@ pub enum IkChoice {
     Opw,
     /// The UR closed form ([`UrIk`]); an error when the chain does not have that geometry.
     Ur,
+    /// The spherical-wrist closed form ([`SphericalIk`]); an error when the chain does not
+    /// have that geometry.
+    Spherical,
     /// Numeric, even for OPW arms.
     Numeric,
 }
 
 impl Arm {
-    /// An arm from a chain. Velocities default to the chain's, then to `fallback_velocity`.
+    /// An arm from a chain, with velocity (rad/s) and acceleration (rad/s²) limits, one per joint.
     pub fn new(
         name: impl Into<String>,
         chain: SerialChain,
-        velocity_limits: [f64; 6],
-        acceleration_limits: [f64; 6],
+        velocity_limits: impl Into<Joints>,
+        acceleration_limits: impl Into<Joints>,
         choice: IkChoice,
     ) -> Result<Self> {
         let name = name.into();
+        let (velocity_limits, acceleration_limits) = (velocity_limits.into(), acceleration_limits.into());
         validate_limits(&name, &chain.limits(), &velocity_limits, &acceleration_limits)?;
+        if chain.dof() == 7 {
+            let step = redundant::DEFAULT_STEP_DEG.to_radians();
+            let ik = RedundantIk::new(&chain, None, step, choice)
+                .map_err(|message| Error::InvalidRobot { robot: name.clone(), message })?;
+            let ik = IkBackend::Redundant(Box::new(ik));
+            return Ok(Self {
+                name,
+                chain,
+                velocity_limits,
+                acceleration_limits,
+                ik,
+                paper_velocity_limits: None,
+            });
+        }
         let ik = match choice {
             IkChoice::Numeric => IkBackend::Numeric(NumericIk::default()),
             IkChoice::Opw => IkBackend::Opw(Box::new(
@@ -239,15 +329,48 @@ impl Arm {
             IkChoice::Ur => IkBackend::Ur(Box::new(
                 UrIk::detect(&chain).map_err(|reason| Error::NotUr { robot: name.clone(), reason })?,
             )),
+            IkChoice::Spherical => {
+                IkBackend::Spherical(Box::new(SphericalIk::detect(&chain).map_err(|reason| {
+                    Error::InvalidRobot {
+                        robot: name.clone(),
+                        message: format!(
+                            "does not have a spherical wrist and two intersecting axes: {reason}"
+                        ),
+                    }
+                })?))
+            }
             IkChoice::Auto => match OpwIk::detect(&chain) {
                 Ok(s) => IkBackend::Opw(Box::new(s)),
                 Err(_) => match UrIk::detect(&chain) {
                     Ok(s) => IkBackend::Ur(Box::new(s)),
-                    Err(_) => IkBackend::Numeric(NumericIk::default()),
+                    Err(_) => match SphericalIk::detect(&chain) {
+                        Ok(s) => IkBackend::Spherical(Box::new(s)),
+                        Err(_) => IkBackend::Numeric(NumericIk::default()),
+                    },
                 },
             },
         };
         Ok(Self { name, chain, velocity_limits, acceleration_limits, ik, paper_velocity_limits: None })
+    }
+
+    /// A 7-joint arm's redundancy resolved by holding joint `joint` (its name; `None`: chosen
+    /// as [`RedundantIk::new`] says) on a grid of `step_deg` degrees, the six-joint solver as
+    /// `choice` allows. An error for a six-joint arm, an unknown joint or a bad step.
+    pub fn with_redundancy(mut self, joint: Option<&str>, step_deg: f64, choice: IkChoice) -> Result<Self> {
+        let bad = |message: String| Error::InvalidRobot { robot: self.name.clone(), message };
+        if self.dof() != 7 {
+            return Err(bad(format!("has {} joints: only a 7-joint arm has a redundant joint", self.dof())));
+        }
+        let k = match joint {
+            None => None,
+            Some(n) => Some(self.chain.joints.iter().position(|j| j.name == n).ok_or_else(|| {
+                let names: Vec<&str> = self.chain.joints.iter().map(|j| j.name.as_str()).collect();
+                bad(format!("has no joint `{n}` to hold (its joints: {})", names.join(", ")))
+            })?),
+        };
+        let ik = RedundantIk::new(&self.chain, k, step_deg.to_radians(), choice).map_err(bad)?;
+        self.ik = IkBackend::Redundant(Box::new(ik));
+        Ok(self)
     }
 
     /// The same arm solved by `solver` (a user's [`IkSolver`]).
@@ -261,13 +384,18 @@ impl Arm {
         validate_limits(&self.name, &self.limits(), &self.velocity_limits, &self.acceleration_limits)
     }
 
+    /// The number of joints (6, or 7 for a redundant arm).
+    pub fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
     /// Forward kinematics of the tip (flange / tool0) in the arm's root frame.
     pub fn fk(&self, q: &Joints) -> Iso3 {
         self.chain.fk(q)
     }
 
-    /// The six joint frames and the tip frame in the arm's root frame.
-    pub fn link_frames(&self, q: &Joints) -> [Iso3; 7] {
+    /// The joint frames and the tip frame in the arm's root frame.
+    pub fn link_frames(&self, q: &Joints) -> LinkFrames {
         self.chain.link_frames(q)
     }
 
@@ -277,7 +405,7 @@ impl Arm {
     }
 
     /// Joint position limits.
-    pub fn limits(&self) -> [[f64; 2]; 6] {
+    pub fn limits(&self) -> Vec<[f64; 2]> {
         self.chain.limits()
     }
 
@@ -305,7 +433,7 @@ impl Arm {
 
     /// Sets joint `i`'s limits (radians).
     pub fn set_limits(&mut self, i: usize, limits: [f64; 2]) -> Result<()> {
-        if i >= 6 || limits[0] > limits[1] || !limits.iter().all(|v| v.is_finite()) {
+        if i >= self.dof() || limits[0] > limits[1] || !limits.iter().all(|v| v.is_finite()) {
             return Err(Error::InvalidRobot {
                 robot: self.name.clone(),
                 message: format!("joint {} limits {:?} are not a finite, ordered range", i + 1, limits),
@@ -316,10 +444,18 @@ impl Arm {
     }
 }
 
-fn validate_limits(name: &str, pos: &[[f64; 2]; 6], vel: &[f64; 6], acc: &[f64; 6]) -> Result<()> {
-    for i in 0..6 {
+fn validate_limits(name: &str, pos: &[[f64; 2]], vel: &[f64], acc: &[f64]) -> Result<()> {
+    let bad = |message: String| Err(Error::InvalidRobot { robot: name.into(), message });
+    if pos.len() > MAX_JOINTS || vel.len() != pos.len() || acc.len() != pos.len() {
+        return bad(format!(
+            "{} joints with {} velocity and {} acceleration limits (at most {MAX_JOINTS} joints, one limit each)",
+            pos.len(),
+            vel.len(),
+            acc.len()
+        ));
+    }
+    for i in 0..pos.len() {
         let [lo, hi] = pos[i];
-        let bad = |message: String| Err(Error::InvalidRobot { robot: name.into(), message });
         if !(lo.is_finite() && hi.is_finite()) || lo > hi {
             return bad(format!("joint {} has limits [{lo}, {hi}]: lower must not exceed upper", i + 1));
         }
@@ -559,13 +695,14 @@ impl Robot {
     /// The arm alone on a fixed stand: no mount offset, no tool, no mobile base, home at zero
     /// joints, collision shapes `geometry`; named after the arm.
     pub fn arm_alone(arm: Arm, geometry: RobotGeometry) -> Self {
+        let home = Home { base: BasePose::default(), arm: Joints::zeros(arm.dof()) };
         Self {
             name: arm.name.clone(),
             arm,
             mount: Iso3::IDENTITY,
             tool: Iso3::IDENTITY,
             base: None,
-            home: Home { base: BasePose::default(), arm: [0.0; 6] },
+            home,
             home_source: HomeSources::default(),
             geometry,
         }
@@ -763,7 +900,7 @@ pub fn random_joints(arm: &Arm, n: usize, seed: u64) -> Vec<Joints> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let limits = arm.limits();
-    (0..n).map(|_| std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]))).collect()
+    (0..n).map(|_| Joints::from_fn(limits.len(), |i| rng.random_range(limits[i][0]..=limits[i][1]))).collect()
 }
 
 /// Tip poses of [`random_joints`]: poses the arm certainly reaches (for tests and benchmarks).

@@ -101,8 +101,13 @@ fn solve6(mut a: [[f64; 6]; 6], mut b: [f64; 6]) -> Option<[f64; 6]> {
 }
 
 impl NumericIk {
-    /// One Levenberg–Marquardt descent from `q0`; the joint vector if it converged.
+    /// One Levenberg–Marquardt descent from `q0`; the joint vector if it converged. A chain
+    /// (or `q0`) of other than six joints has none: a 7-joint arm descends on its held chain
+    /// ([`RedundantIk::descend`](super::RedundantIk::descend)).
     pub fn descend(&self, chain: &SerialChain, target: &Iso3, q0: Joints) -> Option<Joints> {
+        if chain.dof() != 6 || q0.len() != 6 {
+            return None;
+        }
         let limits = chain.limits();
         let mut q = q0;
         let mut e = pose_error(&chain.fk(&q), target);
@@ -117,7 +122,7 @@ impl NumericIk {
             let mut improved = false;
             for _ in 0..12 {
                 let Some(dq) = damped_step(&jtj, &jte, lambda) else { break };
-                let trial: Joints = std::array::from_fn(|i| (q[i] + dq[i]).clamp(limits[i][0], limits[i][1]));
+                let trial = Joints::from_fn(6, |i| (q[i] + dq[i]).clamp(limits[i][0], limits[i][1]));
                 let te = pose_error(&chain.fk(&trial), target);
                 let tc: f64 = te.iter().map(|v| v * v).sum();
                 if tc < cost {
@@ -149,6 +154,9 @@ impl NumericIk {
     /// constants) or that lose digits near a singularity: from ≤ 1e-7 away it converges in two
     /// or three steps.
     pub fn refine(&self, chain: &SerialChain, target: &Iso3, q0: Joints) -> Option<Joints> {
+        if chain.dof() != 6 || q0.len() != 6 {
+            return None;
+        }
         let mut q = q0;
         let mut e = pose_error(&chain.fk(&q), target);
         let mut cost: f64 = e.iter().map(|v| v * v).sum();
@@ -162,7 +170,7 @@ impl NumericIk {
             let mut improved = false;
             for _ in 0..8 {
                 let Some(dq) = damped_step(&jtj, &jte, lambda) else { break };
-                let trial: Joints = std::array::from_fn(|i| q[i] + dq[i]);
+                let trial = Joints::from_fn(6, |i| q[i] + dq[i]);
                 let te = pose_error(&chain.fk(&trial), target);
                 let tc: f64 = te.iter().map(|v| v * v).sum();
                 if tc < cost {
@@ -188,12 +196,12 @@ impl NumericIk {
             if hi - lo >= 2.0 * PI { (lo.max(-PI), hi.min(PI)) } else { (lo, hi) }
         };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.seed);
-        let mut out = vec![std::array::from_fn(|i| {
+        let mut out = vec![Joints::from_fn(6, |i| {
             let (lo, hi) = range(i);
             0.5 * (lo + hi)
         })];
         while out.len() < self.seeds {
-            out.push(std::array::from_fn(|i| {
+            out.push(Joints::from_fn(6, |i| {
                 let (lo, hi) = range(i);
                 rng.random_range(lo..=hi)
             }));
@@ -204,7 +212,7 @@ impl NumericIk {
 
 impl IkSolver for NumericIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
-        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
+        if !tip.translation.is_finite() || !tip.rotation.is_finite() || chain.dof() != 6 {
             return Vec::new();
         }
         let limits = chain.limits();

@@ -193,7 +193,7 @@ impl OpwIk {
 
     /// Forward kinematics through the OPW formulas (the chain's FK is the reference).
     pub fn opw_fk(&self, q: &Joints) -> Iso3 {
-        let p = self.solver.forward(q);
+        let p = self.solver.forward(&std::array::from_fn(|i| q[i]));
         self.pre * Iso3::new(p.rotation, p.translation) * self.post
     }
 
@@ -203,7 +203,11 @@ impl OpwIk {
         if !f.translation.is_finite() || !f.rotation.is_finite() {
             return Vec::new();
         }
-        self.solver.inverse(&Pose::from_parts(f.translation, f.rotation))
+        self.solver
+            .inverse(&Pose::from_parts(f.translation, f.rotation))
+            .into_iter()
+            .map(Joints::from)
+            .collect()
     }
 
     /// The analytic branches without the crate's singularity handling and FK cross-check, for
@@ -251,7 +255,7 @@ impl OpwIk {
                 let q4 = q4y.atan2(q4x);
                 let q6 = q6y.atan2(q6x);
                 for theta in [[q1, q2, q3, q4, q5, q6], [q1, q2, q3, q4 + PI, -q5, q6 - PI]] {
-                    emit(std::array::from_fn(|i| {
+                    emit(Joints::from_fn(6, |i| {
                         f64::from(p.sign_corrections[i]) * (theta[i] + p.offsets[i])
                     }));
                 }
@@ -285,7 +289,7 @@ impl OpwIk {
         let limits = chain.limits();
         let mut worst = 0.0f64;
         for _ in 0..200 {
-            let q: Joints = std::array::from_fn(|i| rng.random_range(limits[i][0]..=limits[i][1]));
+            let q = Joints::from_fn(6, |i| rng.random_range(limits[i][0]..=limits[i][1]));
             let (dp, dr) = chain.fk(&q).distance(&ik.opw_fk(&q));
             if !(dp <= MATCH_TOL * scale && dr <= MATCH_TOL) {
                 return Err(format!(
@@ -303,7 +307,7 @@ impl OpwIk {
 /// origin; else origin at the foot of J1's axis nearest the root origin, z along J1 (pointing
 /// up where it can), x along the root's x projected off z.
 fn base_frame(chain: &SerialChain) -> Result<Iso3, String> {
-    let (h, p) = chain.axes(&[0.0; 6])[0];
+    let (h, p) = chain.axes(&Joints::zeros(6))[0];
     if !h.is_finite() || !p.is_finite() || h.length() < 0.5 {
         return Err("joint 1's axis is not a finite unit vector".into());
     }
@@ -370,7 +374,7 @@ fn sign(v: f64) -> f64 {
 }
 
 fn fit_opw(chain: &SerialChain) -> Result<(OpwParams, Iso3), String> {
-    let mut q = [0.0; 6];
+    let mut q = Joints::zeros(6);
     let mut s = [1.0f64; 6];
     // J1: along ±z through the origin.
     let ax = chain.axes(&q);

@@ -104,7 +104,7 @@ pub fn arm(name: &str) -> Result<Arm> {
         known: names(),
     })?;
     let chain = SerialChain::from_urdf_str(urdf, &format!("<built-in {name} URDF>"), Some(tip))?;
-    let velocity = std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0));
+    let velocity: [f64; 6] = std::array::from_fn(|i| chain.joints[i].velocity.unwrap_or(1.0));
     let acceleration = match name {
         // denso_robot_moveit_config joint_limits.yaml (see data/robots/README.md)
         "vs087" | "vs087-ridgeback-drill" => [
@@ -185,7 +185,7 @@ pub const PAPER_VS087_VELOCITY_DEG_S: [f64; 6] = [28.5, 25.25, 30.3, 37.9, 37.9,
 pub fn vs087_ridgeback_drill() -> Result<Robot> {
     let mut arm = arm("vs087-ridgeback-drill")?;
     arm.scale_limits(0.95)?;
-    arm.paper_velocity_limits = Some(PAPER_VS087_VELOCITY_DEG_S.map(f64::to_radians));
+    arm.paper_velocity_limits = Some(PAPER_VS087_VELOCITY_DEG_S.map(f64::to_radians).into());
     let deg = f64::to_radians;
     let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
     Ok(Robot {
@@ -196,7 +196,7 @@ pub fn vs087_ridgeback_drill() -> Result<Robot> {
         base: Some(ridgeback()),
         home: Home {
             base: BasePose::new(0.0, -2.0, deg(90.0)),
-            arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg),
+            arm: [0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(deg).into(),
         },
         home_source: Default::default(),
         geometry: RobotGeometry::capsules(VS087_LINK_RADII_M, paper_drill(&tool)),

@@ -29,17 +29,14 @@ use glam::{DMat3, DVec3};
 use rand::{Rng, SeedableRng};
 
 use super::chain::{Joints, SerialChain};
-use super::numeric::NumericIk;
 use super::transform::{Iso3, closest_points};
-use super::{IkSolver, dedup_solutions, expand_turns, wrap_angle};
+use super::{IkSolver, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the geometric tests (parallel axes, intersecting axes), times the arm's
 /// size for lengths.
 const GEOMETRY_TOL: f64 = 1e-7;
 /// Model error (m, rad) above which solutions are polished on the chain.
 const EXACT: f64 = 1e-12;
-/// What a returned solution must reproduce, m / rad.
-const VERIFY: f64 = 1e-10;
 
 /// Closed-form IK for the UR geometry (J2 ∥ J3 ∥ J4, J5 and J6 intersecting), detected from a
 /// [`SerialChain`] by [`UrIk::detect`].
@@ -78,7 +75,7 @@ pub struct UrIk {
 
 /// `Rot(k, θ)` as a matrix from `sin θ`, `cos θ` (k unit; Rodrigues).
 #[inline]
-fn rot_sc(k: DVec3, s: f64, c: f64) -> DMat3 {
+pub(super) fn rot_sc(k: DVec3, s: f64, c: f64) -> DMat3 {
     let t = 1.0 - c;
     let (x, y, z) = (k.x, k.y, k.z);
     DMat3::from_cols(
@@ -91,7 +88,7 @@ fn rot_sc(k: DVec3, s: f64, c: f64) -> DMat3 {
 /// Subproblem 1: the θ turning `p1` about `k` onto `p2` (least squares when not exact; 0 when
 /// `p1` or `p2` lies on the axis), as `[sin θ, cos θ]`.
 #[inline]
-fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> [f64; 2] {
+pub(super) fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> [f64; 2] {
     let a = p2.dot(k.cross(p1));
     let b = p2.dot(p1 - k * k.dot(p1));
     let r = (a * a + b * b).sqrt();
@@ -101,7 +98,7 @@ fn sp1(p1: DVec3, p2: DVec3, k: DVec3) -> [f64; 2] {
 /// Subproblem 4: every θ with `hᵀ Rot(k, θ) p = d` as `[sin θ, cos θ]` (0, 1 or 2 values into
 /// `out`; 1 value, θ = 0, when every θ solves it).
 #[inline]
-fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [[f64; 2]; 2]) -> usize {
+pub(super) fn sp4(h: DVec3, p: DVec3, k: DVec3, d: f64, out: &mut [[f64; 2]; 2]) -> usize {
     let kp = k.dot(p);
     let a = h.dot(k.cross(p));
     let b = h.dot(p - k * kp);
@@ -139,7 +136,7 @@ impl UrIk {
         if chain.joints.len() != 6 {
             return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
         }
-        let q0 = [0.0; 6];
+        let q0 = Joints::zeros(6);
         let ax = chain.axes(&q0);
         if ax.iter().any(|(h, p)| !h.is_finite() || !p.is_finite() || (h.length() - 1.0).abs() > 1e-9) {
             return Err("a joint axis is not a finite unit vector".into());
@@ -206,7 +203,7 @@ impl UrIk {
         let limits = chain.limits();
         let mut worst = 0.0f64;
         for _ in 0..200 {
-            let q: Joints = std::array::from_fn(|i| {
+            let q = Joints::from_fn(6, |i| {
                 let [lo, hi] = limits[i];
                 if lo <= hi && lo.is_finite() && hi.is_finite() { rng.random_range(lo..=hi) } else { 0.0 }
             });
@@ -271,7 +268,7 @@ impl UrIk {
     /// the chain. Up to 8 calls of `emit`; repeated at singularities.
     pub fn branches_with(&self, rotation: &DMat3, position: DVec3, mut emit: impl FnMut(Joints)) {
         let (r06, p16) = self.lean_inputs(rotation, position);
-        self.lean_branches(&r06, p16, |sc| emit(sc.map(|[s, c]| s.atan2(c))));
+        self.lean_branches(&r06, p16, |sc| emit(Joints::from(sc.map(|[s, c]| s.atan2(c)))));
     }
 
     /// The inputs of [`UrIk::lean_branches`] for a tip rotation and position: `R₀₆ = R · R(0)ᵀ`
@@ -358,33 +355,13 @@ impl UrIk {
             return raw;
         }
         self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q.map(wrap_angle)));
-        dedup_solutions(&mut raw);
-        let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
-        let mut out: Vec<Joints> = raw
-            .into_iter()
-            .filter_map(|q| {
-                let (dp, dr) = chain.fk(&q).distance(tip);
-                if dp <= VERIFY && dr <= VERIFY && self.model_error <= EXACT {
-                    return Some(q);
-                }
-                let q = polish.refine(chain, tip, q)?;
-                let (dp, dr) = chain.fk(&q).distance(tip);
-                (dp <= VERIFY && dr <= VERIFY).then(|| q.map(wrap_angle))
-            })
-            .collect();
-        dedup_solutions(&mut out);
-        out
+        verified_branches(chain, tip, raw, self.model_error <= EXACT, f64::INFINITY)
     }
 }
 
 impl IkSolver for UrIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
-        let limits = chain.limits();
-        let mut out = Vec::with_capacity(16);
-        for q in &self.branches(chain, tip) {
-            expand_turns(q, &limits, &mut out);
-        }
-        out
+        with_turns(chain, &self.branches(chain, tip))
     }
 
     fn name(&self) -> &str {

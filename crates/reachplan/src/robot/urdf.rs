@@ -31,7 +31,7 @@ use glam::{DQuat, DVec3};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::path::{Path, PathBuf};
 
-use super::chain::{Joint, SerialChain};
+use super::chain::{Joint, MAX_JOINTS, SerialChain};
 use super::transform::{Iso3, unit_vector};
 use crate::error::{Error, Location, Result};
 
@@ -87,7 +87,7 @@ pub struct UrdfCollision {
     /// The link it belongs to.
     pub link: String,
     /// The chain frame the link moves with: 0 = the chain's root link frame (static links),
-    /// k = 1..=6 = the child frame of the k-th independent joint (`SerialChain::link_frames(q)[k-1]`).
+    /// k = 1..=n = the child frame of the k-th independent joint (`SerialChain::link_frames(q)[k-1]`).
     pub frame: usize,
     /// The collision origin expressed in that frame (fixed joints, locks and mimic values folded).
     pub origin: Iso3,
@@ -648,7 +648,7 @@ impl<'input> Reader<'_, 'input> {
                     Location::file(source).at_line(m.line).with_field("mimic"),
                     format!(
                         "joint `{}` on the arm's chain mimics `{}`: coupled joints on the chain (parallelogram \
-                         linkages) are not supported; reachplan's arms have six independent joints",
+                         linkages) are not supported; reachplan's arms have six or seven independent joints",
                         j.name, m.joint
                     ),
                 ));
@@ -678,8 +678,8 @@ impl<'input> Reader<'_, 'input> {
         }
         let names: Vec<&str> = chain_joints.iter().map(|&(i, _)| joints[i].name.as_str()).collect();
         match chain_joints.len() {
-            6 => {}
-            n if n > 6 => {
+            6 | MAX_JOINTS => {}
+            n if n > MAX_JOINTS => {
                 // The example: the joint nearest the middle whose range holds 0.
                 let mut order: Vec<usize> = (0..n).collect();
                 order.sort_by_key(|&k| (k.abs_diff(n / 2), k));
@@ -692,11 +692,11 @@ impl<'input> Reader<'_, 'input> {
                     file(),
                     format!(
                         "the chain from `{root_link}` to `{tip_link}` has {n} independent revolute joints ({}); \
-                         reachplan plans with 6: lock {} of them at a value, e.g. `arm.lock_joints_deg = \
-                         {{ {example} = 0.0 }}` in the robot file (degrees; `UrdfOptions::lock_joints` in \
-                         radians)",
+                         reachplan plans with 6 or {MAX_JOINTS}: lock {} of them at a value, e.g. \
+                         `arm.lock_joints_deg = {{ {example} = 0.0 }}` in the robot file (degrees; \
+                         `UrdfOptions::lock_joints` in radians)",
                         list(&names),
-                        n - 6
+                        n - MAX_JOINTS
                     ),
                 ));
             }
@@ -704,7 +704,7 @@ impl<'input> Reader<'_, 'input> {
                 return Err(Error::parse(
                     file(),
                     format!(
-                        "the chain from `{root_link}` to `{tip_link}` has {n} independent revolute joints{}; 6 are needed",
+                        "the chain from `{root_link}` to `{tip_link}` has {n} independent revolute joints{}; 6 or {MAX_JOINTS} are needed",
                         if n == 0 { String::new() } else { format!(" ({})", list(&names)) }
                     ),
                 ));

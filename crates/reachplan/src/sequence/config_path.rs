@@ -10,7 +10,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::robot::Joints;
+use crate::robot::{Joints, MAX_JOINTS};
 
 /// Cost of moving between two configurations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -20,21 +20,21 @@ pub enum JointMetric {
     /// default), seconds.
     MaxTime {
         /// Velocity limits, rad/s.
-        velocity: [f64; 6],
+        velocity: Joints,
     },
     /// `max_j T(|Δq_j|, v_j, a_j)`, `T` the rest-to-rest time of one joint under its velocity
     /// and acceleration limits (trapezoidal, triangular when short): exactly the time of the
     /// straight joint move timed under those limits, stops at both ends, seconds.
     RestToRest {
         /// Velocity limits, rad/s.
-        velocity: [f64; 6],
+        velocity: Joints,
         /// Acceleration limits, rad/s².
-        acceleration: [f64; 6],
+        acceleration: Joints,
     },
     /// `√(Σ w_j·Δq_j²)`.
     WeightedEuclidean {
         /// Weights.
-        weights: [f64; 6],
+        weights: Joints,
     },
 }
 
@@ -52,14 +52,14 @@ impl JointMetric {
         match self {
             JointMetric::MaxTime { velocity } => {
                 let mut m = 0.0f64;
-                for j in 0..6 {
+                for j in 0..a.len() {
                     m = m.max((a[j] - b[j]).abs() / velocity[j]);
                 }
                 m
             }
             JointMetric::RestToRest { velocity, acceleration } => {
                 let mut m = 0.0f64;
-                for j in 0..6 {
+                for j in 0..a.len() {
                     let t = crate::sequence::base_motion::trapezoid_time(
                         (a[j] - b[j]).abs(),
                         velocity[j],
@@ -70,7 +70,7 @@ impl JointMetric {
                 m
             }
             JointMetric::WeightedEuclidean { weights } => {
-                (0..6).map(|j| weights[j] * (a[j] - b[j]).powi(2)).sum::<f64>().sqrt()
+                (0..a.len()).map(|j| weights[j] * (a[j] - b[j]).powi(2)).sum::<f64>().sqrt()
             }
         }
     }
@@ -103,28 +103,30 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
     let (scale, norm) = match metric {
         JointMetric::MaxTime { velocity } => (velocity.map(|v| 1.0 / v), Norm::Linf),
         JointMetric::WeightedEuclidean { weights } => (weights.map(f64::sqrt), Norm::L2),
-        JointMetric::RestToRest { .. } => ([1.0; 6], Norm::Metric),
+        JointMetric::RestToRest { .. } => (Joints::from_fn(MAX_JOINTS, |_| 1.0), Norm::Metric),
     };
-    let scaled: Vec<Vec<[f64; 6]>> =
-        layers.iter().map(|l| l.iter().map(|q| std::array::from_fn(|j| q[j] * scale[j])).collect()).collect();
+    let scaled: Vec<Vec<Joints>> = layers
+        .iter()
+        .map(|l| l.iter().map(|q| Joints::from_fn(q.len(), |j| q[j] * scale[j])).collect())
+        .collect();
     let mut cost: Vec<f64> = vec![0.0; layers[0].len()];
     let mut parents: Vec<Vec<u32>> = Vec::with_capacity(layers.len());
     parents.push(Vec::new());
     let mut edges = 0usize;
     for w in scaled.windows(2) {
         let (prev, next) = (&w[0], &w[1]);
-        let relax = |q: &[f64; 6]| {
+        let relax = |q: &Joints| {
             let (mut best, mut arg) = (f64::INFINITY, 0u32);
             for (i, r) in prev.iter().enumerate() {
                 let d = match norm {
                     Norm::Linf => {
                         let mut m = 0.0f64;
-                        for j in 0..6 {
+                        for j in 0..q.len() {
                             m = m.max((r[j] - q[j]).abs());
                         }
                         m
                     }
-                    Norm::L2 => (0..6).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt(),
+                    Norm::L2 => (0..q.len()).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt(),
                     Norm::Metric => metric.cost(r, q),
                 };
                 let v = cost[i] + d;
@@ -162,12 +164,12 @@ mod tests {
     use super::*;
 
     fn q(v: f64) -> Joints {
-        [v, 0.0, 0.0, 0.0, 0.0, 0.0]
+        Joints::from([v, 0.0, 0.0, 0.0, 0.0, 0.0])
     }
 
     #[test]
     fn picks_the_cheapest_chain() {
-        let m = JointMetric::MaxTime { velocity: [1.0; 6] };
+        let m = JointMetric::MaxTime { velocity: Joints::from([1.0; 6]) };
         let layers = vec![vec![q(0.0)], vec![q(5.0), q(1.0)], vec![q(2.0), q(-3.0)], vec![q(0.0)]];
         let p = shortest_path(&layers, &m).unwrap();
         assert_eq!(p.choice, vec![0, 1, 0, 0]);
@@ -180,12 +182,12 @@ mod tests {
     fn matches_brute_force() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let m = JointMetric::WeightedEuclidean { weights: [1.0, 2.0, 0.5, 1.0, 1.0, 3.0] };
+        let m = JointMetric::WeightedEuclidean { weights: Joints::from([1.0, 2.0, 0.5, 1.0, 1.0, 3.0]) };
         for _ in 0..50 {
             let layers: Vec<Vec<Joints>> = (0..4)
                 .map(|_| {
                     (0..rng.random_range(1..4))
-                        .map(|_| std::array::from_fn(|_| rng.random_range(-3.0..3.0)))
+                        .map(|_| Joints::from_fn(6, |_| rng.random_range(-3.0..3.0)))
                         .collect()
                 })
                 .collect();

@@ -13,7 +13,7 @@ use super::scene::{BoxObstacle, FloorRegion, Scene, Workpiece};
 use super::stl::TriMesh;
 use super::targets::{Target, direction_from_angles};
 use crate::error::{Error, Result};
-use crate::robot::BasePose;
+use crate::robot::{BasePose, Joints};
 
 /// A set of targets with its scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,7 +95,7 @@ pub fn wing_scene() -> Scene {
         ],
         workpiece: Some(Workpiece { source: "built-in wing".into(), mesh: wing_mesh() }),
         base_home: Some(BasePose::new(0.0, -2.0, 90f64.to_radians())),
-        arm_home: Some([0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(f64::to_radians)),
+        arm_home: Some(Joints::from([0.0, -20.0, 130.0, 0.0, 70.0, -45.0].map(f64::to_radians))),
     }
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use super::stl::{TriMesh, parse_stl};
 use crate::error::{Error, Location, Result};
-use crate::robot::{BasePose, HomeOverride, HomeSource, Iso3, Joints, XyzRpy};
+use crate::robot::{BasePose, HomeOverride, HomeSource, Iso3, Joints, MAX_JOINTS, XyzRpy};
 
 /// A rectangle of the floor and the grid spacing of candidate base positions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -159,7 +159,7 @@ struct SceneFile {
     #[serde(default)]
     base_home: Option<BasePose>,
     #[serde(default)]
-    arm_home_deg: Option<[f64; 6]>,
+    arm_home_deg: Option<Vec<f64>>,
     #[serde(default)]
     obstacles_boxes: Vec<BoxObstacle>,
     #[serde(default)]
@@ -306,11 +306,11 @@ impl Scene {
             ));
         }
         if let Some(a) = &f.arm_home_deg
-            && a.iter().any(|v| !v.is_finite())
+            && (a.iter().any(|v| !v.is_finite()) || a.len() > MAX_JOINTS)
         {
             return Err(Error::parse(
                 Location::file(source).with_field("arm_home_deg"),
-                "values must be finite",
+                format!("values must be finite, at most {MAX_JOINTS} of them"),
             ));
         }
         let workpiece = match f.workpiece_mesh {
@@ -345,7 +345,7 @@ impl Scene {
             obstacles: f.obstacles_boxes,
             workpiece,
             base_home: f.base_home,
-            arm_home: f.arm_home_deg.map(|a| a.map(f64::to_radians)),
+            arm_home: f.arm_home_deg.as_ref().map(|a| Joints::from_slice(a).map(f64::to_radians)),
         })
     }
 }

@@ -78,13 +78,22 @@ struct Planned {
 
 impl Planned {
     fn of(task: &Task, vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Self {
-        let robot = drill_robot();
         let config = PlanConfig { cache_dir: Some(cache_dir()), ..PlanConfig::default() };
+        Self::of_robot(&drill_robot(), task, &config, vertices, triangles)
+    }
+
+    fn of_robot(
+        robot: &Robot,
+        task: &Task,
+        config: &PlanConfig,
+        vertices: Vec<DVec3>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Self {
         let outcome =
-            reachplan::plan::run(&robot, task, &config, &reachplan::plan::CoverPlacement, &|_, _, _| {})
+            reachplan::plan::run(robot, task, config, &reachplan::plan::CoverPlacement, &|_, _, _| {})
                 .expect("the task plans");
         let plan = serde_json::to_value(&outcome.plan).unwrap();
-        Self { plan, urdf: urdf_of(&robot), vertices, triangles }
+        Self { plan, urdf: urdf_of(robot), vertices, triangles }
     }
 
     fn robot(&self) -> PlanRobot {
@@ -209,6 +218,47 @@ fn assert_clean(name: &str, p: &Planned) {
 #[test]
 fn the_default_wing_plan_passes_every_check() {
     assert_clean("wing", wing());
+}
+
+/// A Franka Panda (the URDF as franka_description writes it, 7 joints) on the Ridgeback with the
+/// paper's drill, its mount 0.40 m high, its redundant joint 7 held every 60°: the wing through
+/// motion, checked like the default plan by this module's own kinematics and geometry.
+#[test]
+fn a_seven_axis_wing_plan_passes_every_check() {
+    use reachplan::robot::{
+        Arm, BasePose, Home, IkChoice, Iso3, Joints, RobotGeometry, SerialChain, presets,
+    };
+    let chain = SerialChain::from_urdf_str(&crate::urdf::panda_urdf(), "panda", Some("panda_hand")).unwrap();
+    let vel: Vec<f64> = chain.joints.iter().map(|j| j.velocity.unwrap()).collect();
+    let arm = Arm::new("panda", chain, Joints::from_slice(&vel), [300f64.to_radians(); 7], IkChoice::Auto)
+        .unwrap()
+        .with_redundancy(None, 60.0, IkChoice::Auto)
+        .unwrap();
+    let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
+    let geometry =
+        RobotGeometry::capsules(RobotGeometry::derived_link_radii(&arm.chain), presets::paper_drill(&tool));
+    let home = Joints::from([0.0, -90.0, 0.0, -150.0, 0.0, 100.0, -45.0].map(f64::to_radians));
+    let robot = Robot {
+        name: "panda-ridgeback-drill".into(),
+        mount: Iso3::from_translation(DVec3::new(0.2115, 0.0, 0.40)),
+        tool,
+        base: Some(presets::ridgeback()),
+        home: Home { base: BasePose::new(0.0, -2.0, 90f64.to_radians()), arm: home },
+        home_source: Default::default(),
+        geometry,
+        arm,
+    };
+    let mut task = scenarios::scenario("wing").unwrap();
+    task.scene.arm_home = None;
+    let mesh = &task.scene.workpiece.as_ref().expect("the wing has a workpiece").mesh;
+    let (v, t) = (mesh.vertices.clone(), mesh.triangles.clone());
+    let config =
+        PlanConfig { cache_dir: Some(cache_dir()), allow_unreachable: true, ..PlanConfig::default() };
+    let p = Planned::of_robot(&robot, &task, &config, v, t);
+    let visits = p.plan["visits"].as_array().unwrap();
+    assert!(visits.len() >= 330, "{} of 336 holes planned", visits.len());
+    assert!(visits.iter().all(|v| v["joints"].as_array().unwrap().len() == 7));
+    assert_clean("panda wing", &p);
 }
 
 #[test]
@@ -453,7 +503,7 @@ fn the_forward_kinematics_agree_with_the_library_on_random_joints() {
     for (base, q) in random_states(&limits, 1000, 16) {
         let lib = robot.tool_pose(
             &reachplan::robot::BasePose::new(base[0], base[1], base[2]),
-            &q.clone().try_into().unwrap(),
+            &reachplan::robot::Joints::from_slice(&q),
         );
         assert_same_frame(&mine.tool_frame(base, &q), &lib, &format!("base {base:?}, joints {q:?}"));
     }
@@ -463,7 +513,7 @@ fn the_forward_kinematics_agree_with_the_library_on_random_joints() {
         let chain = Chain::from_urdf(text, Some(tip)).unwrap();
         let lib = reachplan::robot::presets::preset(arm).unwrap().arm;
         for (_, q) in random_states(&lib.limits(), 200, 7) {
-            assert_same_frame(&chain.fk(&q), &lib.fk(&q.clone().try_into().unwrap()), arm);
+            assert_same_frame(&chain.fk(&q), &lib.fk(&reachplan::robot::Joints::from_slice(&q)), arm);
         }
     }
 }
