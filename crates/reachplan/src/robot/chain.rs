@@ -237,10 +237,9 @@ impl SerialChain {
 }
 
 impl SerialChain {
-    /// The links of [`SerialChain::to_urdf`]'s text: the root, the child of each of the six
-    /// joints, then the tip. The joints' children are `link_1` … `link_6`, with a longer prefix
-    /// where one of those is the root's or the tip's own name (a chain read up to `link_6` has
-    /// tip `link_6`).
+    /// The links of [`SerialChain::to_urdf`]'s text: the root, the child of each joint, then
+    /// the tip. The joints' children are `link_1` … `link_n`, with a longer prefix where one of
+    /// those is the root's or the tip's own name (a chain read up to `link_6` has tip `link_6`).
     pub fn urdf_link_names(&self) -> Vec<String> {
         let n = self.joints.len();
         let mut prefix = "link_".to_string();
@@ -256,7 +255,7 @@ impl SerialChain {
             .collect()
     }
 
-    /// The chain as URDF text (kinematics only): root link, six revolute joints with their
+    /// The chain as URDF text (kinematics only): root link, the revolute joints with their
     /// limits, and the tip link. Reading it back gives the same forward kinematics.
     pub fn to_urdf(&self, robot_name: &str, velocity: &[f64]) -> String {
         let f = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);

@@ -7,11 +7,14 @@
 //!   the description, never chosen by the robot's name).
 //! - **Guarantees**: forward kinematics is a pure function of (chain, joints); every IK solution
 //!   is within the joint limits (other turns q ± 2π included where the range allows them) and
-//!   reproduces the asked pose (OPW, UR: ≤ 1e-10 m, checked on the chain's own FK and polished
-//!   where the analytic model differs from the chain by rounding; numeric: to 1e-10).
-//! - **Choice**: [`IkChoice::Auto`] tries OPW, then the UR geometry ([`UrIk`]), then numeric;
+//!   reproduces the asked pose (OPW, UR, spherical: ≤ 1e-10 m, checked on the chain's own FK and
+//!   polished where the analytic model differs from the chain by rounding; numeric: to 1e-10).
+//! - **Choice**: [`IkChoice::Auto`] tries OPW, then the UR geometry ([`UrIk`]), then a spherical
+//!   wrist with two intersecting axes at the other end ([`SphericalIk`]), then numeric; a 7-joint
+//!   arm holds one joint on a grid and solves the other six that way ([`RedundantIk`]).
 //!   [`ik_candidates`] says why each analytic solver was or was not taken.
-//! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); UR a few µs; numeric IK ≈ 32
+//! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); UR and spherical a few µs; a 7-axis
+//!   arm that many times the held joint's values (≈ 70 µs at 12); numeric IK ≈ 32
 //!   Levenberg–Marquardt descents, a few hundred µs.
 //! - **Failure**: malformed files name the file, line and field; inconsistent robots are
 //!   [`Error::InvalidRobot`]; a chain claimed to be OPW (UR) that is not is [`Error::NotOpw`]
