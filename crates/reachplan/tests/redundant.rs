@@ -153,6 +153,11 @@ fn the_held_joint_and_its_step_come_from_the_description_and_bad_ones_are_named(
     let r = redundancy(&b);
     assert_eq!((r.joint(), r.values().count()), (0, 17));
     round_trips(&b, 40, 3);
+    // Narrowed limits remake the grid and hold every solution to them.
+    let mut half = a.clone();
+    half.scale_limits(0.5).unwrap();
+    assert!(redundancy(&half).values().all(|v| v.abs() < 85f64.to_radians()));
+    round_trips(&half, 40, 4);
     let e = a.clone().with_redundancy(Some("joint_9"), 20.0, IkChoice::Auto).unwrap_err().to_string();
     assert!(e.contains("no joint `joint_9`") && e.contains("iiwa_joint_7"), "{e}");
     let e = a.clone().with_redundancy(None, 0.0, IkChoice::Auto).unwrap_err().to_string();

@@ -431,6 +431,17 @@ impl Arm {
         for j in &mut self.chain.joints {
             j.limits = [j.limits[0] * factor, j.limits[1] * factor];
         }
+        self.remake_redundancy()
+    }
+
+    /// A 7-joint arm's IK remade for the chain's current limits (its grid spans them).
+    fn remake_redundancy(&mut self) -> Result<()> {
+        if let IkBackend::Redundant(r) = &self.ik {
+            let r = r
+                .remade(&self.chain)
+                .map_err(|message| Error::InvalidRobot { robot: self.name.clone(), message })?;
+            self.ik = IkBackend::Redundant(Box::new(r));
+        }
         Ok(())
     }
 
@@ -443,7 +454,7 @@ impl Arm {
             });
         }
         self.chain.joints[i].limits = limits;
-        Ok(())
+        self.remake_redundancy()
     }
 }
 

@@ -36,6 +36,8 @@ const HOLD_ORDER: [usize; 7] = [2, 6, 0, 4, 1, 5, 3];
 pub struct RedundantIk {
     joint: usize,
     step_rad: f64,
+    /// The choice it was made with (to remake it when the chain's limits change).
+    choice: IkChoice,
     /// Per grid value: the value (rad), the six-joint chain with the joint held there, its
     /// solver.
     samples: Vec<(f64, SerialChain, IkBackend)>,
@@ -133,7 +135,7 @@ impl RedundantIk {
                     chain.joints[k].name
                 ));
             }
-            Ok(Self { joint: k, step_rad, samples })
+            Ok(Self { joint: k, step_rad, choice, samples })
         };
         if choice == IkChoice::Numeric {
             return build(joint.unwrap_or(2), true);
@@ -150,6 +152,12 @@ impl RedundantIk {
             IkChoice::Auto => build(joint.unwrap_or(2), true),
             _ => Err(why.join("; ")),
         }
+    }
+
+    /// The same solver for `chain` (the chain it was made for with other limits): the same
+    /// joint held on the same step, the grid and the held chains remade.
+    pub fn remade(&self, chain: &SerialChain) -> Result<Self, String> {
+        Self::new(chain, Some(self.joint), self.step_rad, self.choice)
     }
 
     /// The held joint (0-based).
@@ -232,10 +240,14 @@ impl RedundantIk {
 }
 
 impl IkSolver for RedundantIk {
-    fn solve(&self, _chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+    fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        // Within `chain`'s limits (the held chains carry those the solver was made with).
+        let limits = chain.limits();
+        let within =
+            |q: &Joints| q.iter().zip(&limits).all(|(v, [lo, hi])| *v >= lo - 1e-12 && *v <= hi + 1e-12);
         let mut out = Vec::new();
         for (v, sub, ik) in &self.samples {
-            out.extend(ik.solve(sub, tip).iter().map(|q| self.join(*v, q)));
+            out.extend(ik.solve(sub, tip).iter().map(|q| self.join(*v, q)).filter(within));
         }
         out
     }
