@@ -428,3 +428,29 @@ mod home {
         assert!(matches!(e, Error::BadHome { .. }) && e.to_string().contains(&pair), "{e}");
     }
 }
+
+/// A robot whose tool is the derived stand-in (one capsule from the flange centre to the tip)
+/// cannot drill: the unreachable-targets error says so and what to give; the paper's drill on
+/// the same robot drills the same holes.
+#[test]
+fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
+    use reachplan::robot::{RobotGeometry, presets};
+    let mut task = reachplan::task::scenarios::scenario("wing").unwrap();
+    task.targets.truncate(4);
+    let config = crate::common::config_to(reachplan::plan::Stage::Motion);
+    let drill = presets::preset("vs087-ridgeback-drill").unwrap();
+    let planned =
+        reachplan::plan::run(&drill, &task, &config, &reachplan::plan::CoverPlacement, &|_, _, _| {});
+    assert_eq!(planned.expect("the drill drills them").plan.visits.map(|v| v.len()), Some(4));
+    let mut stand_in = drill.clone();
+    stand_in.geometry = RobotGeometry::derived(&stand_in.arm, &stand_in.tool);
+    let e = reachplan::plan::run(&stand_in, &task, &config, &reachplan::plan::CoverPlacement, &|_, _, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("keeps the collision margins")
+            && e.contains("a stand-in tool")
+            && e.contains("[[geometry.tool]]"),
+        "{e}"
+    );
+}

@@ -149,7 +149,7 @@ pub fn run(
         Bigraph::build(&task.targets, &tips, floor, reach, config.bigraph.mode)
     })?;
     if !config.allow_unreachable {
-        refuse_unreachable(robot, task, &bigraph.unreachable)?;
+        refuse_unreachable(robot, task, &bigraph.unreachable, config)?;
     }
     // The collision model filters the configurations of the placement and the sequence, and
     // checks every move.
@@ -318,9 +318,24 @@ fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> 
 }
 
 /// The parts a robot lacks that a plan usually needs, as a hint for an unreachable-targets error:
-/// an arm read from a URDF alone has no mount (its root at floor level), no tool and no base.
-fn robot_hint(robot: &Robot) -> Option<String> {
+/// an arm read from a URDF alone has no mount (its root at floor level), no tool and no base;
+/// and, where targets have no collision-free configuration with the drilling cycle on, a tool
+/// that is the derived stand-in (one capsule from the flange centre to the tip, which no hole's
+/// cylinder holds).
+fn robot_hint(robot: &Robot, list: &[(usize, Unreachable)], config: &PlanConfig) -> Option<String> {
     let mut missing = Vec::new();
+    let drilling = config.stage >= Stage::Motion && config.motion.drill_cycle;
+    if drilling
+        && list.iter().any(|(_, why)| *why == Unreachable::NoFreeConfiguration)
+        && robot.tool != crate::robot::Iso3::IDENTITY
+        && robot.geometry.tool == crate::robot::RobotGeometry::derived_tool(&robot.tool)
+    {
+        missing.push(
+            "a stand-in tool (one 20 mm capsule from the flange centre to the tip) that the drilling cycle \
+             cannot put into a hole: give the tool's shapes (`[[geometry.tool]]`, the last a thin bit ending \
+             at the tip) or plan with --drill-cycle off",
+        );
+    }
     if robot.mount == crate::robot::Iso3::IDENTITY {
         missing.push("no mount: its arm's root link stands at floor level (--mount or `[mount]`)");
     }
@@ -334,14 +349,19 @@ fn robot_hint(robot: &Robot) -> Option<String> {
 }
 
 /// [`Error::UnreachableTargets`] when `list` is not empty.
-fn refuse_unreachable(robot: &Robot, task: &Task, list: &[(usize, Unreachable)]) -> Result<()> {
+fn refuse_unreachable(
+    robot: &Robot,
+    task: &Task,
+    list: &[(usize, Unreachable)],
+    config: &PlanConfig,
+) -> Result<()> {
     if list.is_empty() {
         return Ok(());
     }
     Err(Error::UnreachableTargets {
         total: task.targets.len(),
         targets: listed(task, list),
-        robot_hint: robot_hint(robot),
+        robot_hint: robot_hint(robot, list, config),
     })
 }
 
@@ -361,7 +381,7 @@ fn unreachable_after_placement(
             .filter(|(t, _)| bigraph.unreachable.binary_search_by_key(t, |(u, _)| *u).is_err())
             .cloned()
             .collect();
-        refuse_unreachable(robot, task, &new)?;
+        refuse_unreachable(robot, task, &new, config)?;
     }
     let mut all: Vec<(usize, Unreachable)> = bigraph.unreachable.iter().chain(lost).cloned().collect();
     all.sort_by_key(|(t, _)| *t);
