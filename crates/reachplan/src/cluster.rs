@@ -320,6 +320,11 @@ pub struct PlacementInputs<'a> {
     pub tolerance: BaseTolerance,
     /// Seed of every random choice.
     pub seed: u64,
+    /// Whether a target that the footprint leaves in no azimuth window of any floor point is
+    /// dropped as unreachable ([`Unreachable::NoFloorPoint`]) rather than an error
+    /// ([`Error::InfeasibleCover`](crate::Error::InfeasibleCover)): the run's
+    /// `allow_unreachable`.
+    pub allow_unreachable: bool,
 }
 
 impl std::fmt::Debug for PlacementInputs<'_> {
@@ -411,7 +416,9 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
     let cx = Context { inputs, params };
     let (bigraph, frame) = (inputs.bigraph, inputs.frame);
     let n = inputs.targets.len();
-    let reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
+    let mut reachable: Vec<bool> = (0..n).map(|t| !bigraph.target_points.row(t).is_empty()).collect();
+    // Targets the footprint leaves in no column (with `allow_unreachable`).
+    let mut blocked: Vec<(usize, Unreachable)> = Vec::new();
     let mut banned = vec![false; bigraph.floor.points.len()];
     let (mut yaw_repairs, mut banned_count) = (0usize, 0usize);
     // Targets known to be reached robustly from their cluster's base pose.
@@ -420,6 +427,19 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         ClusterMethod::AzimuthColumns => {
             let t = std::time::Instant::now();
             let (columns, members) = azimuth_columns(&cx, &reachable);
+            if inputs.allow_unreachable {
+                let mut in_column = vec![false; n];
+                for &t in &members.items {
+                    in_column[t as usize] = true;
+                }
+                blocked = (0..n)
+                    .filter(|&t| reachable[t] && !in_column[t])
+                    .map(|t| (t, Unreachable::NoFloorPoint))
+                    .collect();
+                for &(t, _) in &blocked {
+                    reachable[t] = false;
+                }
+            }
             timings.split_s += t.elapsed().as_secs_f64();
             let (cover, chosen, robust) = cover_robustly(&cx, &columns, members, &reachable, &mut timings)?;
             known_robust = robust;
@@ -466,7 +486,7 @@ pub fn assign(inputs: &PlacementInputs, params: &ClusterParams) -> Result<(Clust
         })
         .collect();
     let mut ik_repairs = 0;
-    let mut lost = Vec::new();
+    let mut lost = blocked;
     // The targets left without robust reach at their cluster's pose.
     let mut fragile = vec![false; n];
     // A target that is not reached robustly moves to another cluster that reaches it robustly;

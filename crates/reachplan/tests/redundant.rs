@@ -170,3 +170,75 @@ fn the_held_joint_and_its_step_come_from_the_description_and_bad_ones_are_named(
     let six = reachplan::robot::presets::arm("vs087").unwrap();
     assert!(six.with_redundancy(None, 30.0, IkChoice::Auto).unwrap_err().to_string().contains("6 joints"));
 }
+
+/// A Franka Panda (the test URDF, 7 joints, 300 °/s² each) on the Ridgeback with the paper's drill,
+/// its base link `mount_z` m above the floor, joint 7 held every `step_deg`, home folded.
+pub fn panda_drill_robot(mount_z: f64, step_deg: f64) -> reachplan::robot::Robot {
+    use reachplan::robot::{BasePose, Home, Robot, RobotGeometry, presets};
+    let chain = SerialChain::from_urdf_str(&panda_urdf(), "panda", Some("panda_hand")).unwrap();
+    let vel: Vec<f64> = chain.joints.iter().map(|j| j.velocity.unwrap()).collect();
+    let arm = Arm::new("panda", chain, Joints::from_slice(&vel), [300f64.to_radians(); 7], IkChoice::Auto)
+        .unwrap()
+        .with_redundancy(None, step_deg, IkChoice::Auto)
+        .unwrap();
+    let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
+    let geometry =
+        RobotGeometry::capsules(RobotGeometry::derived_link_radii(&arm.chain), presets::paper_drill(&tool));
+    let home = Joints::from([0.0, -90.0, 0.0, -150.0, 0.0, 100.0, -45.0].map(f64::to_radians));
+    Robot {
+        name: "panda-ridgeback-drill".into(),
+        mount: Iso3::from_translation(DVec3::new(0.2115, 0.0, mount_z)),
+        tool,
+        base: Some(presets::ridgeback()),
+        home: Home { base: BasePose::new(0.0, -2.0, 90f64.to_radians()), arm: home },
+        home_source: Default::default(),
+        geometry,
+        arm,
+    }
+}
+
+/// The Panda with its base link 0.32 m high: two holes are reached only from floor points whose
+/// footprint, in every azimuth window, meets the wing's stand. That is an error naming them, and
+/// with `allow_unreachable` the two are listed as unreachable (no free floor point) and the rest
+/// placed.
+#[test]
+fn holes_the_footprint_leaves_uncoverable_are_dropped_when_unreachable_targets_are_allowed() {
+    use reachplan::plan::{CoverPlacement, PlanConfig, Stage};
+    let robot = panda_drill_robot(0.32, 60.0);
+    let mut task = reachplan::task::scenarios::scenario("wing").unwrap();
+    task.scene.arm_home = None;
+    let config = PlanConfig { allow_unreachable: true, ..crate::common::config_to(Stage::Cluster) };
+    let out = reachplan::plan::run(&robot, &task, &config, &CoverPlacement, &|_, _, _| {}).unwrap();
+    let named = |t: usize| task.targets[t].name.clone();
+    let blocked: Vec<String> = out
+        .plan
+        .unreachable_reasons
+        .iter()
+        .filter(|u| u.why == reachplan::error::Unreachable::NoFloorPoint)
+        .map(|u| u.name.clone())
+        .collect();
+    assert!(
+        blocked.contains(&"hole0006".to_string()) && blocked.contains(&"hole0007".to_string()),
+        "{blocked:?}"
+    );
+    let placed: Vec<String> =
+        out.plan.clusters.iter().flat_map(|c| c.targets.iter().map(|&t| named(t))).collect();
+    assert!(!placed.contains(&"hole0006".to_string()) && placed.len() + out.plan.unreachable.len() == 336);
+    // Without the flag, after the bigraph's own unreachable targets are dropped from the task: the
+    // cover's error names the two.
+    let keep: Vec<usize> = (0..task.targets.len())
+        .filter(|&t| {
+            !out.plan.unreachable.contains(&t) || ["hole0006", "hole0007"].contains(&named(t).as_str())
+        })
+        .collect();
+    task.targets = keep.iter().map(|&t| task.targets[t].clone()).collect();
+    let strict = PlanConfig { allow_unreachable: false, ..config };
+    let e =
+        reachplan::plan::run(&robot, &task, &strict, &CoverPlacement, &|_, _, _| {}).unwrap_err().to_string();
+    assert!(
+        e.contains("where the footprint clears the obstacles")
+            && e.contains("hole0006")
+            && e.contains("hole0007"),
+        "{e}"
+    );
+}

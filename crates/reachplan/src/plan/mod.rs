@@ -180,6 +180,7 @@ pub fn run(
         accept: &accept,
         tolerance: config.base_tolerance,
         seed: config.seed,
+        allow_unreachable: config.allow_unreachable,
     };
     let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
     timing.cover_s = placement.timing.cover_s;

@@ -225,29 +225,7 @@ fn the_default_wing_plan_passes_every_check() {
 /// motion, checked like the default plan by this module's own kinematics and geometry.
 #[test]
 fn a_seven_axis_wing_plan_passes_every_check() {
-    use reachplan::robot::{
-        Arm, BasePose, Home, IkChoice, Iso3, Joints, RobotGeometry, SerialChain, presets,
-    };
-    let chain = SerialChain::from_urdf_str(&crate::urdf::panda_urdf(), "panda", Some("panda_hand")).unwrap();
-    let vel: Vec<f64> = chain.joints.iter().map(|j| j.velocity.unwrap()).collect();
-    let arm = Arm::new("panda", chain, Joints::from_slice(&vel), [300f64.to_radians(); 7], IkChoice::Auto)
-        .unwrap()
-        .with_redundancy(None, 60.0, IkChoice::Auto)
-        .unwrap();
-    let tool = Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155));
-    let geometry =
-        RobotGeometry::capsules(RobotGeometry::derived_link_radii(&arm.chain), presets::paper_drill(&tool));
-    let home = Joints::from([0.0, -90.0, 0.0, -150.0, 0.0, 100.0, -45.0].map(f64::to_radians));
-    let robot = Robot {
-        name: "panda-ridgeback-drill".into(),
-        mount: Iso3::from_translation(DVec3::new(0.2115, 0.0, 0.40)),
-        tool,
-        base: Some(presets::ridgeback()),
-        home: Home { base: BasePose::new(0.0, -2.0, 90f64.to_radians()), arm: home },
-        home_source: Default::default(),
-        geometry,
-        arm,
-    };
+    let robot = crate::redundant::panda_drill_robot(0.40, 60.0);
     let mut task = scenarios::scenario("wing").unwrap();
     task.scene.arm_home = None;
     let mesh = &task.scene.workpiece.as_ref().expect("the wing has a workpiece").mesh;
