@@ -322,8 +322,7 @@ pub struct PlacementInputs<'a> {
     pub seed: u64,
     /// Whether a target that the footprint leaves in no azimuth window of any floor point is
     /// dropped as unreachable ([`Unreachable::NoFloorPoint`]) rather than an error
-    /// ([`Error::InfeasibleCover`](crate::Error::InfeasibleCover)): the run's
-    /// `allow_unreachable`.
+    /// ([`Error::InfeasibleCover`]): the run's `allow_unreachable`.
     pub allow_unreachable: bool,
 }
 
