@@ -20,15 +20,12 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::chain::{Joint, Joints, SerialChain};
-use super::numeric::NumericIk;
 use super::transform::{Iso3, closest_points};
-use super::{IkSolver, expand_turns, wrap_angle};
+use super::{IkSolver, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the FK match between the fitted model and the chain (times the arm's
 /// size for positions): accepts 9-digit constants; solutions are polished on the chain.
 const MATCH_TOL: f64 = 1e-7;
-/// What a returned solution must reproduce on the chain, m / rad.
-const VERIFY: f64 = 1e-10;
 /// Model error (m) above which every solution is polished on the chain: a pose within 1e-10
 /// may still be 1e-9 rad from the chain's exact joints.
 const EXACT: f64 = 1e-12;
@@ -329,35 +326,11 @@ fn base_frame(chain: &SerialChain) -> Result<Iso3, String> {
 impl IkSolver for OpwIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
         // Distinct branches expand into distinct joint vectors, so only the (at most 8) branches
-        // need deduplicating: the crate repeats some at singularities.
-        let mut branches = self.branches(tip);
-        super::dedup_solutions(&mut branches);
-        // Checked on the chain itself; polished where the model or the closed form falls short.
-        let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
-        let mut polished = false;
-        branches.retain_mut(|q| {
-            let (dp, dr) = chain.fk(q).distance(tip);
-            if dp <= VERIFY && dr <= VERIFY && self.model_error <= EXACT {
-                return true;
-            }
-            polished = true;
-            match polish.refine(chain, tip, *q) {
-                Some(p) => {
-                    *q = p.map(wrap_angle);
-                    true
-                }
-                None => false,
-            }
-        });
-        if polished {
-            super::dedup_solutions(&mut branches);
-        }
-        let limits = chain.limits();
-        let mut out = Vec::with_capacity(2 * branches.len());
-        for q in &branches {
-            expand_turns(q, &limits, &mut out);
-        }
-        out
+        // need deduplicating (the crate repeats some at singularities); each is checked on the
+        // chain itself and polished where the model or the closed form falls short.
+        let branches =
+            verified_branches(chain, tip, self.branches(tip), self.model_error <= EXACT, f64::INFINITY);
+        with_turns(chain, &branches)
     }
 }
 
