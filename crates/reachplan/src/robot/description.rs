@@ -455,7 +455,8 @@ impl RobotFile {
             arm.acceleration_limits =
                 per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(deg);
         }
-        if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() || arm.dof() == 7 {
+        // A 7-joint arm has its default redundancy from `Arm::new` already.
+        if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() {
             let field =
                 if a.redundant_joint.is_some() { "arm.redundant_joint" } else { "arm.redundant_step_deg" };
             let step = a.redundant_step_deg.unwrap_or(super::redundant::DEFAULT_STEP_DEG);
