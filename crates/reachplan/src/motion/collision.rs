@@ -90,7 +90,7 @@ use glam::{DMat3, DQuat, DVec3};
 use parry3d_f64::bounding_volume::BoundingVolume;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, Triangle};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, SupportMap, Triangle};
 
 use super::mesh_bvh::MeshBvh;
 use serde::{Deserialize, Serialize};
@@ -333,8 +333,16 @@ enum Geom {
     Capsule,
     /// A parry convex shape with the scene margin in it (a round border), at `pose` in
     /// `frames[0]`, and the same with half the self margin (`self_shape`); `local` is the first
-    /// one's bounding box in the pose's coordinates (centre, half).
-    Convex { pose: Iso3, shape: SharedShape, self_shape: SharedShape, local: (DVec3, DVec3) },
+    /// one's bounding box in the pose's coordinates (centre, half); `inner`, when the shape has
+    /// one, a second capsule holding the shape without the margin (in the pose's coordinates),
+    /// shorter and fatter than the enclosing one: a tighter bound off the shape's ends.
+    Convex {
+        pose: Iso3,
+        shape: SharedShape,
+        self_shape: SharedShape,
+        local: (DVec3, DVec3),
+        inner: Option<(DVec3, DVec3, f64)>,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -635,7 +643,7 @@ impl CollisionModel {
         let convex_pair = |s: &crate::robot::Shape| -> Result<Geom> {
             let (pose, shape) = convex(s, margin)?;
             let (_, self_shape) = convex(s, 0.5 * params.self_margin_m)?;
-            Ok(convex_geom(pose, shape, self_shape))
+            Ok(convex_geom(pose, shape, self_shape, (s.pose, inner_capsule(&s.kind))))
         };
         let tool_start = geometry.links.len();
         for (i, s) in geometry.links.iter().chain(&geometry.tool).enumerate() {
@@ -1281,18 +1289,55 @@ impl CollisionModel {
             }
         }
         if let Some((mesh, maabb)) = &self.mesh {
-            for (i, p) in world.iter().enumerate() {
+            // Capsules first: their closed forms lower the best so far, which prunes the
+            // convex shapes' GJK calls (the minimum is the same in any order).
+            let convex_last = (0..n)
+                .filter(|&i| matches!(self.shapes[i].geom, Geom::Capsule))
+                .chain((0..n).filter(|&i| !matches!(self.shapes[i].geom, Geom::Capsule)));
+            for i in convex_last {
+                let p = &world[i];
                 if self.drills(i, p, hole) {
                     continue;
                 }
                 if p.aabb.grown(cap).overlaps(maabb) {
-                    // Every triangle within the cap of the shape's enclosing capsule.
-                    let best = std::cell::Cell::new(out.scene_m);
-                    mesh_near_capsule(&p.grown(cap), mesh, |t| {
-                        best.set(best.get().min(self.shape_distance(i, p, &Pose::IDENTITY, t)));
-                        false
-                    });
-                    out.scene_m = best.get();
+                    // The triangles near enough to the shape's enclosing capsule (without the
+                    // margin) to come nearer than the best so far: a capsule's distance is its
+                    // segment's less its radius; a convex shape's is found by GJK on it grown by
+                    // half the self margin, exact only where those are apart.
+                    let raw = self.raw_radius(p);
+                    out.scene_m = match &self.shapes[i].geom {
+                        Geom::Capsule => {
+                            mesh_nearest((p.a, p.b, raw), mesh, out.scene_m, 0.0, |_, d, _| d.max(0.0))
+                        }
+                        Geom::Convex { self_shape, inner, .. } => {
+                            let sm = self_shape.as_support_map();
+                            let inner = inner.map(|(a, b, r)| (p.pos + p.rot * a, p.pos + p.rot * b, r));
+                            mesh_nearest((p.a, p.b, raw), mesh, out.scene_m, hs, |t, _, best| {
+                                // The inner capsule's distance bounds the shape's too.
+                                if let Some((a, b, r)) = inner {
+                                    let d = segment_triangle_distance(a, b, t) - r;
+                                    if d > hs && d >= best {
+                                        return best;
+                                    }
+                                }
+                                // The shape (grown by half the self margin) on one side of the
+                                // triangle's plane, `g` from it, is at least `g + hs` from it.
+                                let gap = sm.map_or(0.0, |sm| plane_gap(sm, &p.pose(), t));
+                                if gap > 0.0 && gap + hs >= best {
+                                    return best;
+                                }
+                                // GJK may stop once the shapes are proved farther than the best.
+                                let d = distance_within(
+                                    &p.pose(),
+                                    self_shape.as_ref(),
+                                    &Pose::IDENTITY,
+                                    t,
+                                    best - hs,
+                                );
+                                grown_distance(d, hs).max(0.0)
+                            })
+                        }
+                    };
                 }
             }
             if let Some((aabb, pose, cuboid)) = &base_world
@@ -1467,6 +1512,18 @@ fn capped_distance(p1: &Pose, g1: &dyn ParryShape, p2: &Pose, g2: &dyn ParryShap
     }
 }
 
+/// The distance between two shapes when below `limit` (clamped to `[0, CLEARANCE_CAP_M]`):
+/// GJK stops once it proves them farther, and the cap stands for any such distance; 0 when
+/// they touch.
+fn distance_within(p1: &Pose, g1: &dyn ParryShape, p2: &Pose, g2: &dyn ParryShape, limit: f64) -> f64 {
+    let limit = limit.clamp(0.0, CLEARANCE_CAP_M);
+    match query::closest_points(p1, g1, p2, g2, limit) {
+        Ok(query::ClosestPoints::WithinMargin(a, b)) => (a - b).length().min(CLEARANCE_CAP_M),
+        Ok(query::ClosestPoints::Disjoint) => CLEARANCE_CAP_M,
+        Ok(query::ClosestPoints::Intersecting) | Err(_) => 0.0,
+    }
+}
+
 /// The distance from a shape grown by `border` to `d`: the shape's own distance (0 while they touch,
 /// a lower bound).
 fn grown_distance(d: f64, border: f64) -> f64 {
@@ -1519,10 +1576,54 @@ fn enclosing_capsule(kind: &ShapeKind) -> (DVec3, DVec3, f64) {
     }
 }
 
-fn convex_geom(pose: Iso3, shape: SharedShape, self_shape: SharedShape) -> Geom {
+/// `inner` is in the coordinates of the shape's own pose (its frame's `shape_pose`).
+fn convex_geom(
+    pose: Iso3,
+    shape: SharedShape,
+    self_shape: SharedShape,
+    (shape_pose, inner): (Iso3, Option<(DVec3, DVec3, f64)>),
+) -> Geom {
     let aabb = shape.compute_local_aabb();
     let local = (0.5 * (aabb.mins + aabb.maxs), 0.5 * (aabb.maxs - aabb.mins));
-    Geom::Convex { pose, shape, self_shape, local }
+    // From the shape's coordinates to those of `pose` (they differ for cylinders).
+    let to_pose = pose.inverse() * shape_pose;
+    let inner = inner.map(|(a, b, r)| (to_pose.transform_point(a), to_pose.transform_point(b), r));
+    Geom::Convex { pose, shape, self_shape, local, inner }
+}
+
+/// A capsule holding a box, cylinder or hull (in its own coordinates) whose segment is the
+/// enclosing capsule's ([`enclosing_capsule`]) shortened at each end by that capsule's radius
+/// (by at most half its length), its radius the farthest the shape gets from it; `None` for
+/// other shapes and where that leaves no segment.
+fn inner_capsule(kind: &ShapeKind) -> Option<(DVec3, DVec3, f64)> {
+    let (a, b, r) = enclosing_capsule(kind);
+    let len = (b - a).length();
+    if len <= 0.0 || r <= 0.0 {
+        return None;
+    }
+    let s = r.min(0.5 * len);
+    let dir = (b - a) / len;
+    let (ia, ib) = (a + dir * s, b - dir * s);
+    let farthest = |pts: &[DVec3]| pts.iter().map(|p| segment_distance(*p, *p, ia, ib)).fold(0.0, f64::max);
+    let radius = match kind {
+        ShapeKind::Cuboid { half_extents_m: h } => {
+            let corners: Vec<DVec3> = (0..8)
+                .map(|k| DVec3::new(h.x, h.y, h.z) * DVec3::new(sign(k, 0), sign(k, 1), sign(k, 2)))
+                .collect();
+            farthest(&corners)
+        }
+        // Along its axis (the enclosing segment runs along z when the cylinder is long): every
+        // rim point is `hypot(radius, s)` from the nearer end of the shortened segment.
+        ShapeKind::Cylinder { radius_m, half_length_m } if half_length_m >= radius_m => radius_m.hypot(s),
+        ShapeKind::ConvexHull { points } => farthest(points),
+        _ => return None,
+    };
+    Some((ia, ib, radius))
+}
+
+/// ±1 by bit `bit` of `k`.
+fn sign(k: usize, bit: usize) -> f64 {
+    if k >> bit & 1 == 1 { 1.0 } else { -1.0 }
 }
 
 fn capsule_convex(p: &Placed, pose: &Pose, shape: &dyn ParryShape) -> bool {
@@ -1559,8 +1660,45 @@ fn mesh_near_capsule(p: &Placed, mesh: &MeshBvh, hit: impl Fn(&Triangle) -> bool
                 && segment_meets_box(p.a, p.b, b.mins - grow, b.maxs + grow)
         },
         // The closed-form distance first: GJK only for triangles the capsule may touch.
-        |t| segment_triangle_distance(p.a, p.b, t) <= reach && hit(t),
+        |t| segment_triangle_within(p.a, p.b, t, reach) && hit(t),
     )
+}
+
+/// The smallest `exact(t)` over the triangles `t` of `mesh` that may come nearer than `best`
+/// to a shape inside the capsule `a`–`b` of radius `r` (`best` when none does). `exact` must
+/// be at least the capsule's own distance (its segment's less `r`) wherever that is above
+/// `floor`: nodes and triangles whose capsule distance is at least the best so far and above
+/// `floor` are skipped, so the answer is the minimum over every triangle, found by visiting
+/// the near ones.
+fn mesh_nearest(
+    (a, b, r): (DVec3, DVec3, f64),
+    mesh: &MeshBvh,
+    best: f64,
+    floor: f64,
+    exact: impl Fn(&Triangle, f64, f64) -> f64,
+) -> f64 {
+    let best = std::cell::Cell::new(best);
+    // Within `bound` of the capsule, a triangle may improve on the best.
+    let bound = || r + best.get().max(floor) + NEAR_SLACK_M;
+    mesh.any(
+        |n| {
+            let reach = bound();
+            let grow = DVec3::splat(reach);
+            let c = n.center();
+            a.min(b).cmple(n.maxs + grow).all()
+                && a.max(b).cmpge(n.mins - grow).all()
+                && segment_distance(a, b, c, c) <= reach + n.half_extents().length()
+                && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)
+        },
+        |t| {
+            let lower = segment_triangle_distance(a, b, t) - r;
+            if best.get() > 0.0 && (lower < best.get() || lower <= floor) {
+                best.set(best.get().min(exact(t, lower, best.get())));
+            }
+            false
+        },
+    );
+    best.get()
 }
 
 /// Whether the segment `a`–`b` meets the box `[lo, hi]` (slab test, boundary included).
@@ -1637,6 +1775,32 @@ pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
     edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
 }
 
+/// How far the convex shape `sm` at `pose` lies beyond the plane of triangle `t` on either
+/// side (0 when it meets the plane or the triangle is degenerate): a lower bound of their
+/// distance.
+fn plane_gap(sm: &dyn SupportMap, pose: &Pose, t: &Triangle) -> f64 {
+    let Some(n) = (t.b - t.a).cross(t.c - t.a).try_normalize() else { return 0.0 };
+    let o = n.dot(t.a);
+    let above = n.dot(sm.support_point(pose, -n)) - o;
+    let below = o - n.dot(sm.support_point(pose, n));
+    above.max(below).max(0.0)
+}
+
+/// Whether segment `a`–`b` comes within `reach` of triangle `t`
+/// ([`segment_triangle_distance`] `<= reach`, the same answer): a segment whose ends lie on
+/// one side of the triangle's plane, both farther than `reach` from it, is refused from the
+/// plane alone.
+pub fn segment_triangle_within(a: DVec3, b: DVec3, t: &Triangle, reach: f64) -> bool {
+    let n = (t.b - t.a).cross(t.c - t.a);
+    let (da, db) = (n.dot(a - t.a), n.dot(b - t.a));
+    // |d| / |n| is the distance from the plane; compared squared, without a root.
+    let far = reach.max(0.0).powi(2) * n.length_squared();
+    if da * db > 0.0 && da * da > far && db * db > far {
+        return false;
+    }
+    segment_triangle_distance(a, b, t) <= reach
+}
+
 /// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
 /// else (or when the triangle is degenerate) to the nearest edge.
 fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
@@ -1649,5 +1813,97 @@ fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
             .map(|(u, v)| segment_distance(x, x, u, v))
             .into_iter()
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::{RollStep, presets, random_joints};
+    use crate::task::scenarios;
+
+    /// The workpiece part of [`CollisionModel::clearance`] the long way: every shape against
+    /// every triangle by parry's distance (no closed form, no bound, no pruning).
+    fn workpiece_clearance_by_scan(
+        m: &CollisionModel,
+        base: &BasePose,
+        q: &Joints,
+        hole: Option<&Hole>,
+    ) -> f64 {
+        let local = m.place(q, &m.mount);
+        let iso = base.iso();
+        let (mesh, _) = m.mesh.as_ref().expect("a workpiece");
+        let mut best = CLEARANCE_CAP_M;
+        for (i, p) in local.as_slice().iter().enumerate() {
+            let p = p.moved(&iso, &m.shapes[i].geom);
+            if m.drills(i, &p, hole) {
+                continue;
+            }
+            mesh.any(
+                |_| true,
+                |t| {
+                    best = best.min(m.shape_distance(i, &p, &Pose::IDENTITY, t));
+                    false
+                },
+            );
+        }
+        best
+    }
+
+    #[test]
+    fn the_pruned_workpiece_clearance_is_the_scan_of_every_triangle() {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let scene = scenarios::wing_scene();
+        let mut bare = scene.clone();
+        bare.workpiece = None;
+        let model = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+        let without = CollisionModel::new(&robot, &bare, CollisionParams::default()).unwrap();
+        // Configurations near the wing: the tool on the holes' axes 0–6 cm out (at the hole
+        // itself, drilling it), from a base facing the front; random ones around it.
+        let task = scenarios::wing();
+        let base = BasePose::new(-0.75, 0.0, 0.0);
+        let mut cases: Vec<(Joints, Option<Hole>)> = Vec::new();
+        for t in task.targets.iter().filter(|t| t.direction.x > 0.0).step_by(29) {
+            let hole = Hole { point: t.position, direction: t.direction, radius_m: 0.01 };
+            for s in [0.0, 0.01, 0.03, 0.06] {
+                let tip = t.position - s * t.direction;
+                for c in robot.ik_target(&base, tip, t.direction, RollStep::with_samples(6)) {
+                    cases.push((c.joints, (s == 0.0).then_some(hole)));
+                }
+            }
+        }
+        cases.extend(random_joints(&robot.arm, 300, 7).into_iter().map(|q| (q, None)));
+        let mut near = 0;
+        for (q, hole) in &cases {
+            let got = model.clearance(&base, q, hole.as_ref()).scene_m;
+            let rest = without.clearance(&base, q, hole.as_ref()).scene_m;
+            let scan = workpiece_clearance_by_scan(&model, &base, q, hole.as_ref());
+            let want = rest.min(scan);
+            assert!((got - want).abs() < 1e-9, "{q:?}: {got} m, the scan gives {want} m");
+            near += usize::from(scan < rest && scan < CLEARANCE_CAP_M);
+        }
+        assert!(near > 500, "the workpiece decided only {near} of {} clearances", cases.len());
+    }
+
+    #[test]
+    fn segment_triangle_within_agrees_with_the_distance() {
+        let t = Triangle::new(DVec3::ZERO, DVec3::X, DVec3::Y);
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64 * 3.0 - 1.0
+        };
+        for _ in 0..20_000 {
+            let a = DVec3::new(next(), next(), next());
+            let b = DVec3::new(next(), next(), next());
+            let reach = 0.5 * (next() + 1.0);
+            assert_eq!(
+                segment_triangle_within(a, b, &t, reach),
+                segment_triangle_distance(a, b, &t) <= reach,
+                "{a} {b} {reach}"
+            );
+        }
     }
 }
