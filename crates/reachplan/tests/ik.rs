@@ -4,8 +4,8 @@
 
 use reachplan::glam::{DQuat, DVec3};
 use reachplan::robot::{
-    Arm, IkBackend, IkChoice, Iso3, Joints, OpwIk, OpwParams, SerialChain, UrIk, ik_candidates,
-    random_joints, wrap_angle,
+    Arm, IkBackend, IkChoice, IkSolver, Iso3, Joints, OpwIk, OpwParams, SerialChain, UrIk, ik_candidates,
+    joint_distance, random_joints, wrap_angle,
 };
 use std::f64::consts::{PI, TAU};
 
@@ -539,4 +539,54 @@ fn the_reach_database_of_a_ur_uses_the_closed_form_and_agrees_with_generic_ik() 
         }
     }
     assert!(compared > 100);
+}
+
+/// `ik_nearest` against the nearest of every solution, at random tips and random `near`
+/// configurations (and `near` the solution itself, nudged).
+pub fn assert_nearest_is_the_nearest_of_all(
+    solver: &dyn IkSolver,
+    chain: &SerialChain,
+    arm: &Arm,
+    seed: u64,
+) {
+    let tips = random_joints(arm, 150, seed);
+    let nears = random_joints(arm, 150, seed + 1);
+    let mut found = 0;
+    for (q, near) in tips.iter().zip(&nears) {
+        let tip = chain.fk(q);
+        let all = solver.solve(chain, &tip);
+        for near in [*near, q.map(|v| v + 0.05)] {
+            let d = |s: &Joints| joint_distance(s, &near);
+            let want = all.iter().min_by(|a, b| d(a).total_cmp(&d(b)));
+            let got = solver.solve_nearest(chain, &tip, &near);
+            match (want, got) {
+                (None, None) => {}
+                (Some(w), Some(g)) => {
+                    assert!(
+                        (d(w) - d(&g)).abs() < 1e-9,
+                        "near {near:?}: {g:?} at {}, the nearest {w:?} at {}",
+                        d(&g),
+                        d(w)
+                    );
+                    // One of the solutions (ties in the largest difference may pick another one).
+                    let same = |s: &Joints| s.iter().zip(g.iter()).all(|(a, b)| (a - b).abs() < 1e-9);
+                    assert!(all.iter().any(same), "{g:?} is not among the solutions");
+                    found += 1;
+                }
+                (w, g) => panic!("near {near:?}: {g:?}, the nearest of all {w:?}"),
+            }
+        }
+    }
+    assert!(found > 250, "only {found} answers compared");
+}
+
+#[test]
+fn the_nearest_solution_of_the_opw_and_ur_closed_forms_is_the_nearest_of_all() {
+    let vs = reachplan::robot::presets::arm("vs087").unwrap();
+    assert_eq!(vs.ik.kind(), "opw");
+    assert_nearest_is_the_nearest_of_all(&vs.ik, &vs.chain, &vs, 11);
+    for arm in ur_arms() {
+        assert_eq!(arm.ik.kind(), "ur");
+        assert_nearest_is_the_nearest_of_all(&arm.ik, &arm.chain, &arm, 12);
+    }
 }

@@ -242,3 +242,12 @@ fn holes_the_footprint_leaves_uncoverable_are_dropped_when_unreachable_targets_a
         "{e}"
     );
 }
+
+#[test]
+fn the_nearest_solution_of_the_spherical_closed_form_is_the_nearest_of_all() {
+    let a = arm("iiwa14", &iiwa14_urdf(), "tool0");
+    let sub = redundant::held_chain(&a.chain, 2, 0.4);
+    let held = Arm::new("iiwa14 held", sub, [PI; 6], [5.0; 6], IkChoice::Auto).unwrap();
+    assert_eq!(held.ik.kind(), "spherical");
+    crate::ik::assert_nearest_is_the_nearest_of_all(&held.ik, &held.chain, &held, 21);
+}

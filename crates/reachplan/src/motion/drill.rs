@@ -20,7 +20,7 @@
 use glam::DVec3;
 
 use super::spline::{JointPath, JointSpline};
-use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot};
+use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot, joint_distance};
 
 /// Spline evaluations per step when the deviation is measured.
 pub const CHECKS_PER_STEP: usize = 8;
@@ -60,21 +60,22 @@ impl ApproachPath {
 /// The IK solution at `tool` (world) nearest `near` (largest joint difference), within the
 /// limits, with that difference.
 pub fn nearest_ik(robot: &Robot, base: &BasePose, tool: &Iso3, near: &Joints) -> Option<(Joints, f64)> {
-    let solutions = match &robot.arm.ik {
+    let q = match &robot.arm.ik {
         // A 7-joint arm keeps its redundant joint where `near` has it: the path stays on one
         // value of the self motion (a straight line of the tool has a solution there wherever
         // it has one near `near`).
         IkBackend::Redundant(r) if near.len() == 7 => {
             let flange = robot.arm_base(base).inverse() * *tool * robot.tool.inverse();
             r.solve_at(&robot.arm.chain, &flange, near[r.joint()])
+                .into_iter()
+                .filter(|q| robot.arm.within_limits(q))
+                .map(|q| (joint_distance(&q, near), q))
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, q)| q)
         }
-        _ => robot.ik_tool(base, tool),
-    };
-    solutions
-        .into_iter()
-        .filter(|q| robot.arm.within_limits(q))
-        .map(|q| (q, joint_distance(&q, near)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
+        _ => robot.ik_tool_nearest(base, tool, near).filter(|q| robot.arm.within_limits(q)),
+    }?;
+    Some((q, joint_distance(&q, near)))
 }
 
 /// The configuration at `tool` that continues from `prev`: the nearest analytic solution, or,
@@ -95,10 +96,6 @@ fn continue_ik(robot: &Robot, base: &BasePose, tool: &Iso3, prev: &Joints) -> Op
         (Some(a), Some(n)) => Some(if n.1 < a.1 { n } else { a }),
         (a, n) => a.or(n),
     }
-}
-
-fn joint_distance(a: &Joints, b: &Joints) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 /// Points along the line [`hole_configuration`] follows.

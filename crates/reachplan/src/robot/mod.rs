@@ -66,6 +66,29 @@ pub trait IkSolver: std::fmt::Debug + Send + Sync {
     fn name(&self) -> &str {
         "custom"
     }
+
+    /// A solution nearest `near` (the smallest largest joint difference, [`joint_distance`]),
+    /// or `None` when there is none. The default takes the first such of [`IkSolver::solve`];
+    /// the closed forms find one without checking every branch and turn on the chain's FK,
+    /// each joint at its turn nearest `near`'s (where the largest difference ties, another
+    /// solution than the default's).
+    fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        nearest_of(self.solve(chain, tip), near)
+    }
+}
+
+/// The largest joint difference between `a` and `b`.
+pub fn joint_distance(a: &Joints, b: &Joints) -> f64 {
+    a.iter().zip(b.iter()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// The first of `solutions` nearest `near` by [`joint_distance`].
+fn nearest_of(solutions: Vec<Joints>, near: &Joints) -> Option<Joints> {
+    solutions
+        .into_iter()
+        .map(|q| (joint_distance(&q, near), q))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, q)| q)
 }
 
 /// The IK back-ends: reachplan's own, or one a library user brings.
@@ -100,6 +123,17 @@ impl IkSolver for IkBackend {
 
     fn name(&self) -> &str {
         self.kind()
+    }
+
+    fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        match self {
+            IkBackend::Opw(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Ur(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Spherical(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Redundant(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Numeric(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Custom(s) => s.solve_nearest(chain, tip, near),
+        }
     }
 }
 
@@ -216,24 +250,65 @@ fn verified_branches(
     far: f64,
 ) -> Vec<Joints> {
     dedup_solutions(&mut raw);
-    let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
-    let mut out: Vec<Joints> = raw
-        .into_iter()
-        .filter_map(|q| {
-            let (dp, dr) = chain.fk(&q).distance(tip);
-            if dp <= VERIFY && dr <= VERIFY && exact {
-                return Some(q);
-            }
-            if dp > far || dr > far {
-                return None;
-            }
-            let q = polish.refine(chain, tip, q)?;
-            let (dp, dr) = chain.fk(&q).distance(tip);
-            (dp <= VERIFY && dr <= VERIFY).then(|| q.map(wrap_angle))
-        })
-        .collect();
+    let mut out: Vec<Joints> = raw.into_iter().filter_map(|q| verified(chain, tip, q, exact, far)).collect();
     dedup_solutions(&mut out);
     out
+}
+
+/// One branch of [`verified_branches`]: `q` as it is, polished, or `None`.
+fn verified(chain: &SerialChain, tip: &Iso3, q: Joints, exact: bool, far: f64) -> Option<Joints> {
+    let (dp, dr) = chain.fk(&q).distance(tip);
+    if dp <= VERIFY && dr <= VERIFY && exact {
+        return Some(q);
+    }
+    if dp > far || dr > far {
+        return None;
+    }
+    let polish = NumericIk { seeds: 1, max_iterations: 12, tolerance: VERIFY, seed: 0 };
+    let q = polish.refine(chain, tip, q)?;
+    let (dp, dr) = chain.fk(&q).distance(tip);
+    (dp <= VERIFY && dr <= VERIFY).then(|| q.map(wrap_angle))
+}
+
+/// `q` with each joint turned by whole turns to the value nearest `near`'s within the limits, or
+/// `None` when some joint has no turn within them.
+fn nearest_turn(q: &Joints, near: &Joints, limits: &[[f64; 2]]) -> Option<Joints> {
+    let mut out = *q;
+    for (i, v) in out.iter_mut().enumerate() {
+        let [lo, hi] = limits[i];
+        // The turn of q_i nearest near_i, then the nearest of it and its neighbours within the limits.
+        let k = ((near[i] - *v) / TAU).round();
+        let best = [k - 1.0, k, k + 1.0]
+            .into_iter()
+            .map(|k| *v + k * TAU)
+            .filter(|c| *c >= lo - LIMIT_EPS && *c <= hi + LIMIT_EPS)
+            .min_by(|a, b| (a - near[i]).abs().total_cmp(&(b - near[i]).abs()))?;
+        *v = best.clamp(lo, hi);
+    }
+    Some(out)
+}
+
+/// What [`with_turns`] of [`verified_branches`] would give nearest `near`, checking on the FK
+/// only the branches nearest first until one holds: each raw branch at its turns nearest
+/// `near`, in order of distance (ties: the branches' sorted order).
+fn nearest_branch(
+    chain: &SerialChain,
+    tip: &Iso3,
+    mut raw: Vec<Joints>,
+    (exact, far): (bool, f64),
+    near: &Joints,
+) -> Option<Joints> {
+    dedup_solutions(&mut raw);
+    let limits = chain.limits();
+    let mut candidates: Vec<(f64, Joints)> = raw
+        .into_iter()
+        .filter_map(|q| nearest_turn(&q, near, &limits).map(|t| (joint_distance(&t, near), q)))
+        .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    candidates.into_iter().find_map(|(_, q)| {
+        let v = verified(chain, tip, q, exact, far)?;
+        nearest_turn(&v, near, &limits)
+    })
 }
 
 /// Every turn within the chain's limits of each of `branches`.
@@ -405,6 +480,11 @@ impl Arm {
     /// Every IK solution within the limits for a tip pose in the arm's root frame.
     pub fn ik(&self, tip: &Iso3) -> Vec<Joints> {
         self.ik.solve(&self.chain, tip)
+    }
+
+    /// The IK solution within the limits nearest `near` ([`IkSolver::solve_nearest`]).
+    pub fn ik_nearest(&self, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        self.ik.solve_nearest(&self.chain, tip, near)
     }
 
     /// Joint position limits.
@@ -738,6 +818,13 @@ impl Robot {
         self.arm.ik(&tip)
     }
 
+    /// The IK solution for the tool frame `tool` (world) from base pose `base` nearest `near`
+    /// ([`Arm::ik_nearest`]).
+    pub fn ik_tool_nearest(&self, base: &BasePose, tool: &Iso3, near: &Joints) -> Option<Joints> {
+        let tip = self.arm_base(base).inverse() * *tool * self.tool.inverse();
+        self.arm.ik_nearest(&tip, near)
+    }
+
     /// Every configuration reaching the 5-D target (tip at `point`, tool z along `direction`)
     /// from base pose `base`, the free roll about the tool axis sampled by `roll`.
     pub fn ik_target(
@@ -747,9 +834,20 @@ impl Robot {
         direction: DVec3,
         roll: RollStep,
     ) -> Vec<Configuration> {
+        self.ik_target_at(base, point, direction, roll.rolls())
+    }
+
+    /// As [`Robot::ik_target`] at the given rolls about the tool axis (radians, in that order).
+    pub fn ik_target_at(
+        &self,
+        base: &BasePose,
+        point: DVec3,
+        direction: DVec3,
+        rolls: impl IntoIterator<Item = f64>,
+    ) -> Vec<Configuration> {
         let frame = transform::frame_with_z(direction);
         let mut out = Vec::new();
-        for roll in roll.rolls() {
+        for roll in rolls {
             let tool = Iso3::new(frame * DQuat::from_rotation_z(roll), point);
             out.extend(self.ik_tool(base, &tool).into_iter().map(|joints| Configuration { joints, roll }));
         }

@@ -21,7 +21,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::chain::{Joint, Joints, SerialChain};
 use super::transform::{Iso3, closest_points};
-use super::{IkSolver, verified_branches, with_turns, wrap_angle};
+use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the FK match between the fitted model and the chain (times the arm's
 /// size for positions): accepts 9-digit constants; solutions are polished on the chain.
@@ -331,6 +331,10 @@ impl IkSolver for OpwIk {
         let branches =
             verified_branches(chain, tip, self.branches(tip), self.model_error <= EXACT, f64::INFINITY);
         with_turns(chain, &branches)
+    }
+
+    fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        nearest_branch(chain, tip, self.branches(tip), (self.model_error <= EXACT, f64::INFINITY), near)
     }
 }
 

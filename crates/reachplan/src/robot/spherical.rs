@@ -33,7 +33,7 @@ use glam::{DMat3, DVec3};
 use super::chain::{Joints, SerialChain};
 use super::transform::{Iso3, closest_points};
 use super::ur::{rot_sc, sp1, sp4};
-use super::{IkSolver, verified_branches, with_turns, wrap_angle};
+use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the geometric tests (intersecting axes), times the arm's size.
 const GEOMETRY_TOL: f64 = 1e-7;
@@ -185,6 +185,11 @@ impl SphericalIk {
     /// The distinct closed-form branches for a tip frame, each verified against (and if need be
     /// polished on) the chain's FK, angles in (−π, π], limits not applied.
     pub fn branches(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        verified_branches(chain, tip, self.raw_branches(tip), VERIFIED.0, VERIFIED.1)
+    }
+
+    /// The model's branches, angles in (−π, π], not verified.
+    fn raw_branches(&self, tip: &Iso3) -> Vec<Joints> {
         let mut raw = Vec::with_capacity(8);
         if !tip.translation.is_finite() || !tip.rotation.is_finite() {
             return raw;
@@ -195,15 +200,22 @@ impl SphericalIk {
             let q = if self.reversed { std::array::from_fn(|i| -a[5 - i]) } else { a };
             raw.push(Joints::from(q.map(wrap_angle)));
         });
-        // More than 0.1 mm off: a branch of the idealised model (axes meeting exactly) the
-        // chain does not have.
-        verified_branches(chain, tip, raw, true, 1e-4)
+        raw
     }
 }
+
+/// How [`SphericalIk`]'s branches are verified: always on the chain's FK (the model is exact
+/// only where the axes meet exactly), and refused more than 0.1 mm off (a branch of the
+/// idealised model the chain does not have).
+const VERIFIED: (bool, f64) = (true, 1e-4);
 
 impl IkSolver for SphericalIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
         with_turns(chain, &self.branches(chain, tip))
+    }
+
+    fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        nearest_branch(chain, tip, self.raw_branches(tip), VERIFIED, near)
     }
 
     fn name(&self) -> &str {

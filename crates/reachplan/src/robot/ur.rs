@@ -30,7 +30,7 @@ use rand::{Rng, SeedableRng};
 
 use super::chain::{Joints, SerialChain};
 use super::transform::{Iso3, closest_points};
-use super::{IkSolver, verified_branches, with_turns, wrap_angle};
+use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the geometric tests (parallel axes, intersecting axes), times the arm's
 /// size for lengths.
@@ -350,18 +350,26 @@ impl UrIk {
     /// The distinct closed-form branches for a tip frame, each verified against (and if need be
     /// polished on) the chain's FK, angles in (−π, π], limits not applied.
     pub fn branches(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
+        verified_branches(chain, tip, self.raw_branches(tip), self.model_error <= EXACT, f64::INFINITY)
+    }
+
+    /// The closed form's branches, angles in (−π, π], not verified.
+    fn raw_branches(&self, tip: &Iso3) -> Vec<Joints> {
         let mut raw = Vec::with_capacity(8);
-        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
-            return raw;
+        if tip.translation.is_finite() && tip.rotation.is_finite() {
+            self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q.map(wrap_angle)));
         }
-        self.branches_with(&tip.matrix(), tip.translation, |q| raw.push(q.map(wrap_angle)));
-        verified_branches(chain, tip, raw, self.model_error <= EXACT, f64::INFINITY)
+        raw
     }
 }
 
 impl IkSolver for UrIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
         with_turns(chain, &self.branches(chain, tip))
+    }
+
+    fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
+        nearest_branch(chain, tip, self.raw_branches(tip), (self.model_error <= EXACT, f64::INFINITY), near)
     }
 
     fn name(&self) -> &str {
