@@ -102,6 +102,30 @@ fn the_wing_sequence_reaches_every_target() {
 }
 
 #[test]
+fn finer_rolls_around_the_chosen_ones_shorten_the_configuration_path_and_still_reach_every_target() {
+    let task = scenarios::wing_one_side();
+    let with = |r: u32| {
+        let c = config();
+        run(&task, &PlanConfig { sequence: SequenceConfig { roll_refine: r, ..c.sequence }, ..c })
+    };
+    let [off, on] = [1, 3].map(with);
+    check_sequence(&task, &on);
+    let m = |o: &Outcome| o.plan.metrics.sequence.clone().unwrap();
+    let (a, b) = (m(&off), m(&on));
+    // The first path is in the refined graph: the second costs no more, here clearly less.
+    assert!(
+        b.configuration_cost < a.configuration_cost - 1.0,
+        "{} s → {} s",
+        a.configuration_cost,
+        b.configuration_cost
+    );
+    assert!(b.configurations > a.configurations, "{} → {}", a.configurations, b.configurations);
+    // The clusters are the same; only the configurations change.
+    assert_eq!(off.plan.clusters, on.plan.clusters);
+    assert_ne!(off.plan.visits, on.plan.visits);
+}
+
+#[test]
 fn the_global_target_tour_and_a_standoff_also_reach_every_target() {
     let task = scenarios::wing();
     let o = run(

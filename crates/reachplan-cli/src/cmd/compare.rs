@@ -28,6 +28,13 @@ pub struct Args {
     #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
           action = clap::ArgAction::Set, value_name = "on|off")]
     whole_body: bool,
+    /// Roll step of the IK checks and configuration paths, degrees (`plan`'s default).
+    #[arg(long, default_value_t = 30.0)]
+    ik_roll_step_deg: f64,
+    /// Subdivisions of that step around each chosen roll for a second configuration path
+    /// (`plan`'s default; 1: off).
+    #[arg(long, default_value_t = 6)]
+    roll_refine: u32,
     /// Print `{"rows": [{"method", "base_poses", "planning_time_s", "motion_time_s", …}]}`.
     #[arg(long)]
     json: bool,
@@ -43,6 +50,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     config.motion.drill_cycle = false;
     config.motion.whole_body = a.whole_body;
     config.rrt.seed = a.seed;
+    config.ik_roll_step_deg = a.ik_roll_step_deg;
+    config.sequence.roll_refine = a.roll_refine;
     let rows = compare::compare(&robot, &task, &config, &|_, _, _| {}, None)?;
     if a.json {
         outln!("{}", compare::rows_json(&rows));

@@ -136,6 +136,9 @@ pub struct Args {
     /// Iterated-local-search kicks per target of the target tours.
     #[arg(long, default_value_t = 10)]
     tour_kicks_per_node: u64,
+    /// Subdivisions of the IK roll step around each chosen roll for a second configuration path (1: off)
+    #[arg(long, default_value_t = 6)]
+    roll_refine: u32,
     /// Motion limits.
     #[arg(long, default_value = "full", value_parser = choice::<MotionLimits>())]
     motion_limits: MotionLimits,
@@ -308,6 +311,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             target_tour: a.target_tour,
             h_scale: a.h_scale,
             tour_kicks_per_node: a.tour_kicks_per_node,
+            roll_refine: a.roll_refine,
         },
         motion: MotionParams {
             limits: a.motion_limits,

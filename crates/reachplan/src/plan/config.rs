@@ -110,11 +110,17 @@ pub struct SequenceConfig {
     pub h_scale: f64,
     /// Iterated-local-search kicks per target of the target tours.
     pub tour_kicks_per_node: u64,
+    /// Subdivisions of the IK roll step around each chosen configuration's roll, for a second
+    /// configuration path (1: none; see [`crate::sequence::plan::SequenceParams::roll_refine`]).
+    pub roll_refine: u32,
 }
+
+/// The most subdivisions [`SequenceConfig::roll_refine`] takes.
+pub const MAX_ROLL_REFINE: u32 = 12;
 
 impl Default for SequenceConfig {
     fn default() -> Self {
-        Self { target_tour: TargetTour::PerCluster, h_scale: 1.0, tour_kicks_per_node: 10 }
+        Self { target_tour: TargetTour::PerCluster, h_scale: 1.0, tour_kicks_per_node: 10, roll_refine: 6 }
     }
 }
 
@@ -270,6 +276,12 @@ impl SequenceConfig {
     fn validate(&self) -> Result<()> {
         if !(self.h_scale.is_finite() && self.h_scale >= 1.0) {
             return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", self.h_scale)));
+        }
+        if !(1..=MAX_ROLL_REFINE).contains(&self.roll_refine) {
+            return Err(Error::param(
+                "roll_refine",
+                format!("must be 1 (off) to {MAX_ROLL_REFINE}, got {}", self.roll_refine),
+            ));
         }
         if self.tour_kicks_per_node > MAX_TOUR_KICKS_PER_NODE {
             return Err(Error::param(

@@ -409,6 +409,7 @@ fn sequence(
         },
         seed: config.seed,
         tour_kicks_per_node: s.tour_kicks_per_node,
+        roll_refine: s.roll_refine as usize,
     };
     let (sequence, st) =
         seq::sequence(inputs.robot, inputs.targets, inputs.tips, clusters, &params, inputs.accept)?;

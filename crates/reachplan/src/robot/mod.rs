@@ -834,24 +834,26 @@ impl Robot {
         direction: DVec3,
         roll: RollStep,
     ) -> Vec<Configuration> {
-        self.ik_target_at(base, point, direction, roll.rolls())
-    }
-
-    /// As [`Robot::ik_target`] at the given rolls about the tool axis (radians, in that order).
-    pub fn ik_target_at(
-        &self,
-        base: &BasePose,
-        point: DVec3,
-        direction: DVec3,
-        rolls: impl IntoIterator<Item = f64>,
-    ) -> Vec<Configuration> {
         let frame = transform::frame_with_z(direction);
         let mut out = Vec::new();
-        for roll in rolls {
+        for roll in roll.rolls() {
             let tool = Iso3::new(frame * DQuat::from_rotation_z(roll), point);
             out.extend(self.ik_tool(base, &tool).into_iter().map(|joints| Configuration { joints, roll }));
         }
         out
+    }
+
+    /// The configuration at roll `roll` about the tool axis nearest `near` ([`Arm::ik_nearest`]).
+    pub fn ik_target_nearest(
+        &self,
+        base: &BasePose,
+        point: DVec3,
+        direction: DVec3,
+        roll: f64,
+        near: &Joints,
+    ) -> Option<Configuration> {
+        let tool = Iso3::new(transform::frame_with_z(direction) * DQuat::from_rotation_z(roll), point);
+        self.ik_tool_nearest(base, &tool, near).map(|joints| Configuration { joints, roll })
     }
 
     /// Whether some sampled roll reaches the 5-D target from `base` (stops at the first one).

@@ -15,7 +15,12 @@
 //!   one cluster`), from the home point at `s = 0` to the home point at `s = p + 1`.
 //! - **Configuration path**: per cluster, layers `home, IK(t_1), …, IK(t_m), home` with every IK
 //!   configuration (roll sampled, all branches and turns) that `accept` keeps, edges
-//!   `max_j |Δq_j| / v_max,j`, shortest path by [`super::config_path::shortest_path`].
+//!   `max_j |Δq_j| / v_max,j`, shortest path by [`super::config_path::shortest_path`]; then,
+//!   with [`SequenceParams::roll_refine`] `r > 1`, each layer gains the solution nearest its
+//!   chosen configuration at the rolls between the chosen roll and its neighbouring samples
+//!   (steps of `1/r` of the roll step) and the path is found again: a finer roll where it
+//!   matters, at a few configurations per target. The first path is still in the graph, so the
+//!   second costs no more.
 //! - **Failure**: a target with no accepted configuration is an error naming it.
 
 use glam::DVec3;
@@ -27,7 +32,7 @@ use super::config_path::{JointMetric, shortest_path};
 use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, TourProblem, TourSolver};
 use crate::cluster::{Accept, Cluster};
 use crate::error::{Error, Result};
-use crate::robot::{BaseLimits, BasePose, Joints, Robot, RollStep};
+use crate::robot::{BaseLimits, BasePose, Configuration, Joints, Robot, RollStep};
 use crate::task::Target;
 
 /// How the targets are ordered.
@@ -54,6 +59,11 @@ pub struct SequenceParams {
     pub h_scale: f64,
     /// Roll sampling of the IK configurations.
     pub roll_step: RollStep,
+    /// Subdivisions of the roll step around the chosen rolls: with `r > 1`, each target's layer
+    /// also gets, at the rolls `k·step/r` (`0 < |k| < r`) from its chosen configuration's roll,
+    /// the IK solution nearest that configuration (if `accept` keeps it), and the configuration
+    /// path is found again (1: no refinement).
+    pub roll_refine: usize,
     /// The joint-space metric of the configuration path.
     pub metric: JointMetric,
     /// Seed of the tour searches.
@@ -161,39 +171,70 @@ pub fn base_tour(
 /// Targets per chunk of the IK and configuration-path steps (see [`sequence`]).
 const CHUNK_TARGETS: usize = 20_000;
 
-/// The layers of one cluster's configuration path: home, the accepted IK configurations of each
-/// target in tour order, home.
-#[allow(clippy::too_many_arguments)]
+/// The inner layers of one cluster's configuration path: the IK configurations of each target
+/// in tour order (roll sampled by `roll`) that `accept` keeps (a layer may be empty).
 fn ik_layers(
-    robot: &Robot,
-    targets: &[Target],
-    tips: &[DVec3],
+    (robot, targets, tips): (&Robot, &[Target], &[DVec3]),
     cl: &Cluster,
     tour: &[usize],
-    home: Joints,
-    params: &SequenceParams,
+    roll: RollStep,
     accept: Accept,
-) -> Result<Vec<Vec<Joints>>> {
-    let inner: Vec<Vec<Joints>> = tour
-        .par_iter()
+) -> Vec<Vec<Configuration>> {
+    tour.par_iter()
         .map(|&t| {
-            let configs: Vec<Joints> = robot
-                .ik_target(&cl.base, tips[t], targets[t].direction, params.roll_step)
-                .into_iter()
-                .map(|c| c.joints)
-                .filter(|q| accept(&cl.base, t, q))
-                .collect();
-            if configs.is_empty() {
-                return Err(Error::NoConfiguration { target: targets[t].name.clone() });
-            }
-            Ok(configs)
+            let mut configs = robot.ik_target(&cl.base, tips[t], targets[t].direction, roll);
+            configs.retain(|c| accept(&cl.base, t, &c.joints));
+            configs
         })
-        .collect::<Result<_>>()?;
+        .collect()
+}
+
+/// The layered graph of inner layers `inner`: home, their joints, home.
+fn with_home(inner: &[Vec<Configuration>], home: Joints) -> Vec<Vec<Joints>> {
     let mut layers = Vec::with_capacity(inner.len() + 2);
     layers.push(vec![home]);
-    layers.extend(inner);
+    layers.extend(inner.iter().map(|l| l.iter().map(|c| c.joints).collect()));
     layers.push(vec![home]);
-    Ok(layers)
+    layers
+}
+
+/// The configuration path over `inner` (home at both ends): the chosen configuration of each
+/// inner layer and the graph's size.
+fn shortest_inner(inner: &[Vec<Configuration>], home: Joints, metric: &JointMetric) -> (Vec<usize>, usize) {
+    let layers = with_home(inner, home);
+    let path = shortest_path(&layers, metric).expect("no layer is empty");
+    (path.choice[1..layers.len() - 1].to_vec(), layers.iter().map(Vec::len).sum())
+}
+
+/// The rolls [`SequenceParams::roll_refine`] adds around a chosen roll `roll` for roll sampling
+/// `step`: `roll + k·step/r` for `0 < |k| < r`, between the chosen sample and its neighbours.
+fn finer_rolls(roll: f64, step: RollStep, r: usize) -> impl Iterator<Item = f64> {
+    let d = std::f64::consts::TAU / step.samples() as f64 / r.max(1) as f64;
+    let r = r as i64;
+    (1 - r..r).filter(|&k| k != 0).map(move |k| (roll + k as f64 * d).rem_euclid(std::f64::consts::TAU))
+}
+
+/// Per target of `tour`, the IK solutions nearest its `chosen` configuration at the
+/// [`finer_rolls`] around its roll that `accept` keeps.
+fn nearest_at_finer_rolls(
+    (robot, targets, tips): (&Robot, &[Target], &[DVec3]),
+    cl: &Cluster,
+    tour: &[usize],
+    chosen: &[&Configuration],
+    params: &SequenceParams,
+    accept: Accept,
+) -> Vec<Vec<Configuration>> {
+    tour.par_iter()
+        .zip(chosen)
+        .map(|(&t, c)| {
+            finer_rolls(c.roll, params.roll_step, params.roll_refine)
+                .filter_map(|roll| {
+                    robot.ik_target_nearest(&cl.base, tips[t], targets[t].direction, roll, &c.joints)
+                })
+                .filter(|n| accept(&cl.base, t, &n.joints))
+                .collect()
+        })
+        .collect()
 }
 
 /// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones).
@@ -253,19 +294,51 @@ pub fn sequence(
             end += 1;
         }
         let t0 = std::time::Instant::now();
-        let layers: Vec<Vec<Vec<Joints>>> = order[k..end]
+        let task = (robot, targets, tips);
+        let mut layers: Vec<Vec<Vec<Configuration>>> = order[k..end]
             .par_iter()
             .zip(&orders[k..end])
-            .map(|(&c, tour)| ik_layers(robot, targets, tips, &clusters[c], tour, home.arm, params, accept))
-            .collect::<Result<_>>()?;
+            .map(|(&c, tour)| ik_layers(task, &clusters[c], tour, params.roll_step, accept))
+            .collect();
+        for (tour, inner) in orders[k..end].iter().zip(&layers) {
+            if let Some(l) = inner.iter().position(Vec::is_empty) {
+                return Err(Error::NoConfiguration { target: targets[tour[l]].name.clone() });
+            }
+        }
         timings.ik_s += t0.elapsed().as_secs_f64();
         let t0 = std::time::Instant::now();
-        per_cluster.par_extend(layers.into_par_iter().map(|layers| {
-            let path = shortest_path(&layers, &params.metric).expect("no layer is empty");
-            let joints: Vec<Joints> = (1..layers.len() - 1).map(|l| layers[l][path.choice[l]]).collect();
-            (joints, layers.iter().map(Vec::len).sum())
-        }));
+        let mut paths: Vec<(Vec<usize>, usize)> =
+            layers.par_iter().map(|inner| shortest_inner(inner, home.arm, &params.metric)).collect();
         timings.config_path_s += t0.elapsed().as_secs_f64();
+        if params.roll_refine > 1 {
+            // At the rolls between each chosen configuration's roll and its neighbouring
+            // samples, the solution nearest it joins the layer (the same branch, turned a
+            // little: with every solution there instead, the wing tasks got the same motion
+            // times at r = 3 and the one-sided one at r = 6), and the path is found again.
+            let t0 = std::time::Instant::now();
+            let finer: Vec<Vec<Vec<Configuration>>> = order[k..end]
+                .par_iter()
+                .zip(&orders[k..end])
+                .zip(layers.par_iter().zip(&paths))
+                .map(|((&c, tour), (inner, (choice, _)))| {
+                    let chosen: Vec<&Configuration> =
+                        choice.iter().enumerate().map(|(l, &i)| &inner[l][i]).collect();
+                    nearest_at_finer_rolls(task, &clusters[c], tour, &chosen, params, accept)
+                })
+                .collect();
+            for (inner, more) in layers.iter_mut().zip(finer) {
+                for (l, m) in inner.iter_mut().zip(more) {
+                    l.extend(m);
+                }
+            }
+            timings.ik_s += t0.elapsed().as_secs_f64();
+            let t0 = std::time::Instant::now();
+            paths = layers.par_iter().map(|inner| shortest_inner(inner, home.arm, &params.metric)).collect();
+            timings.config_path_s += t0.elapsed().as_secs_f64();
+        }
+        per_cluster.extend(layers.iter().zip(paths).map(|(inner, (choice, size))| {
+            (inner.iter().zip(&choice).map(|(l, &i)| l[i].joints).collect(), size)
+        }));
         k = end;
     }
     let mut visits = Vec::with_capacity(targets.len());
