@@ -479,6 +479,17 @@ impl Leg {
     fn folds(&self) -> bool {
         !matches!(self, Leg::WholeBody(..))
     }
+
+    /// How good a leg is, the lower the better: whole-body before folded, smooth before
+    /// stop-and-go, then the quicker.
+    fn rank(&self) -> (u8, f64) {
+        match self {
+            Leg::WholeBody(_, t) => (0, t.duration()),
+            Leg::Smooth(_, t) => (1, t.duration()),
+            Leg::StopAndGo(_) => (2, 0.0),
+            Leg::Fixed | Leg::NoPath => (3, 0.0),
+        }
+    }
 }
 
 /// How often a smooth base or whole-body path is pulled towards its straight pieces before it
@@ -506,12 +517,38 @@ fn plan_leg(
     let home = robot.home.arm;
     let transit_free = |p: &BasePose| (planners.robot_free)(p, &home);
     let Some(path) = base_path::plan(scene, mb, &from, &to, &transit_free) else { return Leg::NoPath };
+    let arm = (&q_from, &q_to, &robot.home.arm);
+    let leg = leg_along(&path, lim, arm, (vel, acc), params, planners);
+    if path.len() <= 2 {
+        return leg;
+    }
+    // A path around obstacles is searched and shortcut from its start: the one searched from
+    // the other end, reversed, may be quicker (the legs there and back of one base pose differ
+    // by seconds). The quicker leg of the two, the first where they tie.
+    let Some(mut back) = base_path::plan(scene, mb, &to, &from, &transit_free) else { return leg };
+    back.reverse();
+    if back == path {
+        return leg;
+    }
+    let other = leg_along(&back, lim, arm, (vel, acc), params, planners);
+    if other.rank() < leg.rank() { other } else { leg }
+}
+
+/// The leg along the base path `path` (see [`plan_leg`]).
+fn leg_along(
+    path: &[BasePose],
+    lim: &BaseLimits,
+    (q_from, q_to, home): (&Joints, &Joints, &Joints),
+    (vel, acc): (&[f64], &[f64]),
+    params: &MotionParams,
+    planners: &Planners,
+) -> Leg {
     let (db, dy, dq) = BODY_STATE_STEPS;
     // Refinement changes nothing on a straight path.
     let refinements = if path.len() > 2 { MAX_REFINEMENT } else { 0 };
     let smooth = |q0: &Joints, q1: &Joints, checked: bool| {
         (0..=refinements).find_map(|r| {
-            let body = BodyPath::through(&path, q0, q1, lim, r).ok()?;
+            let body = BodyPath::through(path, q0, q1, lim, r).ok()?;
             if checked && !(planners.move_free)(&body.states(db, dy, dq)) {
                 return None;
             }
@@ -521,14 +558,14 @@ fn plan_leg(
         })
     };
     if params.whole_body
-        && let Some((body, timed)) = smooth(&q_from, &q_to, true)
+        && let Some((body, timed)) = smooth(q_from, q_to, true)
     {
         return Leg::WholeBody(body, timed);
     }
     // Straight (two waypoints), the base path's own check covers the smooth path.
-    match smooth(&home, &home, path.len() > 2) {
+    match smooth(home, home, path.len() > 2) {
         Some((body, timed)) => Leg::Smooth(body, timed),
-        None => Leg::StopAndGo(path),
+        None => Leg::StopAndGo(path.to_vec()),
     }
 }
 
