@@ -276,14 +276,15 @@ fn nearest_turn(q: &Joints, near: &Joints, limits: &[[f64; 2]]) -> Option<Joints
     let mut out = *q;
     for (i, v) in out.iter_mut().enumerate() {
         let [lo, hi] = limits[i];
-        // The turn of q_i nearest near_i, then the nearest of it and its neighbours within the limits.
-        let k = ((near[i] - *v) / TAU).round();
-        let best = [k - 1.0, k, k + 1.0]
-            .into_iter()
-            .map(|k| *v + k * TAU)
-            .filter(|c| *c >= lo - LIMIT_EPS && *c <= hi + LIMIT_EPS)
-            .min_by(|a, b| (a - near[i]).abs().total_cmp(&(b - near[i]).abs()))?;
-        *v = best.clamp(lo, hi);
+        // The whole turns k that keep v + k·2π within the limits, and of them the nearest to
+        // near_i (the distance is convex in k).
+        let first = ((lo - LIMIT_EPS - *v) / TAU).ceil();
+        let last = ((hi + LIMIT_EPS - *v) / TAU).floor();
+        if first > last {
+            return None;
+        }
+        let k = ((near[i] - *v) / TAU).round().clamp(first, last);
+        *v = (*v + k * TAU).clamp(lo, hi);
     }
     Some(out)
 }
