@@ -851,3 +851,41 @@ fn a_robot_file_tool_takes_boxes_cylinders_and_spheres() {
     let e = file("[[geometry.tool]]\nkind = \"cone\"\nradius_m = 0.01\n").unwrap_err().to_string();
     assert!(e.contains("cone"), "{e}");
 }
+
+#[test]
+fn is_free_answers_as_collides_for_every_turn_and_keeps_models_apart() {
+    let r = robot();
+    let with = wing_model(&r);
+    let mut bare = scenarios::wing_scene();
+    bare.workpiece = None;
+    let without = CollisionModel::new(&r, &bare, CollisionParams::default()).unwrap();
+    // The default wing plan's first base pose (its footprint clear of the table).
+    let base = BasePose::new(-0.81, 0.31, -0.056);
+    let task = scenarios::wing();
+    let (mut turned, mut apart) = (0, 0);
+    for t in task.targets.iter().filter(|t| t.direction.x > 0.0).step_by(11) {
+        let hole = Hole { point: t.position, direction: t.direction, radius_m: 0.01 };
+        // At the hole (drilling it), 2 cm out, and 2 cm into the wing (not drilling: the wing
+        // decides there).
+        for s in [0.0, 0.02, -0.02] {
+            let tip = t.position - s * t.direction;
+            let hole = (s == 0.0).then_some(&hole);
+            for c in r.ik_target(&base, tip, t.direction, reachplan::robot::RollStep::with_samples(6)) {
+                let q = c.joints;
+                let want = with.collides_at(&base, &q, hole).is_none();
+                // Asked twice in a row (the second from the memo), then with a whole turn on
+                // joint 6, then of the other model (which must not get this one's answer).
+                assert_eq!(with.is_free(&base, &q, hole), want, "{q:?}");
+                assert_eq!(with.is_free(&base, &q, hole), want, "{q:?} again");
+                let mut q6 = q;
+                q6[5] += if q6[5] > 0.0 { -std::f64::consts::TAU } else { std::f64::consts::TAU };
+                assert_eq!(with.is_free(&base, &q6, hole), want, "{q6:?}");
+                turned += 1;
+                let other = without.collides_at(&base, &q, hole).is_none();
+                assert_eq!(without.is_free(&base, &q, hole), other, "{q:?} without the wing");
+                apart += usize::from(other != want);
+            }
+        }
+    }
+    assert!(turned > 1000 && apart > 200, "{turned} configurations, {apart} where the wing decides");
+}

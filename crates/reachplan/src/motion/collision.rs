@@ -425,6 +425,21 @@ pub struct CollisionModel {
     scene_aabb: Aabb,
     mesh: Option<(MeshBvh, Aabb)>,
     obstacle_names: Vec<String>,
+    /// This model's number among the models made in this process ([`CollisionModel::is_free`]'s
+    /// memo tells them apart).
+    id: u64,
+}
+
+/// Numbers the collision models of a process.
+static MODELS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// What [`CollisionModel::is_free`] asks: the model, the base pose, the joints wrapped, the hole.
+type FreeKey = (u64, [u64; 3], [u64; MAX_JOINTS], Option<[u64; 7]>);
+
+thread_local! {
+    /// The last question [`CollisionModel::is_free`] answered on this thread without a hole and
+    /// with one (a drilling test asks both by turns), and its answer.
+    static LAST_FREE: std::cell::Cell<[Option<(FreeKey, bool)>; 2]> = const { std::cell::Cell::new([None; 2]) };
 }
 
 /// One shape placed in the base or world frame: a capsule's ends and radius (for a convex
@@ -792,6 +807,7 @@ impl CollisionModel {
             scene_aabb,
             mesh,
             obstacle_names: scene.obstacles.iter().map(|b| b.name.clone()).collect(),
+            id: MODELS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         };
         model.choose_pairs(&robot.arm);
         Ok(model)
@@ -1077,6 +1093,39 @@ impl CollisionModel {
     /// usual.
     pub fn collides_at(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> Option<Contact> {
         self.collides_exempting(base, q, hole, self.params.tip_exempt_m)
+    }
+
+    /// Whether nothing collides at base pose `base` and joints `q` while drilling `hole`
+    /// ([`CollisionModel::collides_at`]), asked of `q` with every joint wrapped to (−π, π]:
+    /// the geometry depends on the joints only modulo 2π, so an IK solution's turns all get one
+    /// answer, and the answer is a function of the wrapped joints alone. The last question is
+    /// remembered per thread: the turns of one branch come one after the other (IK lists them
+    /// so), and half of the candidate configurations of the wing are such repeats.
+    pub fn is_free(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> bool {
+        let wrapped = q.map(crate::robot::wrap_angle);
+        let key: FreeKey = (
+            self.id,
+            [base.x, base.y, base.yaw].map(f64::to_bits),
+            std::array::from_fn(|i| wrapped.get(i).map_or(0, |v| v.to_bits())),
+            hole.map(|h| {
+                let [a, b, c] = h.point.to_array().map(f64::to_bits);
+                let [d, e, f] = h.direction.to_array().map(f64::to_bits);
+                [a, b, c, d, e, f, h.radius_m.to_bits()]
+            }),
+        );
+        let slot = usize::from(hole.is_some());
+        if let Some((k, free)) = LAST_FREE.with(|l| l.get()[slot])
+            && k == key
+        {
+            return free;
+        }
+        let free = self.collides_at(base, &wrapped, hole).is_none();
+        LAST_FREE.with(|l| {
+            let mut last = l.get();
+            last[slot] = Some((key, free));
+            l.set(last);
+        });
+        free
     }
 
     /// [`CollisionModel::collides`] with the whole bit tested against the workpiece, even where

@@ -157,12 +157,13 @@ pub fn run(
     // reached from it too (the whole line is planned in the motion stage).
     // (The configuration refuses the cycle without a standoff.)
     let drill = config.stage >= Stage::Motion && config.motion.drill_cycle;
+    // (`is_free` answers the turns of one IK branch once.)
     let accept = |base: &BasePose, t: usize, q: &Joints| {
-        model.collides(base, q).is_none()
+        model.is_free(base, q, None)
             && (!drill || {
                 let hole = hole_of(&task.targets[t], &model);
                 drill::hole_configuration(robot, base, q, hole.point)
-                    .is_some_and(|qh| model.collides_at(base, &qh, Some(&hole)).is_none())
+                    .is_some_and(|qh| model.is_free(base, &qh, Some(&hole)))
             })
     };
     let floor_obstacles = scene.floor_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
