@@ -59,46 +59,38 @@ impl Parameterisation {
 
     /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, duration]`).
     pub fn motion_at(&self, t: f64) -> (f64, f64, f64) {
-        let (s, sd) = self.state_at(t);
         let t = t.clamp(0.0, self.duration());
-        let i = self.segment_at(t);
         if self.u.is_empty() {
-            return (s, sd, 0.0);
+            return (self.grid[0], 0.0, 0.0);
         }
-        let span = self.times[i + 1] - self.times[i];
-        let sdd = if self.x[i] == 0.0 && self.x[i + 1] == 0.0 && span > 0.0 {
-            let u = 4.0 * (self.grid[i + 1] - self.grid[i]) / (span * span);
-            if t - self.times[i] <= 0.5 * span { u } else { -u }
-        } else {
-            self.u[i]
-        };
-        (s, sd, sdd)
+        let i = self.segment_at(t);
+        self.motion_in(i, t - self.times[i])
     }
 
     /// `(s, ṡ)` at time `t` (clamped to `[0, duration]`).
     pub fn state_at(&self, t: f64) -> (f64, f64) {
-        let t = t.clamp(0.0, self.duration());
-        let i = self.segment_at(t);
-        if self.u.is_empty() {
-            return (self.grid[0], 0.0);
-        }
-        let tau = t - self.times[i];
+        let (s, sd, _) = self.motion_at(t);
+        (s, sd)
+    }
+
+    /// `(s, ṡ, s̈)` at `tau` into grid segment `i` (`tau` clamped to the segment's span).
+    fn motion_in(&self, i: usize, tau: f64) -> (f64, f64, f64) {
         let span = self.times[i + 1] - self.times[i];
         if self.x[i] == 0.0 && self.x[i + 1] == 0.0 && span > 0.0 {
             // A segment crossed bang-bang from rest to rest: ±ū with ū = 4Δ/T².
             let (delta, half) = (self.grid[i + 1] - self.grid[i], 0.5 * span);
             let u = 4.0 * delta / (span * span);
-            let tau = tau.min(span);
+            let tau = tau.clamp(0.0, span);
             return if tau <= half {
-                (self.grid[i] + 0.5 * u * tau * tau, u * tau)
+                (self.grid[i] + 0.5 * u * tau * tau, u * tau, u)
             } else {
                 let r = span - tau;
-                ((self.grid[i + 1] - 0.5 * u * r * r).min(self.grid[i + 1]), u * r)
+                ((self.grid[i + 1] - 0.5 * u * r * r).min(self.grid[i + 1]), u * r, -u)
             };
         }
         let sd0 = self.x[i].max(0.0).sqrt();
         let s = (self.grid[i] + sd0 * tau + 0.5 * self.u[i] * tau * tau).min(self.grid[i + 1]);
-        (s, (sd0 + self.u[i] * tau).max(0.0))
+        (s, (sd0 + self.u[i] * tau).max(0.0), self.u[i])
     }
 }
 
@@ -281,10 +273,9 @@ pub fn peak_load(
     acceleration: &[f64],
 ) -> (f64, f64) {
     let (mut pv, mut pa) = (0.0f64, 0.0f64);
-    for w in tp.times.windows(2) {
+    for (i, w) in tp.times.windows(2).enumerate().take(tp.u.len()) {
         for k in 0..=16 {
-            let t = w[0] + (w[1] - w[0]) * k as f64 / 16.0;
-            let (s, sd, sdd) = tp.motion_at(t);
+            let (s, sd, sdd) = tp.motion_in(i, (w[1] - w[0]) * k as f64 / 16.0);
             let (_, d1, d2) = path.eval(s);
             for j in 0..d1.len() {
                 pv = pv.max((d1[j] * sd).abs() / velocity[j]);
