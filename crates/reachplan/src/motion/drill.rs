@@ -20,7 +20,7 @@
 use glam::DVec3;
 
 use super::spline::{JointPath, JointSpline};
-use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot, joint_distance};
+use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot, joint_distance, nearest_of};
 
 /// Spline evaluations per step when the deviation is measured.
 pub const CHECKS_PER_STEP: usize = 8;
@@ -65,13 +65,9 @@ pub fn nearest_ik(robot: &Robot, base: &BasePose, tool: &Iso3, near: &Joints) ->
         // value of the self motion (a straight line of the tool has a solution there wherever
         // it has one near `near`).
         IkBackend::Redundant(r) if near.len() == 7 => {
-            let flange = robot.arm_base(base).inverse() * *tool * robot.tool.inverse();
-            r.solve_at(&robot.arm.chain, &flange, near[r.joint()])
-                .into_iter()
-                .filter(|q| robot.arm.within_limits(q))
-                .map(|q| (joint_distance(&q, near), q))
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|(_, q)| q)
+            let mut at = r.solve_at(&robot.arm.chain, &robot.flange_for(base, tool), near[r.joint()]);
+            at.retain(|q| robot.arm.within_limits(q));
+            nearest_of(at, near)
         }
         _ => robot.ik_tool_nearest(base, tool, near).filter(|q| robot.arm.within_limits(q)),
     }?;
@@ -86,7 +82,7 @@ fn continue_ik(robot: &Robot, base: &BasePose, tool: &Iso3, prev: &Joints) -> Op
     if analytic.is_some_and(|(_, d)| d <= 0.25 * MAX_JOINT_STEP_RAD) {
         return analytic;
     }
-    let flange = robot.arm_base(base).inverse() * *tool * robot.tool.inverse();
+    let flange = robot.flange_for(base, tool);
     let numeric = match &robot.arm.ik {
         IkBackend::Redundant(r) => r.descend(&robot.arm.chain, &flange, prev),
         _ => NumericIk::default().descend(&robot.arm.chain, &flange, *prev),

@@ -83,7 +83,7 @@ pub fn joint_distance(a: &Joints, b: &Joints) -> f64 {
 }
 
 /// The first of `solutions` nearest `near` by [`joint_distance`].
-fn nearest_of(solutions: Vec<Joints>, near: &Joints) -> Option<Joints> {
+pub(crate) fn nearest_of(solutions: Vec<Joints>, near: &Joints) -> Option<Joints> {
     solutions
         .into_iter()
         .map(|q| (joint_distance(&q, near), q))
@@ -386,21 +386,13 @@ impl Arm {
         let name = name.into();
         let (velocity_limits, acceleration_limits) = (velocity_limits.into(), acceleration_limits.into());
         validate_limits(&name, &chain.limits(), &velocity_limits, &acceleration_limits)?;
-        if chain.dof() == 7 {
-            let step = redundant::DEFAULT_STEP_DEG.to_radians();
-            let ik = RedundantIk::new(&chain, None, step, choice)
-                .map_err(|message| Error::InvalidRobot { robot: name.clone(), message })?;
-            let ik = IkBackend::Redundant(Box::new(ik));
-            return Ok(Self {
-                name,
-                chain,
-                velocity_limits,
-                acceleration_limits,
-                ik,
-                paper_velocity_limits: None,
-            });
-        }
         let ik = match choice {
+            _ if chain.dof() == 7 => {
+                let step = redundant::DEFAULT_STEP_DEG.to_radians();
+                let ik = RedundantIk::new(&chain, None, step, choice)
+                    .map_err(|message| Error::InvalidRobot { robot: name.clone(), message })?;
+                IkBackend::Redundant(Box::new(ik))
+            }
             IkChoice::Numeric => IkBackend::Numeric(NumericIk::default()),
             IkChoice::Opw => IkBackend::Opw(Box::new(
                 OpwIk::detect(&chain).map_err(|reason| Error::NotOpw { robot: name.clone(), reason })?,
@@ -808,6 +800,12 @@ impl Robot {
         base.iso() * self.mount
     }
 
+    /// The flange (the arm's tip frame) in the arm's root frame that puts the tool at `tool`
+    /// (world) from base pose `base`: what the arm's IK is asked.
+    pub fn flange_for(&self, base: &BasePose, tool: &Iso3) -> Iso3 {
+        self.arm_base(base).inverse() * *tool * self.tool.inverse()
+    }
+
     /// The world pose of the tool tip for joints `q` at base pose `base`.
     pub fn tool_pose(&self, base: &BasePose, q: &Joints) -> Iso3 {
         self.arm_base(base) * self.arm.fk(q) * self.tool
@@ -815,14 +813,14 @@ impl Robot {
 
     /// Every configuration placing the tool tip frame at `tool` (world frame), base at `base`.
     pub fn ik_tool(&self, base: &BasePose, tool: &Iso3) -> Vec<Joints> {
-        let tip = self.arm_base(base).inverse() * *tool * self.tool.inverse();
+        let tip = self.flange_for(base, tool);
         self.arm.ik(&tip)
     }
 
     /// The IK solution for the tool frame `tool` (world) from base pose `base` nearest `near`
     /// ([`Arm::ik_nearest`]).
     pub fn ik_tool_nearest(&self, base: &BasePose, tool: &Iso3, near: &Joints) -> Option<Joints> {
-        let tip = self.arm_base(base).inverse() * *tool * self.tool.inverse();
+        let tip = self.flange_for(base, tool);
         self.arm.ik_nearest(&tip, near)
     }
 
