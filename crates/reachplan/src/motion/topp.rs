@@ -73,6 +73,24 @@ impl Parameterisation {
         (s, sd)
     }
 
+    /// `(s, ṡ, s̈)` at 17 equally spaced times across each grid segment, both ends included,
+    /// each by its own segment's formula: where the limits are measured ([`peak_load`]).
+    pub fn measured_points(&self) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+        (0..self.u.len()).flat_map(move |i| {
+            let span = self.times[i + 1] - self.times[i];
+            (0..=16).map(move |k| self.motion_in(i, span * k as f64 / 16.0))
+        })
+    }
+
+    /// The same slowed uniformly ([`Parameterisation::slowed`]) until a measured load holds:
+    /// `(velocity, acceleration)`, the largest shares of their limits any velocity and any
+    /// acceleration took (accelerations scale with the square), with 0.1 % to spare; unchanged
+    /// within the limits.
+    pub fn held_to(self, (velocity, acceleration): (f64, f64)) -> Self {
+        let peak = velocity.max(acceleration.sqrt());
+        if peak > 1.0 + 1e-9 { self.slowed(peak / 0.999) } else { self }
+    }
+
     /// `(s, ṡ, s̈)` at `tau` into grid segment `i` (`tau` clamped to the segment's span).
     fn motion_in(&self, i: usize, tau: f64) -> (f64, f64, f64) {
         let span = self.times[i + 1] - self.times[i];
@@ -258,14 +276,13 @@ pub fn parameterise_with_speed(
         }
         c
     })?;
-    let (v, a) = peak_load(path, &tp, velocity, acceleration);
-    let peak = v.max(a.sqrt());
-    Ok(if peak > 1.0 + 1e-9 { tp.slowed(peak / 0.999) } else { tp })
+    let load = peak_load(path, &tp, velocity, acceleration);
+    Ok(tp.held_to(load))
 }
 
 /// The largest share of its limit any joint's velocity and any joint's acceleration take along
-/// `tp` on `path`, measured exactly (from the path's derivatives and `ṡ`, `s̈`) at 16 times per
-/// grid segment: `(velocity, acceleration)`.
+/// `tp` on `path`, measured exactly (from the path's derivatives and `ṡ`, `s̈`) at
+/// [`Parameterisation::measured_points`]: `(velocity, acceleration)`.
 pub fn peak_load(
     path: &dyn JointPath,
     tp: &Parameterisation,
@@ -273,14 +290,11 @@ pub fn peak_load(
     acceleration: &[f64],
 ) -> (f64, f64) {
     let (mut pv, mut pa) = (0.0f64, 0.0f64);
-    for (i, w) in tp.times.windows(2).enumerate().take(tp.u.len()) {
-        for k in 0..=16 {
-            let (s, sd, sdd) = tp.motion_in(i, (w[1] - w[0]) * k as f64 / 16.0);
-            let (_, d1, d2) = path.eval(s);
-            for j in 0..d1.len() {
-                pv = pv.max((d1[j] * sd).abs() / velocity[j]);
-                pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / acceleration[j]);
-            }
+    for (s, sd, sdd) in tp.measured_points() {
+        let (_, d1, d2) = path.eval(s);
+        for j in 0..d1.len() {
+            pv = pv.max((d1[j] * sd).abs() / velocity[j]);
+            pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / acceleration[j]);
         }
     }
     (pv, pa)

@@ -517,7 +517,7 @@ fn plan_leg(
     let home = robot.home.arm;
     let transit_free = |p: &BasePose| (planners.robot_free)(p, &home);
     let Some(path) = base_path::plan(scene, mb, &from, &to, &transit_free) else { return Leg::NoPath };
-    let arm = (&q_from, &q_to, &robot.home.arm);
+    let arm = (&q_from, &q_to, &home);
     let leg = leg_along(&path, lim, arm, (vel, acc), params, planners);
     if path.len() <= 2 {
         return leg;

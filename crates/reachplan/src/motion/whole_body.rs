@@ -203,14 +203,14 @@ impl BodyPath {
             }
             c
         })?;
-        let (v, a) = self.peak_load(&tp, velocity, acceleration, limits);
-        let peak = v.max(a.sqrt());
-        Ok(if peak > 1.0 + 1e-9 { tp.slowed(peak / 0.999) } else { tp })
+        let load = self.peak_load(&tp, velocity, acceleration, limits);
+        Ok(tp.held_to(load))
     }
 
     /// The largest share of its limit any velocity and any acceleration takes along `tp`
     /// (joints, base axes, yaw, the planar speed and acceleration), measured exactly (from the
-    /// path's derivatives and `ṡ`, `s̈`) at 16 times per grid segment: `(velocity, acceleration)`.
+    /// path's derivatives and `ṡ`, `s̈`) at [`Parameterisation::measured_points`]:
+    /// `(velocity, acceleration)`.
     pub fn peak_load(
         &self,
         tp: &Parameterisation,
@@ -220,20 +220,16 @@ impl BodyPath {
     ) -> (f64, f64) {
         let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
         let (mut pv, mut pa) = (0.0f64, 0.0f64);
-        for w in tp.times.windows(2) {
-            for k in 0..=16 {
-                let t = w[0] + (w[1] - w[0]) * k as f64 / 16.0;
-                let (s, sd, sdd) = tp.motion_at(t);
-                let (_, d1, d2) = self.spline.evaluate(s);
-                let vel: [f64; BODY] = std::array::from_fn(|i| d1[i] * sd);
-                let acc: [f64; BODY] = std::array::from_fn(|i| d1[i] * sdd + d2[i] * sd * sd);
-                for i in 0..3 + self.dof {
-                    pv = pv.max(vel[i].abs() / v_lim[i]);
-                    pa = pa.max(acc[i].abs() / a_lim[i]);
-                }
-                pv = pv.max(vel[0].hypot(vel[1]) / limits.linear_velocity_m_s);
-                pa = pa.max(acc[0].hypot(acc[1]) / limits.linear_acceleration_m_s2);
+        for (s, sd, sdd) in tp.measured_points() {
+            let (_, d1, d2) = self.spline.evaluate(s);
+            let vel: [f64; BODY] = std::array::from_fn(|i| d1[i] * sd);
+            let acc: [f64; BODY] = std::array::from_fn(|i| d1[i] * sdd + d2[i] * sd * sd);
+            for i in 0..3 + self.dof {
+                pv = pv.max(vel[i].abs() / v_lim[i]);
+                pa = pa.max(acc[i].abs() / a_lim[i]);
             }
+            pv = pv.max(vel[0].hypot(vel[1]) / limits.linear_velocity_m_s);
+            pa = pa.max(acc[0].hypot(acc[1]) / limits.linear_acceleration_m_s2);
         }
         (pv, pa)
     }
