@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::error::Unreachable;
 use crate::error::{Error, Result};
 use crate::reach::{ReachDatabase, ReachRegion, RobotFrame};
-use crate::robot::{MobileBase, RollStep};
+use crate::robot::{Configuration, Joints, MobileBase, RollStep};
 use crate::task::{FloorRegion, Scene, Target};
 
 /// Compressed rows of indices (`offsets.len() = rows + 1`).
@@ -336,6 +336,9 @@ fn exact_edges(
     let bound = db.frame.j2_m[0].abs() + db.frame.reach_bound_m;
     let j1_res = db.params.j1_res_deg.to_radians();
     let azimuth = t.azimuth();
+    // The configuration that reached the target from the last floor point is asked first at
+    // the next (its neighbour, mostly): [`crate::robot::Robot::reaching_with`], the same answer.
+    let mut hint: Option<Configuration> = None;
     floor.in_box([tip.x - bound, tip.y - bound], [tip.x + bound, tip.y + bound], |k, f| {
         let phi = effective_azimuth(azimuth, f, tip);
         let (s, c) = phi.sin_cos();
@@ -347,11 +350,12 @@ fn exact_edges(
             return;
         }
         let base = reach.frame.base_pose_for(f, phi);
-        if reach
-            .robot
-            .reaches_with(&base, tip, t.direction, reach.roll_step, |q| q[0].abs() <= j1_res + 1e-12)
-        {
+        let within = |q: &Joints| q[0].abs() <= j1_res + 1e-12;
+        let found =
+            reach.robot.reaching_with(&base, tip, t.direction, reach.roll_step, within, hint.as_ref());
+        if found.is_some() {
             out.push(k);
+            hint = found;
         }
     });
 }

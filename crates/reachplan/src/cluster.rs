@@ -39,7 +39,7 @@ use crate::bigraph::{Bigraph, Csr, Unreachable, effective_azimuth};
 use crate::cover::{CoverProblem, CoverResult, Limits, SolverKind};
 use crate::error::{Error, Result};
 use crate::reach::{ReachDatabase, RobotFrame};
-use crate::robot::{BasePose, BaseTolerance, Joints, Robot, RollStep, wrap_angle};
+use crate::robot::{BasePose, BaseTolerance, Configuration, Joints, Robot, RollStep, wrap_angle};
 use crate::task::{FloorObstacles, Scene, Target};
 
 /// One cluster: a base pose and the targets served from it.
@@ -363,9 +363,7 @@ impl PlacementInputs<'_> {
 
     /// Whether some accepted (collision-free) configuration reaches target `t` from `pose`.
     pub fn reaches(&self, pose: &BasePose, t: usize) -> bool {
-        self.robot.reaches_with(pose, self.tips[t], self.targets[t].direction, self.roll_step, |q| {
-            (self.accept)(pose, t, q)
-        })
+        self.reaching(pose, t, None).is_some()
     }
 
     /// Whether target `t` is reached ([`PlacementInputs::reaches`]) from `pose` and from every
@@ -373,7 +371,23 @@ impl PlacementInputs<'_> {
     /// and the footprint stays clear at each (asked first: it is the cheap test).
     pub fn reaches_within(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance) -> bool {
         let poses = tolerance.check_poses(pose);
-        poses[1..].iter().all(|p| self.footprint_free(p)) && poses.iter().all(|p| self.reaches(p, t))
+        if !poses[1..].iter().all(|p| self.footprint_free(p)) {
+            return false;
+        }
+        // The configuration that reached the target from one pose is the first asked at the
+        // next: the check poses are centimetres apart, so it (or its roll's nearest
+        // solution) mostly reaches it again.
+        let mut hint = None;
+        poses.iter().all(|p| {
+            hint = self.reaching(p, t, hint.as_ref());
+            hint.is_some()
+        })
+    }
+
+    /// [`PlacementInputs::reaches`] with the configuration that holds ([`Robot::reaching_with`]).
+    fn reaching(&self, pose: &BasePose, t: usize, hint: Option<&Configuration>) -> Option<Configuration> {
+        let (tip, dir) = (self.tips[t], self.targets[t].direction);
+        self.robot.reaching_with(pose, tip, dir, self.roll_step, |q| (self.accept)(pose, t, q), hint)
     }
 
     /// [`PlacementInputs::reaches_within`] the plan's [`PlacementInputs::tolerance`].

@@ -232,6 +232,14 @@ mod trajectory {
                 assert_eq!(s[first].joints, v.joints, "visit {k}");
                 assert_eq!(s[first].phase, SamplePhase::Approach, "visit {k}");
                 assert!(s.iter().any(|x| x.visit == Some(k) && x.phase == SamplePhase::Dwell), "visit {k}");
+                // The retract passes through the approach's configurations, in reverse (the
+                // clearance measurement counts on it to measure each once).
+                let of = |p: SamplePhase| -> Vec<_> {
+                    s.iter().filter(|x| x.visit == Some(k) && x.phase == p).map(|x| x.joints).collect()
+                };
+                let mut back = of(SamplePhase::Retract);
+                back.reverse();
+                assert_eq!(back, of(SamplePhase::Approach), "visit {k}");
                 let c = &o.plan.clusters[v.cluster].base;
                 assert_eq!(s[first].base, [c.x, c.y, c.yaw]);
             }

@@ -709,3 +709,38 @@ fn the_papers_robot_carries_the_paper_codes_velocity_limits() {
     let ur = presets::preset("ur5e").unwrap();
     assert_eq!(limits_for(&ur, MotionLimits::PaperCode).0, ur.arm.velocity_limits.map(|v| 0.1 * v));
 }
+
+/// [`Robot::reaching_with`] with a hint (the configuration found from a nearby base) answers
+/// as without one, with a configuration that `accept` takes and that reaches the target.
+#[test]
+fn a_hinted_reach_answers_as_the_full_roll_scan() {
+    use reachplan::robot::{BasePose, RollStep};
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let roll = RollStep::new(30f64.to_radians()).unwrap();
+    let base = BasePose::new(0.0, 0.0, 0.0);
+    let near = BasePose::new(0.02, -0.02, 1f64.to_radians());
+    let (mut reached, mut refused) = (0, 0);
+    for q in reachplan::robot::random_joints(&robot.arm, 300, 5) {
+        let tool = robot.tool_pose(&base, &q);
+        let (point, dir) = (tool.translation, tool.rotation * DVec3::Z);
+        // A restriction of joint 1 that refuses some targets outright.
+        for limit in [f64::INFINITY, 0.4] {
+            let accept = |q: &Joints| q[0].abs() <= limit;
+            let hint = robot.reaching_with(&near, point, dir, roll, accept, None);
+            let full = robot.reaching_with(&base, point, dir, roll, accept, None);
+            let hinted = robot.reaching_with(&base, point, dir, roll, accept, hint.as_ref());
+            assert_eq!(hinted.is_some(), full.is_some(), "{q:?} limit {limit}");
+            match hinted {
+                Some(c) => {
+                    reached += 1;
+                    assert!(accept(&c.joints));
+                    let t = robot.tool_pose(&base, &c.joints);
+                    assert!((t.translation - point).length() < 1e-6, "{q:?}");
+                    assert!((t.rotation * DVec3::Z).dot(dir) > 1.0 - 1e-9, "{q:?}");
+                }
+                None => refused += 1,
+            }
+        }
+    }
+    assert!(reached > 300 && refused > 20, "reached {reached}, refused {refused}");
+}

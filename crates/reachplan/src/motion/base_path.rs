@@ -82,10 +82,22 @@ pub fn plan(
     to: &BasePose,
     extra: PoseCheck,
 ) -> Option<Vec<BasePose>> {
-    let floor = scene.floor_obstacles(base.height_m);
-    if straight_free(&floor, base, from, to, extra) {
+    if segment_free(scene, base, from, to, extra) {
         return Some(vec![*from, *to]);
     }
+    search(scene, base, from, to, extra)
+}
+
+/// [`plan`] without its first test, the straight move: the lattice search and its shortcut,
+/// for a move known not to be straight.
+pub fn search(
+    scene: &Scene,
+    base: &MobileBase,
+    from: &BasePose,
+    to: &BasePose,
+    extra: PoseCheck,
+) -> Option<Vec<BasePose>> {
+    let floor = scene.floor_obstacles(base.height_m);
     // Lattice extent.
     let mut lo = [scene.floor.x_m[0].min(from.x).min(to.x), scene.floor.y_m[0].min(from.y).min(to.y)];
     let mut hi = [scene.floor.x_m[1].max(from.x).max(to.x), scene.floor.y_m[1].max(from.y).max(to.y)];

@@ -372,6 +372,24 @@ impl Builder {
         self.t += duration;
     }
 
+    /// [`Builder::piece`] backwards in time: sample `k` of `n` (at `τ = k·duration/n`) is
+    /// `f(σ)` at the forward piece's own sample point `σ = (n − k)·duration/n`, so a retract
+    /// passes through exactly the configurations its approach did.
+    fn piece_back(
+        &mut self,
+        duration: f64,
+        phase: SamplePhase,
+        visit: Option<usize>,
+        mut f: impl FnMut(f64) -> (BasePose, Motion),
+    ) {
+        let n = (duration / self.dt).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let (b, m) = f(duration * (n - k) as f64 / n as f64);
+            self.push(self.t + duration * k as f64 / n as f64, &b, m, phase, visit);
+        }
+        self.t += duration;
+    }
+
     /// The far side of a jump over an unplanned move, at the current time: the next piece
     /// starts there.
     fn jump(&mut self, base: &BasePose, q: Joints, phase: SamplePhase) {
@@ -516,22 +534,29 @@ fn plan_leg(
     let (Some(mb), Some(lim)) = (robot.base.as_ref(), base_limits) else { return Leg::Fixed };
     let home = robot.home.arm;
     let transit_free = |p: &BasePose| (planners.robot_free)(p, &home);
-    let Some(path) = base_path::plan(scene, mb, &from, &to, &transit_free) else { return Leg::NoPath };
     let arm = (&q_from, &q_to, &home);
-    let leg = leg_along(&path, lim, arm, (vel, acc), params, planners);
-    if path.len() <= 2 {
-        return leg;
+    let along = |path: &[BasePose]| leg_along(path, lim, arm, (vel, acc), params, planners);
+    if base_path::segment_free(scene, mb, &from, &to, &transit_free) {
+        return along(&[from, to]);
     }
     // A path around obstacles is searched and shortcut from its start: the one searched from
     // the other end, reversed, may be quicker (the legs there and back of one base pose differ
-    // by seconds). The quicker leg of the two, the first where they tie.
-    let Some(mut back) = base_path::plan(scene, mb, &to, &from, &transit_free) else { return leg };
-    back.reverse();
-    if back == path {
-        return leg;
+    // by seconds). Both are searched (in parallel); the quicker leg of the two, the first where
+    // they tie.
+    let (there, back) = rayon::join(
+        || base_path::search(scene, mb, &from, &to, &transit_free).map(|p| along(&p)),
+        || {
+            base_path::search(scene, mb, &to, &from, &transit_free).map(|mut p| {
+                p.reverse();
+                along(&p)
+            })
+        },
+    );
+    match (there, back) {
+        (None, _) => Leg::NoPath,
+        (Some(leg), Some(other)) if other.rank() < leg.rank() => other,
+        (Some(leg), _) => leg,
     }
-    let other = leg_along(&back, lim, arm, (vel, acc), params, planners);
-    if other.rank() < leg.rank() { other } else { leg }
 }
 
 /// The leg along the base path `path` (see [`plan_leg`]).
@@ -569,6 +594,16 @@ fn leg_along(
     }
 }
 
+/// An arm move at a fixed base, planned and time-parameterised: whether it detours (more than
+/// one straight piece), and each straight piece with its timing.
+struct ArmMove {
+    detour: bool,
+    pieces: Vec<(Joints, Joints, topp::Parameterisation)>,
+}
+
+/// An arm move, or why the arm planner found none.
+type PlannedMove = std::result::Result<ArmMove, String>;
+
 /// Builds the trajectory.
 pub fn build(
     robot: &Robot,
@@ -602,19 +637,72 @@ pub fn build(
         base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
     // Every leg, planned in parallel (each is independent): from the previous stop with the
     // arm at its last visit there (home at the start) to the next with the arm at its first
-    // visit (home at the end).
-    let legs: Vec<Leg> = (0..stops.len())
-        .into_par_iter()
-        .map(|s| {
-            let from = if s == 0 {
-                (home.base, home.arm)
-            } else {
-                (stops[s - 1], cluster_visits[s - 1].last().map_or(home.arm, |v| v.1))
-            };
-            let to = (stops[s], cluster_visits.get(s).and_then(|v| v.first()).map_or(home.arm, |v| v.1));
-            plan_leg(robot, scene, base_limits.as_ref(), from, to, (&vel, &acc), params, &planners)
-        })
-        .collect();
+    // visit (home at the end). The moves between visits and the drilling cycles do not depend
+    // on the legs: they are planned alongside (one long leg around an obstacle would leave a
+    // core idle), the moves to and from the travel pose once the legs say which fold.
+    let plan_legs = || -> Vec<Leg> {
+        (0..stops.len())
+            .into_par_iter()
+            .map(|s| {
+                let from = if s == 0 {
+                    (home.base, home.arm)
+                } else {
+                    (stops[s - 1], cluster_visits[s - 1].last().map_or(home.arm, |v| v.1))
+                };
+                let to = (stops[s], cluster_visits.get(s).and_then(|v| v.first()).map_or(home.arm, |v| v.1));
+                plan_leg(robot, scene, base_limits.as_ref(), from, to, (&vel, &acc), params, &planners)
+            })
+            .collect()
+    };
+    // Moves and stops; until the legs say which fold, every cluster is counted with both folds.
+    let total: usize = cluster_visits.iter().map(|v| v.len() + 1).sum::<usize>() + stops.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let plan_move = |(at, a, b): (&BasePose, &Joints, &Joints)| -> Result<PlannedMove> {
+        let planned = match arm_planner(at, a, b) {
+            Ok(waypoints) => {
+                let pieces = waypoints
+                    .windows(2)
+                    .filter(|w| w[0] != w[1])
+                    .map(|w| {
+                        let path = JointSpline::uniform(&[w[0], w[1]])?;
+                        Ok((w[0], w[1], topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?))
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+                Ok(ArmMove { detour: waypoints.len() > 2, pieces })
+            }
+            Err(why) => Err(why),
+        };
+        progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, total);
+        Ok(planned)
+    };
+    let (legs, (between_visits, cycles)) = rayon::join(plan_legs, || {
+        rayon::join(
+            || -> Result<Vec<Vec<PlannedMove>>> {
+                let moves: Vec<(usize, &Joints, &Joints)> = cluster_visits
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(s, vs)| vs.windows(2).map(move |w| (s, &w[0].1, &w[1].1)))
+                    .collect();
+                let planned: Vec<PlannedMove> =
+                    moves.par_iter().map(|&(s, a, b)| plan_move((&stops[s], a, b))).collect::<Result<_>>()?;
+                let mut planned = planned.into_iter();
+                Ok(cluster_visits
+                    .iter()
+                    .map(|vs| planned.by_ref().take(vs.len().saturating_sub(1)).collect())
+                    .collect())
+            },
+            || -> Vec<Option<std::result::Result<Cycle, String>>> {
+                visits
+                    .par_iter()
+                    .map(|v| {
+                        params.drill_cycle.then(|| {
+                            Cycle::plan(approach, &clusters[v.cluster].base, v, (&vel, &acc), params)
+                        })
+                    })
+                    .collect()
+            },
+        )
+    });
     // Each cluster's arm stops: home where a leg folds, then the visits.
     let arm_stops: Vec<Vec<(Option<usize>, Joints)>> = cluster_visits
         .iter()
@@ -625,32 +713,36 @@ pub fn build(
             fold_in.into_iter().chain(vs.iter().map(|&(k, q)| (Some(k), q))).chain(fold_out).collect()
         })
         .collect();
-    // Every arm move, planned in parallel too, in execution order.
-    let moves: Vec<(BasePose, Joints, Joints)> = arm_stops
+    // Every arm move in execution order: the ones between visits planned above, those to and
+    // from the travel pose now, in parallel.
+    let folds: Vec<(usize, usize)> = arm_stops
         .iter()
-        .zip(&stops)
-        .flat_map(|(seq, at)| seq.windows(2).map(move |w| (*at, w[0].1, w[1].1)))
-        .collect();
-    let total = moves.len() + stops.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let planned: Vec<std::result::Result<Vec<Joints>, String>> = moves
-        .par_iter()
-        .map(|(at, a, b)| {
-            let r = arm_planner(at, a, b);
-            progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, total);
-            r
+        .enumerate()
+        .flat_map(|(s, seq)| {
+            (1..seq.len()).filter(move |&e| seq[e - 1].0.is_none() || seq[e].0.is_none()).map(move |e| (s, e))
         })
         .collect();
-    let mut planned = planned.into_iter();
-    // Every visit's drilling cycle, planned in parallel too.
-    let cycles: Vec<Option<std::result::Result<Cycle, String>>> = visits
+    let folded: Vec<PlannedMove> = folds
         .par_iter()
-        .map(|v| {
-            params
-                .drill_cycle
-                .then(|| Cycle::plan(approach, &clusters[v.cluster].base, v, (&vel, &acc), params))
+        .map(|&(s, e)| plan_move((&stops[s], &arm_stops[s][e - 1].1, &arm_stops[s][e].1)))
+        .collect::<Result<_>>()?;
+    let mut folded = folds.iter().zip(folded).peekable();
+    let mut between_visits = between_visits?.into_iter().map(Vec::into_iter).collect::<Vec<_>>();
+    let planned: Vec<Vec<PlannedMove>> = arm_stops
+        .iter()
+        .enumerate()
+        .map(|(s, seq)| {
+            (1..seq.len())
+                .map(|e| match folded.next_if(|(at, _)| **at == (s, e)) {
+                    Some((_, m)) => m,
+                    None => between_visits[s].next().expect("one plan per move between visits"),
+                })
+                .collect()
         })
         .collect();
+    let moves: usize = planned.iter().map(Vec::len).sum();
+    let total = moves + stops.len();
+    let mut planned = planned.into_iter().flatten();
     for (s, next) in stops.iter().enumerate() {
         let leg_phase = if legs[s].folds() { SamplePhase::Base } else { SamplePhase::WholeBody };
         let leg_name =
@@ -722,15 +814,15 @@ pub fn build(
         }
         phase_start = b.t;
         let at = *next;
-        progress(moves.len() + s + 1, total);
+        progress(moves + s + 1, total);
         let Some(&c) = base_tour.get(s) else { break };
         // Arm: (home →) visits (→ home), each visit's cycle after the move to it.
         let seq = &arm_stops[s];
         for (e, &(visit, goal)) in seq.iter().enumerate() {
             if e > 0 {
                 let previous = seq[e - 1].0;
-                let waypoints = match planned.next().expect("one plan per move") {
-                    Ok(w) => w,
+                let arm_move = match planned.next().expect("one plan per move") {
+                    Ok(m) => m,
                     Err(why) => {
                         let name = format!(
                             "arm move {} → {} at cluster {}",
@@ -745,18 +837,12 @@ pub fn build(
                             sample: b.samples.len(),
                         });
                         b.jump(&at, goal, SamplePhase::Transfer);
-                        Vec::new()
+                        ArmMove { detour: false, pieces: Vec::new() }
                     }
                 };
-                detours += usize::from(waypoints.len() > 2);
-                for w in waypoints.windows(2) {
-                    if w[0] == w[1] {
-                        continue;
-                    }
-                    let path = JointSpline::uniform(&[w[0], w[1]])?;
-                    let tp = topp::parameterise(&path, &vel, &acc, params.topp_grid_points)?;
+                detours += usize::from(arm_move.detour);
+                for (q0, q1, tp) in arm_move.pieces {
                     let d = tp.duration();
-                    let (q0, q1) = (w[0], w[1]);
                     b.piece(d, SamplePhase::Transfer, None, |tau| {
                         let (s, sd, sdd) = tp.motion_at(tau);
                         let dp = q1.zip_map(&q0, |a, b| a - b);
@@ -811,8 +897,8 @@ pub fn build(
                 // Back the same way: the approach reversed in time.
                 let d = tp.duration();
                 // Reversed in time: d/dτ s(d − τ) = −ṡ, d²/dτ² s(d − τ) = s̈.
-                b.piece(d, SamplePhase::Retract, Some(k), |tau| {
-                    let (s, sd, sdd) = tp.motion_at(d - tau);
+                b.piece_back(d, SamplePhase::Retract, Some(k), |sigma| {
+                    let (s, sd, sdd) = tp.motion_at(sigma);
                     let (p, dp, ddp) = spline.eval(s);
                     (at, Motion::along(p, dp, ddp, (-sd, sdd)))
                 });

@@ -16,6 +16,7 @@
 //!   [`Error::InvalidParameter`] naming a parameter's path before anything is computed.
 
 use glam::DVec3;
+use std::collections::HashMap;
 use std::time::Instant;
 
 use crate::bigraph::{Bigraph, FloorGrid, Reach};
@@ -190,27 +191,46 @@ pub fn run(
     timing.refine_s = placement.timing.refine_s;
     timing.margin_s = placement.timing.margin_s;
     timing.ik_check_s = placement.timing.ik_check_s;
-    let robustness = timed(&mut timing.robustness_s, || {
-        let per_base =
-            crate::cluster::robustness(&inputs, &placement.clusters.clusters, config.base_tolerance);
-        let targets = placement.clusters.clusters.iter().map(|c| c.targets.len()).sum();
-        let fragile: usize = per_base.iter().map(|r| r.fragile_targets.len()).sum();
-        Robustness { tolerance: config.base_tolerance, robust_targets: targets - fragile, targets, per_base }
-    });
     let unreachable = unreachable_after_placement(robot, task, &bigraph, &placement, config)?;
-    let sequence = match (config.stage >= Stage::Sequence, placement.sequence.take()) {
-        (false, _) => None,
-        (true, Some(own)) => Some(own),
-        (true, None) => Some(sequence(&inputs, &placement.clusters.clusters, config, &mut timing)?),
-    };
-    let trajectory = match (&sequence, config.stage >= Stage::Motion) {
-        (Some(s), true) => Some(timed(&mut timing.motion_s, || {
-            let t = motion(&inputs, &model, &placement.clusters.clusters, s, config, progress)?;
-            let c = clearances(&model, &t, &s.visits, &task.targets);
-            Ok::<_, Error>((t, c))
-        })?),
-        _ => None,
-    };
+    // The robustness figure depends on the clusters only: it is measured alongside the
+    // sequence and the motion (whose long serial stretches leave a core idle).
+    let clusters = &placement.clusters.clusters;
+    let own_sequence = placement.sequence.take();
+    let ((robustness, robustness_s), planned) = rayon::join(
+        || {
+            let mut s = 0.0;
+            let r = timed(&mut s, || {
+                let per_base = crate::cluster::robustness(&inputs, clusters, config.base_tolerance);
+                let targets = clusters.iter().map(|c| c.targets.len()).sum();
+                let fragile: usize = per_base.iter().map(|r| r.fragile_targets.len()).sum();
+                Robustness {
+                    tolerance: config.base_tolerance,
+                    robust_targets: targets - fragile,
+                    targets,
+                    per_base,
+                }
+            });
+            (r, s)
+        },
+        || -> Result<_> {
+            let sequence = match (config.stage >= Stage::Sequence, own_sequence) {
+                (false, _) => None,
+                (true, Some(own)) => Some(own),
+                (true, None) => Some(sequence(&inputs, clusters, config, &mut timing)?),
+            };
+            let trajectory = match (&sequence, config.stage >= Stage::Motion) {
+                (Some(s), true) => Some(timed(&mut timing.motion_s, || {
+                    let t = motion(&inputs, &model, clusters, s, config, progress)?;
+                    let c = clearances(&model, &t, &s.visits, &task.targets);
+                    Ok::<_, Error>((t, c))
+                })?),
+                _ => None,
+            };
+            Ok((sequence, trajectory))
+        },
+    );
+    timing.robustness_s = robustness_s;
+    let (sequence, trajectory) = planned?;
     let (plan, timeline) = assemble(
         full_robot,
         task,
@@ -542,8 +562,35 @@ fn clearances(model: &CollisionModel, t: &Trajectory, visits: &[Visit], targets:
         _ => None,
     };
     let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
-    let at: Vec<Clearance> =
-        t.samples.par_iter().map(|s| model.clearance(&pose(s.base), &s.joints, hole(s).as_ref())).collect();
+    // Each distinct sample is measured once: a retract passes through its approach's
+    // configurations (and a dwell holds one), and the clearance is a function of the base,
+    // the joints and the hole.
+    let mut first: HashMap<(Option<usize>, Vec<u64>), usize> = HashMap::new();
+    let of: Vec<usize> = t
+        .samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let visit = hole(s).and(s.visit);
+            let bits = s.base.iter().chain(s.joints.iter()).map(|v| v.to_bits()).collect();
+            *first.entry((visit, bits)).or_insert(k)
+        })
+        .collect();
+    let distinct: Vec<usize> = (0..of.len()).filter(|&k| of[k] == k).collect();
+    let measured: Vec<Clearance> = distinct
+        .par_iter()
+        .map(|&k| {
+            let s = &t.samples[k];
+            model.clearance(&pose(s.base), &s.joints, hole(s).as_ref())
+        })
+        .collect();
+    let mut at = vec![Clearance::CAP; of.len()];
+    for (&k, c) in distinct.iter().zip(measured) {
+        at[k] = c;
+    }
+    for k in 0..of.len() {
+        at[k] = at[of[k]];
+    }
     let at_samples = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
     let p = model.params();
     let wanted =

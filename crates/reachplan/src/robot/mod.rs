@@ -869,9 +869,36 @@ impl Robot {
         roll: RollStep,
         accept: impl Fn(&Joints) -> bool,
     ) -> bool {
+        self.reaching_with(base, point, direction, roll, accept, None).is_some()
+    }
+
+    /// The configuration by which [`Robot::reaches_with`] holds, or `None` where it does not.
+    /// With a `hint` (a configuration that reached the same target from a nearby base), its
+    /// roll's solution nearest it is asked first: where `accept` takes it, it is the answer
+    /// (one of the sampled rolls' solutions, so whether the target is reached is the same);
+    /// else every roll is asked in order, as without a hint.
+    pub fn reaching_with(
+        &self,
+        base: &BasePose,
+        point: DVec3,
+        direction: DVec3,
+        roll: RollStep,
+        accept: impl Fn(&Joints) -> bool,
+        hint: Option<&Configuration>,
+    ) -> Option<Configuration> {
         let frame = transform::frame_with_z(direction);
-        roll.rolls().any(|roll| {
-            self.ik_tool(base, &Iso3::new(frame * DQuat::from_rotation_z(roll), point)).iter().any(&accept)
+        let tool = |roll: f64| Iso3::new(frame * DQuat::from_rotation_z(roll), point);
+        if let Some(h) = hint
+            && let Some(joints) = self.ik_tool_nearest(base, &tool(h.roll), &h.joints)
+            && accept(&joints)
+        {
+            return Some(Configuration { joints, roll: h.roll });
+        }
+        roll.rolls().find_map(|roll| {
+            self.ik_tool(base, &tool(roll))
+                .into_iter()
+                .find(&accept)
+                .map(|joints| Configuration { joints, roll })
         })
     }
 }
