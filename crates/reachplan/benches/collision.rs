@@ -116,6 +116,23 @@ fn collides(bencher: divan::Bencher, case: &str) {
     });
 }
 
+/// The clearance measurement of a plan's samples: collision-free IK configurations for the
+/// wing's targets at the drilling base (within centimetres of the wing), and random ones.
+#[divan::bench(args = ["drill base, wing IK q", "drill base, random q"])]
+fn clearance(bencher: divan::Bencher, case: &str) {
+    let (robot, model) = setup();
+    let qs: Vec<Joints> = match case {
+        "drill base, random q" => random_joints(&robot.arm, 4096, 1),
+        _ => wing_configs(&robot),
+    };
+    let qs: Vec<Joints> = qs.into_iter().filter(|q| model.collides(&DRILL_BASE, q).is_none()).collect();
+    let mut i = 0;
+    bencher.bench_local(|| {
+        i = (i + 1) % qs.len();
+        model.clearance(&DRILL_BASE, &qs[i], None)
+    });
+}
+
 #[divan::bench]
 fn segment_home_to_wing(bencher: divan::Bencher) {
     let (robot, model) = setup();

@@ -889,3 +889,33 @@ fn is_free_answers_as_collides_for_every_turn_and_keeps_models_apart() {
     }
     assert!(turned > 1000 && apart > 200, "{turned} configurations, {apart} where the wing decides");
 }
+
+/// The placement of the last joints is remembered per thread (a base path asks of one arm pose
+/// at every base pose): the same joints at other base poses, and other models, get the answer a
+/// fresh thread (nothing remembered) gives.
+#[test]
+fn collides_answers_as_a_fresh_thread_whatever_was_asked_before() {
+    let r = robot();
+    let with = wing_model(&r);
+    let mut bare = scenarios::wing_scene();
+    bare.workpiece = None;
+    let without = CollisionModel::new(&r, &bare, CollisionParams::default()).unwrap();
+    let bases =
+        [BasePose::new(-0.81, 0.31, -0.056), BasePose::new(-0.9, 0.2, 0.1), BasePose::new(0.0, -2.0, 1.57)];
+    let qs = reachplan::robot::random_joints(&r.arm, 120, 3);
+    let fresh = |m: &CollisionModel, b: &BasePose, q: &Joints| {
+        std::thread::scope(|s| s.spawn(|| m.collides(b, q)).join().unwrap())
+    };
+    let mut differ = 0;
+    for q in &qs {
+        for b in &bases {
+            for m in [&with, &without] {
+                let here = m.collides(b, q);
+                assert_eq!(here, fresh(m, b, q), "{q:?} at {b:?}");
+                differ += usize::from(here != m.collides(&bases[0], q));
+            }
+        }
+    }
+    // The base poses matter for some of them (the memo must not answer for the joints alone).
+    assert!(differ > 20, "{differ}");
+}

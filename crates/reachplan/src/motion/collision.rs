@@ -442,6 +442,15 @@ thread_local! {
     static LAST_FREE: std::cell::Cell<[Option<(FreeKey, bool)>; 2]> = const { std::cell::Cell::new([None; 2]) };
 }
 
+/// The model, the number of joints and their bits.
+type LocalKey = (u64, usize, [u64; MAX_JOINTS]);
+
+thread_local! {
+    /// The last joints [`CollisionModel::collides_at`] placed the robot at on this thread, the
+    /// placement (base frame) and the robot-internal verdict.
+    static LAST_LOCAL: std::cell::RefCell<Option<(LocalKey, Buf, Option<Contact>)>> = const { std::cell::RefCell::new(None) };
+}
+
 /// One shape placed in the base or world frame: a capsule's ends and radius (for a convex
 /// shape, those of a capsule enclosing it, margin included), a convex shape's pose (`pos`,
 /// `rot`), and a bounding box.
@@ -1149,11 +1158,28 @@ impl CollisionModel {
         {
             return Some(Contact { a: Body::InvalidInput, b: Body::InvalidInput });
         }
-        let base_iso = base.iso();
-        // Robot-internal tests in the base frame, where the base box is axis-aligned.
-        let local = self.place(q, &self.mount);
-        let local = local.as_slice();
-        let n = self.shapes.len();
+        // The robot-internal tests depend on the joints alone: the last joints' placement and
+        // verdict are remembered per thread (a base path asks of one arm pose at every base
+        // pose on its way).
+        let key: LocalKey = (self.id, q.len(), std::array::from_fn(|i| q.get(i).map_or(0, |v| v.to_bits())));
+        LAST_LOCAL.with(|cell| {
+            let mut last = cell.borrow_mut();
+            if last.as_ref().is_none_or(|(k, _, _)| *k != key) {
+                let local = self.place(q, &self.mount);
+                let internal = self.internal_contact(local.as_slice());
+                *last = Some((key, local, internal));
+            }
+            let (_, local, internal) = last.as_ref().expect("just placed");
+            if internal.is_some() {
+                return *internal;
+            }
+            self.scene_contact(base, local.as_slice(), hole, exempt)
+        })
+    }
+
+    /// The first contact of the robot with itself, its base box or the floor, its shapes
+    /// placed in the base frame as `local`.
+    fn internal_contact(&self, local: &[Placed]) -> Option<Contact> {
         let slack = self.self_adjust.max(0.0);
         if let Some((c, h)) = self.base_box_self() {
             let bb = Aabb { lo: c - h, hi: c + h };
@@ -1185,6 +1211,20 @@ impl CollisionModel {
                 return Some(Contact { a: self.shapes[i].body, b: self.shapes[j].body });
             }
         }
+        None
+    }
+
+    /// The first contact of the robot, its shapes placed in the base frame as `local`, with
+    /// the scene (obstacles, the workpiece) at base pose `base`.
+    fn scene_contact(
+        &self,
+        base: &BasePose,
+        local: &[Placed],
+        hole: Option<&Hole>,
+        exempt: f64,
+    ) -> Option<Contact> {
+        let base_iso = base.iso();
+        let n = self.shapes.len();
         // Scene tests in the world frame.
         let mut world = Buf::new(n);
         let world = world.as_mut_slice();
@@ -1729,15 +1769,17 @@ fn mesh_nearest(
     let best = std::cell::Cell::new(best);
     // Within `bound` of the capsule, a triangle may improve on the best.
     let bound = || r + best.get().max(floor) + NEAR_SLACK_M;
-    mesh.any(
+    mesh.any_nearest_first(
         |n| {
             let reach = bound();
             let grow = DVec3::splat(reach);
             let c = n.center();
-            a.min(b).cmple(n.maxs + grow).all()
-                && a.max(b).cmpge(n.mins - grow).all()
-                && segment_distance(a, b, c, c) <= reach + n.half_extents().length()
-                && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)
+            if !(a.min(b).cmple(n.maxs + grow).all() && a.max(b).cmpge(n.mins - grow).all()) {
+                return None;
+            }
+            // A lower bound of the node's distance from the segment (by its bounding sphere).
+            let near = segment_distance(a, b, c, c) - n.half_extents().length();
+            (near <= reach && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)).then_some(near)
         },
         |t| {
             let lower = segment_triangle_distance(a, b, t) - r;
@@ -1820,8 +1862,14 @@ pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
         }
     }
     let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| segment_distance(a, b, u, v));
-    let ends = [a, b].map(|x| point_triangle_distance(x, [p, q, r]));
-    edges.into_iter().chain(ends).fold(f64::INFINITY, f64::min)
+    // An end whose projection falls outside the triangle is nearest one of its edges, which
+    // are no nearer to it than to the whole segment: only ends over the face count.
+    let len = n.length();
+    let over_face = |x: DVec3, d: f64| {
+        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+        if inside && len > 0.0 { d.abs() / len } else { f64::INFINITY }
+    };
+    edges.into_iter().chain([over_face(a, da), over_face(b, db)]).fold(f64::INFINITY, f64::min)
 }
 
 /// How far the convex shape `sm` at `pose` lies beyond the plane of triangle `t` on either
@@ -1848,21 +1896,6 @@ pub fn segment_triangle_within(a: DVec3, b: DVec3, t: &Triangle, reach: f64) -> 
         return false;
     }
     segment_triangle_distance(a, b, t) <= reach
-}
-
-/// The distance from `x` to triangle `p`–`q`–`r`: to its plane when the projection lies inside,
-/// else (or when the triangle is degenerate) to the nearest edge.
-fn point_triangle_distance(x: DVec3, [p, q, r]: [DVec3; 3]) -> f64 {
-    let n = (q - p).cross(r - p);
-    let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
-    if inside && n.length() > 0.0 {
-        (x - p).dot(n).abs() / n.length()
-    } else {
-        [(p, q), (q, r), (r, p)]
-            .map(|(u, v)| segment_distance(x, x, u, v))
-            .into_iter()
-            .fold(f64::INFINITY, f64::min)
-    }
 }
 
 #[cfg(test)]

@@ -104,6 +104,51 @@ impl MeshBvh {
     }
 }
 
+impl MeshBvh {
+    /// [`MeshBvh::any`] nearest first: `near` gives a node it lets through a key (its distance,
+    /// say), and of two children let through the one with the smaller key is visited first, so
+    /// that a search for the nearest triangle finds near ones early and prunes more.
+    pub fn any_nearest_first(
+        &self,
+        near: impl Fn(&Aabb) -> Option<f64>,
+        mut hit: impl FnMut(&Triangle) -> bool,
+    ) -> bool {
+        if self.triangles.is_empty() {
+            return false;
+        }
+        let keyed = |k: usize| {
+            let b = &self.nodes[k];
+            if b.mins.x > b.maxs.x { None } else { near(b) }
+        };
+        let mut stack = Vec::with_capacity(64);
+        if keyed(0).is_some() {
+            stack.push(0usize);
+        }
+        while let Some(k) = stack.pop() {
+            if k + 1 >= self.buckets {
+                let first = (k + 1 - self.buckets) * LEAF_TRIANGLES;
+                let last = (first + LEAF_TRIANGLES).min(self.triangles.len());
+                for t in &self.triangles[first..last] {
+                    if hit(&Triangle::from(t.map(|i| self.vertices[i as usize]))) {
+                        return true;
+                    }
+                }
+                continue;
+            }
+            // The children as they are let through (their keys asked now, with what the
+            // triangles so far have taught `near`), the nearer on top.
+            match (keyed(2 * k + 1), keyed(2 * k + 2)) {
+                (Some(l), Some(r)) if r < l => stack.extend([2 * k + 1, 2 * k + 2]),
+                (Some(_), Some(_)) => stack.extend([2 * k + 2, 2 * k + 1]),
+                (Some(_), None) => stack.push(2 * k + 1),
+                (None, Some(_)) => stack.push(2 * k + 2),
+                (None, None) => {}
+            }
+        }
+        false
+    }
+}
+
 /// The low 21 bits of `x`, two zero bits after each.
 fn spread(x: u64) -> u64 {
     let mut x = x & 0x1f_ffff;
