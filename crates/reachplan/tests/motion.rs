@@ -462,3 +462,49 @@ fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
         "{e}"
     );
 }
+
+/// The drilling test remembers the line of the last pre-pose per thread and answers its whole
+/// turns from it: over every IK solution of the wing's targets (a branch's turns in a row, as
+/// IK lists them) and the same solutions asked in reverse order, it answers as planning each
+/// line afresh does.
+#[test]
+fn the_drilling_test_answers_turned_pre_poses_as_a_fresh_line() {
+    use reachplan::motion::collision::{CollisionModel, CollisionParams, Hole};
+    use reachplan::motion::drill::{QUICK_STEPS, drills, hole_steps};
+    use reachplan::robot::{BasePose, RollStep, presets};
+    use reachplan::task::scenarios;
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let model = CollisionModel::new(&robot, &scenarios::wing_scene(), CollisionParams::default()).unwrap();
+    let base = BasePose::new(-0.81, 0.31, -0.056);
+    let (mut asked, mut turns, mut refused) = (0, 0, 0);
+    for t in scenarios::wing().targets.iter().filter(|t| t.direction.x > 0.0).step_by(7) {
+        let hole = Hole { point: t.position, direction: t.direction, radius_m: 0.01 };
+        let pre = t.position - 0.04 * t.direction;
+        let configs: Vec<Joints> = robot
+            .ik_target(&base, pre, t.direction, RollStep::with_samples(12))
+            .into_iter()
+            .map(|c| c.joints)
+            .collect();
+        let fresh = |q: &Joints| {
+            hole_steps(&robot, &base, q, hole.point)
+                .is_some_and(|s| model.is_free(&base, &s[QUICK_STEPS - 1], Some(&hole)))
+        };
+        for order in [configs.clone(), configs.iter().rev().copied().collect()] {
+            for w in order.windows(2) {
+                let want = fresh(&w[1]);
+                // The first asked, then the second (a turn of it, often) from the memo.
+                drills(&robot, &model, &base, &w[0], &hole);
+                assert_eq!(drills(&robot, &model, &base, &w[1], &hole), want, "{:?}", w[1]);
+                asked += 1;
+                turns += usize::from(
+                    w[0].iter().zip(w[1].iter()).all(|(a, b)| {
+                        let k = (b - a) / std::f64::consts::TAU;
+                        (k - k.round()).abs() < 1e-9
+                    }) && w[0] != w[1],
+                );
+                refused += usize::from(!want);
+            }
+        }
+    }
+    assert!(asked > 1000 && turns > 200 && refused > 50, "{asked} asked, {turns} turns, {refused} refused");
+}

@@ -1104,6 +1104,11 @@ impl CollisionModel {
         self.collides_exempting(base, q, hole, self.params.tip_exempt_m)
     }
 
+    /// The model's own number (no two models made in one process share it).
+    pub fn id(&self) -> u64 {
+        self.id
+    }
+
     /// Whether nothing collides at base pose `base` and joints `q` while drilling `hole`
     /// ([`CollisionModel::collides_at`]), asked of `q` with every joint wrapped to (−π, π]:
     /// the geometry depends on the joints only modulo 2π, so an IK solution's turns all get one

@@ -19,8 +19,11 @@
 
 use glam::DVec3;
 
+use super::collision::{CollisionModel, Hole};
 use super::spline::{JointPath, JointSpline};
-use crate::robot::{BasePose, IkBackend, Iso3, Joints, NumericIk, Robot, joint_distance, nearest_of};
+use crate::robot::{
+    BasePose, IkBackend, Iso3, Joints, NumericIk, Robot, joint_distance, nearest_of, wrap_angle,
+};
 
 /// Spline evaluations per step when the deviation is measured.
 pub const CHECKS_PER_STEP: usize = 8;
@@ -102,17 +105,73 @@ pub const QUICK_STEPS: usize = 2;
 /// quick test of a pre-pose configuration before the whole line is planned (it refuses pre-poses
 /// near a singularity, where the line needs a large joint motion).
 pub fn hole_configuration(robot: &Robot, base: &BasePose, pre: &Joints, hole: DVec3) -> Option<Joints> {
+    hole_steps(robot, base, pre, hole).map(|steps| steps[QUICK_STEPS - 1])
+}
+
+/// The configurations of [`hole_configuration`] at each of its steps, the hole's last.
+pub fn hole_steps(
+    robot: &Robot,
+    base: &BasePose,
+    pre: &Joints,
+    hole: DVec3,
+) -> Option<[Joints; QUICK_STEPS]> {
     let t0 = robot.tool_pose(base, pre);
+    let mut steps = [*pre; QUICK_STEPS];
     let mut q = *pre;
-    for k in 1..=QUICK_STEPS {
-        let p = t0.translation.lerp(hole, k as f64 / QUICK_STEPS as f64);
+    for (k, step) in steps.iter_mut().enumerate() {
+        let p = t0.translation.lerp(hole, (k + 1) as f64 / QUICK_STEPS as f64);
         let (next, d) = nearest_ik(robot, base, &Iso3 { rotation: t0.rotation, translation: p }, &q)?;
         if d > 0.5 * MAX_JOINT_STEP_RAD {
             return None;
         }
         q = next;
+        *step = q;
     }
-    Some(q)
+    Some(steps)
+}
+
+/// The model, the base pose, the hole's point and axis, and the pre-pose's joints wrapped to
+/// (−π, π].
+type DrillKey = (u64, [u64; 3], [u64; 6], Joints);
+
+thread_local! {
+    /// The last pre-pose [`drills`] planned the line of on this thread: its key, the joints,
+    /// the line's configurations and the answer.
+    static LAST_DRILL: std::cell::Cell<Option<(DrillKey, Joints, [Joints; QUICK_STEPS], bool)>> =
+        const { std::cell::Cell::new(None) };
+}
+
+/// Whether the pre-pose configuration `q` drills `hole`: the line to the hole has its
+/// configurations ([`hole_steps`]) and the last is free ([`CollisionModel::is_free`]).
+///
+/// IK lists the whole turns of a branch in a row. Asked of a turn of the pre-pose asked last on
+/// this thread, the line's configurations are the last ones turned alike (the nearest solutions
+/// to a turned configuration are the nearest ones turned, wherever those stay within the
+/// limits), and the answer is the last one (the geometry turns with the joints): the line is
+/// planned again only where a turned configuration leaves the limits.
+pub fn drills(robot: &Robot, model: &CollisionModel, base: &BasePose, q: &Joints, hole: &Hole) -> bool {
+    let wrapped = q.map(wrap_angle);
+    let key: DrillKey = (
+        model.id(),
+        [base.x, base.y, base.yaw].map(f64::to_bits),
+        {
+            let ([a, b, c], [d, e, f]) = (hole.point.to_array(), hole.direction.to_array());
+            [a, b, c, d, e, f].map(f64::to_bits)
+        },
+        wrapped,
+    );
+    if let Some((k, last, steps, answer)) = LAST_DRILL.get()
+        && k == key
+    {
+        let turned = |s: &Joints| Joints::from_fn(s.len(), |i| s[i] + (q[i] - last[i]));
+        if steps.iter().all(|s| robot.arm.within_limits(&turned(s))) {
+            return answer;
+        }
+    }
+    let Some(steps) = hole_steps(robot, base, q, hole.point) else { return false };
+    let answer = model.is_free(base, &steps[QUICK_STEPS - 1], Some(hole));
+    LAST_DRILL.set(Some((key, *q, steps, answer)));
+    answer
 }
 
 /// The straight move of the tool tip from where `pre` puts it to `hole`, the orientation held

@@ -604,6 +604,14 @@ struct ArmMove {
 /// An arm move, or why the arm planner found none.
 type PlannedMove = std::result::Result<ArmMove, String>;
 
+/// A cluster's arm moves planned before the legs: from the travel pose to its first visit,
+/// between its visits, from its last visit to the travel pose (none without visits).
+struct ClusterMoves {
+    fold_in: Option<PlannedMove>,
+    between: Vec<PlannedMove>,
+    fold_out: Option<PlannedMove>,
+}
+
 /// Builds the trajectory.
 pub fn build(
     robot: &Robot,
@@ -675,20 +683,39 @@ pub fn build(
         progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1, total);
         Ok(planned)
     };
-    let (legs, (between_visits, cycles)) = rayon::join(plan_legs, || {
+    // The moves of each cluster that do not wait for the legs: between its visits, and from
+    // and to the travel pose (whether the legs fold decides which of those two are made).
+    let (legs, (own, cycles)) = rayon::join(plan_legs, || {
         rayon::join(
-            || -> Result<Vec<Vec<PlannedMove>>> {
+            || -> Result<Vec<ClusterMoves>> {
                 let moves: Vec<(usize, &Joints, &Joints)> = cluster_visits
                     .iter()
                     .enumerate()
-                    .flat_map(|(s, vs)| vs.windows(2).map(move |w| (s, &w[0].1, &w[1].1)))
+                    .flat_map(|(s, vs)| {
+                        let fold_in = vs.first().map(|v| (s, &home.arm, &v.1));
+                        let fold_out = vs.last().map(|v| (s, &v.1, &home.arm));
+                        fold_in
+                            .into_iter()
+                            .chain(vs.windows(2).map(move |w| (s, &w[0].1, &w[1].1)))
+                            .chain(fold_out)
+                    })
                     .collect();
                 let planned: Vec<PlannedMove> =
                     moves.par_iter().map(|&(s, a, b)| plan_move((&stops[s], a, b))).collect::<Result<_>>()?;
                 let mut planned = planned.into_iter();
                 Ok(cluster_visits
                     .iter()
-                    .map(|vs| planned.by_ref().take(vs.len().saturating_sub(1)).collect())
+                    .map(|vs| {
+                        let mut next = || planned.next().expect("one plan per move");
+                        match vs.len() {
+                            0 => ClusterMoves { fold_in: None, between: Vec::new(), fold_out: None },
+                            n => ClusterMoves {
+                                fold_in: Some(next()),
+                                between: (1..n).map(|_| next()).collect(),
+                                fold_out: Some(next()),
+                            },
+                        }
+                    })
                     .collect())
             },
             || -> Vec<Option<std::result::Result<Cycle, String>>> {
@@ -713,33 +740,22 @@ pub fn build(
             fold_in.into_iter().chain(vs.iter().map(|&(k, q)| (Some(k), q))).chain(fold_out).collect()
         })
         .collect();
-    // Every arm move in execution order: the ones between visits planned above, those to and
-    // from the travel pose now, in parallel.
-    let folds: Vec<(usize, usize)> = arm_stops
-        .iter()
+    // Every arm move in execution order (a cluster without visits folding in and out: home to
+    // home, planned now).
+    let planned: Vec<Vec<PlannedMove>> = own?
+        .into_iter()
+        .zip(&arm_stops)
         .enumerate()
-        .flat_map(|(s, seq)| {
-            (1..seq.len()).filter(move |&e| seq[e - 1].0.is_none() || seq[e].0.is_none()).map(move |e| (s, e))
+        .map(|(s, (m, seq))| -> Result<Vec<PlannedMove>> {
+            let ClusterMoves { fold_in, between, fold_out } = m;
+            if fold_in.is_none() {
+                return (1..seq.len()).map(|e| plan_move((&stops[s], &seq[e - 1].1, &seq[e].1))).collect();
+            }
+            let fold_in = fold_in.filter(|_| seq[0].0.is_none());
+            let fold_out = fold_out.filter(|_| seq.last().is_some_and(|l| l.0.is_none()));
+            Ok(fold_in.into_iter().chain(between).chain(fold_out).collect())
         })
-        .collect();
-    let folded: Vec<PlannedMove> = folds
-        .par_iter()
-        .map(|&(s, e)| plan_move((&stops[s], &arm_stops[s][e - 1].1, &arm_stops[s][e].1)))
         .collect::<Result<_>>()?;
-    let mut folded = folds.iter().zip(folded).peekable();
-    let mut between_visits = between_visits?.into_iter().map(Vec::into_iter).collect::<Vec<_>>();
-    let planned: Vec<Vec<PlannedMove>> = arm_stops
-        .iter()
-        .enumerate()
-        .map(|(s, seq)| {
-            (1..seq.len())
-                .map(|e| match folded.next_if(|(at, _)| **at == (s, e)) {
-                    Some((_, m)) => m,
-                    None => between_visits[s].next().expect("one plan per move between visits"),
-                })
-                .collect()
-        })
-        .collect();
     let moves: usize = planned.iter().map(Vec::len).sum();
     let total = moves + stops.len();
     let mut planned = planned.into_iter().flatten();

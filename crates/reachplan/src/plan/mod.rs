@@ -163,8 +163,7 @@ pub fn run(
         model.is_free(base, q, None)
             && (!drill || {
                 let hole = hole_of(&task.targets[t], &model);
-                drill::hole_configuration(robot, base, q, hole.point)
-                    .is_some_and(|qh| model.is_free(base, &qh, Some(&hole)))
+                drill::drills(robot, &model, base, q, &hole)
             })
     };
     let floor_obstacles = scene.floor_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
