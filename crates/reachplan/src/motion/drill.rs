@@ -134,11 +134,13 @@ pub fn hole_steps(
 /// (−π, π].
 type DrillKey = (u64, [u64; 3], [u64; 6], Joints);
 
+/// A pre-pose [`drills`] planned the line of: its key, its joints, the line's configurations
+/// and the answer.
+type DrillAnswer = (DrillKey, Joints, [Joints; QUICK_STEPS], bool);
+
 thread_local! {
-    /// The last pre-pose [`drills`] planned the line of on this thread: its key, the joints,
-    /// the line's configurations and the answer.
-    static LAST_DRILL: std::cell::Cell<Option<(DrillKey, Joints, [Joints; QUICK_STEPS], bool)>> =
-        const { std::cell::Cell::new(None) };
+    /// The last [`DrillAnswer`] on this thread.
+    static LAST_DRILL: std::cell::Cell<Option<DrillAnswer>> = const { std::cell::Cell::new(None) };
 }
 
 /// Whether the pre-pose configuration `q` drills `hole`: the line to the hole has its
