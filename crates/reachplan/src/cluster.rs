@@ -324,6 +324,34 @@ pub struct PlacementInputs<'a> {
     /// dropped as unreachable ([`Unreachable::NoFloorPoint`]) rather than an error
     /// ([`Error::InfeasibleCover`]): the run's `allow_unreachable`.
     pub allow_unreachable: bool,
+    /// The answers of [`PlacementInputs::reaches_within`] so far.
+    pub reach_memo: &'a ReachMemo,
+}
+
+/// The answers of [`PlacementInputs::reaches_within`], a function of the pose, the target and
+/// the tolerance (for the inputs it was made with): the robustness figure asks again what the
+/// placement asked of its clusters' poses.
+#[derive(Debug, Default)]
+pub struct ReachMemo(std::sync::Mutex<std::collections::HashMap<([u64; 3], usize, [u64; 2]), bool>>);
+
+impl ReachMemo {
+    /// The answer for `(pose, t, tolerance)`, asked of `f` once.
+    fn answer(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance, f: impl FnOnce() -> bool) -> bool {
+        let key = (
+            [pose.x, pose.y, pose.yaw].map(f64::to_bits),
+            t,
+            [tolerance.xy_m, tolerance.yaw_deg].map(f64::to_bits),
+        );
+        let known = self.0.lock().map(|m| m.get(&key).copied()).unwrap_or(None);
+        if let Some(answer) = known {
+            return answer;
+        }
+        let answer = f();
+        if let Ok(mut m) = self.0.lock() {
+            m.insert(key, answer);
+        }
+        answer
+    }
 }
 
 impl std::fmt::Debug for PlacementInputs<'_> {
@@ -370,6 +398,11 @@ impl PlacementInputs<'_> {
     /// check pose of `tolerance` around it ([`BaseTolerance::check_poses`]: the box's corners),
     /// and the footprint stays clear at each (asked first: it is the cheap test).
     pub fn reaches_within(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance) -> bool {
+        self.reach_memo.answer(pose, t, tolerance, || self.reaches_within_asked(pose, t, tolerance))
+    }
+
+    /// [`PlacementInputs::reaches_within`], not remembered.
+    fn reaches_within_asked(&self, pose: &BasePose, t: usize, tolerance: &BaseTolerance) -> bool {
         let poses = tolerance.check_poses(pose);
         if !poses[1..].iter().all(|p| self.footprint_free(p)) {
             return false;

@@ -20,7 +20,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use crate::bigraph::{Bigraph, FloorGrid, Reach};
-use crate::cluster::PlacementInputs;
+use crate::cluster::{PlacementInputs, ReachMemo};
 use crate::error::{Error, Result, Unreachable, UnreachableTarget};
 use crate::motion::collision::{
     Clearance, CollisionModel, CollisionParams, Hole, interior_coarse_to_fine, lerp,
@@ -182,6 +182,7 @@ pub fn run(
         tolerance: config.base_tolerance,
         seed: config.seed,
         allow_unreachable: config.allow_unreachable,
+        reach_memo: &ReachMemo::default(),
     };
     let mut placement = timed(&mut timing.placement_s, || method.place(&inputs, config))?;
     timing.cover_s = placement.timing.cover_s;
