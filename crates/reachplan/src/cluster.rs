@@ -332,7 +332,10 @@ pub struct PlacementInputs<'a> {
 /// the tolerance (for the inputs it was made with): the robustness figure asks again what the
 /// placement asked of its clusters' poses.
 #[derive(Debug, Default)]
-pub struct ReachMemo(std::sync::Mutex<std::collections::HashMap<([u64; 3], usize, [u64; 2]), bool>>);
+pub struct ReachMemo(std::sync::Mutex<std::collections::HashMap<ReachKey, bool>>);
+
+/// The bits of a pose, a target and a tolerance.
+type ReachKey = ([u64; 3], usize, [u64; 2]);
 
 impl ReachMemo {
     /// The answer for `(pose, t, tolerance)`, asked of `f` once.
