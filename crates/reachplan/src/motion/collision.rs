@@ -1787,8 +1787,16 @@ fn mesh_nearest(
             (near <= reach && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)).then_some(near)
         },
         |t| {
+            // The triangle lies in the sphere about its centroid through its farthest corner:
+            // one closed form refuses most of a fine mesh's triangles near the shape.
+            let c = (t.a + t.b + t.c) / 3.0;
+            let rad = (t.a - c).length().max((t.b - c).length()).max((t.c - c).length());
+            let coarse = segment_distance(a, b, c, c) - rad - r;
+            if best.get() <= 0.0 || (coarse >= best.get() && coarse > floor) {
+                return false;
+            }
             let lower = segment_triangle_distance(a, b, t) - r;
-            if best.get() > 0.0 && (lower < best.get() || lower <= floor) {
+            if lower < best.get() || lower <= floor {
                 best.set(best.get().min(exact(t, lower, best.get())));
             }
             false
@@ -1891,13 +1899,20 @@ fn plane_gap(sm: &dyn SupportMap, pose: &Pose, t: &Triangle) -> f64 {
 /// Whether segment `a`–`b` comes within `reach` of triangle `t`
 /// ([`segment_triangle_distance`] `<= reach`, the same answer): a segment whose ends lie on
 /// one side of the triangle's plane, both farther than `reach` from it, is refused from the
-/// plane alone.
+/// plane alone, one farther than `reach` from the triangle's enclosing sphere from the sphere.
 pub fn segment_triangle_within(a: DVec3, b: DVec3, t: &Triangle, reach: f64) -> bool {
     let n = (t.b - t.a).cross(t.c - t.a);
     let (da, db) = (n.dot(a - t.a), n.dot(b - t.a));
     // |d| / |n| is the distance from the plane; compared squared, without a root.
     let far = reach.max(0.0).powi(2) * n.length_squared();
     if da * db > 0.0 && da * da > far && db * db > far {
+        return false;
+    }
+    // Nor can it where it passes farther from the sphere holding the triangle (about its
+    // centroid, through its farthest corner).
+    let c = (t.a + t.b + t.c) / 3.0;
+    let rad = (t.a - c).length().max((t.b - c).length()).max((t.c - c).length());
+    if segment_distance(a, b, c, c) > reach + rad {
         return false;
     }
     segment_triangle_distance(a, b, t) <= reach
