@@ -328,7 +328,9 @@ pub struct Timing {
     /// Moving the base poses to their largest margin.
     #[serde(default)]
     pub margin_s: f64,
-    /// What each base pose survives of the localisation error (the robustness figure).
+    /// What each base pose survives of the localisation error (the robustness figure; measured
+    /// alongside the tours, the IK, the configuration path and the motion, whose times include
+    /// its share of the cores).
     #[serde(default)]
     pub robustness_s: f64,
     /// Base and target tours.
