@@ -77,34 +77,11 @@ impl MeshBvh {
 
     /// Whether `hit` holds for a triangle of a leaf that `near` lets through with every node
     /// above it (`near` sees a node's box; empty boxes are skipped). Stops at the first hit.
-    pub fn any(&self, near: impl Fn(&Aabb) -> bool, mut hit: impl FnMut(&Triangle) -> bool) -> bool {
-        if self.triangles.is_empty() {
-            return false;
-        }
-        let mut stack = Vec::with_capacity(64);
-        stack.push(0usize);
-        while let Some(k) = stack.pop() {
-            let b = &self.nodes[k];
-            if b.mins.x > b.maxs.x || !near(b) {
-                continue;
-            }
-            if k + 1 >= self.buckets {
-                let first = (k + 1 - self.buckets) * LEAF_TRIANGLES;
-                let last = (first + LEAF_TRIANGLES).min(self.triangles.len());
-                for t in &self.triangles[first..last] {
-                    if hit(&Triangle::from(t.map(|i| self.vertices[i as usize]))) {
-                        return true;
-                    }
-                }
-            } else {
-                stack.extend([2 * k + 2, 2 * k + 1]);
-            }
-        }
-        false
+    pub fn any(&self, near: impl Fn(&Aabb) -> bool, hit: impl FnMut(&Triangle) -> bool) -> bool {
+        // One key for all: the children in heap order, as a depth-first walk takes them.
+        self.any_nearest_first(|b| near(b).then_some(0.0), hit)
     }
-}
 
-impl MeshBvh {
     /// [`MeshBvh::any`] nearest first: `near` gives a node it lets through a key (its distance,
     /// say), and of two children let through the one with the smaller key is visited first, so
     /// that a search for the nearest triangle finds near ones early and prunes more.

@@ -361,15 +361,9 @@ impl Builder {
         duration: f64,
         phase: SamplePhase,
         visit: Option<usize>,
-        mut f: impl FnMut(f64) -> (BasePose, Motion),
+        f: impl FnMut(f64) -> (BasePose, Motion),
     ) {
-        let n = (duration / self.dt).ceil().max(1.0) as usize;
-        for k in 1..=n {
-            let tau = duration * k as f64 / n as f64;
-            let (b, m) = f(tau);
-            self.push(self.t + tau, &b, m, phase, visit);
-        }
-        self.t += duration;
+        self.sampled(duration, phase, visit, false, f);
     }
 
     /// [`Builder::piece`] backwards in time: sample `k` of `n` (at `τ = k·duration/n`) is
@@ -380,12 +374,25 @@ impl Builder {
         duration: f64,
         phase: SamplePhase,
         visit: Option<usize>,
+        f: impl FnMut(f64) -> (BasePose, Motion),
+    ) {
+        self.sampled(duration, phase, visit, true, f);
+    }
+
+    /// The `n` samples of a piece, `f` asked at the forward sample points in order or reversed.
+    fn sampled(
+        &mut self,
+        duration: f64,
+        phase: SamplePhase,
+        visit: Option<usize>,
+        back: bool,
         mut f: impl FnMut(f64) -> (BasePose, Motion),
     ) {
         let n = (duration / self.dt).ceil().max(1.0) as usize;
+        let at = |k: usize| duration * k as f64 / n as f64;
         for k in 1..=n {
-            let (b, m) = f(duration * (n - k) as f64 / n as f64);
-            self.push(self.t + duration * k as f64 / n as f64, &b, m, phase, visit);
+            let (b, m) = f(at(if back { n - k } else { k }));
+            self.push(self.t + at(k), &b, m, phase, visit);
         }
         self.t += duration;
     }
