@@ -463,10 +463,10 @@ fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
     );
 }
 
-/// The drilling test remembers the line of the last pre-pose per thread and answers its whole
-/// turns from it: over every IK solution of the wing's targets (a branch's turns in a row, as
-/// IK lists them) and the same solutions asked in reverse order, it answers as planning each
-/// line afresh does.
+/// The drilling test plans the line from a pre-pose's canonical turn (remembered per thread)
+/// and turns it to the pre-pose: over every IK solution of the wing's targets (a branch's turns
+/// in a row, as IK lists them) and the same solutions asked in reverse order, it answers as
+/// planning each line afresh from the pre-pose itself does.
 #[test]
 fn the_drilling_test_answers_turned_pre_poses_as_a_fresh_line() {
     use reachplan::motion::collision::{CollisionModel, CollisionParams, Hole};

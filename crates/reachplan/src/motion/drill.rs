@@ -134,9 +134,9 @@ pub fn hole_steps(
 /// (−π, π].
 type DrillKey = (u64, [u64; 3], [u64; 6], Joints);
 
-/// A pre-pose [`drills`] planned the line of: its key, its joints, the line's configurations
-/// and the answer.
-type DrillAnswer = (DrillKey, Joints, [Joints; QUICK_STEPS], bool);
+/// The line [`drills`] planned from the canonical turn of a pre-pose: its key, the line's
+/// configurations (none where it has none) and the answer.
+type DrillAnswer = (DrillKey, Option<[Joints; QUICK_STEPS]>, bool);
 
 thread_local! {
     /// The last [`DrillAnswer`] on this thread.
@@ -146,11 +146,13 @@ thread_local! {
 /// Whether the pre-pose configuration `q` drills `hole`: the line to the hole has its
 /// configurations ([`hole_steps`]) and the last is free ([`CollisionModel::is_free`]).
 ///
-/// IK lists the whole turns of a branch in a row. Asked of a turn of the pre-pose asked last on
-/// this thread, the line's configurations are the last ones turned alike (the nearest solutions
-/// to a turned configuration are the nearest ones turned, wherever those stay within the
-/// limits), and the answer is the last one (the geometry turns with the joints): the line is
-/// planned again only where a turned configuration leaves the limits.
+/// IK lists the whole turns of a branch in a row, and the line of each was planned alike. Here
+/// the line is planned from one turn of `q`, its canonical one (each joint at its turn within
+/// the limits nearest (−π, π]), and turned to `q`: the nearest solutions to a turned
+/// configuration are the nearest ones turned, wherever those stay within the limits; where a
+/// turned configuration leaves them, the line is planned from `q` itself. The answer is a
+/// function of `q` alone (the canonical line is remembered per thread for the turns that
+/// follow): the same whichever turn, stage or thread asked before.
 pub fn drills(robot: &Robot, model: &CollisionModel, base: &BasePose, q: &Joints, hole: &Hole) -> bool {
     let wrapped = q.map(wrap_angle);
     let key: DrillKey = (
@@ -162,18 +164,39 @@ pub fn drills(robot: &Robot, model: &CollisionModel, base: &BasePose, q: &Joints
         },
         wrapped,
     );
-    if let Some((k, last, steps, answer)) = LAST_DRILL.get()
-        && k == key
-    {
-        let turned = |s: &Joints| Joints::from_fn(s.len(), |i| s[i] + (q[i] - last[i]));
-        if steps.iter().all(|s| robot.arm.within_limits(&turned(s))) {
-            return answer;
+    let line = |from: &Joints| {
+        let steps = hole_steps(robot, base, from, hole.point);
+        let answer = steps.is_some_and(|s| model.is_free(base, &s[QUICK_STEPS - 1], Some(hole)));
+        (steps, answer)
+    };
+    let limits = robot.arm.limits();
+    let turns: Option<Vec<f64>> = (0..q.len()).map(|i| canonical_turn(wrapped[i], limits[i])).collect();
+    let Some(turns) = turns else { return line(q).1 };
+    let canonical = Joints::from_fn(q.len(), |i| turns[i]);
+    let (steps, answer) = match LAST_DRILL.get() {
+        Some((k, steps, answer)) if k == key => (steps, answer),
+        _ => {
+            let (steps, answer) = line(&canonical);
+            LAST_DRILL.set(Some((key, steps, answer)));
+            (steps, answer)
         }
+    };
+    if *q == canonical {
+        return answer;
     }
-    let Some(steps) = hole_steps(robot, base, q, hole.point) else { return false };
-    let answer = model.is_free(base, &steps[QUICK_STEPS - 1], Some(hole));
-    LAST_DRILL.set(Some((key, *q, steps, answer)));
-    answer
+    let turned = |s: &Joints| Joints::from_fn(s.len(), |i| s[i] + (q[i] - canonical[i]));
+    match steps {
+        Some(steps) if steps.iter().all(|s| robot.arm.within_limits(&turned(s))) => answer,
+        _ => line(q).1,
+    }
+}
+
+/// The turn `w + 2πk` of joint value `w` within `[lo, hi]` (1e-12 rad of slack, as
+/// [`crate::robot::Arm::within_limits`]) with the smallest `|k|`, if one is.
+fn canonical_turn(w: f64, [lo, hi]: [f64; 2]) -> Option<f64> {
+    let tau = std::f64::consts::TAU;
+    let (first, last) = (((lo - 1e-12 - w) / tau).ceil(), ((hi + 1e-12 - w) / tau).floor());
+    (first <= last).then(|| w + 0f64.clamp(first, last) * tau)
 }
 
 /// The straight move of the tool tip from where `pre` puts it to `hole`, the orientation held
