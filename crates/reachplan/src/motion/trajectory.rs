@@ -652,9 +652,9 @@ pub fn build(
         base_tour.iter().map(|&c| clusters[c].base).chain(std::iter::once(home.base)).collect();
     // Every leg, planned in parallel (each is independent): from the previous stop with the
     // arm at its last visit there (home at the start) to the next with the arm at its first
-    // visit (home at the end). The moves between visits and the drilling cycles do not depend
-    // on the legs: they are planned alongside (one long leg around an obstacle would leave a
-    // core idle), the moves to and from the travel pose once the legs say which fold.
+    // visit (home at the end). The arm moves and the drilling cycles do not wait for the legs:
+    // they are planned alongside (one long leg around an obstacle would leave a core idle),
+    // each cluster's moves to and from the travel pose too, kept where its legs fold.
     let plan_legs = || -> Vec<Leg> {
         (0..stops.len())
             .into_par_iter()
