@@ -169,10 +169,13 @@ pub fn drills(robot: &Robot, model: &CollisionModel, base: &BasePose, q: &Joints
         let answer = steps.is_some_and(|s| model.is_free(base, &s[QUICK_STEPS - 1], Some(hole)));
         (steps, answer)
     };
-    let limits = robot.arm.limits();
-    let turns: Option<Vec<f64>> = (0..q.len()).map(|i| canonical_turn(wrapped[i], limits[i])).collect();
-    let Some(turns) = turns else { return line(q).1 };
-    let canonical = Joints::from_fn(q.len(), |i| turns[i]);
+    let mut canonical = wrapped;
+    for (i, joint) in robot.arm.chain.joints.iter().enumerate().take(q.len()) {
+        match canonical_turn(wrapped[i], joint.limits) {
+            Some(v) => canonical[i] = v,
+            None => return line(q).1,
+        }
+    }
     let (steps, answer) = match LAST_DRILL.get() {
         Some((k, steps, answer)) if k == key => (steps, answer),
         _ => {

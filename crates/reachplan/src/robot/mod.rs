@@ -493,7 +493,9 @@ impl Arm {
     /// The first joint of `q` outside its position limits (with 1e-12 rad of slack; not finite
     /// counts as outside), if any.
     pub fn first_outside_limits(&self, q: &Joints) -> Option<usize> {
-        q.iter().zip(self.limits()).position(|(v, [lo, hi])| !(*v >= lo - 1e-12 && *v <= hi + 1e-12))
+        q.iter()
+            .zip(&self.chain.joints)
+            .position(|(v, j)| !(*v >= j.limits[0] - 1e-12 && *v <= j.limits[1] + 1e-12))
     }
 
     /// Scales every position limit by `factor` (e.g. 0.95 for 95 % of the hardware range).
