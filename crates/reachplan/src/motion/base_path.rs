@@ -1,5 +1,5 @@
-//! Base moves between poses: straight when the footprint stays clear, else A* over a lattice of
-//! (x, y, yaw) states with exact footprint checks, then shortcut.
+//! Base moves between poses: straight when the footprint stays clear ([`segment_free`]), else A*
+//! over a lattice of (x, y, yaw) states with exact footprint checks, then shortcut ([`search`]).
 //!
 //! - **Input**: the scene, the base (footprint, height), two poses.
 //! - **Output**: waypoints from `from` to `to` whose straight pieces (yaw interpolated the short
@@ -74,22 +74,8 @@ fn interior_free(
     })
 }
 
-/// A collision-free base path from `from` to `to`, or `None`.
-pub fn plan(
-    scene: &Scene,
-    base: &MobileBase,
-    from: &BasePose,
-    to: &BasePose,
-    extra: PoseCheck,
-) -> Option<Vec<BasePose>> {
-    if segment_free(scene, base, from, to, extra) {
-        return Some(vec![*from, *to]);
-    }
-    search(scene, base, from, to, extra)
-}
-
-/// [`plan`] without its first test, the straight move: the lattice search and its shortcut,
-/// for a move known not to be straight.
+/// A collision-free base path from `from` to `to` for a move that is not straight
+/// ([`segment_free`] refuses it), or `None`: the lattice search and its shortcut.
 pub fn search(
     scene: &Scene,
     base: &MobileBase,

@@ -1787,10 +1787,8 @@ fn mesh_nearest(
             (near <= reach && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)).then_some(near)
         },
         |t| {
-            // The triangle lies in the sphere about its centroid through its farthest corner:
-            // one closed form refuses most of a fine mesh's triangles near the shape.
-            let c = (t.a + t.b + t.c) / 3.0;
-            let rad = (t.a - c).length().max((t.b - c).length()).max((t.c - c).length());
+            // One closed form refuses most of a fine mesh's triangles near the shape.
+            let (c, rad) = enclosing_sphere(t);
             let coarse = segment_distance(a, b, c, c) - rad - r;
             if best.get() <= 0.0 || (coarse >= best.get() && coarse > floor) {
                 return false;
@@ -1896,6 +1894,12 @@ fn plane_gap(sm: &dyn SupportMap, pose: &Pose, t: &Triangle) -> f64 {
     above.max(below).max(0.0)
 }
 
+/// A sphere holding triangle `t`: about its centroid, through its farthest corner.
+fn enclosing_sphere(t: &Triangle) -> (DVec3, f64) {
+    let c = (t.a + t.b + t.c) / 3.0;
+    (c, (t.a - c).length().max((t.b - c).length()).max((t.c - c).length()))
+}
+
 /// Whether segment `a`–`b` comes within `reach` of triangle `t`
 /// ([`segment_triangle_distance`] `<= reach`, the same answer): a segment whose ends lie on
 /// one side of the triangle's plane, both farther than `reach` from it, is refused from the
@@ -1908,10 +1912,8 @@ pub fn segment_triangle_within(a: DVec3, b: DVec3, t: &Triangle, reach: f64) -> 
     if da * db > 0.0 && da * da > far && db * db > far {
         return false;
     }
-    // Nor can it where it passes farther from the sphere holding the triangle (about its
-    // centroid, through its farthest corner).
-    let c = (t.a + t.b + t.c) / 3.0;
-    let rad = (t.a - c).length().max((t.b - c).length()).max((t.c - c).length());
+    // Nor can it where it passes farther from the triangle's enclosing sphere.
+    let (c, rad) = enclosing_sphere(t);
     if segment_distance(a, b, c, c) > reach + rad {
         return false;
     }

@@ -612,11 +612,11 @@ struct ArmMove {
 type PlannedMove = std::result::Result<ArmMove, String>;
 
 /// A cluster's arm moves planned before the legs: from the travel pose to its first visit,
-/// between its visits, from its last visit to the travel pose (none without visits).
+/// between its visits, from its last visit to the travel pose.
 struct ClusterMoves {
-    fold_in: Option<PlannedMove>,
+    fold_in: PlannedMove,
     between: Vec<PlannedMove>,
-    fold_out: Option<PlannedMove>,
+    fold_out: PlannedMove,
 }
 
 /// Builds the trajectory.
@@ -694,7 +694,7 @@ pub fn build(
     // and to the travel pose (whether the legs fold decides which of those two are made).
     let (legs, (own, cycles)) = rayon::join(plan_legs, || {
         rayon::join(
-            || -> Result<Vec<ClusterMoves>> {
+            || -> Result<Vec<Option<ClusterMoves>>> {
                 let moves: Vec<(usize, &Joints, &Joints)> = cluster_visits
                     .iter()
                     .enumerate()
@@ -714,14 +714,11 @@ pub fn build(
                     .iter()
                     .map(|vs| {
                         let mut next = || planned.next().expect("one plan per move");
-                        match vs.len() {
-                            0 => ClusterMoves { fold_in: None, between: Vec::new(), fold_out: None },
-                            n => ClusterMoves {
-                                fold_in: Some(next()),
-                                between: (1..n).map(|_| next()).collect(),
-                                fold_out: Some(next()),
-                            },
-                        }
+                        (!vs.is_empty()).then(|| ClusterMoves {
+                            fold_in: next(),
+                            between: (1..vs.len()).map(|_| next()).collect(),
+                            fold_out: next(),
+                        })
                     })
                     .collect())
             },
@@ -754,12 +751,11 @@ pub fn build(
         .zip(&arm_stops)
         .enumerate()
         .map(|(s, (m, seq))| -> Result<Vec<PlannedMove>> {
-            let ClusterMoves { fold_in, between, fold_out } = m;
-            if fold_in.is_none() {
+            let Some(ClusterMoves { fold_in, between, fold_out }) = m else {
                 return (1..seq.len()).map(|e| plan_move((&stops[s], &seq[e - 1].1, &seq[e].1))).collect();
-            }
-            let fold_in = fold_in.filter(|_| seq[0].0.is_none());
-            let fold_out = fold_out.filter(|_| seq.last().is_some_and(|l| l.0.is_none()));
+            };
+            let fold_in = seq[0].0.is_none().then_some(fold_in);
+            let fold_out = seq.last().is_some_and(|l| l.0.is_none()).then_some(fold_out);
             Ok(fold_in.into_iter().chain(between).chain(fold_out).collect())
         })
         .collect::<Result<_>>()?;

@@ -193,7 +193,7 @@ pub fn run(
     timing.ik_check_s = placement.timing.ik_check_s;
     let unreachable = unreachable_after_placement(robot, task, &bigraph, &placement, config)?;
     // The robustness figure depends on the clusters only: it is measured alongside the
-    // sequence and the motion (whose long serial stretches leave a core idle).
+    // sequence and the motion, sharing the cores with them.
     let clusters = &placement.clusters.clusters;
     let own_sequence = placement.sequence.take();
     let ((robustness, robustness_s), planned) = rayon::join(
