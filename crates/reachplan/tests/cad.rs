@@ -4,9 +4,11 @@
 
 use parry3d_f64::shape::Triangle;
 use reachplan::glam::DVec3;
-use reachplan::motion::collision::{Body, CollisionModel, CollisionParams, segment_triangle_distance};
+use reachplan::motion::collision::{
+    Body, CLEARANCE_CAP_M, CollisionModel, CollisionParams, Hole, segment_triangle_distance,
+};
 use reachplan::plan::Stage;
-use reachplan::robot::{BasePose, presets, random_joints};
+use reachplan::robot::{BasePose, RollStep, presets, random_joints};
 use reachplan::task::{TriMesh, scenarios};
 
 use crate::collision::point_triangle_distance;
@@ -98,6 +100,58 @@ fn collision_answers_do_not_depend_on_the_mesh_resolution() {
         }
     }
     assert!(workpiece > 80, "only {workpiece} workpiece contacts: the test tests little");
+}
+
+/// The clearance is a distance to the surface, whatever its triangles: the pruned search on
+/// the fine mesh (its nodes left out by their oriented boxes, the shapes' projections and GJK)
+/// finds what it finds on the coarse one, which a unit test checks against a scan of every
+/// triangle. The configurations are the drilling cycle's: the tool on a hole's axis from 6 cm
+/// out to the hole itself (and on through it, 1 and 4 cm), where the drill housing's end face is parallel to the surface; the
+/// collision test within the margins answers the same on both too.
+#[test]
+fn clearances_do_not_depend_on_the_mesh_resolution() {
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let coarse = scenarios::wing_scene();
+    let mut fine = coarse.clone();
+    let w = fine.workpiece.as_mut().unwrap();
+    w.mesh = w.mesh.subdivided(4);
+    let [a, b] =
+        [&coarse, &fine].map(|s| CollisionModel::new(&robot, s, CollisionParams::default()).unwrap());
+    let task = scenarios::wing();
+    let (mut cases, mut near, mut contacts) = (0, 0, 0);
+    // Near the default plan's base poses, one facing the wing's front, one its back.
+    let bases = [
+        (BasePose::new(-0.81, 0.31, -0.056), true),
+        (BasePose::new(1.11, -0.1, std::f64::consts::PI), false),
+    ];
+    for (base, front) in bases {
+        for t in task.targets.iter().filter(|t| (t.direction.x > 0.0) == front).step_by(11) {
+            let hole = Hole { point: t.position, direction: t.direction, radius_m: 0.01 };
+            for s in [-0.04, -0.01, 0.0, 0.005, 0.02, 0.04, 0.06] {
+                let tip = t.position - s * t.direction;
+                for c in robot.ik_target(&base, tip, t.direction, RollStep::with_samples(4)) {
+                    let h = (s <= 0.0).then_some(&hole);
+                    let (x, y) = (a.clearance(&base, &c.joints, h), b.clearance(&base, &c.joints, h));
+                    assert!(
+                        (x.scene_m - y.scene_m).abs() < 1e-7 && x.self_m == y.self_m,
+                        "at {base:?}, {:?}: {x:?} on the coarse mesh, {y:?} on the fine one",
+                        c.joints
+                    );
+                    // And so does a collision within the margins (the same search, a yes/no).
+                    let (p, q) = (a.collides_at(&base, &c.joints, h), b.collides_at(&base, &c.joints, h));
+                    assert_eq!(p, q, "at {base:?}, {:?}", c.joints);
+                    cases += 1;
+                    near += usize::from(x.scene_m < CLEARANCE_CAP_M);
+                    contacts += usize::from(p.is_some_and(|c| c.b == Body::Workpiece));
+                }
+            }
+        }
+    }
+    assert!(near > 300 && near * 2 > cases, "only {near} of {cases} clearances near the wing");
+    eprintln!(
+        "{cases} configurations: {near} within {CLEARANCE_CAP_M} m of the wing, {contacts} within the margin"
+    );
+    assert!(contacts > 20, "only {contacts} configurations within the margin of the wing");
 }
 
 #[test]

@@ -92,7 +92,7 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape, SupportMap, Triangle};
 
-use super::mesh_bvh::MeshBvh;
+use super::mesh_bvh::{MeshBvh, Node};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -1265,7 +1265,7 @@ impl CollisionModel {
             if let Some((aabb, pose, cuboid)) = &base_world
                 && aabb.overlaps(maabb)
                 && mesh.any(
-                    |b| b.intersects(&cuboid.compute_aabb(pose)),
+                    |n| n.aabb.intersects(&cuboid.compute_aabb(pose)),
                     |t| query::intersection_test(&Pose::IDENTITY, t, pose, cuboid).unwrap_or(true),
                 )
             {
@@ -1292,16 +1292,29 @@ impl CollisionModel {
                     let hit = match &self.shapes[i].geom {
                         Geom::Capsule => {
                             let cap = Capsule::new(p.a, p.b, p.r);
-                            mesh_near_capsule(&p, mesh, |t| {
-                                query::intersection_test(&Pose::IDENTITY, t, &Pose::IDENTITY, &cap)
+                            mesh_near_capsule(
+                                &p,
+                                mesh,
+                                |_| false,
+                                |t| {
+                                    query::intersection_test(&Pose::IDENTITY, t, &Pose::IDENTITY, &cap)
+                                        .unwrap_or(true)
+                                },
+                            )
+                        }
+                        // The enclosing capsule holds the shape: a triangle it misses, the shape
+                        // misses; so does one in a node the shape is apart from.
+                        Geom::Convex { shape, .. } => {
+                            let pose = p.pose();
+                            let own = own_extents(&p, shape.as_ref());
+                            let apart = |n: &Node| {
+                                node_gap(n, shape.as_ref(), &pose, &own, p.r, NEAR_SLACK_M) >= NEAR_SLACK_M
+                            };
+                            mesh_near_capsule(&p, mesh, apart, |t| {
+                                query::intersection_test(&Pose::IDENTITY, t, &pose, shape.as_ref())
                                     .unwrap_or(true)
                             })
                         }
-                        // The enclosing capsule holds the shape: a triangle it misses, the shape misses.
-                        Geom::Convex { shape, .. } => mesh_near_capsule(&p, mesh, |t| {
-                            query::intersection_test(&Pose::IDENTITY, t, &p.pose(), shape.as_ref())
-                                .unwrap_or(true)
-                        }),
                     };
                     if hit {
                         return Some(Contact { a: self.shapes[i].body, b: Body::Workpiece });
@@ -1400,13 +1413,26 @@ impl CollisionModel {
                     // half the self margin, exact only where those are apart.
                     let raw = self.raw_radius(p);
                     out.scene_m = match &self.shapes[i].geom {
-                        Geom::Capsule => {
-                            mesh_nearest((p.a, p.b, raw), mesh, out.scene_m, 0.0, |_, d, _| d.max(0.0))
-                        }
+                        Geom::Capsule => mesh_nearest(
+                            (p.a, p.b, raw),
+                            mesh,
+                            out.scene_m,
+                            0.0,
+                            |_, _| 0.0,
+                            |_, d, _| d.max(0.0),
+                        ),
                         Geom::Convex { self_shape, inner, .. } => {
                             let sm = self_shape.as_support_map();
                             let inner = inner.map(|(a, b, r)| (p.pos + p.rot * a, p.pos + p.rot * b, r));
-                            mesh_nearest((p.a, p.b, raw), mesh, out.scene_m, hs, |t, _, best| {
+                            let pose = p.pose();
+                            // The shape (grown by half the self margin) `g` outside a node's
+                            // box is at least `g + hs` from its triangles.
+                            let own = own_extents(p, self_shape.as_ref());
+                            let separation = |n: &Node, enough: f64| {
+                                let g = node_gap(n, self_shape.as_ref(), &pose, &own, raw, enough - hs);
+                                grown_distance(g, hs)
+                            };
+                            mesh_nearest((p.a, p.b, raw), mesh, out.scene_m, hs, separation, |t, _, best| {
                                 // The inner capsule's distance bounds the shape's too.
                                 if let Some((a, b, r)) = inner {
                                     let d = segment_triangle_distance(a, b, t) - r;
@@ -1439,7 +1465,7 @@ impl CollisionModel {
             {
                 let near = aabb.grown(cap);
                 mesh.any(
-                    |b| near.overlaps(&Aabb { lo: b.mins, hi: b.maxs }),
+                    |n| near.overlaps(&Aabb { lo: n.aabb.mins, hi: n.aabb.maxs }),
                     |t| {
                         out.base_m = out.base_m.min(capped_distance(pose, cuboid, &Pose::IDENTITY, t));
                         false
@@ -1730,6 +1756,48 @@ fn capsule_cuboid(p: Placed, pose: &Pose, cuboid: &Cuboid) -> bool {
     query::intersection_test(&Pose::IDENTITY, &cap, pose, cuboid).unwrap_or(true)
 }
 
+/// The axes of `p`'s frame in the world, each with the least and greatest projection on it of
+/// `shape` placed there (from its local bounding box).
+fn own_extents(p: &Placed, shape: &dyn ParryShape) -> [(DVec3, f64, f64); 3] {
+    let b = shape.compute_local_aabb();
+    [DVec3::X, DVec3::Y, DVec3::Z].map(|u| {
+        let e = p.rot * u;
+        let (o, lo, hi) = (e.dot(p.pos), u.dot(b.mins), u.dot(b.maxs));
+        (e, o + lo, o + hi)
+    })
+}
+
+/// A lower bound of the distance between the convex `shape` at `pose` (`own`: its frame's
+/// axes with its extents along them, [`own_extents`]) and the triangles of node `n`, proved
+/// `enough` or more where it is: by projections on the node's axes and the shape's, then (a
+/// node over [`GJK_NODE_TRIANGLES`] or more) by GJK on the node's oriented box. A node larger
+/// than `size` (the shape's enclosing radius) is left to its children: 0.
+fn node_gap(
+    n: &Node,
+    shape: &dyn ParryShape,
+    pose: &Pose,
+    own: &[(DVec3, f64, f64); 3],
+    size: f64,
+    enough: f64,
+) -> f64 {
+    let b = n.oriented;
+    let Some(sm) = shape.as_support_map().filter(|_| b.radius() <= size) else { return 0.0 };
+    let g = b.separation(|d| sm.support_point(pose, d), own, enough);
+    if g >= enough || n.span < GJK_NODE_TRIANGLES {
+        return g;
+    }
+    let Some((at, cuboid)) = b.cuboid() else { return g };
+    match query::closest_points(pose, shape, &at, &cuboid, enough.max(0.0)) {
+        Ok(query::ClosestPoints::Disjoint) => enough,
+        Ok(query::ClosestPoints::WithinMargin(x, y)) => g.max((x - y).length()),
+        _ => g,
+    }
+}
+
+/// Nodes over fewer triangles than this are not measured by GJK in [`node_gap`]: their
+/// triangles' own tests cost about as much.
+const GJK_NODE_TRIANGLES: usize = 16;
+
 /// Slack of [`mesh_near_capsule`]'s node test, m: far below any margin, far above rounding.
 const NEAR_SLACK_M: f64 = 1e-6;
 
@@ -1741,17 +1809,20 @@ const NEAR_SLACK_M: f64 = 1e-6;
 /// resolution. A node here must also come within the capsule's radius of its segment (by the
 /// node's bounding sphere), so the triangles tested are those near the capsule; each is tested
 /// as parry's mesh test does (triangle first), so the answers are parry's.
-fn mesh_near_capsule(p: &Placed, mesh: &MeshBvh, hit: impl Fn(&Triangle) -> bool) -> bool {
+fn mesh_near_capsule(
+    p: &Placed,
+    mesh: &MeshBvh,
+    apart: impl Fn(&Node) -> bool,
+    hit: impl Fn(&Triangle) -> bool,
+) -> bool {
     let cap_box = Capsule::new(p.a, p.b, p.r).compute_aabb(&Pose::IDENTITY);
     let reach = p.r + NEAR_SLACK_M;
-    // A box grown by the radius holds every point within it (and some more, at the corners).
-    let grow = DVec3::splat(reach);
+    let reach2 = reach * reach;
     mesh.any(
-        |b| {
-            let c = b.center();
-            b.intersects(&cap_box)
-                && segment_distance(p.a, p.b, c, c) <= reach + b.half_extents().length()
-                && segment_meets_box(p.a, p.b, b.mins - grow, b.maxs + grow)
+        |n| {
+            n.aabb.intersects(&cap_box)
+                && n.oriented.segment_distance_squared(p.a, p.b) <= reach2
+                && !apart(&n)
         },
         // The closed-form distance first: GJK only for triangles the capsule may touch.
         |t| segment_triangle_within(p.a, p.b, t, reach) && hit(t),
@@ -1769,22 +1840,29 @@ fn mesh_nearest(
     mesh: &MeshBvh,
     best: f64,
     floor: f64,
+    separation: impl Fn(&Node, f64) -> f64,
     exact: impl Fn(&Triangle, f64, f64) -> f64,
 ) -> f64 {
     let best = std::cell::Cell::new(best);
-    // Within `bound` of the capsule, a triangle may improve on the best.
-    let bound = || r + best.get().max(floor) + NEAR_SLACK_M;
+    // A node whose lower bound `lb` leaves it this open may hold a triangle nearer than the
+    // best; one within NODE_TIE_M of it is not visited (the surface under a face parallel to
+    // it: every triangle as near as the nearest).
+    let open = |lb: f64| lb < best.get() - NODE_TIE_M || lb <= floor;
     mesh.any_nearest_first(
         |n| {
-            let reach = bound();
+            let reach = r + best.get().max(floor) + NEAR_SLACK_M;
             let grow = DVec3::splat(reach);
-            let c = n.center();
-            if !(a.min(b).cmple(n.maxs + grow).all() && a.max(b).cmpge(n.mins - grow).all()) {
+            if !(a.min(b).cmple(n.aabb.maxs + grow).all() && a.max(b).cmpge(n.aabb.mins - grow).all()) {
                 return None;
             }
-            // A lower bound of the node's distance from the segment (by its bounding sphere).
-            let near = segment_distance(a, b, c, c) - n.half_extents().length();
-            (near <= reach && segment_meets_box(a, b, n.mins - grow, n.maxs + grow)).then_some(near)
+            // The node's distance from the capsule and the shape's separation from the node:
+            // lower bounds of its triangles'.
+            let near = n.oriented.segment_distance_squared(a, b);
+            if !open(near.sqrt() - r) {
+                return None;
+            }
+            let enough = (best.get() - NODE_TIE_M).max(floor + NEAR_SLACK_M);
+            open(separation(&n, enough)).then_some(near)
         },
         |t| {
             // One closed form refuses most of a fine mesh's triangles near the shape.
@@ -1803,26 +1881,9 @@ fn mesh_nearest(
     best.get()
 }
 
-/// Whether the segment `a`–`b` meets the box `[lo, hi]` (slab test, boundary included).
-fn segment_meets_box(a: DVec3, b: DVec3, lo: DVec3, hi: DVec3) -> bool {
-    let d = b - a;
-    let (mut t0, mut t1) = (0.0f64, 1.0f64);
-    for k in 0..3 {
-        if d[k].abs() < 1e-300 {
-            if a[k] < lo[k] || a[k] > hi[k] {
-                return false;
-            }
-            continue;
-        }
-        let (u, v) = ((lo[k] - a[k]) / d[k], (hi[k] - a[k]) / d[k]);
-        t0 = t0.max(u.min(v));
-        t1 = t1.min(u.max(v));
-        if t0 > t1 {
-            return false;
-        }
-    }
-    true
-}
+/// How near to the best so far a node's lower bound may come and the node still be left out
+/// by [`mesh_nearest`], m: the distance it finds is the smallest to within this.
+const NODE_TIE_M: f64 = 1e-9;
 
 /// The distance between segments `p0p1` and `q0q1` (closed form, degenerate segments included).
 pub fn segment_distance(p0: DVec3, p1: DVec3, q0: DVec3, q1: DVec3) -> f64 {
