@@ -1332,7 +1332,21 @@ impl CollisionModel {
     /// bound). Pairs whose bounding boxes are farther apart than [`CLEARANCE_CAP_M`] are not
     /// measured. The floor counts for the arm and tool shapes that do not stand on it.
     pub fn clearance(&self, base: &BasePose, q: &Joints, hole: Option<&Hole>) -> Clearance {
+        self.clearance_within(base, q, hole, CLEARANCE_CAP_M)
+    }
+
+    /// [`CollisionModel::clearance`] with the scene class measured only up to `scene_cap`
+    /// (at most [`CLEARANCE_CAP_M`]): the scene value is then the smaller of it and the cap.
+    /// A workpiece part farther than the cap is refused at the hierarchy's first nodes.
+    pub fn clearance_within(
+        &self,
+        base: &BasePose,
+        q: &Joints,
+        hole: Option<&Hole>,
+        scene_cap: f64,
+    ) -> Clearance {
         let mut out = Clearance::CAP;
+        out.scene_m = scene_cap.clamp(0.0, CLEARANCE_CAP_M);
         if !(q.iter().all(|v| v.is_finite())
             && base.x.is_finite()
             && base.y.is_finite()
@@ -1436,19 +1450,22 @@ impl CollisionModel {
                                 // The inner capsule's distance bounds the shape's too.
                                 if let Some((a, b, r)) = inner {
                                     let d = segment_triangle_distance(a, b, t) - r;
-                                    if d > hs && d >= best {
+                                    if d > hs && d >= best - NODE_TIE_M {
                                         return best;
                                     }
                                 }
                                 // The shape (grown by half the self margin) on one side of the
-                                // triangle's plane, `g` from it, is at least `g + hs` from it.
-                                let gap = sm.map_or(0.0, |sm| plane_gap(sm, &p.pose(), t));
-                                if gap > 0.0 && gap + hs >= best {
+                                // triangle's plane, `g` from it, is at least `g + hs` from it
+                                // (as with nodes, one within NODE_TIE_M of the best is not
+                                // measured: under a face parallel to the surface, every
+                                // triangle is).
+                                let gap = sm.map_or(0.0, |sm| plane_gap(sm, &pose, t)).max(own_gap(&own, t));
+                                if gap > 0.0 && gap + hs >= best - NODE_TIE_M {
                                     return best;
                                 }
                                 // GJK may stop once the shapes are proved farther than the best.
                                 let d = distance_within(
-                                    &p.pose(),
+                                    &pose,
                                     self_shape.as_ref(),
                                     &Pose::IDENTITY,
                                     t,
@@ -1797,6 +1814,15 @@ fn node_gap(
 /// Nodes over fewer triangles than this are not measured by GJK in [`node_gap`]: their
 /// triangles' own tests cost about as much.
 const GJK_NODE_TRIANGLES: usize = 16;
+
+/// How far triangle `t` lies outside a shape's extents along its own axes (`own`,
+/// [`own_extents`]; 0 when it overlaps them along all three): a lower bound of their distance.
+fn own_gap(own: &[(DVec3, f64, f64); 3], t: &Triangle) -> f64 {
+    own.iter().fold(0.0f64, |gap, &(e, least, most)| {
+        let (a, b, c) = (e.dot(t.a), e.dot(t.b), e.dot(t.c));
+        gap.max(a.min(b).min(c) - most).max(least - a.max(b).max(c))
+    })
+}
 
 /// Slack of [`mesh_near_capsule`]'s node test, m: far below any margin, far above rounding.
 const NEAR_SLACK_M: f64 = 1e-6;

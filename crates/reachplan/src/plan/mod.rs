@@ -23,7 +23,7 @@ use crate::bigraph::{Bigraph, FloorGrid, Reach};
 use crate::cluster::{PlacementInputs, ReachMemo};
 use crate::error::{Error, Result, Unreachable, UnreachableTarget};
 use crate::motion::collision::{
-    Clearance, CollisionModel, CollisionParams, Hole, interior_coarse_to_fine, lerp,
+    CLEARANCE_CAP_M, Clearance, CollisionModel, CollisionParams, Hole, interior_coarse_to_fine, lerp,
 };
 use crate::motion::drill;
 use crate::motion::rrt::{RrtStatus, rrt_connect};
@@ -221,7 +221,8 @@ pub fn run(
             let trajectory = match (&sequence, config.stage >= Stage::Motion) {
                 (Some(s), true) => Some(timed(&mut timing.motion_s, || {
                     let t = motion(&inputs, &model, clusters, s, config, progress)?;
-                    let c = clearances(&model, &t, &s.visits, &task.targets);
+                    let near = (config.collision.margin_m + NEAR_CAP_ABOVE_MARGIN_M).min(CLEARANCE_CAP_M);
+                    let c = clearances(&model, &t.samples, &s.visits, &task.targets, near);
                     Ok::<_, Error>((t, c))
                 })?),
                 _ => None,
@@ -554,7 +555,13 @@ struct Clearances {
 /// farthest a robot point moves from one to the other (the arm's swept bound plus the base's),
 /// the interval halved (joints and base interpolated linearly) where that bound falls below
 /// half a class's margin, up to [`BETWEEN_SAMPLES_DEPTH`] times.
-fn clearances(model: &CollisionModel, t: &Trajectory, visits: &[Visit], targets: &[Target]) -> Clearances {
+fn clearances(
+    model: &CollisionModel,
+    samples: &[Sample],
+    visits: &[Visit],
+    targets: &[Target],
+    near: f64,
+) -> Clearances {
     let hole = |s: &Sample| match (s.phase, s.visit) {
         (SamplePhase::Approach | SamplePhase::Dwell | SamplePhase::Retract, Some(k)) => {
             Some(hole_of(&targets[visits[k].target], model))
@@ -566,8 +573,7 @@ fn clearances(model: &CollisionModel, t: &Trajectory, visits: &[Visit], targets:
     // configurations (and a dwell holds one), and the clearance is a function of the base,
     // the joints and the hole.
     let mut first: HashMap<(Option<usize>, Vec<u64>), usize> = HashMap::new();
-    let of: Vec<usize> = t
-        .samples
+    let of: Vec<usize> = samples
         .iter()
         .enumerate()
         .map(|(k, s)| {
@@ -577,42 +583,113 @@ fn clearances(model: &CollisionModel, t: &Trajectory, visits: &[Visit], targets:
         })
         .collect();
     let distinct: Vec<usize> = (0..of.len()).filter(|&k| of[k] == k).collect();
-    let measured: Vec<Clearance> = distinct
-        .par_iter()
-        .map(|&k| {
-            let s = &t.samples[k];
-            model.clearance(&pose(s.base), &s.joints, hole(s).as_ref())
-        })
-        .collect();
-    let mut at = vec![Clearance::CAP; of.len()];
-    for (&k, c) in distinct.iter().zip(measured) {
-        at[k] = c;
-    }
-    for k in 0..of.len() {
-        at[k] = at[of[k]];
-    }
-    let at_samples = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
     let p = model.params();
     let wanted =
         Clearance { scene_m: 0.5 * p.margin_m, self_m: 0.5 * p.self_margin_m, base_m: 0.5 * p.base_margin_m };
-    let between_samples = (0..t.samples.len().saturating_sub(1))
+    let full = CLEARANCE_CAP_M;
+    // The scene class is measured first only up to a nearer cap: a workpiece part farther than
+    // it is refused at the hierarchy's first nodes. A capped value stands for one at least the
+    // cap; the figures are those of the full cap as long as every bound a capped value enters
+    // stays above half the margin (so that no interval is halved for it) and above the smallest
+    // bound (so that no minimum changes). The intervals where that cannot be shown are measured
+    // again with the full cap, their ends too, until none is left.
+    let measure = |ks: &[usize], cap: f64| -> Vec<Clearance> {
+        ks.par_iter()
+            .map(|&k| {
+                let s = &samples[k];
+                model.clearance_within(&pose(s.base), &s.joints, hole(s).as_ref(), cap)
+            })
+            .collect()
+    };
+    let at_all = |cap: f64| {
+        let mut at = vec![Clearance::CAP; of.len()];
+        for (&k, c) in distinct.iter().zip(measure(&distinct, cap)) {
+            at[k] = c;
+        }
+        for k in 0..of.len() {
+            at[k] = at[of[k]];
+        }
+        let smallest = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
+        (at, smallest)
+    };
+    let (mut at, mut at_samples) = at_all(near);
+    let mut near = near;
+    if at_samples.scene_m >= near {
+        // Nothing nearer than the near cap: all in full.
+        (at, at_samples) = at_all(full);
+        near = full;
+    }
+    // Whether a distinct sample's value is the full cap's.
+    let mut exact = vec![near >= full; of.len()];
+    let n = samples.len().saturating_sub(1);
+    let capped = |at: &[Clearance], exact: &[bool], k: usize| !exact[of[k]] && at[k].scene_m >= near;
+    let width: Vec<f64> = (0..n)
         .into_par_iter()
         .map(|k| {
-            let (a, b) = (&t.samples[k], &t.samples[k + 1]);
-            // The hole of the interval: the one both ends share (none at a cycle's edge).
-            let h = hole(a).filter(|_| a.visit == b.visit);
-            interval_bound(
-                model,
-                h.as_ref(),
-                (a.base, a.joints, at[k]),
-                (b.base, b.joints, at[k + 1]),
-                &wanted,
-                0,
-            )
+            let (a, b) = (&samples[k], &samples[k + 1]);
+            model.swept_bound_m(&a.joints, &b.joints) + model.base_swept_bound_m(&pose(a.base), &pose(b.base))
         })
-        .reduce(|| at_samples, Clearance::min);
-    Clearances { at_samples, between_samples }
+        .collect();
+    let interval = |at: &[Clearance], k: usize, cap: f64| {
+        let (a, b) = (&samples[k], &samples[k + 1]);
+        // The hole of the interval: the one both ends share (none at a cycle's edge).
+        let h = hole(a).filter(|_| a.visit == b.visit);
+        interval_bound(
+            model,
+            (h.as_ref(), cap),
+            (a.base, a.joints, at[k]),
+            (b.base, b.joints, at[k + 1]),
+            &wanted,
+            0,
+        )
+    };
+    let mut cap_of = vec![near; n];
+    let mut bounds: Vec<(Clearance, bool)> = (0..n).into_par_iter().map(|k| interval(&at, k, near)).collect();
+    loop {
+        let smallest = bounds.iter().fold(at_samples, |a, (c, _)| a.min(*c));
+        let need = wanted.scene_m.max(smallest.scene_m);
+        let redo: Vec<usize> = (0..n)
+            .filter(|&k| {
+                let touched = bounds[k].1 || capped(&at, &exact, k) || capped(&at, &exact, k + 1);
+                touched && cap_of[k] < full && near - 0.5 * width[k] <= need
+            })
+            .collect();
+        if redo.is_empty() {
+            return Clearances { at_samples, between_samples: smallest };
+        }
+        // Their capped ends measured in full, and every interval either touches recomputed.
+        let mut ends: Vec<usize> = redo
+            .iter()
+            .flat_map(|&k| [of[k], of[k + 1]])
+            .filter(|&d| !exact[d] && at[d].scene_m >= near)
+            .collect();
+        ends.sort_unstable();
+        ends.dedup();
+        for (&d, c) in ends.iter().zip(measure(&ends, full)) {
+            at[d] = c;
+            exact[d] = true;
+        }
+        for k in 0..of.len() {
+            at[k] = at[of[k]];
+        }
+        for &k in &redo {
+            cap_of[k] = full;
+        }
+        let mut again: Vec<usize> = redo.clone();
+        again.extend(
+            (0..n).filter(|&k| ends.binary_search(&of[k]).is_ok() || ends.binary_search(&of[k + 1]).is_ok()),
+        );
+        again.sort_unstable();
+        again.dedup();
+        let fresh: Vec<(Clearance, bool)> = again.par_iter().map(|&k| interval(&at, k, cap_of[k])).collect();
+        for (&k, b) in again.iter().zip(fresh) {
+            bounds[k] = b;
+        }
+    }
 }
+
+/// How far above the scene margin the plan's [`clearances`] first measures the scene class, m.
+const NEAR_CAP_ABOVE_MARGIN_M: f64 = 0.02;
 
 /// How often [`clearances`] may halve an interval between samples.
 const BETWEEN_SAMPLES_DEPTH: u32 = 6;
@@ -621,32 +698,28 @@ type State = ([f64; 3], Joints, Clearance);
 
 fn interval_bound(
     model: &CollisionModel,
-    hole: Option<&Hole>,
+    (hole, cap): (Option<&Hole>, f64),
     (ba, qa, ca): State,
     (bb, qb, cb): State,
     wanted: &Clearance,
     depth: u32,
-) -> Clearance {
+) -> (Clearance, bool) {
     let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
     let d = model.swept_bound_m(&qa, &qb) + model.base_swept_bound_m(&pose(ba), &pose(bb));
     let bound = ca.min(cb).less(0.5 * d);
     let enough =
         bound.scene_m >= wanted.scene_m && bound.self_m >= wanted.self_m && bound.base_m >= wanted.base_m;
     if enough || depth >= BETWEEN_SAMPLES_DEPTH {
-        return bound;
+        return (bound, false);
     }
     let bm =
         [0.5 * (ba[0] + bb[0]), 0.5 * (ba[1] + bb[1]), ba[2] + 0.5 * crate::robot::wrap_angle(bb[2] - ba[2])];
     let qm = lerp(&qa, &qb, 0.5);
-    let cm = model.clearance(&pose(bm), &qm, hole);
-    interval_bound(model, hole, (ba, qa, ca), (bm, qm, cm), wanted, depth + 1).min(interval_bound(
-        model,
-        hole,
-        (bm, qm, cm),
-        (bb, qb, cb),
-        wanted,
-        depth + 1,
-    ))
+    let cm = model.clearance_within(&pose(bm), &qm, hole, cap);
+    let capped = cap < CLEARANCE_CAP_M && cm.scene_m >= cap;
+    let (l, x) = interval_bound(model, (hole, cap), (ba, qa, ca), (bm, qm, cm), wanted, depth + 1);
+    let (r, y) = interval_bound(model, (hole, cap), (bm, qm, cm), (bb, qb, cb), wanted, depth + 1);
+    (l.min(r), capped || x || y)
 }
 
 /// The plan file from the stages' outputs, and the trajectory's timeline.
@@ -734,4 +807,34 @@ fn assemble(
         trajectory: samples,
     };
     (plan, timeline)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scene class measured first up to a nearer cap gives the full cap's figures, whatever
+    /// that cap: below the trajectory's smallest clearance (everything measured again in full),
+    /// just above it (most intervals measured again), the plan's own, and nearly the full one.
+    #[test]
+    fn a_near_cap_changes_no_clearance_figure() {
+        let robot = crate::robot::presets::preset("vs087-ridgeback-drill").unwrap();
+        let task = crate::task::scenarios::wing();
+        let config = PlanConfig::default();
+        let out = run(&robot, &task, &config, &CoverPlacement, &|_, _, _| {}).unwrap();
+        let model = collision_model(&robot, &scene_of(&task, &config).unwrap(), &config).unwrap();
+        let (samples, visits) = (out.plan.trajectory.unwrap(), out.plan.visits.unwrap());
+        let full = clearances(&model, &samples, &visits, &task.targets, CLEARANCE_CAP_M);
+        let m = out.plan.metrics.motion.unwrap();
+        assert_eq!(
+            (m.min_clearance, m.min_clearance_between_samples),
+            (full.at_samples, full.between_samples)
+        );
+        let smallest = full.at_samples.scene_m;
+        assert!(smallest < 0.03, "{smallest}");
+        for near in [0.5 * smallest, smallest + 1e-4, smallest + 0.002, 0.03, 0.045] {
+            let c = clearances(&model, &samples, &visits, &task.targets, near);
+            assert_eq!((c.at_samples, c.between_samples), (full.at_samples, full.between_samples), "{near}");
+        }
+    }
 }
