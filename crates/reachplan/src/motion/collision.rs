@@ -1847,7 +1847,7 @@ fn mesh_near_capsule(
     mesh.any(
         |n| {
             n.aabb.intersects(&cap_box)
-                && n.oriented.segment_distance_squared(p.a, p.b) <= reach2
+                && n.oriented.segment_distance_squared_within(p.a, p.b, reach).is_some_and(|d| d <= reach2)
                 && !apart(&n)
         },
         // The closed-form distance first: GJK only for triangles the capsule may touch.
@@ -1883,7 +1883,7 @@ fn mesh_nearest(
             }
             // The node's distance from the capsule and the shape's separation from the node:
             // lower bounds of its triangles'.
-            let near = n.oriented.segment_distance_squared(a, b);
+            let near = n.oriented.segment_distance_squared_within(a, b, reach)?;
             if !open(near.sqrt() - r) {
                 return None;
             }

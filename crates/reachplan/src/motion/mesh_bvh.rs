@@ -148,9 +148,17 @@ impl OrientedBox {
 
     /// The squared distance between segment `a`–`b` and this box (0 where they meet).
     pub fn segment_distance_squared(&self, a: DVec3, b: DVec3) -> f64 {
+        self.segment_distance_squared_within(a, b, f64::INFINITY).unwrap_or(f64::INFINITY)
+    }
+
+    /// [`OrientedBox::segment_distance_squared`] where the segment may come within `reach` of
+    /// the box; `None` where both its ends lie beyond one of the box's faces by more than that.
+    pub fn segment_distance_squared_within(&self, a: DVec3, b: DVec3, reach: f64) -> Option<f64> {
         let [u, v, n] = self.axes();
         let local = |p: DVec3| DVec3::new(u.dot(p), v.dot(p), n.dot(p));
-        segment_box_distance_squared(local(a), local(b), self.lo, self.hi)
+        let (a, b) = (local(a), local(b));
+        let beyond = a.min(b).cmpgt(self.hi + reach).any() || a.max(b).cmplt(self.lo - reach).any();
+        (!beyond).then(|| segment_box_distance_squared(a, b, self.lo, self.hi))
     }
 }
 
