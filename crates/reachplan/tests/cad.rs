@@ -75,15 +75,22 @@ fn the_subdivided_wing_is_the_same_closed_surface() {
     }
 }
 
-#[test]
-fn collision_answers_do_not_depend_on_the_mesh_resolution() {
+/// The drill robot with the wing scene's collision models on its coarse mesh and on that mesh
+/// subdivided 4 times (212 992 triangles).
+fn coarse_and_fine_models() -> (reachplan::robot::Robot, [CollisionModel; 2]) {
     let robot = presets::preset("vs087-ridgeback-drill").unwrap();
     let coarse = scenarios::wing_scene();
     let mut fine = coarse.clone();
     let w = fine.workpiece.as_mut().unwrap();
     w.mesh = w.mesh.subdivided(4);
-    let [a, b] =
+    let models =
         [&coarse, &fine].map(|s| CollisionModel::new(&robot, s, CollisionParams::default()).unwrap());
+    (robot, models)
+}
+
+#[test]
+fn collision_answers_do_not_depend_on_the_mesh_resolution() {
+    let (robot, [a, b]) = coarse_and_fine_models();
     // Base poses facing the wing's front and back, near enough for the arm to reach it.
     let bases = [
         BasePose::new(-0.75, 0.0, 0.0),
@@ -106,17 +113,11 @@ fn collision_answers_do_not_depend_on_the_mesh_resolution() {
 /// the fine mesh (its nodes left out by their oriented boxes, the shapes' projections and GJK)
 /// finds what it finds on the coarse one, which a unit test checks against a scan of every
 /// triangle. The configurations are the drilling cycle's: the tool on a hole's axis from 6 cm
-/// out to the hole itself (and on through it, 1 and 4 cm), where the drill housing's end face is parallel to the surface; the
-/// collision test within the margins answers the same on both too.
+/// out to the hole itself (and on through it, 1 and 4 cm), where the drill housing's end face
+/// is parallel to the surface; the collision test within the margins answers the same on both.
 #[test]
 fn clearances_do_not_depend_on_the_mesh_resolution() {
-    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
-    let coarse = scenarios::wing_scene();
-    let mut fine = coarse.clone();
-    let w = fine.workpiece.as_mut().unwrap();
-    w.mesh = w.mesh.subdivided(4);
-    let [a, b] =
-        [&coarse, &fine].map(|s| CollisionModel::new(&robot, s, CollisionParams::default()).unwrap());
+    let (robot, [a, b]) = coarse_and_fine_models();
     let task = scenarios::wing();
     let (mut cases, mut near, mut contacts) = (0, 0, 0);
     // Near the default plan's base poses, one facing the wing's front, one its back.

@@ -31,7 +31,8 @@
 //! - **Narrow phase**: capsule–capsule in closed form (segment distance ≤ radius sum: the
 //!   presets' path, unchanged); every other pair by parry's `intersection_test` (GJK on the
 //!   round shapes; against the mesh, per triangle in the BVH nodes near the shape's enclosing
-//!   capsule); a shape against the floor by its support point along −z.
+//!   capsule and not apart from the shape itself, by its projections and GJK on the node's
+//!   oriented box); a shape against the floor by its support point along −z.
 //! - **Self-collision** (MoveIt's SRDF rules, found by sampling at model build): a pair is not
 //!   checked when its shapes ride on one rigid body or on neighbouring ones (frames `k` and
 //!   `k + 1`; the tool rides with frame 6; the base is the neighbour of frame 0 only), when the
@@ -1833,8 +1834,9 @@ const NEAR_SLACK_M: f64 = 1e-6;
 /// Culling by the capsule's bounding box alone (parry's mesh queries) lets a long slanted link
 /// near a fine mesh through to every triangle in its box: 10⁵ of them on the wing at CAD
 /// resolution. A node here must also come within the capsule's radius of its segment (by the
-/// node's bounding sphere), so the triangles tested are those near the capsule; each is tested
-/// as parry's mesh test does (triangle first), so the answers are parry's.
+/// node's oriented box), and not be `apart` from the shape the capsule holds (a convex shape:
+/// [`node_gap`]), so the triangles tested are those near the shape; each is tested as parry's
+/// mesh test does (triangle first), so the answers are parry's.
 fn mesh_near_capsule(
     p: &Placed,
     mesh: &MeshBvh,

@@ -8,10 +8,12 @@
 //!   merged bottom-up: O(n log n) for the sort, O(n) for the rest. Parry's
 //!   [`TriMesh::new`](parry3d_f64::shape::TriMesh::new) builds its BVH by binned splits at
 //!   1.5–2.5 µs a triangle, 1.3–2.2 s for the wing at 852 k triangles, more than the whole plan
-//!   on the coarse mesh; this build takes 0.31 s there (DESIGN.md, #16).
-//! - **Culling**: the caller's test sees each node's box; parry's mesh queries cull by the other
-//!   shape's box alone, which on a fine mesh lets a long slanted link through to every triangle
-//!   in its box.
+//!   on the coarse mesh; this build takes 0.25 s there with its oriented boxes (DESIGN.md, #16).
+//! - **Culling**: the caller's test sees each node's boxes ([`Node`]): the axis-aligned one and
+//!   one along the node's mean normal ([`OrientedBox`]), thin where the surface is, with the
+//!   exact segment–box distance and a convex shape's separation from it. Parry's mesh queries
+//!   cull by the other shape's box alone, which on a fine mesh lets a long slanted link through
+//!   to every triangle in its box.
 
 use glam::{DMat3, DQuat, DVec3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};

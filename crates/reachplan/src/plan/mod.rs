@@ -554,7 +554,8 @@ struct Clearances {
 /// and a lower bound between neighbouring samples: the smaller of their clearances less half the
 /// farthest a robot point moves from one to the other (the arm's swept bound plus the base's),
 /// the interval halved (joints and base interpolated linearly) where that bound falls below
-/// half a class's margin, up to [`BETWEEN_SAMPLES_DEPTH`] times.
+/// half a class's margin, up to [`BETWEEN_SAMPLES_DEPTH`] times. `near` is the cap the scene
+/// class is first measured to (the figures do not depend on it, only the time).
 fn clearances(
     model: &CollisionModel,
     samples: &[Sample],
