@@ -442,6 +442,36 @@ mod tests {
     }
 
     #[test]
+    fn the_cuboid_of_an_oriented_box_is_that_box() {
+        for n in [
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::X,
+            DVec3::new(0.3, -0.8, 0.52).normalize(),
+            DVec3::new(-0.1, 0.05, -0.99).normalize(),
+        ] {
+            let points =
+                [DVec3::new(0.1, 0.2, 0.3), DVec3::new(-0.4, 0.0, 0.25), DVec3::new(0.05, -0.3, -0.2)];
+            let b = OrientedBox::around(n, points.into_iter());
+            let (pose, cuboid) = b.cuboid().unwrap();
+            let h = cuboid.half_extents;
+            for k in 0..8 {
+                let s = DVec3::new(
+                    if k & 1 == 1 { 1.0 } else { -1.0 },
+                    if k & 2 == 2 { 1.0 } else { -1.0 },
+                    if k & 4 == 4 { 1.0 } else { -1.0 },
+                );
+                let c = pose.transform_point(h * s);
+                let nearest = b.corners().map(|x| (x - c).length()).fold(f64::INFINITY, f64::min);
+                assert!(nearest < 1e-12, "{n}: the cuboid's corner {c} is none of the box's");
+            }
+            for p in points {
+                assert!(b.segment_distance_squared(p, p) < 1e-24);
+            }
+        }
+    }
+
+    #[test]
     fn segment_box_distance_is_parrys() {
         use parry3d_f64::query;
         use parry3d_f64::shape::Segment;
