@@ -11,7 +11,7 @@ use crate::outln;
 /// Arguments of `reachplan bench cad`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Subdivision levels: each splits every triangle into four (level 5: 342 016 triangles).
+    /// Subdivision levels: each splits every triangle into four (832 triangles; level 5: 851 968).
     #[arg(long, default_value = "5,6", value_delimiter = ',')]
     levels: Vec<u32>,
     /// Set-cover solver.
