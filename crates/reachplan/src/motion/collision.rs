@@ -1953,22 +1953,17 @@ pub fn segment_triangle_distance(a: DVec3, b: DVec3, t: &Triangle) -> f64 {
     let [p, q, r] = [t.a, t.b, t.c];
     let n = (q - p).cross(r - p);
     let (da, db) = (n.dot(a - p), n.dot(b - p));
-    if da * db <= 0.0 && da != db {
-        // The segment crosses the plane: at a point inside the triangle, they meet.
-        let x = a + (b - a) * (da / (da - db));
-        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
-        if inside {
-            return 0.0;
-        }
+    // Whether `x` projects onto the triangle (along its normal).
+    let inside = |x: DVec3| [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
+    // The segment crosses the plane: at a point inside the triangle, they meet.
+    if da * db <= 0.0 && da != db && inside(a + (b - a) * (da / (da - db))) {
+        return 0.0;
     }
     let edges = [(p, q), (q, r), (r, p)].map(|(u, v)| segment_distance(a, b, u, v));
     // An end whose projection falls outside the triangle is nearest one of its edges, which
     // are no nearer to it than to the whole segment: only ends over the face count.
     let len = n.length();
-    let over_face = |x: DVec3, d: f64| {
-        let inside = [(p, q), (q, r), (r, p)].iter().all(|&(u, v)| (v - u).cross(x - u).dot(n) >= 0.0);
-        if inside && len > 0.0 { d.abs() / len } else { f64::INFINITY }
-    };
+    let over_face = |x: DVec3, d: f64| if inside(x) && len > 0.0 { d.abs() / len } else { f64::INFINITY };
     edges.into_iter().chain([over_face(a, da), over_face(b, db)]).fold(f64::INFINITY, f64::min)
 }
 

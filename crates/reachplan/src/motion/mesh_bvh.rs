@@ -475,15 +475,12 @@ mod tests {
     fn segment_box_distance_is_parrys() {
         use parry3d_f64::query;
         use parry3d_f64::shape::Segment;
+        use rand::{Rng, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
         let (lo, hi) = (DVec3::new(-0.2, 0.1, -0.05), DVec3::new(0.3, 0.4, 0.0));
         let (c, h) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut next = || rng.random_range(-1.0..1.0);
         let mut touching = 0;
         for k in 0..20_000 {
             let a = DVec3::new(next(), next(), next());

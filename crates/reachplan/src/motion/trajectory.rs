@@ -549,20 +549,23 @@ fn plan_leg(
     // A path around obstacles is searched and shortcut from its start: the one searched from
     // the other end, reversed, may be quicker (the legs there and back of one base pose differ
     // by seconds). Both are searched (in parallel); the quicker leg of the two, the first where
-    // they tie.
+    // they tie (or where the paths are the same).
     let (there, back) = rayon::join(
-        || base_path::search(scene, mb, &from, &to, &transit_free).map(|p| along(&p)),
+        || base_path::search(scene, mb, &from, &to, &transit_free),
         || {
             base_path::search(scene, mb, &to, &from, &transit_free).map(|mut p| {
                 p.reverse();
-                along(&p)
+                p
             })
         },
     );
     match (there, back) {
         (None, _) => Leg::NoPath,
-        (Some(leg), Some(other)) if other.rank() < leg.rank() => other,
-        (Some(leg), _) => leg,
+        (Some(path), Some(other)) if other != path => {
+            let (leg, other) = rayon::join(|| along(&path), || along(&other));
+            if other.rank() < leg.rank() { other } else { leg }
+        }
+        (Some(path), _) => along(&path),
     }
 }
 

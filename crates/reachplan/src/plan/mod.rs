@@ -602,14 +602,18 @@ fn clearances(
             })
             .collect()
     };
+    // Every sample takes the value of its first twin.
+    let mirror = |at: &mut [Clearance]| {
+        for k in 0..of.len() {
+            at[k] = at[of[k]];
+        }
+    };
     let at_all = |cap: f64| {
         let mut at = vec![Clearance::CAP; of.len()];
         for (&k, c) in distinct.iter().zip(measure(&distinct, cap)) {
             at[k] = c;
         }
-        for k in 0..of.len() {
-            at[k] = at[of[k]];
-        }
+        mirror(&mut at);
         let smallest = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
         (at, smallest)
     };
@@ -659,20 +663,15 @@ fn clearances(
             return Clearances { at_samples, between_samples: smallest };
         }
         // Their capped ends measured in full, and every interval either touches recomputed.
-        let mut ends: Vec<usize> = redo
-            .iter()
-            .flat_map(|&k| [of[k], of[k + 1]])
-            .filter(|&d| !exact[d] && at[d].scene_m >= near)
-            .collect();
+        let mut ends: Vec<usize> =
+            redo.iter().flat_map(|&k| [of[k], of[k + 1]]).filter(|&d| capped(&at, &exact, d)).collect();
         ends.sort_unstable();
         ends.dedup();
         for (&d, c) in ends.iter().zip(measure(&ends, full)) {
             at[d] = c;
             exact[d] = true;
         }
-        for k in 0..of.len() {
-            at[k] = at[of[k]];
-        }
+        mirror(&mut at);
         for &k in &redo {
             cap_of[k] = full;
         }
