@@ -21,6 +21,13 @@ fn wing_model(robot: &Robot) -> CollisionModel {
     CollisionModel::new(robot, &scenarios::wing_scene(), CollisionParams::default()).unwrap()
 }
 
+/// The wing scene's model without its workpiece (the table alone).
+fn bare_wing_model(robot: &Robot) -> CollisionModel {
+    let mut bare = scenarios::wing_scene();
+    bare.workpiece = None;
+    CollisionModel::new(robot, &bare, CollisionParams::default()).unwrap()
+}
+
 fn deg(q: [f64; 6]) -> Joints {
     reachplan::robot::Joints::from(q.map(f64::to_radians))
 }
@@ -856,9 +863,7 @@ fn a_robot_file_tool_takes_boxes_cylinders_and_spheres() {
 fn is_free_answers_as_collides_for_every_turn_and_keeps_models_apart() {
     let r = robot();
     let with = wing_model(&r);
-    let mut bare = scenarios::wing_scene();
-    bare.workpiece = None;
-    let without = CollisionModel::new(&r, &bare, CollisionParams::default()).unwrap();
+    let without = bare_wing_model(&r);
     // The default wing plan's first base pose (its footprint clear of the table).
     let base = BasePose::new(-0.81, 0.31, -0.056);
     let task = scenarios::wing();
@@ -897,9 +902,7 @@ fn is_free_answers_as_collides_for_every_turn_and_keeps_models_apart() {
 fn collides_answers_as_a_fresh_thread_whatever_was_asked_before() {
     let r = robot();
     let with = wing_model(&r);
-    let mut bare = scenarios::wing_scene();
-    bare.workpiece = None;
-    let without = CollisionModel::new(&r, &bare, CollisionParams::default()).unwrap();
+    let without = bare_wing_model(&r);
     let bases =
         [BasePose::new(-0.81, 0.31, -0.056), BasePose::new(-0.9, 0.2, 0.1), BasePose::new(0.0, -2.0, 1.57)];
     let qs = reachplan::robot::random_joints(&r.arm, 120, 3);
