@@ -582,9 +582,12 @@ pub fn assert_nearest_is_the_nearest_of_all(
 
 #[test]
 fn the_nearest_solution_of_the_opw_and_ur_closed_forms_is_the_nearest_of_all() {
-    let vs = reachplan::robot::presets::arm("vs087").unwrap();
-    assert_eq!(vs.ik.kind(), "opw");
-    assert_nearest_is_the_nearest_of_all(&vs.ik, &vs.chain, &vs, 11);
+    // The OPW nearest comes from the bare closed form, the solutions from the crate's.
+    for name in ["vs087", "kr6r900sixx", "irb2400"] {
+        let arm = reachplan::robot::presets::arm(name).unwrap();
+        assert_eq!(arm.ik.kind(), "opw");
+        assert_nearest_is_the_nearest_of_all(&arm.ik, &arm.chain, &arm, 11);
+    }
     for arm in ur_arms() {
         assert_eq!(arm.ik.kind(), "ur");
         assert_nearest_is_the_nearest_of_all(&arm.ik, &arm.chain, &arm, 12);

@@ -9,6 +9,16 @@ pub trait JointPath {
     fn length(&self) -> f64;
     /// `(q, q′, q″)` at `s`.
     fn eval(&self, s: f64) -> (Joints, Joints, Joints);
+    /// `(q′, q″)` at `s`: those of [`JointPath::eval`].
+    fn derivatives(&self, s: f64) -> (Joints, Joints) {
+        let (_, d1, d2) = self.eval(s);
+        (d1, d2)
+    }
+    /// Where the path is a straight line at constant speed, its `q′`: then [`JointPath::eval`]
+    /// gives that `q′` and a zero `q″` at every `s`.
+    fn straight(&self) -> Option<Joints> {
+        None
+    }
 }
 
 /// A C² cubic spline through waypoints at given knots, per coordinate (`N` of them), with
@@ -80,21 +90,51 @@ impl<const N: usize> CubicSpline<N> {
         self.knots.iter().map(|k| k - self.knots[0])
     }
 
-    /// `(c, c′, c″)` at `s ∈ [0, span]`.
-    pub fn evaluate(&self, s: f64) -> ([f64; N], [f64; N], [f64; N]) {
+    /// The segment holding `s ∈ [0, span]` and `s`'s offset into it.
+    fn segment(&self, s: f64) -> (usize, f64) {
         let s = s + self.knots[0];
         let i = self.knots.partition_point(|k| *k <= s).saturating_sub(1).min(self.coeffs.len() - 1);
-        let t = s - self.knots[i];
+        (i, s - self.knots[i])
+    }
+
+    /// `(c, c′, c″)` at `s ∈ [0, span]`.
+    pub fn evaluate(&self, s: f64) -> ([f64; N], [f64; N], [f64; N]) {
+        let (i, t) = self.segment(s);
         let mut q = [0.0; N];
+        for (j, q) in q.iter_mut().enumerate().take(self.dims) {
+            let [a, b, c, d] = self.coeffs[i][j];
+            *q = a + t * (b + t * (c + t * d));
+        }
+        let (dq, ddq) = self.derivatives_in(i, t);
+        (q, dq, ddq)
+    }
+
+    /// `(c′, c″)` at `s ∈ [0, span]`: those of [`CubicSpline::evaluate`].
+    pub fn derivatives(&self, s: f64) -> ([f64; N], [f64; N]) {
+        let (i, t) = self.segment(s);
+        self.derivatives_in(i, t)
+    }
+
+    /// `(c′, c″)` at `t` into segment `i`.
+    fn derivatives_in(&self, i: usize, t: f64) -> ([f64; N], [f64; N]) {
         let mut dq = [0.0; N];
         let mut ddq = [0.0; N];
         for j in 0..self.dims {
-            let [a, b, c, d] = self.coeffs[i][j];
-            q[j] = a + t * (b + t * (c + t * d));
+            let [_, b, c, d] = self.coeffs[i][j];
             dq[j] = b + t * (2.0 * c + 3.0 * d * t);
             ddq[j] = 2.0 * c + 6.0 * d * t;
         }
-        (q, dq, ddq)
+        (dq, ddq)
+    }
+
+    /// The constant `c′` of a spline that is a straight line at constant speed (every
+    /// segment's quadratic and cubic coefficients zero, its linear ones equal), or `None`.
+    pub fn straight(&self) -> Option<[f64; N]> {
+        let first = self.coeffs.first()?;
+        let line = self.coeffs.iter().all(|seg| {
+            (0..self.dims).all(|j| seg[j][2] == 0.0 && seg[j][3] == 0.0 && seg[j][1] == first[j][1])
+        });
+        line.then(|| std::array::from_fn(|j| if j < self.dims { first[j][1] } else { 0.0 }))
     }
 }
 
@@ -201,6 +241,16 @@ impl JointPath for JointSpline {
         let (q, dq, ddq) = self.spline.evaluate(s);
         let cut = |v: [f64; MAX_JOINTS]| Joints::from_slice(&v[..self.dof]);
         (cut(q), cut(dq), cut(ddq))
+    }
+
+    fn derivatives(&self, s: f64) -> (Joints, Joints) {
+        let (dq, ddq) = self.spline.derivatives(s);
+        let cut = |v: [f64; MAX_JOINTS]| Joints::from_slice(&v[..self.dof]);
+        (cut(dq), cut(ddq))
+    }
+
+    fn straight(&self) -> Option<Joints> {
+        self.spline.straight().map(|d| Joints::from_slice(&d[..self.dof]))
     }
 }
 

@@ -22,6 +22,7 @@
 
 use super::spline::JointPath;
 use crate::error::{Error, Result};
+use crate::robot::Joints;
 
 /// A parameterisation of a path by time.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,35 +205,45 @@ struct Point {
 const X_CAP: f64 = 1e12;
 
 /// The interval of `x ∈ [0, x_max]` with an admissible `u` that lands in `[lo, hi]` after a step
-/// of `2·delta·u`; `None` if empty.
-fn controllable(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+/// of `2·delta·u`; `None` if empty. Its ends are among `0`, `x_max` and the crossings of a lower
+/// with an upper line (`crossings` is scratch space for them): the smallest and the largest of
+/// those where the lines leave a gap (to within 1e-9 relative).
+fn controllable(p: &Point, delta: f64, lo: f64, hi: f64, crossings: &mut Vec<f64>) -> Option<(f64, f64)> {
     let k = 1.0 / (2.0 * delta);
-    let mut lower = p.lower.clone();
-    let mut upper = p.upper.clone();
-    lower.push(Line { a: lo * k, b: -k });
-    upper.push(Line { a: hi * k, b: -k });
-    let gap = |x: f64| {
-        let l = lower.iter().map(|l| l.at(x)).fold(f64::NEG_INFINITY, f64::max);
-        let u = upper.iter().map(|l| l.at(x)).fold(f64::INFINITY, f64::min);
-        u - l
+    let (lowest, highest) = (Line { a: lo * k, b: -k }, Line { a: hi * k, b: -k });
+    let lower = || p.lower.iter().chain(std::iter::once(&lowest));
+    let upper = || p.upper.iter().chain(std::iter::once(&highest));
+    let tol = 1e-9;
+    let feasible = |x: f64| {
+        let l = lower().map(|l| l.at(x)).fold(f64::NEG_INFINITY, f64::max);
+        let u = upper().map(|l| l.at(x)).fold(f64::INFINITY, f64::min);
+        u - l >= -tol * (1.0 + x.abs())
     };
-    let mut candidates = vec![0.0, p.x_max];
-    for l in &lower {
-        for u in &upper {
+    // Every crossing lies strictly between 0 and x_max: those two are asked first, the crossings
+    // only for the ends they do not settle (nearest that end first).
+    let (at_zero, at_max) = (feasible(0.0), feasible(p.x_max));
+    if at_zero && at_max {
+        return Some((0.0, p.x_max));
+    }
+    crossings.clear();
+    for l in lower() {
+        for u in upper() {
             let db = l.b - u.b;
             if db.abs() > 1e-300 {
                 let x = (u.a - l.a) / db;
                 if x > 0.0 && x < p.x_max {
-                    candidates.push(x);
+                    crossings.push(x);
                 }
             }
         }
     }
-    let tol = 1e-9;
-    let feasible: Vec<f64> = candidates.into_iter().filter(|&x| gap(x) >= -tol * (1.0 + x.abs())).collect();
-    let a = feasible.iter().copied().fold(f64::INFINITY, f64::min);
-    let b = feasible.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (a <= b).then_some((a, b))
+    crossings.sort_unstable_by(f64::total_cmp);
+    let a = if at_zero { Some(0.0) } else { crossings.iter().copied().find(|&x| feasible(x)) };
+    let b = if at_max { Some(p.x_max) } else { crossings.iter().rev().copied().find(|&x| feasible(x)) };
+    match (a.or(at_max.then_some(p.x_max)), b.or(at_zero.then_some(0.0))) {
+        (Some(a), Some(b)) if a <= b => Some((a, b)),
+        _ => None,
+    }
 }
 
 /// Time-parameterises `path` from rest to rest on `grid_points` uniform grid points (≥ 2).
@@ -265,8 +276,7 @@ pub fn parameterise_with_speed(
         return Err(Error::param("speed", format!("must be > 0, got {v}")));
     }
     check_limits(velocity.iter().chain(acceleration))?;
-    let tp = parameterise_constrained(path.length(), grid_points, |s| {
-        let (_, dq, ddq) = path.eval(s);
+    let constraints = |dq: &Joints, ddq: &Joints| {
         let mut c = Constraints::default();
         for j in 0..dq.len() {
             c.coordinate(dq[j], ddq[j], velocity[j], acceleration[j]);
@@ -275,6 +285,15 @@ pub fn parameterise_with_speed(
             c.speed(v * v);
         }
         c
+    };
+    // A straight line has the same constraints everywhere.
+    let line = path.straight().map(|dq| constraints(&dq, &Joints::zeros(dq.len())));
+    let tp = parameterise_constrained(path.length(), grid_points, |s| match &line {
+        Some(c) => c.clone(),
+        None => {
+            let (dq, ddq) = path.derivatives(s);
+            constraints(&dq, &ddq)
+        }
     })?;
     let load = peak_load(path, &tp, velocity, acceleration);
     Ok(tp.held_to(load))
@@ -290,8 +309,21 @@ pub fn peak_load(
     acceleration: &[f64],
 ) -> (f64, f64) {
     let (mut pv, mut pa) = (0.0f64, 0.0f64);
+    if let Some(d1) = path.straight() {
+        // With q″ = 0 a joint's load is |q′ṡ| / v and |q′s̈| / a, which grow with |ṡ| and |s̈|
+        // (so do their rounded values): the largest measured are those at the largest |ṡ| and
+        // |s̈| measured, bit for bit.
+        let (sd, sdd) = tp
+            .measured_points()
+            .fold((0.0f64, 0.0f64), |(v, a), (_, sd, sdd)| (v.max(sd.abs()), a.max(sdd.abs())));
+        for j in 0..d1.len() {
+            pv = pv.max((d1[j] * sd).abs() / velocity[j]);
+            pa = pa.max((d1[j] * sdd).abs() / acceleration[j]);
+        }
+        return (pv, pa);
+    }
     for (s, sd, sdd) in tp.measured_points() {
-        let (_, d1, d2) = path.eval(s);
+        let (d1, d2) = path.derivatives(s);
         for j in 0..d1.len() {
             pv = pv.max((d1[j] * sd).abs() / velocity[j]);
             pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / acceleration[j]);
@@ -340,10 +372,11 @@ pub fn parameterise_constrained(
         .collect();
     // Backward pass: controllable sets, ending at rest.
     let mut k = vec![(0.0, 0.0); n + 1];
+    let mut crossings = Vec::new();
     for i in (0..n).rev() {
         let (lo, hi) = k[i + 1];
         let delta = grid[i + 1] - grid[i];
-        k[i] = controllable(&points[i], delta, lo, hi).ok_or_else(|| {
+        k[i] = controllable(&points[i], delta, lo, hi, &mut crossings).ok_or_else(|| {
             Error::param(
                 "path",
                 format!("not time-parameterisable: no admissible velocity at s = {:.4}", grid[i]),
@@ -472,6 +505,54 @@ mod tests {
         let (v, a) = peak_load(&path, &p, &vel, &acc);
         assert!(v <= 1.0 && a <= 1.0, "{v} {a}");
         assert!(p.duration() > raw.duration());
+    }
+
+    /// A path that hides its straightness: measured point by point.
+    struct Curved<'a>(&'a JointSpline);
+
+    impl JointPath for Curved<'_> {
+        fn length(&self) -> f64 {
+            self.0.length()
+        }
+        fn eval(&self, s: f64) -> (Joints, Joints, Joints) {
+            self.0.eval(s)
+        }
+    }
+
+    #[test]
+    fn a_straight_line_is_timed_and_measured_as_point_by_point_to_the_bit() {
+        // Lines of several joints under limits that bind in turn: the constraints computed once
+        // and the load from the largest ṡ and s̈ are those of every grid and measured point.
+        for (k, (to, feed)) in [
+            ([1.0, -0.4, 0.2, 2.5, -1.0, 3.0], None),
+            ([0.01, 0.0, -0.002, 0.0, 0.3, 0.0], Some(0.05)),
+            ([-2.0, 1.5, 1.0, 0.0, 0.0, -0.5], Some(0.4)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let path = JointSpline::uniform(&[[0.1; 6].into(), to.into()]).unwrap();
+            assert!(path.straight().is_some() && Curved(&path).straight().is_none());
+            let (vel, acc) = ([0.5, 0.7, 1.1, 2.0, 0.9, 3.0], [1.0, 2.0, 0.5, 4.0, 1.5, 6.0]);
+            for grid in [2, 7, 100] {
+                let line = parameterise_with_speed(&path, &vel, &acc, grid, feed).unwrap();
+                let points = parameterise_with_speed(&Curved(&path), &vel, &acc, grid, feed).unwrap();
+                assert_eq!(line, points, "case {k}, {grid} grid points");
+                let (a, b) =
+                    (peak_load(&path, &line, &vel, &acc), peak_load(&Curved(&path), &line, &vel, &acc));
+                assert_eq!(a.0.to_bits(), b.0.to_bits(), "case {k}: velocity load {} against {}", a.0, b.0);
+                assert_eq!(
+                    a.1.to_bits(),
+                    b.1.to_bits(),
+                    "case {k}: acceleration load {} against {}",
+                    a.1,
+                    b.1
+                );
+            }
+        }
+        // A spline through three points on a line is not straight (its speed varies).
+        let bent = JointSpline::new(&[0.0, 0.2, 1.0], &[[0.0; 6].into(), [0.5; 6].into(), [1.0; 6].into()]);
+        assert!(bent.unwrap().straight().is_none());
     }
 
     #[test]

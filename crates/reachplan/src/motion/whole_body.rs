@@ -185,7 +185,7 @@ impl BodyPath {
         )?;
         let side = limits.linear_acceleration_m_s2 * (PI / ACCELERATION_POLYGON_SIDES as f64).cos();
         let tp = topp::parameterise_constrained(self.length(), grid_points, |s| {
-            let (_, d1, d2) = self.spline.evaluate(s);
+            let (d1, d2) = self.spline.derivatives(s);
             let mut c = Constraints::default();
             for i in 0..3 + self.dof {
                 c.coordinate(d1[i], d2[i], v_lim[i], a_lim[i]);
@@ -221,7 +221,7 @@ impl BodyPath {
         let (v_lim, a_lim) = coordinate_limits(velocity, acceleration, limits);
         let (mut pv, mut pa) = (0.0f64, 0.0f64);
         for (s, sd, sdd) in tp.measured_points() {
-            let (_, d1, d2) = self.spline.evaluate(s);
+            let (d1, d2) = self.spline.derivatives(s);
             let vel: [f64; BODY] = std::array::from_fn(|i| d1[i] * sd);
             let acc: [f64; BODY] = std::array::from_fn(|i| d1[i] * sdd + d2[i] * sd * sd);
             for i in 0..3 + self.dof {

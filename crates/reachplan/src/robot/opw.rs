@@ -334,7 +334,16 @@ impl IkSolver for OpwIk {
     }
 
     fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
-        nearest_branch(chain, tip, self.branches(tip), (self.model_error <= EXACT, f64::INFINITY), near)
+        // The nearest is one branch, checked on the chain: the closed form's eight need no check
+        // of their own.
+        let f = self.pre_inv * *tip * self.post_inv;
+        if !f.translation.is_finite() || !f.rotation.is_finite() {
+            return None;
+        }
+        let rot = DMat3::from_quat(f.rotation);
+        let mut raw = Vec::with_capacity(8);
+        self.lean_branches(&rot, f.translation - rot.z_axis * self.params.c4, |q| raw.push(q));
+        nearest_branch(chain, tip, raw, (self.model_error <= EXACT, f64::INFINITY), near)
     }
 }
 
