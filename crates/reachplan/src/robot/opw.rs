@@ -326,24 +326,33 @@ fn base_frame(chain: &SerialChain) -> Result<Iso3, String> {
 impl IkSolver for OpwIk {
     fn solve(&self, chain: &SerialChain, tip: &Iso3) -> Vec<Joints> {
         // Distinct branches expand into distinct joint vectors, so only the (at most 8) branches
-        // need deduplicating (the crate repeats some at singularities); each is checked on the
-        // chain itself and polished where the model or the closed form falls short.
+        // need deduplicating; each is checked on the chain itself and polished where the model
+        // or the closed form falls short.
         let branches =
-            verified_branches(chain, tip, self.branches(tip), self.model_error <= EXACT, f64::INFINITY);
+            verified_branches(chain, tip, self.closed_form(tip), self.model_error <= EXACT, f64::INFINITY);
         with_turns(chain, &branches)
     }
 
     fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
-        // The nearest is one branch, checked on the chain: the closed form's eight need no check
-        // of their own.
+        nearest_branch(chain, tip, self.closed_form(tip), (self.model_error <= EXACT, f64::INFINITY), near)
+    }
+}
+
+impl OpwIk {
+    /// The closed form's branches at a chain tip pose ([`OpwIk::lean_branches`]), wrapped to
+    /// (−π, π]: the IK answers check them on the chain, so the crate's own check of each
+    /// ([`OpwIk::branches`]) is not repeated.
+    fn closed_form(&self, tip: &Iso3) -> Vec<Joints> {
         let f = self.pre_inv * *tip * self.post_inv;
         if !f.translation.is_finite() || !f.rotation.is_finite() {
-            return None;
+            return Vec::new();
         }
         let rot = DMat3::from_quat(f.rotation);
         let mut raw = Vec::with_capacity(8);
-        self.lean_branches(&rot, f.translation - rot.z_axis * self.params.c4, |q| raw.push(q));
-        nearest_branch(chain, tip, raw, (self.model_error <= EXACT, f64::INFINITY), near)
+        self.lean_branches(&rot, f.translation - rot.z_axis * self.params.c4, |q| {
+            raw.push(q.map(wrap_angle))
+        });
+        raw
     }
 }
 
