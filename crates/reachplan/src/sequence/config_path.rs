@@ -115,9 +115,18 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
     let mut edges = 0usize;
     for w in scaled.windows(2) {
         let (prev, next) = (&w[0], &w[1]);
+        // The predecessors cheapest first: an edge costs ≥ 0, so once a predecessor's own cost
+        // exceeds the best path found, none after it can do better (the answer, ties to the
+        // lowest index included, is that of asking every predecessor).
+        let mut by_cost: Vec<u32> = (0..prev.len() as u32).collect();
+        by_cost.sort_unstable_by(|&a, &b| cost[a as usize].total_cmp(&cost[b as usize]).then(a.cmp(&b)));
         let relax = |q: &Joints| {
             let (mut best, mut arg) = (f64::INFINITY, 0u32);
-            for (i, r) in prev.iter().enumerate() {
+            for &i in &by_cost {
+                let (r, c) = (&prev[i as usize], cost[i as usize]);
+                if c > best {
+                    break;
+                }
                 let d = match norm {
                     Norm::Linf => {
                         let mut m = 0.0f64;
@@ -129,10 +138,10 @@ pub fn shortest_path(layers: &[Vec<Joints>], metric: &JointMetric) -> Option<Con
                     Norm::L2 => (0..q.len()).map(|j| (r[j] - q[j]).powi(2)).sum::<f64>().sqrt(),
                     Norm::Metric => metric.cost(r, q),
                 };
-                let v = cost[i] + d;
-                if v < best {
+                let v = c + d;
+                if v < best || (v == best && i < arg) {
                     best = v;
-                    arg = i as u32;
+                    arg = i;
                 }
             }
             (best, arg)
@@ -176,6 +185,73 @@ mod tests {
         assert!((p.cost - 4.0).abs() < 1e-12);
         assert_eq!(p.edges, 2 + 4 + 2);
         assert!(shortest_path(&[vec![q(0.0)], vec![]], &m).is_none());
+    }
+
+    #[test]
+    fn asks_every_predecessor_in_effect_ties_to_the_lowest_index() {
+        // The dynamic programme asking every predecessor in index order, as written plainly:
+        // the pruned one gives the same choices and costs to the bit, on layers with repeated
+        // configurations (ties) and for each metric.
+        use rand::{Rng, SeedableRng};
+        let plain = |layers: &[Vec<Joints>], m: &JointMetric| {
+            let mut cost = vec![0.0; layers[0].len()];
+            let mut parents: Vec<Vec<usize>> = vec![Vec::new()];
+            for w in layers.windows(2) {
+                let relaxed: Vec<(f64, usize)> = w[1]
+                    .iter()
+                    .map(|q| {
+                        let (mut best, mut arg) = (f64::INFINITY, 0);
+                        for (i, r) in w[0].iter().enumerate() {
+                            let v = cost[i] + m.cost(r, q);
+                            if v < best {
+                                (best, arg) = (v, i);
+                            }
+                        }
+                        (best, arg)
+                    })
+                    .collect();
+                cost = relaxed.iter().map(|r| r.0).collect();
+                parents.push(relaxed.iter().map(|r| r.1).collect());
+            }
+            let mut k = (0..cost.len()).fold(0, |b, i| if cost[i] < cost[b] { i } else { b });
+            let total = cost[k];
+            let mut choice = vec![0; layers.len()];
+            for l in (0..layers.len()).rev() {
+                choice[l] = k;
+                if l > 0 {
+                    k = parents[l][k];
+                }
+            }
+            (choice, total)
+        };
+        let v = Joints::from([1.0, 0.8, 1.2, 2.0, 2.0, 3.0]);
+        let metrics = [
+            JointMetric::MaxTime { velocity: v },
+            JointMetric::WeightedEuclidean { weights: Joints::from([1.0, 2.0, 0.5, 1.0, 1.0, 3.0]) },
+            JointMetric::RestToRest { velocity: v, acceleration: Joints::from([1.0; 6]) },
+        ];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for round in 0..60 {
+            // Few distinct values, so that many paths tie.
+            let layers: Vec<Vec<Joints>> = (0..6)
+                .map(|_| {
+                    (0..rng.random_range(1..30))
+                        .map(|_| Joints::from_fn(6, |_| f64::from(rng.random_range(-2i32..=2)) * 0.5))
+                        .collect()
+                })
+                .collect();
+            for m in &metrics {
+                let p = shortest_path(&layers, m).unwrap();
+                let (choice, total) = plain(&layers, m);
+                assert_eq!(p.choice, choice, "round {round}");
+                // Max-time and weighted Euclidean scale the joints once (the last digits differ
+                // from `cost`'s); rest-to-rest is `cost` itself.
+                match m {
+                    JointMetric::RestToRest { .. } => assert_eq!(p.cost.to_bits(), total.to_bits()),
+                    _ => assert!((p.cost - total).abs() < 1e-12, "round {round}: {} against {total}", p.cost),
+                }
+            }
+        }
     }
 
     #[test]
