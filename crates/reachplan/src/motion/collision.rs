@@ -510,28 +510,12 @@ impl Placed {
 }
 
 /// Shapes placed for one call: on the stack for up to 16 shapes.
-struct Buf {
-    small: [Placed; 16],
-    big: Vec<Placed>,
-    n: usize,
-}
+type Buf = smallvec::SmallVec<[Placed; 16]>;
 
-impl Buf {
-    #[inline]
-    fn new(n: usize) -> Self {
-        let big = if n > 16 { vec![Placed::default(); n] } else { Vec::new() };
-        Buf { small: [Placed::default(); 16], big, n }
-    }
-
-    #[inline]
-    fn as_slice(&self) -> &[Placed] {
-        if self.n > 16 { &self.big } else { &self.small[..self.n] }
-    }
-
-    #[inline]
-    fn as_mut_slice(&mut self) -> &mut [Placed] {
-        if self.n > 16 { &mut self.big } else { &mut self.small[..self.n] }
-    }
+/// `n` shapes to be placed.
+#[inline]
+fn buf(n: usize) -> Buf {
+    Buf::from_elem(Placed::default(), n)
 }
 
 /// The number of random configurations the self-collision matrix is sampled at.
@@ -1039,7 +1023,7 @@ impl CollisionModel {
 
     /// The robot's shapes (margin included) in the frame `frame · arm root`.
     fn place(&self, q: &Joints, frame: &Iso3) -> Buf {
-        let mut out = Buf::new(self.shapes.len());
+        let mut out = buf(self.shapes.len());
         self.place_into(q, frame, out.as_mut_slice());
         out
     }
@@ -1170,10 +1154,19 @@ impl CollisionModel {
         let key: LocalKey = (self.id, q.len(), std::array::from_fn(|i| q.get(i).map_or(0, |v| v.to_bits())));
         LAST_LOCAL.with(|cell| {
             let mut last = cell.borrow_mut();
-            if last.as_ref().is_none_or(|(k, _, _)| *k != key) {
-                let local = self.place(q, &self.mount);
-                let internal = self.internal_contact(local.as_slice());
-                *last = Some((key, local, internal));
+            match last.as_mut() {
+                Some((k, _, _)) if *k == key => {}
+                // Placed again where the last ones were (the key holds the model, so the count).
+                Some((k, local, internal)) if local.len() == self.shapes.len() => {
+                    self.place_into(q, &self.mount, local.as_mut_slice());
+                    *internal = self.internal_contact(local.as_slice());
+                    *k = key;
+                }
+                _ => {
+                    let local = self.place(q, &self.mount);
+                    let internal = self.internal_contact(local.as_slice());
+                    *last = Some((key, local, internal));
+                }
             }
             let (_, local, internal) = last.as_ref().expect("just placed");
             if internal.is_some() {
@@ -1232,7 +1225,7 @@ impl CollisionModel {
         let base_iso = base.iso();
         let n = self.shapes.len();
         // Scene tests in the world frame.
-        let mut world = Buf::new(n);
+        let mut world = buf(n);
         let world = world.as_mut_slice();
         let mut all = Aabb::EMPTY;
         for i in 0..n {
@@ -1391,7 +1384,7 @@ impl CollisionModel {
         // Scene, in the world frame.
         let base_iso = base.iso();
         let n = self.shapes.len();
-        let mut world = Buf::new(n);
+        let mut world = buf(n);
         let world = world.as_mut_slice();
         for i in 0..n {
             world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
