@@ -321,13 +321,28 @@ fn a_non_opw_urdf_claimed_as_opw_is_refused() {
     assert_eq!(f.build("ur.toml", std::path::Path::new(".")).unwrap().arm.ik.kind(), "ur");
 }
 
+/// The lean closed form (every OPW IK answer comes from it) against the crate's solver: the same
+/// solutions at random poses; at the wrist singularity and beside it, where the crate picks its
+/// own split of q4 + q6 (and beside it adds one), every arm branch of the crate's.
 #[test]
 fn lean_opw_branches_agree_with_the_full_solver() {
     use reachplan::robot::{turn_within, wrap_angle};
+    // Each joint within `tol` rad (a whole turn apart counts as the same).
+    let close =
+        |a: &Joints, b: &Joints, tol: f64| a.iter().zip(b.iter()).all(|(x, y)| wrap_angle(x - y).abs() < tol);
+    let within = |a: &[Joints], b: &[Joints], tol: f64| a.iter().all(|q| b.iter().any(|p| close(q, p, tol)));
     for name in ["vs087", "kr6r900sixx", "irb2400"] {
         let arm = presets::arm(name).unwrap();
         let IkBackend::Opw(ik) = &arm.ik else { unreachable!() };
         let limits = arm.limits();
+        let in_limits = |q: &Joints| q.iter().zip(&limits).all(|(v, l)| turn_within(*v, *l));
+        // The crate's own solver, within the limits, wrapped and deduplicated.
+        let crate_solutions = |pose: &Iso3| {
+            let mut v: Vec<Joints> =
+                ik.branches(pose).into_iter().filter(|q| in_limits(q)).map(|q| q.map(wrap_angle)).collect();
+            reachplan::robot::dedup_solutions(&mut v);
+            v
+        };
         let mut same_count = 0;
         let poses = reachplan::robot::random_reachable_poses(&arm, 2000, 77);
         for pose in &poses {
@@ -335,7 +350,7 @@ fn lean_opw_branches_agree_with_the_full_solver() {
             let wrist = flange.translation - ik.params().c4 * flange.z_axis();
             let mut lean = Vec::new();
             ik.lean_branches(&flange.matrix(), wrist, |q| {
-                if q.iter().zip(&limits).all(|(v, l)| turn_within(*v, *l)) {
+                if in_limits(&q) {
                     lean.push(q.map(wrap_angle));
                 }
             });
@@ -343,18 +358,39 @@ fn lean_opw_branches_agree_with_the_full_solver() {
                 let (dp, dr) = arm.fk(q).distance(pose);
                 assert!(dp < 1e-9 && dr < 1e-9, "{name}: lean branch {q:?} off by {dp:.1e} / {dr:.1e}");
             }
-            let mut full: Vec<Joints> = arm.ik(pose).iter().map(|q| q.map(wrap_angle)).collect();
-            reachplan::robot::dedup_solutions(&mut full);
             reachplan::robot::dedup_solutions(&mut lean);
-            if full.len() == lean.len() {
+            let full = crate_solutions(pose);
+            if full.len() == lean.len() && within(&full, &lean, 1e-9) && within(&lean, &full, 1e-9) {
                 same_count += 1;
             }
         }
-        assert!(
-            same_count * 1000 >= poses.len() * 995,
-            "{name}: branch counts agree on {same_count}/{}",
-            poses.len()
-        );
+        assert_eq!(same_count, poses.len(), "{name}: the same solutions on {same_count}/{}", poses.len());
+        for (k, mut q) in reachplan::robot::random_joints(&arm, 200, 78).into_iter().enumerate() {
+            q[4] = [0.0, 1e-9, -1e-6, 1e-4][k % 4];
+            let pose = arm.fk(&q);
+            let answers = arm.ik(&pose);
+            assert!(!answers.is_empty(), "{name}: no answer at {q:?}");
+            for a in &answers {
+                let (dp, dr) = arm.fk(a).distance(&pose);
+                assert!(dp < 1e-9 && dr < 1e-9, "{name}: {a:?} off by {dp:.1e} / {dr:.1e} at {q:?}");
+            }
+            let mut ours: Vec<Joints> = answers.iter().map(|q| q.map(wrap_angle)).collect();
+            reachplan::robot::dedup_solutions(&mut ours);
+            let theirs = crate_solutions(&pose);
+            if q[4].abs() >= 1e-4 {
+                assert!(within(&ours, &theirs, 1e-6) && within(&theirs, &ours, 1e-6), "{name}: at {q:?}");
+                continue;
+            }
+            let same_arm = |a: &Joints, b: &Joints| (0..3).all(|j| wrap_angle(a[j] - b[j]).abs() < 1e-6);
+            for c in &theirs {
+                let found = if c[4].abs() > 1e-3 {
+                    ours.iter().any(|o| close(o, c, 1e-6))
+                } else {
+                    ours.iter().any(|o| same_arm(o, c))
+                };
+                assert!(found, "{name}: the crate's {c:?} is not among {ours:?}");
+            }
+        }
     }
 }
 
