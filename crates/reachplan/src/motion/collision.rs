@@ -1304,9 +1304,12 @@ impl CollisionModel {
                             let apart = |n: &Node| {
                                 node_gap(n, shape.as_ref(), &pose, &own, p.r, NEAR_SLACK_M) >= NEAR_SLACK_M
                             };
+                            // A triangle outside the shape's extents along its own axes
+                            // misses it; GJK for the others.
                             mesh_near_capsule(&p, mesh, apart, |t| {
-                                query::intersection_test(&Pose::IDENTITY, t, &pose, shape.as_ref())
-                                    .unwrap_or(true)
+                                own_gap(&own, t) < NEAR_SLACK_M
+                                    && query::intersection_test(&Pose::IDENTITY, t, &pose, shape.as_ref())
+                                        .unwrap_or(true)
                             })
                         }
                     };
@@ -1782,7 +1785,10 @@ fn own_extents(p: &Placed, shape: &dyn ParryShape) -> [(DVec3, f64, f64); 3] {
 /// axes with its extents along them, [`own_extents`]) and the triangles of node `n`, proved
 /// `enough` or more where it is: by projections on the node's axes and the shape's, then (a
 /// node over [`GJK_NODE_TRIANGLES`] or more) by GJK on the node's oriented box. A node larger
-/// than `size` (the shape's enclosing radius) is left to its children: 0.
+/// than `size` (the shape's enclosing radius) is measured on the shape's axes alone (its
+/// support points seldom separate it; its children are measured in full): the drill housing's
+/// flat face a bit's length above the surface clears the coarse wing's nodes that way, where
+/// the enclosing capsule's round end reaches into them.
 fn node_gap(
     n: &Node,
     shape: &dyn ParryShape,
@@ -1792,7 +1798,10 @@ fn node_gap(
     enough: f64,
 ) -> f64 {
     let b = n.oriented;
-    let Some(sm) = shape.as_support_map().filter(|_| b.radius() <= size) else { return 0.0 };
+    let Some(sm) = shape.as_support_map() else { return 0.0 };
+    if b.radius() > size {
+        return b.separation_along(own, enough);
+    }
     let g = b.separation(|d| sm.support_point(pose, d), own, enough);
     if g >= enough || n.span < GJK_NODE_TRIANGLES {
         return g;
@@ -2064,6 +2073,98 @@ mod tests {
             near += usize::from(scan < rest && scan < CLEARANCE_CAP_M);
         }
         assert!(near > 500, "the workpiece decided only {near} of {} clearances", cases.len());
+    }
+
+    /// Whether the workpiece is hit, the long way: every shape (the bit as the model exempts it)
+    /// against every triangle by parry's intersection test (no node, no bound, no pruning).
+    fn workpiece_contact_by_scan(
+        m: &CollisionModel,
+        base: &BasePose,
+        q: &Joints,
+        hole: Option<&Hole>,
+    ) -> bool {
+        let local = m.place(q, &m.mount);
+        let iso = base.iso();
+        let (mesh, _) = m.mesh.as_ref().expect("a workpiece");
+        let exempt = m.params.tip_exempt_m;
+        local.iter().enumerate().any(|(i, p)| {
+            let mut p = p.moved(&iso, &m.shapes[i].geom);
+            if m.drills(i, &p, hole) {
+                return false;
+            }
+            if exempt > 0.0 && Some(i) == m.tip_holder {
+                let len = (p.b - p.a).length();
+                if exempt >= len {
+                    return false;
+                }
+                p.b = p.a + (p.b - p.a) * ((len - exempt) / len);
+            }
+            mesh.any(
+                |_| true,
+                |t| {
+                    match &m.shapes[i].geom {
+                        Geom::Capsule => query::intersection_test(
+                            &Pose::IDENTITY,
+                            t,
+                            &Pose::IDENTITY,
+                            &Capsule::new(p.a, p.b, p.r),
+                        ),
+                        Geom::Convex { shape, .. } => {
+                            query::intersection_test(&Pose::IDENTITY, t, &p.pose(), shape.as_ref())
+                        }
+                    }
+                    .unwrap_or(true)
+                },
+            )
+        })
+    }
+
+    #[test]
+    fn the_pruned_workpiece_test_is_the_scan_of_every_triangle() {
+        // The tool on the holes' axes from 6 cm out to 2 cm past the surface (at the hole,
+        // drilling it: the housing's flat face a bit's length above the surface), and random
+        // configurations. A contact counts when the model without the workpiece has none.
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let scene = scenarios::wing_scene();
+        let mut bare = scene.clone();
+        bare.workpiece = None;
+        let model = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+        let without = CollisionModel::new(&robot, &bare, CollisionParams::default()).unwrap();
+        let task = scenarios::wing();
+        let mut cases: Vec<(BasePose, Joints, Option<Hole>)> = Vec::new();
+        // The default plan's three base poses.
+        let bases = [(-0.81, 0.31, -3.2f64), (-0.79, -0.59, 24.0), (1.11, -0.10, 180.0)];
+        for base in bases.map(|(x, y, yaw)| BasePose::new(x, y, yaw.to_radians())) {
+            for t in task.targets.iter().step_by(43) {
+                let hole = Hole { point: t.position, direction: t.direction, radius_m: 0.01 };
+                for s in [-0.02, -0.005, 0.0, 0.002, 0.01, 0.03, 0.06] {
+                    let tip = t.position - s * t.direction;
+                    for c in robot.ik_target(&base, tip, t.direction, RollStep::with_samples(6)) {
+                        cases.push((base, c.joints, (s <= 0.0).then_some(hole)));
+                    }
+                }
+            }
+            cases.extend(random_joints(&robot.arm, 300, 8).into_iter().map(|q| (base, q, None)));
+        }
+        let (mut contacts, mut free) = (0, 0);
+        for (base, q, hole) in &cases {
+            if without.collides_at(base, q, hole.as_ref()).is_some() {
+                continue;
+            }
+            let got = model.collides_at(base, q, hole.as_ref());
+            let scan = workpiece_contact_by_scan(&model, base, q, hole.as_ref());
+            assert_eq!(got.is_some(), scan, "{base:?} {q:?} {hole:?}: the model says {got:?}");
+            if scan {
+                contacts += 1;
+            } else {
+                free += 1;
+            }
+        }
+        assert!(
+            contacts > 300 && free > 300,
+            "{contacts} workpiece contacts, {free} free of {}",
+            cases.len()
+        );
     }
 
     #[test]

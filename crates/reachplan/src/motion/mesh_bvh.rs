@@ -107,23 +107,33 @@ impl OrientedBox {
         enough: f64,
     ) -> f64 {
         let axes = self.axes();
-        let mut gap = 0.0f64;
         // The shape's own axes first: no support point to find.
-        let centre = (self.lo + self.hi) * 0.5;
-        let half = (self.hi - self.lo) * 0.5;
-        for &(e, least, most) in more {
-            // The box's extent along `e`.
-            let local = DVec3::new(axes[0].dot(e), axes[1].dot(e), axes[2].dot(e));
-            let (mid, reach) = (centre.dot(local), half.dot(local.abs()));
-            gap = gap.max(mid - reach - most).max(least - (mid + reach));
-            if gap >= enough {
-                return gap;
-            }
+        let mut gap = self.separation_along(more, enough);
+        if gap >= enough {
+            return gap;
         }
         // The normal first: near a surface it is the axis that separates most often.
         for k in [2, 0, 1] {
             let e = axes[k];
             gap = gap.max(self.lo[k] - e.dot(support(e))).max(e.dot(support(-e)) - self.hi[k]);
+            if gap >= enough {
+                return gap;
+            }
+        }
+        gap
+    }
+
+    /// [`OrientedBox::separation`] along the axes of `more` alone (no support point needed).
+    pub fn separation_along(&self, more: &[(DVec3, f64, f64)], enough: f64) -> f64 {
+        let axes = self.axes();
+        let centre = (self.lo + self.hi) * 0.5;
+        let half = (self.hi - self.lo) * 0.5;
+        let mut gap = 0.0f64;
+        for &(e, least, most) in more {
+            // The box's extent along `e`.
+            let local = DVec3::new(axes[0].dot(e), axes[1].dot(e), axes[2].dot(e));
+            let (mid, reach) = (centre.dot(local), half.dot(local.abs()));
+            gap = gap.max(mid - reach - most).max(least - (mid + reach));
             if gap >= enough {
                 return gap;
             }
