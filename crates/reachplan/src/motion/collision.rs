@@ -2012,6 +2012,17 @@ mod tests {
     use crate::robot::{RollStep, presets, random_joints};
     use crate::task::scenarios;
 
+    /// The paper's robot, the wing scene's model and the same scene's without its workpiece.
+    fn wing_models() -> (crate::robot::Robot, CollisionModel, CollisionModel) {
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let scene = scenarios::wing_scene();
+        let mut bare = scene.clone();
+        bare.workpiece = None;
+        let model = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
+        let without = CollisionModel::new(&robot, &bare, CollisionParams::default()).unwrap();
+        (robot, model, without)
+    }
+
     /// The workpiece part of [`CollisionModel::clearance`] the long way: every shape against
     /// every triangle by parry's distance (no closed form, no bound, no pruning).
     fn workpiece_clearance_by_scan(
@@ -2042,12 +2053,7 @@ mod tests {
 
     #[test]
     fn the_pruned_workpiece_clearance_is_the_scan_of_every_triangle() {
-        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
-        let scene = scenarios::wing_scene();
-        let mut bare = scene.clone();
-        bare.workpiece = None;
-        let model = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
-        let without = CollisionModel::new(&robot, &bare, CollisionParams::default()).unwrap();
+        let (robot, model, without) = wing_models();
         // Configurations near the wing: the tool on the holes' axes 0–6 cm out (at the hole
         // itself, drilling it), from a base facing the front; random ones around it.
         let task = scenarios::wing();
@@ -2124,12 +2130,7 @@ mod tests {
         // The tool on the holes' axes from 6 cm out to 2 cm past the surface (at the hole,
         // drilling it: the housing's flat face a bit's length above the surface), and random
         // configurations. A contact counts when the model without the workpiece has none.
-        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
-        let scene = scenarios::wing_scene();
-        let mut bare = scene.clone();
-        bare.workpiece = None;
-        let model = CollisionModel::new(&robot, &scene, CollisionParams::default()).unwrap();
-        let without = CollisionModel::new(&robot, &bare, CollisionParams::default()).unwrap();
+        let (robot, model, without) = wing_models();
         let task = scenarios::wing();
         let mut cases: Vec<(BasePose, Joints, Option<Hole>)> = Vec::new();
         // The default plan's three base poses.
