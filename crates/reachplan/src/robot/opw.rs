@@ -194,7 +194,9 @@ impl OpwIk {
         self.pre * Iso3::new(p.rotation, p.translation) * self.post
     }
 
-    /// The analytic branches, angles as the crate returns them (within (−π, π]), limits ignored.
+    /// The crate's analytic branches, angles as it returns them (within (−π, π]), limits
+    /// ignored: its own solver, with its singularity handling and FK check of each branch (the
+    /// IK answers come from [`OpwIk::lean_branches`]; tests compare the two).
     pub fn branches(&self, tip: &Iso3) -> Vec<Joints> {
         let f = self.pre_inv * *tip * self.post_inv;
         if !f.translation.is_finite() || !f.rotation.is_finite() {

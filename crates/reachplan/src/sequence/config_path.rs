@@ -190,8 +190,8 @@ mod tests {
     #[test]
     fn asks_every_predecessor_in_effect_ties_to_the_lowest_index() {
         // The dynamic programme asking every predecessor in index order, as written plainly:
-        // the pruned one gives the same choices and costs to the bit, on layers with repeated
-        // configurations (ties) and for each metric.
+        // the pruned one gives the same choices on layers with repeated configurations (ties),
+        // for each metric, and for rest-to-rest the same cost to the bit.
         use rand::{Rng, SeedableRng};
         let plain = |layers: &[Vec<Joints>], m: &JointMetric| {
             let mut cost = vec![0.0; layers[0].len()];
