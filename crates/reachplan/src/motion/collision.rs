@@ -1223,15 +1223,9 @@ impl CollisionModel {
         exempt: f64,
     ) -> Option<Contact> {
         let base_iso = base.iso();
-        let n = self.shapes.len();
         // Scene tests in the world frame.
-        let mut world = buf(n);
-        let world = world.as_mut_slice();
-        let mut all = Aabb::EMPTY;
-        for i in 0..n {
-            world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
-            all = all.union(&world[i].aabb);
-        }
+        let world = self.in_world(local, &base_iso);
+        let all = world.iter().fold(Aabb::EMPTY, |all, p| all.union(&p.aabb));
         // The floor stage keeps the footprint as far from the scene.
         let base_world = self.base_in_world(&base_iso, self.params.base_margin_m);
         let reach_scene = all.overlaps(&self.scene_aabb)
@@ -1249,7 +1243,7 @@ impl CollisionModel {
             if !all.overlaps(&ob.aabb) {
                 continue;
             }
-            for (i, p) in world[..n].iter().enumerate() {
+            for (i, p) in world.iter().enumerate() {
                 if p.aabb.overlaps(&ob.aabb) && self.touches_cuboid(i, p, &ob.pose, &ob.shape, false) {
                     return Some(Contact { a: self.shapes[i].body, b: Body::Obstacle(k as u32) });
                 }
@@ -1266,20 +1260,8 @@ impl CollisionModel {
                 return Some(Contact { a: Body::Base, b: Body::Workpiece });
             }
             if all.overlaps(maabb) {
-                for (i, placed) in world[..n].iter().enumerate() {
-                    let mut p = *placed;
-                    if self.drills(i, placed, hole) {
-                        continue;
-                    }
-                    if exempt > 0.0 && Some(i) == self.tip_holder {
-                        // The last tool shape, a capsule, holds the tip at its `b` end.
-                        let len = (p.b - p.a).length();
-                        if exempt >= len {
-                            continue;
-                        }
-                        p.b = p.a + (p.b - p.a) * ((len - exempt) / len);
-                        p.aabb = Aabb::of_capsule(p.a, p.b, p.r);
-                    }
+                for (i, placed) in world.iter().enumerate() {
+                    let Some(p) = self.against_workpiece(i, placed, hole, exempt) else { continue };
                     if !p.aabb.overlaps(maabb) {
                         continue;
                     }
@@ -1387,11 +1369,7 @@ impl CollisionModel {
         // Scene, in the world frame.
         let base_iso = base.iso();
         let n = self.shapes.len();
-        let mut world = buf(n);
-        let world = world.as_mut_slice();
-        for i in 0..n {
-            world[i] = local[i].moved(&base_iso, &self.shapes[i].geom);
-        }
+        let world = self.in_world(local, &base_iso);
         let base_world = self.base_in_world(&base_iso, 0.0);
         for ob in &self.boxes {
             for (i, p) in world.iter().enumerate() {
@@ -1501,6 +1479,31 @@ impl CollisionModel {
         let hi = pts.iter().fold(DVec3::splat(f64::NEG_INFINITY), |a, p| a.max(*p));
         let aabb = Aabb { lo: DVec3::new(lo.x, lo.y, c.z - h.z), hi: DVec3::new(hi.x, hi.y, c.z + h.z) };
         Some((aabb, Pose::from_parts(base_iso.transform_point(c), base_iso.rotation), Cuboid::new(h)))
+    }
+
+    /// The shapes placed in the base frame (`local`) moved to the world frame at `base_iso`.
+    fn in_world(&self, local: &[Placed], base_iso: &Iso3) -> Buf {
+        local.iter().zip(&self.shapes).map(|(p, s)| p.moved(base_iso, &s.geom)).collect()
+    }
+
+    /// Robot shape `i` (placed in the world) as the workpiece test sees it while drilling
+    /// `hole`: none for the bit inside its hole's cylinder ([`CollisionModel::drills`]), the tip
+    /// holder without the last `exempt` of its length (none when that is all of it).
+    fn against_workpiece(&self, i: usize, p: &Placed, hole: Option<&Hole>, exempt: f64) -> Option<Placed> {
+        if self.drills(i, p, hole) {
+            return None;
+        }
+        let mut p = *p;
+        if exempt > 0.0 && Some(i) == self.tip_holder {
+            // The last tool shape, a capsule, holds the tip at its `b` end.
+            let len = (p.b - p.a).length();
+            if exempt >= len {
+                return None;
+            }
+            p.b = p.a + (p.b - p.a) * ((len - exempt) / len);
+            p.aabb = Aabb::of_capsule(p.a, p.b, p.r);
+        }
+        Some(p)
     }
 
     /// Whether robot shape `i` (placed in the world) is the bit drilling `hole`: the tip holder
@@ -2031,19 +2034,17 @@ mod tests {
         q: &Joints,
         hole: Option<&Hole>,
     ) -> f64 {
-        let local = m.place(q, &m.mount);
-        let iso = base.iso();
+        let world = m.in_world(&m.place(q, &m.mount), &base.iso());
         let (mesh, _) = m.mesh.as_ref().expect("a workpiece");
         let mut best = CLEARANCE_CAP_M;
-        for (i, p) in local.as_slice().iter().enumerate() {
-            let p = p.moved(&iso, &m.shapes[i].geom);
-            if m.drills(i, &p, hole) {
+        for (i, p) in world.iter().enumerate() {
+            if m.drills(i, p, hole) {
                 continue;
             }
             mesh.any(
                 |_| true,
                 |t| {
-                    best = best.min(m.shape_distance(i, &p, &Pose::IDENTITY, t));
+                    best = best.min(m.shape_distance(i, p, &Pose::IDENTITY, t));
                     false
                 },
             );
@@ -2089,22 +2090,10 @@ mod tests {
         q: &Joints,
         hole: Option<&Hole>,
     ) -> bool {
-        let local = m.place(q, &m.mount);
-        let iso = base.iso();
+        let world = m.in_world(&m.place(q, &m.mount), &base.iso());
         let (mesh, _) = m.mesh.as_ref().expect("a workpiece");
-        let exempt = m.params.tip_exempt_m;
-        local.iter().enumerate().any(|(i, p)| {
-            let mut p = p.moved(&iso, &m.shapes[i].geom);
-            if m.drills(i, &p, hole) {
-                return false;
-            }
-            if exempt > 0.0 && Some(i) == m.tip_holder {
-                let len = (p.b - p.a).length();
-                if exempt >= len {
-                    return false;
-                }
-                p.b = p.a + (p.b - p.a) * ((len - exempt) / len);
-            }
+        world.iter().enumerate().any(|(i, p)| {
+            let Some(p) = m.against_workpiece(i, p, hole, m.params.tip_exempt_m) else { return false };
             mesh.any(
                 |_| true,
                 |t| {
