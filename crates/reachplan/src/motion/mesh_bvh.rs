@@ -108,7 +108,7 @@ impl OrientedBox {
     ) -> f64 {
         let axes = self.axes();
         // The shape's own axes first: no support point to find.
-        let mut gap = self.separation_along(more, enough);
+        let mut gap = self.gap_along(&axes, more, enough);
         if gap >= enough {
             return gap;
         }
@@ -125,7 +125,11 @@ impl OrientedBox {
 
     /// [`OrientedBox::separation`] along the axes of `more` alone (no support point needed).
     pub fn separation_along(&self, more: &[(DVec3, f64, f64)], enough: f64) -> f64 {
-        let axes = self.axes();
+        self.gap_along(&self.axes(), more, enough)
+    }
+
+    /// [`OrientedBox::separation_along`] with the box's axes ([`OrientedBox::axes`]) given.
+    fn gap_along(&self, axes: &[DVec3; 3], more: &[(DVec3, f64, f64)], enough: f64) -> f64 {
         let centre = (self.lo + self.hi) * 0.5;
         let half = (self.hi - self.lo) * 0.5;
         let mut gap = 0.0f64;
