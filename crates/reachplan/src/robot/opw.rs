@@ -198,15 +198,31 @@ impl OpwIk {
     /// ignored: its own solver, with its singularity handling and FK check of each branch (the
     /// IK answers come from [`OpwIk::lean_branches`]; tests compare the two).
     pub fn branches(&self, tip: &Iso3) -> Vec<Joints> {
-        let f = self.pre_inv * *tip * self.post_inv;
-        if !f.translation.is_finite() || !f.rotation.is_finite() {
-            return Vec::new();
-        }
+        let Some(f) = self.opw_flange(tip) else { return Vec::new() };
         self.solver
             .inverse(&Pose::from_parts(f.translation, f.rotation))
             .into_iter()
             .map(Joints::from)
             .collect()
+    }
+
+    /// The closed form's branches at a chain tip pose ([`OpwIk::lean_branches`]), wrapped to
+    /// (−π, π]: the IK answers check them on the chain, so the crate's own check of each
+    /// ([`OpwIk::branches`]) is not repeated.
+    fn closed_form(&self, tip: &Iso3) -> Vec<Joints> {
+        let Some(f) = self.opw_flange(tip) else { return Vec::new() };
+        let rot = DMat3::from_quat(f.rotation);
+        let mut raw = Vec::with_capacity(8);
+        self.lean_branches(&rot, f.translation - rot.z_axis * self.params.c4, |q| {
+            raw.push(q.map(wrap_angle))
+        });
+        raw
+    }
+
+    /// The OPW flange (in the OPW base frame) for a chain tip pose, if finite.
+    fn opw_flange(&self, tip: &Iso3) -> Option<Iso3> {
+        let f = self.pre_inv * *tip * self.post_inv;
+        (f.translation.is_finite() && f.rotation.is_finite()).then_some(f)
     }
 
     /// The analytic branches without the crate's singularity handling and FK cross-check, for
@@ -337,24 +353,6 @@ impl IkSolver for OpwIk {
 
     fn solve_nearest(&self, chain: &SerialChain, tip: &Iso3, near: &Joints) -> Option<Joints> {
         nearest_branch(chain, tip, self.closed_form(tip), (self.model_error <= EXACT, f64::INFINITY), near)
-    }
-}
-
-impl OpwIk {
-    /// The closed form's branches at a chain tip pose ([`OpwIk::lean_branches`]), wrapped to
-    /// (−π, π]: the IK answers check them on the chain, so the crate's own check of each
-    /// ([`OpwIk::branches`]) is not repeated.
-    fn closed_form(&self, tip: &Iso3) -> Vec<Joints> {
-        let f = self.pre_inv * *tip * self.post_inv;
-        if !f.translation.is_finite() || !f.rotation.is_finite() {
-            return Vec::new();
-        }
-        let rot = DMat3::from_quat(f.rotation);
-        let mut raw = Vec::with_capacity(8);
-        self.lean_branches(&rot, f.translation - rot.z_axis * self.params.c4, |q| {
-            raw.push(q.map(wrap_angle))
-        });
-        raw
     }
 }
 
