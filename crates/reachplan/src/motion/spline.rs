@@ -230,6 +230,11 @@ impl JointSpline {
     pub fn knots(&self) -> impl Iterator<Item = f64> + '_ {
         self.spline.knots()
     }
+
+    /// The joints of a padded coordinate vector.
+    fn cut(&self, v: [f64; MAX_JOINTS]) -> Joints {
+        Joints::from_slice(&v[..self.dof])
+    }
 }
 
 impl JointPath for JointSpline {
@@ -239,18 +244,16 @@ impl JointPath for JointSpline {
 
     fn eval(&self, s: f64) -> (Joints, Joints, Joints) {
         let (q, dq, ddq) = self.spline.evaluate(s);
-        let cut = |v: [f64; MAX_JOINTS]| Joints::from_slice(&v[..self.dof]);
-        (cut(q), cut(dq), cut(ddq))
+        (self.cut(q), self.cut(dq), self.cut(ddq))
     }
 
     fn derivatives(&self, s: f64) -> (Joints, Joints) {
         let (dq, ddq) = self.spline.derivatives(s);
-        let cut = |v: [f64; MAX_JOINTS]| Joints::from_slice(&v[..self.dof]);
-        (cut(dq), cut(ddq))
+        (self.cut(dq), self.cut(ddq))
     }
 
     fn straight(&self) -> Option<Joints> {
-        self.spline.straight().map(|d| Joints::from_slice(&d[..self.dof]))
+        self.spline.straight().map(|d| self.cut(d))
     }
 }
 
