@@ -225,31 +225,54 @@ const ANCHORS: [(&str, &str); 4] =
 /// Gaps (%), times (s) and the number proven optimal.
 type Tally = (Vec<f64>, Vec<f64>, usize);
 
+/// Per family (ordered by its rank), per solver or anchor: its tally.
+type FamilyTallies = BTreeMap<(usize, String), BTreeMap<String, Tally>>;
+
+/// lrg's bound against the LP optimum: (instance, bound, LP).
+type Bound = (String, f64, f64);
+
 /// Runs `reachplan bench cover DIR`.
 pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     let variant = if args.unicost { "unicost" } else { "weighted" };
     let anchors = read_anchors(&args.dir.join("anchors.csv"), variant)?;
-    let solvers = args.solvers.clone();
-    let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(&args.dir)
-        .with_context(|| format!("reading {}", args.dir.display()))?
+    let files = instance_files(&args.dir, args.only.as_deref())?;
+    print_instance_header(variant, &args.solvers);
+    let mut stats = FamilyTallies::new();
+    let mut bounds: Vec<Bound> = Vec::new();
+    for (name, path) in &files {
+        bench_instance(&args, &anchors, name, path, &mut stats, &mut bounds)?;
+    }
+    print_families(&args.solvers, &stats);
+    print_bounds(&bounds);
+    Ok(())
+}
+
+/// The `scp*.txt` instances in `dir` (those whose name contains `only`), by family and number.
+fn instance_files(dir: &Path, only: Option<&str>) -> anyhow::Result<Vec<(String, PathBuf)>> {
+    let mut files: Vec<(String, PathBuf)> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
         .filter_map(|e| e.ok())
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|x| x == "txt"))
         .filter_map(|p| Some((p.file_stem()?.to_str()?.to_string(), p.clone())))
         .filter(|(n, _)| n.starts_with("scp"))
-        .filter(|(n, _)| args.only.as_ref().is_none_or(|o| n.contains(o.as_str())))
+        .filter(|(n, _)| only.is_none_or(|o| n.contains(o)))
         .collect();
     files.sort_by_key(|(n, _)| {
         let (f, k) = family(n);
         (family_rank(&f), k)
     });
-    anyhow::ensure!(!files.is_empty(), "no scp*.txt files in {}", args.dir.display());
+    anyhow::ensure!(!files.is_empty(), "no scp*.txt files in {}", dir.display());
+    Ok(files)
+}
 
+/// The title and the header of the per-instance table.
+fn print_instance_header(variant: &str, solvers: &[SolverKind]) {
     outln!(
         "set cover, {variant}: cost, gap to best known (%) and wall time (s); anchors from anchors.csv (cost, CPU s)"
     );
     out!("{:<9} {:>10} {:>5}", "instance", "rows×cols", "best");
-    for s in &solvers {
+    for s in solvers {
         out!(" | {:>6} {:>6} {:>6}", s, "gap%", "s");
         if *s == SolverKind::Exact {
             out!(" {:>4}", "opt");
@@ -259,63 +282,79 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
         out!(" | {:>6} {:>6}", short, "s");
     }
     outln!("");
-    // family → solver → (gaps, times, proven)
-    let mut stats: BTreeMap<(usize, String), BTreeMap<String, Tally>> = BTreeMap::new();
-    // lrg's bound against the LP optimum: (instance, bound, LP).
-    let mut bounds: Vec<(String, f64, f64)> = Vec::new();
-    for (name, path) in &files {
-        let p = load(path, "scp", args.unicost)?;
-        let best = anchors.best.get(name).copied();
-        let (fam, _) = family(name);
-        let is_nr = fam.starts_with("NR");
-        out!(
-            "{:<9} {:>10} {:>5}",
-            name,
-            format!("{}×{}", p.n_rows(), p.n_cols()),
-            best.map_or("?".into(), |b| b.to_string())
-        );
-        let fam_stats = stats.entry((family_rank(&fam), fam.clone())).or_default();
-        for s in &solvers {
-            if *s == SolverKind::Exact && is_nr && !args.exact_all {
-                out!(" | {:>6} {:>6} {:>6} {:>4}", "-", "-", "-", "-");
-                continue;
-            }
-            let t = match s {
-                SolverKind::Lrg => args.lrg_time_s,
-                SolverKind::Exact => args.exact_time_s,
-                SolverKind::Greedy | SolverKind::Lpr => 60.0,
-            };
-            let solver = s.solver(limits(*s, Some(t), None, args.seed)?);
-            let r: CoverResult = solver.solve(&p);
-            anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
-            let g = best.map_or(f64::NAN, |b| 100.0 * (r.cost - b) / b);
-            out!(" | {:>6} {:>6.2} {:>6.2}", r.cost, g, r.time_s);
-            if let (SolverKind::Lrg, Some(lp)) = (s, reachplan::cover::orlib::lp_optimum(name, args.unicost))
-            {
-                bounds.push((name.clone(), r.lower_bound, lp));
-            }
-            let e = fam_stats.entry(s.to_string()).or_default();
-            e.0.push(g);
-            e.1.push(r.time_s);
-            if *s == SolverKind::Exact {
-                let proven = r.status == Status::Optimal;
-                out!(" {:>4}", if proven { "yes" } else { "no" });
-                e.2 += proven as usize;
-            }
+}
+
+/// One instance's row: every solver run on it, then the anchors; tallied into its family's
+/// `stats`, lrg's bound into `bounds`.
+fn bench_instance(
+    args: &BenchArgs,
+    anchors: &Anchors,
+    name: &str,
+    path: &Path,
+    stats: &mut FamilyTallies,
+    bounds: &mut Vec<Bound>,
+) -> anyhow::Result<()> {
+    let p = load(path, "scp", args.unicost)?;
+    let best = anchors.best.get(name).copied();
+    let (fam, _) = family(name);
+    let is_nr = fam.starts_with("NR");
+    out!(
+        "{:<9} {:>10} {:>5}",
+        name,
+        format!("{}×{}", p.n_rows(), p.n_cols()),
+        best.map_or("?".into(), |b| b.to_string())
+    );
+    let fam_stats = stats.entry((family_rank(&fam), fam.clone())).or_default();
+    for s in &args.solvers {
+        if *s == SolverKind::Exact && is_nr && !args.exact_all {
+            out!(" | {:>6} {:>6} {:>6} {:>4}", "-", "-", "-", "-");
+            continue;
         }
-        for (a, short) in ANCHORS {
-            match anchors.by.get(&(name.clone(), a.to_string())) {
-                Some(x) => {
-                    out!(" | {:>6} {:>6.2}", x.cost, x.cpu_s);
-                    let e = fam_stats.entry(short.to_string()).or_default();
-                    e.0.push(x.gap_pct);
-                    e.1.push(x.cpu_s);
-                }
-                None => out!(" | {:>6} {:>6}", "-", "-"),
-            }
+        let r = run_solver(args, *s, name, &p)?;
+        let g = best.map_or(f64::NAN, |b| 100.0 * (r.cost - b) / b);
+        out!(" | {:>6} {:>6.2} {:>6.2}", r.cost, g, r.time_s);
+        if let (SolverKind::Lrg, Some(lp)) = (s, reachplan::cover::orlib::lp_optimum(name, args.unicost)) {
+            bounds.push((name.to_string(), r.lower_bound, lp));
         }
-        outln!("");
+        let e = fam_stats.entry(s.to_string()).or_default();
+        e.0.push(g);
+        e.1.push(r.time_s);
+        if *s == SolverKind::Exact {
+            let proven = r.status == Status::Optimal;
+            out!(" {:>4}", if proven { "yes" } else { "no" });
+            e.2 += proven as usize;
+        }
     }
+    for (a, short) in ANCHORS {
+        match anchors.by.get(&(name.to_string(), a.to_string())) {
+            Some(x) => {
+                out!(" | {:>6} {:>6.2}", x.cost, x.cpu_s);
+                let e = fam_stats.entry(short.to_string()).or_default();
+                e.0.push(x.gap_pct);
+                e.1.push(x.cpu_s);
+            }
+            None => out!(" | {:>6} {:>6}", "-", "-"),
+        }
+    }
+    outln!("");
+    Ok(())
+}
+
+/// Solver `s` on instance `name` under its bench time limit; a non-cover is a bug.
+fn run_solver(args: &BenchArgs, s: SolverKind, name: &str, p: &CoverProblem) -> anyhow::Result<CoverResult> {
+    let t = match s {
+        SolverKind::Lrg => args.lrg_time_s,
+        SolverKind::Exact => args.exact_time_s,
+        SolverKind::Greedy | SolverKind::Lpr => 60.0,
+    };
+    let solver = s.solver(limits(s, Some(t), None, args.seed)?);
+    let r: CoverResult = solver.solve(p);
+    anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
+    Ok(r)
+}
+
+/// The per-family table (mean gap and time per solver and anchor), then the row over all.
+fn print_families(solvers: &[SolverKind], stats: &FamilyTallies) {
     outln!("");
     outln!("mean gap to best known (%) / mean time (s) per family; `exact` also: proven optimal / instances");
     out!("{:<7} {:>4}", "family", "n");
@@ -327,7 +366,7 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
     outln!("");
     let mut overall: BTreeMap<String, Tally> = BTreeMap::new();
     let mut total_n = 0;
-    for ((_, fam), m) in &stats {
+    for ((_, fam), m) in stats {
         let n = m.values().map(|v| v.0.len()).max().unwrap_or(0);
         total_n += n;
         out!("{:<7} {:>4}", fam, n);
@@ -360,24 +399,28 @@ pub fn bench(args: BenchArgs) -> anyhow::Result<()> {
         }
     }
     outln!("");
-    if !bounds.is_empty() {
-        let short = |b: f64, lp: f64| (100.0 * (lp - b) / lp).max(0.0);
-        let shortfalls: Vec<f64> = bounds.iter().map(|(_, b, lp)| short(*b, *lp)).collect();
-        let far: Vec<String> = bounds
-            .iter()
-            .filter(|(_, b, lp)| short(*b, *lp) > 1.0)
-            .map(|(n, b, lp)| format!("{n} ({b} / {lp:.2})"))
-            .collect();
-        outln!("");
-        outln!(
-            "lrg lower bound against the LP optimum (cover::orlib::LP_OPTIMA): within 1 % on {} of {}, mean shortfall {:.2} %{}",
-            bounds.len() - far.len(),
-            bounds.len(),
-            mean(&shortfalls),
-            if far.is_empty() { String::new() } else { format!("; more than 1 % below: {}", far.join(", ")) }
-        );
+}
+
+/// How far lrg's lower bounds fall below the LP optima (when any instance has one).
+fn print_bounds(bounds: &[Bound]) {
+    if bounds.is_empty() {
+        return;
     }
-    Ok(())
+    let short = |b: f64, lp: f64| (100.0 * (lp - b) / lp).max(0.0);
+    let shortfalls: Vec<f64> = bounds.iter().map(|(_, b, lp)| short(*b, *lp)).collect();
+    let far: Vec<String> = bounds
+        .iter()
+        .filter(|(_, b, lp)| short(*b, *lp) > 1.0)
+        .map(|(n, b, lp)| format!("{n} ({b} / {lp:.2})"))
+        .collect();
+    outln!("");
+    outln!(
+        "lrg lower bound against the LP optimum (cover::orlib::LP_OPTIMA): within 1 % on {} of {}, mean shortfall {:.2} %{}",
+        bounds.len() - far.len(),
+        bounds.len(),
+        mean(&shortfalls),
+        if far.is_empty() { String::new() } else { format!("; more than 1 % below: {}", far.join(", ")) }
+    );
 }
 
 fn mean(v: &[f64]) -> f64 {

@@ -5,12 +5,13 @@ use reachplan::bigraph::BigraphMode;
 use reachplan::cluster::ClusterMethod;
 use reachplan::compare::{self, Method};
 use reachplan::cover::SolverKind;
+use reachplan::export::OutputFile;
 use reachplan::motion::trajectory::{MotionLimits, MotionParams};
 use reachplan::plan::config::{BigraphConfig, ClusterConfig, RegionConfig, SequenceConfig};
-use reachplan::plan::{PlanConfig, Stage};
+use reachplan::plan::{MotionMetrics, Outcome, Plan, PlanConfig, Stage, Timing};
 use reachplan::sequence::plan::TargetTour;
 use reachplan::task::{Task, scenarios};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::args::{DbArgs, choice};
 use super::progress::Bar;
@@ -346,25 +347,8 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
 
 fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     let Run { robot, task, config, method, files } = run;
-    // One bar per stage that reports progress; each shows only after half a second.
-    let hidden = a.quiet || a.json;
-    let bars: std::sync::Mutex<Vec<(String, Bar)>> = std::sync::Mutex::new(Vec::new());
-    let outcome = compare::run(&robot, &task, &config, method, &|stage, d, n| {
-        let mut bars = bars.lock().unwrap_or_else(|e| e.into_inner());
-        if bars.last().is_none_or(|(s, _)| s != stage) {
-            if let Some((_, b)) = bars.last() {
-                b.finish();
-            }
-            bars.push((stage.to_string(), Bar::new(stage, hidden)));
-        }
-        if let Some((_, b)) = bars.last() {
-            b.update(d, n);
-        }
-    });
-    for (_, b) in bars.lock().unwrap_or_else(|e| e.into_inner()).iter() {
-        b.finish();
-    }
-    let outcome = outcome.map_err(|e| attribute(e, &files, &robot))?;
+    let outcome = run_with_bars(&robot, &task, &config, method, a.quiet || a.json)
+        .map_err(|e| attribute(e, &files, &robot))?;
     let comparison = if a.compare {
         let quiet = |_: &str, _: usize, _: usize| {};
         Some(
@@ -377,24 +361,86 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     // Everything is computed: now write, each file atomically.
     let files = reachplan::export::files(&outcome, &task, &robot, comparison.as_deref())?;
     reachplan::export::write_all(&a.out, &files)?;
-    let p = &outcome.plan;
-    let pieces =
-        files.iter().filter(|f| f.name.starts_with("trajectory") && f.name.ends_with(".csv")).count();
-    let t = &outcome.timing;
     if a.quiet && !a.json {
         return Ok(());
     }
     if a.json {
-        outln!(
-            "{}",
-            serde_json::json!({
-                "out": a.out, "targets": p.targets.len(), "unreachable": p.unreachable.len(),
-                "clusters": p.clusters.len(), "cover": p.cover, "metrics": p.metrics, "timing": t,
-                "home": p.robot.home,
-            })
-        );
-        return Ok(());
+        print_json(&a.out, &outcome);
+    } else {
+        print_summary(&outcome, &robot, &config, &files, &a.out);
     }
+    Ok(())
+}
+
+/// Runs the pipeline with one progress bar per stage that reports progress (`hidden`: none
+/// shown).
+fn run_with_bars(
+    robot: &reachplan::robot::Robot,
+    task: &Task,
+    config: &PlanConfig,
+    method: Method,
+    hidden: bool,
+) -> reachplan::Result<Outcome> {
+    let bars = StageBars { bars: std::sync::Mutex::new(Vec::new()), hidden };
+    let outcome = compare::run(robot, task, config, method, &|stage, d, n| bars.update(stage, d, n));
+    bars.finish();
+    outcome
+}
+
+/// One bar per stage that reports progress; each shows only after half a second.
+struct StageBars {
+    /// The stages' bars so far, the current one last.
+    bars: std::sync::Mutex<Vec<(String, Bar)>>,
+    /// No bar is shown.
+    hidden: bool,
+}
+
+impl StageBars {
+    /// Stage `stage` has done `d` of `n`: a new stage finishes the previous one's bar.
+    fn update(&self, stage: &str, d: usize, n: usize) {
+        let mut bars = self.bars.lock().unwrap_or_else(|e| e.into_inner());
+        if bars.last().is_none_or(|(s, _)| s != stage) {
+            if let Some((_, b)) = bars.last() {
+                b.finish();
+            }
+            bars.push((stage.to_string(), Bar::new(stage, self.hidden)));
+        }
+        if let Some((_, b)) = bars.last() {
+            b.update(d, n);
+        }
+    }
+
+    /// Finishes every bar.
+    fn finish(&self) {
+        for (_, b) in self.bars.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+            b.finish();
+        }
+    }
+}
+
+/// `--json`: the summary as one JSON object.
+fn print_json(out: &Path, outcome: &Outcome) {
+    let p = &outcome.plan;
+    outln!(
+        "{}",
+        serde_json::json!({
+            "out": out, "targets": p.targets.len(), "unreachable": p.unreachable.len(),
+            "clusters": p.clusters.len(), "cover": p.cover, "metrics": p.metrics, "timing": outcome.timing,
+            "home": p.robot.home,
+        })
+    );
+}
+
+/// The text summary: task, home, clusters, sequence, motion, times and the files written to
+/// `out`.
+fn print_summary(
+    outcome: &Outcome,
+    robot: &reachplan::robot::Robot,
+    config: &PlanConfig,
+    files: &[OutputFile],
+    out: &Path,
+) {
+    let p = &outcome.plan;
     outln!(
         "task         {} on {}: {} targets, {} unreachable",
         p.task,
@@ -402,20 +448,33 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         p.targets.len(),
         p.unreachable.len()
     );
-    outln!("home         {}", home_line(&robot));
-    // The IK post-check may empty a cluster by moving its targets to others that reach them
-    // beyond what the bigraph (and so its bound) knows.
-    let refined = p.metrics.refined_away;
-    let emptied = (p.cover.cost as usize).saturating_sub(p.clusters.len() + refined);
-    let mut emptied =
-        if emptied > 0 { format!("; {emptied} emptied by the IK post-check") } else { String::new() };
-    if refined > 0 {
-        emptied += &format!("; {refined} emptied by the refinement off the grid");
+    outln!("home         {}", home_line(robot));
+    print_clusters(p, config);
+    if let (Some(order), Some(m)) = (&p.base_tour, &p.metrics.sequence) {
+        let names: Vec<String> = order.iter().map(|c| (c + 1).to_string()).collect();
+        outln!(
+            "sequence     base tour home → {} → home: {:.2} m, {:.1} s; tool path {:.2} m; configuration cost {:.2} s over {} configurations",
+            names.join(" → "),
+            m.base_travel_m,
+            m.base_travel_s,
+            m.task_path_m,
+            m.configuration_cost,
+            m.configurations
+        );
     }
-    let moved = p.metrics.moved_for_margin;
-    if moved > 0 {
-        emptied += &format!("; {moved} moved off the grid to a larger margin");
+    if let Some(m) = &p.metrics.motion {
+        let pieces =
+            files.iter().filter(|f| f.name.starts_with("trajectory") && f.name.ends_with(".csv")).count();
+        print_motion(m, pieces);
     }
+    print_timing(&outcome.timing);
+    let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
+    outln!("wrote        {}/{{{}}}", out.display(), names.join(", "));
+}
+
+/// The cover (its bound and what emptied or moved clusters) and a line per base pose.
+fn print_clusters(p: &Plan, config: &PlanConfig) {
+    let emptied = emptied_note(p);
     // With a tolerance the azimuth-window columns hold the targets they reach robustly.
     let robust_columns = !p.metrics.robustness.tolerance.is_zero()
         && config.cluster.method == reachplan::cluster::ClusterMethod::AzimuthColumns;
@@ -448,52 +507,65 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         );
     }
     outln!("robustness   {}", robust.summary());
-    if let (Some(order), Some(m)) = (&p.base_tour, &p.metrics.sequence) {
-        let names: Vec<String> = order.iter().map(|c| (c + 1).to_string()).collect();
-        outln!(
-            "sequence     base tour home → {} → home: {:.2} m, {:.1} s; tool path {:.2} m; configuration cost {:.2} s over {} configurations",
-            names.join(" → "),
-            m.base_travel_m,
-            m.base_travel_s,
-            m.task_path_m,
-            m.configuration_cost,
-            m.configurations
-        );
+}
+
+/// `; … emptied by …; … moved …`: the cover's sets the later steps emptied or moved.
+fn emptied_note(p: &Plan) -> String {
+    // The IK post-check may empty a cluster by moving its targets to others that reach them
+    // beyond what the bigraph (and so its bound) knows.
+    let refined = p.metrics.refined_away;
+    let emptied = (p.cover.cost as usize).saturating_sub(p.clusters.len() + refined);
+    let mut emptied =
+        if emptied > 0 { format!("; {emptied} emptied by the IK post-check") } else { String::new() };
+    if refined > 0 {
+        emptied += &format!("; {refined} emptied by the refinement off the grid");
     }
-    if let Some(m) = &p.metrics.motion {
+    let moved = p.metrics.moved_for_margin;
+    if moved > 0 {
+        emptied += &format!("; {moved} moved off the grid to a larger margin");
+    }
+    emptied
+}
+
+/// The motion's times and clearances, and the unplanned moves of a partial plan (its
+/// trajectory in `pieces` files).
+fn print_motion(m: &MotionMetrics, pieces: usize) {
+    outln!(
+        "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, base and arm together {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
+        m.motion_time_s,
+        m.motion_limits,
+        m.arm_time_s,
+        m.approach_time_s,
+        m.base_time_s,
+        m.whole_body_time_s,
+        m.dwell_time_s,
+        m.rrt_moves,
+    );
+    let (c, g) = (&m.min_clearance, &m.margins);
+    outln!(
+        "clearance    smallest {:.1} mm to the scene, {:.1} mm within the robot, {:.1} mm around the base (margins {:.0}, {:.0}, {:.0} mm); drilling cycle {}",
+        1e3 * c.scene_m,
+        1e3 * c.self_m,
+        1e3 * c.base_m,
+        1e3 * g.scene_m,
+        1e3 * g.self_m,
+        1e3 * g.base_m,
+        if m.drill_cycle { "on" } else { "off" },
+    );
+    if !m.unplanned_moves.is_empty() {
         outln!(
-            "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, base and arm together {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
-            m.motion_time_s,
-            m.motion_limits,
-            m.arm_time_s,
-            m.approach_time_s,
-            m.base_time_s,
-            m.whole_body_time_s,
-            m.dwell_time_s,
-            m.rrt_moves,
+            "PARTIAL      {} move(s) could not be planned and have no motion (the trajectory is split into {} pieces):",
+            m.unplanned_moves.len(),
+            pieces
         );
-        let (c, g) = (&m.min_clearance, &m.margins);
-        outln!(
-            "clearance    smallest {:.1} mm to the scene, {:.1} mm within the robot, {:.1} mm around the base (margins {:.0}, {:.0}, {:.0} mm); drilling cycle {}",
-            1e3 * c.scene_m,
-            1e3 * c.self_m,
-            1e3 * c.base_m,
-            1e3 * g.scene_m,
-            1e3 * g.self_m,
-            1e3 * g.base_m,
-            if m.drill_cycle { "on" } else { "off" },
-        );
-        if !m.unplanned_moves.is_empty() {
-            outln!(
-                "PARTIAL      {} move(s) could not be planned and have no motion (the trajectory is split into {} pieces):",
-                m.unplanned_moves.len(),
-                pieces
-            );
-            for u in &m.unplanned_moves {
-                outln!("             {} at t = {:.2} s", u.describe(), u.at_s);
-            }
+        for u in &m.unplanned_moves {
+            outln!("             {} at t = {:.2} s", u.describe(), u.at_s);
         }
     }
+}
+
+/// The database's time and the planning time by stage.
+fn print_timing(t: &Timing) {
     outln!(
         "time         database {:.3} s{}, planning {:.1} ms (bigraph {:.1}, cover {:.1}, robust reach {:.1}, split {:.1}, IK check {:.1}, refinement {:.1}, margin {:.1}, robustness {:.1}, tours {:.1}, IK {:.1}, configuration path {:.1}, motion {:.1})",
         t.database_s,
@@ -512,9 +584,6 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
         t.config_path_s * 1e3,
         t.motion_s * 1e3
     );
-    let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
-    outln!("wrote        {}/{{{}}}", a.out.display(), names.join(", "));
-    Ok(())
 }
 
 /// Arguments of `reachplan init`.

@@ -42,7 +42,7 @@ use crate::bigraph::Unreachable;
 use crate::cluster::PlacementInputs;
 use crate::cluster::{Cluster, Clusters};
 use crate::error::{Error, Result};
-use crate::robot::{BasePose, Joints, RollStep};
+use crate::robot::{BasePose, Joints, Robot, RollStep};
 use crate::sequence::config_path::JointMetric;
 use crate::sequence::plan::{Sequence, Visit, sequence_metrics};
 use crate::sequence::tsp::{FnMetric, LocalSearch, TourProblem};
@@ -163,51 +163,12 @@ pub fn plan(
 ) -> Result<(Clusters, Sequence, RtspStats)> {
     let robot = inputs.robot;
     let n = inputs.targets.len();
-    if robot.arm.dof() != 6 {
-        return Err(Error::param(
-            "method",
-            format!(
-                "Baseline 2 (Cluster-RTSP) is defined for six-joint arms (its similarity weights are the \
-                 paper's, one per joint); `{}` has {}",
-                robot.arm.name,
-                robot.arm.dof()
-            ),
-        ));
-    }
-    let point = |q: &Joints| -> Point { std::array::from_fn(|i| q[i]) };
+    check_six_joints(robot)?;
     let home: Point = point(&robot.home.arm);
-    let ik = |pose: &BasePose, t: usize, roll_step: RollStep| -> Vec<Joints> {
-        robot
-            .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)
-            .into_iter()
-            .map(|c| c.joints)
-            .filter(|q| (inputs.accept)(pose, t, q))
-            .collect()
-    };
     // Step 1: a reference base per target and its configurations there.
-    let reference: Vec<Option<Reference>> = (0..n)
-        .into_par_iter()
-        .map(|t| {
-            let (floor, pose) = reference_pose(inputs, t)?;
-            let coarse = ik(&pose, t, params.roll_step);
-            if coarse.is_empty() {
-                return Some((floor, ik(&pose, t, inputs.roll_step), true));
-            }
-            Some((floor, coarse, false))
-        })
-        .collect();
+    let reference = references(inputs, params);
     let planned: Vec<usize> = (0..n).filter(|&t| reference[t].is_some()).collect();
-    let mut lost: Vec<(usize, Unreachable)> = (0..n)
-        .filter(|&t| reference[t].is_none())
-        .map(|t| {
-            let why = if inputs.bigraph.target_points.row(t).is_empty() {
-                Unreachable::NoFloorPoint
-            } else {
-                Unreachable::NoIkSolution
-            };
-            (t, why)
-        })
-        .collect();
+    let mut lost = unreferenced(inputs, &reference);
     let configs: Vec<Vec<Point>> = planned
         .iter()
         .map(|&t| reference[t].as_ref().map(|r| r.1.iter().map(point).collect()).unwrap_or_default())
@@ -221,86 +182,22 @@ pub fn plan(
     let (chosen, rounds) = select(&configs, &home, params, inputs.seed);
     stats.selection_rounds = rounds;
     let selected: Vec<Point> = configs.iter().zip(&chosen).map(|(c, &i)| c[i]).collect();
-    let weights6 = params.weights.map(|w| 6.0 * w);
-    let groups: Vec<Vec<usize>> = if selected.is_empty() {
-        Vec::new()
-    } else {
-        let xm = xmeans(&selected, params.cluster_k[0], params.cluster_k[1], Some(&weights6), inputs.seed);
-        let mut g = vec![Vec::new(); xm.k()];
-        for (i, &l) in xm.labels.iter().enumerate() {
-            g[l].push(i);
-        }
-        g.retain(|m| !m.is_empty());
-        g
-    };
+    let groups = configuration_clusters(&selected, params, inputs.seed);
     stats.configuration_clusters = groups.len();
     // Step 4: the global path over the clusters, home at both ends.
-    let k = groups.len();
-    let node_configs = |v: usize| -> Vec<Point> {
-        if v == 0 || v == k + 1 { vec![home] } else { groups[v - 1].iter().map(|&i| selected[i]).collect() }
-    };
-    let all: Vec<Vec<Point>> = (0..k + 2).map(node_configs).collect();
-    let closest = |a: usize, b: usize| {
-        let mut best = f64::INFINITY;
-        for p in &all[a] {
-            for q in &all[b] {
-                best = best.min(dist(p, q));
-            }
-        }
-        best
-    };
-    let cost: Vec<f64> =
-        (0..(k + 2) * (k + 2)).into_par_iter().map(|x| closest(x / (k + 2), x % (k + 2))).collect();
-    let global = two_opt_path(k + 2, |a, b| cost[a * (k + 2) + b])?;
+    let global = cluster_path(&groups, &selected, home)?;
     // The base poses of each cluster, in global order.
-    let per_group: Vec<Split> = global
-        .iter()
-        .filter(|&&v| v != 0 && v != k + 1)
-        .map(|&v| {
-            let members: Vec<usize> = groups[v - 1].iter().map(|&i| planned[i]).collect();
-            let refs: Vec<[f64; 2]> =
-                members.iter().filter_map(|&t| reference[t].as_ref().map(|r| r.0)).collect();
-            let prefer = [
-                refs.iter().map(|p| p[0]).sum::<f64>() / refs.len() as f64,
-                refs.iter().map(|p| p[1]).sum::<f64>() / refs.len() as f64,
-            ];
-            split_by_floor_points(inputs, &members, Some(prefer))
-        })
-        .collect();
-    let mut clusters = Vec::new();
-    for (c, l) in per_group {
-        clusters.extend(c);
-        lost.extend(l);
-    }
+    let (mut clusters, split_lost) = base_poses(inputs, &global, &groups, &planned, &reference);
+    lost.extend(split_lost);
     lost.sort_by_key(|x| x.0);
     // Step 5 inside each base pose, from the configurations nearest the selected ones.
-    let selected_of: Vec<Option<Point>> = {
-        let mut s = vec![None; n];
-        for (i, &t) in planned.iter().enumerate() {
-            s[t] = Some(selected[i]);
-        }
-        s
-    };
+    let mut selected_of: Vec<Option<Point>> = vec![None; n];
+    for (i, &t) in planned.iter().enumerate() {
+        selected_of[t] = Some(selected[i]);
+    }
     let tours: Vec<Vec<(usize, Joints)>> = clusters
         .par_iter()
-        .map(|cl| {
-            let mut visits = Vec::with_capacity(cl.targets.len());
-            for &t in &cl.targets {
-                let want = selected_of[t].unwrap_or(home);
-                let q = ik(&cl.base, t, inputs.roll_step).into_iter().min_by(|a, b| {
-                    wd2(&params.weights, &point(a), &want).total_cmp(&wd2(&params.weights, &point(b), &want))
-                });
-                // The split kept only targets reached from this pose by an accepted configuration.
-                let q = q.ok_or_else(|| Error::NoConfiguration { target: inputs.targets[t].name.clone() })?;
-                visits.push((t, q));
-            }
-            let pts: Vec<Point> = std::iter::once(home)
-                .chain(visits.iter().map(|v| point(&v.1)))
-                .chain(std::iter::once(home))
-                .collect();
-            let path = two_opt_path(pts.len(), |a, b| dist(&pts[a], &pts[b]))?;
-            Ok(path.into_iter().filter(|&v| v != 0 && v != pts.len() - 1).map(|v| visits[v - 1]).collect())
-        })
+        .map(|cl| cluster_tour(inputs, params, cl, &selected_of, home))
         .collect::<Result<_>>()?;
     let base_tour: Vec<usize> = (0..clusters.len()).collect();
     let visits: Vec<Visit> = tours
@@ -325,6 +222,166 @@ pub fn plan(
         unreachable: lost,
     };
     Ok((clusters, Sequence { base_tour, visits, metrics }, stats))
+}
+
+/// Cluster-RTSP's similarity weights are one per joint of a six-joint arm: any other arm is
+/// refused.
+fn check_six_joints(robot: &Robot) -> Result<()> {
+    if robot.arm.dof() == 6 {
+        return Ok(());
+    }
+    Err(Error::param(
+        "method",
+        format!(
+            "Baseline 2 (Cluster-RTSP) is defined for six-joint arms (its similarity weights are the \
+             paper's, one per joint); `{}` has {}",
+            robot.arm.name,
+            robot.arm.dof()
+        ),
+    ))
+}
+
+/// A six-joint configuration as an X-means point.
+fn point(q: &Joints) -> Point {
+    std::array::from_fn(|i| q[i])
+}
+
+/// Target `t`'s IK configurations from `pose` at `roll_step` that the inputs accept.
+fn accepted_ik(inputs: &PlacementInputs, pose: &BasePose, t: usize, roll_step: RollStep) -> Vec<Joints> {
+    inputs
+        .robot
+        .ik_target(pose, inputs.tips[t], inputs.targets[t].direction, roll_step)
+        .into_iter()
+        .map(|c| c.joints)
+        .filter(|q| (inputs.accept)(pose, t, q))
+        .collect()
+}
+
+/// Step 1: per target its reference floor point and configurations there (at the finer roll
+/// step when the coarse one gives none); `None` without a reference pose.
+fn references(inputs: &PlacementInputs, params: &RtspParams) -> Vec<Option<Reference>> {
+    (0..inputs.targets.len())
+        .into_par_iter()
+        .map(|t| {
+            let (floor, pose) = reference_pose(inputs, t)?;
+            let coarse = accepted_ik(inputs, &pose, t, params.roll_step);
+            if coarse.is_empty() {
+                return Some((floor, accepted_ik(inputs, &pose, t, inputs.roll_step), true));
+            }
+            Some((floor, coarse, false))
+        })
+        .collect()
+}
+
+/// The targets without a reference pose, and why: no floor point reaches them, or none with an
+/// IK solution.
+fn unreferenced(inputs: &PlacementInputs, reference: &[Option<Reference>]) -> Vec<(usize, Unreachable)> {
+    (0..reference.len())
+        .filter(|&t| reference[t].is_none())
+        .map(|t| {
+            let why = if inputs.bigraph.target_points.row(t).is_empty() {
+                Unreachable::NoFloorPoint
+            } else {
+                Unreachable::NoIkSolution
+            };
+            (t, why)
+        })
+        .collect()
+}
+
+/// Step 3: X-means (weights 6·w) of the selected configurations; the non-empty clusters, as
+/// indices into `selected`.
+fn configuration_clusters(selected: &[Point], params: &RtspParams, seed: u64) -> Vec<Vec<usize>> {
+    if selected.is_empty() {
+        return Vec::new();
+    }
+    let weights6 = params.weights.map(|w| 6.0 * w);
+    let xm = xmeans(selected, params.cluster_k[0], params.cluster_k[1], Some(&weights6), seed);
+    let mut g = vec![Vec::new(); xm.k()];
+    for (i, &l) in xm.labels.iter().enumerate() {
+        g[l].push(i);
+    }
+    g.retain(|m| !m.is_empty());
+    g
+}
+
+/// Step 4: the 2-opt path over the clusters with home at both ends (nodes `0` and `k + 1`,
+/// cluster `i` node `i + 1`), the cost between two nodes their closest pair of configurations.
+fn cluster_path(groups: &[Vec<usize>], selected: &[Point], home: Point) -> Result<Vec<usize>> {
+    let k = groups.len();
+    let node_configs = |v: usize| -> Vec<Point> {
+        if v == 0 || v == k + 1 { vec![home] } else { groups[v - 1].iter().map(|&i| selected[i]).collect() }
+    };
+    let all: Vec<Vec<Point>> = (0..k + 2).map(node_configs).collect();
+    let closest = |a: usize, b: usize| {
+        let mut best = f64::INFINITY;
+        for p in &all[a] {
+            for q in &all[b] {
+                best = best.min(dist(p, q));
+            }
+        }
+        best
+    };
+    let cost: Vec<f64> =
+        (0..(k + 2) * (k + 2)).into_par_iter().map(|x| closest(x / (k + 2), x % (k + 2))).collect();
+    two_opt_path(k + 2, |a, b| cost[a * (k + 2) + b])
+}
+
+/// Each cluster's base poses by [`split_by_floor_points`], in the order of the path `global`
+/// (its home nodes skipped), and the targets none serves.
+fn base_poses(
+    inputs: &PlacementInputs,
+    global: &[usize],
+    groups: &[Vec<usize>],
+    planned: &[usize],
+    reference: &[Option<Reference>],
+) -> Split {
+    let k = groups.len();
+    let mut clusters = Vec::new();
+    let mut lost = Vec::new();
+    for &v in global.iter().filter(|&&v| v != 0 && v != k + 1) {
+        let members: Vec<usize> = groups[v - 1].iter().map(|&i| planned[i]).collect();
+        let (c, l) = split_by_floor_points(inputs, &members, Some(mean_reference(&members, reference)));
+        clusters.extend(c);
+        lost.extend(l);
+    }
+    (clusters, lost)
+}
+
+/// The mean of the reference floor points of `members`: where their base pose is preferred.
+fn mean_reference(members: &[usize], reference: &[Option<Reference>]) -> [f64; 2] {
+    let refs: Vec<[f64; 2]> = members.iter().filter_map(|&t| reference[t].as_ref().map(|r| r.0)).collect();
+    [
+        refs.iter().map(|p| p[0]).sum::<f64>() / refs.len() as f64,
+        refs.iter().map(|p| p[1]).sum::<f64>() / refs.len() as f64,
+    ]
+}
+
+/// Step 5 at base pose `cl`: each target's configuration nearest (weights `w`) its selected one
+/// (`selected_of`), in the order of a 2-opt path from home to home.
+fn cluster_tour(
+    inputs: &PlacementInputs,
+    params: &RtspParams,
+    cl: &Cluster,
+    selected_of: &[Option<Point>],
+    home: Point,
+) -> Result<Vec<(usize, Joints)>> {
+    let mut visits = Vec::with_capacity(cl.targets.len());
+    for &t in &cl.targets {
+        let want = selected_of[t].unwrap_or(home);
+        let q = accepted_ik(inputs, &cl.base, t, inputs.roll_step).into_iter().min_by(|a, b| {
+            wd2(&params.weights, &point(a), &want).total_cmp(&wd2(&params.weights, &point(b), &want))
+        });
+        // The split kept only targets reached from this pose by an accepted configuration.
+        let q = q.ok_or_else(|| Error::NoConfiguration { target: inputs.targets[t].name.clone() })?;
+        visits.push((t, q));
+    }
+    let pts: Vec<Point> = std::iter::once(home)
+        .chain(visits.iter().map(|v| point(&v.1)))
+        .chain(std::iter::once(home))
+        .collect();
+    let path = two_opt_path(pts.len(), |a, b| dist(&pts[a], &pts[b]))?;
+    Ok(path.into_iter().filter(|&v| v != 0 && v != pts.len() - 1).map(|v| visits[v - 1]).collect())
 }
 
 #[cfg(test)]

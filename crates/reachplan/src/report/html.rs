@@ -59,7 +59,25 @@ pub fn report_html(
     comparison: Option<&[crate::compare::CompareRow]>,
 ) -> String {
     let p = &outcome.plan;
-    let t = &outcome.timing;
+    let mut h = page_head(&p.task, &p.robot.name);
+    h += &summary_table(outcome);
+    h += &robot_section(outcome, task, robot);
+    h += &replay_section(outcome, task, robot);
+    h += "<h2>Top view: floor points, clusters, bases and the base tour</h2>\n";
+    h += inline_svg(&clusters_svg(outcome, task, robot));
+    h += &region_section(outcome);
+    h += &clusters_table(outcome);
+    if let Some(rows) = comparison {
+        h += &comparison_table(rows, &p.task);
+    }
+    h += &stages_chart(&outcome.timing);
+    h += &timeline_section(outcome);
+    h += "\n</body></html>\n";
+    h
+}
+
+/// The page's head (title, styles) and its heading, for task `task` on robot `robot`.
+fn page_head(task: &str, robot: &str) -> String {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -69,105 +87,29 @@ pub fn report_html(
          th{{background:#f4f4f4}}td{{font-variant-numeric:tabular-nums}}.swatch{{display:inline-block;width:10px;height:10px;margin-right:4px}}\
          {ROBOT_CSS}\
          </style></head><body>\n<h1>reachplan: {} on {}</h1>\n",
-        esc(&p.task),
-        esc(&p.task),
-        esc(&p.robot.name)
+        esc(task),
+        esc(task),
+        esc(robot)
     );
-    h += "<h2>Summary</h2><table>\n";
+    h
+}
+
+/// "Summary": the plan's counts, robustness, cover, sequence and motion metrics and timings,
+/// each row tagged with its `data-metric` key.
+fn summary_table(outcome: &Outcome) -> String {
+    let p = &outcome.plan;
+    let t = &outcome.timing;
+    let mut h = String::from("<h2>Summary</h2><table>\n");
     row(&mut h, "targets", "targets", p.targets.len().to_string());
     row(&mut h, "unreachable targets", "unreachable", p.unreachable.len().to_string());
     row(&mut h, "base poses (clusters)", "clusters", p.clusters.len().to_string());
-    let r = &p.metrics.robustness;
-    let per_base: Vec<String> =
-        (0..p.clusters.len()).map(|c| format!("{}: {}", c + 1, r.survives(c).unwrap_or_default())).collect();
-    row(
-        &mut h,
-        "robustness to the base's localisation error",
-        "robustness",
-        format!("{}; {}", r.summary(), per_base.join("; ")),
-    );
-    if let Some(bound) = p.cover.lower_bound {
-        row(
-            &mut h,
-            "cover (solver, cost, lower bound, gap, status)",
-            "cover",
-            format!(
-                "{}, {}, {}, {:.1} %, {}",
-                p.cover.solver,
-                p.cover.cost,
-                bound,
-                100.0 * crate::cover::gap(p.cover.cost, bound),
-                p.cover.status
-            ),
-        );
-    } else {
-        row(&mut h, "method (no lower bound)", "cover", format!("{}, {}", p.cover.solver, p.cover.status));
-    }
+    robustness_row(&mut h, p);
+    cover_row(&mut h, &p.cover);
     if let Some(s) = &p.metrics.sequence {
-        row(
-            &mut h,
-            "base travel",
-            "base_travel",
-            format!("{:.2} m, {:.1} s", s.base_travel_m, s.base_travel_s),
-        );
-        row(&mut h, "tool path", "tool_path", format!("{:.2} m", s.task_path_m));
-        row(
-            &mut h,
-            "configuration cost",
-            "configuration_cost",
-            format!("{:.2} s ({} configurations)", s.configuration_cost, s.configurations),
-        );
+        sequence_rows(&mut h, s);
     }
     if let Some(m) = &p.metrics.motion {
-        row(
-            &mut h,
-            "motion time",
-            "motion_time_s",
-            format!("{:.1} s ({:?} limits)", m.motion_time_s, m.motion_limits),
-        );
-        row(
-            &mut h,
-            "transfers / approach and retract / base / base and arm together / dwell",
-            "times",
-            format!(
-                "{:.1} s / {:.1} s / {:.1} s / {:.1} s / {:.1} s",
-                m.arm_time_s, m.approach_time_s, m.base_time_s, m.whole_body_time_s, m.dwell_time_s
-            ),
-        );
-        row(
-            &mut h,
-            "drilling cycle",
-            "drill_cycle",
-            if m.drill_cycle {
-                format!(
-                    "on: standoff {:.3} m, the tip within {:.1e} m of each hole's axis",
-                    p.standoff_m, m.max_line_deviation_m
-                )
-            } else {
-                format!("off: point-to-point visits at the standoff {:.3} m", p.standoff_m)
-            },
-        );
-        let mm = |c: &crate::motion::collision::Clearance| {
-            format!("{:.1} / {:.1} / {:.1} mm", 1e3 * c.scene_m, 1e3 * c.self_m, 1e3 * c.base_m)
-        };
-        row(&mut h, "margins (scene / self / base)", "margins", mm(&m.margins));
-        row(&mut h, "smallest clearance at the samples", "min_clearance", mm(&m.min_clearance));
-        row(
-            &mut h,
-            "smallest clearance between samples (bound)",
-            "min_clearance_between_samples",
-            mm(&m.min_clearance_between_samples),
-        );
-        row(&mut h, "arm moves around obstacles (RRT-Connect)", "rrt_moves", m.rrt_moves.to_string());
-        if !m.unplanned_moves.is_empty() {
-            let listed: Vec<String> = m.unplanned_moves.iter().map(|u| esc(&u.describe())).collect();
-            row(
-                &mut h,
-                "UNPLANNED moves (partial plan: no motion for these)",
-                "unplanned_moves",
-                format!("{}: {}", m.unplanned_moves.len(), listed.join("; ")),
-            );
-        }
+        motion_rows(&mut h, m, p.standoff_m);
     }
     row(&mut h, "planning time (database excluded)", "planning_ms", format!("{:.1} ms", t.planning_s * 1e3));
     row(
@@ -177,26 +119,128 @@ pub fn report_html(
         format!("{:.3} s ({})", t.database_s, if t.database_cached { "cached" } else { "built" }),
     );
     h += "</table>\n";
-    h += &robot_section(outcome, task, robot);
-    h += &replay_section(outcome, task, robot);
-    h += "<h2>Top view: floor points, clusters, bases and the base tour</h2>\n";
-    h += inline_svg(&clusters_svg(outcome, task, robot));
-    if let (Some(db), Some(r)) = (outcome.databases.first(), p.regions.first()) {
+    h
+}
+
+/// The robustness row: the summary, then whether each base survives.
+fn robustness_row(h: &mut String, p: &crate::plan::Plan) {
+    let r = &p.metrics.robustness;
+    let per_base: Vec<String> =
+        (0..p.clusters.len()).map(|c| format!("{}: {}", c + 1, r.survives(c).unwrap_or_default())).collect();
+    row(
+        h,
+        "robustness to the base's localisation error",
+        "robustness",
+        format!("{}; {}", r.summary(), per_base.join("; ")),
+    );
+}
+
+/// The cover row: with its lower bound and gap when the solver gives one.
+fn cover_row(h: &mut String, cover: &crate::cluster::CoverSummary) {
+    if let Some(bound) = cover.lower_bound {
+        row(
+            h,
+            "cover (solver, cost, lower bound, gap, status)",
+            "cover",
+            format!(
+                "{}, {}, {}, {:.1} %, {}",
+                cover.solver,
+                cover.cost,
+                bound,
+                100.0 * crate::cover::gap(cover.cost, bound),
+                cover.status
+            ),
+        );
+    } else {
+        row(h, "method (no lower bound)", "cover", format!("{}, {}", cover.solver, cover.status));
+    }
+}
+
+/// The sequence stage's rows: base travel, tool path, configuration cost.
+fn sequence_rows(h: &mut String, s: &crate::sequence::plan::SequenceMetrics) {
+    row(h, "base travel", "base_travel", format!("{:.2} m, {:.1} s", s.base_travel_m, s.base_travel_s));
+    row(h, "tool path", "tool_path", format!("{:.2} m", s.task_path_m));
+    row(
+        h,
+        "configuration cost",
+        "configuration_cost",
+        format!("{:.2} s ({} configurations)", s.configuration_cost, s.configurations),
+    );
+}
+
+/// The motion stage's rows: times, drilling cycle, clearances, planned and unplanned moves.
+fn motion_rows(h: &mut String, m: &crate::plan::MotionMetrics, standoff_m: f64) {
+    row(
+        h,
+        "motion time",
+        "motion_time_s",
+        format!("{:.1} s ({:?} limits)", m.motion_time_s, m.motion_limits),
+    );
+    row(
+        h,
+        "transfers / approach and retract / base / base and arm together / dwell",
+        "times",
+        format!(
+            "{:.1} s / {:.1} s / {:.1} s / {:.1} s / {:.1} s",
+            m.arm_time_s, m.approach_time_s, m.base_time_s, m.whole_body_time_s, m.dwell_time_s
+        ),
+    );
+    row(
+        h,
+        "drilling cycle",
+        "drill_cycle",
+        if m.drill_cycle {
+            format!(
+                "on: standoff {:.3} m, the tip within {:.1e} m of each hole's axis",
+                standoff_m, m.max_line_deviation_m
+            )
+        } else {
+            format!("off: point-to-point visits at the standoff {standoff_m:.3} m")
+        },
+    );
+    row(h, "margins (scene / self / base)", "margins", mm(&m.margins));
+    row(h, "smallest clearance at the samples", "min_clearance", mm(&m.min_clearance));
+    row(
+        h,
+        "smallest clearance between samples (bound)",
+        "min_clearance_between_samples",
+        mm(&m.min_clearance_between_samples),
+    );
+    row(h, "arm moves around obstacles (RRT-Connect)", "rrt_moves", m.rrt_moves.to_string());
+    if !m.unplanned_moves.is_empty() {
+        let listed: Vec<String> = m.unplanned_moves.iter().map(|u| esc(&u.describe())).collect();
+        row(
+            h,
+            "UNPLANNED moves (partial plan: no motion for these)",
+            "unplanned_moves",
+            format!("{}: {}", m.unplanned_moves.len(), listed.join("; ")),
+        );
+    }
+}
+
+/// A clearance (scene / self / base) in millimetres.
+fn mm(c: &crate::motion::collision::Clearance) -> String {
+    format!("{:.1} / {:.1} / {:.1} mm", 1e3 * c.scene_m, 1e3 * c.self_m, 1e3 * c.base_m)
+}
+
+/// "Reachable region": the first database's plot with the fitted region, when both exist.
+fn region_section(outcome: &Outcome) -> String {
+    let mut h = String::new();
+    if let (Some(db), Some(r)) = (outcome.databases.first(), outcome.plan.regions.first()) {
         h += "\n<h2>Reachable region (robot frame)</h2>\n";
         let _ = writeln!(h, "<p>{}.</p>", esc(&r.to_string()));
         h += inline_svg(&crate::reach::plot::svg(db, Some(r), None));
     }
-    h += "\n<h2>Clusters</h2><table><tr><th>#</th><th>base x (m)</th><th>base y (m)</th><th>yaw (°)</th><th>targets</th><th>arm time (s)</th></tr>\n";
-    let arm_time = |c: usize| {
-        p.trajectory.as_ref().map(|_| {
-            outcome
-                .timeline
-                .iter()
-                .filter(|ph| ph.cluster == Some(c))
-                .map(|ph| ph.end_s - ph.start_s)
-                .sum::<f64>()
-        })
-    };
+    h
+}
+
+/// "Clusters": a row per cluster, its base pose, target count and arm time (once there is a
+/// trajectory).
+fn clusters_table(outcome: &Outcome) -> String {
+    let p = &outcome.plan;
+    let mut h = String::from(
+        "\n<h2>Clusters</h2><table><tr><th>#</th><th>base x (m)</th><th>base y (m)</th><th>yaw (°)</th><th>targets</th><th>arm time (s)</th></tr>\n",
+    );
     for (k, c) in p.clusters.iter().enumerate() {
         let _ = writeln!(
             h,
@@ -207,14 +251,27 @@ pub fn report_html(
             c.base.y,
             c.base.yaw.to_degrees(),
             c.targets.len(),
-            arm_time(k).map_or("–".into(), |v| format!("{v:.1}"))
+            cluster_arm_time(outcome, k).map_or("–".into(), |v| format!("{v:.1}"))
         );
     }
     h += "</table>\n";
-    if let Some(rows) = comparison {
-        h += &comparison_table(rows, &p.task);
-    }
-    h += "<h2>Planning time by stage</h2>\n";
+    h
+}
+
+/// The time the timeline spends at cluster `c`, when the plan has a trajectory.
+fn cluster_arm_time(outcome: &Outcome, c: usize) -> Option<f64> {
+    outcome.plan.trajectory.as_ref().map(|_| {
+        outcome
+            .timeline
+            .iter()
+            .filter(|ph| ph.cluster == Some(c))
+            .map(|ph| ph.end_s - ph.start_s)
+            .sum::<f64>()
+    })
+}
+
+/// "Planning time by stage" (the paper's Fig. 7) as a bar chart in milliseconds.
+fn stages_chart(t: &crate::plan::Timing) -> String {
     let stages = [
         ("database load/build", t.database_s),
         ("region fit", t.region_s),
@@ -232,34 +289,38 @@ pub fn report_html(
     ];
     let items: Vec<(String, f64, String)> =
         stages.iter().map(|(n, s)| (n.to_string(), s * 1e3, "#4c78a8".to_string())).collect();
-    h += &bars(&items, "ms");
-    if let Some(samples) = &p.trajectory {
-        h += "\n<h2>Motion timeline</h2>\n";
-        let total = samples.last().map_or(0.0, |s| s.t).max(1e-9);
-        let mut s = String::from(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"760\" height=\"60\" role=\"img\">",
-        );
-        for ph in &outcome.timeline {
-            let x = 740.0 * ph.start_s / total;
-            let w = (740.0 * (ph.end_s - ph.start_s) / total).max(0.5);
-            let colour = match ph.cluster {
-                Some(c) => hex(cluster_colour(c)),
-                None => "#999999".into(),
-            };
-            let _ = write!(
-                s,
-                "<rect x=\"{x:.1}\" y=\"5\" width=\"{w:.1}\" height=\"26\" fill=\"{colour}\"><title>{} {:.1}–{:.1} s</title></rect>",
-                ph.kind, ph.start_s, ph.end_s
-            );
-        }
+    String::from("<h2>Planning time by stage</h2>\n") + &bars(&items, "ms")
+}
+
+/// "Motion timeline": each phase as a bar in its cluster's colour (grey for base moves), when
+/// the plan has a trajectory.
+fn timeline_section(outcome: &Outcome) -> String {
+    let Some(samples) = &outcome.plan.trajectory else {
+        return String::new();
+    };
+    let mut h = String::from("\n<h2>Motion timeline</h2>\n");
+    let total = samples.last().map_or(0.0, |s| s.t).max(1e-9);
+    let mut s =
+        String::from("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"760\" height=\"60\" role=\"img\">");
+    for ph in &outcome.timeline {
+        let x = 740.0 * ph.start_s / total;
+        let w = (740.0 * (ph.end_s - ph.start_s) / total).max(0.5);
+        let colour = match ph.cluster {
+            Some(c) => hex(cluster_colour(c)),
+            None => "#999999".into(),
+        };
         let _ = write!(
             s,
-            "<text x=\"0\" y=\"50\" font-size=\"12\">0 s</text><text x=\"700\" y=\"50\" font-size=\"12\">{total:.1} s</text></svg>"
+            "<rect x=\"{x:.1}\" y=\"5\" width=\"{w:.1}\" height=\"26\" fill=\"{colour}\"><title>{} {:.1}–{:.1} s</title></rect>",
+            ph.kind, ph.start_s, ph.end_s
         );
-        h += &s;
-        h += "<p>Grey: base moves (arm at home); colours: the arm at each cluster, in the clusters' colours.</p>";
     }
-    h += "\n</body></html>\n";
+    let _ = write!(
+        s,
+        "<text x=\"0\" y=\"50\" font-size=\"12\">0 s</text><text x=\"700\" y=\"50\" font-size=\"12\">{total:.1} s</text></svg>"
+    );
+    h += &s;
+    h += "<p>Grey: base moves (arm at home); colours: the arm at each cluster, in the clusters' colours.</p>";
     h
 }
 

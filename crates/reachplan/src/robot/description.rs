@@ -10,7 +10,7 @@ use std::path::Path;
 
 use super::{
     Arm, BaseLimits, BasePose, Footprint, Home, IkChoice, Iso3, Joints, MobileBase, OpwParams, Robot,
-    RobotGeometry, Shape, ShapeKind, XyzRpy,
+    RobotGeometry, SerialChain, Shape, ShapeKind, XyzRpy,
     geometry::FLANGE,
     presets,
     urdf::{UrdfModel, UrdfOptions},
@@ -352,169 +352,17 @@ impl RobotFile {
     /// As [`RobotFile::build`], with the notes a user should see once: the URDF's tip link,
     /// locked joints, and the links whose collision shape is a stand-in capsule.
     pub fn build_noted(&self, source: &str, dir: &Path) -> Result<(Robot, Vec<String>)> {
-        let a = &self.arm;
-        let given = [a.preset.is_some(), a.urdf.is_some(), a.opw.is_some()].iter().filter(|b| **b).count();
-        if given != 1 {
-            return Err(Error::parse(loc(source, "arm"), "give exactly one of `preset`, `urdf` or `opw`"));
-        }
-        if a.urdf.is_none() {
-            for (key, set) in
-                [("lock_joints_deg", a.lock_joints_deg.is_some()), ("package_path", a.package_path.is_some())]
-            {
-                if set {
-                    return Err(Error::parse(
-                        loc(source, &format!("arm.{key}")),
-                        "only for an arm given by `urdf`",
-                    ));
-                }
-            }
-        }
-        let deg = |v: f64| v.to_radians();
-        if let Some(l) = &a.joint_limits_deg {
-            check_limits_deg(l, source)?;
-        }
-        if let Some(v) = &a.velocity_limits_deg_s {
-            check_rates_deg(v, "arm.velocity_limits_deg_s", source)?;
-        }
-        if let Some(v) = &a.acceleration_limits_deg_s2 {
-            check_rates_deg(v, "arm.acceleration_limits_deg_s2", source)?;
-        }
-        let mut urdf_model = None;
-        let mut arm = if let Some(p) = &a.preset {
-            let mut arm = presets::arm(p).map_err(at(source, "arm.preset"))?;
-            // The preset's back-end is `auto`'s choice; `opw` insists on it, `numeric` replaces it.
-            if a.ik != IkChoice::Auto {
-                arm = Arm::new(arm.name, arm.chain, arm.velocity_limits, arm.acceleration_limits, a.ik)
-                    .map_err(at(source, "arm.ik"))?;
-            }
-            arm
-        } else {
-            // The URDF's collision elements are read unless `[geometry]` gives the link radii.
-            let model = self.urdf_model(source, dir, self.geometry.link_radii_m.is_none())?;
-            let (chain, vel, acc) = if let Some(model) = &model {
-                // A URDF has no acceleration limits; its velocities may be missing (the reader
-                // refuses that unless `velocity_limits_deg_s` is given).
-                let acc = a.acceleration_limits_deg_s2.as_deref().ok_or_else(|| {
-                    Error::parse(
-                        loc(source, "arm.acceleration_limits_deg_s2"),
-                        "a URDF gives no acceleration limits: give the arm's, in °/s² (its data sheet, or \
-                         `max_acceleration` in its MoveIt joint_limits.yaml)",
-                    )
-                })?;
-                let dof = model.chain.dof();
-                let vel = match &a.velocity_limits_deg_s {
-                    Some(v) => per_joint(v, dof, "arm.velocity_limits_deg_s", source)?.map(deg),
-                    None => Joints::from_fn(dof, |i| model.chain.joints[i].velocity.unwrap_or(0.0)),
-                };
-                let acc = per_joint(acc, dof, "arm.acceleration_limits_deg_s2", source)?.map(deg);
-                (model.chain.clone(), vel, acc)
-            } else {
-                let opw = a.opw.as_ref().expect("one of three is given");
-                opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
-                let limits = a.joint_limits_deg.as_deref().ok_or_else(|| {
-                    Error::parse(loc(source, "arm.joint_limits_deg"), "required with `opw`")
-                })?;
-                let limits: [[f64; 2]; 6] = limits.try_into().map_err(|_| {
-                    Error::parse(
-                        loc(source, "arm.joint_limits_deg"),
-                        format!("an OPW arm has six joints: give six [lo, hi] pairs, got {}", limits.len()),
-                    )
-                })?;
-                let chain = opw.chain(limits.map(|l| l.map(deg)), [None; 6]);
-                let rate = |v: &Option<Vec<f64>>, field: &str, default: f64| match v {
-                    Some(v) => per_joint(v, 6, field, source).map(|v| v.map(deg)),
-                    None => Ok(Joints::from([default; 6])),
-                };
-                let vel = rate(&a.velocity_limits_deg_s, "arm.velocity_limits_deg_s", 1.0)?;
-                let acc = rate(
-                    &a.acceleration_limits_deg_s2,
-                    "arm.acceleration_limits_deg_s2",
-                    presets::DEFAULT_ACCELERATION_RAD_S2,
-                )?;
-                (chain, vel, acc)
-            };
-            urdf_model = model;
-            Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?
-        };
-        if let Some(l) = &a.joint_limits_deg {
-            if l.len() != arm.dof() {
-                return Err(Error::parse(
-                    loc(source, "arm.joint_limits_deg"),
-                    format!("gives {} [lo, hi] pairs; the arm has {} joints", l.len(), arm.dof()),
-                ));
-            }
-            for (i, lim) in l.iter().enumerate() {
-                arm.set_limits(i, lim.map(deg))
-                    .map_err(|e| Error::parse(loc(source, "arm.joint_limits_deg"), e.to_string()))?;
-            }
-        }
-        if let Some(v) = &a.velocity_limits_deg_s {
-            arm.velocity_limits = per_joint(v, arm.dof(), "arm.velocity_limits_deg_s", source)?.map(deg);
-        }
-        if let Some(v) = &a.acceleration_limits_deg_s2 {
-            arm.acceleration_limits =
-                per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(deg);
-        }
-        // A 7-joint arm has its default redundancy from `Arm::new` already.
-        if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() {
-            let field =
-                if a.redundant_joint.is_some() { "arm.redundant_joint" } else { "arm.redundant_step_deg" };
-            let step = a.redundant_step_deg.unwrap_or(super::redundant::DEFAULT_STEP_DEG);
-            arm = arm.with_redundancy(a.redundant_joint.as_deref(), step, a.ik).map_err(|e| match e {
-                Error::InvalidRobot { message, .. } => Error::parse(loc(source, field), message),
-                other => other,
-            })?;
-        }
-        if let Some(s) = a.limit_scale {
-            arm.scale_limits(s).map_err(|e| Error::parse(loc(source, "arm.limit_scale"), e.to_string()))?;
-        }
-        // Re-check after the overrides (inverted limits, non-positive velocities).
-        arm.validate().map_err(|e| match e {
-            Error::InvalidRobot { message, .. } => Error::parse(loc(source, "arm"), message),
-            other => other,
-        })?;
+        self.check_arm_spec(source)?;
+        let (arm, urdf_model) = self.given_arm(source, dir)?;
+        let arm = self.overridden_arm(arm, source)?;
         let base = self.base.as_ref().map(|b| b.build(source)).transpose()?;
-        let finite = |v: &[f64], field: &str| {
-            if v.iter().all(|x| x.is_finite()) {
-                Ok(())
-            } else {
-                Err(Error::parse(loc(source, field), "values must be finite"))
-            }
-        };
-        finite(&self.mount.xyz, "mount.xyz")?;
-        finite(&self.mount.rpy, "mount.rpy")?;
-        finite(&self.tool.xyz, "tool.xyz")?;
-        finite(&self.tool.rpy, "tool.rpy")?;
-        finite(&self.home.base, "home.base")?;
-        let home_arm = match &self.home.arm_deg {
-            None => Joints::zeros(arm.dof()),
-            Some(v) => {
-                finite(v, "home.arm_deg")?;
-                if v.len() != arm.dof() {
-                    return Err(Error::parse(
-                        loc(source, "home.arm_deg"),
-                        format!("gives {} joint values; the arm has {} joints", v.len(), arm.dof()),
-                    ));
-                }
-                Joints::from_slice(v).map(deg)
-            }
-        };
-        let home = Home {
-            base: BasePose::new(self.home.base[0], self.home.base[1], deg(self.home.base[2])),
-            arm: home_arm,
-        };
+        self.check_finite_poses(source)?;
+        let home = self.home_pose(arm.dof(), source)?;
         let tool = Iso3::from(self.tool);
         let mut notes = urdf_model.as_ref().map(|m| m.notes.clone()).unwrap_or_default();
-        if let super::IkBackend::Redundant(r) = &arm.ik {
-            notes.push(format!(
-                "7-axis arm: joint `{}` held at {} values {:.1}° apart, the other six by `{}` IK",
-                arm.chain.joints[r.joint()].name,
-                r.values().count(),
-                r.spacing_rad().to_degrees(),
-                r.inner_kind()
-            ));
-        }
-        let geometry = self.geometry.build(a.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
+        notes.extend(redundancy_note(&arm));
+        let geometry =
+            self.geometry.build(self.arm.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
         notes.extend(geometry.1);
         let geometry = geometry.0;
         let robot = Robot {
@@ -535,6 +383,206 @@ impl RobotFile {
         })?;
         Ok((robot, notes))
     }
+
+    /// Checks the `[arm]` table before anything is built: exactly one way of giving the arm, the
+    /// URDF-only keys only with `urdf`, joint limits and rates well formed.
+    fn check_arm_spec(&self, source: &str) -> Result<()> {
+        let a = &self.arm;
+        let given = [a.preset.is_some(), a.urdf.is_some(), a.opw.is_some()].iter().filter(|b| **b).count();
+        if given != 1 {
+            return Err(Error::parse(loc(source, "arm"), "give exactly one of `preset`, `urdf` or `opw`"));
+        }
+        if a.urdf.is_none() {
+            for (key, set) in
+                [("lock_joints_deg", a.lock_joints_deg.is_some()), ("package_path", a.package_path.is_some())]
+            {
+                if set {
+                    return Err(Error::parse(
+                        loc(source, &format!("arm.{key}")),
+                        "only for an arm given by `urdf`",
+                    ));
+                }
+            }
+        }
+        if let Some(l) = &a.joint_limits_deg {
+            check_limits_deg(l, source)?;
+        }
+        if let Some(v) = &a.velocity_limits_deg_s {
+            check_rates_deg(v, "arm.velocity_limits_deg_s", source)?;
+        }
+        if let Some(v) = &a.acceleration_limits_deg_s2 {
+            check_rates_deg(v, "arm.acceleration_limits_deg_s2", source)?;
+        }
+        Ok(())
+    }
+
+    /// The arm as `preset`, `urdf` or `opw` gives it (before the overrides), with the URDF read
+    /// (when the arm is given by `urdf`).
+    fn given_arm(&self, source: &str, dir: &Path) -> Result<(Arm, Option<UrdfModel>)> {
+        let a = &self.arm;
+        if let Some(p) = &a.preset {
+            let mut arm = presets::arm(p).map_err(at(source, "arm.preset"))?;
+            // The preset's back-end is `auto`'s choice; `opw` insists on it, `numeric` replaces it.
+            if a.ik != IkChoice::Auto {
+                arm = Arm::new(arm.name, arm.chain, arm.velocity_limits, arm.acceleration_limits, a.ik)
+                    .map_err(at(source, "arm.ik"))?;
+            }
+            return Ok((arm, None));
+        }
+        // The URDF's collision elements are read unless `[geometry]` gives the link radii.
+        let model = self.urdf_model(source, dir, self.geometry.link_radii_m.is_none())?;
+        let (chain, vel, acc) = match &model {
+            Some(model) => self.urdf_chain(model, source)?,
+            None => self.opw_chain(source)?,
+        };
+        let arm = Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?;
+        Ok((arm, model))
+    }
+
+    /// The URDF's chain with its velocity and acceleration limits (rad/s, rad/s²).
+    fn urdf_chain(&self, model: &UrdfModel, source: &str) -> Result<(SerialChain, Joints, Joints)> {
+        let a = &self.arm;
+        // A URDF has no acceleration limits; its velocities may be missing (the reader
+        // refuses that unless `velocity_limits_deg_s` is given).
+        let acc = a.acceleration_limits_deg_s2.as_deref().ok_or_else(|| {
+            Error::parse(
+                loc(source, "arm.acceleration_limits_deg_s2"),
+                "a URDF gives no acceleration limits: give the arm's, in °/s² (its data sheet, or \
+                 `max_acceleration` in its MoveIt joint_limits.yaml)",
+            )
+        })?;
+        let dof = model.chain.dof();
+        let vel = match &a.velocity_limits_deg_s {
+            Some(v) => per_joint(v, dof, "arm.velocity_limits_deg_s", source)?.map(f64::to_radians),
+            None => Joints::from_fn(dof, |i| model.chain.joints[i].velocity.unwrap_or(0.0)),
+        };
+        let acc = per_joint(acc, dof, "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians);
+        Ok((model.chain.clone(), vel, acc))
+    }
+
+    /// The OPW arm's chain from its parameters and `joint_limits_deg` (required), with its
+    /// velocity and acceleration limits (rad/s, rad/s²; defaults when not given).
+    fn opw_chain(&self, source: &str) -> Result<(SerialChain, Joints, Joints)> {
+        let a = &self.arm;
+        let opw = a.opw.as_ref().expect("one of three is given");
+        opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
+        let limits = a
+            .joint_limits_deg
+            .as_deref()
+            .ok_or_else(|| Error::parse(loc(source, "arm.joint_limits_deg"), "required with `opw`"))?;
+        let limits: [[f64; 2]; 6] = limits.try_into().map_err(|_| {
+            Error::parse(
+                loc(source, "arm.joint_limits_deg"),
+                format!("an OPW arm has six joints: give six [lo, hi] pairs, got {}", limits.len()),
+            )
+        })?;
+        let chain = opw.chain(limits.map(|l| l.map(f64::to_radians)), [None; 6]);
+        let rate = |v: &Option<Vec<f64>>, field: &str, default: f64| match v {
+            Some(v) => per_joint(v, 6, field, source).map(|v| v.map(f64::to_radians)),
+            None => Ok(Joints::from([default; 6])),
+        };
+        let vel = rate(&a.velocity_limits_deg_s, "arm.velocity_limits_deg_s", 1.0)?;
+        let acc = rate(
+            &a.acceleration_limits_deg_s2,
+            "arm.acceleration_limits_deg_s2",
+            presets::DEFAULT_ACCELERATION_RAD_S2,
+        )?;
+        Ok((chain, vel, acc))
+    }
+
+    /// `arm` with the file's overrides: joint, velocity and acceleration limits, the redundant
+    /// joint and its step, the limit scale; re-checked after them.
+    fn overridden_arm(&self, mut arm: Arm, source: &str) -> Result<Arm> {
+        let a = &self.arm;
+        if let Some(l) = &a.joint_limits_deg {
+            if l.len() != arm.dof() {
+                return Err(Error::parse(
+                    loc(source, "arm.joint_limits_deg"),
+                    format!("gives {} [lo, hi] pairs; the arm has {} joints", l.len(), arm.dof()),
+                ));
+            }
+            for (i, lim) in l.iter().enumerate() {
+                arm.set_limits(i, lim.map(f64::to_radians))
+                    .map_err(|e| Error::parse(loc(source, "arm.joint_limits_deg"), e.to_string()))?;
+            }
+        }
+        if let Some(v) = &a.velocity_limits_deg_s {
+            arm.velocity_limits =
+                per_joint(v, arm.dof(), "arm.velocity_limits_deg_s", source)?.map(f64::to_radians);
+        }
+        if let Some(v) = &a.acceleration_limits_deg_s2 {
+            arm.acceleration_limits =
+                per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians);
+        }
+        // A 7-joint arm has its default redundancy from `Arm::new` already.
+        if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() {
+            let field =
+                if a.redundant_joint.is_some() { "arm.redundant_joint" } else { "arm.redundant_step_deg" };
+            let step = a.redundant_step_deg.unwrap_or(super::redundant::DEFAULT_STEP_DEG);
+            arm = arm.with_redundancy(a.redundant_joint.as_deref(), step, a.ik).map_err(|e| match e {
+                Error::InvalidRobot { message, .. } => Error::parse(loc(source, field), message),
+                other => other,
+            })?;
+        }
+        if let Some(s) = a.limit_scale {
+            arm.scale_limits(s).map_err(|e| Error::parse(loc(source, "arm.limit_scale"), e.to_string()))?;
+        }
+        // Re-check after the overrides (inverted limits, non-positive velocities).
+        arm.validate().map_err(|e| match e {
+            Error::InvalidRobot { message, .. } => Error::parse(loc(source, "arm"), message),
+            other => other,
+        })?;
+        Ok(arm)
+    }
+
+    /// Checks that the mount, the tool and the home base pose are finite.
+    fn check_finite_poses(&self, source: &str) -> Result<()> {
+        check_finite(&self.mount.xyz, "mount.xyz", source)?;
+        check_finite(&self.mount.rpy, "mount.rpy", source)?;
+        check_finite(&self.tool.xyz, "tool.xyz", source)?;
+        check_finite(&self.tool.rpy, "tool.rpy", source)?;
+        check_finite(&self.home.base, "home.base", source)
+    }
+
+    /// The home pose (yaw and joints given in degrees) of an arm with `dof` joints.
+    fn home_pose(&self, dof: usize, source: &str) -> Result<Home> {
+        let arm = match &self.home.arm_deg {
+            None => Joints::zeros(dof),
+            Some(v) => {
+                check_finite(v, "home.arm_deg", source)?;
+                if v.len() != dof {
+                    return Err(Error::parse(
+                        loc(source, "home.arm_deg"),
+                        format!("gives {} joint values; the arm has {} joints", v.len(), dof),
+                    ));
+                }
+                Joints::from_slice(v).map(f64::to_radians)
+            }
+        };
+        let base = BasePose::new(self.home.base[0], self.home.base[1], self.home.base[2].to_radians());
+        Ok(Home { base, arm })
+    }
+}
+
+/// Checks that a field's values are all finite.
+fn check_finite(v: &[f64], field: &str, source: &str) -> Result<()> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::parse(loc(source, field), "values must be finite"))
+    }
+}
+
+/// The note on a 7-axis arm's redundancy: the joint held on a grid and the inner IK.
+fn redundancy_note(arm: &Arm) -> Option<String> {
+    let super::IkBackend::Redundant(r) = &arm.ik else { return None };
+    Some(format!(
+        "7-axis arm: joint `{}` held at {} values {:.1}° apart, the other six by `{}` IK",
+        arm.chain.joints[r.joint()].name,
+        r.values().count(),
+        r.spacing_rad().to_degrees(),
+        r.inner_kind()
+    ))
 }
 
 impl GeometrySpec {
