@@ -355,3 +355,88 @@ fn the_import_check_finds_a_cycle_and_reads_grouped_and_relative_paths() {
     std::fs::write(dir.join("b/other.rs"), "pub struct Thing;\n").unwrap();
     assert!(cycles(&dir).is_empty());
 }
+
+/// The top-level modules each top-level module of the library imports (the ones every module
+/// may use, `error`, `io` and `choice`, left out).
+fn top_level_imports(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
+    let (modules, edges) = graph(src);
+    let mut out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for m in modules.iter().filter(|m| m.len() == 1) {
+        out.entry(m[0].clone()).or_default();
+    }
+    for (a, b) in &edges {
+        if let (Some(a), Some(b)) = (a.first(), b.first())
+            && a != b
+            && !matches!(b.as_str(), "error" | "io" | "choice")
+        {
+            out.entry(a.clone()).or_default().insert(b.clone());
+        }
+    }
+    out
+}
+
+/// DESIGN.md's module map: each row's module and the modules its last column names
+/// (`everything above`: every module of the rows before it).
+fn module_map(design: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let start = design.find("## Module map").expect("DESIGN.md has a module map");
+    let mut out = BTreeMap::new();
+    let mut above: Vec<String> = Vec::new();
+    for line in
+        design[start..].lines().skip_while(|l| !l.starts_with("| `")).take_while(|l| l.starts_with('|'))
+    {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let (module, imports) = (cells[1].trim_matches('`').to_string(), cells[cells.len() - 2]);
+        let names: BTreeSet<String> = if imports == "everything above" {
+            above.iter().filter(|m| !matches!(m.as_str(), "error" | "io" | "choice")).cloned().collect()
+        } else {
+            imports
+                .split(',')
+                .map(|s| s.trim().trim_matches('`').to_string())
+                .filter(|s| !s.is_empty() && s != "—" && !matches!(s.as_str(), "error" | "io" | "choice"))
+                .collect()
+        };
+        above.push(module.clone());
+        out.insert(module, names);
+    }
+    out
+}
+
+/// The modules of DESIGN.md's module map in the table's order.
+fn module_order(design: &str) -> Vec<String> {
+    let start = design.find("## Module map").expect("DESIGN.md has a module map");
+    design[start..]
+        .lines()
+        .skip_while(|l| !l.starts_with("| `"))
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| l.split('|').nth(1).unwrap().trim().trim_matches('`').to_string())
+        .collect()
+}
+
+#[test]
+fn the_design_module_map_lists_what_each_module_imports() {
+    let design =
+        std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../DESIGN.md")).unwrap();
+    let map = module_map(&design);
+    let actual = top_level_imports(&crate_src("reachplan"));
+    let mut wrong = Vec::new();
+    for (module, imports) in &actual {
+        match map.get(module) {
+            None => wrong.push(format!("`{module}` is not in the module map")),
+            Some(listed) if listed != imports => {
+                wrong.push(format!("`{module}` imports {imports:?}; the map says {listed:?}"))
+            }
+            Some(_) => {}
+        }
+    }
+    // Imports point up the table: each module's imports are listed before it.
+    let order = module_order(&design);
+    for (k, module) in order.iter().enumerate() {
+        for import in map[module].iter().filter(|i| !order[..k].contains(i)) {
+            wrong.push(format!("`{module}` imports `{import}`, which the map lists after it"));
+        }
+    }
+    for module in map.keys().filter(|m| !actual.contains_key(*m)) {
+        wrong.push(format!("the map lists `{module}`, which is no module of the library"));
+    }
+    assert!(wrong.is_empty(), "DESIGN.md's module map is out of date:\n{}", wrong.join("\n"));
+}

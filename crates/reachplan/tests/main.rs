@@ -16,6 +16,7 @@ mod redundant;
 mod robot;
 mod sequence;
 mod sequencing;
+mod size;
 mod task;
 mod urdf;
 mod verify;
