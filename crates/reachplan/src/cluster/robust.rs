@@ -11,9 +11,9 @@ use crate::cover::{CoverResult, SolverKind};
 use crate::error::Result;
 use crate::robot::{BasePose, BaseTolerance};
 
-/// The answers of [`PlacementInputs::reaches_within`](super::PlacementInputs::reaches_within), a function of the pose, the target and
-/// the tolerance (for the inputs it was made with): the robustness figure asks again what the
-/// placement asked of its clusters' poses.
+/// The answers of [`PlacementInputs::reaches_within`](super::PlacementInputs::reaches_within),
+/// a function of the pose, the target and the tolerance (for the inputs it was made with): the
+/// robustness figure asks again what the placement asked of its clusters' poses.
 #[derive(Debug, Default)]
 pub struct ReachMemo(std::sync::Mutex<std::collections::HashMap<ReachKey, bool>>);
 

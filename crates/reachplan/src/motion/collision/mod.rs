@@ -1,10 +1,11 @@
 //! The collision model: the robot as capsules, spheres, boxes, cylinders and convex hulls and a
 //! box for the base, the scene as boxes and a triangle mesh.
 //!
-//! - **Input**: a [`Robot`], a [`Scene`](crate::task::Scene) and [`CollisionParams`]; the robot's shapes are its
-//!   own [`Robot::geometry`] (data of the robot description: presets carry theirs, a robot file
-//!   may give a `[geometry]` section, a URDF's `<collision>` elements come through
-//!   [`RobotGeometry::from_shapes`], the rest is [`RobotGeometry::derived`]; see
+//! - **Input**: a [`Robot`], a [`Scene`](crate::task::Scene) and [`CollisionParams`]; the
+//!   robot's shapes are its own [`Robot::geometry`] (data of the robot description: presets
+//!   carry theirs, a robot file may give a `[geometry]` section, a URDF's `<collision>`
+//!   elements come through [`RobotGeometry::from_shapes`], the rest is
+//!   [`RobotGeometry::derived`]; see
 //!   [`robot::geometry`](crate::robot::geometry)) or are given ([`CollisionModel::with_geometry`]).
 //! - **Output**: a [`CollisionModel`] answering, for a base pose and arm joints, whether any two
 //!   bodies overlap ([`CollisionModel::collides`], naming the two [`Body`]s) and whether a
