@@ -97,7 +97,7 @@ fn fixtures() -> &'static Path {
         let tris = [[v[0], v[2], v[1]], [v[0], v[1], v[3]], [v[1], v[2], v[3]], [v[0], v[3], v[2]]];
         std::fs::write(dir.join("part.stl"), to_binary_stl(&TriMesh::from_triangles(&tris))).expect("write");
         let arm = reachplan::robot::presets::arm("vs087").expect("preset");
-        std::fs::write(dir.join("arm.urdf"), arm.chain.to_urdf("vs087", &arm.velocity_limits))
+        std::fs::write(dir.join("arm.urdf"), arm.chain.to_urdf("vs087", arm.velocity_limits.as_ref()))
             .expect("write");
         dir
     })
@@ -171,8 +171,12 @@ pub fn urdf(data: &[u8]) -> bool {
     let Some(t) = text(data) else { return false };
     let Ok(c) = SerialChain::from_urdf_str(t, "fuzz.urdf", None) else { return false };
     check_chain(&c);
-    let back = SerialChain::from_urdf_str(&c.to_urdf("fuzz", &[1.0; 6]), "back.urdf", Some(&c.tip_link))
-        .expect("the written URDF reads back");
+    let back = SerialChain::from_urdf_str(
+        &c.to_urdf("fuzz", Some(&[1.0; 6].into())),
+        "back.urdf",
+        Some(&c.tip_link),
+    )
+    .expect("the written URDF reads back");
     assert_eq!(back.joints.len(), 6);
     true
 }

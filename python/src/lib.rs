@@ -240,16 +240,18 @@ impl Robot {
         rows(py, self.inner.arm.limits().iter().flatten().copied().collect(), 2)
     }
 
-    /// Joint velocity limits `(6,)`, rad/s.
+    /// Joint velocity limits `(6,)`, rad/s; `None` when the description gives none for some
+    /// joint (planning past the cluster stage then asks for them).
     #[getter]
-    fn velocity_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.arm.velocity_limits)
+    fn velocity_limits<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.arm.velocity_limits.as_ref().map(|v| PyArray1::from_slice(py, v))
     }
 
-    /// Joint acceleration limits `(6,)`, rad/s².
+    /// Joint acceleration limits `(6,)`, rad/s²; `None` when the description gives none (a
+    /// URDF has none).
     #[getter]
-    fn acceleration_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.arm.acceleration_limits)
+    fn acceleration_limits<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner.arm.acceleration_limits.as_ref().map(|a| PyArray1::from_slice(py, a))
     }
 
     /// The home arm configuration `(6,)`, rad.
@@ -279,7 +281,7 @@ impl Robot {
 
     /// The arm's kinematic chain as URDF text.
     fn to_urdf(&self) -> String {
-        self.inner.arm.chain.to_urdf(&self.inner.arm.name, &self.inner.arm.velocity_limits)
+        self.inner.arm.chain.to_urdf(&self.inner.arm.name, self.inner.arm.velocity_limits.as_ref())
     }
 
     /// Forward kinematics: the flange (tip link) in the arm's root frame, a 4×4 matrix.

@@ -234,3 +234,20 @@ def test_readme_example_runs(tmp_path):
     code = text[start + len("```python\n") : text.index("```", start + 3)]
     subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, capture_output=True, text=True)
     assert (tmp_path / "out" / "plan.json").is_file()
+
+
+def test_a_urdf_without_acceleration_limits_solves_ik_and_places_bases_but_is_not_timed(tmp_path):
+    # A URDF has no acceleration limits: IK and the placement need none; timing names them.
+    urdf = ROOT / "crates" / "reachplan" / "data" / "robots" / "denso_vs087.urdf"
+    robot = reachplan.Robot.from_urdf(urdf, tip_link="flange", mount=[0.2115, 0, 0.32], mobile_base="ridgeback")
+    assert robot.acceleration_limits is None and robot.velocity_limits is not None
+    p, d = np.array([0.6, -1.1, 0.7]), np.array([0.0, 1.0, -0.3])
+    assert len(reachplan.ik(robot, p, d / np.linalg.norm(d), base=(0.0, -2.0, np.pi / 2))) > 0
+    targets = tmp_path / "t.csv"
+    targets.write_text(TARGETS)
+    scene = tmp_path / "s.json"
+    scene.write_text(SCENE)
+    placed = reachplan.plan(targets, scene=scene, robot=robot, stage="cluster", progress=False)
+    assert len(placed.base_poses) > 0
+    with pytest.raises(reachplan.ReachplanError, match=r"has no acceleration limits .*`arm.acceleration_limits_deg_s2`"):
+        reachplan.plan(targets, scene=scene, robot=robot, progress=False)

@@ -60,7 +60,8 @@ pub(crate) enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let matches = <Cli as clap::CommandFactory>::command().get_matches();
+    let cli = <Cli as clap::FromArgMatches>::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     // Ctrl-C: every output is written to a temporary name and renamed; remove the temporaries
     // being written so that no partial file stays behind, then exit as a shell expects.
     let _ = ctrlc::set_handler(|| {
@@ -69,7 +70,10 @@ fn main() -> ExitCode {
         std::process::exit(130);
     });
     let result = match cli.command {
-        Command::Plan(a) => cmd::plan::run(*a),
+        Command::Plan(a) => {
+            let given = matches.subcommand_matches("plan").map(cmd::config_flags::given).unwrap_or_default();
+            cmd::plan::run(*a, &given)
+        }
         Command::Init(a) => cmd::plan::init(a),
         Command::Robots(a) => cmd::robots::run(a),
         Command::Ik(a) => cmd::ik::run(a),

@@ -177,11 +177,13 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
     assert!(!dir.join("bare").exists());
 }
 
-/// The home through the binary: a flag (or the run configuration's `[home]`) over the scene's
-/// `base_home` / `arm_home_deg` over the preset's, in plan.json, the trajectory's first and last
-/// samples and the summary; a scene's arm home outside the limits is named at its key.
+/// The home through the binary, in plan.json, the trajectory's first and last samples and the
+/// summary: a flag (or the run configuration's `[home]`) first; then the scene's `base_home`
+/// over the robot's, and the robot's own arm home over the scene's `arm_home_deg` (a scene is
+/// written for one arm), which only a robot without a home of its own takes, and skips (noted)
+/// where it does not fit the arm.
 #[test]
-fn the_home_is_the_flags_over_the_scenes_over_the_robots() {
+fn the_arm_home_is_the_robots_over_the_scenes_and_the_base_home_the_scenes_over_the_robots() {
     let dir = temp_dir("home-precedence");
     std::fs::create_dir_all(&dir).unwrap();
     let path = |f: &str| dir.join(f).to_str().unwrap().to_string();
@@ -223,11 +225,13 @@ fn the_home_is_the_flags_over_the_scenes_over_the_robots() {
         serde_json::json!({"base": {"from": "robot"}, "arm": {"from": "robot"}})
     );
 
-    // The scene's home: the trajectory starts and ends there; the summary says where it came from.
+    // The scene's base home: the trajectory starts and ends there; the summary says where it
+    // came from. The preset keeps its own arm home.
     let (p, text) = run("scene", "homed.json", &[]);
     let (base, arm) = ends(&p);
     assert!(close(&base, &[-1.0, -1.5, 0.5]), "{base:?}");
-    assert!(close(&arm, &deg([0.0, -20.0, 120.0, 0.0, 80.0, -45.0])), "{arm:?}");
+    assert!(close(&arm, &preset_arm), "{arm:?}");
+    assert_eq!(p["robot"]["home"]["source"]["arm"], serde_json::json!({"from": "robot"}));
     assert_eq!(
         p["robot"]["home"]["source"]["base"],
         serde_json::json!({"from": "scene", "file": path("homed.json"), "field": "base_home"})
@@ -262,7 +266,7 @@ fn the_home_is_the_flags_over_the_scenes_over_the_robots() {
         "{text}"
     );
 
-    // The run configuration's `[home]` over the scene's, the arm still the scene's.
+    // The run configuration's `[home]` over the scene's, the arm still the robot's.
     let cfg = dir.join("run.toml");
     std::fs::write(
         &cfg,
@@ -279,23 +283,40 @@ fn the_home_is_the_flags_over_the_scenes_over_the_robots() {
         p["robot"]["home"]
     );
     assert_eq!(p["robot"]["home"]["source"]["base"]["from"], "config");
-    assert_eq!(p["robot"]["home"]["source"]["arm"]["field"], "arm_home_deg");
+    assert_eq!(p["robot"]["home"]["source"]["arm"], serde_json::json!({"from": "robot"}));
 
-    // A scene's arm home outside the limits: one line naming the file and the key, nothing written.
+    // An arm with no home of its own (a URDF completed by flags, no --home-deg) takes the
+    // scene's; one outside its limits is skipped, the derived home saying so.
+    let (text, tip) = reachplan::robot::presets::builtin_urdf("vs087").unwrap();
+    std::fs::write(dir.join("arm.urdf"), text).unwrap();
+    let urdf = path("arm.urdf");
+    let arm_flags =
+        ["--urdf", urdf.as_str(), "--tip-link", tip, "--mount", "0.2115,0,0.32", "--stage", "cluster"];
+    let (p, _) = run("urdf-scene", "homed.json", &arm_flags);
+    assert!(close(&f(&p["robot"]["home"]["arm"]), &deg([0.0, -20.0, 120.0, 0.0, 80.0, -45.0])));
+    assert_eq!(p["robot"]["home"]["source"]["arm"]["field"], "arm_home_deg");
     let bad = homed.replace("[0, -20, 120, 0, 80, -45]", "[0, -20, 170, 0, 80, -45]");
     std::fs::write(dir.join("bad.json"), bad).unwrap();
+    let (p, text) = run("urdf-bad-scene", "bad.json", &arm_flags);
+    assert!(close(&f(&p["robot"]["home"]["arm"]), &[0.0; 6]), "{}", p["robot"]["home"]);
+    let note = p["robot"]["home"]["source"]["arm"]["note"].as_str().unwrap();
+    assert!(
+        note.starts_with("no home given: every joint at zero; scene `")
+            && note
+                .ends_with("(`arm_home_deg`) skipped: puts joint `joint_3` at 170.000°, outside its limits"),
+        "{note}"
+    );
+    assert!(text.contains(&format!("arm (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)° from derived: {note}")), "{text}");
+    // With the preset, the bad scene's arm home is not asked at all.
+    let (p, _) = run("preset-bad-scene", "bad.json", &["--stage", "cluster"]);
+    assert!(close(&f(&p["robot"]["home"]["arm"]), &preset_arm));
+    // A flag's arm home, outside the limits, is an error naming the flag.
     let (t, s) = (path("t.csv"), path("bad.json"));
-    let out = plan_in(&dir.join("bad"), "2", &["--targets", &t, "--scene", &s, "--stage", "cluster"]);
-    assert_user_error(
-        &out,
-        &format!("{s}: field `arm_home_deg`: the home pose puts joint `joint_3` at 170.000°"),
-    );
-    assert!(!dir.join("bad").exists());
-    // A flag's valid arm overrides it.
     let out = plan_in(
-        &dir.join("bad"),
+        &dir.join("bad-flag"),
         "2",
-        &["--targets", &t, "--scene", &s, "--stage", "cluster", "--home-deg", "0,-20,130,0,70,-45"],
+        &["--targets", &t, "--scene", &s, "--stage", "cluster", "--home-deg", "0,-20,170,0,70,-45"],
     );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_user_error(&out, "--home-deg");
+    assert!(!dir.join("bad-flag").exists());
 }

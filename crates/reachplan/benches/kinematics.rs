@@ -79,8 +79,8 @@ fn ik_numeric_ur5e(bencher: divan::Bencher) {
     let arm = robot::Arm::new(
         "ur5e",
         ur.chain,
-        ur.velocity_limits,
-        ur.acceleration_limits,
+        ur.velocity_limits.expect("a preset's"),
+        ur.acceleration_limits.expect("a preset's"),
         robot::IkChoice::Numeric,
     )
     .unwrap();

@@ -85,6 +85,15 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A robot lacks the velocity or acceleration limits that timing its moves needs (a
+    /// URDF gives no acceleration limits; older URDFs no velocities).
+    #[error("robot `{robot}` {message}")]
+    MissingRates {
+        /// The robot's name.
+        robot: String,
+        /// What it lacks, what needs it and how to give it.
+        message: String,
+    },
     /// A preset or scenario name is not known.
     #[error("unknown {kind} `{name}` (known: {})", known.join(", "))]
     UnknownName {

@@ -112,7 +112,7 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
     let robot = common::drill_robot();
     // TOPP-RA holds the limits at its grid points; between them they may be exceeded by the
     // path's curvature over a grid step (the verifier's `RATE_TOL`).
-    let acc = robot.arm.acceleration_limits.map(|a| a * (1.0 + crate::verify::checks::RATE_TOL));
+    let acc = robot.arm.acceleration_limits.unwrap().map(|a| a * (1.0 + crate::verify::checks::RATE_TOL));
     // Between two samples the velocity changes at most as fast as the acceleration limit, so the
     // trapezoid of the velocities is within A·dt²/4 of the step; where the acceleration is
     // smooth over the step (most steps), Δq = (v0 + v1)·dt/2 + (a0 − a1)·dt²/12 to rounding.
@@ -140,7 +140,7 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
     // They keep the limits the trajectory was timed with.
     for s in samples {
         for j in 0..6 {
-            let v = robot.arm.velocity_limits[j] * (1.0 + crate::verify::checks::RATE_TOL);
+            let v = robot.arm.velocity_limits.unwrap()[j] * (1.0 + crate::verify::checks::RATE_TOL);
             assert!(s.velocities[j].abs() <= v, "{:?} at {}", s.velocities, s.t);
             assert!(s.accelerations[j].abs() <= acc[j], "{:?} at {}", s.accelerations, s.t);
         }

@@ -204,7 +204,7 @@ mod trajectory {
             let o =
                 plan::run(&robot, &task, &config(limits, 0.0), &plan::CoverPlacement, &|_, _, _| {}).unwrap();
             let s = o.plan.trajectory.as_ref().unwrap();
-            let (_, _, l) = limits_for(&robot, limits);
+            let (_, _, l) = limits_for(&robot, limits).unwrap();
             assert_base_within_axis_limits(s, &l.unwrap(), &format!("{limits:?}"));
             let m = o.plan.metrics.motion.as_ref().unwrap();
             times.push(m.base_time_s + m.whole_body_time_s);
@@ -244,7 +244,7 @@ mod trajectory {
                 assert_eq!(s[first].base, [c.x, c.y, c.yaw]);
             }
             // Dense sampling, finite differences within the limits, footprints clear.
-            let (vel, _, base_limits) = limits_for(&robot, limits);
+            let (vel, _, base_limits) = limits_for(&robot, limits).unwrap();
             let bl = base_limits.unwrap();
             let base = robot.base.unwrap();
             for w in s.windows(2) {

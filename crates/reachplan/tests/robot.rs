@@ -173,8 +173,8 @@ fn numeric_ik_solves_95_percent_of_random_ur5e_poses() {
     let arm = reachplan::robot::Arm::new(
         "ur5e-numeric",
         ur.chain,
-        ur.velocity_limits,
-        ur.acceleration_limits,
+        ur.velocity_limits.unwrap(),
+        ur.acceleration_limits.unwrap(),
         reachplan::robot::IkChoice::Numeric,
     )
     .unwrap();
@@ -200,8 +200,8 @@ fn numeric_ik_agrees_with_opw_on_the_vs087() {
     let numeric = reachplan::robot::Arm::new(
         "vs087-numeric",
         arm.chain.clone(),
-        arm.velocity_limits,
-        arm.acceleration_limits,
+        arm.velocity_limits.unwrap(),
+        arm.acceleration_limits.unwrap(),
         reachplan::robot::IkChoice::Numeric,
     )
     .unwrap();
@@ -261,7 +261,9 @@ fn the_annotated_robot_file_builds_the_papers_robot() {
     for (a, b) in from_file.arm.limits().iter().zip(preset.arm.limits()) {
         assert!((a[0] - b[0]).abs() < 1e-4 && (a[1] - b[1]).abs() < 1e-4, "{a:?} vs {b:?}");
     }
-    for (a, b) in from_file.arm.acceleration_limits.iter().zip(preset.arm.acceleration_limits) {
+    for (a, b) in
+        from_file.arm.acceleration_limits.unwrap().iter().zip(preset.arm.acceleration_limits.unwrap())
+    {
         assert!((a - b).abs() < 1e-3);
     }
     let base = reachplan::robot::BasePose::new(0.3, -0.2, 0.4);
@@ -403,8 +405,9 @@ fn written_urdf_reads_back_whatever_the_link_names() {
     let kuka = include_str!("../data/robots/kuka_kr6r900sixx.urdf");
     for (text, tip) in [(abb, "tool0"), (abb, "link_6"), (kuka, "flange"), (kuka, "link_6")] {
         let c = SerialChain::from_urdf_str(text, "arm.urdf", Some(tip)).unwrap();
-        let back = SerialChain::from_urdf_str(&c.to_urdf("arm", &[1.0; 6]), "back.urdf", Some(tip))
-            .unwrap_or_else(|e| panic!("tip {tip}: {e}"));
+        let back =
+            SerialChain::from_urdf_str(&c.to_urdf("arm", Some(&[1.0; 6].into())), "back.urdf", Some(tip))
+                .unwrap_or_else(|e| panic!("tip {tip}: {e}"));
         assert_eq!((back.root_link.as_str(), back.tip_link.as_str()), (c.root_link.as_str(), tip));
         assert_eq!(back.limits(), c.limits());
         for q in [[0.0; 6], [0.3, -0.5, 0.7, 1.1, -0.9, 2.0]] {
@@ -620,15 +623,24 @@ fn bad_robot_file_geometry_is_refused_with_the_field() {
     assert_eq!(ten.geometry.link_radii_m, presets::VS087_LINK_RADII_M);
 }
 
-/// The home's precedence: given (flag, run configuration) over the scene's over the robot's,
-/// base and arm each on its own; an arm home outside the limits is named by where it came from.
+/// The home's precedence: given (flag, run configuration) first; the scene's base over the
+/// robot's, the robot's own arm over the scene's (which a robot with a derived home takes, or
+/// skips where it does not fit); an arm home outside the limits is named by where it came from.
 mod home {
     use reachplan::plan::config::resolve_home;
-    use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, presets};
+    use reachplan::robot::home::derived_arm_home;
+    use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, Robot, presets};
+
+    /// The preset with no arm home of its own (as a robot file without `[home]` makes it).
+    fn without_own_arm_home(robot: &Robot) -> Robot {
+        let mut r = robot.clone();
+        (r.home.arm, r.home_source.arm) = derived_arm_home(&r.arm);
+        r
+    }
     use reachplan::task::scenarios::wing_scene;
 
     #[test]
-    fn a_flag_is_over_the_scene_which_is_over_the_robot_each_part_on_its_own() {
+    fn a_flag_is_over_the_scene_which_is_over_the_robot_for_the_base_the_robot_over_the_scene_for_the_arm() {
         let robot = presets::preset("vs087-ridgeback-drill").unwrap();
         let mut scene = wing_scene();
         (scene.base_home, scene.arm_home) = (None, None);
@@ -643,12 +655,16 @@ mod home {
         assert_eq!((r.home.base, r.home.arm), (scene_base, robot.home.arm));
         assert_eq!(r.home_source.base, HomeSource::scene("s.json", "base_home"));
         assert_eq!(r.home_source.arm, HomeSource::Robot);
-        // Both of the scene's; a flag's base over the scene's, the scene's arm kept.
+        // Both of the scene's; a flag's base over the scene's; the robot's own arm over the
+        // scene's, which only a robot without one takes.
         let scene_arm = reachplan::robot::Joints::from([0.1, -0.3, 2.2, 0.0, 1.2, -0.8]);
         scene.arm_home = Some(scene_arm);
         let flag_base = BasePose::new(1.0, -2.5, -0.5);
         let given = HomeOverride { base: Some((flag_base, HomeSource::flag("--home-base"))), arm: None };
         let r = resolve_home(robot.clone(), &scene, "s.json", &given).unwrap();
+        assert_eq!((r.home.base, r.home.arm), (flag_base, robot.home.arm));
+        assert_eq!(r.home_source.arm, HomeSource::Robot);
+        let r = resolve_home(without_own_arm_home(&robot), &scene, "s.json", &given).unwrap();
         assert_eq!((r.home.base, r.home.arm), (flag_base, scene_arm));
         assert_eq!(r.home_source.base, HomeSource::flag("--home-base"));
         assert_eq!(r.home_source.arm, HomeSource::scene("s.json", "arm_home_deg"));
@@ -664,12 +680,23 @@ mod home {
         // Joint 3 at 170°: its limit is 0.95 · 153° ≈ 145.4°.
         let bad = [0.0, -20.0, 170.0, 0.0, 70.0, -45.0].map(f64::to_radians);
         scene.arm_home = Some(reachplan::robot::Joints::from(bad));
-        let e =
-            resolve_home(robot.clone(), &scene, "s.json", &HomeOverride::default()).unwrap_err().to_string();
-        assert!(
-            e.starts_with("s.json: field `arm_home_deg`: the home pose puts joint `joint_3` at 170.000°"),
-            "{e}"
+        // The robot's own home is not the scene's to replace; a robot without one skips the
+        // scene's (it does not fit), the derived home saying why; the zeros stay.
+        let r = resolve_home(robot.clone(), &scene, "s.json", &HomeOverride::default()).unwrap();
+        assert_eq!((r.home.arm, r.home_source.arm), (robot.home.arm, HomeSource::Robot));
+        let r =
+            resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
+        assert_eq!(r.home.arm, reachplan::robot::Joints::zeros(6));
+        assert_eq!(
+            r.home_source.arm.to_string(),
+            "derived: no home given: every joint at zero; scene `s.json` (`arm_home_deg`) skipped: puts joint \
+             `joint_3` at 170.000°, outside its limits"
         );
+        // Seven values for six joints: skipped too.
+        scene.arm_home = Some(reachplan::robot::Joints::zeros(7));
+        let r =
+            resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
+        assert!(r.home_source.arm.to_string().ends_with("skipped: gives 7 joint values, the arm has 6"));
         // A valid arm given over it wins, and is the one checked.
         let good = robot.home.arm;
         let given = HomeOverride { base: None, arm: Some((good, HomeSource::flag("--home-deg"))) };
@@ -729,13 +756,13 @@ fn per_axis_base_limits_read_from_the_robot_file_and_default_to_the_path_limits(
 fn the_papers_robot_carries_the_paper_codes_velocity_limits() {
     use reachplan::motion::trajectory::{MotionLimits, limits_for};
     let robot = presets::preset("vs087-ridgeback-drill").unwrap();
-    let (vel, acc, base) = limits_for(&robot, MotionLimits::PaperCode);
+    let (vel, acc, base) = limits_for(&robot, MotionLimits::PaperCode).unwrap();
     let deg_s = vel.map(f64::to_degrees);
     for (v, want) in deg_s.iter().zip([28.5, 25.25, 30.3, 37.9, 37.9, 60.6]) {
         assert!((v - want).abs() < 1e-9, "{deg_s:?}");
     }
     // 10 % of the URDF's would be 18, 16.5, 19.8, 24.75, 24.75, 39.6 °/s.
-    let urdf = robot.arm.velocity_limits.map(|v| 0.1 * v.to_degrees());
+    let urdf = robot.arm.velocity_limits.unwrap().map(|v| 0.1 * v.to_degrees());
     assert!((urdf[0] - 18.0).abs() < 1e-6 && (urdf[5] - 39.6).abs() < 1e-6, "{urdf:?}");
     assert_eq!(acc, reachplan::robot::Joints::from([1.0; 6]));
     let b = base.unwrap();
@@ -743,7 +770,10 @@ fn the_papers_robot_carries_the_paper_codes_velocity_limits() {
     assert_eq!(b.linear_velocity_m_s, robot.base.unwrap().limits.linear_velocity_m_s);
     // Any other arm: 10 % of its own.
     let ur = presets::preset("ur5e").unwrap();
-    assert_eq!(limits_for(&ur, MotionLimits::PaperCode).0, ur.arm.velocity_limits.map(|v| 0.1 * v));
+    assert_eq!(
+        limits_for(&ur, MotionLimits::PaperCode).unwrap().0,
+        ur.arm.velocity_limits.unwrap().map(|v| 0.1 * v)
+    );
 }
 
 /// [`Robot::reaching_with`] with a hint (the configuration found from a nearby base) answers

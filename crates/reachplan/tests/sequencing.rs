@@ -62,10 +62,10 @@ pub(crate) fn check_sequence(task: &Task, o: &Outcome) {
     // (the full ones here), Cluster-RTSP by RoboTSP's max-time.
     let m = p.metrics.sequence.as_ref().unwrap();
     let metric = match m.configuration_metric.as_ref().unwrap() {
-        JointMetric::MaxTime { .. } => JointMetric::MaxTime { velocity: robot.arm.velocity_limits },
+        JointMetric::MaxTime { .. } => JointMetric::MaxTime { velocity: robot.arm.velocity_limits.unwrap() },
         JointMetric::RestToRest { .. } => JointMetric::RestToRest {
-            velocity: robot.arm.velocity_limits,
-            acceleration: robot.arm.acceleration_limits,
+            velocity: robot.arm.velocity_limits.unwrap(),
+            acceleration: robot.arm.acceleration_limits.unwrap(),
         },
         other => panic!("unexpected metric {other:?}"),
     };

@@ -90,7 +90,7 @@ fn the_annotated_run_configuration_is_the_defaults() {
 }
 
 #[test]
-fn the_run_configurations_home_table_is_over_the_scenes_which_is_over_the_robots() {
+fn the_run_configurations_home_table_is_over_the_scenes_base_and_the_robots_arm() {
     use reachplan::config::{RunConfig, TEMPLATE};
     use reachplan::robot::HomeSource;
     let dir = std::path::Path::new(".");
@@ -100,14 +100,15 @@ fn the_run_configurations_home_table_is_over_the_scenes_which_is_over_the_robots
     let r = c.robot_at_home(&task).unwrap();
     assert_eq!(r.home.base, task.scene.base_home.unwrap());
     assert_eq!(r.home_source.base, HomeSource::scene("built-in wing", "base_home"));
-    // `base` given: over the scene's; the arm stays the scene's.
+    // `base` given: over the scene's; the arm stays the robot's own (the scene's is the same
+    // numbers: the wing scene is written for this robot).
     let text = TEMPLATE.replace("# base = [0.0, -2.0, 90.0]", "base = [0.5, -1.5, 45.0]");
     let c = RunConfig::parse(&text, "r.toml", dir).unwrap();
     let r = c.robot_at_home(&task).unwrap();
     assert_eq!(r.home.base, reachplan::robot::BasePose::new(0.5, -1.5, 45f64.to_radians()));
     assert_eq!(r.home_source.base, HomeSource::config("r.toml", "home.base"));
     assert_eq!(r.home.arm, task.scene.arm_home.unwrap());
-    assert_eq!(r.home_source.arm, HomeSource::scene("built-in wing", "arm_home_deg"));
+    assert_eq!(r.home_source.arm, HomeSource::Robot);
     // An arm outside the limits is named at its key.
     let text = TEMPLATE.replace("# arm_deg = [0.0, -20.0, 130.0", "arm_deg = [0.0, -20.0, 170.0");
     let e = RunConfig::parse(&text, "r.toml", dir).unwrap().robot_at_home(&task).unwrap_err().to_string();

@@ -446,7 +446,7 @@ fn a_zero_axis_is_accepted_on_fixed_joints_only() {
 }
 
 #[test]
-fn a_missing_velocity_names_the_joint_unless_the_caller_gives_velocities() {
+fn a_missing_velocity_names_the_joint_where_motion_is_timed_unless_the_caller_gives_velocities() {
     let text = my_robot_urdf(LINK2_MESH).replace("effort=\"0\" velocity=\"2.5\"", "effort=\"0\"");
     let d = tmp("velocity");
     let path = ros_package(&d, "my_robot_support", &text);
@@ -459,25 +459,35 @@ fn a_missing_velocity_names_the_joint_unless_the_caller_gives_velocities() {
     assert!(e.contains("arm.velocity_limits_deg_s"), "{e}");
     let o = UrdfOptions { velocity_required: false, ..options() };
     assert_eq!(UrdfModel::load(&path, &o).unwrap().chain.joints[2].velocity, None);
-    // Through a robot file: the velocities given there make it fine; acceleration limits are
-    // always needed.
+    // Through a robot file the arm builds without them (IK, the database and the placement use
+    // none); what times motion asks, naming the joint and the keys that give them. The
+    // velocities given there fill the gap; acceleration limits only the file can give.
     let toml = "name = \"r\"\n[arm]\nurdf = \"ws/src/my_robot_support/urdf/my_robot.urdf\"\n";
     let build = |extra: &str| {
         let t = format!("{toml}{extra}");
         RobotFile::parse(&t, "r.toml").unwrap().build("r.toml", &d)
     };
-    let e = build("").unwrap_err().to_string();
-    assert!(e.contains("joint `joint_3`") && e.contains("limit.velocity"), "{e}");
-    let vel = "velocity_limits_deg_s = [100, 100, 100, 100, 100, 100]\n";
-    let e = build(vel).unwrap_err().to_string();
+    let bare = build("").unwrap();
+    assert_eq!((bare.arm.velocity_limits, bare.arm.acceleration_limits), (None, None));
+    let e = bare.arm.rates("motion").unwrap_err().to_string();
     assert!(
-        e.starts_with("r.toml: field `arm.acceleration_limits_deg_s2`: a URDF gives no acceleration limits"),
+        e.starts_with(
+            "robot `r` has no velocity limits (no velocity in the <limit> of `joint_3`), which motion needs"
+        ) && e.contains("`arm.velocity_limits_deg_s`"),
+        "{e}"
+    );
+    let vel = "velocity_limits_deg_s = [100, 100, 100, 100, 100, 100]\n";
+    let e = build(vel).unwrap().arm.rates("motion").unwrap_err().to_string();
+    assert!(
+        e.starts_with("robot `r` has no acceleration limits (a URDF has none")
+            && e.contains("`--acceleration-limits-deg-s2`, or `arm.acceleration_limits_deg_s2`"),
         "{e}"
     );
     let robot =
         build(&format!("{vel}acceleration_limits_deg_s2 = [300, 300, 300, 300, 300, 600]\n")).unwrap();
-    assert_eq!(robot.arm.acceleration_limits[5], 600f64.to_radians());
-    assert_eq!(robot.arm.velocity_limits[2], 100f64.to_radians());
+    let (v, a) = robot.arm.rates("motion").unwrap();
+    assert_eq!(a[5], 600f64.to_radians());
+    assert_eq!(v[2], 100f64.to_radians());
     // The whole model, with collisions, through the robot file's options.
     let f = RobotFile::parse(&format!("{toml}{vel}"), "r.toml").unwrap();
     let m = f.urdf_model("r.toml", &d, true).unwrap().unwrap();

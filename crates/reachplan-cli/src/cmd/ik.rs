@@ -3,6 +3,7 @@
 use crate::{out, outln};
 use anyhow::Context;
 use reachplan::glam::{DQuat, DVec3};
+use reachplan::robot::description::Uses;
 use reachplan::robot::{BasePose, Iso3, Joints, presets};
 
 use super::args::parse_list;
@@ -32,7 +33,7 @@ pub struct Args {
 
 /// Runs `reachplan ik`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let robot = args.robot.load("vs087")?;
+    let robot = args.robot.load_for("vs087", Uses::Kinematics)?;
     let (solutions, rolls): (Vec<Joints>, Option<Vec<f64>>) = if let Some(p) = &args.pose {
         let v = parse_list::<7>(p, "--pose")?;
         let q = DQuat::from_xyzw(v[4], v[5], v[6], v[3]);
@@ -84,7 +85,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if rolls.is_some() {
         out!(" {:>8}", "roll°");
     }
-    for j in 1..=6 {
+    for j in 1..=robot.arm.dof() {
         out!(" {:>9}", format!("q{j}°"));
     }
     outln!("");

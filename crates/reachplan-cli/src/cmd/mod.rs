@@ -5,6 +5,7 @@ pub mod bench;
 pub mod cad;
 pub mod cluster;
 pub mod compare;
+pub mod config_flags;
 pub mod cover;
 pub mod ik;
 pub mod paper;

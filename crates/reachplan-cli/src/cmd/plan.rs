@@ -22,8 +22,9 @@ use crate::outln;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// A run configuration (TOML; `reachplan init` writes one). It sets the task, the robot and
-    /// every parameter; the planning flags below are then not used.
-    /// `--home-base` and `--home-deg` go in its `[home]` table instead.
+    /// every parameter; a planning flag given beside it overrides the file's value for that
+    /// key (the summary lists them). `--home-base` and `--home-deg` go in its `[home]` table
+    /// instead.
     #[arg(
         long,
         conflicts_with_all = ["scenario", "targets", "scene", "robot", "robot_file", "urdf", "home_base", "home_deg"]
@@ -202,7 +203,7 @@ fn load_task(a: &Args) -> anyhow::Result<Task> {
 }
 
 /// Runs `reachplan plan`.
-pub fn run(a: Args) -> anyhow::Result<()> {
+pub fn run(a: Args, given: &std::collections::BTreeSet<String>) -> anyhow::Result<()> {
     // Found out now rather than after the planning, when the first file is written.
     anyhow::ensure!(
         !a.out.exists() || a.out.is_dir(),
@@ -214,13 +215,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let run = match &a.config {
         Some(path) => {
             let c = reachplan::config::RunConfig::load(path)?;
+            let source = path.display().to_string();
+            let (config, overrides) =
+                super::config_flags::overlay(&c.plan, &config_from_flags(&a)?, given, &source)?;
             let task = c.task()?;
             Run {
                 robot: c.robot_at_home(&task)?,
                 task,
-                config: c.plan.clone(),
-                method: c.method,
+                config,
+                method: if given.contains("method") { a.method } else { c.method },
                 files: (c.targets_path(), c.scene_path()),
+                overrides: Some((source, overrides)),
             }
         }
         None => {
@@ -239,6 +244,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 config,
                 method: a.method,
                 files: (a.targets.clone(), a.scene.clone()),
+                overrides: None,
             }
         }
     };
@@ -253,6 +259,8 @@ struct Run {
     method: Method,
     /// The targets and scene files, where the task came from files.
     files: (Option<PathBuf>, Option<PathBuf>),
+    /// With `--config`: the file, and the flags that overrode its keys.
+    overrides: Option<(String, Vec<String>)>,
 }
 
 /// Names the file an error of the pipeline is about (see [`reachplan::plan::describe_error`]).
@@ -346,7 +354,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
 }
 
 fn finish(a: Args, run: Run) -> anyhow::Result<()> {
-    let Run { robot, task, config, method, files } = run;
+    let Run { robot, task, config, method, files, overrides } = run;
     let outcome = run_with_bars(&robot, &task, &config, method, a.quiet || a.json)
         .map_err(|e| attribute(e, &files, &robot))?;
     let comparison = if a.compare {
@@ -367,6 +375,14 @@ fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     if a.json {
         print_json(&a.out, &outcome);
     } else {
+        if let Some((file, flags)) = &overrides {
+            let by = if flags.is_empty() {
+                String::new()
+            } else {
+                format!("; from the command line: {}", flags.join(", "))
+            };
+            outln!("config       {file}{by}");
+        }
         print_summary(&outcome, &robot, &config, &files, &a.out);
     }
     Ok(())
@@ -624,7 +640,9 @@ pub fn init(a: InitArgs) -> anyhow::Result<()> {
             out.display(),
             out.display()
         ),
-        Some(missing) => outln!("wrote {}, which does not load yet — fill it in: {missing}", out.display()),
+        Some(missing) => {
+            outln!("wrote {}, which does not plan through motion yet — fill it in: {missing}", out.display())
+        }
     }
     Ok(())
 }

@@ -2,6 +2,7 @@
 
 use anyhow::Context;
 use reachplan::reach::{ReachDatabase, ReachParams, RegionParams, file, plot, region};
+use reachplan::robot::description::Uses;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -122,7 +123,7 @@ fn write_svg(path: &std::path::Path, db: &ReachDatabase, r: &region::ReachRegion
 pub fn run(cmd: ReachCommand) -> anyhow::Result<()> {
     match cmd {
         ReachCommand::Build(a) => {
-            let robot = a.robot.load("vs087-ridgeback-drill")?;
+            let robot = a.robot.load_for("vs087-ridgeback-drill", Uses::Kinematics)?;
             let params = a.db.params()?;
             let bar = Bar::new("reachability", a.quiet || a.json);
             let t = Instant::now();
@@ -201,7 +202,7 @@ const PAPER_TABLE_I: [(f64, usize, f64); 4] =
 
 /// Prints the paper's Table I beside ours.
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
-    let robot = a.robot.load("vs087-ridgeback-drill")?;
+    let robot = a.robot.load_for("vs087-ridgeback-drill", Uses::Kinematics)?;
     outln!(
         "Table I — reachability database build ({} threads, best of {})",
         rayon::current_num_threads(),

@@ -6,7 +6,7 @@
 //! and the file `init --robot-from-urdf F --mount … --mobile-base ridgeback` writes give the same robot.
 
 use anyhow::Context;
-use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile};
+use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile, Uses};
 use reachplan::robot::{self, HomeOverride, HomeSource, Robot, XyzRpy};
 use std::path::{Path, PathBuf};
 
@@ -27,6 +27,11 @@ pub struct RobotArgs {
     /// A robot description file (TOML; `reachplan init` writes an annotated one).
     #[arg(long)]
     pub robot_file: Option<PathBuf>,
+    /// A folder searched first for a URDF's `package://` meshes (it may be a package, hold
+    /// one, or hold one a few folders down); repeat it for several. Robot file:
+    /// `arm.package_path` (these come first).
+    #[arg(long, value_name = "DIR")]
+    pub package_path: Vec<PathBuf>,
 }
 
 /// What a URDF arm needs to become a robot (each flag a key of the robot file).
@@ -201,28 +206,64 @@ impl RobotArgs {
     /// `--home-deg` give (else its own; a scene's comes between them, see
     /// [`reachplan::plan::config::resolve_home`]).
     pub fn load(&self, default: &str) -> anyhow::Result<Robot> {
+        self.load_for(default, Uses::Everything)
+    }
+
+    /// [`RobotArgs::load`] for a command that uses `uses` of the robot (its kinematics alone:
+    /// no collision mesh is read).
+    pub fn load_for(&self, default: &str, uses: Uses) -> anyhow::Result<Robot> {
         if let (None, Some(flag)) = (&self.urdf, self.urdf_parts.first_urdf_only()) {
             anyhow::bail!(
                 "{flag} completes a URDF arm: it needs --urdf (a robot file or preset has its own)"
             );
         }
         let robot = if let Some(path) = &self.urdf {
-            let file = self.urdf_parts.robot_file(path)?;
+            let mut file = self.urdf_parts.robot_file(path)?;
+            self.add_package_path(&mut file)?;
             // The URDF path is taken as given (relative to the working directory).
             let source = format!("{} (with the command's flags)", path.display());
             let (robot, notes) =
-                file.build_noted(&source, Path::new("")).map_err(|e| name_the_flag(e, &source))?;
+                file.build_for(&source, Path::new(""), uses).map_err(|e| name_the_flag(e, &source))?;
             keep_notes(&notes);
             robot
         } else if let Some(path) = &self.robot_file {
             // The library's errors name the file and the field.
-            let (robot, notes) = robot::description::load_noted(path)?;
+            let text = reachplan::io::read_text(path)?;
+            let source = path.display().to_string();
+            let mut file = RobotFile::parse(&text, &source)?;
+            if !self.package_path.is_empty() && file.arm.urdf.is_none() {
+                anyhow::bail!(
+                    "--package-path: the robot file `{source}` gives no `arm.urdf` to find meshes for"
+                );
+            }
+            self.add_package_path(&mut file)?;
+            let (robot, notes) = file.build_for(&source, path.parent().unwrap_or(Path::new(".")), uses)?;
             keep_notes(&notes);
             robot
         } else {
+            anyhow::ensure!(
+                self.package_path.is_empty(),
+                "--package-path finds a URDF's meshes: it needs --urdf or a robot file with `arm.urdf`"
+            );
             robot::presets::preset(self.robot.as_deref().unwrap_or(default))?
         };
         Ok(robot.with_home(&self.urdf_parts.home_override()?)?)
+    }
+
+    /// The `--package-path` folders (absolute: the file's own are relative to its folder) before
+    /// the file's `arm.package_path`.
+    fn add_package_path(&self, file: &mut RobotFile) -> anyhow::Result<()> {
+        if self.package_path.is_empty() {
+            return Ok(());
+        }
+        let mut paths: Vec<String> = Vec::new();
+        for p in &self.package_path {
+            anyhow::ensure!(p.is_dir(), "--package-path: `{}` is not a folder", p.display());
+            paths.push(std::path::absolute(p)?.display().to_string());
+        }
+        paths.extend(file.arm.package_path.take().into_iter().flatten());
+        file.arm.package_path = Some(paths);
+        Ok(())
     }
 }
 
@@ -330,11 +371,14 @@ pub fn robot_file_text(urdf: &Path, parts: &UrdfParts, out: &Path) -> anyhow::Re
     Ok(s)
 }
 
-/// Writes the robot file for `reachplan init --robot-from-urdf` and loads it back; an error
-/// names what the file still needs (the acceleration limits a URDF cannot give, say), after
-/// the file is written so that the user can fill it in.
+/// Writes the robot file for `reachplan init --robot-from-urdf` and loads it back; the answer
+/// names what the file still needs to plan through motion (the acceleration limits a URDF
+/// cannot give, say), after the file is written so that the user can fill it in.
 pub fn init_robot_file(parts: &UrdfParts, urdf: &Path, out: &Path) -> anyhow::Result<Option<String>> {
     let text = robot_file_text(urdf, parts, out)?;
     reachplan::io::write_atomic(out, text.as_bytes())?;
-    Ok(robot::description::load(out).err().map(|e| e.to_string()))
+    Ok(match robot::description::load(out) {
+        Err(e) => Some(e.to_string()),
+        Ok(r) => r.arm.rates(robot::RATES_NEEDED_BY).err().map(|e| e.to_string()),
+    })
 }

@@ -1,6 +1,7 @@
 //! `reachplan robots`.
 
 use crate::outln;
+use reachplan::robot::description::Uses;
 use reachplan::robot::{ik_candidates, presets};
 
 use super::robot_args::RobotArgs;
@@ -45,7 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// One robot: its chain, the IK solver in use, and each candidate's verdict.
 fn describe(args: &Args) -> anyhow::Result<()> {
-    let robot = args.robot.load("vs087")?;
+    let robot = args.robot.load_for("vs087", Uses::Kinematics)?;
     let chain = &robot.arm.chain;
     let chosen = robot.arm.ik.kind().to_string();
     let candidates = ik_candidates(chain);

@@ -67,7 +67,7 @@ impl PlacementMethod for ClusterRtsp {
     }
 
     fn place(&self, inputs: &PlacementInputs, _config: &PlanConfig) -> Result<Placement> {
-        let metric = JointMetric::max_time(inputs.robot);
+        let metric = JointMetric::max_time(inputs.robot)?;
         let (clusters, sequence, stats) = cluster_rtsp::plan(inputs, &self.params, &metric, self.name())?;
         let mut figures = serde_json::Map::new();
         figures.insert("cluster_rtsp".into(), serde_json::to_value(stats).expect("the statistics serialise"));

@@ -85,7 +85,7 @@ pub fn files(
         Box::new(|| {
             one(
                 "robot.urdf",
-                robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits).into_bytes(),
+                robot.arm.chain.to_urdf(&robot.arm.name, robot.arm.velocity_limits.as_ref()).into_bytes(),
             )
         }),
         Box::new(|| one("plan.json", p.to_json().into_bytes())),

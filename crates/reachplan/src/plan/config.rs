@@ -17,7 +17,7 @@ use crate::motion::collision::CollisionParams;
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
-use crate::robot::{BaseTolerance, HomeOverride, Robot, RollStep};
+use crate::robot::{BaseTolerance, HomeOverride, HomeSource, Joints, Robot, RollStep};
 use crate::sequence::plan::TargetTour;
 use crate::task::Scene;
 
@@ -380,5 +380,33 @@ impl PlanConfig {
 /// # Ok::<(), reachplan::Error>(())
 /// ```
 pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeOverride) -> Result<Robot> {
-    robot.with_home(&given.clone().over(scene.home_override(scene_file)))
+    let mut layer = given.clone().over(scene.home_override(scene_file));
+    if given.arm.is_none() {
+        // The robot's own arm home over the scene's; a scene's that does not fit the arm (its
+        // joint count, its limits) is skipped, and the derived home says so.
+        layer.arm = match (&robot.home_source.arm, layer.arm) {
+            (HomeSource::Derived { note }, Some((q, source))) => match scene_home_misfit(&robot, &q) {
+                None => Some((q, source)),
+                Some(why) => Some((
+                    robot.home.arm,
+                    HomeSource::Derived { note: format!("{note}; {source} skipped: {why}") },
+                )),
+            },
+            _ => None,
+        };
+    }
+    robot.with_home(&layer)
+}
+
+/// Why a scene's arm home `q` does not fit `robot`'s arm, if it does not.
+fn scene_home_misfit(robot: &Robot, q: &Joints) -> Option<String> {
+    if q.len() != robot.arm.dof() {
+        return Some(format!("gives {} joint values, the arm has {}", q.len(), robot.arm.dof()));
+    }
+    let i = robot.arm.first_outside_limits(q)?;
+    Some(format!(
+        "puts joint `{}` at {:.3}°, outside its limits",
+        robot.arm.chain.joints[i].name,
+        q[i].to_degrees()
+    ))
 }

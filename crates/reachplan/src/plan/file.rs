@@ -28,10 +28,11 @@ pub struct PlanRobot {
     pub tool: XyzRpy,
     /// Joint position limits, rad.
     pub joint_limits: Vec<[f64; 2]>,
-    /// Joint velocity limits, rad/s.
-    pub velocity_limits: Vec<f64>,
-    /// Joint acceleration limits, rad/s².
-    pub acceleration_limits: Vec<f64>,
+    /// Joint velocity limits, rad/s (`null` when the robot gives none: a plan that stops
+    /// before sequencing).
+    pub velocity_limits: Option<Vec<f64>>,
+    /// Joint acceleration limits, rad/s² (`null` as above).
+    pub acceleration_limits: Option<Vec<f64>>,
     /// Base footprint.
     pub footprint: Option<Footprint>,
     /// Base limits.
@@ -72,8 +73,8 @@ impl PlanRobot {
             mount: robot.mount.into(),
             tool: robot.tool.into(),
             joint_limits: robot.arm.limits().to_vec(),
-            velocity_limits: robot.arm.velocity_limits.to_vec(),
-            acceleration_limits: robot.arm.acceleration_limits.to_vec(),
+            velocity_limits: robot.arm.velocity_limits.map(|v| v.to_vec()),
+            acceleration_limits: robot.arm.acceleration_limits.map(|a| a.to_vec()),
             footprint: robot.base.map(|b| b.footprint),
             base_limits: robot.base.map(|b| b.limits),
             home: Some(PlanHome::of(robot)),

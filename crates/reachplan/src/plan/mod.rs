@@ -125,6 +125,11 @@ pub fn run(
     let mut timing = Timing::default();
     // Everything that can be checked without the databases is checked before they are built.
     config.validate()?;
+    // Sequencing and motion time the arm's moves: an arm without its rates is refused before
+    // anything is computed (the placement needs none).
+    if config.stage >= Stage::Sequence {
+        trajectory::limits_for(robot, config.motion.limits)?;
+    }
     let roll_step = config.roll_step()?;
     let frame = RobotFrame::of(robot)?;
     let scene = scene_of(task, config)?;
@@ -426,7 +431,7 @@ fn sequence(
         roll_step: inputs.roll_step,
         metric: {
             // The time each move will take under the limits the motion obeys.
-            let (velocity, acceleration, _) = trajectory::limits_for(inputs.robot, config.motion.limits);
+            let (velocity, acceleration, _) = trajectory::limits_for(inputs.robot, config.motion.limits)?;
             JointMetric::RestToRest { velocity, acceleration }
         },
         seed: config.seed,

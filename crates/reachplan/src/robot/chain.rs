@@ -256,8 +256,9 @@ impl SerialChain {
     }
 
     /// The chain as URDF text (kinematics only): root link, the revolute joints with their
-    /// limits, and the tip link. Reading it back gives the same forward kinematics.
-    pub fn to_urdf(&self, robot_name: &str, velocity: &[f64]) -> String {
+    /// limits (the velocity from `velocity`, else the joint's own, else none), and the tip
+    /// link. Reading it back gives the same forward kinematics.
+    pub fn to_urdf(&self, robot_name: &str, velocity: Option<&Joints>) -> String {
         let f = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
         let mut s = format!(
             "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
@@ -272,7 +273,7 @@ impl SerialChain {
             s += &format!(
                 "  <joint name=\"{}\" type=\"revolute\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
                  <origin xyz=\"{}\" rpy=\"{}\"/>\n    <axis xyz=\"{}\"/>\n    \
-                 <limit lower=\"{}\" upper=\"{}\" velocity=\"{}\" effort=\"0\"/>\n  </joint>\n",
+                 <limit lower=\"{}\" upper=\"{}\"{} effort=\"0\"/>\n  </joint>\n",
                 xml_escape(&j.name),
                 xml_escape(&link(i)),
                 xml_escape(&link(i + 1)),
@@ -281,7 +282,7 @@ impl SerialChain {
                 f(j.axis.to_array()),
                 j.limits[0],
                 j.limits[1],
-                velocity[i]
+                velocity.map(|v| v[i]).or(j.velocity).map_or(String::new(), |v| format!(" velocity=\"{v}\""))
             );
         }
         s += &format!(

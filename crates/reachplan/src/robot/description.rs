@@ -313,7 +313,8 @@ impl RobotFile {
     }
 
     /// How the arm's URDF is read: its tip link, locks (degrees here, radians there), package
-    /// path (relative to `dir`); velocities required unless `velocity_limits_deg_s` gives them.
+    /// path (relative to `dir`); velocities not required (what times motion asks for them,
+    /// [`Arm::rates`]).
     pub fn urdf_options(&self, dir: &Path, collisions: bool) -> UrdfOptions {
         let a = &self.arm;
         UrdfOptions {
@@ -325,7 +326,7 @@ impl RobotFile {
                 .flatten()
                 .map(|(k, v)| (k.clone(), v.to_radians()))
                 .collect(),
-            velocity_required: a.velocity_limits_deg_s.is_none(),
+            velocity_required: false,
             collisions,
             ..UrdfOptions::default()
         }
@@ -352,8 +353,15 @@ impl RobotFile {
     /// As [`RobotFile::build`], with the notes a user should see once: the URDF's tip link,
     /// locked joints, and the links whose collision shape is a stand-in capsule.
     pub fn build_noted(&self, source: &str, dir: &Path) -> Result<(Robot, Vec<String>)> {
+        self.build_for(source, dir, Uses::Everything)
+    }
+
+    /// As [`RobotFile::build_noted`] for a command that uses `uses` of the robot: with
+    /// [`Uses::Kinematics`] a URDF's collision meshes are not read (a mesh missing from the
+    /// package path is no error; the geometry is the stand-in capsules, noted).
+    pub fn build_for(&self, source: &str, dir: &Path, uses: Uses) -> Result<(Robot, Vec<String>)> {
         self.check_arm_spec(source)?;
-        let (arm, urdf_model) = self.given_arm(source, dir)?;
+        let (arm, urdf_model) = self.given_arm(source, dir, uses)?;
         let arm = self.overridden_arm(arm, source)?;
         let base = self.base.as_ref().map(|b| b.build(source)).transpose()?;
         self.check_finite_poses(source)?;
@@ -365,7 +373,7 @@ impl RobotFile {
             self.geometry.build(self.arm.preset.as_deref(), &arm, &tool, urdf_model.as_ref(), source)?;
         notes.extend(geometry.1);
         let geometry = geometry.0;
-        let robot = Robot {
+        let mut robot = Robot {
             name: self.name.clone(),
             arm,
             mount: Iso3::from(self.mount),
@@ -375,6 +383,9 @@ impl RobotFile {
             home_source: Default::default(),
             geometry,
         };
+        if self.home.arm_deg.is_none() {
+            (robot.home.arm, robot.home_source.arm) = super::home::derived_arm_home(&robot.arm);
+        }
         robot.check_home_limits().map_err(|e| match e {
             Error::BadHome { message, .. } => {
                 Error::parse(loc(source, "home.arm_deg"), format!("the home pose {message}"))
@@ -418,51 +429,62 @@ impl RobotFile {
 
     /// The arm as `preset`, `urdf` or `opw` gives it (before the overrides), with the URDF read
     /// (when the arm is given by `urdf`).
-    fn given_arm(&self, source: &str, dir: &Path) -> Result<(Arm, Option<UrdfModel>)> {
+    fn given_arm(&self, source: &str, dir: &Path, uses: Uses) -> Result<(Arm, Option<UrdfModel>)> {
         let a = &self.arm;
         if let Some(p) = &a.preset {
             let mut arm = presets::arm(p).map_err(at(source, "arm.preset"))?;
             // The preset's back-end is `auto`'s choice; `opw` insists on it, `numeric` replaces it.
             if a.ik != IkChoice::Auto {
-                arm = Arm::new(arm.name, arm.chain, arm.velocity_limits, arm.acceleration_limits, a.ik)
-                    .map_err(at(source, "arm.ik"))?;
+                arm =
+                    Arm::with_rates(arm.name, arm.chain, arm.velocity_limits, arm.acceleration_limits, a.ik)
+                        .map_err(at(source, "arm.ik"))?;
             }
             return Ok((arm, None));
         }
-        // The URDF's collision elements are read unless `[geometry]` gives the link radii.
-        let model = self.urdf_model(source, dir, self.geometry.link_radii_m.is_none())?;
+        // The URDF's collision elements are read unless `[geometry]` gives the link radii or the
+        // command checks no collisions.
+        let collisions = self.geometry.link_radii_m.is_none() && uses == Uses::Everything;
+        let model = self.urdf_model(source, dir, collisions)?;
         let (chain, vel, acc) = match &model {
             Some(model) => self.urdf_chain(model, source)?,
             None => self.opw_chain(source)?,
         };
-        let arm = Arm::new(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?;
+        let arm = Arm::with_rates(self.name.clone(), chain, vel, acc, a.ik).map_err(at(source, "arm.ik"))?;
         Ok((arm, model))
     }
 
-    /// The URDF's chain with its velocity and acceleration limits (rad/s, rad/s²).
-    fn urdf_chain(&self, model: &UrdfModel, source: &str) -> Result<(SerialChain, Joints, Joints)> {
+    /// The URDF's chain with its velocity and acceleration limits (rad/s, rad/s²): the file's,
+    /// else the URDF's velocities where every joint gives one; `None` where neither gives them
+    /// (a URDF has no acceleration limits), for what times motion to ask ([`Arm::rates`]).
+    fn urdf_chain(
+        &self,
+        model: &UrdfModel,
+        source: &str,
+    ) -> Result<(SerialChain, Option<Joints>, Option<Joints>)> {
         let a = &self.arm;
-        // A URDF has no acceleration limits; its velocities may be missing (the reader
-        // refuses that unless `velocity_limits_deg_s` is given).
-        let acc = a.acceleration_limits_deg_s2.as_deref().ok_or_else(|| {
-            Error::parse(
-                loc(source, "arm.acceleration_limits_deg_s2"),
-                "a URDF gives no acceleration limits: give the arm's, in °/s² (its data sheet, or \
-                 `max_acceleration` in its MoveIt joint_limits.yaml)",
-            )
-        })?;
         let dof = model.chain.dof();
         let vel = match &a.velocity_limits_deg_s {
-            Some(v) => per_joint(v, dof, "arm.velocity_limits_deg_s", source)?.map(f64::to_radians),
-            None => Joints::from_fn(dof, |i| model.chain.joints[i].velocity.unwrap_or(0.0)),
+            Some(v) => Some(per_joint(v, dof, "arm.velocity_limits_deg_s", source)?.map(f64::to_radians)),
+            None => model
+                .chain
+                .joints
+                .iter()
+                .map(|j| j.velocity)
+                .collect::<Option<Vec<f64>>>()
+                .map(|v| Joints::from_slice(&v)),
         };
-        let acc = per_joint(acc, dof, "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians);
+        let acc = match &a.acceleration_limits_deg_s2 {
+            Some(v) => {
+                Some(per_joint(v, dof, "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians))
+            }
+            None => None,
+        };
         Ok((model.chain.clone(), vel, acc))
     }
 
     /// The OPW arm's chain from its parameters and `joint_limits_deg` (required), with its
     /// velocity and acceleration limits (rad/s, rad/s²; defaults when not given).
-    fn opw_chain(&self, source: &str) -> Result<(SerialChain, Joints, Joints)> {
+    fn opw_chain(&self, source: &str) -> Result<(SerialChain, Option<Joints>, Option<Joints>)> {
         let a = &self.arm;
         let opw = a.opw.as_ref().expect("one of three is given");
         opw.validate().map_err(|m| Error::parse(loc(source, "arm.opw"), m))?;
@@ -487,7 +509,7 @@ impl RobotFile {
             "arm.acceleration_limits_deg_s2",
             presets::DEFAULT_ACCELERATION_RAD_S2,
         )?;
-        Ok((chain, vel, acc))
+        Ok((chain, Some(vel), Some(acc)))
     }
 
     /// `arm` with the file's overrides: joint, velocity and acceleration limits, the redundant
@@ -508,11 +530,11 @@ impl RobotFile {
         }
         if let Some(v) = &a.velocity_limits_deg_s {
             arm.velocity_limits =
-                per_joint(v, arm.dof(), "arm.velocity_limits_deg_s", source)?.map(f64::to_radians);
+                Some(per_joint(v, arm.dof(), "arm.velocity_limits_deg_s", source)?.map(f64::to_radians));
         }
         if let Some(v) = &a.acceleration_limits_deg_s2 {
             arm.acceleration_limits =
-                per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians);
+                Some(per_joint(v, arm.dof(), "arm.acceleration_limits_deg_s2", source)?.map(f64::to_radians));
         }
         // A 7-joint arm has its default redundancy from `Arm::new` already.
         if a.redundant_joint.is_some() || a.redundant_step_deg.is_some() {
@@ -547,6 +569,7 @@ impl RobotFile {
     /// The home pose (yaw and joints given in degrees) of an arm with `dof` joints.
     fn home_pose(&self, dof: usize, source: &str) -> Result<Home> {
         let arm = match &self.home.arm_deg {
+            // Derived from the limits in `build_noted`, once the arm is complete.
             None => Joints::zeros(dof),
             Some(v) => {
                 check_finite(v, "home.arm_deg", source)?;
@@ -748,6 +771,16 @@ impl BaseSpec {
             limits,
         })
     }
+}
+
+/// What a command uses of a robot: its collision geometry or its kinematics alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Uses {
+    /// The chain and its position limits (`ik`, `robots`, `reach build`): a URDF's collision
+    /// meshes are not read.
+    Kinematics,
+    /// Everything the description gives (`plan`).
+    Everything,
 }
 
 /// Loads a robot description file.

@@ -1,9 +1,12 @@
 //! Where the home pose comes from, and its resolution before a run.
 //!
 //! Precedence, base and arm each on its own: a value **given** for the run (a command-line
-//! flag, `--home-base` / `--home-deg`, or the run configuration's `[home]` table) over the
-//! **scene**'s (`base_home`, `arm_home_deg`, [`crate::task::Scene::home_override`]) over the
-//! **robot**'s own (its preset, the `[home]` of its robot file).
+//! flag, `--home-base` / `--home-deg`, or the run configuration's `[home]` table) first; then,
+//! for the base, the **scene**'s (`base_home`, [`crate::task::Scene::home_override`]) over the
+//! **robot**'s own; for the arm, the robot's own (its preset, the `[home]` of its robot file)
+//! over the scene's `arm_home_deg` (a scene is written for one arm: its arm home is taken only
+//! by a robot with none of its own, and skipped where it does not fit the arm), and where
+//! neither gives one, a home **derived** from the limits ([`HomeSource::Derived`]).
 //! [`crate::plan::config::resolve_home`] applies them once, before [`crate::plan::run`], so that
 //! every stage (the home check, the sequence, the trajectory's start and end, the plan file)
 //! sees one home; the robot remembers where each part came from ([`Robot::home_source`]).
@@ -40,6 +43,12 @@ pub enum HomeSource {
         /// The flag.
         flag: String,
     },
+    /// Nobody gave one: each joint's zero moved into its limits (`note` says what was moved or
+    /// skipped).
+    Derived {
+        /// How it was made.
+        note: String,
+    },
 }
 
 impl HomeSource {
@@ -62,7 +71,7 @@ impl HomeSource {
     /// and key, the flag, or (the robot's own) [`Error::BadHome`].
     fn error(&self, robot: &str, message: String) -> Error {
         match self {
-            HomeSource::Robot => Error::BadHome { robot: robot.into(), message },
+            HomeSource::Robot | HomeSource::Derived { .. } => Error::BadHome { robot: robot.into(), message },
             HomeSource::Scene { file, field } | HomeSource::Config { file, field } => {
                 Error::parse(Location::file(file).with_field(field), format!("the home pose {message}"))
             }
@@ -78,6 +87,7 @@ impl std::fmt::Display for HomeSource {
             HomeSource::Scene { file, field } => write!(f, "scene `{file}` (`{field}`)"),
             HomeSource::Config { file, field } => write!(f, "`{field}` of `{file}`"),
             HomeSource::Flag { flag } => write!(f, "`{flag}`"),
+            HomeSource::Derived { note } => write!(f, "derived: {note}"),
         }
     }
 }
@@ -111,6 +121,27 @@ impl HomeOverride {
     pub fn over(self, lower: HomeOverride) -> Self {
         Self { base: self.base.or(lower.base), arm: self.arm.or(lower.arm) }
     }
+}
+
+/// The arm home derived where nobody gives one: each joint's zero, moved to the nearer limit
+/// where zero is outside them (a Franka Panda's joint 4), and how it was made.
+pub fn derived_arm_home(arm: &super::Arm) -> (Joints, HomeSource) {
+    let limits = arm.limits();
+    let q = Joints::from_fn(arm.dof(), |i| 0f64.clamp(limits[i][0], limits[i][1]));
+    let moved: Vec<String> = arm
+        .chain
+        .joints
+        .iter()
+        .zip(q.iter())
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(j, v)| format!("`{}` at {:.3}°", j.name, v.to_degrees()))
+        .collect();
+    let note = if moved.is_empty() {
+        "no home given: every joint at zero".to_string()
+    } else {
+        format!("no home given: every joint at zero but {} (its nearer limit)", moved.join(", "))
+    };
+    (q, HomeSource::Derived { note })
 }
 
 impl Robot {

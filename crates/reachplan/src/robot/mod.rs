@@ -338,6 +338,11 @@ pub fn dedup_solutions(v: &mut Vec<Joints>) {
     *v = out;
 }
 
+/// What needs an arm's velocity and acceleration limits, for [`Arm::rates`]'s error: IK, the
+/// reachability database and the placement do without them.
+pub const RATES_NEEDED_BY: &str =
+    "`plan` past `--stage cluster` (sequencing costs the arm's moves by their time, motion times them)";
+
 /// An arm of six (or seven) joints: its chain, limits and IK back-end.
 #[derive(Debug, Clone)]
 pub struct Arm {
@@ -345,10 +350,13 @@ pub struct Arm {
     pub name: String,
     /// The kinematic chain (joint limits included).
     pub chain: SerialChain,
-    /// Joint velocity limits, rad/s.
-    pub velocity_limits: Joints,
-    /// Joint acceleration limits, rad/s².
-    pub acceleration_limits: Joints,
+    /// Joint velocity limits, rad/s (`None` where the description gives none for some joint:
+    /// IK, the reachability database and the placement do without; timing asks
+    /// [`Arm::rates`]).
+    pub velocity_limits: Option<Joints>,
+    /// Joint acceleration limits, rad/s² (`None` where the description gives none: a URDF has
+    /// none).
+    pub acceleration_limits: Option<Joints>,
     /// The IK back-end.
     pub ik: IkBackend,
     /// The joint velocity limits the paper's code (MoboTSP) plans this arm with, rad/s, where
@@ -385,9 +393,21 @@ impl Arm {
         acceleration_limits: impl Into<Joints>,
         choice: IkChoice,
     ) -> Result<Self> {
+        Self::with_rates(name, chain, Some(velocity_limits.into()), Some(acceleration_limits.into()), choice)
+    }
+
+    /// An arm from a chain whose velocity (rad/s) or acceleration (rad/s²) limits may be
+    /// unknown (`None`): enough for IK, the reachability database and the placement; sequencing
+    /// and motion ask [`Arm::rates`], which names what is missing.
+    pub fn with_rates(
+        name: impl Into<String>,
+        chain: SerialChain,
+        velocity_limits: Option<Joints>,
+        acceleration_limits: Option<Joints>,
+        choice: IkChoice,
+    ) -> Result<Self> {
         let name = name.into();
-        let (velocity_limits, acceleration_limits) = (velocity_limits.into(), acceleration_limits.into());
-        validate_limits(&name, &chain.limits(), &velocity_limits, &acceleration_limits)?;
+        validate_limits(&name, &chain.limits(), velocity_limits.as_ref(), acceleration_limits.as_ref())?;
         let ik = match choice {
             _ if chain.dof() == 7 => {
                 let step = redundant::DEFAULT_STEP_DEG.to_radians();
@@ -452,9 +472,51 @@ impl Arm {
         self
     }
 
-    /// Checks that every limit is finite and ordered, velocities and accelerations positive.
+    /// Checks that every limit is finite and ordered, velocities and accelerations (where
+    /// given) positive.
     pub fn validate(&self) -> Result<()> {
-        validate_limits(&self.name, &self.limits(), &self.velocity_limits, &self.acceleration_limits)
+        validate_limits(
+            &self.name,
+            &self.limits(),
+            self.velocity_limits.as_ref(),
+            self.acceleration_limits.as_ref(),
+        )
+    }
+
+    /// The velocity (rad/s) and acceleration (rad/s²) limits, or [`Error::MissingRates`] naming
+    /// what the arm lacks and `needed_by`, the work that times its moves.
+    pub fn rates(&self, needed_by: &str) -> Result<(Joints, Joints)> {
+        let missing = |what: String, flag: &str, key: &str| Error::MissingRates {
+            robot: self.name.clone(),
+            message: format!(
+                "has no {what}, which {needed_by} needs: give them (`{flag}`, or `{key}` in its robot file)"
+            ),
+        };
+        let vel = self.velocity_limits.ok_or_else(|| {
+            let joints: Vec<String> = self
+                .chain
+                .joints
+                .iter()
+                .filter(|j| j.velocity.is_none())
+                .map(|j| format!("`{}`", j.name))
+                .collect();
+            let what = if joints.is_empty() {
+                "velocity limits".to_string()
+            } else {
+                format!("velocity limits (no velocity in the <limit> of {})", joints.join(", "))
+            };
+            missing(what, "--velocity-limits-deg-s", "arm.velocity_limits_deg_s")
+        })?;
+        let acc = self.acceleration_limits.ok_or_else(|| {
+            missing(
+                "acceleration limits (a URDF has none: the arm's data sheet, or `max_acceleration` in its \
+                 MoveIt joint_limits.yaml, in °/s²)"
+                    .into(),
+                "--acceleration-limits-deg-s2",
+                "arm.acceleration_limits_deg_s2",
+            )
+        })?;
+        Ok((vel, acc))
     }
 
     /// The number of joints (6, or 7 for a redundant arm).
@@ -535,14 +597,13 @@ impl Arm {
     }
 }
 
-fn validate_limits(name: &str, pos: &[[f64; 2]], vel: &[f64], acc: &[f64]) -> Result<()> {
+fn validate_limits(name: &str, pos: &[[f64; 2]], vel: Option<&Joints>, acc: Option<&Joints>) -> Result<()> {
     let bad = |message: String| Err(Error::InvalidRobot { robot: name.into(), message });
-    if pos.len() > MAX_JOINTS || vel.len() != pos.len() || acc.len() != pos.len() {
+    let (nv, na) = (vel.map_or(pos.len(), |v| v.len()), acc.map_or(pos.len(), |a| a.len()));
+    if pos.len() > MAX_JOINTS || nv != pos.len() || na != pos.len() {
         return bad(format!(
-            "{} joints with {} velocity and {} acceleration limits (at most {MAX_JOINTS} joints, one limit each)",
+            "{} joints with {nv} velocity and {na} acceleration limits (at most {MAX_JOINTS} joints, one limit each)",
             pos.len(),
-            vel.len(),
-            acc.len()
         ));
     }
     for i in 0..pos.len() {
@@ -550,11 +611,15 @@ fn validate_limits(name: &str, pos: &[[f64; 2]], vel: &[f64], acc: &[f64]) -> Re
         if !(lo.is_finite() && hi.is_finite()) || lo > hi {
             return bad(format!("joint {} has limits [{lo}, {hi}]: lower must not exceed upper", i + 1));
         }
-        if !(vel[i].is_finite() && vel[i] > 0.0) {
-            return bad(format!("joint {} velocity limit {} must be positive", i + 1, vel[i]));
+        if let Some(v) = vel
+            && !(v[i].is_finite() && v[i] > 0.0)
+        {
+            return bad(format!("joint {} velocity limit {} must be positive", i + 1, v[i]));
         }
-        if !(acc[i].is_finite() && acc[i] > 0.0) {
-            return bad(format!("joint {} acceleration limit {} must be positive", i + 1, acc[i]));
+        if let Some(a) = acc
+            && !(a[i].is_finite() && a[i] > 0.0)
+        {
+            return bad(format!("joint {} acceleration limit {} must be positive", i + 1, a[i]));
         }
     }
     Ok(())

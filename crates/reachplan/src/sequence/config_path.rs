@@ -39,9 +39,11 @@ pub enum JointMetric {
 }
 
 impl JointMetric {
-    /// The pipeline's metric for a robot: [`JointMetric::MaxTime`] at its velocity limits.
-    pub fn max_time(robot: &crate::robot::Robot) -> Self {
-        JointMetric::MaxTime { velocity: robot.arm.velocity_limits }
+    /// The pipeline's metric for a robot: [`JointMetric::MaxTime`] at its velocity limits (an
+    /// error naming them when the robot has none).
+    pub fn max_time(robot: &crate::robot::Robot) -> crate::error::Result<Self> {
+        let (velocity, _) = robot.arm.rates(crate::robot::RATES_NEEDED_BY)?;
+        Ok(JointMetric::MaxTime { velocity })
     }
 }
 

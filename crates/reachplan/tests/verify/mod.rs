@@ -65,7 +65,7 @@ const SUBSTEPS: usize = 4;
 
 /// The URDF text the CLI writes next to `plan.json` as `robot.urdf`.
 fn urdf_of(robot: &Robot) -> String {
-    robot.arm.chain.to_urdf(&robot.arm.name, &robot.arm.velocity_limits)
+    robot.arm.chain.to_urdf(&robot.arm.name, robot.arm.velocity_limits.as_ref())
 }
 
 /// A planned task as the verifier sees it: plan JSON, URDF text, workpiece arrays.

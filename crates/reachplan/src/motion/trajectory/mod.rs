@@ -52,7 +52,7 @@ use super::drill::ApproachPath;
 use super::whole_body::BodyState;
 use crate::cluster::Cluster;
 use crate::error::Result;
-use crate::robot::{BaseLimits, BasePose, Joints, Robot};
+use crate::robot::{BaseLimits, BasePose, Joints, RATES_NEEDED_BY, Robot};
 use crate::sequence::plan::Visit;
 use crate::task::Scene;
 
@@ -328,16 +328,25 @@ impl std::fmt::Debug for Planners<'_> {
 /// carries them (the paper's robot: 10 % of its OpenRAVE model's), else 10 % of the robot's
 /// own; 1 rad/s² per joint; the base 0.3 (m/s, m/s, rad/s) and 0.05 (m/s², m/s², rad/s²) per
 /// axis x, y, yaw, the base's path limits its own.
-pub fn limits_for(robot: &Robot, which: MotionLimits) -> (Joints, Joints, Option<BaseLimits>) {
+///
+/// [`Error::MissingRates`](crate::error::Error::MissingRates) when the robot lacks the velocity or
+/// acceleration limits these need (the paper's code takes no acceleration of the robot's).
+pub fn limits_for(robot: &Robot, which: MotionLimits) -> Result<(Joints, Joints, Option<BaseLimits>)> {
     let base = robot.base.map(|b| b.limits);
-    match which {
-        MotionLimits::Full => (robot.arm.velocity_limits, robot.arm.acceleration_limits, base),
+    Ok(match which {
+        MotionLimits::Full => {
+            let (vel, acc) = robot.arm.rates(RATES_NEEDED_BY)?;
+            (vel, acc, base)
+        }
         MotionLimits::PaperCode => (
-            robot.arm.paper_velocity_limits.unwrap_or(robot.arm.velocity_limits.map(|v| 0.1 * v)),
+            match robot.arm.paper_velocity_limits {
+                Some(v) => v,
+                None => robot.arm.rates(RATES_NEEDED_BY)?.0.map(|v| 0.1 * v),
+            },
             Joints::from_fn(robot.arm.dof(), |_| 1.0),
             base.map(|b| b.with_axes([0.3; 3], [0.05; 3])),
         ),
-    }
+    })
 }
 
 /// Builds the trajectory.
@@ -350,7 +359,7 @@ pub fn build(
     params: &MotionParams,
     planners: Planners,
 ) -> Result<Trajectory> {
-    let (vel, acc, base_limits) = limits_for(robot, params.limits);
+    let (vel, acc, base_limits) = limits_for(robot, params.limits)?;
     let mut b = Builder::new(params.sample_dt_s.clamp(1e-3, 0.02));
     let home = robot.home;
     b.start(&home);
