@@ -233,3 +233,67 @@ fn planning_flags_beside_config_override_its_keys_and_the_summary_says_so() {
     assert_user_error(&out, "--panel-targets is not used with --config");
     assert!(!dir.join("x").exists());
 }
+
+#[test]
+fn a_drill_flag_gives_a_bare_urdf_the_shapes_to_drill_with_and_init_writes_the_same() {
+    let dir = temp_dir("own-robot-drill");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (text, tip) = reachplan::robot::presets::builtin_urdf("vs087").unwrap();
+    let urdf = dir.join("arm.urdf");
+    std::fs::write(&urdf, text).unwrap();
+    let urdf = urdf.to_str().unwrap();
+    let parts = [
+        "--tip-link",
+        tip,
+        "--mount",
+        "0.2115,0,0.32",
+        "--tool",
+        "-0.08485,0.08485,0.15155,0,0,0",
+        "--mobile-base",
+        "ridgeback",
+        "--acceleration-limits-deg-s2",
+        "600",
+        "--home-deg",
+        "0,-20,130,0,70,-45",
+        "--home-base",
+        "0,-2,90",
+        "--drill",
+        "0.05,0.005",
+    ];
+    // Through motion with the drilling cycle: every hole drilled.
+    let mut args = vec!["--scenario", "wing-one-side", "--urdf", urdf];
+    args.extend(parts);
+    let out = plan_in(&dir.join("flags"), "2", &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The robot file `init` writes from the same flags holds the same shapes: the same plan.
+    let robot_toml = dir.join("robot.toml");
+    let mut init = vec!["init", "--robot-from-urdf", urdf];
+    init.extend(parts);
+    init.push(robot_toml.to_str().unwrap());
+    let out = reachplan(&init);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let toml = std::fs::read_to_string(&robot_toml).unwrap();
+    assert_eq!(toml.matches("[[geometry.tool]]  # from --drill").count(), 3, "{toml}");
+    let out = plan_in(
+        &dir.join("file"),
+        "2",
+        &["--scenario", "wing-one-side", "--robot-file", robot_toml.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let plan = |d: &str| -> serde_json::Value {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join(d).join("plan.json")).unwrap()).unwrap();
+        v["robot"]["name"] = serde_json::Value::Null; // the URDF's stem vs the file's `name`
+        v["robot"]["home"]["source"] = serde_json::Value::Null; // the flags' vs the file's
+        v
+    };
+    let (a, b) = (plan("flags"), plan("file"));
+    assert!(a == b, "the flags and the robot file init wrote give different plans");
+    let visits = a["metrics"]["visits"].as_u64().or_else(|| a["visits"].as_array().map(|v| v.len() as u64));
+    assert_eq!(visits, Some(264), "{}", a["metrics"]);
+    // A bad drill is named.
+    let mut bad = vec!["--scenario", "wing-one-side", "--urdf", urdf];
+    bad.extend(&parts[..parts.len() - 1]);
+    bad.push("0.05");
+    assert_user_error(&plan_in(&dir.join("bad"), "2", &bad), "--drill: expected BIT_LENGTH_M,BIT_RADIUS_M");
+}

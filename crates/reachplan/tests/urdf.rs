@@ -791,3 +791,63 @@ fn a_robot_file_on_a_urdf_collides_with_the_urdfs_own_shapes() {
         "turned away, nothing touches"
     );
 }
+
+/// `--drill`'s shapes (the robot-file form of a spindle and bit) for the paper's tool and bit are
+/// the paper's drill: the same kinds, ends, radii and poses (to rounding: the file form goes
+/// through roll-pitch-yaw). For a tilted tool the spindle and bit follow its axis and the
+/// bracket still ends on it (the paper's drill, made for a tool along the flange's z, would
+/// put its foot beside the axis).
+#[test]
+fn a_drill_spec_with_the_papers_bit_is_the_papers_drill() {
+    use reachplan::robot::description::{ArmSpec, DrillSpec, GeometrySpec, HomeSpec};
+    use reachplan::robot::{ShapeKind, XyzRpy, presets};
+    for tool in [
+        Iso3::from_translation(DVec3::new(-0.08485, 0.08485, 0.15155)),
+        Iso3 { rotation: DQuat::from_rotation_y(0.3), translation: DVec3::new(0.05, -0.02, 0.2) },
+    ] {
+        let specs = DrillSpec::with_paper_spindle(0.05, 0.005).tool_shapes(&tool).unwrap();
+        let file = RobotFile {
+            name: "drill".into(),
+            arm: ArmSpec { preset: Some("vs087".into()), ..ArmSpec::default() },
+            mount: XyzRpy::default(),
+            tool: XyzRpy::from(tool),
+            base: None,
+            home: HomeSpec::default(),
+            geometry: GeometrySpec { tool: Some(specs), ..GeometrySpec::default() },
+        };
+        let robot = file.build("drill.toml", Path::new(".")).unwrap();
+        let paper = presets::paper_drill(&robot.tool);
+        assert_eq!(robot.geometry.tool.len(), paper.len());
+        let axis = robot.tool.rotation * DVec3::Z;
+        let on_axis = |p: DVec3| (p - robot.tool.translation).cross(axis).length();
+        for (a, b) in robot.geometry.tool.iter().zip(&paper) {
+            assert_eq!(a.frame, b.frame, "{}", a.name);
+            if let (true, ShapeKind::Capsule { b: foot, .. }) = (a.name == "drill bracket", &a.kind) {
+                assert!(on_axis(*foot) < 1e-12, "the bracket ends {} m off the axis", on_axis(*foot));
+                if axis != DVec3::Z {
+                    continue;
+                }
+            }
+            let (dp, dr) = a.pose.distance(&b.pose);
+            assert!(dp < 1e-12 && dr < 1e-12, "{}: {dp} {dr}", a.name);
+            match (&a.kind, &b.kind) {
+                (
+                    ShapeKind::Capsule { a: a0, b: a1, radius_m: ra },
+                    ShapeKind::Capsule { a: b0, b: b1, radius_m: rb },
+                ) => {
+                    assert!(a0.distance(*b0) < 1e-12 && a1.distance(*b1) < 1e-12 && ra == rb, "{}", a.name)
+                }
+                (
+                    ShapeKind::Cylinder { radius_m: ra, half_length_m: ha },
+                    ShapeKind::Cylinder { radius_m: rb, half_length_m: hb },
+                ) => {
+                    assert!(ra == rb && (ha - hb).abs() < 1e-15, "{}", a.name)
+                }
+                other => panic!("{}: kinds differ: {other:?}", a.name),
+            }
+        }
+    }
+    // A bit that is no length is named.
+    let e = DrillSpec::with_paper_spindle(0.0, 0.005).tool_shapes(&Iso3::IDENTITY).unwrap_err();
+    assert_eq!(e, "the bit length must be a positive length in m, got 0");
+}

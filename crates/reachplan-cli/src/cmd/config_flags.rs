@@ -177,6 +177,7 @@ mod tests {
             "home_base",
             "velocity_limits_deg_s",
             "acceleration_limits_deg_s2",
+            "drill",
         ];
         for arg in plan.get_arguments() {
             let id = arg.get_id().as_str();

@@ -6,8 +6,10 @@
 //! and the file `init --robot-from-urdf F --mount … --mobile-base ridgeback` writes give the same robot.
 
 use anyhow::Context;
-use reachplan::robot::description::{ArmSpec, BaseSpec, HomeSpec, RobotFile, Uses};
-use reachplan::robot::{self, HomeOverride, HomeSource, Robot, XyzRpy};
+use reachplan::robot::description::{
+    ArmSpec, BaseSpec, DrillSpec, GeometrySpec, HomeSpec, RobotFile, ToolShapeKind, ToolShapeSpec, Uses,
+};
+use reachplan::robot::{self, HomeOverride, HomeSource, Iso3, Robot, XyzRpy};
 use std::path::{Path, PathBuf};
 
 use super::args::{parse_list, parse_values};
@@ -80,10 +82,19 @@ pub struct UrdfParts {
     /// Robot file: `arm.acceleration_limits_deg_s2`.
     #[arg(long)]
     pub acceleration_limits_deg_s2: Option<String>,
+    /// A drill on the tool's axis ending at the tool tip: `BIT_LENGTH_M,BIT_RADIUS_M` (the
+    /// paper's spindle, 0.20 m long and 0.04 m in radius, behind it) or
+    /// `BIT_LENGTH_M,BIT_RADIUS_M,SPINDLE_LENGTH_M,SPINDLE_RADIUS_M`, with a bracket from the
+    /// flange to the axis. Robot file: the same three `[[geometry.tool]]` shapes (`init
+    /// --robot-from-urdf` writes them). Default: a stand-in capsule, which the drilling cycle
+    /// cannot put into a hole.
+    #[arg(long, value_name = "BIT_LENGTH_M,BIT_RADIUS_M[,SPINDLE_LENGTH_M,SPINDLE_RADIUS_M]")]
+    pub drill: Option<String>,
 }
 
 /// The robot file's keys and the flags that give them, for error messages about a URDF arm.
-const FLAG_OF_KEY: [(&str, &str); 10] = [
+const FLAG_OF_KEY: [(&str, &str); 11] = [
+    ("geometry.tool", "--drill"),
     ("arm.redundant_joint", "--redundant-joint"),
     ("arm.redundant_step_deg", "--redundant-step-deg"),
     ("arm.acceleration_limits_deg_s2", "--acceleration-limits-deg-s2"),
@@ -107,6 +118,22 @@ fn pose_flag(s: &str, flag: &str) -> anyhow::Result<XyzRpy> {
         _ => parse_list::<6>(s, flag).context("expected x,y,z or x,y,z,roll,pitch,yaw")?,
     };
     Ok(XyzRpy { xyz: [v[0], v[1], v[2]], rpy: [v[3], v[4], v[5]].map(f64::to_radians) })
+}
+
+/// `--drill`'s tool shapes for the tool frame `tool`.
+fn drill_flag(s: &str, tool: &XyzRpy) -> anyhow::Result<Vec<ToolShapeSpec>> {
+    let v = parse_values(s, "--drill")?;
+    let spec = match v[..] {
+        [l, r] => DrillSpec::with_paper_spindle(l, r),
+        [l, r, sl, sr] => {
+            DrillSpec { bit_length_m: l, bit_radius_m: r, spindle_length_m: sl, spindle_radius_m: sr }
+        }
+        _ => anyhow::bail!(
+            "--drill: expected BIT_LENGTH_M,BIT_RADIUS_M or BIT_LENGTH_M,BIT_RADIUS_M,SPINDLE_LENGTH_M,SPINDLE_RADIUS_M, got {} values",
+            v.len()
+        ),
+    };
+    spec.tool_shapes(&Iso3::from(*tool)).map_err(|m| anyhow::anyhow!("--drill: {m}"))
 }
 
 /// One value for every joint, or one per joint (the robot file checks the count).
@@ -141,6 +168,7 @@ impl UrdfParts {
             (self.acceleration_limits_deg_s2.is_some(), "--acceleration-limits-deg-s2"),
             (self.redundant_joint.is_some(), "--redundant-joint"),
             (self.redundant_step_deg.is_some(), "--redundant-step-deg"),
+            (self.drill.is_some(), "--drill"),
         ]
         .into_iter()
         .find_map(|(given, flag)| given.then_some(flag))
@@ -173,6 +201,8 @@ impl UrdfParts {
         };
         let home_base = self.home_base.as_deref().map(|s| parse_list::<3>(s, "--home-base")).transpose()?;
         let home_arm = self.home_deg.as_deref().map(|s| per_joint(s, "--home-deg")).transpose()?;
+        let tool = self.tool.as_deref().map(|s| pose_flag(s, "--tool")).transpose()?.unwrap_or_default();
+        let drill = self.drill.as_deref().map(|s| drill_flag(s, &tool)).transpose()?;
         Ok(RobotFile {
             name,
             arm: ArmSpec {
@@ -193,10 +223,10 @@ impl UrdfParts {
                 ..ArmSpec::default()
             },
             mount: self.mount.as_deref().map(|s| pose_flag(s, "--mount")).transpose()?.unwrap_or_default(),
-            tool: self.tool.as_deref().map(|s| pose_flag(s, "--tool")).transpose()?.unwrap_or_default(),
+            tool,
             base,
             home: HomeSpec { base: home_base.unwrap_or_default(), arm_deg: home_arm },
-            geometry: Default::default(),
+            geometry: GeometrySpec { tool: drill, ..Default::default() },
         })
     }
 }
@@ -363,12 +393,41 @@ pub fn robot_file_text(urdf: &Path, parts: &UrdfParts, out: &Path) -> anyhow::Re
     } else {
         s += "\n# No [base]: an arm on a fixed stand (reachplan then places the arm's stand on the floor grid).\n";
     }
+    for t in file.geometry.tool.iter().flatten() {
+        s += &tool_shape_text(t);
+    }
     s += &format!("\n[home]\nbase = [{}]                # x_m, y_m, yaw_deg\n", list(&file.home.base));
     s += &match &file.home.arm_deg {
         Some(v) => format!("arm_deg = [{}]\n", list(v)),
         None => "# arm_deg = [...]             # one per joint, degrees; default: all zero\n".to_string(),
     };
     Ok(s)
+}
+
+/// One `[[geometry.tool]]` table (the shapes `--drill` makes), every number as Rust prints it
+/// (read back bit for bit).
+fn tool_shape_text(t: &ToolShapeSpec) -> String {
+    let list = |v: &[f64]| v.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ");
+    let mut s =
+        format!("\n[[geometry.tool]]  # from --drill\nname = \"{}\"\n", t.name.as_deref().unwrap_or("tool"));
+    let kind = match t.kind {
+        ToolShapeKind::Capsule => "capsule",
+        ToolShapeKind::Box => "box",
+        ToolShapeKind::Cylinder => "cylinder",
+        ToolShapeKind::Sphere => "sphere",
+    };
+    s += &format!("kind = \"{kind}\"\n");
+    for (key, v) in [("a", t.a), ("b", t.b), ("size_m", t.size_m), ("xyz", t.xyz), ("rpy", t.rpy)] {
+        if let Some(v) = v {
+            s += &format!("{key} = [{}]\n", list(&v));
+        }
+    }
+    for (key, v) in [("radius_m", t.radius_m), ("length_m", t.length_m)] {
+        if let Some(v) = v {
+            s += &format!("{key} = {v}\n");
+        }
+    }
+    s
 }
 
 /// Writes the robot file for `reachplan init --robot-from-urdf` and loads it back; the answer

@@ -361,7 +361,7 @@ fn robot_hint(robot: &Robot, list: &[(usize, Unreachable)], config: &PlanConfig)
         missing.push(
             "a stand-in tool (one 20 mm capsule from the flange centre to the tip) that the drilling cycle \
              cannot put into a hole: give the tool's shapes (`[[geometry.tool]]`, the last a thin bit ending \
-             at the tip) or plan with --drill-cycle off",
+             at the tip; `--drill BIT_LENGTH_M,BIT_RADIUS_M` makes a spindle and bit) or plan with --drill-cycle off",
         );
     }
     if robot.mount == crate::robot::Iso3::IDENTITY {

@@ -57,6 +57,84 @@ pub struct GeometrySpec {
     pub tool: Option<Vec<ToolShapeSpec>>,
 }
 
+/// A drill made of a spindle and a bit on the tool's axis, as the paper's is built: the bit a
+/// capsule over the last `bit_length_m` before the tip, the spindle a cylinder over the
+/// `spindle_length_m` behind it, and a bracket capsule (0.02 m radius) from the flange centre,
+/// 0.02 m above the flange, to the axis. [`DrillSpec::tool_shapes`] gives its robot-file form
+/// (`[[geometry.tool]]`), so a flag and a file hold the same shapes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrillSpec {
+    /// The bit's length, m.
+    pub bit_length_m: f64,
+    /// The bit's radius, m.
+    pub bit_radius_m: f64,
+    /// The spindle's length, m.
+    pub spindle_length_m: f64,
+    /// The spindle's radius, m.
+    pub spindle_radius_m: f64,
+}
+
+impl DrillSpec {
+    /// The paper's spindle (0.20 m long, 0.04 m radius); the bit as given.
+    pub fn with_paper_spindle(bit_length_m: f64, bit_radius_m: f64) -> Self {
+        Self { bit_length_m, bit_radius_m, spindle_length_m: 0.20, spindle_radius_m: 0.04 }
+    }
+
+    /// The bracket, spindle and bit in the flange frame for the tool tip frame `tool`, as
+    /// robot-file shapes; an error names the value that is not a positive length.
+    pub fn tool_shapes(&self, tool: &Iso3) -> std::result::Result<Vec<ToolShapeSpec>, String> {
+        for (what, v) in [
+            ("bit length", self.bit_length_m),
+            ("bit radius", self.bit_radius_m),
+            ("spindle length", self.spindle_length_m),
+            ("spindle radius", self.spindle_radius_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("the {what} must be a positive length in m, got {v}"));
+            }
+        }
+        let tip = tool.translation;
+        let axis = tool.rotation * DVec3::Z;
+        let bit_start = tip - self.bit_length_m * axis;
+        let spindle_mid = bit_start - 0.5 * self.spindle_length_m * axis;
+        // The bracket meets the axis where it passes nearest the flange centre's bracket point.
+        let root = DVec3::new(0.0, 0.0, 0.02);
+        let foot = tip + axis * (root - tip).dot(axis);
+        let shape = |name: &str, kind: ToolShapeKind| ToolShapeSpec {
+            name: Some(name.into()),
+            kind,
+            a: None,
+            b: None,
+            radius_m: None,
+            size_m: None,
+            length_m: None,
+            xyz: None,
+            rpy: None,
+        };
+        Ok(vec![
+            ToolShapeSpec {
+                a: Some(root.to_array()),
+                b: Some(foot.to_array()),
+                radius_m: Some(0.02),
+                ..shape("drill bracket", ToolShapeKind::Capsule)
+            },
+            ToolShapeSpec {
+                radius_m: Some(self.spindle_radius_m),
+                length_m: Some(self.spindle_length_m),
+                xyz: Some(spindle_mid.to_array()),
+                rpy: Some(Iso3 { rotation: tool.rotation, translation: DVec3::ZERO }.rpy()),
+                ..shape("drill spindle", ToolShapeKind::Cylinder)
+            },
+            ToolShapeSpec {
+                a: Some(bit_start.to_array()),
+                b: Some(tip.to_array()),
+                radius_m: Some(self.bit_radius_m),
+                ..shape("drill bit", ToolShapeKind::Capsule)
+            },
+        ])
+    }
+}
+
 /// The kind of a tool shape (`kind = "…"`, default `capsule`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
