@@ -692,6 +692,16 @@ mod home {
             "derived: no home given: every joint at zero; scene `s.json` (`arm_home_deg`) skipped: puts joint \
              `joint_3` at 170.000°, outside its limits"
         );
+        // The wrist folded into the drill: skipped, naming the pair.
+        let folded = [0.0, 0.0, 140.0, 0.0, -100.0, 0.0].map(f64::to_radians);
+        scene.arm_home = Some(reachplan::robot::Joints::from(folded));
+        let r =
+            resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
+        let why = r.home_source.arm.to_string();
+        assert!(
+            why.ends_with("skipped: the arm touches itself or its base there (wrist ↔ drill housing)"),
+            "{why}"
+        );
         // Seven values for six joints: skipped too.
         scene.arm_home = Some(reachplan::robot::Joints::zeros(7));
         let r =

@@ -13,7 +13,7 @@ use crate::bigraph::BigraphMode;
 use crate::cluster::ClusterMethod;
 use crate::cover::SolverKind;
 use crate::error::{Error, Result};
-use crate::motion::collision::CollisionParams;
+use crate::motion::collision::{CollisionModel, CollisionParams};
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
@@ -385,7 +385,7 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
         // The robot's own arm home over the scene's; a scene's that does not fit the arm (its
         // joint count, its limits) is skipped, and the derived home says so.
         layer.arm = match (&robot.home_source.arm, layer.arm) {
-            (HomeSource::Derived { note }, Some((q, source))) => match scene_home_misfit(&robot, &q) {
+            (HomeSource::Derived { note }, Some((q, source))) => match scene_home_misfit(&robot, scene, &q) {
                 None => Some((q, source)),
                 Some(why) => Some((
                     robot.home.arm,
@@ -398,15 +398,22 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
     robot.with_home(&layer)
 }
 
-/// Why a scene's arm home `q` does not fit `robot`'s arm, if it does not.
-fn scene_home_misfit(robot: &Robot, q: &Joints) -> Option<String> {
+/// Why a scene's arm home `q` does not fit `robot`'s arm, if it does not: its joint count, its
+/// limits, or the robot itself (self, base and tool pairs, at the default margins; the run's own
+/// check follows with its margins).
+fn scene_home_misfit(robot: &Robot, scene: &Scene, q: &Joints) -> Option<String> {
     if q.len() != robot.arm.dof() {
         return Some(format!("gives {} joint values, the arm has {}", q.len(), robot.arm.dof()));
     }
-    let i = robot.arm.first_outside_limits(q)?;
-    Some(format!(
-        "puts joint `{}` at {:.3}°, outside its limits",
-        robot.arm.chain.joints[i].name,
-        q[i].to_degrees()
-    ))
+    if let Some(i) = robot.arm.first_outside_limits(q) {
+        let name = &robot.arm.chain.joints[i].name;
+        return Some(format!("puts joint `{name}` at {:.3}°, outside its limits", q[i].to_degrees()));
+    }
+    let model = CollisionModel::new(robot, scene, CollisionParams::default()).ok()?;
+    let mut at = robot.clone();
+    at.home.arm = *q;
+    model.check_home(&at, false).err().map(|_| {
+        let contact = model.collides(&at.home.base, q).map(|c| model.describe(&c)).unwrap_or_default();
+        format!("the arm touches itself or its base there ({contact})")
+    })
 }

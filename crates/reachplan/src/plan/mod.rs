@@ -81,7 +81,7 @@ pub fn describe_error(
         (Error::UnreachableTargets { .. }, Some(t), _) => format!("{}: {e}", t.display()),
         (Error::BlockedFloor { .. }, _, Some(s)) => format!("{}: field `floor_region`: {e}", s.display()),
         (Error::BadHome { .. }, _, _) => format!(
-            "{e} [this home: base from {}, arm from {}; a flag or `[home]` overrides the scene's, which overrides the robot's]",
+            "{e} [this home: base from {}, arm from {}; a flag or `[home]` comes first, then the scene's base home, and the robot's own arm home before the scene's]",
             robot.home_source.base, robot.home_source.arm
         ),
         _ => e.to_string(),
