@@ -631,6 +631,22 @@ mod home {
     use reachplan::robot::home::derived_arm_home;
     use reachplan::robot::{BasePose, HomeOverride, HomeSource, HomeSources, Robot, presets};
 
+    /// A folded home: within the limits and within ±180°, free of the robot itself, its base,
+    /// the floor and the scene (checked at the margins of the plan's defaults), and more
+    /// compact than the arm at zero (its farthest shape nearer the base centre).
+    fn assert_folded(r: &Robot, scene: &reachplan::task::Scene) {
+        use reachplan::motion::collision::{CollisionModel, CollisionParams};
+        let q = r.home.arm;
+        assert!(
+            r.arm.first_outside_limits(&q).is_none() && q.iter().all(|v| v.abs() <= std::f64::consts::PI)
+        );
+        let model = CollisionModel::new(r, scene, CollisionParams::default()).unwrap();
+        assert_eq!(model.collides(&r.home.base, &q), None, "{q:?}");
+        let zero = model.horizontal_reach_m(&reachplan::robot::Joints::zeros(q.len()));
+        let slack = reachplan::motion::collision::FOLD_SLACK_M;
+        assert!(model.horizontal_reach_m(&q) <= zero + slack, "{} > {zero}", model.horizontal_reach_m(&q));
+    }
+
     /// The preset with no arm home of its own (as a robot file without `[home]` makes it).
     fn without_own_arm_home(robot: &Robot) -> Robot {
         let mut r = robot.clone();
@@ -681,17 +697,40 @@ mod home {
         let bad = [0.0, -20.0, 170.0, 0.0, 70.0, -45.0].map(f64::to_radians);
         scene.arm_home = Some(reachplan::robot::Joints::from(bad));
         // The robot's own home is not the scene's to replace; a robot without one skips the
-        // scene's (it does not fit), the derived home saying why; the zeros stay.
+        // scene's (it does not fit), the derived home saying why, folded compact and free.
         let r = resolve_home(robot.clone(), &scene, "s.json", &HomeOverride::default()).unwrap();
         assert_eq!((r.home.arm, r.home_source.arm), (robot.home.arm, HomeSource::Robot));
         let r =
             resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
-        assert_eq!(r.home.arm, reachplan::robot::Joints::zeros(6));
-        assert_eq!(
-            r.home_source.arm.to_string(),
-            "derived: no home given: every joint at zero; scene `s.json` (`arm_home_deg`) skipped: puts joint \
-             `joint_3` at 170.000°, outside its limits"
+        let why = r.home_source.arm.to_string();
+        assert!(
+            why.starts_with("derived: no home given: ")
+                && why.ends_with("scene `s.json` (`arm_home_deg`) skipped: puts joint `joint_3` at 170.000°, outside its limits"),
+            "{why}"
         );
+        assert_folded(&r, &scene);
+        // Under a low ceiling over the home base the upright zero collides: the fold is another
+        // configuration, free and compact, the same every time.
+        let mut low = scene.clone();
+        let home = r.home.base;
+        low.obstacles.push(reachplan::task::BoxObstacle {
+            name: "ceiling".into(),
+            min: reachplan::glam::DVec3::new(home.x - 1.5, home.y - 1.5, 1.0),
+            max: reachplan::glam::DVec3::new(home.x + 1.5, home.y + 1.5, 1.2),
+        });
+        let r = resolve_home(without_own_arm_home(&robot), &low, "s.json", &HomeOverride::default()).unwrap();
+        assert_ne!(r.home.arm, reachplan::robot::Joints::zeros(6));
+        assert!(
+            r.home_source.arm.to_string().starts_with(
+                "derived: no home given: the most compact collision-free of 2000 seeded configurations"
+            ),
+            "{}",
+            r.home_source.arm
+        );
+        assert_folded(&r, &low);
+        let again =
+            resolve_home(without_own_arm_home(&robot), &low, "s.json", &HomeOverride::default()).unwrap();
+        assert_eq!(again.home.arm, r.home.arm);
         // The wrist folded into the drill: skipped, naming the pair.
         let folded = [0.0, 0.0, 140.0, 0.0, -100.0, 0.0].map(f64::to_radians);
         scene.arm_home = Some(reachplan::robot::Joints::from(folded));

@@ -13,7 +13,7 @@ use crate::bigraph::BigraphMode;
 use crate::cluster::ClusterMethod;
 use crate::cover::SolverKind;
 use crate::error::{Error, Result};
-use crate::motion::collision::{CollisionModel, CollisionParams};
+use crate::motion::collision::{CollisionModel, CollisionParams, FOLD_SAMPLES};
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
@@ -392,8 +392,31 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
                     HomeSource::Derived { note: format!("{note}; {source} skipped: {why}") },
                 )),
             },
+            (HomeSource::Derived { note }, None) => {
+                Some((robot.home.arm, HomeSource::Derived { note: note.clone() }))
+            }
             _ => None,
         };
+        // A derived home is replaced by the most compact collision-free fold of the arm.
+        if let Some((q, HomeSource::Derived { note })) = &layer.arm {
+            let base = layer.base.as_ref().map_or(robot.home.base, |(b, _)| *b);
+            let fold = CollisionModel::new(&robot, scene, CollisionParams::default())
+                .ok()
+                .and_then(|m| m.folded_home(&robot, &base, q));
+            if let Some((folded, reach)) = fold.filter(|(f, _)| f != q) {
+                let note = note.replacen(
+                    "no home given: ",
+                    &format!(
+                        "no home given: the most compact collision-free of {FOLD_SAMPLES} seeded configurations \
+                         (its shapes within {reach:.3} m of the base centre) instead of ",
+                    ),
+                    1,
+                );
+                layer.arm = Some((folded, HomeSource::Derived { note }));
+            } else {
+                layer.arm = Some((*q, HomeSource::Derived { note: note.clone() }));
+            }
+        }
     }
     robot.with_home(&layer)
 }

@@ -92,11 +92,13 @@
 //! tested and placed, the closed forms), `build` (the model from a robot and a scene), `place`
 //! (the robot's shapes at a configuration), `workpiece` (the mesh hierarchy's pruned queries),
 //! `contact` (the overlap tests), `self_pairs` (the self-collision matrix, found with the overlap
-//! tests), `clearance` (the distances) and `segment` (straight joint-space moves).
+//! tests), `clearance` (the distances), `segment` (straight joint-space moves) and `fold` (a
+//! compact collision-free home for an arm with none).
 
 mod build;
 mod clearance;
 mod contact;
+mod fold;
 mod place;
 mod segment;
 mod self_pairs;
@@ -116,6 +118,7 @@ pub use crate::robot::geometry::{
 };
 use crate::robot::{Iso3, Joints, Robot, SerialChain};
 pub use clearance::{CLEARANCE_CAP_M, Clearance};
+pub use fold::{FOLD_SAMPLES, FOLD_SEED, FOLD_SLACK_M};
 pub use segment::{MAX_SEGMENT_STEPS, interior_coarse_to_fine, lerp};
 pub use self_pairs::{PairRule, SELF_PAIR_SAMPLES, SELF_PAIR_SEED, SelfPair};
 pub use shapes::segment_distance;
