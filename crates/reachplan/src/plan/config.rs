@@ -360,10 +360,12 @@ impl PlanConfig {
     }
 }
 
-/// The robot at its home for a run: `given` (flags, the run configuration's `[home]`) over the
-/// scene's `base_home` / `arm_home_deg` (`scene_file` names the scene) over the robot's own, base
-/// and arm each on its own ([`crate::robot::home`]). Call it once before [`crate::plan::run`]:
-/// the run takes the robot's home as it is.
+/// The robot at its home for a run, base and arm each on its own ([`crate::robot::home`]):
+/// `given` (flags, the run configuration's `[home]`) first; then the scene's `base_home`
+/// (`scene_file` names the scene) over the robot's; the robot's own arm home over the scene's
+/// `arm_home_deg`, which a robot with none takes where it fits; a derived arm home (neither)
+/// folded by [`CollisionModel::folded_home`]. Call it once before [`crate::plan::run`]: the run
+/// takes the robot's home as it is.
 ///
 /// # Example
 /// ```
@@ -383,7 +385,8 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
     let mut layer = given.clone().over(scene.home_override(scene_file));
     if given.arm.is_none() {
         // The robot's own arm home over the scene's; a scene's that does not fit the arm (its
-        // joint count, its limits) is skipped, and the derived home says so.
+        // joint count, its limits, a contact with itself or its base) is skipped, and the
+        // derived home says so.
         layer.arm = match (&robot.home_source.arm, layer.arm) {
             (HomeSource::Derived { note }, Some((q, source))) => match scene_home_misfit(&robot, scene, &q) {
                 None => Some((q, source)),
@@ -402,8 +405,9 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
             let base = layer.base.as_ref().map_or(robot.home.base, |(b, _)| *b);
             let fold = CollisionModel::new(&robot, scene, CollisionParams::default())
                 .ok()
-                .and_then(|m| m.folded_home(&robot, &base, q));
-            if let Some((folded, reach)) = fold.filter(|(f, _)| f != q) {
+                .and_then(|m| m.folded_home(&robot, &base, q))
+                .filter(|(f, _)| f != q);
+            if let Some((folded, reach)) = fold {
                 let note = note.replacen(
                     "no home given: ",
                     &format!(
@@ -413,8 +417,6 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
                     1,
                 );
                 layer.arm = Some((folded, HomeSource::Derived { note }));
-            } else {
-                layer.arm = Some((*q, HomeSource::Derived { note: note.clone() }));
             }
         }
     }
