@@ -4,7 +4,10 @@
 
 mod common;
 
-use common::{SCENE, TARGETS, assert_user_error, plan_in, reachplan, stdout_json, temp_dir};
+use common::{
+    SCENE, TARGETS, assert_user_error, plan_in, plans_by_flags_and_by_init_file, reachplan, stdout_json,
+    temp_dir,
+};
 use std::path::Path;
 
 /// The VS-087's URDF as a vendor package would write it: a `package://` collision mesh on
@@ -260,37 +263,12 @@ fn a_drill_flag_gives_a_bare_urdf_the_shapes_to_drill_with_and_init_writes_the_s
         "--drill",
         "0.05,0.005",
     ];
-    // Through motion with the drilling cycle: every hole drilled.
-    let mut args = vec!["--scenario", "wing-one-side", "--urdf", urdf];
-    args.extend(parts);
-    let out = plan_in(&dir.join("flags"), "2", &args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    // The robot file `init` writes from the same flags holds the same shapes: the same plan.
-    let robot_toml = dir.join("robot.toml");
-    let mut init = vec!["init", "--robot-from-urdf", urdf];
-    init.extend(parts);
-    init.push(robot_toml.to_str().unwrap());
-    let out = reachplan(&init);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let toml = std::fs::read_to_string(&robot_toml).unwrap();
+    // Through motion with the drilling cycle, every hole drilled; the robot file `init` writes
+    // from the same flags holds the same shapes: the same plan.
+    let (a, b, toml) = plans_by_flags_and_by_init_file(&dir, urdf, &parts, &["--scenario", "wing-one-side"]);
     assert_eq!(toml.matches("[[geometry.tool]]  # from --drill").count(), 3, "{toml}");
-    let out = plan_in(
-        &dir.join("file"),
-        "2",
-        &["--scenario", "wing-one-side", "--robot-file", robot_toml.to_str().unwrap()],
-    );
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let plan = |d: &str| -> serde_json::Value {
-        let mut v: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(dir.join(d).join("plan.json")).unwrap()).unwrap();
-        v["robot"]["name"] = serde_json::Value::Null; // the URDF's stem vs the file's `name`
-        v["robot"]["home"]["source"] = serde_json::Value::Null; // the flags' vs the file's
-        v
-    };
-    let (a, b) = (plan("flags"), plan("file"));
     assert!(a == b, "the flags and the robot file init wrote give different plans");
-    let visits = a["metrics"]["visits"].as_u64().or_else(|| a["visits"].as_array().map(|v| v.len() as u64));
-    assert_eq!(visits, Some(264), "{}", a["metrics"]);
+    assert_eq!(a["visits"].as_array().unwrap().len(), 264);
     // A bad drill is named.
     let mut bad = vec!["--scenario", "wing-one-side", "--urdf", urdf];
     bad.extend(&parts[..parts.len() - 1]);

@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{SCENE, TARGETS, assert_user_error, plan_in, reachplan, stdout_json, temp_dir};
+use common::{
+    SCENE, TARGETS, assert_user_error, plan_in, plans_by_flags_and_by_init_file, reachplan, stdout_json,
+    temp_dir,
+};
 
 #[test]
 fn robots_lists_every_preset() {
@@ -118,33 +121,9 @@ fn a_urdf_arm_completed_by_flags_plans_like_the_robot_file_init_writes_for_it() 
         "--acceleration-limits-deg-s2",
         "600",
     ];
-    let with_flags = dir.join("flags");
-    let mut args = vec!["--urdf", urdf_s, "--stage", "cluster"];
-    args.extend(parts);
-    let out = plan_in(&with_flags, "2", &args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-
     // The same parts written once into a robot file, then planned from it: the same plan.
-    let robot_toml = dir.join("robot.toml");
-    let mut init = vec!["init", "--robot-from-urdf", urdf_s];
-    init.extend(parts);
-    init.push(robot_toml.to_str().unwrap());
-    let out = reachplan(&init);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let toml = std::fs::read_to_string(&robot_toml).unwrap();
+    let (a, b, toml) = plans_by_flags_and_by_init_file(&dir, urdf_s, &parts, &["--stage", "cluster"]);
     assert!(toml.contains("urdf = \"my_arm.urdf\"") && toml.contains("[base]"), "{toml}");
-    let from_file = dir.join("file");
-    let out = plan_in(&from_file, "2", &["--robot-file", robot_toml.to_str().unwrap(), "--stage", "cluster"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let plan = |d: &std::path::Path| -> serde_json::Value {
-        let mut v: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(d.join("plan.json")).unwrap()).unwrap();
-        v["robot"]["name"] = serde_json::Value::Null; // the file stem of the URDF vs the file's `name`
-        // The same home, from the flags in one and the wing scene's in the other.
-        v["robot"]["home"]["source"] = serde_json::Value::Null;
-        v
-    };
-    let (a, b) = (plan(&with_flags), plan(&from_file));
     assert_eq!(a, b, "the flags and the robot file init wrote give different plans");
     assert_eq!(a["robot"]["mount"]["xyz"], serde_json::json!([0.2115, 0.0, 0.32]));
     assert!(!a["clusters"].as_array().unwrap().is_empty());

@@ -67,3 +67,39 @@ pub fn files_under(dir: &std::path::Path) -> Vec<String> {
 pub const SCENE: &[u8] = br#"{"floor_region": {"x": [-2, 2], "y": [-2, 2], "grid_m": 0.1}}"#;
 /// Two targets within reach from that floor.
 pub const TARGETS: &[u8] = b"name,x,y,z,dx,dy,dz\na,0.8,0,0.6,1,0,-1\nb,0.8,0.2,1.0,1,0,-1\n";
+
+/// Plans `task` (more `plan` arguments) twice under `dir`: with the URDF at `urdf` completed by
+/// the flags `parts`, and from the robot file `init --robot-from-urdf` writes from the same flags
+/// (`dir/robot.toml`). Returns both plan.json files, with what may differ between them blanked
+/// (the robot's name: the URDF's stem vs the file's `name`; the home's source: the flags vs the
+/// file), and the robot file's text.
+pub fn plans_by_flags_and_by_init_file(
+    dir: &std::path::Path,
+    urdf: &str,
+    parts: &[&str],
+    task: &[&str],
+) -> (serde_json::Value, serde_json::Value, String) {
+    let mut args = vec!["--urdf", urdf];
+    args.extend(parts);
+    args.extend(task);
+    let out = plan_in(&dir.join("flags"), "2", &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let robot_toml = dir.join("robot.toml");
+    let mut init = vec!["init", "--robot-from-urdf", urdf];
+    init.extend(parts);
+    init.push(robot_toml.to_str().unwrap());
+    let out = reachplan(&init);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut args = vec!["--robot-file", robot_toml.to_str().unwrap()];
+    args.extend(task);
+    let out = plan_in(&dir.join("file"), "2", &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let plan = |d: &str| -> serde_json::Value {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join(d).join("plan.json")).unwrap()).unwrap();
+        v["robot"]["name"] = serde_json::Value::Null;
+        v["robot"]["home"]["source"] = serde_json::Value::Null;
+        v
+    };
+    (plan("flags"), plan("file"), std::fs::read_to_string(&robot_toml).unwrap())
+}
