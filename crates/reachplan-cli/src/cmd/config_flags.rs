@@ -55,27 +55,28 @@ pub const FLAG_KEYS: &[(&str, &[&[&str]])] = &[
 /// Flags that mean the same with or without `--config` (output, the method, mesh folders).
 pub const BESIDE_CONFIG: &[&str] = &["config", "out", "json", "quiet", "compare", "method", "package_path"];
 
-/// The ids of `plan`'s arguments given on the command line (not defaults; the argument
-/// groups clap makes of flattened structs left out).
-pub fn given(m: &clap::ArgMatches) -> BTreeSet<String> {
+/// `plan`'s arguments: each one's clap id and its flag (`grid_m` → `--grid-m`).
+fn plan_flags() -> Vec<(String, String)> {
     let cmd = <crate::Cli as clap::CommandFactory>::command();
-    let args: BTreeSet<String> = cmd
-        .find_subcommand("plan")
-        .map(|p| p.get_arguments().map(|a| a.get_id().to_string()).collect())
-        .unwrap_or_default();
-    m.ids()
-        .filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
-        .map(|id| id.to_string())
-        .filter(|id| args.contains(id))
+    let Some(plan) = cmd.find_subcommand("plan") else { return Vec::new() };
+    plan.get_arguments()
+        .map(|a| {
+            let id = a.get_id().to_string();
+            let flag = a.get_long().map_or_else(|| id.clone(), |l| format!("--{l}"));
+            (id, flag)
+        })
         .collect()
 }
 
-/// `--grid-m` for the id `grid_m`.
-fn flag(id: &str) -> String {
-    match id {
-        "j1_res_deg" => "--j1-deg".into(),
-        _ => format!("--{}", id.replace('_', "-")),
-    }
+/// The ids of `plan`'s arguments given on the command line (not defaults; the argument
+/// groups clap makes of flattened structs left out).
+pub fn given(m: &clap::ArgMatches) -> BTreeSet<String> {
+    let args = plan_flags();
+    m.ids()
+        .filter(|id| m.value_source(id.as_str()) == Some(clap::parser::ValueSource::CommandLine))
+        .map(|id| id.to_string())
+        .filter(|id| args.iter().any(|(a, _)| a == id))
+        .collect()
 }
 
 /// The file's configuration with every flag of `given` taken from `flags` (the configuration
@@ -89,6 +90,9 @@ pub fn overlay(
 ) -> anyhow::Result<(PlanConfig, Vec<String>)> {
     let mut out = serde_json::to_value(file)?;
     let from = serde_json::to_value(flags)?;
+    let names = plan_flags();
+    let flag =
+        |id: &str| names.iter().find(|(a, _)| a == id).map_or_else(|| id.to_string(), |(_, f)| f.clone());
     let mut said = Vec::new();
     for id in given {
         if BESIDE_CONFIG.contains(&id.as_str()) {

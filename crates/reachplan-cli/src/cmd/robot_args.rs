@@ -258,16 +258,14 @@ impl RobotArgs {
             robot
         } else if let Some(path) = &self.robot_file {
             // The library's errors name the file and the field.
-            let text = reachplan::io::read_text(path)?;
-            let source = path.display().to_string();
-            let mut file = RobotFile::parse(&text, &source)?;
+            let (mut file, source, dir) = robot::description::read(path)?;
             if !self.package_path.is_empty() && file.arm.urdf.is_none() {
                 anyhow::bail!(
                     "--package-path: the robot file `{source}` gives no `arm.urdf` to find meshes for"
                 );
             }
             self.add_package_path(&mut file)?;
-            let (robot, notes) = file.build_for(&source, path.parent().unwrap_or(Path::new(".")), uses)?;
+            let (robot, notes) = file.build_for(&source, &dir, uses)?;
             keep_notes(&notes);
             robot
         } else {

@@ -17,7 +17,7 @@ use crate::motion::collision::{CollisionModel, CollisionParams, FOLD_SAMPLES};
 use crate::motion::rrt::RrtParams;
 use crate::motion::trajectory::MotionParams;
 use crate::reach::ReachParams;
-use crate::robot::{BaseTolerance, HomeOverride, HomeSource, Joints, Robot, RollStep};
+use crate::robot::{BasePose, BaseTolerance, HomeOverride, HomeSource, Joints, Robot, RollStep};
 use crate::sequence::plan::TargetTour;
 use crate::task::Scene;
 
@@ -384,49 +384,55 @@ impl PlanConfig {
 pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeOverride) -> Result<Robot> {
     let mut layer = given.clone().over(scene.home_override(scene_file));
     if given.arm.is_none() {
-        // The robot's own arm home over the scene's; a scene's that does not fit the arm (its
-        // joint count, its limits, a contact with itself or its base) is skipped, and the
-        // derived home says so.
-        layer.arm = match (&robot.home_source.arm, layer.arm) {
-            (HomeSource::Derived { note }, Some((q, source))) => match scene_home_misfit(&robot, scene, &q) {
-                None => Some((q, source)),
-                Some(why) => Some((
-                    robot.home.arm,
-                    HomeSource::Derived { note: format!("{note}; {source} skipped: {why}") },
-                )),
-            },
-            (HomeSource::Derived { note }, None) => {
-                Some((robot.home.arm, HomeSource::Derived { note: note.clone() }))
+        // The robot's own arm home over the scene's.
+        layer.arm = match &robot.home_source.arm {
+            HomeSource::Derived { note } => {
+                let base = layer.base.as_ref().map_or(robot.home.base, |(b, _)| *b);
+                Some(derived_arm_home(&robot, scene, layer.arm.take(), note, &base))
             }
             _ => None,
         };
-        // A derived home is replaced by the most compact collision-free fold of the arm.
-        if let Some((q, HomeSource::Derived { note })) = &layer.arm {
-            let base = layer.base.as_ref().map_or(robot.home.base, |(b, _)| *b);
-            let fold = CollisionModel::new(&robot, scene, CollisionParams::default())
-                .ok()
-                .and_then(|m| m.folded_home(&robot, &base, q))
-                .filter(|(f, _)| f != q);
-            if let Some((folded, reach)) = fold {
-                let note = note.replacen(
-                    "no home given: ",
-                    &format!(
-                        "no home given: the most compact collision-free of {FOLD_SAMPLES} seeded configurations \
-                         (its shapes within {reach:.3} m of the base centre) instead of ",
-                    ),
-                    1,
-                );
-                layer.arm = Some((folded, HomeSource::Derived { note }));
-            }
-        }
     }
     robot.with_home(&layer)
 }
 
+/// The arm home of a robot with none of its own (its derived one, `note` saying how): the
+/// scene's (`scene_arm`) where it fits the arm (its joint count, its limits, no contact with
+/// itself or its base), else the most compact collision-free fold at `base`
+/// ([`CollisionModel::folded_home`], at the default margins), the note saying why the scene's
+/// was skipped.
+fn derived_arm_home(
+    robot: &Robot,
+    scene: &Scene,
+    scene_arm: Option<(Joints, HomeSource)>,
+    note: &str,
+    base: &BasePose,
+) -> (Joints, HomeSource) {
+    let model = CollisionModel::new(robot, scene, CollisionParams::default()).ok();
+    let mut skipped = String::new();
+    if let Some((q, source)) = scene_arm {
+        match scene_home_misfit(robot, model.as_ref(), &q) {
+            None => return (q, source),
+            Some(why) => skipped = format!("; {source} skipped: {why}"),
+        }
+    }
+    let own = robot.home.arm;
+    match model.and_then(|m| m.folded_home(robot, base, &own)).filter(|(q, _)| *q != own) {
+        Some((folded, reach)) => {
+            let note = format!(
+                "no home given: the most compact collision-free of {FOLD_SAMPLES} seeded configurations (its \
+                 shapes within {reach:.3} m of the base centre){skipped}"
+            );
+            (folded, HomeSource::Derived { note })
+        }
+        None => (own, HomeSource::Derived { note: format!("{note}{skipped}") }),
+    }
+}
+
 /// Why a scene's arm home `q` does not fit `robot`'s arm, if it does not: its joint count, its
-/// limits, or the robot itself (self, base and tool pairs, at the default margins; the run's own
-/// check follows with its margins).
-fn scene_home_misfit(robot: &Robot, scene: &Scene, q: &Joints) -> Option<String> {
+/// limits, or (with the robot's collision `model`) a contact with itself or its base at the
+/// default margins (the run's own check follows with its margins).
+fn scene_home_misfit(robot: &Robot, model: Option<&CollisionModel>, q: &Joints) -> Option<String> {
     if q.len() != robot.arm.dof() {
         return Some(format!("gives {} joint values, the arm has {}", q.len(), robot.arm.dof()));
     }
@@ -434,7 +440,7 @@ fn scene_home_misfit(robot: &Robot, scene: &Scene, q: &Joints) -> Option<String>
         let name = &robot.arm.chain.joints[i].name;
         return Some(format!("puts joint `{name}` at {:.3}°, outside its limits", q[i].to_degrees()));
     }
-    let model = CollisionModel::new(robot, scene, CollisionParams::default()).ok()?;
+    let model = model?;
     let mut at = robot.clone();
     at.home.arm = *q;
     model.check_home(&at, false).err().map(|_| {

@@ -868,8 +868,15 @@ pub fn load(path: &Path) -> Result<Robot> {
 
 /// As [`load`], with the notes of [`RobotFile::build_noted`].
 pub fn load_noted(path: &Path) -> Result<(Robot, Vec<String>)> {
+    let (file, source, dir) = read(path)?;
+    file.build_noted(&source, &dir)
+}
+
+/// A robot description file read, not built: the file, the name its errors give it, and the
+/// folder its relative paths start from (for [`RobotFile::build_for`]).
+pub fn read(path: &Path) -> Result<(RobotFile, String, std::path::PathBuf)> {
     let text = crate::io::read_text(path)?;
     let source = path.display().to_string();
     let file = RobotFile::parse(&text, &source)?;
-    file.build_noted(&source, path.parent().unwrap_or(Path::new(".")))
+    Ok((file, source, path.parent().unwrap_or(Path::new(".")).to_path_buf()))
 }
