@@ -437,9 +437,9 @@ mod home {
     }
 }
 
-/// A robot whose tool is the derived stand-in (one capsule from the flange centre to the tip)
-/// cannot drill: the unreachable-targets error says so and what to give; the paper's drill on
-/// the same robot drills the same holes.
+/// A robot whose tool is the derived stand-in (one capsule from the flange centre to the tip,
+/// off the tool's axis) cannot drill: the error, given before any placement, says so and what to
+/// give; the paper's drill on the same robot drills the same holes.
 #[test]
 fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
     use reachplan::robot::{RobotGeometry, presets};
@@ -456,11 +456,18 @@ fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("keeps the collision margins")
+        e.contains("the drilling cycle needs the tool's shapes")
             && e.contains("a stand-in tool")
-            && e.contains("[[geometry.tool]]"),
+            && e.contains("[[geometry.tool]]")
+            && e.contains("--drill BIT_LENGTH_M"),
         "{e}"
     );
+    // Without the cycle the stand-in plans.
+    let mut off = config.clone();
+    off.motion.drill_cycle = false;
+    let planned =
+        reachplan::plan::run(&stand_in, &task, &off, &reachplan::plan::CoverPlacement, &|_, _, _| {});
+    assert_eq!(planned.expect("no cycle, no hole").plan.visits.map(|v| v.len()), Some(4));
 }
 
 /// The drilling test plans the line from a pre-pose's canonical turn (remembered per thread)

@@ -24,6 +24,9 @@ pub enum BenchCommand {
     Robust(super::robust::Args),
     /// Every URDF of DIR: the IK solver chosen, the database's build time and the IK round trip.
     Robots(super::robots::BenchArgs),
+    /// Every robot file of DIR plans the wing with the defaults, beside the VS-087 in the same
+    /// run: IK solver, where the arm faces, its home, base poses, planning time, or the error.
+    RobotFiles(super::robot_files::Args),
     /// The `panel` scenario at 10⁴…10⁶ targets through clustering and sequencing: time per stage
     /// and peak memory per size, each size in a child process.
     Scale(super::scale::Args),
@@ -44,6 +47,7 @@ pub fn run(cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Compare(a) => super::compare::run(a),
         BenchCommand::Scale(a) => super::scale::run(a),
         BenchCommand::Robots(a) => super::robots::bench(a),
+        BenchCommand::RobotFiles(a) => super::robot_files::run(a),
         BenchCommand::Robust(a) => super::robust::run(a),
         BenchCommand::Cad(a) => super::cad::run(a),
     }

@@ -13,6 +13,7 @@ pub mod plan;
 pub mod progress;
 pub mod reach;
 pub mod robot_args;
+pub mod robot_files;
 pub mod robots;
 pub mod robust;
 pub mod scale;

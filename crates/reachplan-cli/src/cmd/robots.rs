@@ -66,6 +66,7 @@ fn describe(args: &Args) -> anyhow::Result<()> {
             "candidates": c,
             "base_limits": robot.base.map(|b| b.limits),
             "home": reachplan::plan::file::PlanHome::of(&robot),
+            "front_deg": reachplan::reach::arm_front(&robot).0.to_degrees(),
         });
         outln!("{}", serde_json::to_string_pretty(&v)?);
         return Ok(());
@@ -80,6 +81,13 @@ fn describe(args: &Args) -> anyhow::Result<()> {
             Err(reason) => outln!("  {:<8} rejected: {reason}", c.name),
         }
     }
+    let (front, how) = reachplan::reach::arm_front(&robot);
+    let x = robot.mount.transform_vector(reachplan::glam::DVec3::X);
+    outln!(
+        "front      the arm faces yaw {:.1}° at zero ({how}); the region's front x′ is the mount's x, yaw {:.1}°",
+        (front.to_degrees() * 10.0).round() / 10.0 + 0.0,
+        (x.y.atan2(x.x).to_degrees() * 10.0).round() / 10.0 + 0.0
+    );
     if let Some(b) = &robot.base {
         let l = &b.limits;
         outln!(

@@ -398,7 +398,7 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
 
 /// The arm home of a robot with none of its own (its derived one, `note` saying how): the
 /// scene's (`scene_arm`) where it fits the arm (its joint count, its limits, no contact with
-/// itself or its base), else the most compact collision-free fold at `base`
+/// itself or its base, within the footprint's reach), else the most compact collision-free fold at `base`
 /// ([`CollisionModel::folded_home`], at the default margins), the note saying why the scene's
 /// was skipped.
 fn derived_arm_home(
@@ -431,7 +431,8 @@ fn derived_arm_home(
 
 /// Why a scene's arm home `q` does not fit `robot`'s arm, if it does not: its joint count, its
 /// limits, or (with the robot's collision `model`) a contact with itself or its base at the
-/// default margins (the run's own check follows with its margins).
+/// default margins (the run's own check follows with its margins), or a shape of the arm
+/// farther from the base centre than the footprint's farthest corner.
 fn scene_home_misfit(robot: &Robot, model: Option<&CollisionModel>, q: &Joints) -> Option<String> {
     if q.len() != robot.arm.dof() {
         return Some(format!("gives {} joint values, the arm has {}", q.len(), robot.arm.dof()));
@@ -443,8 +444,18 @@ fn scene_home_misfit(robot: &Robot, model: Option<&CollisionModel>, q: &Joints) 
     let model = model?;
     let mut at = robot.clone();
     at.home.arm = *q;
-    model.check_home(&at, false).err().map(|_| {
+    if model.check_home(&at, false).is_err() {
         let contact = model.collides(&at.home.base, q).map(|c| model.describe(&c)).unwrap_or_default();
-        format!("the arm touches itself or its base there ({contact})")
+        return Some(format!("the arm touches itself or its base there ({contact})"));
+    }
+    // A scene's arm home is a travel pose for the arm it was written for; another arm at those
+    // joints may stand out of its base and meet the scene at the base poses (a KUKA KR 16 at the
+    // wing scene's: link 4 into the table at a cluster).
+    let footprint = robot.base.as_ref()?.footprint;
+    let within =
+        footprint.x_m.iter().flat_map(|x| footprint.y_m.iter().map(|y| x.hypot(*y))).fold(0.0, f64::max);
+    let reach = model.horizontal_reach_m(q);
+    (reach > within).then(|| {
+        format!("the arm stands out of its base there ({reach:.3} m from the base centre, the footprint {within:.3} m)")
     })
 }

@@ -130,6 +130,14 @@ pub fn run(
     if config.stage >= Stage::Sequence {
         trajectory::limits_for(robot, config.motion.limits)?;
     }
+    // A stand-in tool that no hole holds is refused before the placement asks every floor point
+    // in vain.
+    if config.stage >= Stage::Motion && config.motion.drill_cycle && stand_in_misses_holes(robot) {
+        return Err(Error::InvalidRobot {
+            robot: robot.name.clone(),
+            message: format!("the drilling cycle needs the tool's shapes: it has {STAND_IN_TOOL}"),
+        });
+    }
     let roll_step = config.roll_step()?;
     let frame = RobotFrame::of(robot)?;
     let scene = scene_of(task, config)?;
@@ -353,16 +361,9 @@ fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> 
 fn robot_hint(robot: &Robot, list: &[(usize, Unreachable)], config: &PlanConfig) -> Option<String> {
     let mut missing = Vec::new();
     let drilling = config.stage >= Stage::Motion && config.motion.drill_cycle;
-    if drilling
-        && list.iter().any(|(_, why)| *why == Unreachable::NoFreeConfiguration)
-        && robot.tool != crate::robot::Iso3::IDENTITY
-        && robot.geometry.tool == crate::robot::RobotGeometry::derived_tool(&robot.tool)
+    if drilling && list.iter().any(|(_, why)| *why == Unreachable::NoFreeConfiguration) && is_stand_in(robot)
     {
-        missing.push(
-            "a stand-in tool (one 20 mm capsule from the flange centre to the tip) that the drilling cycle \
-             cannot put into a hole: give the tool's shapes (`[[geometry.tool]]`, the last a thin bit ending \
-             at the tip; `--drill BIT_LENGTH_M,BIT_RADIUS_M` makes a spindle and bit) or plan with --drill-cycle off",
-        );
+        missing.push(STAND_IN_TOOL);
     }
     if robot.mount == crate::robot::Iso3::IDENTITY {
         missing.push("no mount: its arm's root link stands at floor level (--mount or `[mount]`)");
@@ -374,6 +375,25 @@ fn robot_hint(robot: &Robot, list: &[(usize, Unreachable)], config: &PlanConfig)
         missing.push("no mobile base (--mobile-base ridgeback or `[base]`)");
     }
     (!missing.is_empty()).then(|| format!("robot `{}` has {}", robot.name, missing.join("; ")))
+}
+
+/// What a robot whose tool is the derived stand-in lacks for the drilling cycle.
+const STAND_IN_TOOL: &str = "a stand-in tool (one 20 mm capsule from the flange centre to the tip) that the \
+     drilling cycle cannot put into a hole: give the tool's shapes (`[[geometry.tool]]`, the last a thin bit \
+     ending at the tip; `--drill BIT_LENGTH_M,BIT_RADIUS_M` makes a spindle and bit) or plan with --drill-cycle off";
+
+/// Whether the robot's tool shapes are the stand-in derived from its tool offset alone.
+fn is_stand_in(robot: &Robot) -> bool {
+    robot.tool != crate::robot::Iso3::IDENTITY
+        && robot.geometry.tool == crate::robot::RobotGeometry::derived_tool(&robot.tool)
+}
+
+/// Whether the tool is the stand-in and its capsule, from the flange centre to the tip, leaves
+/// the tool's axis: then no hole's cylinder holds it and no target can be drilled (a tool offset
+/// along its own axis keeps the capsule on the hole's axis and is left to the cycle to try).
+fn stand_in_misses_holes(robot: &Robot) -> bool {
+    let along = robot.tool.translation.normalize_or_zero().dot(robot.tool.transform_vector(DVec3::Z));
+    is_stand_in(robot) && along < 1.0 - 1e-9
 }
 
 /// [`Error::UnreachableTargets`] when `list` is not empty.

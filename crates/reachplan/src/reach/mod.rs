@@ -123,6 +123,45 @@ pub struct RobotFrame {
     pub reach_bound_m: f64,
 }
 
+/// Where the arm faces at q = 0 on its mount: a yaw in the mobile base frame and how it was
+/// found, which `reachplan robots` prints beside the robot frame's x′ (the mount's x, the
+/// region's front). The arm reaches in the plane across joint 2's axis; at q = 0 an arm
+/// stretched out (a UR's, a KUKA's, an ABB's forearm) puts its flange on one side of joint 1
+/// in that plane, and that side is its front, whatever way its root link is turned. An arm
+/// upright at zero (the flange within a quarter of the reach of joint 1's axis along that plane,
+/// the VS-087's) has the root link's x; so has an arm whose joint 2 is not across joint 1.
+///
+/// The robot frame does not turn with it (measured on the wing: a UR10 and a KUKA KR 10 whose
+/// base link is turned 180° on the mount plan with 2 base poses each about the mount's x; about
+/// the arm's zero direction, over its own base, the UR10 needed 5 and the KR 10 found no floor
+/// point for 9 holes).
+pub fn arm_front(robot: &Robot) -> (f64, &'static str) {
+    let chain = &robot.arm.chain;
+    let zero = Joints::zeros(chain.dof());
+    let axes = chain.axes(&zero);
+    let x_root = robot.mount.transform_vector(DVec3::X);
+    let root_yaw = x_root.y.atan2(x_root.x);
+    if axes.len() < 2 {
+        return (root_yaw, "the root link's x");
+    }
+    let (a1, p1) = (robot.mount.transform_vector(axes[0].0), robot.mount.transform_point(axes[0].1));
+    let a2 = robot.mount.transform_vector(axes[1].0);
+    let across = a1.cross(a2);
+    let flange = robot.mount.transform_point(chain.fk(&zero).translation);
+    let reach: f64 = chain.joints[1..].iter().map(|j| j.origin.translation.length()).sum::<f64>()
+        + chain.tip.translation.length();
+    if across.length() < 0.5 || reach <= 0.0 {
+        return (root_yaw, "the root link's x: joint 2 is not across joint 1");
+    }
+    let n = across.normalize();
+    let out = n.dot(flange - p1);
+    if out.abs() < 0.25 * reach {
+        return (root_yaw, "the root link's x: the arm stands upright at zero");
+    }
+    let front = n * out.signum();
+    (front.y.atan2(front.x), "where the arm reaches at zero")
+}
+
 impl RobotFrame {
     /// Derives the frame from a robot; an error when joint 1 is not vertical.
     pub fn of(robot: &Robot) -> Result<Self> {

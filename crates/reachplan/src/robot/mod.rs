@@ -876,3 +876,21 @@ pub fn turn_within(q: f64, [lo, hi]: [f64; 2]) -> bool {
     let v = q - TAU * ((q - lo + LIMIT_EPS) / TAU).floor();
     v <= hi + LIMIT_EPS
 }
+
+/// Whether `q` lies in the turn window around `centre`: each joint within `half_width` rad of
+/// `centre`'s, or at the turn within `limits` nearest it (so that of the turns `q + 2πk` of one
+/// configuration at least one is in the window, the nearest, and with a half-width of π
+/// exactly one up to ties). Sequencing keeps the IK solutions in this window around the home
+/// ([`crate::sequence::plan::TURN_WINDOW_RAD`]): a turn beyond it is a duplicate a turn apart
+/// that a path from home back to home would have to unwind.
+pub fn in_turn_window(q: &Joints, centre: &Joints, limits: &[[f64; 2]], half_width: f64) -> bool {
+    q.iter().zip(centre.iter()).zip(limits).all(|((&v, &c), &[lo, hi])| {
+        if (v - c).abs() <= half_width {
+            return true;
+        }
+        let first = ((lo - LIMIT_EPS - v) / TAU).ceil();
+        let last = ((hi + LIMIT_EPS - v) / TAU).floor();
+        let k = ((c - v) / TAU).round().clamp(first, last);
+        k == 0.0
+    })
+}

@@ -32,7 +32,7 @@ use super::config_path::{JointMetric, shortest_path};
 use super::tsp::{Euclidean, FnMetric, HeldKarp, IteratedLocalSearch, Matrix, TourProblem, TourSolver};
 use crate::cluster::{Accept, Cluster};
 use crate::error::{Error, Result};
-use crate::robot::{BaseLimits, BasePose, Configuration, Joints, Robot, RollStep};
+use crate::robot::{BaseLimits, BasePose, Configuration, Joints, Robot, RollStep, in_turn_window};
 use crate::task::Target;
 
 /// How the targets are ordered.
@@ -171,19 +171,30 @@ pub fn base_tour(
 /// Targets per chunk of the IK and configuration-path steps (see [`sequence`]).
 const CHUNK_TARGETS: usize = 20_000;
 
+/// The half-width of the turn window around the arm's home in which the configuration path
+/// takes its IK solutions, rad ([`crate::robot::in_turn_window`]): 5π/4, so that a joint with
+/// a range of two turns or more (a UR's six, the VS-087's joint 6) keeps one turn of each
+/// solution, or two where it lies within a quarter turn of the half-turn from home, instead of
+/// every one (2⁶ per branch on a UR); a joint of ±270° or less (the VS-087's joint 4) keeps all.
+pub const TURN_WINDOW_RAD: f64 = 1.25 * std::f64::consts::PI;
+
 /// The inner layers of one cluster's configuration path: the IK configurations of each target
-/// in tour order (roll sampled by `roll`) that `accept` keeps (a layer may be empty).
+/// in tour order (roll sampled by `roll`) in the turn window around `home`
+/// ([`TURN_WINDOW_RAD`]) that `accept` keeps (a layer may be empty).
 fn ik_layers(
     (robot, targets, tips): (&Robot, &[Target], &[DVec3]),
     cl: &Cluster,
     tour: &[usize],
-    roll: RollStep,
+    (roll, home): (RollStep, &Joints),
     accept: Accept,
 ) -> Vec<Vec<Configuration>> {
+    let limits = robot.arm.limits();
     tour.par_iter()
         .map(|&t| {
             let mut configs = robot.ik_target(&cl.base, tips[t], targets[t].direction, roll);
-            configs.retain(|c| accept(&cl.base, t, &c.joints));
+            configs.retain(|c| {
+                in_turn_window(&c.joints, home, &limits, TURN_WINDOW_RAD) && accept(&cl.base, t, &c.joints)
+            });
             configs
         })
         .collect()
@@ -298,7 +309,7 @@ pub fn sequence(
         let mut layers: Vec<Vec<Vec<Configuration>>> = order[k..end]
             .par_iter()
             .zip(&orders[k..end])
-            .map(|(&c, tour)| ik_layers(task, &clusters[c], tour, params.roll_step, accept))
+            .map(|(&c, tour)| ik_layers(task, &clusters[c], tour, (params.roll_step, &home.arm), accept))
             .collect();
         for (tour, inner) in orders[k..end].iter().zip(&layers) {
             if let Some(l) = inner.iter().position(Vec::is_empty) {

@@ -204,22 +204,79 @@ fn own_shape(
     Ok(match s.capsule().or(sphere) {
         Some(abr) => capsule(body, s.name.clone(), [frame, frame], abr, group, margin),
         None => {
-            let (pose, shape) = convex_shape(s, margin)?;
-            let (_, self_shape) = convex_shape(s, 0.5 * params.self_margin_m)?;
+            // A hull of many vertices is tested as a simpler one grown to hold it.
+            let (simple, grow) = simplified(s);
+            let s = simple.as_ref().unwrap_or(s);
+            let (pose, shape) = convex_shape(s, margin + grow)?;
+            let (_, self_shape) = convex_shape(s, 0.5 * params.self_margin_m + grow)?;
+            let (a, b, r) = enclosing_capsule(&s.kind);
+            let inner = inner_capsule(&s.kind).map(|(a, b, r)| (a, b, r + grow));
             RobotShape {
                 body,
                 name: s.name.clone(),
                 frames: [frame, frame],
-                a: s.pose.transform_point(enclosing_capsule(&s.kind).0),
-                b: s.pose.transform_point(enclosing_capsule(&s.kind).1),
-                radius: enclosing_capsule(&s.kind).2 + margin,
-                geom: convex_geom(pose, shape, self_shape, (s.pose, inner_capsule(&s.kind))),
+                a: s.pose.transform_point(a),
+                b: s.pose.transform_point(b),
+                radius: r + grow + margin,
+                geom: convex_geom(pose, shape, self_shape, (s.pose, inner)),
                 group,
                 moved_by: 0,
                 reach: [0.0; MAX_JOINTS],
             }
         }
     })
+}
+
+/// Hull vertices up to which a hull is tested as it is ([`simplified`]).
+const HULL_VERTICES: usize = 40;
+
+/// What a simplified hull may leave outside it before it is grown to hold it, m.
+const HULL_TOLERANCE_M: f64 = 2e-4;
+
+/// Vertices a simplified hull stops at (its growth is then what it leaves out, measured).
+const HULL_VERTICES_MAX: usize = 200;
+
+/// A hull of more than [`HULL_VERTICES`] vertices (a real arm's collision mesh has hundreds) as
+/// one of some of them, with the distance by which that must grow to hold every vertex of the
+/// original: the extreme vertices along the 26 directions of a cube's faces, edges and
+/// corners, then, while some vertex lies more than [`HULL_TOLERANCE_M`] outside, the eight
+/// farthest out added (up to [`HULL_VERTICES_MAX`]). Grown by the largest distance left, the
+/// simpler hull holds the original (convex, it holds the hull of the vertices it holds): the
+/// test stays conservative and a support point scans a tenth of the vertices. `None` (and 0)
+/// for other shapes and small hulls.
+fn simplified(s: &Shape) -> (Option<Shape>, f64) {
+    use parry3d_f64::query::PointQuery;
+    use parry3d_f64::shape::ConvexPolyhedron;
+    let ShapeKind::ConvexHull { points } = &s.kind else { return (None, 0.0) };
+    if points.len() <= HULL_VERTICES {
+        return (None, 0.0);
+    }
+    let mut chosen: Vec<usize> = Vec::new();
+    for c in 0..27 {
+        let d = DVec3::new((c / 9) as f64 - 1.0, (c / 3 % 3) as f64 - 1.0, (c % 3) as f64 - 1.0);
+        if d == DVec3::ZERO {
+            continue;
+        }
+        let best = (0..points.len()).max_by(|&a, &b| points[a].dot(d).total_cmp(&points[b].dot(d)));
+        if let Some(k) = best.filter(|k| !chosen.contains(k)) {
+            chosen.push(k);
+        }
+    }
+    loop {
+        let vertices: Vec<DVec3> = chosen.iter().map(|&k| points[k]).collect();
+        let Some(hull) = ConvexPolyhedron::from_convex_hull(&vertices) else { return (None, 0.0) };
+        let mut out: Vec<(f64, usize)> = (0..points.len())
+            .map(|k| (hull.distance_to_local_point(points[k], true), k))
+            .filter(|(d, _)| *d > 0.0)
+            .collect();
+        out.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let worst = out.first().map_or(0.0, |w| w.0);
+        if worst <= HULL_TOLERANCE_M || chosen.len() >= HULL_VERTICES_MAX {
+            let kind = ShapeKind::ConvexHull { points: vertices };
+            return (Some(Shape { kind, ..s.clone() }), worst);
+        }
+        chosen.extend(out.iter().take(8).map(|&(_, k)| k));
+    }
 }
 
 /// A box, cylinder or hull as a parry shape grown by `margin` (a round border), with its pose
@@ -357,4 +414,52 @@ fn workpiece_bvh(scene: &Scene) -> Result<Option<(MeshBvh, Aabb)>> {
     }
     let (lo, hi) = m.bounds().unwrap_or((DVec3::ZERO, DVec3::ZERO));
     Ok(Some((MeshBvh::new(&m.vertices, &m.triangles), Aabb { lo, hi })))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::query::PointQuery;
+    use parry3d_f64::shape::ConvexPolyhedron;
+
+    /// A lumpy closed surface of `n` points (a sphere of 0.1 m pushed in and out).
+    fn lumpy(n: usize) -> Vec<DVec3> {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        (0..n)
+            .map(|k| {
+                let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+                let (s, c) = (golden * k as f64).sin_cos();
+                let r = (1.0 - z * z).sqrt();
+                let d = DVec3::new(r * c, r * s, z);
+                d * 0.1 * (1.0 + 0.2 * (3.0 * d.x).sin() * (2.0 * d.y).cos())
+            })
+            .collect()
+    }
+
+    /// The simplified hull has fewer vertices, grown by what it reports it holds every vertex
+    /// of the original (so the original hull), and it is no larger than needed: every one of
+    /// its vertices is an original vertex; a small hull is left as it is.
+    #[test]
+    fn a_simplified_hull_grown_by_its_slack_holds_the_original() {
+        let points = lumpy(600);
+        let hull = ConvexPolyhedron::from_convex_hull(&points).unwrap();
+        let original = hull.points().to_vec();
+        let shape = Shape {
+            kind: ShapeKind::ConvexHull { points: original.clone() },
+            ..Shape::tool_capsule("x", DVec3::ZERO, DVec3::Z, 0.01)
+        };
+        let (simple, grow) = simplified(&shape);
+        let Some(Shape { kind: ShapeKind::ConvexHull { points: kept }, .. }) = simple else {
+            panic!("a hull of {} vertices is simplified", original.len())
+        };
+        assert!(kept.len() < original.len() / 2, "{} of {}", kept.len(), original.len());
+        assert!(kept.iter().all(|p| original.contains(p)));
+        assert!(grow <= HULL_TOLERANCE_M || kept.len() >= HULL_VERTICES_MAX, "{grow}");
+        let small = ConvexPolyhedron::from_convex_hull(&kept).unwrap();
+        let worst = original.iter().map(|p| small.distance_to_local_point(*p, true)).fold(0.0, f64::max);
+        assert!(worst <= grow + 1e-12 && worst > 0.0, "{worst} vs {grow}");
+        let few =
+            Shape { kind: ShapeKind::ConvexHull { points: original[..HULL_VERTICES].to_vec() }, ..shape };
+        assert_eq!(simplified(&few), (None, 0.0));
+    }
 }
