@@ -161,7 +161,7 @@ fn ur_urdfs_are_solved_by_the_ur_closed_form() {
         assert_eq!(arm.ik.kind(), "ur", "{}", arm.name);
         let c = ik_candidates(&arm.chain);
         let names: Vec<&str> = c.iter().map(|c| c.name).collect();
-        assert_eq!(names, ["opw", "ur", "spherical", "numeric"]);
+        assert_eq!(names, ["opw", "ur", "spherical", "search", "numeric"]);
         let opw = c[0].result.as_ref().unwrap_err();
         assert!(opw.contains("joint 4 is not perpendicular to joint 3"), "{}: {opw}", arm.name);
         assert_eq!(c[1].result, Ok(()), "{}", arm.name);
@@ -172,7 +172,7 @@ fn ur_urdfs_are_solved_by_the_ur_closed_form() {
             "{}: {spherical}",
             arm.name
         );
-        assert_eq!(c[3].result, Ok(()));
+        assert_eq!(c[4].result, Ok(()));
         let IkBackend::Ur(ik) = &arm.ik else { unreachable!() };
         assert!(ik.model_error() < 1e-7, "{}: model off by {:.1e}", arm.name, ik.model_error());
     }

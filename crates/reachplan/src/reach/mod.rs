@@ -155,6 +155,7 @@ impl RobotFrame {
                 reach_bound_m = ik.reach_from_j2() + robot.tool.translation.length();
             }
             IkBackend::Spherical(_)
+            | IkBackend::Search(_)
             | IkBackend::Redundant(_)
             | IkBackend::Numeric(_)
             | IkBackend::Custom(_) => {
@@ -354,6 +355,7 @@ impl ReachDatabase {
                 Solver::Ur { ik, samples }
             }
             IkBackend::Spherical(_)
+            | IkBackend::Search(_)
             | IkBackend::Redundant(_)
             | IkBackend::Numeric(_)
             | IkBackend::Custom(_) => Solver::Generic {

@@ -7,12 +7,14 @@
 //!   the description, never chosen by the robot's name).
 //! - **Guarantees**: forward kinematics is a pure function of (chain, joints); every IK solution
 //!   is within the joint limits (other turns q ± 2π included where the range allows them) and
-//!   reproduces the asked pose (OPW, UR, spherical: ≤ 1e-10 m, checked on the chain's own FK and
-//!   polished where the analytic model differs from the chain by rounding; numeric: to 1e-10).
+//!   reproduces the asked pose (OPW, UR, spherical, search: ≤ 1e-10 m, checked on the chain's own
+//!   FK and polished where the analytic model differs from the chain by rounding; numeric: to
+//!   1e-10).
 //! - **Choice**: [`IkChoice::Auto`] tries OPW, then the UR geometry ([`UrIk`]), then a spherical
-//!   wrist with two intersecting axes at the other end ([`SphericalIk`]), then numeric; a 7-joint
-//!   arm holds one joint on a grid and solves the other six that way ([`RedundantIk`]).
-//!   [`ik_candidates`] says why each analytic solver was or was not taken.
+//!   wrist with two intersecting axes at the other end ([`SphericalIk`]), then a 1-D search for
+//!   two intersecting axes at one end ([`SearchIk`]), then numeric; a 7-joint arm holds one joint
+//!   on a grid and solves the other six that way ([`RedundantIk`]). [`ik_candidates`] says why
+//!   each analytic solver was or was not taken.
 //! - **Complexity**: OPW IK ≈ 3–4 µs a call (8 branches); UR and spherical a few µs; a 7-axis
 //!   arm that many times the held joint's values (≈ 70 µs at 12); numeric IK ≈ 32
 //!   Levenberg–Marquardt descents, a few hundred µs.
@@ -33,6 +35,7 @@ pub mod numeric;
 pub mod opw;
 pub mod presets;
 pub mod redundant;
+pub mod search;
 pub mod spherical;
 pub mod transform;
 pub mod ur;
@@ -49,6 +52,7 @@ pub use home::{HomeOverride, HomeSource, HomeSources};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};
 pub use redundant::RedundantIk;
+pub use search::SearchIk;
 pub use spherical::SphericalIk;
 pub use transform::{Iso3, XyzRpy};
 pub use ur::UrIk;
@@ -102,6 +106,8 @@ pub enum IkBackend {
     Ur(Box<UrIk>),
     /// Closed form for a spherical wrist at one end and two intersecting axes at the other.
     Spherical(Box<SphericalIk>),
+    /// A 1-D search over joint 4 for two intersecting axes at one end ([`SearchIk`]).
+    Search(Box<SearchIk>),
     /// A 7-joint arm: one joint held on a grid, the other six by one of the others.
     Redundant(Box<RedundantIk>),
     /// Damped least squares from several seeds.
@@ -117,6 +123,7 @@ impl IkSolver for IkBackend {
             IkBackend::Opw(s) => s.solve(chain, tip),
             IkBackend::Ur(s) => s.solve(chain, tip),
             IkBackend::Spherical(s) => s.solve(chain, tip),
+            IkBackend::Search(s) => s.solve(chain, tip),
             IkBackend::Redundant(s) => s.solve(chain, tip),
             IkBackend::Numeric(s) => s.solve(chain, tip),
             IkBackend::Custom(s) => s.solve(chain, tip),
@@ -132,6 +139,7 @@ impl IkSolver for IkBackend {
             IkBackend::Opw(s) => s.solve_nearest(chain, tip, near),
             IkBackend::Ur(s) => s.solve_nearest(chain, tip, near),
             IkBackend::Spherical(s) => s.solve_nearest(chain, tip, near),
+            IkBackend::Search(s) => s.solve_nearest(chain, tip, near),
             IkBackend::Redundant(s) => s.solve_nearest(chain, tip, near),
             IkBackend::Numeric(s) => s.solve_nearest(chain, tip, near),
             IkBackend::Custom(s) => s.solve_nearest(chain, tip, near),
@@ -140,12 +148,14 @@ impl IkSolver for IkBackend {
 }
 
 impl IkBackend {
-    /// `"opw"`, `"ur"`, `"spherical"`, `"redundant"`, `"numeric"` or the custom solver's name.
+    /// `"opw"`, `"ur"`, `"spherical"`, `"search"`, `"redundant"`, `"numeric"` or the custom
+    /// solver's name.
     pub fn kind(&self) -> &str {
         match self {
             IkBackend::Opw(_) => "opw",
             IkBackend::Ur(_) => "ur",
             IkBackend::Spherical(_) => "spherical",
+            IkBackend::Search(_) => "search",
             IkBackend::Redundant(_) => "redundant",
             IkBackend::Numeric(_) => "numeric",
             IkBackend::Custom(s) => s.name(),
@@ -163,7 +173,7 @@ pub struct IkCandidate {
     pub result: std::result::Result<(), String>,
 }
 
-/// The IK back-ends in [`IkChoice::Auto`]'s order (OPW, UR, spherical, numeric; for a 7-joint
+/// The IK back-ends in [`IkChoice::Auto`]'s order (OPW, UR, spherical, search, numeric; for a 7-joint
 /// chain the redundant one, whose inner solver is chosen the same way), each with whether the
 /// chain passes its test or why not. Auto takes the first that passes; numeric always does.
 ///
@@ -184,6 +194,7 @@ pub fn ik_candidates(chain: &SerialChain) -> Vec<IkCandidate> {
         IkCandidate { name: "opw", result: OpwIk::detect(chain).map(|_| ()) },
         IkCandidate { name: "ur", result: UrIk::detect(chain).map(|_| ()) },
         IkCandidate { name: "spherical", result: SphericalIk::detect(chain).map(|_| ()) },
+        IkCandidate { name: "search", result: SearchIk::detect(chain).map(|_| ()) },
     ];
     if chain.dof() == 7 {
         let step = redundant::DEFAULT_STEP_DEG.to_radians();
@@ -370,7 +381,8 @@ pub struct Arm {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IkChoice {
-    /// The first of OPW, UR and numeric whose test the chain passes (see [`ik_candidates`]).
+    /// The first of OPW, UR, spherical, search and numeric whose test the chain passes (see
+    /// [`ik_candidates`]).
     #[default]
     Auto,
     /// OPW; an error when the chain is not OPW.
@@ -380,6 +392,9 @@ pub enum IkChoice {
     /// The spherical-wrist closed form ([`SphericalIk`]); an error when the chain does not
     /// have that geometry.
     Spherical,
+    /// The 1-D search for two intersecting axes at one end ([`SearchIk`]); an error when the
+    /// chain does not have that geometry.
+    Search,
     /// Numeric, even for OPW arms.
     Numeric,
 }
@@ -432,13 +447,22 @@ impl Arm {
                     }
                 })?))
             }
+            IkChoice::Search => IkBackend::Search(Box::new(SearchIk::detect(&chain).map_err(|reason| {
+                Error::InvalidRobot {
+                    robot: name.clone(),
+                    message: format!("does not have two intersecting axes at one end: {reason}"),
+                }
+            })?)),
             IkChoice::Auto => match OpwIk::detect(&chain) {
                 Ok(s) => IkBackend::Opw(Box::new(s)),
                 Err(_) => match UrIk::detect(&chain) {
                     Ok(s) => IkBackend::Ur(Box::new(s)),
                     Err(_) => match SphericalIk::detect(&chain) {
                         Ok(s) => IkBackend::Spherical(Box::new(s)),
-                        Err(_) => IkBackend::Numeric(NumericIk::default()),
+                        Err(_) => match SearchIk::detect(&chain) {
+                            Ok(s) => IkBackend::Search(Box::new(s)),
+                            Err(_) => IkBackend::Numeric(NumericIk::default()),
+                        },
                     },
                 },
             },

@@ -22,7 +22,7 @@
 
 use super::chain::{Joint, Joints, SerialChain};
 use super::transform::Iso3;
-use super::{IkBackend, IkChoice, IkSolver, NumericIk, OpwIk, SphericalIk, UrIk};
+use super::{IkBackend, IkChoice, IkSolver, NumericIk, OpwIk, SearchIk, SphericalIk, UrIk};
 use glam::DQuat;
 
 /// The default step of the held joint's grid, degrees.
@@ -75,13 +75,19 @@ fn analytic(chain: &SerialChain, choice: IkChoice) -> Result<IkBackend, String> 
     let opw = || OpwIk::detect(chain).map(|s| IkBackend::Opw(Box::new(s)));
     let ur = || UrIk::detect(chain).map(|s| IkBackend::Ur(Box::new(s)));
     let spherical = || SphericalIk::detect(chain).map(|s| IkBackend::Spherical(Box::new(s)));
+    let search = || SearchIk::detect(chain).map(|s| IkBackend::Search(Box::new(s)));
     match choice {
         IkChoice::Opw => opw(),
         IkChoice::Ur => ur(),
         IkChoice::Spherical => spherical(),
+        IkChoice::Search => search(),
         IkChoice::Numeric => Err("numeric IK asked for".into()),
         IkChoice::Auto => opw().or_else(|a| {
-            ur().or_else(|b| spherical().map_err(|c| format!("opw: {a}; ur: {b}; spherical: {c}")))
+            ur().or_else(|b| {
+                spherical().or_else(|c| {
+                    search().map_err(|d| format!("opw: {a}; ur: {b}; spherical: {c}; search: {d}"))
+                })
+            })
         }),
     }
 }
@@ -216,6 +222,7 @@ impl RedundantIk {
                     IkBackend::Opw(_) => IkChoice::Opw,
                     IkBackend::Ur(_) => IkChoice::Ur,
                     IkBackend::Spherical(_) => IkChoice::Spherical,
+                    IkBackend::Search(_) => IkChoice::Search,
                     _ => IkChoice::Numeric,
                 });
                 match analytic(&sub, kind) {

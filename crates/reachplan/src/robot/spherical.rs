@@ -36,7 +36,7 @@ use super::ur::{rot_sc, sp1, sp4};
 use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
 
 /// Relative tolerance of the geometric tests (intersecting axes), times the arm's size.
-const GEOMETRY_TOL: f64 = 1e-7;
+pub(super) const GEOMETRY_TOL: f64 = 1e-7;
 
 /// Closed-form IK for a spherical wrist at one end and two intersecting axes at the other,
 /// detected from a [`SerialChain`] by [`SphericalIk::detect`].
@@ -60,13 +60,13 @@ pub struct SphericalIk {
 }
 
 /// The axes (direction, point) of a chain at q = 0 and its tip frame there.
-fn zero_axes(chain: &SerialChain) -> ([(DVec3, DVec3); 6], Iso3) {
+pub(super) fn zero_axes(chain: &SerialChain) -> ([(DVec3, DVec3); 6], Iso3) {
     let q0 = Joints::zeros(6);
     (chain.axes(&q0), chain.fk(&q0))
 }
 
 /// The arm's size: the lengths between consecutive axis points and to the tip.
-fn size(ax: &[(DVec3, DVec3); 6], tip: &Iso3) -> f64 {
+pub(super) fn size(ax: &[(DVec3, DVec3); 6], tip: &Iso3) -> f64 {
     let mut s = ax[0].1.length() + (tip.translation - ax[5].1).length();
     for i in 0..5 {
         s += (ax[i + 1].1 - ax[i].1).length();
@@ -75,7 +75,7 @@ fn size(ax: &[(DVec3, DVec3); 6], tip: &Iso3) -> f64 {
 }
 
 /// The common point of two lines, or why not.
-fn meet(a: (DVec3, DVec3), b: (DVec3, DVec3), tol: f64, names: &str) -> Result<DVec3, String> {
+pub(super) fn meet(a: (DVec3, DVec3), b: (DVec3, DVec3), tol: f64, names: &str) -> Result<DVec3, String> {
     let (pa, pb) =
         closest_points(a.1, a.0, b.1, b.0).ok_or_else(|| format!("joints {names} are parallel"))?;
     let miss = (pa - pb).length();
