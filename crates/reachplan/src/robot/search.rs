@@ -114,11 +114,11 @@ impl Side {
 /// Every `(cos θ, sin θ)` with `a cos θ + b sin θ = d` (0, 1 or 2, into `out`).
 fn linear_trig(a: f64, b: f64, d: f64, out: &mut [[f64; 2]; 2]) -> usize {
     let r = a.hypot(b);
-    if !(r > 1e-300) {
+    if r.is_nan() || r <= 1e-300 {
         return 0;
     }
     let ratio = d / r;
-    if !(ratio.abs() <= 1.0 + 1e-9) {
+    if ratio.is_nan() || ratio.abs() > 1.0 + 1e-9 {
         return 0;
     }
     let phi = b.atan2(a);
@@ -777,6 +777,7 @@ mod tests {
 
     /// The Kinova Gen3 (7 joints) as `kortex_description`'s `gen3_macro.xacro` writes it (its
     /// rounded π/2 = 1.5708 included), to `end_effector_link`.
+    #[allow(clippy::approx_constant)] // the URDF's own rounded π and π/2
     fn gen3() -> SerialChain {
         let z = [0.0, 0.0, 1.0];
         let (wide, p) = ([-TAU, TAU], 1.5708);
