@@ -257,8 +257,9 @@ pub struct ArmSpec {
     pub package_path: Option<Vec<String>>,
     /// OPW parameters (then `joint_limits_deg` is required).
     pub opw: Option<OpwParams>,
-    /// IK back-end: `auto` (default: OPW, else UR, else numeric), `opw` or `ur` (an error if the
-    /// chain does not have that geometry) or `numeric`.
+    /// IK back-end: `auto` (default: OPW, else UR, else spherical, else search, else numeric),
+    /// `opw`, `ur`, `spherical` or `search` (an error if the chain does not have that geometry)
+    /// or `numeric`.
     #[serde(default)]
     pub ik: IkChoice,
     /// Joint position limits, degrees, `[lo, hi]` per joint (overrides the URDF's).
