@@ -70,8 +70,9 @@ fn grid(limits: [f64; 2], step_rad: f64) -> Vec<f64> {
     (0..n).map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64).collect()
 }
 
-/// The analytic six-joint solver `choice` allows for `chain`, or why none.
-fn analytic(chain: &SerialChain, choice: IkChoice) -> Result<IkBackend, String> {
+/// The analytic six-joint solver `choice` allows for `chain`, or why none (`Auto` with
+/// `closed_only` takes no search).
+fn analytic(chain: &SerialChain, choice: IkChoice, closed_only: bool) -> Result<IkBackend, String> {
     let opw = || OpwIk::detect(chain).map(|s| IkBackend::Opw(Box::new(s)));
     let ur = || UrIk::detect(chain).map(|s| IkBackend::Ur(Box::new(s)));
     let spherical = || SphericalIk::detect(chain).map(|s| IkBackend::Spherical(Box::new(s)));
@@ -84,8 +85,9 @@ fn analytic(chain: &SerialChain, choice: IkChoice) -> Result<IkBackend, String> 
         IkChoice::Numeric => Err("numeric IK asked for".into()),
         IkChoice::Auto => opw().or_else(|a| {
             ur().or_else(|b| {
-                spherical().or_else(|c| {
-                    search().map_err(|d| format!("opw: {a}; ur: {b}; spherical: {c}; search: {d}"))
+                spherical().or_else(|c| match closed_only {
+                    true => Err(format!("opw: {a}; ur: {b}; spherical: {c}")),
+                    false => search().map_err(|d| format!("opw: {a}; ur: {b}; spherical: {c}; search: {d}")),
                 })
             })
         }),
@@ -118,7 +120,7 @@ impl RedundantIk {
         {
             return Err(format!("joint index {k} is not one of the chain's 7"));
         }
-        let build = |k: usize, numeric: bool| -> Result<Self, String> {
+        let build = |k: usize, numeric: bool, closed_only: bool| -> Result<Self, String> {
             let samples = grid(chain.joints[k].limits, step_rad)
                 .into_iter()
                 .map(|v| {
@@ -126,7 +128,7 @@ impl RedundantIk {
                     let ik = if numeric {
                         IkBackend::Numeric(NumericIk::default())
                     } else {
-                        analytic(&sub, choice).map_err(|e| {
+                        analytic(&sub, choice, closed_only).map_err(|e| {
                             format!("joint `{}` held at {:.1}°: {e}", chain.joints[k].name, v.to_degrees())
                         })?
                     };
@@ -144,18 +146,21 @@ impl RedundantIk {
             Ok(Self { joint: k, step_rad, choice, samples })
         };
         if choice == IkChoice::Numeric {
-            return build(joint.unwrap_or(2), true);
+            return build(joint.unwrap_or(2), true, false);
         }
         let order: Vec<usize> = joint.map_or_else(|| HOLD_ORDER.to_vec(), |k| vec![k]);
         let mut why = Vec::new();
-        for &k in &order {
-            match build(k, false) {
-                Ok(s) => return Ok(s),
-                Err(e) => why.push(e),
+        // A closed form at any joint before the search at the first.
+        for closed_only in [true, false] {
+            for &k in &order {
+                match build(k, false, closed_only) {
+                    Ok(s) => return Ok(s),
+                    Err(e) => why.push(e),
+                }
             }
         }
         match choice {
-            IkChoice::Auto => build(joint.unwrap_or(2), true),
+            IkChoice::Auto => build(joint.unwrap_or(2), true, false),
             _ => Err(why.join("; ")),
         }
     }
@@ -225,7 +230,7 @@ impl RedundantIk {
                     IkBackend::Search(_) => IkChoice::Search,
                     _ => IkChoice::Numeric,
                 });
-                match analytic(&sub, kind) {
+                match analytic(&sub, kind, false) {
                     Ok(ik) => ik.solve(&sub, tip),
                     Err(_) => NumericIk::default().solve(&sub, tip),
                 }

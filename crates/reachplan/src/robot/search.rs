@@ -2,7 +2,7 @@
 //! axes at one end and no closed form here: IK-Geo's "two intersecting axes" case (Elias & Wen,
 //! *IK-Geo: Unified robot inverse kinematics using subproblem decomposition*, 2022/2024). It
 //! covers a Fanuc CRX (axes 5 and 6 meet, no spherical wrist, joints 2 ∥ 3) and a Kinova Gen3
-//! with any one joint held ([`super::redundant`]): every pair of its consecutive axes meets, so
+//! with any one joint held (a [`RedundantIk`](super::RedundantIk)): every pair of its consecutive axes meets, so
 //! either axes 6, 7 or 1, 2 stay a pair in the held chain.
 //!
 //! # Method
@@ -25,7 +25,7 @@
 //!   of roots between samples, or a double root.
 //!
 //! Every root is then polished by a few Newton steps on the chain's own FK and kept only if it
-//! reproduces the pose to 1e-10 m / rad ([`super::verified_branches`]); deterministic. Roots
+//! reproduces the pose to 1e-10 m / rad, as the closed forms' branches are; deterministic. Roots
 //! closer together than the sampling resolves, with no dip a parabola sees, can be missed.
 //!
 //! # Reversed
@@ -737,7 +737,7 @@ impl IkSolver for SearchIk {
 mod tests {
     use super::*;
     use crate::robot::chain::Joint;
-    use crate::robot::{NumericIk, SphericalIk, joint_distance, redundant};
+    use crate::robot::{NumericIk, SphericalIk, joint_distance};
     use rand::{Rng, SeedableRng};
 
     /// (origin xyz, origin rpy, axis, limits) per joint.
@@ -756,6 +756,19 @@ mod tests {
             })
             .collect();
         SerialChain { joints, tip, root_link: "base_link".into(), tip_link: "tool0".into() }
+    }
+
+    /// `chain` with joint `k` held at `v` (folded into the next origin or the tip), as
+    /// `redundant::held_chain` does (not imported: `redundant` imports this module).
+    fn held(chain: &SerialChain, k: usize, v: f64) -> SerialChain {
+        let mut c = chain.clone();
+        let j = c.joints.remove(k);
+        let fold = j.origin * Iso3::from_rotation(glam::DQuat::from_axis_angle(j.axis, v));
+        match c.joints.get_mut(k) {
+            Some(next) => next.origin = fold * next.origin,
+            None => c.tip = fold * c.tip,
+        }
+        c
     }
 
     fn deg(lo: f64, hi: f64) -> [f64; 2] {
@@ -862,7 +875,7 @@ mod tests {
         let g = gen3();
         let mut missed = 0;
         for k in 0..7 {
-            let sub = redundant::held_chain(&g, k, 0.4);
+            let sub = held(&g, k, 0.4);
             assert!(SphericalIk::detect(&sub).is_err(), "joint {} held", k + 1);
             let ik = SearchIk::detect(&sub).unwrap_or_else(|e| panic!("joint {} held: {e}", k + 1));
             // The last pair of the held chain meets unless joint 6 is held (then 1, 2 do).
@@ -896,7 +909,7 @@ mod tests {
     fn the_search_finds_every_branch_numeric_ik_finds_with_many_seeds() {
         let numeric = NumericIk { seeds: 400, ..NumericIk::default() };
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let gen3_held = redundant::held_chain(&gen3(), 3, -0.7);
+        let gen3_held = held(&gen3(), 3, -0.7);
         let mut missing = 0;
         for c in [crx10ia(), gen3_held, random_chain(3)] {
             let ik = SearchIk::detect(&c).unwrap();
