@@ -22,7 +22,7 @@
 
 use super::chain::{Joint, Joints, SerialChain};
 use super::transform::Iso3;
-use super::{IkBackend, IkChoice, IkSolver, NumericIk, OpwIk, SphericalIk, UrIk};
+use super::{IkBackend, IkChoice, IkSolver, NumericIk, OpwIk, SearchIk, SphericalIk, UrIk};
 use glam::DQuat;
 
 /// The default step of the held joint's grid, degrees.
@@ -70,18 +70,26 @@ fn grid(limits: [f64; 2], step_rad: f64) -> Vec<f64> {
     (0..n).map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64).collect()
 }
 
-/// The analytic six-joint solver `choice` allows for `chain`, or why none.
-fn analytic(chain: &SerialChain, choice: IkChoice) -> Result<IkBackend, String> {
+/// The analytic six-joint solver `choice` allows for `chain`, or why none (`Auto` with
+/// `closed_only` takes no search).
+fn analytic(chain: &SerialChain, choice: IkChoice, closed_only: bool) -> Result<IkBackend, String> {
     let opw = || OpwIk::detect(chain).map(|s| IkBackend::Opw(Box::new(s)));
     let ur = || UrIk::detect(chain).map(|s| IkBackend::Ur(Box::new(s)));
     let spherical = || SphericalIk::detect(chain).map(|s| IkBackend::Spherical(Box::new(s)));
+    let search = || SearchIk::detect(chain).map(|s| IkBackend::Search(Box::new(s)));
     match choice {
         IkChoice::Opw => opw(),
         IkChoice::Ur => ur(),
         IkChoice::Spherical => spherical(),
+        IkChoice::Search => search(),
         IkChoice::Numeric => Err("numeric IK asked for".into()),
         IkChoice::Auto => opw().or_else(|a| {
-            ur().or_else(|b| spherical().map_err(|c| format!("opw: {a}; ur: {b}; spherical: {c}")))
+            ur().or_else(|b| {
+                spherical().or_else(|c| match closed_only {
+                    true => Err(format!("opw: {a}; ur: {b}; spherical: {c}")),
+                    false => search().map_err(|d| format!("opw: {a}; ur: {b}; spherical: {c}; search: {d}")),
+                })
+            })
         }),
     }
 }
@@ -112,7 +120,7 @@ impl RedundantIk {
         {
             return Err(format!("joint index {k} is not one of the chain's 7"));
         }
-        let build = |k: usize, numeric: bool| -> Result<Self, String> {
+        let build = |k: usize, numeric: bool, closed_only: bool| -> Result<Self, String> {
             let samples = grid(chain.joints[k].limits, step_rad)
                 .into_iter()
                 .map(|v| {
@@ -120,7 +128,7 @@ impl RedundantIk {
                     let ik = if numeric {
                         IkBackend::Numeric(NumericIk::default())
                     } else {
-                        analytic(&sub, choice).map_err(|e| {
+                        analytic(&sub, choice, closed_only).map_err(|e| {
                             format!("joint `{}` held at {:.1}°: {e}", chain.joints[k].name, v.to_degrees())
                         })?
                     };
@@ -138,18 +146,21 @@ impl RedundantIk {
             Ok(Self { joint: k, step_rad, choice, samples })
         };
         if choice == IkChoice::Numeric {
-            return build(joint.unwrap_or(2), true);
+            return build(joint.unwrap_or(2), true, false);
         }
         let order: Vec<usize> = joint.map_or_else(|| HOLD_ORDER.to_vec(), |k| vec![k]);
         let mut why = Vec::new();
-        for &k in &order {
-            match build(k, false) {
-                Ok(s) => return Ok(s),
-                Err(e) => why.push(e),
+        // A closed form at any joint before the search at the first.
+        for closed_only in [true, false] {
+            for &k in &order {
+                match build(k, false, closed_only) {
+                    Ok(s) => return Ok(s),
+                    Err(e) => why.push(e),
+                }
             }
         }
         match choice {
-            IkChoice::Auto => build(joint.unwrap_or(2), true),
+            IkChoice::Auto => build(joint.unwrap_or(2), true, false),
             _ => Err(why.join("; ")),
         }
     }
@@ -216,9 +227,10 @@ impl RedundantIk {
                     IkBackend::Opw(_) => IkChoice::Opw,
                     IkBackend::Ur(_) => IkChoice::Ur,
                     IkBackend::Spherical(_) => IkChoice::Spherical,
+                    IkBackend::Search(_) => IkChoice::Search,
                     _ => IkChoice::Numeric,
                 });
-                match analytic(&sub, kind) {
+                match analytic(&sub, kind, false) {
                     Ok(ik) => ik.solve(&sub, tip),
                     Err(_) => NumericIk::default().solve(&sub, tip),
                 }
