@@ -86,3 +86,40 @@ fn bench_scale_runs_each_size_in_a_child_and_reports_its_peak_memory() {
     let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(again["plan_digest"], rows[0]["plan_digest"]);
 }
+
+/// `bench robot-files` plans the wing with each robot file of a folder at the defaults, after
+/// the VS-087 preset: a URDF arm with no home of its own (mount, tool, drill, base and
+/// accelerations only) plans every hole from a derived home; a file that cannot be read is a
+/// row with its error, not the end of the run.
+#[test]
+fn bench_robot_files_plans_each_robot_file_beside_the_vs087() {
+    let dir = temp_dir("bench-robot-files");
+    std::fs::create_dir_all(dir.join("irb2400")).unwrap();
+    let (urdf, _) = reachplan::robot::presets::builtin_urdf("irb2400").unwrap();
+    std::fs::write(dir.join("irb2400/irb2400.urdf"), urdf).unwrap();
+    std::fs::write(
+        dir.join("irb2400/robot.toml"),
+        "name = \"irb2400\"\n[arm]\nurdf = \"irb2400.urdf\"\nacceleration_limits_deg_s2 = [600]\n\
+         [mount]\nxyz = [0.2115, 0, 0.32]\nrpy = [0, 0, 0]\n\
+         [tool]\nxyz = [-0.08485, 0.08485, 0.15155]\nrpy = [0, 0, 0]\n\
+         [base]\nfootprint_x_m = [-0.48, 0.48]\nfootprint_y_m = [-0.4, 0.4]\nheight_m = 0.32\n\
+         linear_velocity_m_s = 1.1\nlinear_acceleration_m_s2 = 2.5\nangular_velocity_rad_s = 2\n\
+         angular_acceleration_rad_s2 = 1\n\
+         [[geometry.tool]]\nname = \"bit\"\nkind = \"capsule\"\na = [-0.08485, 0.08485, 0.10155]\n\
+         b = [-0.08485, 0.08485, 0.15155]\nradius_m = 0.005\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("broken.toml"), "name = \"x\"\n[arm]\nurdf = \"missing.urdf\"\n").unwrap();
+    let out = reachplan(&["bench", "robot-files", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let row = |start: &str| text.lines().find(|l| l.starts_with(start)).unwrap_or_else(|| panic!("{text}"));
+    let base =
+        row("| vs087-ridgeback-drill | opw | 0° (the root link's x: the arm stands upright at zero) |");
+    assert!(base.contains("from the robot | 3 | 336 |") && base.ends_with("| 1.0 |  |"), "{base}");
+    let irb = row("| irb2400 | opw | 0° (where the arm reaches at zero) |");
+    assert!(irb.contains("° from derived |") && irb.contains("| 336 |") && irb.ends_with("|  |"), "{irb}");
+    let broken = row(&format!("| {} |", dir.join("broken.toml").display()));
+    assert!(broken.contains("missing.urdf"), "{broken}");
+    assert!(text.contains("2 of 3 planned"), "{text}");
+}

@@ -593,3 +593,71 @@ fn the_nearest_solution_of_the_opw_and_ur_closed_forms_is_the_nearest_of_all() {
         assert_nearest_is_the_nearest_of_all(&arm.ik, &arm.chain, &arm, 12);
     }
 }
+
+/// Of every turn of a configuration within ±2π limits, the turn window around the home keeps
+/// exactly one at a half-width of π (the turn nearest the home joint by joint) and, at the
+/// configuration path's 5π/4, that one and no turn farther than 5π/4 from the home in any joint
+/// (a joint of ±225° keeps every turn); whatever the configuration, at least one is kept.
+#[test]
+fn the_turn_window_keeps_the_turn_nearest_the_home_and_none_beyond_it() {
+    use reachplan::robot::{expand_turns, in_turn_window};
+    use reachplan::sequence::plan::TURN_WINDOW_RAD;
+    let limits = vec![[-2.0 * PI, 2.0 * PI]; 6];
+    let home = Joints::from_slice(&[0.3, -1.0, 2.0, 0.0, 3.0, -3.0]);
+    let arm = ur_arm("ur10", UR10);
+    let (mut kept_pi, mut kept_window, mut all) = (0, 0, 0);
+    for q in reachplan::robot::random_joints(&arm, 200, 5) {
+        let mut turns = Vec::new();
+        expand_turns(&q.map(wrap_angle), &limits, &mut turns);
+        all += turns.len();
+        let at_pi: Vec<&Joints> = turns.iter().filter(|t| in_turn_window(t, &home, &limits, PI)).collect();
+        assert_eq!(at_pi.len(), 1, "{q:?}");
+        assert!(at_pi[0].iter().zip(home.iter()).all(|(v, h)| (v - h).abs() <= PI + 1e-12));
+        let window: Vec<&Joints> =
+            turns.iter().filter(|t| in_turn_window(t, &home, &limits, TURN_WINDOW_RAD)).collect();
+        assert!(window.contains(&at_pi[0]));
+        assert!(
+            window.iter().all(|t| t.iter().zip(home.iter()).all(|(v, h)| (v - h).abs() <= TURN_WINDOW_RAD))
+        );
+        kept_pi += at_pi.len();
+        kept_window += window.len();
+    }
+    // 2⁶ turns of each; the window keeps a few.
+    assert_eq!(all, 200 * 64);
+    assert!(kept_window > kept_pi && kept_window < all / 8, "{kept_window} of {all}");
+    // A joint limited to ±225° (and a home at zero) keeps every turn; one limited to ±170° has
+    // one turn, kept even where it lies beyond the window.
+    let narrow = vec![[-1.25 * PI, 1.25 * PI]; 6];
+    let zero = Joints::zeros(6);
+    let mut turns = Vec::new();
+    expand_turns(&Joints::from_slice(&[3.5, -3.5, 0.5, 1.0, 2.0, 3.9]), &narrow, &mut turns);
+    assert!(turns.len() > 1 && turns.iter().all(|t| in_turn_window(t, &zero, &narrow, TURN_WINDOW_RAD)));
+    let tight = vec![[-170f64.to_radians(), 170f64.to_radians()]; 6];
+    let far = Joints::from_slice(&[2.9, -2.9, 0.0, 0.0, 0.0, 0.0]);
+    assert!(in_turn_window(&far, &Joints::from_slice(&[-0.5, 0.5, 0.0, 0.0, 0.0, 0.0]), &tight, 0.1));
+}
+
+/// Where the arm faces at zero comes from its geometry, whatever way its base link is turned:
+/// a UR as `ur_description` writes it (`base_link` facing the arm's front, `base_link_inertia`
+/// turned by π) faces the mount's x; the same arm with that turn taken out faces back; an arm
+/// upright at zero (the VS-087) keeps the root link's x.
+#[test]
+fn the_arm_front_is_where_the_arm_reaches_at_zero() {
+    use reachplan::robot::{Iso3, Robot, RobotGeometry};
+    let front = |urdf: &str| {
+        let arm = arm_from_urdf("ur10", urdf, IkChoice::Auto);
+        let geometry = RobotGeometry::derived(&arm, &Iso3::IDENTITY);
+        let (yaw, how) = reachplan::reach::arm_front(&Robot::arm_alone(arm, geometry));
+        (wrap_angle(yaw).to_degrees(), how)
+    };
+    let urdf = ur_urdf("ur10", UR10, PI);
+    let (yaw, how) = front(&urdf);
+    assert!(yaw.abs() < 1e-6 && how.contains("reaches"), "{yaw} {how}");
+    let turned = urdf.replace(r#"rpy="0 0 3.14159265"/>"#, r#"rpy="0 0 0"/>"#);
+    assert_ne!(turned, urdf);
+    let (yaw, _) = front(&turned);
+    assert!((yaw.abs() - 180.0).abs() < 1e-6, "{yaw}");
+    let vs087 = reachplan::robot::presets::preset("vs087-ridgeback-drill").unwrap();
+    let (yaw, how) = reachplan::reach::arm_front(&vs087);
+    assert!(yaw.abs() < 1e-9 && how.contains("upright"), "{yaw} {how}");
+}

@@ -741,6 +741,28 @@ mod home {
             why.ends_with("skipped: the arm touches itself or its base there (wrist ↔ drill housing)"),
             "{why}"
         );
+        // The arm stretched out sideways (free, but standing out of the base): skipped for the
+        // fold, naming how far it reaches; the scene's own home (within the footprint) is kept.
+        let out = [90.0, 90.0, 90.0, 0.0, 0.0, 0.0].map(f64::to_radians);
+        let stretched = reachplan::robot::Joints::from(out);
+        let model = reachplan::motion::collision::CollisionModel::new(
+            &robot,
+            &scene,
+            reachplan::motion::collision::CollisionParams::default(),
+        )
+        .unwrap();
+        assert!(model.collides(&robot.home.base, &stretched).is_none());
+        scene.arm_home = Some(stretched);
+        let r =
+            resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
+        let why = r.home_source.arm.to_string();
+        assert!(why.contains("skipped: the arm stands out of its base there ("), "{why}");
+        assert!(why.ends_with(" m from the base centre, the footprint 0.625 m)"), "{why}");
+        assert_folded(&r, &scene);
+        scene.arm_home = Some(robot.home.arm);
+        let r =
+            resolve_home(without_own_arm_home(&robot), &scene, "s.json", &HomeOverride::default()).unwrap();
+        assert_eq!(r.home_source.arm, HomeSource::scene("s.json", "arm_home_deg"));
         // Seven values for six joints: skipped too.
         scene.arm_home = Some(reachplan::robot::Joints::zeros(7));
         let r =

@@ -704,13 +704,16 @@ fn a_robot_file_locks_a_seven_axis_arm_in_degrees() {
     );
     let held = format!("{whole}redundant_joint = \"panda_joint1\"\nredundant_step_deg = 60\n");
     let with_home = |extra: &str| format!("{held}{extra}{home}");
-    // Joint 1 held leaves no closed form (the Panda's wrist is offset): numeric, and said so.
+    // Joint 1 held leaves no closed form (the Panda's wrist is offset): the 1-D search (joints 1
+    // and 2 of the six meet), and said so.
     let (robot, notes) =
         RobotFile::parse(&with_home(""), "p.toml").unwrap().build_noted("p.toml", &d).unwrap();
     assert_eq!(robot.arm.ik.kind(), "redundant");
     assert!(
-        notes.iter().any(|n| n
-            .contains("joint `panda_joint1` held at 6 values 55.3° apart, the other six by `numeric` IK")),
+        notes
+            .iter()
+            .any(|n| n
+                .contains("joint `panda_joint1` held at 6 values 55.3° apart, the other six by `search` IK")),
         "{notes:?}"
     );
     let e = RobotFile::parse(&with_home("ik = \"spherical\"\n"), "p.toml")

@@ -173,9 +173,11 @@ const CHUNK_TARGETS: usize = 20_000;
 
 /// The half-width of the turn window around the arm's home in which the configuration path
 /// takes its IK solutions, rad ([`crate::robot::in_turn_window`]): 5π/4, so that a joint with
-/// a range of two turns or more (a UR's six, the VS-087's joint 6) keeps one turn of each
-/// solution, or two where it lies within a quarter turn of the half-turn from home, instead of
-/// every one (2⁶ per branch on a UR); a joint of ±270° or less (the VS-087's joint 4) keeps all.
+/// a range of two turns (a UR's six, the VS-087's joint 6) keeps one turn of each solution, or
+/// two where it lies within a quarter turn of the half-turn from home, instead of both (2⁶ per
+/// branch on a UR); a joint whose every turn lies within 225° of the home keeps all. Measured
+/// (wing, same run): the UR10's configuration path 3.7 s → 0.04 s and its IK stage 4.6 → 0.9 s;
+/// the VS-087's wing motion 368.0 → 366.4 s (transfers 73.3 → 70.1 s), Table II's unchanged.
 pub const TURN_WINDOW_RAD: f64 = 1.25 * std::f64::consts::PI;
 
 /// The inner layers of one cluster's configuration path: the IK configurations of each target
