@@ -392,8 +392,9 @@ fn is_stand_in(robot: &Robot) -> bool {
 /// the tool's axis: then no hole's cylinder holds it and no target can be drilled (a tool offset
 /// along its own axis keeps the capsule on the hole's axis and is left to the cycle to try).
 fn stand_in_misses_holes(robot: &Robot) -> bool {
-    let along = robot.tool.translation.normalize_or_zero().dot(robot.tool.transform_vector(DVec3::Z));
-    is_stand_in(robot) && along < 1.0 - 1e-9
+    let offset = robot.tool.translation;
+    let along = offset.normalize_or_zero().dot(robot.tool.transform_vector(DVec3::Z));
+    is_stand_in(robot) && offset.length() > 1e-6 && along < 1.0 - 1e-9
 }
 
 /// [`Error::UnreachableTargets`] when `list` is not empty.
