@@ -398,9 +398,9 @@ pub fn resolve_home(robot: Robot, scene: &Scene, scene_file: &str, given: &HomeO
 
 /// The arm home of a robot with none of its own (its derived one, `note` saying how): the
 /// scene's (`scene_arm`) where it fits the arm (its joint count, its limits, no contact with
-/// itself or its base, within the footprint's reach), else the most compact collision-free fold at `base`
-/// ([`CollisionModel::folded_home`], at the default margins), the note saying why the scene's
-/// was skipped.
+/// itself or its base, within the footprint's reach), else the most compact collision-free fold
+/// at `base` ([`CollisionModel::folded_home`], at the default margins), the note saying why the
+/// scene's was skipped.
 fn derived_arm_home(
     robot: &Robot,
     scene: &Scene,

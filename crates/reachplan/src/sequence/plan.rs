@@ -14,7 +14,8 @@
 //!   (`s` its place in the base tour, `h = h_scale · the largest distance between two targets of
 //!   one cluster`), from the home point at `s = 0` to the home point at `s = p + 1`.
 //! - **Configuration path**: per cluster, layers `home, IK(t_1), …, IK(t_m), home` with every IK
-//!   configuration (roll sampled, all branches and turns) that `accept` keeps, edges
+//!   configuration (roll sampled, all branches; the turns in [`TURN_WINDOW_RAD`] of the home)
+//!   that `accept` keeps, edges
 //!   `max_j |Δq_j| / v_max,j`, shortest path by [`super::config_path::shortest_path`]; then,
 //!   with [`SequenceParams::roll_refine`] `r > 1`, each layer gains the solution nearest its
 //!   chosen configuration at the rolls between the chosen roll and its neighbouring samples
