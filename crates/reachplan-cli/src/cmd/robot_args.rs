@@ -281,18 +281,24 @@ impl RobotArgs {
     /// The `--package-path` folders (absolute: the file's own are relative to its folder) before
     /// the file's `arm.package_path`.
     fn add_package_path(&self, file: &mut RobotFile) -> anyhow::Result<()> {
-        if self.package_path.is_empty() {
-            return Ok(());
-        }
-        let mut paths: Vec<String> = Vec::new();
-        for p in &self.package_path {
-            anyhow::ensure!(p.is_dir(), "--package-path: `{}` is not a folder", p.display());
-            paths.push(std::path::absolute(p)?.display().to_string());
-        }
-        paths.extend(file.arm.package_path.take().into_iter().flatten());
-        file.arm.package_path = Some(paths);
-        Ok(())
+        add_package_path(file, &self.package_path)
     }
+}
+
+/// `--package-path`'s folders (each must be one), absolute, searched before the file's own
+/// `arm.package_path`.
+pub fn add_package_path(file: &mut RobotFile, folders: &[PathBuf]) -> anyhow::Result<()> {
+    if folders.is_empty() {
+        return Ok(());
+    }
+    let mut paths: Vec<String> = Vec::new();
+    for p in folders {
+        anyhow::ensure!(p.is_dir(), "--package-path: `{}` is not a folder", p.display());
+        paths.push(std::path::absolute(p)?.display().to_string());
+    }
+    paths.extend(file.arm.package_path.take().into_iter().flatten());
+    file.arm.package_path = Some(paths);
+    Ok(())
 }
 
 static NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());

@@ -51,14 +51,7 @@ fn robot_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 /// The robot of `path`, meshes searched in `package_path` first.
 fn read_robot(path: &Path, package_path: &[PathBuf]) -> anyhow::Result<Robot> {
     let (mut file, source, dir) = description::read(path)?;
-    if !package_path.is_empty() {
-        let mut paths: Vec<String> = Vec::new();
-        for p in package_path {
-            paths.push(std::path::absolute(p)?.display().to_string());
-        }
-        paths.extend(file.arm.package_path.take().into_iter().flatten());
-        file.arm.package_path = Some(paths);
-    }
+    super::robot_args::add_package_path(&mut file, package_path)?;
     Ok(file.build_for(&source, &dir, description::Uses::Everything)?.0)
 }
 

@@ -82,11 +82,10 @@ fn describe(args: &Args) -> anyhow::Result<()> {
         }
     }
     let (front, how) = reachplan::reach::arm_front(&robot);
-    let x = robot.mount.transform_vector(reachplan::glam::DVec3::X);
     outln!(
         "front      the arm faces yaw {:.1}° at zero ({how}); the region's front x′ is the mount's x, yaw {:.1}°",
         (front.to_degrees() * 10.0).round() / 10.0 + 0.0,
-        (x.y.atan2(x.x).to_degrees() * 10.0).round() / 10.0 + 0.0
+        (reachplan::reach::mount_yaw(&robot).to_degrees() * 10.0).round() / 10.0 + 0.0
     );
     if let Some(b) = &robot.base {
         let l = &b.limits;

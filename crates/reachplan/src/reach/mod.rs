@@ -123,6 +123,13 @@ pub struct RobotFrame {
     pub reach_bound_m: f64,
 }
 
+/// The yaw of the arm's root link's x in the mobile base frame: the robot frame's x′, the
+/// region's front.
+pub fn mount_yaw(robot: &Robot) -> f64 {
+    let x_root = robot.mount.transform_vector(DVec3::X);
+    x_root.y.atan2(x_root.x)
+}
+
 /// Where the arm faces at q = 0 on its mount: a yaw in the mobile base frame and how it was
 /// found, which `reachplan robots` prints beside the robot frame's x′ (the mount's x, the
 /// region's front). The arm reaches in the plane across joint 2's axis; at q = 0 an arm
@@ -139,8 +146,7 @@ pub fn arm_front(robot: &Robot) -> (f64, &'static str) {
     let chain = &robot.arm.chain;
     let zero = Joints::zeros(chain.dof());
     let axes = chain.axes(&zero);
-    let x_root = robot.mount.transform_vector(DVec3::X);
-    let root_yaw = x_root.y.atan2(x_root.x);
+    let root_yaw = mount_yaw(robot);
     if axes.len() < 2 {
         return (root_yaw, "the root link's x");
     }
@@ -174,8 +180,7 @@ impl RobotFrame {
                     .into(),
             });
         }
-        let x_root = robot.mount.transform_vector(DVec3::X);
-        let yaw = x_root.y.atan2(x_root.x);
+        let yaw = mount_yaw(robot);
         let in_base = Iso3::new(DQuat::from_rotation_z(yaw), DVec3::new(p1.x, p1.y, 0.0));
         let j2 = in_base.inverse().transform_point(robot.mount.transform_point(axes[1].1));
         let tool_length_m;

@@ -36,7 +36,7 @@ use glam::{DMat3, DVec3};
 use std::f64::consts::{PI, TAU};
 
 use super::chain::{Joints, SerialChain};
-use super::spherical::{GEOMETRY_TOL, meet, size, zero_axes};
+use super::spherical::{fit_either_way, meet};
 use super::transform::Iso3;
 use super::ur::{rot_sc, sp1};
 use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
@@ -407,24 +407,7 @@ impl SearchIk {
     /// tip) axes 1 and 2. Returns the reason when the chain has neither, or when joints 1–3 of
     /// the model are all parallel (subproblem 5 degenerates there; the UR closed form's case).
     pub fn detect(chain: &SerialChain) -> Result<Self, String> {
-        if chain.joints.len() != 6 {
-            return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
-        }
-        let (ax, tip0) = zero_axes(chain);
-        if ax.iter().any(|(h, p)| !h.is_finite() || !p.is_finite() || (h.length() - 1.0).abs() > 1e-9) {
-            return Err("a joint axis is not a finite unit vector".into());
-        }
-        let scale = size(&ax, &tip0);
-        let tol = GEOMETRY_TOL * scale;
-        let forward = Self::fit(ax, &tip0, false, tol, scale);
-        if let Ok(ik) = forward {
-            return Ok(ik);
-        }
-        let inv = tip0.inverse();
-        let rev: [(DVec3, DVec3); 6] =
-            std::array::from_fn(|i| (inv.transform_vector(ax[5 - i].0), inv.transform_point(ax[5 - i].1)));
-        Self::fit(rev, &inv, true, tol, scale)
-            .map_err(|r| format!("{}; read from the tip, {r}", forward.err().unwrap_or_default()))
+        fit_either_way(chain, Self::fit)
     }
 
     fn fit(

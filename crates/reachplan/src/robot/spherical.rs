@@ -74,6 +74,33 @@ pub(super) fn size(ax: &[(DVec3, DVec3); 6], tip: &Iso3) -> f64 {
     s.max(0.1)
 }
 
+/// The axes at q = 0 fitted by `fit` (axes, tip frame at zero, whether reversed, the geometric
+/// tolerance, the arm's size): forward, or else the reversed chain (line i′ = FK(0)⁻¹ · line
+/// 7 − i), the error naming both reasons. A chain of other than six joints, or with an axis that
+/// is not a finite unit vector, is refused first.
+pub(super) fn fit_either_way<T>(
+    chain: &SerialChain,
+    fit: impl Fn([(DVec3, DVec3); 6], &Iso3, bool, f64, f64) -> Result<T, String>,
+) -> Result<T, String> {
+    if chain.joints.len() != 6 {
+        return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
+    }
+    let (ax, tip0) = zero_axes(chain);
+    if ax.iter().any(|(h, p)| !h.is_finite() || !p.is_finite() || (h.length() - 1.0).abs() > 1e-9) {
+        return Err("a joint axis is not a finite unit vector".into());
+    }
+    let scale = size(&ax, &tip0);
+    let tol = GEOMETRY_TOL * scale;
+    let forward = match fit(ax, &tip0, false, tol, scale) {
+        Ok(model) => return Ok(model),
+        Err(reason) => reason,
+    };
+    let inv = tip0.inverse();
+    let rev: [(DVec3, DVec3); 6] =
+        std::array::from_fn(|i| (inv.transform_vector(ax[5 - i].0), inv.transform_point(ax[5 - i].1)));
+    fit(rev, &inv, true, tol, scale).map_err(|r| format!("{forward}; read from the tip, {r}"))
+}
+
 /// The common point of two lines, or why not.
 pub(super) fn meet(a: (DVec3, DVec3), b: (DVec3, DVec3), tol: f64, names: &str) -> Result<DVec3, String> {
     let (pa, pb) =
@@ -90,24 +117,7 @@ impl SphericalIk {
     /// point) or else reversed (axes 1–3 through one point, 5 and 6 intersecting). Returns the
     /// reason when the chain has neither geometry.
     pub fn detect(chain: &SerialChain) -> Result<Self, String> {
-        if chain.joints.len() != 6 {
-            return Err(format!("the chain has {} joints, not 6", chain.joints.len()));
-        }
-        let (ax, tip0) = zero_axes(chain);
-        if ax.iter().any(|(h, p)| !h.is_finite() || !p.is_finite() || (h.length() - 1.0).abs() > 1e-9) {
-            return Err("a joint axis is not a finite unit vector".into());
-        }
-        let tol = GEOMETRY_TOL * size(&ax, &tip0);
-        let forward = Self::fit(ax, &tip0, false, tol);
-        if let Ok(ik) = forward {
-            return Ok(ik);
-        }
-        // The reversed chain: line i' = FK(0)⁻¹ · line (7 − i).
-        let inv = tip0.inverse();
-        let rev: [(DVec3, DVec3); 6] =
-            std::array::from_fn(|i| (inv.transform_vector(ax[5 - i].0), inv.transform_point(ax[5 - i].1)));
-        Self::fit(rev, &inv, true, tol)
-            .map_err(|r| format!("{}; read from the tip, {r}", forward.err().unwrap_or_default()))
+        fit_either_way(chain, |ax, tip0, reversed, tol, _| Self::fit(ax, tip0, reversed, tol))
     }
 
     fn fit(ax: [(DVec3, DVec3); 6], tip0: &Iso3, reversed: bool, tol: f64) -> Result<Self, String> {
