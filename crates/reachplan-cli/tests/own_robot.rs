@@ -78,6 +78,28 @@ fn ik_robots_and_reach_build_ask_for_the_chain_and_its_limits_only() {
     assert!(!solutions.is_empty(), "{v}");
     let v = stdout_json(&reachplan(&["robots", "--urdf", &urdf, "--tip-link", "flange", "--json"]));
     assert_eq!(v["ik"], "opw", "{v}");
+    // `robots` shows the home `plan` would derive, folded with the meshes where they load, and
+    // says why not where they do not.
+    let note =
+        |v: &serde_json::Value| v["home"]["source"]["arm"]["note"].as_str().unwrap_or_default().to_string();
+    let unfolded = note(&v);
+    assert!(
+        unfolded.contains("not folded: its collision shapes do not load")
+            && unfolded.contains("vendor_support"),
+        "{v}"
+    );
+    let ws = dir.join("ws").display().to_string();
+    let v = stdout_json(&reachplan(&[
+        "robots",
+        "--urdf",
+        &urdf,
+        "--tip-link",
+        "flange",
+        "--package-path",
+        &ws,
+        "--json",
+    ]));
+    assert!(note(&v).starts_with("no home given") && !note(&v).contains("not folded"), "{v}");
     let db = dir.join("db.rpdb");
     let out = reachplan(&[
         "reach",
@@ -185,10 +207,13 @@ fn an_arm_whose_zero_is_outside_its_limits_gets_a_derived_home_not_an_error() {
     std::fs::write(&urdf, panda_like_urdf()).unwrap();
     let urdf = urdf.to_str().unwrap();
     let v = stdout_json(&reachplan(&["robots", "--urdf", urdf, "--tip-link", "l7", "--json"]));
+    // The home `plan` would take, as `robots` shows it: derived from zero with `j4` at its nearer
+    // limit, then folded (no meshes to read: the stand-in capsules), within every limit.
     let arm: Vec<f64> = v["home"]["arm"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    assert_eq!(arm, [0.0, 0.0, 0.0, -0.0698, 0.0, 0.0, 0.0], "{v}");
+    let limits = [[-2.8973, 2.8973], [-1.7628, 1.7628], [-2.8973, 2.8973], [-3.0718, -0.0698]];
+    assert!(arm.iter().zip(limits).all(|(q, [lo, hi])| (lo..=hi).contains(q)), "{v}");
     let note = v["home"]["source"]["arm"]["note"].as_str().unwrap();
-    assert_eq!(note, "no home given: every joint at zero but `j4` at -3.999° (its nearer limit)");
+    assert!(note.starts_with("no home given: the most compact collision-free of 2000"), "{note}");
     let out = reachplan(&["ik", "--urdf", urdf, "--tip-link", "l7", "--pose", "0.4,0,0.5,0,1,0,0"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     // A home given by the user and outside the limits is still an error, naming the flag.

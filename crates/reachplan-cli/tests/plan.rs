@@ -43,12 +43,14 @@ fn plan_writes_its_files_and_is_byte_identical_across_thread_counts() {
         assert_eq!(p["cover"]["cost"], p["cover"]["lower_bound"], "{}", p["cover"]);
     }
     assert_eq!(p0["clusters"].as_array().unwrap().len(), p7["clusters"].as_array().unwrap().len());
-    // The URDF written next to the plan reads back with the same kinematics.
+    // The URDF written next to the plan reads back with the same kinematics: from the base link
+    // (its root) to the flange, the mount and then the arm.
     let urdf = reachplan::robot::SerialChain::from_urdf_file(&a.join("robot.urdf"), Some("flange")).unwrap();
-    let arm = reachplan::robot::presets::preset("vs087-ridgeback-drill").unwrap().arm;
-    for q in reachplan::robot::random_joints(&arm, 50, 9) {
-        let (dp, dr) = urdf.fk(&q).distance(&arm.fk(&q));
-        assert!(dp < 1e-12 && dr < 1e-12);
+    assert_eq!(urdf.root_link, "base_footprint");
+    let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill").unwrap();
+    for q in reachplan::robot::random_joints(&robot.arm, 50, 9) {
+        let (dp, dr) = urdf.fk(&q).distance(&(robot.mount * robot.arm.fk(&q)));
+        assert!(dp < 1e-12 && dr < 1e-12, "{dp} m, {dr} rad");
     }
 }
 

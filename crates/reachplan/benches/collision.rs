@@ -50,7 +50,10 @@ fn hull_robot() -> Robot {
                 name: format!("link {f}"),
                 frame: f,
                 pose: Iso3::IDENTITY,
-                kind: ShapeKind::ConvexHull { points: capsule_points(DVec3::ZERO, end, radii[f.min(5)]) },
+                kind: ShapeKind::ConvexHull {
+                    points: capsule_points(DVec3::ZERO, end, radii[f.min(5)]),
+                    mesh: None,
+                },
             }
         })
         .collect();

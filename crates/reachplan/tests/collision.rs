@@ -234,7 +234,7 @@ fn the_wing_mesh_does_not_change_the_plan() {
     assert_eq!(a.clusters.len(), 3);
 }
 
-fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {
+pub fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {
     Scene {
         floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
         obstacles,
@@ -518,7 +518,7 @@ use reachplan::robot::geometry::{FLANGE, Shape, ShapeKind};
 use reachplan::robot::{Arm, Home, IkChoice, Iso3, OpwParams, RobotGeometry};
 
 /// A vertical arm: J2 0.4 m up, upper arm 0.5 m, forearm 0.4 m, flange 0.1 m past the wrist.
-fn simple_arm() -> Arm {
+pub fn simple_arm() -> Arm {
     let opw = OpwParams {
         a1: 0.0,
         a2: 0.0,
@@ -590,7 +590,7 @@ fn shape_robot() -> (Robot, Vec<String>) {
             "forearm_link",
             3,
             DVec3::new(0.0, 0.0, 0.2),
-            ShapeKind::ConvexHull { points: box_points(DVec3::new(0.04, 0.04, 0.18)) },
+            ShapeKind::ConvexHull { points: box_points(DVec3::new(0.04, 0.04, 0.18)), mesh: None },
         ),
         // Two spheres at the wrist centre, on frames 4 and 6: they overlap whatever the joints.
         shape("wrist_3_link", 6, DVec3::ZERO, ShapeKind::Sphere { radius_m: 0.04 }),
@@ -695,7 +695,11 @@ fn every_shape_kind_keeps_its_margin_from_a_box() {
         ("sphere", ShapeKind::Sphere { radius_m: 0.1 }, DQuat::IDENTITY),
         ("box", ShapeKind::Cuboid { half_extents_m: DVec3::new(0.2, 0.1, 0.3) }, quarter),
         ("cylinder", ShapeKind::Cylinder { radius_m: 0.1, half_length_m: 0.2 }, DQuat::IDENTITY),
-        ("hull", ShapeKind::ConvexHull { points: box_points(DVec3::new(0.2, 0.1, 0.1)) }, quarter),
+        (
+            "hull",
+            ShapeKind::ConvexHull { points: box_points(DVec3::new(0.2, 0.1, 0.1)), mesh: None },
+            quarter,
+        ),
         (
             "capsule",
             ShapeKind::Capsule { a: DVec3::new(0.0, 0.0, -0.1), b: DVec3::new(0.0, 0.0, 0.1), radius_m: 0.1 },
@@ -733,7 +737,7 @@ fn core_points(s: &Shape) -> Vec<DVec3> {
                 DVec3::new(radius_m * t.cos(), radius_m * t.sin(), z)
             })
             .collect(),
-        ShapeKind::ConvexHull { points } => points.clone(),
+        ShapeKind::ConvexHull { points, .. } => points.clone(),
     };
     local.into_iter().map(|p| s.pose.transform_point(p)).collect()
 }
@@ -808,8 +812,10 @@ fn the_tip_exemption_needs_a_capsule_at_the_tip() {
     assert!(CollisionModel::new(&robot, &box_scene(vec![]), CollisionParams::default()).is_ok());
     // Bad shapes are errors naming the field.
     let (mut bad, _) = shape_robot();
-    bad.geometry.links[3].kind =
-        ShapeKind::ConvexHull { points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X + DVec3::Y] };
+    bad.geometry.links[3].kind = ShapeKind::ConvexHull {
+        points: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::X + DVec3::Y],
+        mesh: None,
+    };
     let e =
         CollisionModel::new(&bad, &box_scene(vec![]), CollisionParams::default()).unwrap_err().to_string();
     assert!(e.contains("links[3].points") && e.contains("forearm_link"), "{e}");

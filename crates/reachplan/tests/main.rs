@@ -4,6 +4,7 @@ mod baselines;
 mod cad;
 mod cluster;
 mod collision;
+mod collision_mesh;
 mod common;
 mod cover;
 mod export;

@@ -304,7 +304,7 @@ fn a_ros_industrial_package_reads_with_its_collision_shapes_in_place() {
     // link_1's binary STL in mm, scaled and turned by its origin.
     let l1 = by_link("link_1");
     assert_eq!(l1.frame, 1);
-    let UrdfGeometry::Mesh { file, hull } = &l1.geometry else { panic!("{:?}", l1.geometry) };
+    let UrdfGeometry::Mesh { file, hull, .. } = &l1.geometry else { panic!("{:?}", l1.geometry) };
     assert!(file.ends_with("meshes/collision/link_1.stl"), "{}", file.display());
     same_points(hull, &link1_mm().0.iter().map(|p| *p * 0.001).collect::<Vec<_>>(), "link_1 hull");
     let expected: Vec<DVec3> = link1_mm()

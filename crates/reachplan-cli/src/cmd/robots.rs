@@ -47,6 +47,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// One robot: its chain, the IK solver in use, and each candidate's verdict.
 fn describe(args: &Args) -> anyhow::Result<()> {
     let robot = args.robot.load_for("vs087", Uses::Kinematics)?;
+    let robot = folded(args, robot);
     let chain = &robot.arm.chain;
     let chosen = robot.arm.ik.kind().to_string();
     let candidates = ik_candidates(chain);
@@ -115,6 +116,37 @@ fn describe(args: &Args) -> anyhow::Result<()> {
         robot.home_source.arm
     );
     Ok(())
+}
+
+/// A robot with no home of its own with the home `plan` derives for it (folded clear of itself
+/// and its base, in an empty scene): that needs its collision meshes, read here only for it;
+/// when they cannot be read, the derived home as it is, the note saying why it is not folded.
+fn folded(args: &Args, robot: reachplan::robot::Robot) -> reachplan::robot::Robot {
+    use reachplan::robot::{HomeOverride, HomeSource};
+    let HomeSource::Derived { note } = &robot.home_source.arm else { return robot };
+    let empty = reachplan::task::Scene {
+        floor: reachplan::task::FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
+        obstacles: Vec::new(),
+        workpiece: None,
+        base_home: None,
+        arm_home: None,
+    };
+    let note = note.clone();
+    let whole = args.robot.load_for("vs087", Uses::Everything).map_err(|e| e.to_string());
+    match whole.and_then(|r| {
+        reachplan::plan::config::resolve_home(r, &empty, "", &HomeOverride::default())
+            .map_err(|e| e.to_string())
+    }) {
+        Ok(r) => r,
+        Err(why) => {
+            let first = why.lines().next().unwrap_or("").to_string();
+            let mut robot = robot;
+            robot.home_source.arm = HomeSource::Derived {
+                note: format!("{note}; not folded: its collision shapes do not load ({first})"),
+            };
+            robot
+        }
+    }
 }
 
 /// Arguments of `reachplan bench robots`.

@@ -255,7 +255,7 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
     let frames = Frames::of(robot);
     let samples = plan.trajectory.as_deref().unwrap_or(&[]);
     let mut rec = Recorder::new(plan)?;
-    let urdf = robot.arm.chain.to_urdf(&robot.arm.name, robot.arm.velocity_limits.as_ref());
+    let urdf = super::urdf::robot_urdf(robot);
     rec.write("/robot_description", 0, &json!({ "data": urdf }))?;
     let links = &frames.links;
     let chain = &robot.arm.chain;

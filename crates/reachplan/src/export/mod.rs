@@ -4,6 +4,7 @@
 //!   atomically (the CLI and the Python package write the same files through it);
 //! - [`ros`]: `trajectory.yaml`, the trajectory as `trajectory_msgs/JointTrajectory` segments and
 //!   the base path as a `nav_msgs/Path`;
+//! - [`urdf`]: `robot.urdf`, the robot with its collision shapes (base, arm, tool);
 //! - [`mcap`]: `plan.mcap`, the plan as an MCAP recording (`/joint_states`, `/tf`, the targets as
 //!   markers, the robot description), JSON-encoded with JSON schemas, for Foxglove.
 //!
@@ -20,43 +21,9 @@ use crate::task::Task;
 
 pub mod mcap;
 pub mod ros;
+pub mod urdf;
 
-/// The frames the exports use.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Frames {
-    /// The scene's frame (`map`).
-    pub world: String,
-    /// The mobile base (`base_footprint`, prefixed by `reachplan_` until it names no link of
-    /// the arm's description).
-    pub base: String,
-    /// The arm's links as `robot.urdf` names them: root, each joint's child, the tip.
-    pub links: Vec<String>,
-    /// The tool tip (`tool_tip`, prefixed as the base's), fixed in the arm's tip frame.
-    pub tool: String,
-    /// The arm's joint names, from the robot description.
-    pub joints: Vec<String>,
-}
-
-impl Frames {
-    /// The frames of `robot`.
-    pub fn of(robot: &Robot) -> Self {
-        let links = robot.arm.chain.urdf_link_names();
-        let free = |name: &str| {
-            let mut n = name.to_string();
-            while links.contains(&n) || n == "map" {
-                n.insert_str(0, "reachplan_");
-            }
-            n
-        };
-        Self {
-            world: "map".into(),
-            base: free("base_footprint"),
-            tool: free("tool_tip"),
-            joints: robot.arm.chain.joints.iter().map(|j| j.name.clone()).collect(),
-            links,
-        }
-    }
-}
+pub use crate::robot::frames::Frames;
 
 /// One file of a plan's output folder.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,12 +49,7 @@ pub fn files(
     let one = |name: &str, bytes: Vec<u8>| Ok(vec![OutputFile { name: name.into(), bytes }]);
     type Job<'a> = Box<dyn Fn() -> Result<Vec<OutputFile>> + Sync + 'a>;
     let jobs: Vec<Job> = vec![
-        Box::new(|| {
-            one(
-                "robot.urdf",
-                robot.arm.chain.to_urdf(&robot.arm.name, robot.arm.velocity_limits.as_ref()).into_bytes(),
-            )
-        }),
+        Box::new(|| one(urdf::FILE, urdf::robot_urdf(robot).into_bytes())),
         Box::new(|| one("plan.json", p.to_json().into_bytes())),
         Box::new(|| {
             let timing = serde_json::to_string_pretty(&outcome.timing).expect("the timing serialises") + "\n";

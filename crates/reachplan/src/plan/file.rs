@@ -17,8 +17,13 @@ use crate::sequence::plan::{SequenceMetrics, Visit};
 pub struct PlanRobot {
     /// Name.
     pub name: String,
-    /// A URDF of the arm (root = arm base link, tip = flange/tool0), next to the plan file.
+    /// A URDF of the robot with its collision shapes, next to the plan file: the base link, the
+    /// arm from its root link to its tip link, the tool frame (see [`PlanFrames`]).
     pub urdf: String,
+    /// The frames `robot.urdf`, `plan.mcap` and `trajectory.yaml` name (absent in plans of
+    /// earlier versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frames: Option<PlanFrames>,
     /// The arm's joint names, from its description (absent in plans of earlier versions).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub joint_names: Vec<String>,
@@ -41,6 +46,33 @@ pub struct PlanRobot {
     /// of earlier versions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub home: Option<PlanHome>,
+}
+
+/// The frames of a plan's exports: the scene, the base, the arm's root and tip links, the tool
+/// tip. In `robot.urdf` the base link holds the arm's root by the fixed joint `mount`
+/// ([`PlanRobot::mount`]), the tip link the tool frame by the fixed joint `tool`
+/// ([`PlanRobot::tool`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanFrames {
+    /// The scene (`map`).
+    pub world: String,
+    /// The mobile base.
+    pub base: String,
+    /// The arm's root link.
+    pub root: String,
+    /// The arm's tip link (flange or `tool0`).
+    pub tip: String,
+    /// The tool tip.
+    pub tool: String,
+}
+
+impl PlanFrames {
+    /// The frames of `robot`.
+    pub fn of(robot: &Robot) -> Self {
+        let f = crate::robot::frames::Frames::of(robot);
+        let (root, tip) = (f.links[0].clone(), f.links[f.links.len() - 1].clone());
+        Self { world: f.world, base: f.base, root, tip, tool: f.tool }
+    }
 }
 
 /// The robot's home as the plan file gives it.
@@ -69,6 +101,7 @@ impl PlanRobot {
         Self {
             name: robot.name.clone(),
             urdf: "robot.urdf".into(),
+            frames: Some(PlanFrames::of(robot)),
             joint_names: robot.arm.chain.joints.iter().map(|j| j.name.clone()).collect(),
             mount: robot.mount.into(),
             tool: robot.tool.into(),

@@ -44,7 +44,9 @@ pub mod file;
 pub mod method;
 
 pub use config::{PlanConfig, Stage};
-pub use file::{MethodFigures, Metrics, MotionMetrics, Plan, PlanRobot, PlanTarget, Robustness, Timing};
+pub use file::{
+    MethodFigures, Metrics, MotionMetrics, Plan, PlanFrames, PlanRobot, PlanTarget, Robustness, Timing,
+};
 pub use method::{CoverPlacement, Placement, PlacementMethod};
 
 /// Length of the paper's drill bit, m (the part that may touch the workpiece at a target).

@@ -142,7 +142,9 @@ fn shape_outline(shape: &Shape, at: &Iso3, view: View) -> Outline {
                 })
                 .collect(),
         ),
-        ShapeKind::ConvexHull { points } => poly(points.iter().map(|p| pose.transform_point(*p)).collect()),
+        ShapeKind::ConvexHull { points, .. } => {
+            poly(points.iter().map(|p| pose.transform_point(*p)).collect())
+        }
     }
 }
 
@@ -372,7 +374,11 @@ mod tests {
             shape(0, 0.0, ShapeKind::Cuboid { half_extents_m: h }),
             shape(1, 0.0, ShapeKind::Cylinder { radius_m: 0.05, half_length_m: 0.1 }),
             shape(2, 0.1, ShapeKind::Sphere { radius_m: 0.06 }),
-            shape(3, 0.0, ShapeKind::ConvexHull { points: box_corners(&Iso3::IDENTITY, DVec3::ZERO, h) }),
+            shape(
+                3,
+                0.0,
+                ShapeKind::ConvexHull { points: box_corners(&Iso3::IDENTITY, DVec3::ZERO, h), mesh: None },
+            ),
         ];
         robot.geometry = RobotGeometry { links: links.clone(), ..robot.geometry.clone() };
         let base = BasePose::new(0.0, 0.0, 0.0);

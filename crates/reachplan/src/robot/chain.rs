@@ -259,16 +259,24 @@ impl SerialChain {
     /// limits (the velocity from `velocity`, else the joint's own, else none), and the tip
     /// link. Reading it back gives the same forward kinematics.
     pub fn to_urdf(&self, robot_name: &str, velocity: Option<&Joints>) -> String {
-        let f = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
         let mut s = format!(
             "<?xml version=\"1.0\"?>\n<!-- written by reachplan: kinematic chain only -->\n<robot name=\"{}\">\n",
             xml_escape(robot_name)
         );
-        let links = self.urdf_link_names();
-        let link = |i: usize| links[i].clone();
-        for name in &links {
+        for name in &self.urdf_link_names() {
             s += &format!("  <link name=\"{}\"/>\n", xml_escape(name));
         }
+        s += &self.urdf_joints(velocity);
+        s + "</robot>\n"
+    }
+
+    /// The `<joint>` elements of [`SerialChain::to_urdf`]: the revolute joints, then the fixed
+    /// `tip` joint, between the links of [`SerialChain::urdf_link_names`].
+    pub fn urdf_joints(&self, velocity: Option<&Joints>) -> String {
+        let f = |v: [f64; 3]| format!("{} {} {}", v[0], v[1], v[2]);
+        let links = self.urdf_link_names();
+        let link = |i: usize| links[i].clone();
+        let mut s = String::new();
         for (i, j) in self.joints.iter().enumerate() {
             s += &format!(
                 "  <joint name=\"{}\" type=\"revolute\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
@@ -285,18 +293,18 @@ impl SerialChain {
                 velocity.map(|v| v[i]).or(j.velocity).map_or(String::new(), |v| format!(" velocity=\"{v}\""))
             );
         }
-        s += &format!(
+        s + &format!(
             "  <joint name=\"tip\" type=\"fixed\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    \
-             <origin xyz=\"{}\" rpy=\"{}\"/>\n  </joint>\n</robot>\n",
+             <origin xyz=\"{}\" rpy=\"{}\"/>\n  </joint>\n",
             xml_escape(&link(self.joints.len())),
             xml_escape(&self.tip_link),
             f(self.tip.xyz()),
             f(self.tip.rpy())
-        );
-        s
+        )
     }
 }
 
-fn xml_escape(s: &str) -> String {
+/// `s` with XML's special characters escaped (for attribute values).
+pub fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }

@@ -742,6 +742,7 @@ impl GeometrySpec {
 /// A URDF's collision elements as shapes on the arm's frames, and the names of frames 0..=n (the
 /// link at each frame's origin: the chain's root link, then each joint's child link).
 fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, Vec<String>) {
+    use super::MeshRef;
     use super::urdf::UrdfGeometry;
     let shapes = model
         .collisions
@@ -756,7 +757,15 @@ fn urdf_shapes(model: &UrdfModel) -> (Vec<Shape>, Vec<String>) {
                     ShapeKind::Cylinder { radius_m: *radius, half_length_m: length / 2.0 }
                 }
                 UrdfGeometry::Sphere { radius } => ShapeKind::Sphere { radius_m: *radius },
-                UrdfGeometry::Mesh { hull, .. } => ShapeKind::ConvexHull { points: hull.clone() },
+                UrdfGeometry::Mesh { filename, scale, file, triangles, hull } => ShapeKind::ConvexHull {
+                    points: hull.clone(),
+                    mesh: Some(MeshRef {
+                        filename: filename.clone(),
+                        file: file.clone(),
+                        scale: *scale,
+                        triangles: triangles.clone(),
+                    }),
+                },
             },
         })
         .collect();

@@ -101,7 +101,35 @@ pub enum ShapeKind {
     ConvexHull {
         /// The points (at least four, not all in one plane).
         points: Vec<DVec3>,
+        /// The mesh file whose vertices these are (a URDF's `<mesh>`), if any: the exports
+        /// write it rather than the hull.
+        mesh: Option<MeshRef>,
     },
+}
+
+/// A mesh file a shape was read from, as the robot description names it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshRef {
+    /// The `filename` as written (`package://…`, `file://…` or a path relative to the file).
+    pub filename: String,
+    /// The file it resolved to.
+    pub file: std::path::PathBuf,
+    /// The description's `scale`.
+    pub scale: DVec3,
+    /// The mesh's triangles, scaled (what the collision model tests where a hull is too coarse).
+    pub triangles: std::sync::Arc<Vec<[DVec3; 3]>>,
+}
+
+impl MeshRef {
+    /// The URI a ROS tool resolves: `filename` when it names a scheme (`package://`,
+    /// `file://`, …), else `file://` and the resolved file's absolute path.
+    pub fn uri(&self) -> String {
+        if self.filename.contains("://") {
+            return self.filename.clone();
+        }
+        let abs = std::path::absolute(&self.file).unwrap_or_else(|_| self.file.clone());
+        format!("file://{}", abs.display())
+    }
 }
 
 /// A collision shape fixed in one of the robot's frames.
@@ -160,7 +188,7 @@ impl Shape {
             ShapeKind::Cylinder { radius_m, half_length_m } => {
                 self.pose.translation.length() + radius_m.hypot(*half_length_m)
             }
-            ShapeKind::ConvexHull { points } => points.iter().map(|v| p(*v)).fold(0.0, f64::max),
+            ShapeKind::ConvexHull { points, .. } => points.iter().map(|v| p(*v)).fold(0.0, f64::max),
         }
     }
 
@@ -200,7 +228,7 @@ impl Shape {
                 positive("radius_m", *radius_m)?;
                 positive("half_length_m", *half_length_m)?;
             }
-            ShapeKind::ConvexHull { points } => {
+            ShapeKind::ConvexHull { points, .. } => {
                 if let Some(p) = points.iter().find(|p| !p.is_finite()) {
                     return bad("points", format!("must be finite, got {p}"));
                 }
@@ -335,6 +363,57 @@ impl RobotGeometry {
             (true, true) => {}
         }
         out
+    }
+
+    /// Every shape the collision model tests, each rigid on one frame (0..=n, [`FLANGE`]): the
+    /// description's own, then the link capsules that stand in for the frames without one, a
+    /// capsule written in the frame it starts on (see [`RobotGeometry::fallback_frames`]). A
+    /// capsule from frame n − 1 to the flange is rigid on frame n − 1 when the flange's origin
+    /// lies on joint n's axis (it does not move with that joint); otherwise it is written as
+    /// two capsules, frame n − 1 to frame n and frame n to the flange, and the second tuple
+    /// element says so. The tool's shapes come last.
+    pub fn rigid_shapes(&self, chain: &SerialChain) -> (Vec<Shape>, bool) {
+        let n = chain.dof();
+        let mut out = self.links.clone();
+        let mut bent = false;
+        // The origin of frame `to` in frame `from` (`to` = from + 1, or FLANGE from n − 1 or n).
+        let origin_in = |from: usize, to: usize, q_last: f64| -> DVec3 {
+            match (from, to) {
+                (f, FLANGE) if f == n => chain.tip.translation,
+                (f, FLANGE) => {
+                    let j = &chain.joints[f];
+                    let turn = Iso3::from_rotation(glam::DQuat::from_axis_angle(j.axis, q_last));
+                    (j.origin * turn).transform_point(chain.tip.translation)
+                }
+                (f, _) => chain.joints[f].origin.translation,
+            }
+        };
+        for (f, fallback) in self.fallback_frames(n).iter().enumerate() {
+            let Some((k, (from, to))) = *fallback else { continue };
+            let r = self.link_radii_m[k];
+            let name = if self.frame_names.is_empty() {
+                LINK_NAMES.get(f).copied().unwrap_or(LINK_NAMES[5]).to_string()
+            } else {
+                self.frame_name(f).to_string()
+            };
+            let capsule = |frame: usize, b: DVec3| Shape {
+                name: name.clone(),
+                frame,
+                pose: Iso3::IDENTITY,
+                kind: ShapeKind::Capsule { a: DVec3::ZERO, b, radius_m: r },
+            };
+            let b = origin_in(from, to, 0.0);
+            let rigid = to != FLANGE || from == n || origin_in(from, to, 1.0).distance(b) < 1e-9;
+            if rigid {
+                out.push(capsule(from, b));
+            } else {
+                bent = true;
+                out.push(capsule(from, chain.joints[from].origin.translation));
+                out.push(capsule(n, chain.tip.translation));
+            }
+        }
+        out.extend(self.tool.iter().cloned());
+        (out, bent)
     }
 
     /// The documented default for a robot whose description gives no geometry: the link radii of

@@ -29,6 +29,7 @@
 pub mod base;
 pub mod chain;
 pub mod description;
+pub mod frames;
 pub mod geometry;
 pub mod home;
 pub mod numeric;
@@ -47,7 +48,7 @@ use std::f64::consts::{PI, TAU};
 
 pub use base::{BaseLimits, BasePose, BaseTolerance, Footprint, MobileBase};
 pub use chain::{Joint, Joints, LinkFrames, MAX_JOINTS, SerialChain};
-pub use geometry::{RobotGeometry, Shape, ShapeKind};
+pub use geometry::{MeshRef, RobotGeometry, Shape, ShapeKind};
 pub use home::{HomeOverride, HomeSource, HomeSources};
 pub use numeric::NumericIk;
 pub use opw::{OpwIk, OpwParams};

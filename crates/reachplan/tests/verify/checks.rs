@@ -46,6 +46,9 @@ pub enum Check {
     VisitPose,
     /// A minimum clearance reported below its margin (amount: m below).
     Clearance,
+    /// A body of the robot closer to the scene, the base or another body than the plan's
+    /// margins allow (check 5, [`super::bodies`]; amount: m below the bound).
+    Bodies,
 }
 
 /// One violation.

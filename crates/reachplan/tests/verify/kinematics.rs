@@ -36,11 +36,11 @@ pub struct Chain {
     pub tip: DAffine3,
 }
 
-fn child_el<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+pub fn child_el<'a, 'i>(n: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
     n.children().find(|c| c.has_tag_name(tag))
 }
 
-fn triple(s: Option<&str>, default: [f64; 3]) -> Result<[f64; 3], String> {
+pub fn triple(s: Option<&str>, default: [f64; 3]) -> Result<[f64; 3], String> {
     let Some(s) = s else { return Ok(default) };
     let v: Vec<f64> =
         s.split_whitespace().map(str::parse).collect::<Result<_, _>>().map_err(|e| format!("`{s}`: {e}"))?;
@@ -52,6 +52,11 @@ impl Chain {
     /// Revolute and continuous joints move; fixed joints fold into the next frame; any other
     /// joint type on the path is an error.
     pub fn from_urdf(text: &str, tip: Option<&str>) -> Result<Self, String> {
+        Self::between(text, None, tip)
+    }
+
+    /// [`Chain::from_urdf`] from link `root` (the URDF's root when `None`) to link `tip`.
+    pub fn between(text: &str, root: Option<&str>, tip: Option<&str>) -> Result<Self, String> {
         let doc = roxmltree::Document::parse(text).map_err(|e| e.to_string())?;
         struct J<'a> {
             name: &'a str,
@@ -121,7 +126,7 @@ impl Chain {
         // Walk from the tip up to the root, then fold from the root down.
         let mut path = Vec::new();
         let mut link = tip.as_str();
-        while let Some(j) = joints.iter().find(|j| j.child == link) {
+        while let Some(j) = joints.iter().find(|j| j.child == link && Some(link) != root) {
             if path.len() > joints.len() {
                 return Err("the joints form a loop".into());
             }
@@ -130,6 +135,9 @@ impl Chain {
         }
         if path.is_empty() {
             return Err(format!("no joint leads to link `{tip}`"));
+        }
+        if let Some(r) = root.filter(|r| *r != link) {
+            return Err(format!("link `{tip}` is not below link `{r}`"));
         }
         let mut out = Chain { joints: Vec::new(), tip: DAffine3::IDENTITY };
         let mut pending = DAffine3::IDENTITY;
@@ -199,11 +207,13 @@ pub fn numbers(v: &Value) -> Option<Vec<f64>> {
 
 impl PlanRobot {
     /// The robot of `plan` (its `robot.mount` and `robot.tool`) with the arm read from `urdf`, the
-    /// text of the file `plan.robot.urdf` names (the chain ends at the URDF's only leaf link).
+    /// text of the file `plan.robot.urdf` names: the chain from `robot.frames.root` to
+    /// `robot.frames.tip` (plans before the frames: from the URDF's root to its only leaf link).
     pub fn from_plan(plan: &Value, urdf: &str) -> Result<Self, String> {
         let r = &plan["robot"];
+        let frame = |k: &str| r["frames"][k].as_str();
         Ok(Self {
-            chain: Chain::from_urdf(urdf, None)?,
+            chain: Chain::between(urdf, frame("root"), frame("tip"))?,
             mount: frame_of(&r["mount"])?,
             tool: frame_of(&r["tool"])?,
         })

@@ -17,6 +17,10 @@
 //!   targets, front = against the approach direction; past the sheet's edges is outside).
 //! - [`checks`]: the four checks, each a function returning its [`checks::Violation`]s with the
 //!   sample, time and amount, and [`checks::verify`] running them all.
+//! - [`bodies`]: check 5, every collision element of `robot.urdf` (meshes read from their STL
+//!   files as triangles) against the scene, the base and each other, by the margins the plan
+//!   records; `meshed` runs it on a robot of meshes written as a ROS package and on the public
+//!   robot packages of `$REACHPLAN_ROBOT_PACKAGES`.
 //!
 //! **Assumptions** (the plan format as of issue #16): `trajectory[i] = {t, base: [x, y, yaw],
 //! joints, visit?, phase?}`, linear in joints and base between samples (the sub-step checks
@@ -42,9 +46,11 @@
 //! sheet the tests build, whose chords lie up to ≈ 0.2 mm inside the curved panel) the tip goes
 //! up to 103 mm behind the sheet (move 228 → 229), deeper than 5 mm in 4 moves.
 
+pub mod bodies;
 pub mod checks;
 pub mod kinematics;
 pub mod mesh;
+mod meshed;
 
 use std::sync::OnceLock;
 
@@ -65,15 +71,18 @@ const SUBSTEPS: usize = 4;
 
 /// The URDF text the CLI writes next to `plan.json` as `robot.urdf`.
 fn urdf_of(robot: &Robot) -> String {
-    robot.arm.chain.to_urdf(&robot.arm.name, robot.arm.velocity_limits.as_ref())
+    reachplan::export::urdf::robot_urdf(robot)
 }
 
 /// A planned task as the verifier sees it: plan JSON, URDF text, workpiece arrays.
+#[derive(Clone)]
 struct Planned {
     plan: Value,
     urdf: String,
     vertices: Vec<DVec3>,
     triangles: Vec<[u32; 3]>,
+    /// The scene's obstacle boxes (name, min, max).
+    boxes: Vec<(String, DVec3, DVec3)>,
 }
 
 impl Planned {
@@ -93,7 +102,18 @@ impl Planned {
             reachplan::plan::run(robot, task, config, &reachplan::plan::CoverPlacement, &|_, _, _| {})
                 .expect("the task plans");
         let plan = serde_json::to_value(&outcome.plan).unwrap();
-        Self { plan, urdf: urdf_of(robot), vertices, triangles }
+        let boxes = task.scene.obstacles.iter().map(|o| (o.name.clone(), o.min, o.max)).collect();
+        Self { plan, urdf: urdf_of(robot), vertices, triangles, boxes }
+    }
+
+    /// Check 5 on `plan` with the bodies of this plan's `robot.urdf` (meshes on `packages`).
+    fn bodies(&self, plan: &Value, packages: &[std::path::PathBuf]) -> bodies::BodyReport {
+        let (base, root) = bodies::frames(plan).unwrap();
+        let b = bodies::Bodies::from_urdf(&self.urdf, &base, &root, packages, None).unwrap();
+        let scene = bodies::SceneShapes::new(&self.boxes, Some((&self.vertices, &self.triangles)));
+        let mut report = bodies::check_bodies(plan, &b, &scene, SUBSTEPS);
+        report.closest = (0..3).map(|k| report.at_samples.pair(k, &b, &scene)).collect();
+        report
     }
 
     fn robot(&self) -> PlanRobot {
@@ -200,7 +220,26 @@ fn rate_ratios(plan: &Value) -> (f64, f64) {
 }
 
 fn assert_clean(name: &str, p: &Planned) {
-    let v = p.verify(&p.plan);
+    assert_clean_with(name, p, &[]);
+}
+
+/// Checks 1–5 find nothing (check 5 with the meshes of `packages`).
+fn assert_clean_with(name: &str, p: &Planned, packages: &[std::path::PathBuf]) {
+    let bodies = p.bodies(&p.plan, packages);
+    let c =
+        |x: bodies::Clearances| format!("scene {:.4}, base {:.4}, self {:.4} m", x.scene, x.base, x.robot);
+    eprintln!(
+        "{name}: check 5: {} violations; clearances at the samples {} ({}), between them {} (the plan: {} / {}); {} pairs touching at the home",
+        bodies.violations.len(),
+        c(bodies.at_samples),
+        bodies.closest.join("; "),
+        c(bodies.between),
+        p.plan["metrics"]["min_clearance"],
+        p.plan["metrics"]["min_clearance_between_samples"],
+        bodies.touching_at_home
+    );
+    let mut v = p.verify(&p.plan);
+    v.extend(bodies.violations);
     let (rv, ra) = rate_ratios(&p.plan);
     let r = format!(
         "{name}: {} violations ({} samples); largest joint velocity {:.6} and acceleration {:.6} of the limits\n{}{}",

@@ -93,6 +93,7 @@ impl CollisionModel {
             self_adjust: 0.5 * params.self_margin_m - margin,
             robot_radius_m,
             self_pairs: Vec::new(),
+            exact_pairs: Vec::new(),
             base_pairs: Vec::new(),
             matrix: Vec::new(),
             floor_exempt: Vec::new(),
@@ -154,6 +155,7 @@ fn capsule(
         group,
         moved_by: 0,
         reach: [0.0; MAX_JOINTS],
+        exact: None,
     }
 }
 
@@ -205,10 +207,12 @@ fn own_shape(
         Some(abr) => capsule(body, s.name.clone(), [frame, frame], abr, group, margin),
         None => {
             // A hull of many vertices is tested as a simpler one grown to hold it.
+            let original = s;
             let (simple, grow) = simplified(s);
             let s = simple.as_ref().unwrap_or(s);
             let (pose, shape) = convex_shape(s, margin + grow)?;
             let (_, self_shape) = convex_shape(s, 0.5 * params.self_margin_m + grow)?;
+            let exact = mesh_shape(original);
             let (a, b, r) = enclosing_capsule(&s.kind);
             let inner = inner_capsule(&s.kind).map(|(a, b, r)| (a, b, r + grow));
             RobotShape {
@@ -222,9 +226,30 @@ fn own_shape(
                 group,
                 moved_by: 0,
                 reach: [0.0; MAX_JOINTS],
+                exact,
             }
         }
     })
+}
+
+/// The triangles of the mesh a hull was read from, as a parry mesh in the hull's coordinates.
+fn mesh_shape(s: &Shape) -> Option<SharedShape> {
+    let ShapeKind::ConvexHull { mesh: Some(m), .. } = &s.kind else { return None };
+    let mut index = std::collections::HashMap::new();
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    for t in m.triangles.iter() {
+        let ids = t.map(|p| {
+            *index.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_insert_with(|| {
+                vertices.push(p);
+                (vertices.len() - 1) as u32
+            })
+        });
+        if ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2] {
+            triangles.push(ids);
+        }
+    }
+    SharedShape::trimesh(vertices, triangles).ok()
 }
 
 /// Hull vertices up to which a hull is tested as it is ([`simplified`]).
@@ -247,7 +272,7 @@ const HULL_VERTICES_MAX: usize = 200;
 fn simplified(s: &Shape) -> (Option<Shape>, f64) {
     use parry3d_f64::query::PointQuery;
     use parry3d_f64::shape::ConvexPolyhedron;
-    let ShapeKind::ConvexHull { points } = &s.kind else { return (None, 0.0) };
+    let ShapeKind::ConvexHull { points, .. } = &s.kind else { return (None, 0.0) };
     if points.len() <= HULL_VERTICES {
         return (None, 0.0);
     }
@@ -272,7 +297,7 @@ fn simplified(s: &Shape) -> (Option<Shape>, f64) {
         out.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let worst = out.first().map_or(0.0, |w| w.0);
         if worst <= HULL_TOLERANCE_M || chosen.len() >= HULL_VERTICES_MAX {
-            let kind = ShapeKind::ConvexHull { points: vertices };
+            let kind = ShapeKind::ConvexHull { points: vertices, mesh: None };
             return (Some(Shape { kind, ..s.clone() }), worst);
         }
         chosen.extend(out.iter().take(8).map(|&(_, k)| k));
@@ -298,7 +323,7 @@ fn convex_shape(s: &Shape, margin: f64) -> Result<(Iso3, SharedShape)> {
                 c,
             ));
         }
-        ShapeKind::ConvexHull { points } => {
+        ShapeKind::ConvexHull { points, .. } => {
             let hull = if margin > 0.0 {
                 SharedShape::round_convex_hull(points, margin)
             } else {
@@ -445,11 +470,11 @@ mod tests {
         let hull = ConvexPolyhedron::from_convex_hull(&points).unwrap();
         let original = hull.points().to_vec();
         let shape = Shape {
-            kind: ShapeKind::ConvexHull { points: original.clone() },
+            kind: ShapeKind::ConvexHull { points: original.clone(), mesh: None },
             ..Shape::tool_capsule("x", DVec3::ZERO, DVec3::Z, 0.01)
         };
         let (simple, grow) = simplified(&shape);
-        let Some(Shape { kind: ShapeKind::ConvexHull { points: kept }, .. }) = simple else {
+        let Some(Shape { kind: ShapeKind::ConvexHull { points: kept, .. }, .. }) = simple else {
             panic!("a hull of {} vertices is simplified", original.len())
         };
         assert!(kept.len() < original.len() / 2, "{} of {}", kept.len(), original.len());
@@ -458,8 +483,10 @@ mod tests {
         let small = ConvexPolyhedron::from_convex_hull(&kept).unwrap();
         let worst = original.iter().map(|p| small.distance_to_local_point(*p, true)).fold(0.0, f64::max);
         assert!(worst <= grow + 1e-12 && worst > 0.0, "{worst} vs {grow}");
-        let few =
-            Shape { kind: ShapeKind::ConvexHull { points: original[..HULL_VERTICES].to_vec() }, ..shape };
+        let few = Shape {
+            kind: ShapeKind::ConvexHull { points: original[..HULL_VERTICES].to_vec(), mesh: None },
+            ..shape
+        };
         assert_eq!(simplified(&few), (None, 0.0));
     }
 }

@@ -4,7 +4,7 @@
 use glam::DVec3;
 use parry3d_f64::math::Pose;
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape as ParryShape, SharedShape};
 use serde::{Deserialize, Serialize};
 
 use super::shapes::{Aabb, Geom, Placed, segment_distance};
@@ -131,6 +131,12 @@ impl CollisionModel {
             let (i, j) = (i as usize, j as usize);
             if local[i].aabb.grown(cap).overlaps(&local[j].aabb) {
                 out.self_m = out.self_m.min(self.pair_distance(i, j, &local[i], &local[j]));
+            }
+        }
+        for &(i, j) in &self.exact_pairs {
+            let (i, j) = (i as usize, j as usize);
+            if local[i].aabb.grown(cap).overlaps(&local[j].aabb) {
+                out.self_m = out.self_m.min(self.exact_pair_distance(i, j, &local[i], &local[j]));
             }
         }
         if let Some((c, h)) = self.base_box {
@@ -287,6 +293,24 @@ impl CollisionModel {
             }
         };
         d.max(0.0)
+    }
+
+    /// The distance between robot shapes `i` and `j` (placed in one frame), without margins, on
+    /// the mesh of either that has one ([`RobotShape::exact`](super::shapes::RobotShape)), capped
+    /// at [`CLEARANCE_CAP_M`]. A mesh is its surface: a shape wholly inside it is not seen.
+    pub(super) fn exact_pair_distance(&self, i: usize, j: usize, p: &Placed, q: &Placed) -> f64 {
+        let hs = 0.5 * self.params.self_margin_m;
+        let part = |k: usize, pl: &Placed| -> (Pose, SharedShape, f64) {
+            match (&self.shapes[k].exact, &self.shapes[k].geom) {
+                (Some(mesh), _) => (pl.pose(), mesh.clone(), 0.0),
+                (None, Geom::Capsule) => {
+                    (Pose::IDENTITY, SharedShape::capsule(pl.a, pl.b, self.raw_radius(pl)), 0.0)
+                }
+                (None, Geom::Convex { self_shape, .. }) => (pl.pose(), self_shape.clone(), hs),
+            }
+        };
+        let ((pa, sa, ga), (pb, sb, gb)) = (part(i, p), part(j, q));
+        (capped_distance(&pa, sa.as_ref(), &pb, sb.as_ref()) - ga - gb).max(0.0)
     }
 
     /// The distance between robot shapes `i` and `j` (placed in one frame), without margins.

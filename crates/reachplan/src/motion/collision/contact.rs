@@ -230,6 +230,17 @@ impl CollisionModel {
                 return Some(Contact { a: self.shapes[i].body, b: self.shapes[j].body });
             }
         }
+        // Pairs tested on a mesh: the hulls first (they hold the meshes), then the triangles.
+        for &(i, j) in &self.exact_pairs {
+            let (i, j) = (i as usize, j as usize);
+            let g = 0.5 * SELF_SLACK_M + slack;
+            if local[i].aabb.grown(g).overlaps(&local[j].aabb.grown(g))
+                && self.pair_touches(i, j, &local[i], &local[j])
+                && self.exact_pair_distance(i, j, &local[i], &local[j]) < self.params.self_margin_m
+            {
+                return Some(Contact { a: self.shapes[i].body, b: self.shapes[j].body });
+            }
+        }
         None
     }
 

@@ -39,7 +39,11 @@
 //!   `k + 1`; the tool rides with frame 6; the base is the neighbour of frame 0 only), when the
 //!   pair overlaps in every one of [`SELF_PAIR_SAMPLES`] seeded random configurations within the
 //!   limits ([`PairRule::AlwaysTouching`]), or when it overlaps at the zero configuration
-//!   ([`PairRule::TouchingAtZero`]: touching by construction). Unlike MoveIt, a pair that
+//!   ([`PairRule::TouchingAtZero`]: touching by construction) — except a tool shape against an
+//!   arm shape read from a mesh, whose hull fills the mesh's hollows: such a pair is checked on
+//!   the mesh's triangles ([`PairRule::CheckedOnMesh`]; with the paper's drill on a Stäubli
+//!   RX160, its housing overlapped link 4's hull at zero and, left out, went 38.9 mm into link 4's
+//!   mesh in the plan, by Pinocchio + Coal and by the tests' own verifier). Unlike MoveIt, a pair that
 //!   touched in *none* of the samples is still checked ([`PairRule::CheckedNeverSeen`]): a
 //!   random sample rarely lands near a joint limit, where such a pair may meet, and a far pair
 //!   costs only its bounding-box test. Shapes that reach below the floor at the zero
@@ -266,6 +270,8 @@ pub struct CollisionModel {
     /// The farthest any robot point can be from the base frame's origin, m.
     robot_radius_m: f64,
     self_pairs: Vec<(u8, u8)>,
+    /// Pairs checked on a mesh's own triangles ([`PairRule::CheckedOnMesh`]).
+    exact_pairs: Vec<(u8, u8)>,
     /// Shapes checked against the base box.
     base_pairs: Vec<u8>,
     /// The whole matrix, checked or not.

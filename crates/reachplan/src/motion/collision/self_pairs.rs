@@ -23,6 +23,11 @@ pub enum PairRule {
     TouchingAtZero,
     /// Not checked: they overlapped in every one of the samples.
     AlwaysTouching,
+    /// Checked on the mesh's own triangles: a tool shape and an arm shape read from a mesh
+    /// whose hulls overlap at zero or in every sample (a hull fills the mesh's hollows: too
+    /// coarse a test to leave such a pair out on), the hull test first, the mesh where the hulls
+    /// overlap. Touching at zero on the mesh too, the tool is in the arm's way there: checked.
+    CheckedOnMesh,
 }
 
 /// One robot–robot pair of the self-collision matrix.
@@ -100,7 +105,14 @@ impl CollisionModel {
         {
             m.touching_samples = c;
             m.touching_at_zero = at_zero;
-            m.rule = if c as usize == SELF_PAIR_SAMPLES {
+            // A tool shape against a link read from a mesh: the hull fills the mesh's hollows,
+            // so a hull touching at zero (or always) says nothing; the mesh decides.
+            let tool = matches!(m.a, Body::Tool(_)) || matches!(m.b, Body::Tool(_));
+            let on_mesh = j < n && (self.shapes[i].exact.is_some() || self.shapes[j].exact.is_some());
+            let always = c as usize == SELF_PAIR_SAMPLES;
+            m.rule = if tool && on_mesh && (always || at_zero) {
+                PairRule::CheckedOnMesh
+            } else if always {
                 PairRule::AlwaysTouching
             } else if at_zero {
                 PairRule::TouchingAtZero
@@ -109,7 +121,9 @@ impl CollisionModel {
             } else {
                 PairRule::Checked
             };
-            if matches!(m.rule, PairRule::Checked | PairRule::CheckedNeverSeen) {
+            if m.rule == PairRule::CheckedOnMesh {
+                self.exact_pairs.push((i as u8, j as u8));
+            } else if matches!(m.rule, PairRule::Checked | PairRule::CheckedNeverSeen) {
                 if j == n {
                     self.base_pairs.push(i as u8);
                 } else {
@@ -140,6 +154,7 @@ impl CollisionModel {
         let mut v: Vec<(Body, Body)> = self
             .self_pairs
             .iter()
+            .chain(&self.exact_pairs)
             .map(|&(i, j)| (self.shapes[i as usize].body, self.shapes[j as usize].body))
             .collect();
         v.extend(self.base_pairs.iter().map(|&i| (self.shapes[i as usize].body, Body::Base)));

@@ -97,6 +97,9 @@ pub(super) struct RobotShape {
     pub(super) moved_by: usize,
     /// `R_j` of the module doc (largest over the shape's points), joint j < moved_by.
     pub(super) reach: [f64; MAX_JOINTS],
+    /// A hull read from a mesh: the mesh's triangles at the convex shape's pose, for the pairs
+    /// whose hulls are too coarse to test (see `self_pairs`).
+    pub(super) exact: Option<SharedShape>,
 }
 
 /// One shape placed in the base or world frame: a capsule's ends and radius (for a convex
@@ -196,7 +199,7 @@ pub(super) fn enclosing_capsule(kind: &ShapeKind) -> (DVec3, DVec3, f64) {
                 (a, b, radius_m.hypot(*half_length_m))
             }
         }
-        ShapeKind::ConvexHull { points } => {
+        ShapeKind::ConvexHull { points, .. } => {
             let lo = points.iter().fold(DVec3::splat(f64::INFINITY), |m, p| m.min(*p));
             let hi = points.iter().fold(DVec3::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
             let (a, b) = along(0.5 * (lo + hi), 0.5 * (hi - lo));
@@ -245,7 +248,7 @@ pub(super) fn inner_capsule(kind: &ShapeKind) -> Option<(DVec3, DVec3, f64)> {
         // Along its axis (the enclosing segment runs along z when the cylinder is long): every
         // rim point is `hypot(radius, s)` from the nearer end of the shortened segment.
         ShapeKind::Cylinder { radius_m, half_length_m } if half_length_m >= radius_m => radius_m.hypot(s),
-        ShapeKind::ConvexHull { points } => farthest(points),
+        ShapeKind::ConvexHull { points, .. } => farthest(points),
         _ => return None,
     };
     Some((ia, ib, radius))

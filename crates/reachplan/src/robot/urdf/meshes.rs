@@ -234,7 +234,8 @@ impl<'input> Reader<'_, 'input> {
                 ));
             }
         };
-        Ok(UrdfGeometry::Mesh { file: path, hull })
+        let triangles = std::sync::Arc::new(tris.iter().map(|t| t.map(|p| p * scale)).collect());
+        Ok(UrdfGeometry::Mesh { filename: filename.to_string(), scale, file: path, triangles, hull })
     }
 
     /// The file a mesh `filename` names.

@@ -129,8 +129,14 @@ pub enum UrdfGeometry {
     },
     /// A mesh, as the convex hull of its vertices (scaled by the URDF's `scale`).
     Mesh {
+        /// The `filename` attribute as written.
+        filename: String,
+        /// The `scale` attribute (ones when absent).
+        scale: DVec3,
         /// The mesh file it was read from.
         file: PathBuf,
+        /// Its triangles, scaled.
+        triangles: std::sync::Arc<Vec<[DVec3; 3]>>,
         /// The hull's vertices.
         hull: Vec<DVec3>,
     },
