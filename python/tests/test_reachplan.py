@@ -110,21 +110,37 @@ def test_trajectory_yaml_reads_in_pyyaml_with_every_sample(wing):
         assert np.max(np.abs(np.array(q) - row[4:])) <= 1e-9
 
 
-def test_plan_mcap_reads_in_the_mcap_package_with_every_sample(wing):
+def test_plan_mcap_is_a_ros2_bag_that_rosbags_reads_with_every_sample(wing):
+    """rosbags (the pure-Python reader of ROS 2 bags) reads plan.mcap as a bag: profile ros2, CDR
+    messages it decodes with its own ROS 2 Humble type definitions."""
     mcap_reader = pytest.importorskip("mcap.reader", reason="the mcap package is not installed (pip install mcap)")
+    pytest.importorskip("rosbags", reason="rosbags is not installed (pip install rosbags)")
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
     py, _, out = wing
+    path = out / "py" / "plan.mcap"
+    with open(path, "rb") as f:
+        reader = mcap_reader.make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        for schema, channel, _ in reader.iter_messages():
+            assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
     topics = {}
-    with open(out / "py" / "plan.mcap", "rb") as f:
-        for schema, channel, message in mcap_reader.make_reader(f).iter_messages():
-            assert schema.encoding == "jsonschema" and channel.message_encoding == "json"
-            topics.setdefault(channel.topic, []).append((message.log_time, json.loads(message.data)))
+    with AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as bag:
+        for connection, t, raw in bag.messages():
+            topics.setdefault(connection.topic, []).append((t, bag.deserialize(raw, connection.msgtype)))
     states = topics["/joint_states"]
     assert len(states) == len(py.trajectory)
     for (ns, msg), row in zip(states, py.trajectory):
         assert abs(ns * 1e-9 - row[0]) <= 1e-9
-        assert np.max(np.abs(np.array(msg["position"]) - row[4:])) <= 1e-9
-    assert states[0][1]["name"] == reachplan.Robot.preset("vs087-ridgeback-drill").joint_names
-    assert len(topics["/tf"]) > 1000 and len(topics["/markers"]) == 1 and "/robot_description" in topics
+        assert np.max(np.abs(np.array(msg.position) - row[4:])) <= 1e-9
+    assert list(states[0][1].name) == reachplan.Robot.preset("vs087-ridgeback-drill").joint_names
+    assert len(topics["/tf"]) > 1000 and len(topics["/markers"]) == 1
+    assert "<collision" in topics["/robot_description"][0][1].data
+    # The plan's segments: as many trajectories as base paths, every sample in one of them.
+    trajectories, paths = topics["/joint_trajectory"], topics["/base_path"]
+    assert len(trajectories) == len(paths) > 1
+    assert sum(len(m.points) for _, m in trajectories) >= len(py.trajectory)
 
 
 def test_bad_input_raises_the_clis_message(tmp_path):

@@ -153,6 +153,11 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
     }
 }
 
+/// The messages of an MCAP file.
+fn bytes_count(bytes: &[u8]) -> u64 {
+    mcap::MessageStream::new(bytes).unwrap().count() as u64
+}
+
 #[test]
 fn plan_mcap_replays_every_sample_and_its_transforms_put_the_tool_where_fk_does() {
     let (outcome, task, files) = planned();
@@ -161,15 +166,31 @@ fn plan_mcap_replays_every_sample_and_its_transforms_put_the_tool_where_fk_does(
     let robot = common::drill_robot();
     let bytes = file(files, "plan.mcap");
     let mut by_topic: BTreeMap<String, Vec<(u64, serde_json::Value)>> = BTreeMap::new();
+    let summary = mcap::Summary::read(bytes).unwrap().expect("a summary");
+    assert_eq!(summary.stats.as_ref().map(|s| s.message_count), Some(bytes_count(bytes)));
     for m in mcap::MessageStream::new(bytes).unwrap() {
         let m = m.unwrap();
-        assert_eq!(m.channel.message_encoding, "json");
+        assert_eq!(m.channel.message_encoding, "cdr");
         let schema = m.channel.schema.as_ref().expect("every channel has a schema");
-        assert_eq!(schema.encoding, "jsonschema");
-        let _: serde_json::Value = serde_json::from_slice(&schema.data).expect("a JSON schema");
+        assert_eq!(schema.encoding, "ros2msg");
+        let text = std::str::from_utf8(&schema.data).unwrap();
+        assert_eq!(text, export::cdr::schema_text(&schema.name).unwrap());
         assert_eq!(m.log_time, m.publish_time);
-        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let v = export::cdr::decode(&schema.name, &m.data).unwrap();
+        // What decodes encodes to the same bytes.
+        assert_eq!(export::cdr::encode(&schema.name, &v).unwrap(), &m.data[..]);
         by_topic.entry(m.channel.topic.clone()).or_default().push((m.log_time, v));
+    }
+    // A ROS 2 bag: the header's profile.
+    assert_eq!(bytes[8], 0x01, "the header record first");
+    let profile_len = u32::from_le_bytes(bytes[17..21].try_into().unwrap()) as usize;
+    assert_eq!(&bytes[21..21 + profile_len], b"ros2");
+    // The plan's own segments, as trajectory.yaml cuts them.
+    let segments = export::ros::segments(plan);
+    assert_eq!(by_topic["/joint_trajectory"].len(), segments.len());
+    assert_eq!(by_topic["/base_path"].len(), segments.len());
+    for ((_, jt), seg) in by_topic["/joint_trajectory"].iter().zip(&segments) {
+        assert_eq!(jt["points"].as_array().unwrap().len(), seg.last - seg.first + 1);
     }
     // Joint states: one per sample, same time and joints.
     let states = &by_topic["/joint_states"];

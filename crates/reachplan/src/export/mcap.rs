@@ -1,17 +1,20 @@
-//! `plan.mcap`: the plan as an MCAP recording, JSON-encoded with JSON schemas, for Foxglove (or
-//! any MCAP reader) next to the robot's URDF.
+//! `plan.mcap`: the plan as a ROS 2 bag — an MCAP file of profile `ros2`, CDR messages with
+//! `ros2msg` schemas ([`cdr`](super::cdr)), as `ros2 bag record` writes one — for `ros2 bag
+//! play`, RViz, Foxglove or any MCAP reader (rosbags reads it).
 //!
-//! | topic | schema | when |
+//! | topic | type | when |
 //! |---|---|---|
-//! | `/robot_description` | `std_msgs/msg/String` | once, at 0: `robot.urdf` |
+//! | `/robot_description` | `std_msgs/msg/String` | once, at 0: `robot.urdf` (with the robot's geometry) |
 //! | `/tf_static` | `tf2_msgs/msg/TFMessage` | once: base → arm root (the mount), arm tip → `tool_tip` |
 //! | `/markers` | `visualization_msgs/msg/MarkerArray` | once: each target (an arrow from its pre-pose, coloured by cluster), each base pose's footprint, the obstacles, the workpiece |
 //! | `/joint_states` | `sensor_msgs/msg/JointState` | every trajectory sample: positions and velocities |
 //! | `/tf` | `tf2_msgs/msg/TFMessage` | `map` → base and every arm link, as `robot_state_publisher` would: at the first and last sample, after every jump, and at most every [`TF_PERIOD_S`] in between |
+//! | `/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` | at each segment's start: the segment of [`ros::segments`](super::ros::segments) as `trajectory.yaml` gives it |
+//! | `/base_path` | `nav_msgs/msg/Path` | at each segment's start: the base's poses over the segment |
 //!
 //! Log and publish times are the samples' times since the plan's start in nanoseconds (rounded
-//! once); a message's `header.stamp` is the same time. Chunks are not compressed (the default
-//! build links no C compression library).
+//! once); a message's `header.stamp` is the same time. Chunks are not compressed (the `mcap`
+//! crate's LZ4 and Zstd codecs are C libraries, which the default build does not link).
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -21,6 +24,7 @@ use serde_json::{Value, json};
 
 use super::{Frames, nanoseconds, sec_nanosec};
 use crate::error::{Error, Result};
+use crate::motion::trajectory::Sample;
 use crate::plan::Plan;
 use crate::robot::{Iso3, Robot};
 use crate::task::Task;
@@ -83,58 +87,21 @@ fn cluster_rgb(c: usize) -> [f64; 3] {
     [p.0, p.1, p.2].map(|v| f64::from(v) / 255.0)
 }
 
-/// The JSON schemas, by message name.
-fn schemas() -> Vec<(&'static str, Value)> {
-    let num = json!({ "type": "number" });
-    let time = json!({ "type": "object", "properties": { "sec": { "type": "integer" }, "nanosec": { "type": "integer" } } });
-    let header =
-        json!({ "type": "object", "properties": { "stamp": time, "frame_id": { "type": "string" } } });
-    let vec3 = json!({ "type": "object", "properties": { "x": num, "y": num, "z": num } });
-    let quat = json!({ "type": "object", "properties": { "x": num, "y": num, "z": num, "w": num } });
-    let numbers = json!({ "type": "array", "items": num });
-    let strings = json!({ "type": "array", "items": { "type": "string" } });
-    let transform = json!({
-        "type": "object",
-        "properties": {
-            "header": header,
-            "child_frame_id": { "type": "string" },
-            "transform": { "type": "object", "properties": { "translation": vec3, "rotation": quat } },
-        },
-    });
-    let color = json!({ "type": "object", "properties": { "r": num, "g": num, "b": num, "a": num } });
-    let marker = json!({
-        "type": "object",
-        "properties": {
-            "header": header, "ns": { "type": "string" }, "id": { "type": "integer" },
-            "type": { "type": "integer" }, "action": { "type": "integer" },
-            "pose": { "type": "object", "properties": { "position": vec3, "orientation": quat } },
-            "scale": vec3, "color": color, "lifetime": time, "frame_locked": { "type": "boolean" },
-            "points": { "type": "array", "items": vec3 }, "colors": { "type": "array", "items": color },
-            "text": { "type": "string" }, "mesh_resource": { "type": "string" },
-            "mesh_use_embedded_materials": { "type": "boolean" },
-        },
-    });
-    let object = |props: Value| json!({ "type": "object", "properties": props });
-    vec![
-        ("std_msgs/msg/String", object(json!({ "data": { "type": "string" } }))),
-        ("tf2_msgs/msg/TFMessage", object(json!({ "transforms": { "type": "array", "items": transform } }))),
-        (
-            "sensor_msgs/msg/JointState",
-            object(
-                json!({ "header": header, "name": strings, "position": numbers, "velocity": numbers, "effort": numbers }),
-            ),
-        ),
-        (
-            "visualization_msgs/msg/MarkerArray",
-            object(json!({ "markers": { "type": "array", "items": marker } })),
-        ),
-    ]
-}
-
 struct Recorder {
     writer: ::mcap::Writer<Cursor<Vec<u8>>>,
-    channels: BTreeMap<&'static str, (u16, u32)>,
+    channels: BTreeMap<&'static str, (u16, u32, &'static str)>,
 }
+
+/// The topics and their message types.
+pub const TOPICS: [(&str, &str); 7] = [
+    ("/robot_description", "std_msgs/msg/String"),
+    ("/tf_static", "tf2_msgs/msg/TFMessage"),
+    ("/markers", "visualization_msgs/msg/MarkerArray"),
+    ("/joint_states", "sensor_msgs/msg/JointState"),
+    ("/tf", "tf2_msgs/msg/TFMessage"),
+    ("/joint_trajectory", "trajectory_msgs/msg/JointTrajectory"),
+    ("/base_path", "nav_msgs/msg/Path"),
+];
 
 fn mcap_error(e: ::mcap::McapError) -> Error {
     Error::Export { file: FILE.into(), message: e.to_string() }
@@ -142,27 +109,22 @@ fn mcap_error(e: ::mcap::McapError) -> Error {
 
 impl Recorder {
     fn new(plan: &Plan) -> Result<Self> {
-        let options = ::mcap::WriteOptions::new().compression(None);
+        let options = ::mcap::WriteOptions::new().compression(None).profile("ros2");
         let mut writer = options.create(Cursor::new(Vec::new())).map_err(mcap_error)?;
-        let ids: BTreeMap<&str, u16> = schemas()
-            .into_iter()
-            .map(|(name, schema)| {
-                let id = writer
-                    .add_schema(name, "jsonschema", schema.to_string().as_bytes())
-                    .map_err(mcap_error)?;
-                Ok((name, id))
-            })
-            .collect::<Result<_>>()?;
+        let mut ids: BTreeMap<&str, u16> = BTreeMap::new();
         let mut channels = BTreeMap::new();
-        for (topic, schema) in [
-            ("/robot_description", "std_msgs/msg/String"),
-            ("/tf_static", "tf2_msgs/msg/TFMessage"),
-            ("/markers", "visualization_msgs/msg/MarkerArray"),
-            ("/joint_states", "sensor_msgs/msg/JointState"),
-            ("/tf", "tf2_msgs/msg/TFMessage"),
-        ] {
-            let id = writer.add_channel(ids[schema], topic, "json", &BTreeMap::new()).map_err(mcap_error)?;
-            channels.insert(topic, (id, 0));
+        for (topic, schema) in TOPICS {
+            let id = match ids.get(schema) {
+                Some(id) => *id,
+                None => {
+                    let text = super::cdr::schema_text(schema)?;
+                    let id = writer.add_schema(schema, "ros2msg", text.as_bytes()).map_err(mcap_error)?;
+                    ids.insert(schema, id);
+                    id
+                }
+            };
+            let id = writer.add_channel(id, topic, "cdr", &BTreeMap::new()).map_err(mcap_error)?;
+            channels.insert(topic, (id, 0, schema));
         }
         let metadata = ::mcap::records::Metadata {
             name: "reachplan".into(),
@@ -177,7 +139,7 @@ impl Recorder {
     }
 
     fn write(&mut self, topic: &'static str, ns: u64, message: &Value) -> Result<()> {
-        let (channel_id, sequence) = self.channels.get_mut(topic).expect("every topic has a channel");
+        let (channel_id, sequence, schema) = self.channels.get_mut(topic).expect("every topic has a channel");
         let header = ::mcap::records::MessageHeader {
             channel_id: *channel_id,
             sequence: *sequence,
@@ -185,7 +147,8 @@ impl Recorder {
             publish_time: ns,
         };
         *sequence += 1;
-        self.writer.write_to_known_channel(&header, message.to_string().as_bytes()).map_err(mcap_error)
+        let bytes = super::cdr::encode(schema, message)?;
+        self.writer.write_to_known_channel(&header, &bytes).map_err(mcap_error)
     }
 
     fn finish(mut self) -> Result<Vec<u8>> {
@@ -250,6 +213,40 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot) -> Value {
     json!({ "markers": out })
 }
 
+/// A segment's `JointTrajectory` (times from its start) and the base's `Path` over it (one pose
+/// for an arm segment), as `trajectory.yaml` gives them.
+fn segment_messages(part: &[Sample], seg: &super::ros::Segment, frames: &Frames) -> (Value, Value) {
+    let t0 = nanoseconds(part[0].t);
+    let points: Vec<Value> = part
+        .iter()
+        .map(|s| {
+            json!({
+                "positions": s.joints,
+                "velocities": s.velocities,
+                "accelerations": s.accelerations,
+                "time_from_start": time(nanoseconds(s.t) - t0),
+            })
+        })
+        .collect();
+    let trajectory =
+        json!({ "header": header(t0, &frames.links[0]), "joint_names": frames.joints, "points": points });
+    let poses = if seg.kind == super::ros::SegmentKind::Arm { &part[..1] } else { part };
+    let poses: Vec<Value> = poses
+        .iter()
+        .map(|s| {
+            let q = DQuat::from_rotation_z(s.base[2]);
+            json!({
+                "header": header(nanoseconds(s.t), &frames.world),
+                "pose": {
+                    "position": point(DVec3::new(s.base[0], s.base[1], 0.0)),
+                    "orientation": { "x": q.x, "y": q.y, "z": q.z, "w": q.w },
+                },
+            })
+        })
+        .collect();
+    (trajectory, json!({ "header": header(t0, &frames.world), "poses": poses }))
+}
+
 /// `plan.mcap` for a plan with a trajectory (see the module's documentation).
 pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
     let frames = Frames::of(robot);
@@ -272,8 +269,14 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
         .as_ref()
         .map_or_else(Vec::new, |m| m.unplanned_moves.iter().map(|u| u.sample).collect());
     let mut last_tf: Option<f64> = None;
+    let segments = super::ros::segments(plan);
     for (i, s) in samples.iter().enumerate() {
         let ns = nanoseconds(s.t);
+        for seg in segments.iter().filter(|g| g.first == i) {
+            let (trajectory, path) = segment_messages(&samples[seg.first..=seg.last], seg, &frames);
+            rec.write("/joint_trajectory", ns, &trajectory)?;
+            rec.write("/base_path", ns, &path)?;
+        }
         let state = json!({
             "header": header(ns, ""),
             "name": frames.joints,

@@ -6,7 +6,8 @@
 //!   the base path as a `nav_msgs/Path`;
 //! - [`urdf`]: `robot.urdf`, the robot with its collision shapes (base, arm, tool);
 //! - [`mcap`]: `plan.mcap`, the plan as an MCAP recording (`/joint_states`, `/tf`, the targets as
-//!   markers, the robot description), JSON-encoded with JSON schemas, for Foxglove.
+//!   markers, the robot description, the trajectory segments), a ROS 2 bag (CDR, `ros2msg`
+//!   schemas: [`cdr`]).
 //!
 //! Both exports name the frames the same way ([`Frames`]): `map` (the scene), the mobile base
 //! (`base_footprint`), the arm's own links from its description, then `tool_tip`.
@@ -19,6 +20,7 @@ use crate::plan::Outcome;
 use crate::robot::Robot;
 use crate::task::Task;
 
+pub mod cdr;
 pub mod mcap;
 pub mod ros;
 pub mod urdf;
