@@ -279,8 +279,13 @@ impl Robot {
         self.notes.clone()
     }
 
-    /// The arm's kinematic chain as URDF text.
-    fn to_urdf(&self) -> String {
+    /// The arm's kinematic chain as URDF text; with `geometry=True` the whole robot as a plan's
+    /// `robot.urdf` holds it (the base, the mount, the arm, the tool, every collision shape).
+    #[pyo3(signature = (*, geometry=false))]
+    fn to_urdf(&self, geometry: bool) -> String {
+        if geometry {
+            return reachplan::export::urdf::robot_urdf(&self.inner);
+        }
         self.inner.arm.chain.to_urdf(&self.inner.arm.name, self.inner.arm.velocity_limits.as_ref())
     }
 

@@ -143,6 +143,49 @@ def test_plan_mcap_is_a_ros2_bag_that_rosbags_reads_with_every_sample(wing):
     assert sum(len(m.points) for _, m in trajectories) >= len(py.trajectory)
 
 
+def test_robot_urdf_loads_in_pinocchio_and_coal_and_agrees_with_the_plan(wing):
+    """Pinocchio + Coal (independent of reachplan) read the plan's robot.urdf with its geometry:
+    the tool tip it computes at every visit is the plan's target, and the robot's bodies clear
+    each other by the self margin at every visit (the pairs more than one joint apart, tool included)."""
+    pin = pytest.importorskip("pinocchio", reason="Pinocchio is not installed (pip install pin)")
+    _, _, out = wing
+    plan = json.loads((out / "cli" / "plan.json").read_text())
+    frames = plan["robot"]["frames"]
+    model, collision, _ = pin.buildModelsFromUrdf(str(out / "cli" / "robot.urdf"), [])
+    assert len(collision.geometryObjects) > 10
+    data = model.createData()
+    tool = model.getFrameId(frames["tool"])
+    index = [model.joints[model.getJointId(n)].idx_q for n in plan["robot"]["joint_names"]]
+    # Pairs of bodies on links more than one joint apart (Pinocchio folds fixed joints: the
+    # base and the arm's root are joint 0, the tool rides with the last joint).
+    bodies = collision.geometryObjects
+    for a in range(len(bodies)):
+        for b in range(a + 1, len(bodies)):
+            if abs(bodies[a].parentJoint - bodies[b].parentJoint) > 1:
+                collision.addCollisionPair(pin.CollisionPair(a, b))
+    assert len(collision.collisionPairs) > 20
+    # The Python package gives the same text.
+    robot = reachplan.Robot.preset("vs087-ridgeback-drill")
+    assert robot.to_urdf(geometry=True) == (out / "cli" / "robot.urdf").read_text()
+    cdata = pin.GeometryData(collision)
+    for visit in plan["visits"]:
+        q = pin.neutral(model)
+        for i, v in zip(index, visit["joints"]):
+            q[i] = v
+        pin.framesForwardKinematics(model, data, q)
+        target = plan["targets"][visit["target"]]
+        # The base frame is the URDF's root: the tip relative to the base pose.
+        cluster = plan["clusters"][visit["cluster"]]["base"]
+        c, s = np.cos(cluster["yaw"]), np.sin(cluster["yaw"])
+        tip = data.oMf[tool].translation
+        world = np.array([cluster["x"] + c * tip[0] - s * tip[1], cluster["y"] + s * tip[0] + c * tip[1], tip[2]])
+        goal = np.array(target["position"]) - plan["standoff_m"] * np.array(target["direction"])
+        assert np.linalg.norm(world - goal) < 1e-6, (visit, world, goal)
+        pin.computeDistances(model, data, collision, cdata, q)
+        closest = min(r.min_distance for r in cdata.distanceResults)
+        assert closest >= plan["metrics"]["margins"]["self_m"] - 1e-6, (visit, closest)
+
+
 def test_bad_input_raises_the_clis_message(tmp_path):
     targets = tmp_path / "t.csv"
     targets.write_text("name,x,y,z,dx,dy,dz\na,0,0,1,0,0,0\n")

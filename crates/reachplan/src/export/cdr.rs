@@ -16,7 +16,8 @@
 
 use serde_json::{Map, Value, json};
 
-use crate::error::{Error, Result};
+/// What went wrong, in words (the caller names the file: `plan.mcap`'s writer does).
+pub type Result<T> = std::result::Result<T, String>;
 
 /// The message types (`package/Type`) and their fields.
 pub const DEFINITIONS: &[(&str, &str)] = &[
@@ -71,10 +72,11 @@ fn short(name: &str) -> String {
 
 fn definition(name: &str) -> Result<&'static str> {
     let n = short(name);
-    DEFINITIONS.iter().find(|(t, _)| *t == n).map(|(_, d)| *d).ok_or_else(|| Error::Export {
-        file: super::mcap::FILE.into(),
-        message: format!("no definition of the message type `{name}`"),
-    })
+    DEFINITIONS
+        .iter()
+        .find(|(t, _)| *t == n)
+        .map(|(_, d)| *d)
+        .ok_or_else(|| format!("no definition of the message type `{name}`"))
 }
 
 /// One field: its type, whether a sequence, its name.
@@ -199,8 +201,8 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
-    fn bad(&self, what: &str) -> Error {
-        Error::Export { file: super::mcap::FILE.into(), message: format!("CDR: {what} at byte {}", self.at) }
+    fn bad(&self, what: &str) -> String {
+        format!("CDR: {what} at byte {}", self.at)
     }
 
     fn take(&mut self, n: usize, align: bool) -> Result<&[u8]> {

@@ -103,6 +103,10 @@ pub const TOPICS: [(&str, &str); 7] = [
     ("/base_path", "nav_msgs/msg/Path"),
 ];
 
+fn cdr_error(message: String) -> Error {
+    Error::Export { file: FILE.into(), message }
+}
+
 fn mcap_error(e: ::mcap::McapError) -> Error {
     Error::Export { file: FILE.into(), message: e.to_string() }
 }
@@ -117,7 +121,7 @@ impl Recorder {
             let id = match ids.get(schema) {
                 Some(id) => *id,
                 None => {
-                    let text = super::cdr::schema_text(schema)?;
+                    let text = super::cdr::schema_text(schema).map_err(cdr_error)?;
                     let id = writer.add_schema(schema, "ros2msg", text.as_bytes()).map_err(mcap_error)?;
                     ids.insert(schema, id);
                     id
@@ -147,7 +151,7 @@ impl Recorder {
             publish_time: ns,
         };
         *sequence += 1;
-        let bytes = super::cdr::encode(schema, message)?;
+        let bytes = super::cdr::encode(schema, message).map_err(cdr_error)?;
         self.writer.write_to_known_channel(&header, &bytes).map_err(mcap_error)
     }
 
