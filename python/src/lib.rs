@@ -393,6 +393,25 @@ impl ReachDatabase {
         json_to_py(py, &serde_json::to_value(r).map_err(err)?)
     }
 
+    /// The database as bytes: the content of its `.rpdb` file (the robot's fingerprint in it).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, pyo3::types::PyBytes> {
+        pyo3::types::PyBytes::new(py, &self.inner.to_bytes())
+    }
+
+    /// A database from the bytes of [`ReachDatabase::to_bytes`] (or of an `.rpdb` file).
+    #[staticmethod]
+    fn from_bytes(data: &[u8]) -> PyResult<Self> {
+        Ok(Self { inner: reachplan::reach::ReachDatabase::from_bytes(data, "the bytes given").map_err(err)? })
+    }
+
+    /// Pickling: rebuilt from its bytes (so it travels to Dask, Ray or multiprocessing workers).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, pyo3::types::PyBytes>,))> {
+        Ok((py.get_type::<Self>().getattr("from_bytes")?, (self.to_bytes(py),)))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "ReachDatabase({:?}, {} valid voxels of {} m)",

@@ -7,6 +7,7 @@ that compare with it skip, saying so, where neither exists (``cargo build --rele
 
 import json
 import os
+import pickle
 import subprocess
 import sys
 import threading
@@ -256,6 +257,13 @@ def test_ik_fk_tsp_cover_and_the_database():
         reachplan.cover([[0]], n_rows=2)
     db = reachplan.reach_database(robot, voxel_m=0.1, progress=False)
     assert db.points.shape[1] == 3 and len(db.points) == len(db.reached_fraction) > 100
+    # It pickles (for Dask, Ray, multiprocessing): the same voxels come back.
+    back = pickle.loads(pickle.dumps(db))
+    assert back.voxel_m == db.voxel_m and repr(back) == repr(db)
+    np.testing.assert_array_equal(back.points, db.points)
+    np.testing.assert_array_equal(back.reached_fraction, db.reached_fraction)
+    with pytest.raises(reachplan.ReachplanError):
+        reachplan.ReachDatabase.from_bytes(db.to_bytes()[:-7])
     region = db.fit_region()
     assert region["r_min"] < region["r_max"]
 
