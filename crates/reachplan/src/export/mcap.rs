@@ -274,9 +274,11 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot) -> Result<Vec<u8>> {
         .map_or_else(Vec::new, |m| m.unplanned_moves.iter().map(|u| u.sample).collect());
     let mut last_tf: Option<f64> = None;
     let segments = super::ros::segments(plan);
+    // The segments in the order they start (ros::segments gives them so).
+    let mut starting = segments.iter().peekable();
     for (i, s) in samples.iter().enumerate() {
         let ns = nanoseconds(s.t);
-        for seg in segments.iter().filter(|g| g.first == i) {
+        while let Some(seg) = starting.next_if(|g| g.first == i) {
             let (trajectory, path) = segment_messages(&samples[seg.first..=seg.last], seg, &frames);
             rec.write("/joint_trajectory", ns, &trajectory)?;
             rec.write("/base_path", ns, &path)?;

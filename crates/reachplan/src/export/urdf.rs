@@ -155,14 +155,9 @@ pub fn robot_urdf(robot: &Robot) -> String {
             (format!("{prefix}{}", s.name), s)
         })
         .collect();
-    let on = |frame: usize, tool: bool| -> Vec<(String, &Shape)> {
-        let tool_start = shapes.len() - tool_count;
-        named
-            .iter()
-            .enumerate()
-            .filter(|(i, (_, s))| s.frame == frame && (*i >= tool_start) == tool)
-            .map(|(_, x)| x.clone())
-            .collect()
+    // Link shapes ride on frames 0..=n, tool shapes on the flange (checked by the geometry).
+    let on = |frame: usize| -> Vec<(String, &Shape)> {
+        named.iter().filter(|(_, s)| s.frame == frame).cloned().collect()
     };
     let mut s = format!(
         "<?xml version=\"1.0\"?>\n<!-- written by reachplan: the robot as its plan used it, with every collision shape{} -->\n\
@@ -180,9 +175,7 @@ pub fn robot_urdf(robot: &Robot) -> String {
         });
     }
     let base_box = robot.base.as_ref().map(|b| {
-        let (x, y) = (b.footprint.x_m, b.footprint.y_m);
-        let centre = DVec3::new(0.5 * (x[0] + x[1]), 0.5 * (y[0] + y[1]), 0.5 * b.height_m);
-        let half = DVec3::new(0.5 * (x[1] - x[0]), 0.5 * (y[1] - y[0]), 0.5 * b.height_m);
+        let (centre, half) = b.body_box();
         Shape {
             name: "base".into(),
             frame: 0,
@@ -195,12 +188,8 @@ pub fn robot_urdf(robot: &Robot) -> String {
     let links = chain.urdf_link_names();
     for (k, name) in links.iter().enumerate() {
         let frame = if k == n + 1 { FLANGE } else { k };
-        let mut here = on(frame, false);
-        if frame == FLANGE {
-            here.extend(on(FLANGE, true));
-        }
         let material = if frame == FLANGE { "reachplan_tool" } else { "reachplan_arm" };
-        s += &link(name, &here, material);
+        s += &link(name, &on(frame), material);
     }
     s += &link(&frames.tool, &[], "reachplan_tool");
     let free = |name: &str| {

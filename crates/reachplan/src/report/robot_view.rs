@@ -154,9 +154,7 @@ pub fn robot_outlines(robot: &Robot, base: &BasePose, q: &Joints, view: View) ->
     let mut out = Vec::new();
     let world = base.iso();
     if let Some(mb) = &robot.base {
-        let f = mb.footprint;
-        let c = DVec3::new(0.5 * (f.x_m[0] + f.x_m[1]), 0.5 * (f.y_m[0] + f.y_m[1]), 0.5 * mb.height_m);
-        let h = DVec3::new(0.5 * (f.x_m[1] - f.x_m[0]), 0.5 * (f.y_m[1] - f.y_m[0]), 0.5 * mb.height_m);
+        let (c, h) = mb.body_box();
         let pts = box_corners(&world, c, h).into_iter().map(|p| view.project(p)).collect();
         out.push((Part::Base, Outline::Polygon(hull(pts))));
     }

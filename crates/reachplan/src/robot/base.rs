@@ -188,6 +188,17 @@ pub struct MobileBase {
     pub limits: BaseLimits,
 }
 
+impl MobileBase {
+    /// The base's body, a box over the footprint from the floor to `height_m`, in the base
+    /// frame: its centre and half extents.
+    pub fn body_box(&self) -> (DVec3, DVec3) {
+        let f = self.footprint;
+        let lo = DVec3::new(f.x_m[0], f.y_m[0], 0.0);
+        let hi = DVec3::new(f.x_m[1], f.y_m[1], self.height_m);
+        (0.5 * (lo + hi), 0.5 * (hi - lo))
+    }
+}
+
 /// How far the base may land from where it was sent (its localisation error): up to `xy_m` in
 /// each of x and y and `yaw_deg` in yaw, both ways. Zero turns robustness off.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -36,7 +36,7 @@ use glam::{DMat3, DVec3};
 use std::f64::consts::{PI, TAU};
 
 use super::chain::{Joints, SerialChain};
-use super::spherical::{fit_either_way, meet};
+use super::spherical::{EndModel, fit_either_way, meet};
 use super::transform::Iso3;
 use super::ur::{rot_sc, sp1};
 use super::{IkSolver, nearest_branch, verified_branches, with_turns, wrap_angle};
@@ -58,19 +58,8 @@ const RANK_TOL: f64 = 1e-9;
 /// detected from a [`SerialChain`] by [`SearchIk::detect`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchIk {
-    /// Axis directions at q = 0 (of the reversed chain when `reversed`).
-    h: [DVec3; 6],
-    /// Points on the axes at q = 0.
-    o: [DVec3; 6],
-    /// The intersection of axes 5 and 6 at q = 0 and in the tip frame.
-    w: DVec3,
-    w_tip: DVec3,
-    /// The tip rotation at q = 0, transposed.
-    r0_t: DMat3,
-    /// A unit vector perpendicular to h₆.
-    x6: DVec3,
-    /// Whether the model is the chain read from the tip.
-    reversed: bool,
+    /// The model.
+    m: EndModel,
     /// The number of θ₄ samples.
     samples: usize,
     /// The arm's size, m (for the position residual of subproblem 5).
@@ -419,24 +408,11 @@ impl SearchIk {
     ) -> Result<Self, String> {
         let n = |i: usize| if reversed { 6 - i } else { i + 1 };
         let w = meet(ax[4], ax[5], tol, &format!("{} and {}", n(4), n(5)))?;
-        let h: [DVec3; 6] = std::array::from_fn(|i| ax[i].0);
-        let o: [DVec3; 6] = std::array::from_fn(|i| ax[i].1);
         let parallel = |a: DVec3, b: DVec3| a.cross(b).length() < 1e-9;
-        if parallel(h[0], h[1]) && parallel(h[1], h[2]) {
+        if parallel(ax[0].0, ax[1].0) && parallel(ax[1].0, ax[2].0) {
             return Err(format!("joints {}, {} and {} are parallel", n(0), n(1), n(2)));
         }
-        let any = if h[5].x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-        Ok(Self {
-            h,
-            o,
-            w,
-            w_tip: tip0.inverse().transform_point(w),
-            r0_t: DMat3::from_quat(tip0.rotation).transpose(),
-            x6: h[5].cross(any).normalize(),
-            reversed,
-            samples: DEFAULT_SAMPLES,
-            scale,
-        })
+        Ok(Self { m: EndModel::new(&ax, tip0, reversed, w), samples: DEFAULT_SAMPLES, scale })
     }
 
     /// The same solver sampling θ₄ at `n` points over the circle (at least 16).
@@ -455,23 +431,28 @@ impl SearchIk {
 
     /// Whether the model reads the chain from the tip (axes 1 and 2 intersecting).
     pub fn reversed(&self) -> bool {
-        self.reversed
+        self.m.reversed
     }
 
     fn target(&self, t: &Iso3) -> Target {
-        let (h, o) = (&self.h, &self.o);
+        let (h, o) = (&self.m.h, &self.m.o);
         let p0 = o[0] - o[1];
-        let p1 = t.transform_point(self.w_tip) - o[0];
-        Target { rt: DMat3::from_quat(t.rotation) * self.r0_t, side1: Side::new(p0, p1, -h[0], h[1]), p0, p1 }
+        let p1 = t.transform_point(self.m.w_tip) - o[0];
+        Target {
+            rt: DMat3::from_quat(t.rotation) * self.m.r0_t,
+            side1: Side::new(p0, p1, -h[0], h[1]),
+            p0,
+            p1,
+        }
     }
 
     /// The branches of the position problem at `th4` into `out` (≤ 4).
     fn nodes(&self, t: &Target, th4: f64, out: &mut [Node; 4]) -> usize {
-        let (h, o) = (&self.h, &self.o);
+        let (h, o) = (&self.m.h, &self.m.o);
         let (s4, c4) = th4.sin_cos();
         let r4 = rot_sc(h[3], s4, c4);
         let p2 = o[2] - o[1];
-        let p3 = o[3] + r4 * (self.w - o[3]) - o[2];
+        let p3 = o[3] + r4 * (self.m.w - o[3]) - o[2];
         let mut pairs = [[0.0; 4]; 4];
         let n = circle_pairs(&t.side1, &Side::new(p2, p3, h[2], h[1]), &mut pairs);
         let mut k = 0;
@@ -676,21 +657,16 @@ impl SearchIk {
 
     /// The search's branches for a tip frame, angles in (−π, π], not verified.
     fn raw_branches(&self, tip: &Iso3) -> Vec<Joints> {
-        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
-            return Vec::new();
-        }
-        let model_tip = if self.reversed { tip.inverse() } else { *tip };
+        let Some(model_tip) = self.m.model_tip(tip) else { return Vec::new() };
         let t = self.target(&model_tip);
-        let h = &self.h;
+        let h = &self.m.h;
         self.roots(&t)
             .iter()
             .map(|r| {
                 let [s5, c5] = sp1(h[5], r.rw * h[5], h[4]);
                 let r5 = rot_sc(h[4], s5, c5);
-                let [s6, c6] = sp1(self.x6, r5.transpose() * r.rw * self.x6, h[5]);
-                let a = [r.a[0], r.a[1], r.a[2], r.a[3], s5.atan2(c5), s6.atan2(c6)];
-                let q = if self.reversed { std::array::from_fn(|i| -a[5 - i]) } else { a };
-                Joints::from(q.map(wrap_angle))
+                let [s6, c6] = sp1(self.m.x6, r5.transpose() * r.rw * self.m.x6, h[5]);
+                self.m.joints([r.a[0], r.a[1], r.a[2], r.a[3], s5.atan2(c5), s6.atan2(c6)])
             })
             .collect()
     }

@@ -42,21 +42,61 @@ pub(super) const GEOMETRY_TOL: f64 = 1e-7;
 /// detected from a [`SerialChain`] by [`SphericalIk::detect`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct SphericalIk {
-    /// Axis directions at q = 0 (of the reversed chain when `reversed`).
-    h: [DVec3; 6],
-    /// Points on the axes at q = 0.
-    o: [DVec3; 6],
+    /// The model (its `w` the wrist point).
+    m: EndModel,
     /// The intersection of axes 1 and 2.
     s: DVec3,
-    /// The wrist point at q = 0 and in the tip frame.
-    w: DVec3,
-    w_tip: DVec3,
+}
+
+/// The model both solvers of two intersecting end axes work on ([`SphericalIk`],
+/// [`SearchIk`](super::search::SearchIk)): the chain's axes at q = 0, forward or read from the
+/// tip (`reversed`), and where the model's axes 5 and 6 meet.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct EndModel {
+    /// Axis directions at q = 0 (of the reversed chain when `reversed`).
+    pub(super) h: [DVec3; 6],
+    /// Points on the axes at q = 0.
+    pub(super) o: [DVec3; 6],
+    /// The intersection of axes 5 and 6 at q = 0 and in the tip frame.
+    pub(super) w: DVec3,
+    pub(super) w_tip: DVec3,
     /// The tip rotation at q = 0, transposed.
-    r0_t: DMat3,
+    pub(super) r0_t: DMat3,
     /// A unit vector perpendicular to h₆.
-    x6: DVec3,
+    pub(super) x6: DVec3,
     /// Whether the model is the chain read from the tip.
-    reversed: bool,
+    pub(super) reversed: bool,
+}
+
+impl EndModel {
+    /// The model of axes `ax` (tip frame `tip0` at zero) whose axes 5 and 6 meet at `w`.
+    pub(super) fn new(ax: &[(DVec3, DVec3); 6], tip0: &Iso3, reversed: bool, w: DVec3) -> Self {
+        let h: [DVec3; 6] = std::array::from_fn(|i| ax[i].0);
+        let any = if h[5].x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        Self {
+            h,
+            o: std::array::from_fn(|i| ax[i].1),
+            w,
+            w_tip: tip0.inverse().transform_point(w),
+            r0_t: DMat3::from_quat(tip0.rotation).transpose(),
+            x6: h[5].cross(any).normalize(),
+            reversed,
+        }
+    }
+
+    /// The tip frame the model solves for (the inverse when reversed); `None` when not finite.
+    pub(super) fn model_tip(&self, tip: &Iso3) -> Option<Iso3> {
+        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
+            return None;
+        }
+        Some(if self.reversed { tip.inverse() } else { *tip })
+    }
+
+    /// The chain's joints, in (−π, π], of the model's angles `a`.
+    pub(super) fn joints(&self, a: [f64; 6]) -> Joints {
+        let q = if self.reversed { std::array::from_fn(|i| -a[5 - i]) } else { a };
+        Joints::from(q.map(wrap_angle))
+    }
 }
 
 /// The axes (direction, point) of a chain at q = 0 and its tip frame there.
@@ -135,49 +175,36 @@ impl SphericalIk {
                 (w45 - w56).length()
             ));
         }
-        let w = 0.5 * (w45 + w56);
-        let h: [DVec3; 6] = std::array::from_fn(|i| ax[i].0);
-        let o: [DVec3; 6] = std::array::from_fn(|i| ax[i].1);
-        let any = if h[5].x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
-        Ok(Self {
-            h,
-            o,
-            s,
-            w,
-            w_tip: tip0.inverse().transform_point(w),
-            r0_t: DMat3::from_quat(tip0.rotation).transpose(),
-            x6: h[5].cross(any).normalize(),
-            reversed,
-        })
+        Ok(Self { m: EndModel::new(&ax, tip0, reversed, 0.5 * (w45 + w56)), s })
     }
 
     /// Whether the model reads the chain from the tip (spherical shoulder, intersecting wrist).
     pub fn reversed(&self) -> bool {
-        self.reversed
+        self.m.reversed
     }
 
     /// The closed-form branches of the model for a tip frame `t` (of the model's chain: the
     /// inverse target when reversed), angles `[sin, cos]` per joint.
     fn model_branches(&self, t: &Iso3, mut emit: impl FnMut([[f64; 2]; 6])) {
-        let h = &self.h;
-        let wt = t.transform_point(self.w_tip);
+        let h = &self.m.h;
+        let wt = t.transform_point(self.m.w_tip);
         let u = wt - self.s;
-        let p3 = self.w - self.o[2];
-        let q3 = self.s - self.o[2];
+        let p3 = self.m.w - self.m.o[2];
+        let q3 = self.s - self.m.o[2];
         let c3 = 0.5 * (p3.length_squared() + q3.length_squared() - u.length_squared());
         let mut t3 = [[0.0; 2]; 2];
         let rt = DMat3::from_quat(t.rotation);
         let n3 = sp4(q3, p3, h[2], c3, &mut t3);
         for &[s3, k3] in &t3[..n3] {
             let r3 = rot_sc(h[2], s3, k3);
-            let v = self.o[2] + r3 * p3 - self.s;
+            let v = self.m.o[2] + r3 * p3 - self.s;
             let mut t2 = [[0.0; 2]; 2];
             let n2 = sp4(h[0], v, h[1], h[0].dot(u), &mut t2);
             for &[s2, k2] in &t2[..n2] {
                 let r2 = rot_sc(h[1], s2, k2);
                 let [s1, k1] = sp1(r2 * v, u, h[0]);
                 let r123 = rot_sc(h[0], s1, k1) * r2 * r3;
-                let rw = r123.transpose() * rt * self.r0_t;
+                let rw = r123.transpose() * rt * self.m.r0_t;
                 let target6 = rw * h[5];
                 let mut t5 = [[0.0; 2]; 2];
                 let n5 = sp4(h[3], h[5], h[4], h[3].dot(target6), &mut t5);
@@ -185,7 +212,7 @@ impl SphericalIk {
                     let r5 = rot_sc(h[4], s5, k5);
                     let [s4, k4] = sp1(r5 * h[5], target6, h[3]);
                     let r45 = rot_sc(h[3], s4, k4) * r5;
-                    let [s6, k6] = sp1(self.x6, r45.transpose() * rw * self.x6, h[5]);
+                    let [s6, k6] = sp1(self.m.x6, r45.transpose() * rw * self.m.x6, h[5]);
                     emit([[s1, k1], [s2, k2], [s3, k3], [s4, k4], [s5, k5], [s6, k6]]);
                 }
             }
@@ -201,14 +228,9 @@ impl SphericalIk {
     /// The model's branches, angles in (−π, π], not verified.
     fn raw_branches(&self, tip: &Iso3) -> Vec<Joints> {
         let mut raw = Vec::with_capacity(8);
-        if !tip.translation.is_finite() || !tip.rotation.is_finite() {
-            return raw;
-        }
-        let t = if self.reversed { tip.inverse() } else { *tip };
+        let Some(t) = self.m.model_tip(tip) else { return raw };
         self.model_branches(&t, |sc| {
-            let a: [f64; 6] = std::array::from_fn(|i| sc[i][0].atan2(sc[i][1]));
-            let q = if self.reversed { std::array::from_fn(|i| -a[5 - i]) } else { a };
-            raw.push(Joints::from(q.map(wrap_angle)));
+            raw.push(self.m.joints(std::array::from_fn(|i| sc[i][0].atan2(sc[i][1]))))
         });
         raw
     }

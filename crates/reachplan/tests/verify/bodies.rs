@@ -404,9 +404,13 @@ impl Clearances {
     }
 
     fn lower(&mut self, class: usize, d: f64, pair: (usize, usize)) {
-        let v = [self.scene, self.base, self.robot][class];
-        if d < v {
-            *[&mut self.scene, &mut self.base, &mut self.robot][class] = d;
+        let slot = match class {
+            0 => &mut self.scene,
+            1 => &mut self.base,
+            _ => &mut self.robot,
+        };
+        if d < *slot {
+            *slot = d;
             self.pairs[class] = pair;
         }
     }

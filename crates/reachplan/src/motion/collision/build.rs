@@ -65,12 +65,7 @@ impl CollisionModel {
         let tip_holder = tip_holder(&geometry, shapes.len(), &params)?;
         let along = ChainOffsets::of(&chain);
         let extents_max = set_reach(&mut shapes, &geometry, &along, dof);
-        let base_box = robot.base.map(|b| {
-            let f = b.footprint;
-            let lo = DVec3::new(f.x_m[0], f.y_m[0], 0.0);
-            let hi = DVec3::new(f.x_m[1], f.y_m[1], b.height_m);
-            (0.5 * (lo + hi), 0.5 * (hi - lo))
-        });
+        let base_box = robot.base.map(|b| b.body_box());
         let (boxes, mut scene_aabb) = obstacle_boxes(scene)?;
         let mesh = workpiece_bvh(scene)?;
         if let Some((_, aabb)) = &mesh {
@@ -235,21 +230,9 @@ fn own_shape(
 /// The triangles of the mesh a hull was read from, as a parry mesh in the hull's coordinates.
 fn mesh_shape(s: &Shape) -> Option<SharedShape> {
     let ShapeKind::ConvexHull { mesh: Some(m), .. } = &s.kind else { return None };
-    let mut index = std::collections::HashMap::new();
-    let mut vertices = Vec::new();
-    let mut triangles = Vec::new();
-    for t in m.triangles.iter() {
-        let ids = t.map(|p| {
-            *index.entry([p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).or_insert_with(|| {
-                vertices.push(p);
-                (vertices.len() - 1) as u32
-            })
-        });
-        if ids[0] != ids[1] && ids[1] != ids[2] && ids[0] != ids[2] {
-            triangles.push(ids);
-        }
-    }
-    SharedShape::trimesh(vertices, triangles).ok()
+    let mesh = crate::task::TriMesh::from_triangles(&m.triangles);
+    let triangles = mesh.triangles.into_iter().filter(|[a, b, c]| a != b && b != c && a != c).collect();
+    SharedShape::trimesh(mesh.vertices, triangles).ok()
 }
 
 /// Hull vertices up to which a hull is tested as it is ([`simplified`]).
