@@ -373,7 +373,8 @@ pub struct Timing {
     pub ik_s: f64,
     /// Layered-graph configuration paths.
     pub config_path_s: f64,
-    /// The configuration-space search of each cluster's order and configurations.
+    /// The configuration-space search of each cluster's order and configurations, and the
+    /// lower bound beside it.
     #[serde(default)]
     pub config_search_s: f64,
     /// Motion planning and time parameterisation (the trajectory).

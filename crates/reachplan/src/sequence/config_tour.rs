@@ -24,6 +24,7 @@ use rayon::prelude::*;
 
 use super::config_path::JointMetric;
 use super::gtsp::{FnCosts, GtspProblem, GtspSolver, Lns, NodeChoice, Positions, Route};
+use super::joint_tree::JointTree;
 use crate::robot::{Configuration, Joints};
 
 /// A removed target is inserted beside this many targets nearest it in space.
@@ -31,8 +32,10 @@ pub const NEAR_TARGETS: usize = 8;
 
 /// Each target keeps this many of its configurations: the chosen one and those nearest it by
 /// the metric (a better order mostly turns the arm a little differently, not onto another
-/// branch; the full layer would make the layered graph a hundred times costlier).
-pub const KEPT_CONFIGURATIONS: usize = 12;
+/// branch; the full layer would make the layered graph a hundred times costlier). On the wing,
+/// seeds 0–3, 8 gave the configuration cost 12 gave (66.9 s on average) at 60 % of the search
+/// time; 6 gave 67.3 s.
+pub const KEPT_CONFIGURATIONS: usize = 8;
 
 /// The most targets one iteration removes.
 pub const MAX_REMOVED: usize = 10;
@@ -44,6 +47,8 @@ pub struct ConfigTour {
     pub order: Vec<usize>,
     /// The configuration of each visited layer, in that order.
     pub joints: Vec<Joints>,
+    /// Which of its layer's configurations each visited layer takes, in that order.
+    pub choice: Vec<usize>,
     /// The route's cost, home to home.
     pub cost: f64,
     /// The seed's cost.
@@ -62,6 +67,8 @@ pub fn improve(
 ) -> ConfigTour {
     // Node 0 is home; then each layer's configurations nearest its chosen one (that first).
     let mut joints: Vec<Joints> = vec![*home];
+    // Each node's index in its layer (home: 0).
+    let mut index: Vec<usize> = vec![0];
     let mut sets: Vec<Vec<usize>> = vec![vec![0]];
     for (l, &c) in layers.iter().zip(choice) {
         let chosen = l[c].joints;
@@ -78,6 +85,7 @@ pub fn improve(
                 .zip(kept)
                 .map(|(v, i)| {
                     joints.push(l[i].joints);
+                    index.push(i);
                     v
                 })
                 .collect(),
@@ -107,6 +115,7 @@ pub fn improve(
     ConfigTour {
         order: r.nodes[1..].iter().map(|&v| set_of(v) - 1).collect(),
         joints: r.nodes[1..].iter().map(|&v| joints[v]).collect(),
+        choice: r.nodes[1..].iter().map(|&v| index[v]).collect(),
         cost: r.cost,
         seed_cost,
     }
@@ -180,17 +189,20 @@ impl FastMetric {
 /// of `layers` (every configuration counts, not only those the search keeps), for a symmetric
 /// `metric`: every set is left and entered once, by edges to two configurations of other sets,
 /// so the route costs at least half the sum, over sets, of the cheapest pair of edges from one
-/// of its configurations to configurations of other sets. The edges are found by scanning the
-/// configurations sorted by one joint outwards from each, stopping where that joint's move alone
-/// costs more than the second cheapest edge so far, or than can still make the set's cheapest
-/// pair (`O(N log N)` plus the scans). `seeds` (one configuration per layer, the chosen ones)
-/// only orders the work.
+/// of its configurations to configurations of other sets. The pairs are found in a
+/// [`JointTree`] of every configuration, each capped by the cheapest pair of its set found so
+/// far. `seeds` (one configuration per layer, the chosen ones) only orders the work: their
+/// pairs, cheap ones, are found first.
 pub fn lower_bound(
     layers: &[Vec<Configuration>],
     seeds: &[usize],
     home: &Joints,
     metric: &JointMetric,
 ) -> f64 {
+    let sets = layers.len() + 1;
+    if sets < 3 {
+        return 0.0;
+    }
     let fast = FastMetric::of(metric);
     let cost = |a: &Joints, b: &Joints| fast.as_ref().map_or_else(|| metric.cost(a, b), |f| f.cost(a, b));
     // (set, joints) of every configuration, home as set 0; where each set's nodes start.
@@ -200,77 +212,13 @@ pub fn lower_bound(
         first.push(nodes.len());
         nodes.extend(layer.iter().map(|c| (l + 1, c.joints)));
     }
-    let sets = layers.len() + 1;
-    if sets < 3 {
-        return 0.0;
-    }
-    // One joint's move alone bounds an edge from below (any joint is valid): the one whose
-    // range takes longest to cross separates the configurations best.
-    let span = |j: usize| {
-        let (lo, hi) = nodes
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), n| (lo.min(n.1[j]), hi.max(n.1[j])));
-        metric.joint_cost(j, hi - lo)
-    };
-    let key = (0..home.len()).max_by(|&a, &b| span(a).total_cmp(&span(b)).then(b.cmp(&a))).unwrap_or(0);
-    let single = |d: f64| metric.joint_cost(key, d);
-    let mut order: Vec<usize> = (0..nodes.len()).collect();
-    order.sort_by(|&a, &b| nodes[a].1[key].total_cmp(&nodes[b].1[key]).then(a.cmp(&b)));
-    let mut rank = vec![0usize; nodes.len()];
-    for (r, &i) in order.iter().enumerate() {
-        rank[i] = r;
-    }
-    // The cheapest pair of edges from node `i` to other sets' nodes, or a value ≥ `cap` when it
-    // is at least that.
-    let pair = |i: usize, cap: f64| -> f64 {
-        let (s, q) = (nodes[i].0, &nodes[i].1);
-        let (mut e1, mut e2) = (f64::INFINITY, f64::INFINITY);
-        // Each direction's frontier: the cost every configuration further that way has at least.
-        let (mut up, mut down) = (rank[i] + 1, rank[i]);
-        let (mut l_up, mut l_down) = (0.0f64, 0.0f64);
-        loop {
-            // All the rest cost at least `l`: past `e2` nothing changes the pair, and once the
-            // cheapest pair they could make reaches `cap` the answer is "at least `cap`".
-            let l = l_up.min(l_down);
-            if l >= e2 || e1.min(l) + e2.min(l) >= cap {
-                return (e1 + e2).max(e1.min(l) + e2.min(l));
-            }
-            let going_up = l_up <= l_down;
-            let next = if going_up { order.get(up).copied() } else { down.checked_sub(1).map(|d| order[d]) };
-            let Some(n) = next else {
-                if going_up {
-                    l_up = f64::INFINITY;
-                } else {
-                    l_down = f64::INFINITY;
-                }
-                continue;
-            };
-            let (t, p) = (nodes[n].0, &nodes[n].1);
-            let bound = single((p[key] - q[key]).abs());
-            if going_up {
-                up += 1;
-                l_up = bound;
-            } else {
-                down -= 1;
-                l_down = bound;
-            }
-            if t != s {
-                let c = cost(q, p);
-                if c < e1 {
-                    (e1, e2) = (c, e1);
-                } else if c < e2 {
-                    e2 = c;
-                }
-            }
-        }
-    };
-    // First each set's `seeds` node (the chosen configuration: a cheap pair, so the others are
-    // dropped early), then every node against that cap, in parallel.
-    let mut best_of_set = vec![f64::INFINITY; sets];
-    for s in 0..sets {
-        let i = first[s] + seeds.get(s.wrapping_sub(1)).copied().unwrap_or(0);
-        best_of_set[s] = pair(i, f64::INFINITY);
-    }
+    let tree = JointTree::new(nodes.clone(), metric);
+    let pair = |i: usize, cap: f64| tree.cheapest_pair(nodes[i].0, &nodes[i].1, cap, cost);
+    // First each set's `seeds` node, then every node against that cap, in parallel.
+    let mut best_of_set: Vec<f64> = (0..sets)
+        .into_par_iter()
+        .map(|s| pair(first[s] + seeds.get(s.wrapping_sub(1)).copied().unwrap_or(0), f64::INFINITY))
+        .collect();
     let pairs: Vec<f64> =
         (0..nodes.len()).into_par_iter().map(|i| pair(i, best_of_set[nodes[i].0])).collect();
     for (i, v) in pairs.into_iter().enumerate() {

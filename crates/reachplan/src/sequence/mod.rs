@@ -12,6 +12,7 @@
 //!   the GTSPLIB reader.
 //! - [`config_tour`]: a cluster's order and configurations chosen together (a GTSP over the
 //!   targets' configurations), from the task-space tour and its configuration path.
+//! - [`joint_tree`]: a k-d tree for the cheapest edges between configurations (the lower bound's).
 //! - [`plan`]: sequencing a clustered plan: base tour, target tour, configuration path.
 //!
 //! See [`tsp`] and [`plan`] for input, output, guarantees, complexity, parameters and failures.
@@ -20,6 +21,7 @@ pub mod base_motion;
 pub mod config_path;
 pub mod config_tour;
 pub mod gtsp;
+pub mod joint_tree;
 pub mod plan;
 pub mod tsp;
 pub mod tsplib;

@@ -22,6 +22,10 @@
 //!   (steps of `1/r` of the roll step) and the path is found again: a finer roll where it
 //!   matters, at a few configurations per target. The first path is still in the graph, so the
 //!   second costs no more.
+//! - **Configuration-space search** ([`SequenceParams::config_search_per_target`] > 0): per
+//!   cluster, [`super::config_tour::improve`] chooses the order and the configurations together
+//!   from that path (never costlier), while [`super::config_tour::lower_bound`], beside it, bounds
+//!   the cost of every order over every configuration of the layers.
 //! - **Failure**: a target with no accepted configuration is an error naming it.
 
 use glam::DVec3;
@@ -120,7 +124,7 @@ pub struct SequenceTimings {
     pub ik_s: f64,
     /// The layered-graph shortest paths.
     pub config_path_s: f64,
-    /// The configuration-space search.
+    /// The configuration-space search and, beside it, the lower bound.
     pub config_search_s: f64,
 }
 
@@ -134,6 +138,15 @@ pub struct Sequence {
     /// Metrics.
     pub metrics: SequenceMetrics,
 }
+
+/// The robot, the targets and their tool-tip points.
+type TaskRef<'a> = (&'a Robot, &'a [Target], &'a [DVec3]);
+
+/// One cluster's layers: each target's accepted configurations, in visiting order.
+type Layers = Vec<Vec<Configuration>>;
+
+/// A configuration path: the chosen configuration of each layer and the graph's size.
+type ChosenPath = (Vec<usize>, usize);
 
 /// Tours of up to this many nodes search a precomputed distance matrix (≤ 32 MiB).
 const MATRIX_NODES: usize = 2048;
@@ -336,42 +349,35 @@ pub fn sequence(
             layers.par_iter().map(|inner| shortest_inner(inner, home.arm, &params.metric)).collect();
         timings.config_path_s += t0.elapsed().as_secs_f64();
         if params.roll_refine > 1 {
-            // At the rolls between each chosen configuration's roll and its neighbouring
-            // samples, the solution nearest it joins the layer (the same branch, turned a
-            // little: with every solution there instead, the wing tasks got the same motion
-            // times at r = 3 and the one-sided one at r = 6), and the path is found again.
-            let t0 = std::time::Instant::now();
-            let finer: Vec<Vec<Vec<Configuration>>> = order[k..end]
-                .par_iter()
-                .zip(&orders[k..end])
-                .zip(layers.par_iter().zip(&paths))
-                .map(|((&c, tour), (inner, (choice, _)))| {
-                    let chosen: Vec<&Configuration> =
-                        choice.iter().enumerate().map(|(l, &i)| &inner[l][i]).collect();
-                    nearest_at_finer_rolls(task, &clusters[c], tour, &chosen, params, accept)
-                })
-                .collect();
-            for (inner, more) in layers.iter_mut().zip(finer) {
-                for (l, m) in inner.iter_mut().zip(more) {
-                    l.extend(m);
-                }
-            }
-            timings.ik_s += t0.elapsed().as_secs_f64();
-            let t0 = std::time::Instant::now();
-            paths = layers.par_iter().map(|inner| shortest_inner(inner, home.arm, &params.metric)).collect();
-            timings.config_path_s += t0.elapsed().as_secs_f64();
+            let chunk = (&order[k..end], &orders[k..end]);
+            refine_rolls((task, clusters, accept), chunk, (&mut layers, &mut paths), params, &mut timings);
         }
+        // Per cluster, the search beside the bound (one cluster's search is sequential; the
+        // bound is over the layers, whatever the search chooses from them).
         let t0 = std::time::Instant::now();
-        let searched = search_configurations(&layers, &paths, &mut orders[k..end], tips, &home.arm, params);
-        lower_bound += layers
-            .par_iter()
-            .zip(&paths)
-            .map(|(inner, (choice, _))| {
-                super::config_tour::lower_bound(inner, choice, &home.arm, &params.metric)
+        let bounds: Vec<f64> = layers
+            .par_iter_mut()
+            .zip(paths.par_iter_mut())
+            .zip(orders[k..end].par_iter_mut())
+            .map(|((inner, path), tour)| {
+                let (found, bound) = rayon::join(
+                    || search_cluster(inner, &path.0, tour, tips, &home.arm, params),
+                    || super::config_tour::lower_bound(inner, &path.0, &home.arm, &params.metric),
+                );
+                if let Some((visit, choice)) = found {
+                    *inner = visit.iter().map(|&l| std::mem::take(&mut inner[l])).collect();
+                    *tour = visit.iter().map(|&l| tour[l]).collect();
+                    path.0 = choice;
+                }
+                bound
             })
-            .sum::<f64>();
+            .collect();
+        lower_bound += bounds.into_iter().sum::<f64>();
         timings.config_search_s += t0.elapsed().as_secs_f64();
-        per_cluster.extend(searched.into_iter().zip(paths).map(|(joints, (_, size))| (joints, size)));
+        per_cluster.extend(layers.iter().zip(paths).map(|(inner, (choice, _))| {
+            let size = inner.iter().map(Vec::len).sum::<usize>() + 2;
+            (inner.iter().zip(&choice).map(|(l, &i)| l[i].joints).collect(), size)
+        }));
         k = end;
     }
     let mut visits = Vec::with_capacity(targets.len());
@@ -388,41 +394,62 @@ pub fn sequence(
     Ok((Sequence { base_tour: order, visits, metrics }, timings))
 }
 
-/// Per cluster of a chunk, the configuration-space search from its configuration path
-/// (`layers` and `paths`, in the order of `orders`): each cluster's `orders` entry is reordered
-/// and its configurations returned; with the search off, the path's configurations as they are.
-fn search_configurations(
-    layers: &[Vec<Vec<Configuration>>],
-    paths: &[(Vec<usize>, usize)],
-    orders: &mut [Vec<usize>],
+/// The configuration-space search of one cluster from its configuration path (`inner`, with
+/// `choice` per layer, for the targets `tour`): the layers in their new visiting order and the
+/// configuration chosen in each; `None` with the search off or under three targets.
+fn search_cluster(
+    inner: &[Vec<Configuration>],
+    choice: &[usize],
+    tour: &[usize],
     tips: &[DVec3],
     home: &Joints,
     params: &SequenceParams,
-) -> Vec<Vec<Joints>> {
+) -> Option<(Vec<usize>, Vec<usize>)> {
     let per = params.config_search_per_target;
-    let out: Vec<(Option<Vec<usize>>, Vec<Joints>)> = layers
+    if per == 0 || tour.len() < 3 {
+        return None;
+    }
+    let points: Vec<DVec3> = tour.iter().map(|&t| tips[t]).collect();
+    let budget = (per.saturating_mul(tour.len() as u64), params.seed);
+    let c = super::config_tour::improve(inner, choice, home, &params.metric, &points, budget);
+    Some((c.order, c.choice))
+}
+
+/// With [`SequenceParams::roll_refine`] `r > 1`, at the rolls between each chosen
+/// configuration's roll and its neighbouring samples, the solution nearest it joins its layer
+/// (the same branch, turned a little: with every solution there instead, the wing tasks got
+/// the same motion times at r = 3 and the one-sided one at r = 6), and each chunk cluster's
+/// path (`clusters[order[c]]`, targets `orders[c]`) is found again over `layers`; the first
+/// path is still in the graph, so the second costs no more.
+fn refine_rolls(
+    (task, clusters, accept): (TaskRef, &[Cluster], Accept),
+    (order, orders): (&[usize], &[Vec<usize>]),
+    (layers, paths): (&mut [Layers], &mut [ChosenPath]),
+    params: &SequenceParams,
+    timings: &mut SequenceTimings,
+) {
+    let t0 = std::time::Instant::now();
+    let finer: Vec<Vec<Vec<Configuration>>> = order
         .par_iter()
-        .zip(paths)
-        .zip(orders.par_iter())
-        .map(|((inner, (choice, _)), tour)| {
-            if per == 0 || tour.len() < 3 {
-                return (None, inner.iter().zip(choice).map(|(l, &i)| l[i].joints).collect());
-            }
-            let points: Vec<DVec3> = tour.iter().map(|&t| tips[t]).collect();
-            let budget = (per.saturating_mul(tour.len() as u64), params.seed);
-            let c = super::config_tour::improve(inner, choice, home, &params.metric, &points, budget);
-            (Some(c.order.iter().map(|&l| tour[l]).collect()), c.joints)
+        .zip(orders)
+        .zip(layers.par_iter().zip(paths.par_iter()))
+        .map(|((&c, tour), (inner, (choice, _)))| {
+            let chosen: Vec<&Configuration> = choice.iter().enumerate().map(|(l, &i)| &inner[l][i]).collect();
+            nearest_at_finer_rolls(task, &clusters[c], tour, &chosen, params, accept)
         })
         .collect();
-    out.into_iter()
-        .zip(orders.iter_mut())
-        .map(|((order, joints), tour)| {
-            if let Some(o) = order {
-                *tour = o;
-            }
-            joints
-        })
-        .collect()
+    for (inner, more) in layers.iter_mut().zip(finer) {
+        for (l, m) in inner.iter_mut().zip(more) {
+            l.extend(m);
+        }
+    }
+    timings.ik_s += t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    let home = task.0.home.arm;
+    layers.par_iter().zip(paths.par_iter_mut()).for_each(|(inner, path)| {
+        *path = shortest_inner(inner, home, &params.metric);
+    });
+    timings.config_path_s += t0.elapsed().as_secs_f64();
 }
 
 /// The paper's global target tour: an open path over all targets, each cluster's targets in its

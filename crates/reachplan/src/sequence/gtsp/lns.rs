@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{Closed, Costs, GtspProblem, GtspResult, GtspSolver, result};
 use crate::error::{Error, Result};
-use crate::sequence::tsp::{FnMetric, LocalSearch, Termination, TourProblem};
+use crate::sequence::tsp::{FnMetric, LocalSearch, Termination, TourProblem, WithCandidates};
 
 /// Which insertion positions a removed set is tried at.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -310,22 +310,20 @@ impl<C: Costs> Search<'_, '_, C> {
         (0..m).map(|k| nodes[(k + m - r) % m]).collect()
     }
 
-    /// `tour` improved in turn by 2-opt and Or-opt on its nodes (the TSP engine's local search,
-    /// for symmetric costs) and by the node choice for the new order, while that shortens it.
+    /// `tour` improved in turn by moves of its nodes (2-opt and Or-opt, the TSP engine's local
+    /// search, for symmetric costs; [`Search::or_opt_directed`] for asymmetric ones) and by the
+    /// node choice for the new order, while that shortens it.
     fn polish(&self, tour: Vec<usize>) -> Vec<usize> {
         let f = self.form;
-        if !f.symmetric() || tour.len() < 5 {
+        if tour.len() < 5 {
             return tour;
         }
         let (mut t, mut c) = (tour, f64::INFINITY);
         for _ in 0..POLISH_ROUNDS {
-            let nodes = t.clone();
-            let metric = FnMetric::new(nodes.len(), |i, j| f.cost(nodes[i], nodes[j]));
-            let order: Vec<usize> = (0..nodes.len()).collect();
-            let Ok(r) = LocalSearch::or_opt().improve(&TourProblem::closed(metric), &order) else {
-                break;
-            };
-            let next = self.choose_nodes(&r.tour.iter().map(|&i| nodes[i]).collect::<Vec<_>>());
+            // No move: the nodes, chosen for this order already, stay.
+            let moved = if f.symmetric() { self.two_opt_or_opt(&t) } else { self.or_opt_directed(&t) };
+            let Some(moved) = moved else { break };
+            let next = self.choose_nodes(&moved);
             let nc = f.cycle_cost(&next);
             if nc >= c - 1e-9 {
                 if nc < c {
@@ -336,6 +334,80 @@ impl<C: Costs> Search<'_, '_, C> {
             (t, c) = (next, nc);
         }
         t
+    }
+
+    /// The cycle `tour` after 2-opt and Or-opt on its nodes (the TSP engine's local search, its
+    /// neighbour lists from the related sets), or `None` when they move nothing.
+    fn two_opt_or_opt(&self, tour: &[usize]) -> Option<Vec<usize>> {
+        let f = self.form;
+        let metric = WithCandidates::new(
+            FnMetric::new(tour.len(), |i, j| f.cost(tour[i], tour[j])),
+            self.candidates(tour),
+        );
+        let order: Vec<usize> = (0..tour.len()).collect();
+        let r = LocalSearch::or_opt().improve(&TourProblem::closed(metric), &order).ok()?;
+        (r.tour != order).then(|| r.tour.iter().map(|&i| tour[i]).collect())
+    }
+
+    /// Or-opt that keeps each segment's direction (for asymmetric costs): segments of up to
+    /// three nodes of the cycle `tour` moved between two other consecutive nodes while that
+    /// shortens it, first improvement; `None` when no move shortens it.
+    fn or_opt_directed(&self, tour: &[usize]) -> Option<Vec<usize>> {
+        let f = self.form;
+        let mut t = tour.to_vec();
+        let mut moved = false;
+        let mut improved = true;
+        while improved {
+            improved = false;
+            let m = t.len();
+            'scan: for len in 1..=3usize.min(m - 2) {
+                for i in 0..m {
+                    // The segment t[i..i+len] (cyclically), between p and q.
+                    let at = |k: usize| t[(i + k) % m];
+                    let (p, first, last, q) = (t[(i + m - 1) % m], at(0), at(len - 1), at(len));
+                    let gain = f.cost(p, first) + f.cost(last, q) - f.cost(p, q);
+                    if gain <= 1e-9 {
+                        continue;
+                    }
+                    // Between a and b, two consecutive nodes of the rest.
+                    for k in len..m - 1 {
+                        let (a, b) = (at(k), at(k + 1));
+                        if f.cost(a, first) + f.cost(last, b) - f.cost(a, b) < gain - 1e-9 {
+                            let seg: Vec<usize> = (0..len).map(at).collect();
+                            let mut rest: Vec<usize> = (len..m).map(at).collect();
+                            let cut = k - len + 1;
+                            rest.splice(cut..cut, seg);
+                            t = rest;
+                            (moved, improved) = (true, true);
+                            break 'scan;
+                        }
+                    }
+                }
+            }
+        }
+        moved.then_some(t)
+    }
+
+    /// Per position of the cycle `tour`, the positions of the sets related to its set (where
+    /// 2-opt and Or-opt look for its neighbours): an open path's dummy is everybody's candidate
+    /// and has every position as its own, so the path may be cut anywhere.
+    fn candidates(&self, tour: &[usize]) -> Vec<Vec<usize>> {
+        let f = self.form;
+        let mut at = vec![usize::MAX; f.sets.len()];
+        for (p, &v) in tour.iter().enumerate() {
+            at[f.set_of[v]] = p;
+        }
+        let dummy = f.ends().map(|_| at[f.sets.len() - 1]).filter(|&p| p != usize::MAX);
+        tour.iter()
+            .enumerate()
+            .map(|(p, &v)| {
+                if Some(p) == dummy {
+                    return (0..tour.len()).collect();
+                }
+                let near = self.related.get(f.set_of[v]).map_or(&[][..], Vec::as_slice);
+                near.iter().map(|&s| at[s]).filter(|&q| q != usize::MAX).chain(dummy).collect()
+            })
+            .collect()
     }
 
     /// The sets to remove this iteration: `k` at random, a segment of `k`, or `k` of the
@@ -507,5 +579,49 @@ impl<C: Costs> Search<'_, '_, C> {
             }
         }
         (best, iterations, false)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{CostMatrix, Route};
+    use super::*;
+
+    /// The directed Or-opt on asymmetric random costs: a permutation of the cycle, shorter when it
+    /// moves anything, and no single segment of ≤ 3 left whose move (direction kept) shortens it.
+    #[test]
+    fn the_directed_or_opt_leaves_no_shortening_segment_move() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for n in [5usize, 8, 13, 30] {
+            let entries: Vec<f64> = (0..n * n).map(|_| rng.random_range(1.0..100.0f64).round()).collect();
+            let costs = CostMatrix::new(n, entries).expect("square");
+            let problem =
+                GtspProblem::new(&costs, (0..n).map(|v| vec![v]).collect(), Route::Closed).expect("sets");
+            let form = Closed::of(&problem);
+            let mut r2 = ChaCha8Rng::seed_from_u64(9);
+            let search = Search { form: &form, related: Vec::new(), insert_near: None, rng: &mut r2 };
+            let mut start: Vec<usize> = (0..n).collect();
+            start.shuffle(&mut rng);
+            let Some(t) = search.or_opt_directed(&start) else { continue };
+            let mut sorted = t.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..n).collect::<Vec<_>>());
+            let cost = form.cycle_cost(&t);
+            assert!(cost < form.cycle_cost(&start) - 1e-9);
+            for len in 1..=3usize.min(n - 2) {
+                for i in 0..n {
+                    let seg: Vec<usize> = (0..len).map(|k| t[(i + k) % n]).collect();
+                    let rest: Vec<usize> = (len..n).map(|k| t[(i + k) % n]).collect();
+                    for cut in 1..rest.len() {
+                        let mut c = rest.clone();
+                        c.splice(cut..cut, seg.iter().copied());
+                        assert!(
+                            form.cycle_cost(&c) >= cost - 1e-9,
+                            "n {n}: a move of {len} at {i} shortens it"
+                        );
+                    }
+                }
+            }
+        }
     }
 }

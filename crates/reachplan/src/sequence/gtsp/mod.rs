@@ -12,8 +12,11 @@
 //!   - [`Lns`]: large-neighbourhood search in the manner of GLNS (Smith & Imeson 2017): remove
 //!     a few sets (random, a segment, or the costliest), insert each again at its cheapest node
 //!     and position (a little noise in one insertion of four), re-choose every set's node for the
-//!     new order by dynamic programming (the layered graph of the configuration path), and accept
-//!     by simulated annealing; the best route seen is returned. It starts from a given route (the
+//!     new order by dynamic programming (the layered graph of the configuration path), polish the
+//!     routes that improve the current one (2-opt and Or-opt on the chosen nodes for symmetric
+//!     costs, an Or-opt that keeps each segment's direction for asymmetric ones, each followed by
+//!     the node choice again), and accept by simulated annealing; the best route seen is
+//!     returned. It starts from a given route (the
 //!     result is never costlier) or from a cheapest-insertion construction. Insertion positions
 //!     can be restricted to the neighbourhood of each set's `k` nearest sets (by the cheapest
 //!     edge between them), which keeps an iteration `O(k·|S|)` on large instances.

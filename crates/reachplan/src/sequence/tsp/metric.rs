@@ -36,6 +36,14 @@ pub trait Metric {
     fn planar_points(&self) -> Option<Vec<[f64; 2]>> {
         None
     }
+
+    /// Per node, the nodes among which its nearest are to be found, if the caller knows them
+    /// (a GTSP route's sets near each other, say). The engine then takes each node's neighbour
+    /// list from its candidates (and any augmented nodes) in `O(Σ candidates)` instead of
+    /// `O(n²)`; a list that misses a near node only narrows the moves tried. Default: `None`.
+    fn candidates(&self) -> Option<&[Vec<usize>]> {
+        None
+    }
 }
 
 impl<M: Metric + ?Sized> Metric for &M {
@@ -47,6 +55,9 @@ impl<M: Metric + ?Sized> Metric for &M {
     }
     fn planar_points(&self) -> Option<Vec<[f64; 2]>> {
         (**self).planar_points()
+    }
+    fn candidates(&self) -> Option<&[Vec<usize>]> {
+        (**self).candidates()
     }
 }
 
@@ -146,6 +157,39 @@ impl Metric for Matrix {
     #[inline]
     fn dist(&self, i: usize, j: usize) -> f64 {
         self.d[i * self.n + j]
+    }
+}
+
+/// A metric `m` whose neighbour lists are taken from given candidates per node
+/// ([`Metric::candidates`]).
+#[derive(Debug, Clone)]
+pub struct WithCandidates<M> {
+    m: M,
+    candidates: Vec<Vec<usize>>,
+}
+
+impl<M: Metric> WithCandidates<M> {
+    /// `m` with `candidates[i]` the nodes among which node `i`'s nearest are found (one list per
+    /// node, each entry a node).
+    pub fn new(m: M, candidates: Vec<Vec<usize>>) -> Self {
+        debug_assert_eq!(candidates.len(), m.len());
+        Self { m, candidates }
+    }
+}
+
+impl<M: Metric> Metric for WithCandidates<M> {
+    fn len(&self) -> usize {
+        self.m.len()
+    }
+    #[inline]
+    fn dist(&self, i: usize, j: usize) -> f64 {
+        self.m.dist(i, j)
+    }
+    fn planar_points(&self) -> Option<Vec<[f64; 2]>> {
+        self.m.planar_points()
+    }
+    fn candidates(&self) -> Option<&[Vec<usize>]> {
+        Some(&self.candidates)
     }
 }
 

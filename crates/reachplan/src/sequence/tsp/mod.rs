@@ -82,7 +82,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-pub use metric::{Euclidean, FnMetric, Matrix, Metric};
+pub use metric::{Euclidean, FnMetric, Matrix, Metric, WithCandidates};
 pub use solvers::{DEFAULT_NEIGHBOURS, HeldKarp, IteratedLocalSearch, LocalSearch, Moves, NearestNeighbour};
 
 /// Which ends of the route are free.

@@ -5,7 +5,8 @@
 //!   and for planar points also the [`QUADRANT_NEIGHBOURS`] nearest in each quadrant around it,
 //!   nearest first (ties: the lower index; with the grid, ties between equal rounded distances
 //!   may be broken differently), with their distances.
-//! - **Complexity**: `O(n²)` distance evaluations in general; for metrics with
+//! - **Complexity**: `O(n²)` distance evaluations in general; `O(Σ candidates)` for metrics with
+//!   [`candidates`](super::Metric::candidates); for metrics with
 //!   [`planar_points`](super::Metric::planar_points) and more than 64 nodes, a uniform grid
 //!   ([`Grid`], about two points per cell) finds them in about `O(n k)`. Memory `O(n k)`; no
 //!   `n × n` matrix is stored.
@@ -67,11 +68,25 @@ impl Neighbours {
                             }
                         }
                     }
-                    _ => {
-                        for j in (0..big as u32).filter(|&j| j != i) {
-                            offer(&mut top, aug.d(i, j), j);
+                    _ => match aug.m.candidates().filter(|c| c.len() == aug.n && (i as usize) < aug.n) {
+                        Some(lists) => {
+                            near.clear();
+                            near.extend(lists[i as usize].iter().map(|&j| j as u32).filter(|&j| j != i));
+                            near.sort_unstable();
+                            near.dedup();
+                            for &j in &near {
+                                offer(&mut top, aug.d(i, j), j);
+                            }
+                            for j in aug.n as u32..big as u32 {
+                                offer(&mut top, aug.d(i, j), j);
+                            }
                         }
-                    }
+                        None => {
+                            for j in (0..big as u32).filter(|&j| j != i) {
+                                offer(&mut top, aug.d(i, j), j);
+                            }
+                        }
+                    },
                 }
             }
             node.extend(top.iter().map(|x| x.1));
