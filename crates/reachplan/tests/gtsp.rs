@@ -99,7 +99,7 @@ fn the_search_finds_held_karps_optimum_on_sixty_random_instances() {
         let m = 5 + seed as usize % 6;
         let p = random_problem(1000 + seed, m, 4, seed % 3 == 0, route);
         let exact = HeldKarp.solve(&p).unwrap();
-        let lns = Lns { seed, iterations: Some(20_000), ..Lns::default() };
+        let lns = Lns { seed, iterations: Some(20_000), starts: 1, ..Lns::default() };
         let r = lns.solve(&p).unwrap();
         p.check_route(&r.nodes).unwrap();
         assert_eq!(r.cost, p.route_cost(&r.nodes));
@@ -117,6 +117,28 @@ fn the_search_finds_held_karps_optimum_on_sixty_random_instances() {
         assert_eq!(lns.solve(&p).unwrap().nodes, r.nodes);
     }
     assert_eq!(optimal, 60, "the search missed the optimum on {} of 60", 60 - optimal);
+}
+
+/// Several starts: the same route run after run, never costlier than the first start alone
+/// (start 0 is the single search with the same seed and budget), every route valid.
+#[test]
+fn several_starts_are_deterministic_and_never_worse_than_the_first_alone() {
+    let mut better = 0;
+    for seed in 0..12u64 {
+        let route = routes()[seed as usize % 4];
+        let p = random_problem(3000 + seed, 40, 5, seed % 2 == 0, route);
+        let one = Lns { seed, iterations: Some(200), starts: 1, ..Lns::default() }.solve(&p).unwrap();
+        let four = Lns { seed, iterations: Some(200), starts: 4, ..Lns::default() };
+        let r = four.solve(&p).unwrap();
+        p.check_route(&r.nodes).unwrap();
+        assert_eq!(r.cost, p.route_cost(&r.nodes));
+        assert!(r.cost <= one.cost, "seed {seed}: {} from one start's {}", r.cost, one.cost);
+        assert_eq!(r.iterations, 4 * one.iterations);
+        assert_eq!(four.solve(&p).unwrap().nodes, r.nodes);
+        better += usize::from(r.cost < one.cost);
+    }
+    // At so small a budget the other starts must find something the first did not.
+    assert!(better > 0, "four starts never beat one on 12 instances");
 }
 
 #[test]

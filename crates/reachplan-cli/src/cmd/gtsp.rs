@@ -31,9 +31,13 @@ pub struct SearchArgs {
     /// Wall-clock limit per instance, s (a safety net: only the iteration budget is reproducible).
     #[arg(long, default_value_t = 10.0)]
     time_limit_s: f64,
-    /// Iterations of the search (default: 2000 + 50 per set).
+    /// Iterations of each start of the search (default: 1000 + 25 per set).
     #[arg(long)]
     iterations: Option<u64>,
+    /// Independent starts of the search, in parallel (seeds `seed`, `seed + 1`, …); the cheapest
+    /// route wins.
+    #[arg(long, default_value_t = reachplan::sequence::gtsp::DEFAULT_STARTS)]
+    starts: usize,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -49,8 +53,10 @@ impl SearchArgs {
             "--time-limit-s: must be positive, got {}",
             self.time_limit_s
         );
+        anyhow::ensure!(self.starts >= 1, "--starts: must be at least 1, got {}", self.starts);
         Ok(Lns {
             iterations: self.iterations,
+            starts: self.starts,
             time_limit_s: Some(self.time_limit_s),
             seed: self.seed,
             positions: if self.neighbours == 0 {
@@ -158,7 +164,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let lns = a.search.solver()?;
     let sa = &a.search;
     outln!(
-        "GTSP (closed tours): gap to the best known (%), {} iterations (default 2000 + 50 per set), ≤ {} s each, seed {}; {} threads, load average {}",
+        "GTSP (closed tours): gap to the best known (%), {} starts of {} iterations (default 1000 + 25 per set), ≤ {} s each, seeds from {}; {} threads, load average {}",
+        sa.starts,
         sa.iterations.map_or("default".to_string(), |n| n.to_string()),
         sa.time_limit_s,
         sa.seed,

@@ -108,6 +108,7 @@ pub fn improve(
         start: Some(start),
         node_choice: NodeChoice::Improving,
         max_removed: MAX_REMOVED,
+        starts: 1,
     };
     let r = lns.solve(&problem).expect("the seed is a valid route");
     // The route starts at home (set 0); the rest are layers.

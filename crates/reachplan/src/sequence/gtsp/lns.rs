@@ -3,6 +3,7 @@
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
 
 use super::{Closed, Costs, GtspProblem, GtspResult, GtspSolver, result};
 use crate::error::{Error, Result};
@@ -51,6 +52,9 @@ pub struct Lns {
     pub node_choice: NodeChoice,
     /// The most sets one iteration removes (it removes up to 30 % of them, at least 4).
     pub max_removed: usize,
+    /// Independent searches, run in parallel, start `k` with seed `seed + k` and the whole
+    /// iteration budget; the cheapest route is returned (ties: the lowest `k`). At least 1.
+    pub starts: usize,
 }
 
 impl Default for Lns {
@@ -63,14 +67,21 @@ impl Default for Lns {
             start: None,
             node_choice: NodeChoice::EveryCandidate,
             max_removed: 40,
+            starts: DEFAULT_STARTS,
         }
     }
 }
 
+/// [`Lns::default`]'s starts. On GTSPLIB the search's result depends much on its seed (107ali535:
+/// 2.85 %, 2.74 %, 2.31 %, 0.00 % above the best known for seeds 0–3); four starts of half the
+/// budget each left 5 of the 99 instances above 1 % (mean gap 0.125 %) where one start of the
+/// whole budget left 9 (0.222 %), in about the same wall time on two cores.
+pub const DEFAULT_STARTS: usize = 4;
+
 impl Lns {
-    /// The default budget for `m` sets: `2000 + 50·m` iterations.
+    /// The default budget per start for `m` sets: `1000 + 25·m` iterations.
     pub fn default_iterations(m: usize) -> u64 {
-        2000 + 50 * m as u64
+        1000 + 25 * m as u64
     }
 }
 
@@ -102,23 +113,42 @@ impl GtspSolver for Lns {
                 (lists.clone(), Some(usize::MAX))
             }
         };
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let mut search = Search { form: &form, related, insert_near, rng: &mut rng };
-        let tour = match &self.start {
-            Some(route) => {
-                problem.check_route(route)?;
-                form.cycle_of(route)
-            }
-            None => search.construct(),
-        };
-        if m <= 2 {
-            let tour = search.choose_nodes(&tour);
-            return Ok(result(problem, &form, &tour, 0, clock, Termination::Optimal));
+        if let Some(route) = &self.start {
+            problem.check_route(route)?;
         }
-        let iterations = self.iterations.unwrap_or_else(|| Lns::default_iterations(m));
-        let limits = (self.time_limit_s, self.node_choice, self.max_removed.max(1));
-        let (best, done, stopped) = search.run(tour, iterations, limits, clock);
-        let termination = if stopped { Termination::TimeLimit } else { Termination::IterationLimit };
+        let one = |k: usize| {
+            let mut rng = ChaCha8Rng::seed_from_u64(self.seed.wrapping_add(k as u64));
+            let mut search = Search { form: &form, related: related.clone(), insert_near, rng: &mut rng };
+            let tour = match &self.start {
+                Some(route) => form.cycle_of(route),
+                None => search.construct(),
+            };
+            if m <= 2 {
+                return (search.choose_nodes(&tour), 0, None);
+            }
+            let iterations = self.iterations.unwrap_or_else(|| Lns::default_iterations(m));
+            let limits = (self.time_limit_s, self.node_choice, self.max_removed.max(1));
+            let (best, done, stopped) = search.run(tour, iterations, limits, clock);
+            (best, done, Some(stopped))
+        };
+        let runs: Vec<(Vec<usize>, u64, Option<bool>)> =
+            if self.starts <= 1 { vec![one(0)] } else { (0..self.starts).into_par_iter().map(one).collect() };
+        let done: u64 = runs.iter().map(|r| r.1).sum();
+        let stopped = runs.iter().any(|r| r.2 == Some(true));
+        let optimal = runs.iter().all(|r| r.2.is_none());
+        let (best, ..) = runs
+            .into_iter()
+            .map(|r| (form.cycle_cost(&r.0), r))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, r)| r)
+            .expect("at least one start");
+        let termination = if optimal {
+            Termination::Optimal
+        } else if stopped {
+            Termination::TimeLimit
+        } else {
+            Termination::IterationLimit
+        };
         Ok(result(problem, &form, &best, done, clock, termination))
     }
 }

@@ -16,7 +16,7 @@
 //!     routes that improve the current one (2-opt and Or-opt on the chosen nodes for symmetric
 //!     costs, an Or-opt that keeps each segment's direction for asymmetric ones, each followed by
 //!     the node choice again), and accept by simulated annealing; the best route seen is
-//!     returned. It starts from a given route (the
+//!     returned. Independent starts (seeds `seed + k`) run in parallel and the cheapest wins. It starts from a given route (the
 //!     result is never costlier) or from a cheapest-insertion construction. Insertion positions
 //!     can be restricted to the neighbourhood of each set's `k` nearest sets (by the cheapest
 //!     edge between them), which keeps an iteration `O(k·|S|)` on large instances.
@@ -39,7 +39,7 @@ pub mod gtsplib;
 mod lns;
 
 pub use exact::HeldKarp;
-pub use lns::{Lns, NodeChoice, Positions};
+pub use lns::{DEFAULT_STARTS, Lns, NodeChoice, Positions};
 
 use serde::{Deserialize, Serialize};
 
