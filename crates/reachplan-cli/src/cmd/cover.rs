@@ -110,13 +110,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     outln!("cost         {}", r.cost);
     outln!("lower bound  {}", r.lower_bound);
     outln!("gap          {:.3} %", 100.0 * r.gap);
-    outln!("iterations   {}", r.iterations);
-    outln!("time         {:.3} s", r.time_s);
-    out!("columns ({}):", one_based.len());
-    for j in &one_based {
-        out!(" {j}");
-    }
-    outln!("");
+    let label = format!("columns ({})", one_based.len());
+    super::print_search_end(r.iterations, None, r.time_s, &label, &one_based);
     Ok(())
 }
 

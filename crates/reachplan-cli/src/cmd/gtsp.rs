@@ -8,7 +8,7 @@ use reachplan::sequence::gtsp::gtsplib::{self, GtspInstance};
 use reachplan::sequence::gtsp::{GtspProblem, GtspResult, GtspSolver, Lns, Positions, Route};
 use reachplan::sequence::tsplib;
 
-use crate::{out, outln};
+use crate::outln;
 
 /// Arguments of `reachplan gtsp`.
 #[derive(Debug, clap::Args)]
@@ -114,14 +114,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if let Some(b) = best {
         outln!("best known   {b} (gap {:.3} %)", 100.0 * (r.cost - b) / b);
     }
-    outln!("iterations   {}", r.iterations);
-    outln!("termination  {}", r.termination.name());
-    outln!("time         {:.3} s", r.time_s);
-    out!("tour:");
-    for v in &one_based {
-        out!(" {v}");
-    }
-    outln!("");
+    super::print_search_end(r.iterations, Some(r.termination.name()), r.time_s, "tour", &one_based);
     Ok(())
 }
 

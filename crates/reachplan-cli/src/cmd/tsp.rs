@@ -6,7 +6,7 @@ use anyhow::Context;
 use reachplan::sequence::tsp::{IteratedLocalSearch, LocalSearch, TourProblem, TourResult, TourSolver};
 use reachplan::sequence::tsplib;
 
-use crate::{out, outln};
+use crate::outln;
 
 /// Arguments of `reachplan tsp`.
 #[derive(Debug, clap::Args)]
@@ -66,14 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(o) = optimum {
         outln!("optimum      {o} (gap {:.3} %)", 100.0 * (r.length - o) / o);
     }
-    outln!("iterations   {}", r.iterations);
-    outln!("termination  {}", r.termination.name());
-    outln!("time         {:.3} s", r.time_s);
-    out!("tour:");
-    for v in &one_based {
-        out!(" {v}");
-    }
-    outln!("");
+    super::print_search_end(r.iterations, Some(r.termination.name()), r.time_s, "tour", &one_based);
     Ok(())
 }
 

@@ -5,8 +5,8 @@
 //!   order), the seed's choice per layer (the layered graph's shortest path over the task-space
 //!   tour), the home configuration, the joint metric, the targets' tool-tip points (for the
 //!   neighbourhoods) and an iteration budget.
-//! - **Output**: a [`ConfigTour`]: the targets' new order (indices into the layers), one
-//!   configuration per target, the cost and the seed's cost.
+//! - **Output**: a [`ConfigTour`]: the targets' new order (indices into the layers), the
+//!   configuration each takes (an index into its layer), the cost and the seed's cost.
 //! - **Algorithm**: the sets are {home} and each target's [`KEPT_CONFIGURATIONS`]
 //!   configurations nearest its chosen one (that one included); the route is closed
 //!   through home; edge costs are the metric's (the rest-to-rest time by default). The
@@ -45,8 +45,6 @@ pub const MAX_REMOVED: usize = 10;
 pub struct ConfigTour {
     /// The layers in visiting order (indices into the input's layers).
     pub order: Vec<usize>,
-    /// The configuration of each visited layer, in that order.
-    pub joints: Vec<Joints>,
     /// Which of its layer's configurations each visited layer takes, in that order.
     pub choice: Vec<usize>,
     /// The route's cost, home to home.
@@ -115,7 +113,6 @@ pub fn improve(
     let set_of = |v: usize| problem.set_of(v).expect("every node is in a set");
     ConfigTour {
         order: r.nodes[1..].iter().map(|&v| set_of(v) - 1).collect(),
-        joints: r.nodes[1..].iter().map(|&v| joints[v]).collect(),
         choice: r.nodes[1..].iter().map(|&v| index[v]).collect(),
         cost: r.cost,
         seed_cost,
