@@ -128,7 +128,7 @@ fn several_starts_are_deterministic_and_never_worse_than_the_first_alone() {
         let route = routes()[seed as usize % 4];
         let p = random_problem(3000 + seed, 40, 5, seed % 2 == 0, route);
         let one = Lns { seed, iterations: Some(200), starts: 1, ..Lns::default() }.solve(&p).unwrap();
-        let four = Lns { seed, iterations: Some(200), starts: 4, ..Lns::default() };
+        let four = Lns { seed, iterations: Some(200), starts: 4, generations: 0, ..Lns::default() };
         let r = four.solve(&p).unwrap();
         p.check_route(&r.nodes).unwrap();
         assert_eq!(r.cost, p.route_cost(&r.nodes));
@@ -139,6 +139,27 @@ fn several_starts_are_deterministic_and_never_worse_than_the_first_alone() {
     }
     // At so small a budget the other starts must find something the first did not.
     assert!(better > 0, "four starts never beat one on 12 instances");
+}
+
+#[test]
+fn recombination_is_deterministic_and_never_worse_than_its_starts() {
+    let mut better = 0;
+    for seed in 0..12u64 {
+        let route = routes()[seed as usize % 4];
+        let p = random_problem(5000 + seed, 40, 5, seed % 2 == 0, route);
+        let starts = Lns { seed, iterations: Some(120), starts: 4, generations: 0, ..Lns::default() };
+        let alone = starts.solve(&p).unwrap();
+        let recombined = Lns { generations: 3, ..starts };
+        let r = recombined.solve(&p).unwrap();
+        p.check_route(&r.nodes).unwrap();
+        assert_eq!(r.cost, p.route_cost(&r.nodes));
+        assert!(r.cost <= alone.cost, "seed {seed}: {} from the starts' {}", r.cost, alone.cost);
+        // 4 starts of 120, then 3 generations of 4 children of 120 / 8.
+        assert_eq!(r.iterations, 4 * 120 + 3 * 4 * 15);
+        assert_eq!(recombined.solve(&p).unwrap().nodes, r.nodes);
+        better += usize::from(r.cost < alone.cost);
+    }
+    assert!(better > 0, "recombination never beat its starts on 12 instances");
 }
 
 #[test]

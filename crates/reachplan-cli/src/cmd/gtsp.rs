@@ -31,13 +31,18 @@ pub struct SearchArgs {
     /// Wall-clock limit per instance, s (a safety net: only the iteration budget is reproducible).
     #[arg(long, default_value_t = 10.0)]
     time_limit_s: f64,
-    /// Iterations of each start of the search (default: 1000 + 25 per set).
+    /// Iterations of each start's search (default: 250 + 6 per set); each child of the
+    /// recombination searches an eighth of it.
     #[arg(long)]
     iterations: Option<u64>,
-    /// Independent starts of the search, in parallel (seeds `seed`, `seed + 1`, …); the cheapest
-    /// route wins.
+    /// Independent starts of the search, in parallel (seeds `seed`, `seed + 1`, …): the
+    /// population the recombination works on; the cheapest route wins.
     #[arg(long, default_value_t = reachplan::sequence::gtsp::DEFAULT_STARTS)]
     starts: usize,
+    /// Generations of recombination of the starts' routes (a crossover of two of the cheapest,
+    /// searched again; with at least 2 starts).
+    #[arg(long, default_value_t = reachplan::sequence::gtsp::DEFAULT_GENERATIONS)]
+    generations: usize,
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -57,6 +62,7 @@ impl SearchArgs {
         Ok(Lns {
             iterations: self.iterations,
             starts: self.starts,
+            generations: self.generations,
             time_limit_s: Some(self.time_limit_s),
             seed: self.seed,
             positions: if self.neighbours == 0 {
@@ -157,9 +163,10 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let lns = a.search.solver()?;
     let sa = &a.search;
     outln!(
-        "GTSP (closed tours): gap to the best known (%), {} starts of {} iterations (default 1000 + 25 per set), ≤ {} s each, seeds from {}; {} threads, load average {}",
+        "GTSP (closed tours): gap to the best known (%), {} starts of {} iterations (default 250 + 6 per set) and {} generations, ≤ {} s each, seeds from {}; {} threads, load average {}",
         sa.starts,
         sa.iterations.map_or("default".to_string(), |n| n.to_string()),
+        sa.generations,
         sa.time_limit_s,
         sa.seed,
         rayon::current_num_threads(),

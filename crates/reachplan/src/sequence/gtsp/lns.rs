@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use super::{Closed, Costs, GtspProblem, GtspResult, GtspSolver, result};
+use super::{Closed, Costs, GtspProblem, GtspResult, GtspSolver, memetic, result};
 use crate::error::{Error, Result};
 use crate::sequence::tsp::{FnMetric, LocalSearch, Termination, TourProblem, WithCandidates};
 
@@ -55,6 +55,11 @@ pub struct Lns {
     /// Independent searches, run in parallel, start `k` with seed `seed + k` and the whole
     /// iteration budget; the cheapest route is returned (ties: the lowest `k`). At least 1.
     pub starts: usize,
+    /// Generations of recombination after the starts (with at least 2 of them): each makes
+    /// `starts` children, child `k` a crossover of the `k`-th and `k + 1`-th cheapest routes (a
+    /// stretch of one, the other sets in the other's order) searched with an eighth of the
+    /// iterations, and the `starts` cheapest distinct routes of parents and children go on.
+    pub generations: usize,
 }
 
 impl Default for Lns {
@@ -68,20 +73,29 @@ impl Default for Lns {
             node_choice: NodeChoice::EveryCandidate,
             max_removed: 40,
             starts: DEFAULT_STARTS,
+            generations: DEFAULT_GENERATIONS,
         }
     }
 }
 
-/// [`Lns::default`]'s starts. On GTSPLIB the search's result depends much on its seed (107ali535:
-/// 2.85 %, 2.74 %, 2.31 %, 0.00 % above the best known for seeds 0–3); four starts of half the
-/// budget each left 5 of the 99 instances above 1 % (mean gap 0.125 %) where one start of the
-/// whole budget left 9 (0.222 %), in about the same wall time on two cores.
-pub const DEFAULT_STARTS: usize = 4;
+/// [`Lns::default`]'s starts, the population of the recombination. On GTSPLIB the search's
+/// result depends much on its seed (107ali535: 2.85 %, 2.74 %, 2.31 %, 0.00 % above the best
+/// known for seeds 0–3). Four independent starts of 1000 + 25 iterations per set left 5 of the
+/// 99 instances above 1 % (mean gap 0.125 %); eight starts of a quarter of that, recombined for
+/// [`DEFAULT_GENERATIONS`], left 1 (0.052 %) in about the same wall time on two cores.
+pub const DEFAULT_STARTS: usize = 8;
+
+/// [`Lns::default`]'s generations of recombination.
+pub const DEFAULT_GENERATIONS: usize = 10;
+
+/// A child's search has this share of a start's iterations (one eighth).
+const CHILD_SHARE: u64 = 8;
 
 impl Lns {
-    /// The default budget per start for `m` sets: `1000 + 25·m` iterations.
+    /// The default budget of each start's search for `m` sets: `250 + 6·m` iterations (each
+    /// child of the recombination searches an eighth of it).
     pub fn default_iterations(m: usize) -> u64 {
-        1000 + 25 * m as u64
+        250 + 6 * m as u64
     }
 }
 
@@ -116,32 +130,49 @@ impl GtspSolver for Lns {
         if let Some(route) = &self.start {
             problem.check_route(route)?;
         }
-        let one = |k: usize| {
+        let iterations = self.iterations.unwrap_or_else(|| Lns::default_iterations(m));
+        let limits = (self.time_limit_s, self.node_choice, self.max_removed.max(1));
+        let generations = if self.starts >= 2 && m > 2 { self.generations } else { 0 };
+        let child_iterations = iterations.div_ceil(CHILD_SHARE);
+        // Search `k` (seed `seed + k`) of `budget` iterations from the cycle `from` (else from
+        // the given start, else from a constructed route).
+        let one = |k: usize, from: Option<Vec<usize>>, budget: u64| -> Run {
             let mut rng = ChaCha8Rng::seed_from_u64(self.seed.wrapping_add(k as u64));
             let mut search = Search { form: &form, related: related.clone(), insert_near, rng: &mut rng };
-            let tour = match &self.start {
-                Some(route) => form.cycle_of(route),
-                None => search.construct(),
+            let tour = match (from, &self.start) {
+                (Some(t), _) => t,
+                (None, Some(route)) => form.cycle_of(route),
+                (None, None) => search.construct(),
             };
             if m <= 2 {
                 return (search.choose_nodes(&tour), 0, None);
             }
-            let iterations = self.iterations.unwrap_or_else(|| Lns::default_iterations(m));
-            let limits = (self.time_limit_s, self.node_choice, self.max_removed.max(1));
-            let (best, done, stopped) = search.run(tour, iterations, limits, clock);
+            let (best, done, stopped) = search.run(tour, budget, limits, clock);
             (best, done, Some(stopped))
         };
-        let runs: Vec<(Vec<usize>, u64, Option<bool>)> =
-            if self.starts <= 1 { vec![one(0)] } else { (0..self.starts).into_par_iter().map(one).collect() };
+        let mut runs: Vec<Run> = if self.starts <= 1 {
+            vec![one(0, None, iterations)]
+        } else {
+            (0..self.starts).into_par_iter().map(|k| one(k, None, iterations)).collect()
+        };
+        let mut pop = memetic::survivors(
+            runs.iter().map(|r| (r.0.clone(), form.cycle_cost(&r.0))).collect(),
+            self.starts,
+        );
+        for g in 0..generations {
+            let children = self.children(&form, &pop, g, |id, child| {
+                let mut rng = ChaCha8Rng::seed_from_u64(0);
+                let search = Search { form: &form, related: related.clone(), insert_near, rng: &mut rng };
+                one(id, Some(search.polish(search.choose_nodes(&child))), child_iterations)
+            });
+            pop.extend(children.iter().map(|r| (r.0.clone(), form.cycle_cost(&r.0))));
+            pop = memetic::survivors(pop, self.starts);
+            runs.extend(children);
+        }
         let done: u64 = runs.iter().map(|r| r.1).sum();
         let stopped = runs.iter().any(|r| r.2 == Some(true));
         let optimal = runs.iter().all(|r| r.2.is_none());
-        let (best, ..) = runs
-            .into_iter()
-            .map(|r| (form.cycle_cost(&r.0), r))
-            .min_by(|a, b| a.0.total_cmp(&b.0))
-            .map(|(_, r)| r)
-            .expect("at least one start");
+        let best = pop.into_iter().next().expect("at least one start").0;
         let termination = if optimal {
             Termination::Optimal
         } else if stopped {
@@ -152,6 +183,37 @@ impl GtspSolver for Lns {
         Ok(result(problem, &form, &best, done, clock, termination))
     }
 }
+
+/// A search's result: its best cycle, its iterations, and whether the time limit stopped it
+/// (`None`: solved exactly, for at most two sets).
+type Run = (Vec<usize>, u64, Option<bool>);
+
+impl Lns {
+    /// Generation `g`'s children of the population `pop` (cheapest first): child `k` of the
+    /// crossover of `pop[k]` and `pop[k + 1]` (cyclically), improved by `search(id, child)` with
+    /// its own seed's id (after the starts' `0..starts`), in parallel.
+    fn children<C: Costs>(
+        &self,
+        form: &Closed<C>,
+        pop: &[(Vec<usize>, f64)],
+        g: usize,
+        search: impl Fn(usize, Vec<usize>) -> Run + Sync,
+    ) -> Vec<Run> {
+        let s = self.starts;
+        let pairs: Vec<(usize, Vec<usize>)> = (0..s)
+            .map(|k| {
+                let id = s * (g + 1) + k;
+                let mut rng = ChaCha8Rng::seed_from_u64(self.seed.wrapping_add(id as u64) ^ CROSSOVER_SALT);
+                let (a, b) = (&pop[k % pop.len()].0, &pop[(k + 1) % pop.len()].0);
+                (id, memetic::crossover(form, a, b, &mut rng))
+            })
+            .collect();
+        pairs.into_par_iter().map(|(id, child)| search(id, child)).collect()
+    }
+}
+
+/// Mixed into a crossover's seed, so that it draws apart from the search of the same id.
+const CROSSOVER_SALT: u64 = 0x9e37_79b9_7f4a_7c15;
 
 /// For each set, the `k` other sets joined to it by the cheapest edges (either way).
 #[allow(clippy::needless_range_loop)] // a triangle of a matrix, by its indices

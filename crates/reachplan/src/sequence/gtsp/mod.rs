@@ -16,8 +16,10 @@
 //!     routes that improve the current one (2-opt and Or-opt on the chosen nodes for symmetric
 //!     costs, an Or-opt that keeps each segment's direction for asymmetric ones, each followed by
 //!     the node choice again), and accept by simulated annealing; the best route seen is
-//!     returned. Independent starts (seeds `seed + k`) run in parallel and the cheapest wins. It starts from a given route (the
-//!     result is never costlier) or from a cheapest-insertion construction. Insertion positions
+//!     returned. Independent starts (seeds `seed + k`) run in parallel; their routes are then
+//!     recombined for some generations (a stretch of one route, the other sets in another's
+//!     order, searched again: Gutin and Karapetyan's memetic scheme, 2010, with this search as
+//!     its local search) and the cheapest wins. It starts from a given route (the result is never costlier) or from a cheapest-insertion construction. Insertion positions
 //!     can be restricted to the neighbourhood of each set's `k` nearest sets (by the cheapest
 //!     edge between them), which keeps an iteration `O(k·|S|)` on large instances.
 //!   - [`HeldKarp`]: exact dynamic programme over subsets of sets, for at most
@@ -37,9 +39,10 @@
 mod exact;
 pub mod gtsplib;
 mod lns;
+mod memetic;
 
 pub use exact::HeldKarp;
-pub use lns::{DEFAULT_STARTS, Lns, NodeChoice, Positions};
+pub use lns::{DEFAULT_GENERATIONS, DEFAULT_STARTS, Lns, NodeChoice, Positions};
 
 use serde::{Deserialize, Serialize};
 
