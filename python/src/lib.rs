@@ -674,7 +674,8 @@ impl Plan {
         rows(py, s.iter().flat_map(|s| s.accelerations.to_vec()).collect(), self.dof())
     }
 
-    /// Per sample, its phase: `transfer`, `approach`, `dwell`, `retract`, `base`, `whole_body`.
+    /// Per sample, its phase: `transfer`, `rapid_approach`, `feed`, `dwell`, `retract`,
+    /// `feed_retract`, `base`, `whole_body`.
     #[getter]
     fn phases(&self) -> Vec<&'static str> {
         self.outcome.plan.trajectory.as_deref().unwrap_or(&[]).iter().map(|s| s.phase.name()).collect()

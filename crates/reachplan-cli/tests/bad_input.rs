@@ -212,6 +212,11 @@ fn flag_cases() -> Vec<Case> {
         case("collision resolution zero", &[], &["plan", "--collision-resolution-m", "0", "--out", "OUT"], &["invalid parameter `collision.resolution_m`: must be > 0, got 0"]),
         case("height range inverted", &[], &["plan", "--z-min-m", "1.2", "--z-max-m", "0.4", "--out", "OUT"], &["invalid parameter `region.z_min_m`: 1.2 exceeds z_max_m = 0.4"]),
         case("voxel size zero", &[], &["plan", "--voxel-m", "0", "--out", "OUT"], &["invalid parameter `voxel_m`: must be in [0.005, 1] m, got 0"]),
+        // The canned cycles' own parameters.
+        case("R-plane beyond the pre-pose", &[], &["plan", "--r-plane-m", "0.05", "--out", "OUT"], &["invalid parameter `motion.r_plane_m`: the R-plane (0.05 m above the surface) lies beyond the pre-pose (standoff_m = 0.04 m)"]),
+        case("dwell cycle without a dwell", &[], &["plan", "--drill-cycle", "dwell", "--out", "OUT"], &["invalid parameter `motion.drill_cycle`: a `dwell` cycle (G82) dwells at the bottom: give the dwell"]),
+        case("peck of zero", &[], &["plan", "--drill-cycle", "peck", "--peck-m", "0", "--out", "OUT"], &["invalid parameter `motion.peck_m`: must be > 0, got 0"]),
+        case("negative depth", &[], &["plan", "--depth-m=-0.001", "--out", "OUT"], &["invalid parameter `motion.depth_m`: must be ≥ 0, got -0.001"]),
     ]
 }
 
@@ -275,6 +280,8 @@ fn config_cases() -> Vec<Case> {
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml:2: unknown cover solver `simplex` (known: greedy, lpr, lrg, exact)"]),
         case("config key of the old flat layout", &[("c.toml", b"[plan]\nseed = 1\nsolver = \"lrg\"\n")],
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml:3: field `plan.solver`: this key moved to `plan.cluster.solver`"]),
+        case("config unknown drilling cycle", &[("c.toml", b"[plan.motion]\ndrill_cycle = \"g84\"\n")],
+            &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml:2: unknown drilling cycle `g84`"]),
         case("config unknown scenario", &[("c.toml", b"[task]\nscenario = \"fuselage\"\n")],
             &["plan", "--config", "c.toml", "--out", "OUT"], &["c.toml: field `task.scenario`: unknown scenario `fuselage`"]),
         case("config unknown robot preset", &[("c.toml", b"[robot]\npreset = \"r2d2\"\n")],

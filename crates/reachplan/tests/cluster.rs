@@ -4,7 +4,7 @@ use reachplan::bigraph::{BigraphMode, Unreachable};
 use reachplan::cluster::{best_window, circular_range};
 use reachplan::cover::SolverKind;
 use reachplan::glam::DVec3;
-use reachplan::motion::trajectory::MotionParams;
+use reachplan::motion::trajectory::{DrillCycle, MotionParams};
 use reachplan::plan::config::{BigraphConfig, ClusterConfig};
 use reachplan::plan::{self, CoverPlacement, Outcome, PlanConfig, Stage};
 use reachplan::reach::RobotFrame;
@@ -18,7 +18,7 @@ use crate::common::{ROLL_30, config_to, drill_robot as robot, plan as run};
 /// surface, and the wing then needs a fifth base pose for 2 holes).
 fn config() -> PlanConfig {
     let c = config_to(Stage::Cluster);
-    PlanConfig { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..c.motion }, ..c }
+    PlanConfig { standoff_m: 0.0, motion: MotionParams { drill_cycle: DrillCycle::Off, ..c.motion }, ..c }
 }
 
 /// Everything a plan promises, checked independently of how it was made.

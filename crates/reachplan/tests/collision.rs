@@ -167,7 +167,14 @@ pub(crate) fn point_triangle_distance(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
 /// Without a standoff, the paper's composition (no drilling cycle: the bit's end is exempt).
 fn plan_config(standoff_m: f64) -> PlanConfig {
     let c = crate::common::config_to(plan::Stage::Cluster);
-    let motion = reachplan::motion::trajectory::MotionParams { drill_cycle: standoff_m > 0.0, ..c.motion };
+    let motion = reachplan::motion::trajectory::MotionParams {
+        drill_cycle: if standoff_m > 0.0 {
+            reachplan::motion::trajectory::DrillCycle::Drill
+        } else {
+            reachplan::motion::trajectory::DrillCycle::Off
+        },
+        ..c.motion
+    };
     PlanConfig { standoff_m, motion, ..c }
 }
 

@@ -118,6 +118,15 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
     // trapezoid of the velocities is within A·dt²/4 of the step; where the acceleration is
     // smooth over the step (most steps), Δq = (v0 + v1)·dt/2 + (a0 − a1)·dt²/12 to rounding.
     let (mut steps, mut exact, mut worst) = (0usize, 0usize, 0.0f64);
+    // The exact formula is asked of the moves between stops (straight joint pieces, whole-body
+    // and base paths), whose acceleration switches a few times per piece. A drilling cycle's
+    // strokes (a 35 mm rapid in about 0.15 s, on a path curved in joint space) switch it at
+    // every TOPP-RA grid segment, about every 1.5 ms: a 20 ms step sees many switches there
+    // (40–55 % of their steps are exact on the wing), and only the trapezoid bound applies.
+    let smooth = |p: reachplan::motion::trajectory::SamplePhase| {
+        matches!(p.name(), "transfer" | "whole_body" | "base")
+    };
+    let mut smooth_steps = 0usize;
     for w in samples.windows(2) {
         let dt = w[1].t - w[0].t;
         if dt < 1e-4 || w[0].phase != w[1].phase {
@@ -133,11 +142,15 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
             worst = worst.max(trapezoid / (acc[j] * dt * dt / 4.0));
             all_exact &= (dq - 0.5 * (v0 + v1) * dt - (a0 - a1) * dt * dt / 12.0).abs() < 1e-7;
         }
-        exact += usize::from(all_exact);
+        if smooth(w[0].phase) {
+            smooth_steps += 1;
+            exact += usize::from(all_exact);
+        }
     }
     assert!(steps > samples.len() / 2, "{steps} of {} sample pairs compared", samples.len());
     assert!(worst <= 1.0 + 1e-6, "the velocities do not integrate to the positions: {worst:.3} of A·dt²/4");
-    assert!(exact * 10 >= steps * 7, "only {exact} of {steps} steps are exact where smooth");
+    assert!(smooth_steps * 4 > steps, "{smooth_steps} of {steps} steps between stops");
+    assert!(exact * 10 >= smooth_steps * 7, "only {exact} of {smooth_steps} steps are exact where smooth");
     // They keep the limits the trajectory was timed with.
     for s in samples {
         for j in 0..6 {

@@ -134,7 +134,7 @@ mod topp_properties {
 
 mod trajectory {
     use reachplan::motion::collision::Hole;
-    use reachplan::motion::trajectory::{MotionLimits, MotionParams, SamplePhase, limits_for};
+    use reachplan::motion::trajectory::{DrillCycle, MotionLimits, MotionParams, SamplePhase, limits_for};
     use reachplan::plan::{self, PlanConfig, Stage};
     use reachplan::robot::{BaseLimits, BasePose, presets, wrap_angle};
     use reachplan::task::scenarios;
@@ -230,16 +230,16 @@ mod trajectory {
             for (k, v) in visits.iter().enumerate() {
                 let first = s.iter().position(|x| x.visit == Some(k)).unwrap();
                 assert_eq!(s[first].joints, v.joints, "visit {k}");
-                assert_eq!(s[first].phase, SamplePhase::Approach, "visit {k}");
-                assert!(s.iter().any(|x| x.visit == Some(k) && x.phase == SamplePhase::Dwell), "visit {k}");
-                // The retract passes through the approach's configurations, in reverse (the
-                // clearance measurement counts on it to measure each once).
-                let of = |p: SamplePhase| -> Vec<_> {
-                    s.iter().filter(|x| x.visit == Some(k) && x.phase == p).map(|x| x.joints).collect()
-                };
-                let mut back = of(SamplePhase::Retract);
-                back.reverse();
-                assert_eq!(back, of(SamplePhase::Approach), "visit {k}");
+                assert_eq!(s[first].phase, SamplePhase::RapidApproach, "visit {k}");
+                // Rapid to the R-plane, feed to the hole, dwell, rapid back: in that order.
+                let phases: Vec<SamplePhase> =
+                    s.iter().filter(|x| x.visit == Some(k)).map(|x| x.phase).collect();
+                let mut runs = phases.clone();
+                runs.dedup();
+                use SamplePhase::{Dwell, Feed, RapidApproach, Retract};
+                assert_eq!(runs, [RapidApproach, Feed, Dwell, Retract], "visit {k}");
+                let last = s.iter().rposition(|x| x.visit == Some(k)).unwrap();
+                assert_eq!(s[last].joints, v.joints, "visit {k} ends at its pre-pose");
                 let c = &o.plan.clusters[v.cluster].base;
                 assert_eq!(s[first].base, [c.x, c.y, c.yaw]);
             }
@@ -276,7 +276,12 @@ mod trajectory {
                     .abs()
                     < 1e-6
             );
-            assert!(m.drill_cycle && m.approach_time_s > 0.0);
+            assert!(m.drill_cycle && m.approach_time_s > m.feed_time_s && m.feed_time_s > 0.0);
+            // Every hole feeds its 5 mm from the R-plane at no more than 0.1 m/s, and the bound
+            // counts that, below the plan's time.
+            assert!(m.feed_time_s >= visits.len() as f64 * 0.005 / 0.1 - 1e-9, "feed {}", m.feed_time_s);
+            assert!(m.motion_lower_bound_s >= m.feed_time_s.min(visits.len() as f64 * 0.05) - 1e-9);
+            assert!(m.motion_lower_bound_s > 0.0 && m.motion_lower_bound_s <= m.motion_time_s + 1e-9);
             assert!((m.dwell_time_s - dwell * visits.len() as f64).abs() < 1e-9);
             assert!(m.unplanned_moves.is_empty(), "{:?}", m.unplanned_moves);
             // No sample collides with the margins (the bit at its own hole only in its cycle).
@@ -365,7 +370,7 @@ mod trajectory {
             if w[0].phase == SamplePhase::WholeBody && w[1].phase != SamplePhase::WholeBody {
                 let k = w[1].visit.expect("a cycle follows a whole-body leg");
                 let c = &on.plan.clusters[visits[k].cluster].base;
-                assert_eq!(w[1].phase, SamplePhase::Approach);
+                assert_eq!(w[1].phase, SamplePhase::RapidApproach);
                 assert_eq!((w[1].base, w[1].joints), ([c.x, c.y, c.yaw], visits[k].joints), "sample {i}");
             }
         }
@@ -383,7 +388,10 @@ mod trajectory {
     fn the_paper_limits_are_slower_than_the_full_ones() {
         // The paper's composition (no drilling cycle, whose feed speed both limits share).
         let task = scenarios::wing_one_side();
-        let off = |c: PlanConfig| PlanConfig { motion: MotionParams { drill_cycle: false, ..c.motion }, ..c };
+        let off = |c: PlanConfig| PlanConfig {
+            motion: MotionParams { drill_cycle: DrillCycle::Off, ..c.motion },
+            ..c
+        };
         let full = run_plan(&task, &off(config(MotionLimits::Full, 0.0)));
         let paper = run_plan(&task, &off(config(MotionLimits::PaperCode, 0.0)));
         let t = |o: &plan::Outcome| o.plan.metrics.motion.as_ref().unwrap().motion_time_s;
@@ -468,7 +476,7 @@ fn a_stand_in_tool_that_cannot_drill_is_named_in_the_error() {
     );
     // Without the cycle the stand-in plans.
     let mut off = config.clone();
-    off.motion.drill_cycle = false;
+    off.motion.drill_cycle = reachplan::motion::trajectory::DrillCycle::Off;
     let planned =
         reachplan::plan::run(&stand_in, &task, &off, &reachplan::plan::CoverPlacement, &|_, _, _| {});
     assert_eq!(planned.expect("no cycle, no hole").plan.visits.map(|v| v.len()), Some(4));

@@ -1,6 +1,6 @@
 //! ⑥ Sequencing a plan: visits reach their targets, tours are permutations, costs add up.
 
-use reachplan::motion::trajectory::MotionParams;
+use reachplan::motion::trajectory::{DrillCycle, MotionParams};
 use reachplan::plan::config::SequenceConfig;
 use reachplan::plan::{Outcome, PlanConfig, Stage};
 use reachplan::robot::presets;
@@ -144,7 +144,11 @@ fn the_global_target_tour_and_a_standoff_also_reach_every_target() {
     let c = config();
     let o = run(
         &task,
-        &PlanConfig { standoff_m: 0.0, motion: MotionParams { drill_cycle: false, ..c.motion }, ..c },
+        &PlanConfig {
+            standoff_m: 0.0,
+            motion: MotionParams { drill_cycle: DrillCycle::Off, ..c.motion },
+            ..c
+        },
     );
     check_sequence(&task, &o);
 }
@@ -203,6 +207,7 @@ mod random_panels {
     use proptest::prelude::*;
     use reachplan::choice::Choice;
     use reachplan::cover::SolverKind;
+    use reachplan::motion::trajectory::DrillCycle;
     use reachplan::motion::trajectory::MotionParams;
     use reachplan::plan::config::{ClusterConfig, SequenceConfig};
     use reachplan::plan::{PlanConfig, Stage};
@@ -238,7 +243,7 @@ mod random_panels {
                     ..SequenceConfig::default()
                 },
                 standoff_m: standoff,
-                motion: MotionParams { drill_cycle: standoff > 0.0, ..MotionParams::default() },
+                motion: MotionParams { drill_cycle: if standoff > 0.0 { DrillCycle::Drill } else { DrillCycle::Off }, ..MotionParams::default() },
                 seed,
                 ..config()
             };

@@ -53,7 +53,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut config = PlanConfig { reach: a.db.params()?, seed: a.seed, ..PlanConfig::default() };
     config.motion.limits = a.motion_limits;
     // The paper's composition: point-to-point visits at the 0.04 m standoff, no drilling cycle.
-    config.motion.drill_cycle = false;
+    config.motion.drill_cycle = reachplan::motion::trajectory::DrillCycle::Off;
     config.motion.whole_body = a.whole_body;
     config.rrt.seed = a.seed;
     config.ik_roll_step_deg = a.ik_roll_step_deg;

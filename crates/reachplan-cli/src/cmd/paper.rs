@@ -154,7 +154,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut cfg = PlanConfig::default();
     cfg.motion.limits = reachplan::motion::trajectory::MotionLimits::PaperCode;
     // The paper's composition: point-to-point visits at the 0.04 m standoff, no drilling cycle.
-    cfg.motion.drill_cycle = false;
+    cfg.motion.drill_cycle = reachplan::motion::trajectory::DrillCycle::Off;
     md += "\n## Table II: the baselines (`reachplan bench compare`)\n";
     // Both sequencing schemes in the same run.
     let per = cfg.sequence.config_search_per_target;

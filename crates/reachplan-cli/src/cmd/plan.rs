@@ -6,7 +6,7 @@ use reachplan::cluster::ClusterMethod;
 use reachplan::compare::{self, Method};
 use reachplan::cover::SolverKind;
 use reachplan::export::OutputFile;
-use reachplan::motion::trajectory::{MotionLimits, MotionParams};
+use reachplan::motion::trajectory::{DrillCycle, MotionLimits, MotionParams};
 use reachplan::plan::config::{BigraphConfig, ClusterConfig, RegionConfig, SequenceConfig};
 use reachplan::plan::{MotionMetrics, Outcome, Plan, PlanConfig, Stage, Timing};
 use reachplan::sequence::plan::TargetTour;
@@ -98,19 +98,31 @@ pub struct Args {
     /// cycle approaches from there; without it the pre-pose is the visit.
     #[arg(long, default_value_t = 0.04)]
     standoff_m: f64,
-    /// The drilling cycle: each visit moves to its pre-pose, straight along the hole's axis to
-    /// the hole, dwells and retracts the same way. `off`: point-to-point visits at the standoff
-    /// (the paper's composition; the bit's end is then exempt from the workpiece test).
-    #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
-          action = clap::ArgAction::Set, value_name = "on|off")]
-    drill_cycle: bool,
+    /// The drilling cycle at each visit, from its pre-pose along the hole's axis: `drill`
+    /// (`on`; G81: rapid to the R-plane, feed to depth, rapid retract), `dwell` (G82: with
+    /// `--dwell-s`), `peck` (G83: pecks of `--peck-m`, back to the R-plane after each), `ream`
+    /// (G85: feed out to the R-plane too); `off`: point-to-point visits at the standoff (the
+    /// paper's composition; the bit's end is then exempt from the workpiece test).
+    #[arg(long, default_value = "drill", value_parser = choice::<DrillCycle>())]
+    drill_cycle: DrillCycle,
+    /// The R-plane's clearance above the surface, m: the cycle feeds from there (rapid from the
+    /// pre-pose to it).
+    #[arg(long, default_value_t = 0.005)]
+    r_plane_m: f64,
+    /// The hole's depth below the surface, m (0: the target on the surface).
+    #[arg(long, default_value_t = 0.0)]
+    depth_m: f64,
+    /// Each peck's depth of a `peck` cycle, m.
+    #[arg(long, default_value_t = 0.002)]
+    peck_m: f64,
     /// Whole-body moves: between clusters the base and the arm move together where that is
     /// collision-free (else the arm goes home for the base move). `off`: the arm goes home for
     /// every base move (the paper's composition).
     #[arg(long, default_value = "on", value_parser = clap::builder::BoolishValueParser::new(),
           action = clap::ArgAction::Set, value_name = "on|off")]
     whole_body: bool,
-    /// Tool-tip speed limit on approach and retract, m/s.
+    /// The feed: the tool tip's speed limit from the R-plane to the hole's depth (and back out,
+    /// reaming), m/s.
     #[arg(long, default_value_t = 0.1)]
     approach_speed_m_s: f64,
     /// Plan the reachable targets when some are unreachable.
@@ -336,6 +348,9 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             drill_cycle: a.drill_cycle,
             whole_body: a.whole_body,
             approach_speed_m_s: a.approach_speed_m_s,
+            r_plane_m: a.r_plane_m,
+            depth_m: a.depth_m,
+            peck_m: a.peck_m,
             ..MotionParams::default()
         },
         collision: reachplan::motion::collision::CollisionParams {
@@ -486,7 +501,13 @@ fn print_summary(
     if let Some(m) = &p.metrics.motion {
         let pieces =
             files.iter().filter(|f| f.name.starts_with("trajectory") && f.name.ends_with(".csv")).count();
-        print_motion(m, pieces);
+        let cycle = p
+            .visits
+            .as_ref()
+            .and_then(|v| v.first())
+            .and_then(|v| v.cycle)
+            .map_or(DrillCycle::Off, |c| c.kind);
+        print_motion(m, pieces, cycle);
     }
     print_timing(&outcome.timing);
     let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
@@ -550,13 +571,15 @@ fn emptied_note(p: &Plan) -> String {
 
 /// The motion's times and clearances, and the unplanned moves of a partial plan (its
 /// trajectory in `pieces` files).
-fn print_motion(m: &MotionMetrics, pieces: usize) {
+fn print_motion(m: &MotionMetrics, pieces: usize, cycle: DrillCycle) {
     outln!(
-        "motion       {:.1} s ({:?} limits): transfers {:.1} s, approach and retract {:.1} s, base {:.1} s, base and arm together {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
+        "motion       {:.1} s, at least {:.1} s for these moves ({:?} limits): transfers {:.1} s, drilling cycles {:.1} s (feed {:.1} s), base {:.1} s, base and arm together {:.1} s, dwell {:.1} s; {} arm moves around obstacles (RRT-Connect)",
         m.motion_time_s,
+        m.motion_lower_bound_s,
         m.motion_limits,
         m.arm_time_s,
         m.approach_time_s,
+        m.feed_time_s,
         m.base_time_s,
         m.whole_body_time_s,
         m.dwell_time_s,
@@ -571,7 +594,7 @@ fn print_motion(m: &MotionMetrics, pieces: usize) {
         1e3 * g.scene_m,
         1e3 * g.self_m,
         1e3 * g.base_m,
-        if m.drill_cycle { "on" } else { "off" },
+        cycle,
     );
     if !m.unplanned_moves.is_empty() {
         outln!(

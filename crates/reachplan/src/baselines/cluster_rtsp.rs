@@ -203,7 +203,9 @@ pub fn plan(
     let visits: Vec<Visit> = tours
         .iter()
         .enumerate()
-        .flat_map(|(c, tour)| tour.iter().map(move |&(target, joints)| Visit { target, cluster: c, joints }))
+        .flat_map(|(c, tour)| {
+            tour.iter().map(move |&(target, joints)| Visit { target, cluster: c, joints, cycle: None })
+        })
         .collect();
     let mut metrics = sequence_metrics(robot, inputs.tips, &clusters, &base_tour, &visits, metric);
     metrics.configurations = stats.configurations;

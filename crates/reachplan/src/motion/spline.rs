@@ -257,9 +257,74 @@ impl JointPath for JointSpline {
     }
 }
 
+/// The stretch of a path from `from` to `to` (either way), parameterised from 0 by the distance
+/// from `from`: `q(u) = path(from ± u)`, its derivatives signed to match.
+#[derive(Debug, Clone, Copy)]
+pub struct Stretch<'a, P: ?Sized> {
+    path: &'a P,
+    from: f64,
+    to: f64,
+}
+
+impl<'a, P: JointPath + ?Sized> Stretch<'a, P> {
+    /// `path` from `from` to `to` (each clamped to the path's range).
+    pub fn new(path: &'a P, from: f64, to: f64) -> Self {
+        let l = path.length();
+        Self { path, from: from.clamp(0.0, l), to: to.clamp(0.0, l) }
+    }
+
+    /// `+1` forwards along the path, `−1` backwards.
+    fn sign(&self) -> f64 {
+        if self.to >= self.from { 1.0 } else { -1.0 }
+    }
+}
+
+impl<P: JointPath + ?Sized> JointPath for Stretch<'_, P> {
+    fn length(&self) -> f64 {
+        (self.to - self.from).abs()
+    }
+
+    fn eval(&self, u: f64) -> (Joints, Joints, Joints) {
+        let k = self.sign();
+        let (q, dq, ddq) = self.path.eval(self.from + k * u.clamp(0.0, self.length()));
+        (q, dq.map(|v| v * k), ddq)
+    }
+
+    fn derivatives(&self, u: f64) -> (Joints, Joints) {
+        let k = self.sign();
+        let (dq, ddq) = self.path.derivatives(self.from + k * u.clamp(0.0, self.length()));
+        (dq.map(|v| v * k), ddq)
+    }
+
+    fn straight(&self) -> Option<Joints> {
+        self.path.straight().map(|d| d.map(|v| v * self.sign()))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_stretch_backwards_is_the_path_reversed() {
+        let f = |s: f64| 1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s;
+        let knots: Vec<f64> = (0..7).map(|i| i as f64 * 0.5).collect();
+        let pts: Vec<Joints> = knots.iter().map(|&s| Joints::from([f(s); 6])).collect();
+        let sp = JointSpline::new(&knots, &pts).unwrap();
+        let back = Stretch::new(&sp, 2.5, 0.5);
+        assert!((back.length() - 2.0).abs() < 1e-15);
+        for k in 0..=20 {
+            let u = 0.1 * k as f64;
+            let (q, dq, ddq) = back.eval(u);
+            let (p, dp, ddp) = sp.eval(2.5 - u);
+            assert_eq!(q, p);
+            assert!((dq[0] + dp[0]).abs() < 1e-15 && (ddq[0] - ddp[0]).abs() < 1e-15);
+            assert_eq!(back.derivatives(u), (dq, ddq));
+        }
+        let ahead = Stretch::new(&sp, 1.0, 9.0);
+        assert_eq!(ahead.length(), 2.0);
+        assert_eq!(ahead.eval(0.5).0, sp.eval(1.5).0);
+    }
 
     #[test]
     fn interpolates_and_reproduces_cubics() {

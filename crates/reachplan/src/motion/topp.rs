@@ -68,6 +68,20 @@ impl Parameterisation {
         self.motion_in(i, t - self.times[i])
     }
 
+    /// The first time the path parameter reaches `s` (0 before the start, the duration past
+    /// the end), to 1e-12 of the duration: `s(t)` never falls, so it is bisected.
+    pub fn time_at(&self, s: f64) -> f64 {
+        let (mut lo, mut hi) = (0.0, self.duration());
+        if s <= self.grid[0] {
+            return 0.0;
+        }
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if self.motion_at(mid).0 < s { lo = mid } else { hi = mid }
+        }
+        hi
+    }
+
     /// `(s, ṡ)` at time `t` (clamped to `[0, duration]`).
     pub fn state_at(&self, t: f64) -> (f64, f64) {
         let (s, sd, _) = self.motion_at(t);
@@ -270,29 +284,59 @@ pub fn parameterise_with_speed(
     grid_points: usize,
     speed: Option<f64>,
 ) -> Result<Parameterisation> {
-    if let Some(v) = speed
+    let zone = speed.map(|v| (v, (0.0, path.length())));
+    parameterise_with_speed_in(path, velocity, acceleration, grid_points, zone)
+}
+
+/// [`parameterise`] with the path speed `ṡ ≤ speed` wherever `s` lies in `[lo, hi]` (`zone`:
+/// `(speed, (lo, hi))`; a feed zone when `s` is the tool's distance along a line), the joints'
+/// limits alone elsewhere. The bound is held at both ends of every grid segment that meets the
+/// zone; `ṡ` is monotone on a segment (`s̈` is constant there), so it holds all along the zone.
+/// Measured and slowed as [`parameterise_with_speed`] says (which only lowers `ṡ`).
+pub fn parameterise_with_speed_in(
+    path: &dyn JointPath,
+    velocity: &[f64],
+    acceleration: &[f64],
+    grid_points: usize,
+    zone: Option<(f64, (f64, f64))>,
+) -> Result<Parameterisation> {
+    if let Some((v, _)) = zone
         && !(v.is_finite() && v > 0.0)
     {
         return Err(Error::param("speed", format!("must be > 0, got {v}")));
     }
     check_limits(velocity.iter().chain(acceleration))?;
-    let constraints = |dq: &Joints, ddq: &Joints| {
+    let constraints = |dq: &Joints, ddq: &Joints, capped: bool| {
         let mut c = Constraints::default();
         for j in 0..dq.len() {
             c.coordinate(dq[j], ddq[j], velocity[j], acceleration[j]);
         }
-        if let Some(v) = speed {
+        if let Some((v, _)) = zone.filter(|_| capped) {
             c.speed(v * v);
         }
         c
     };
-    // A straight line has the same constraints everywhere.
-    let line = path.straight().map(|dq| constraints(&dq, &Joints::zeros(dq.len())));
+    // A grid point is capped where a segment beside it meets the zone.
+    let step = path.length() / (grid_points.max(2) - 1) as f64;
+    let capped = |s: f64| {
+        zone.is_some_and(|(_, (lo, hi))| s >= lo - step * (1.0 + 1e-9) && s <= hi + step * (1.0 + 1e-9))
+    };
+    // A straight line has the same constraints everywhere (two sets with a zone).
+    let line = path.straight().map(|dq| {
+        let zero = Joints::zeros(dq.len());
+        (constraints(&dq, &zero, false), constraints(&dq, &zero, true))
+    });
     let tp = parameterise_constrained(path.length(), grid_points, |s| match &line {
-        Some(c) => c.clone(),
+        Some((free, cap)) => {
+            if capped(s) {
+                cap.clone()
+            } else {
+                free.clone()
+            }
+        }
         None => {
             let (dq, ddq) = path.derivatives(s);
-            constraints(&dq, &ddq)
+            constraints(&dq, &ddq, capped(s))
         }
     })?;
     let load = peak_load(path, &tp, velocity, acceleration);

@@ -15,7 +15,7 @@ use crate::cover::SolverKind;
 use crate::error::{Error, Result};
 use crate::motion::collision::{CollisionModel, CollisionParams, FOLD_SAMPLES};
 use crate::motion::rrt::RrtParams;
-use crate::motion::trajectory::MotionParams;
+use crate::motion::trajectory::{DrillCycle, MotionParams};
 use crate::reach::ReachParams;
 use crate::robot::{BasePose, BaseTolerance, HomeOverride, HomeSource, Joints, Robot, RollStep};
 use crate::sequence::plan::TargetTour;
@@ -322,7 +322,7 @@ impl PlanConfig {
         self.sequence.validate().map_err(nested("sequence"))?;
         non_negative("motion.dwell_s", self.motion.dwell_s)?;
         positive("motion.approach_speed_m_s", self.motion.approach_speed_m_s)?;
-        if self.motion.drill_cycle && self.standoff_m == 0.0 {
+        if self.motion.drill_cycle.is_on() && self.standoff_m == 0.0 {
             return Err(Error::param(
                 "motion.drill_cycle",
                 "the drilling cycle approaches each hole from its pre-pose `standoff_m` before it, and \
@@ -330,6 +330,7 @@ impl PlanConfig {
                  cycle off (`drill_cycle = false`, `--drill-cycle off`)",
             ));
         }
+        self.validate_cycle()?;
         positive("motion.line_tolerance_m", self.motion.line_tolerance_m)?;
         positive("motion.sample_dt_s", self.motion.sample_dt_s)?;
         if !(2..=MAX_TOPP_GRID_POINTS).contains(&self.motion.topp_grid_points) {
@@ -349,6 +350,33 @@ impl PlanConfig {
         Ok(())
     }
 
+    /// The drilling cycle's own parameters (`motion.r_plane_m`, `depth_m`, `peck_m`, and the
+    /// dwell a `dwell` cycle needs).
+    fn validate_cycle(&self) -> Result<()> {
+        let m = &self.motion;
+        non_negative("motion.r_plane_m", m.r_plane_m)?;
+        non_negative("motion.depth_m", m.depth_m)?;
+        positive("motion.peck_m", m.peck_m)?;
+        if m.drill_cycle.is_on() && m.r_plane_m > self.standoff_m {
+            return Err(Error::param(
+                "motion.r_plane_m",
+                format!(
+                    "the R-plane ({} m above the surface) lies beyond the pre-pose (standoff_m = {} m): \
+                     the feed starts between them",
+                    m.r_plane_m, self.standoff_m
+                ),
+            ));
+        }
+        if m.drill_cycle == DrillCycle::Dwell && m.dwell_s <= 0.0 {
+            return Err(Error::param(
+                "motion.drill_cycle",
+                "a `dwell` cycle (G82) dwells at the bottom: give the dwell (`dwell_s`, `--dwell-s S`) or \
+                 use `drill`",
+            ));
+        }
+        Ok(())
+    }
+
     /// The paper's placement problem: the defaults with the paper's geometric region, the tool
     /// tips on the holes (standoff 0), point-to-point visits (no drilling cycle), no
     /// localisation tolerance and no refinement off the grid, as its Table I and Fig. 6 count
@@ -360,7 +388,7 @@ impl PlanConfig {
             base_tolerance: BaseTolerance::ZERO,
             bigraph: BigraphConfig { mode: BigraphMode::Geometric, ..d.bigraph },
             cluster: ClusterConfig { refine: false, ..d.cluster },
-            motion: MotionParams { drill_cycle: false, ..d.motion },
+            motion: MotionParams { drill_cycle: DrillCycle::Off, ..d.motion },
             ..d
         }
     }

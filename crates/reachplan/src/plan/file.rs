@@ -245,8 +245,16 @@ pub struct MotionMetrics {
     pub unplanned_moves: Vec<UnplannedMove>,
     /// Arm moves planned around an obstacle by RRT-Connect (their straight segment collides).
     pub rrt_moves: usize,
-    /// Whether visits run the drilling cycle (pre-pose, approach, dwell, retract).
+    /// Whether visits run a drilling cycle (each visit's `cycle` names it).
     pub drill_cycle: bool,
+    /// Of `approach_time_s`, the time at the feed (into the holes, and out of them reaming), s.
+    #[serde(default)]
+    pub feed_time_s: f64,
+    /// A lower bound on `motion_time_s` for this plan's order and configurations: per move the
+    /// least time its joints (and its base) need from rest to rest under the limits, per stroke
+    /// of a cycle the more of that and its feed distance over the feed, and the dwells.
+    #[serde(default)]
+    pub motion_lower_bound_s: f64,
     /// The largest distance of the tool tip from a hole's axis on approach and retract, m
     /// (measured along the approach splines).
     pub max_line_deviation_m: f64,

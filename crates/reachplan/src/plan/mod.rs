@@ -27,9 +27,7 @@ use crate::motion::collision::{
 };
 use crate::motion::drill;
 use crate::motion::rrt::{RrtStatus, rrt_connect};
-use crate::motion::trajectory::{
-    self, ApproachPlanner, ArmPlanner, Phase, Planners, Sample, SamplePhase, Trajectory,
-};
+use crate::motion::trajectory::{self, ApproachPlanner, ArmPlanner, Phase, Planners, Sample, Trajectory};
 use crate::motion::whole_body::BodyState;
 use crate::reach::{self, ReachDatabase, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome};
 use crate::robot::{BasePose, Joints, Robot};
@@ -135,7 +133,7 @@ pub fn run(
     }
     // A stand-in tool that no hole holds is refused before the placement asks every floor point
     // in vain.
-    if config.stage >= Stage::Motion && config.motion.drill_cycle && stand_in_misses_holes(robot) {
+    if config.stage >= Stage::Motion && config.motion.drill_cycle.is_on() && stand_in_misses_holes(robot) {
         return Err(Error::InvalidRobot {
             robot: robot.name.clone(),
             message: format!("the drilling cycle needs the tool's shapes: it has {STAND_IN_TOOL}"),
@@ -173,7 +171,7 @@ pub fn run(
     // With the drilling cycle, a configuration at the pre-pose counts only when the hole is
     // reached from it too (the whole line is planned in the motion stage).
     // (The configuration refuses the cycle without a standoff.)
-    let drill = config.stage >= Stage::Motion && config.motion.drill_cycle;
+    let drill = config.stage >= Stage::Motion && config.motion.drill_cycle.is_on();
     // (`is_free` answers the turns of one IK branch once.)
     let accept = |base: &BasePose, t: usize, q: &Joints| {
         model.is_free(base, q, None)
@@ -333,7 +331,7 @@ fn regions(
 /// hole ([`Hole`]); without it (the paper's composition) the bit's end is exempt from the
 /// workpiece test everywhere where the standoff leaves it inside the hole.
 fn collision_model(robot: &Robot, scene: &Scene, config: &PlanConfig) -> Result<CollisionModel> {
-    let params = if config.motion.drill_cycle {
+    let params = if config.motion.drill_cycle.is_on() {
         config.collision
     } else {
         CollisionParams { tip_exempt_m: (BIT_LENGTH_M - config.standoff_m).max(0.0), ..config.collision }
@@ -363,7 +361,7 @@ fn listed(task: &Task, list: &[(usize, Unreachable)]) -> Vec<UnreachableTarget> 
 /// cylinder holds).
 fn robot_hint(robot: &Robot, list: &[(usize, Unreachable)], config: &PlanConfig) -> Option<String> {
     let mut missing = Vec::new();
-    let drilling = config.stage >= Stage::Motion && config.motion.drill_cycle;
+    let drilling = config.stage >= Stage::Motion && config.motion.drill_cycle.is_on();
     if drilling && list.iter().any(|(_, why)| *why == Unreachable::NoFreeConfiguration) && is_stand_in(robot)
     {
         missing.push(STAND_IN_TOOL);
@@ -508,7 +506,8 @@ fn motion(
     let tolerance = config.motion.line_tolerance_m;
     let approach: ApproachPlanner = &|base, visit| {
         let hole = hole_of(&targets[visit.target], model);
-        let path = drill::approach_path(robot, base, &visit.joints, hole.point, tolerance)?;
+        let bottom = hole.point + config.motion.depth_m * hole.direction;
+        let path = drill::approach_path(robot, base, &visit.joints, bottom, tolerance)?;
         for (k, w) in path.joints.windows(2).enumerate() {
             if !model.segment_is_free_at(base, &w[0], &w[1], Some(&hole)) {
                 let hit = (0..=8)
@@ -595,9 +594,7 @@ fn clearances(
     near: f64,
 ) -> Clearances {
     let hole = |s: &Sample| match (s.phase, s.visit) {
-        (SamplePhase::Approach | SamplePhase::Dwell | SamplePhase::Retract, Some(k)) => {
-            Some(hole_of(&targets[visits[k].target], model))
-        }
+        (phase, Some(k)) if phase.in_cycle() => Some(hole_of(&targets[visits[k].target], model)),
         _ => None,
     };
     let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
@@ -767,10 +764,14 @@ fn assemble(
     trajectory: Option<(Trajectory, Clearances)>,
 ) -> (Plan, Vec<Phase>) {
     let clusters = placement.clusters;
-    let (base_tour, visits, sequence_metrics) = match sequence {
+    let (base_tour, mut visits, sequence_metrics) = match sequence {
         Some(s) => (Some(s.base_tour), Some(s.visits), Some(s.metrics)),
         None => (None, None, None),
     };
+    // Each visit of a trajectory names its cycle.
+    if let (Some(vs), Some(_)) = (visits.as_mut(), &trajectory) {
+        vs.iter_mut().for_each(|v| v.cycle = config.motion.visit_cycle());
+    }
     let (samples, motion_metrics, timeline) = match trajectory {
         Some((t, c)) => {
             let m = MotionMetrics {
@@ -784,7 +785,9 @@ fn assemble(
                 motion_limits: config.motion.limits,
                 unplanned_moves: t.unplanned,
                 rrt_moves: t.detours,
-                drill_cycle: config.motion.drill_cycle,
+                drill_cycle: config.motion.drill_cycle.is_on(),
+                feed_time_s: t.feed_time_s,
+                motion_lower_bound_s: t.lower_bound_s,
                 max_line_deviation_m: t.max_line_deviation_m,
                 hole_radius_m: config.collision.hole_radius_m,
                 margins: Clearance {

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 
 use super::robot_view::{self, Frame2, Outline, View};
 use super::svg::{cluster_colour, clusters_svg};
+use crate::motion::trajectory::VisitCycle;
 use crate::plan::Outcome;
 use crate::robot::Robot;
 use crate::task::Task;
@@ -109,7 +110,8 @@ fn summary_table(outcome: &Outcome) -> String {
         sequence_rows(&mut h, s);
     }
     if let Some(m) = &p.metrics.motion {
-        motion_rows(&mut h, m, p.standoff_m);
+        let cycle = p.visits.as_ref().and_then(|v| v.first()).and_then(|v| v.cycle.as_ref());
+        motion_rows(&mut h, m, p.standoff_m, cycle);
     }
     row(&mut h, "planning time (database excluded)", "planning_ms", format!("{:.1} ms", t.planning_s * 1e3));
     row(
@@ -169,30 +171,38 @@ fn sequence_rows(h: &mut String, s: &crate::sequence::plan::SequenceMetrics) {
 }
 
 /// The motion stage's rows: times, drilling cycle, clearances, planned and unplanned moves.
-fn motion_rows(h: &mut String, m: &crate::plan::MotionMetrics, standoff_m: f64) {
+fn motion_rows(h: &mut String, m: &crate::plan::MotionMetrics, standoff_m: f64, cycle: Option<&VisitCycle>) {
     row(
         h,
         "motion time",
         "motion_time_s",
-        format!("{:.1} s ({:?} limits)", m.motion_time_s, m.motion_limits),
+        format!(
+            "{:.1} s ({:?} limits), at least {:.1} s for these moves",
+            m.motion_time_s, m.motion_limits, m.motion_lower_bound_s
+        ),
     );
     row(
         h,
-        "transfers / approach and retract / base / base and arm together / dwell",
+        "transfers / drilling cycles (of which feed) / base / base and arm together / dwell",
         "times",
         format!(
-            "{:.1} s / {:.1} s / {:.1} s / {:.1} s / {:.1} s",
-            m.arm_time_s, m.approach_time_s, m.base_time_s, m.whole_body_time_s, m.dwell_time_s
+            "{:.1} s / {:.1} s ({:.1} s) / {:.1} s / {:.1} s / {:.1} s",
+            m.arm_time_s,
+            m.approach_time_s,
+            m.feed_time_s,
+            m.base_time_s,
+            m.whole_body_time_s,
+            m.dwell_time_s
         ),
     );
     row(
         h,
         "drilling cycle",
         "drill_cycle",
-        if m.drill_cycle {
+        if let Some(c) = cycle.filter(|_| m.drill_cycle) {
             format!(
-                "on: standoff {:.3} m, the tip within {:.1e} m of each hole's axis",
-                standoff_m, m.max_line_deviation_m
+                "{}: standoff {:.3} m, R-plane {:.3} m, depth {:.3} m, feed {} m/s; the tip within {:.1e} m of each hole's axis",
+                c.kind, standoff_m, c.r_plane_m, c.depth_m, c.feed_m_s, m.max_line_deviation_m
             )
         } else {
             format!("off: point-to-point visits at the standoff {standoff_m:.3} m")

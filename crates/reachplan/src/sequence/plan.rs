@@ -90,6 +90,9 @@ pub struct Visit {
     pub cluster: usize,
     /// The configuration, rad.
     pub joints: Joints,
+    /// The drilling cycle run at the visit (motion stage, with a cycle).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycle: Option<crate::task::cycle::VisitCycle>,
 }
 
 /// Numbers about a sequence.
@@ -384,7 +387,7 @@ pub fn sequence(
     let mut configurations = 0;
     for ((&c, tour), (joints, configs)) in order.iter().zip(&orders).zip(&per_cluster) {
         for (&t, q) in tour.iter().zip(joints) {
-            visits.push(Visit { target: t, cluster: c, joints: *q });
+            visits.push(Visit { target: t, cluster: c, joints: *q, cycle: None });
         }
         configurations += configs;
     }

@@ -7,6 +7,7 @@
 //! - **Failure**: every malformed value is an [`Error::Parse`](crate::Error::Parse) naming the
 //!   file, the line and the column or field.
 
+pub mod cycle;
 pub mod scenarios;
 pub mod scene;
 pub mod stl;

@@ -30,16 +30,20 @@ pub enum Check {
     /// A sample at the same time as the previous one with another configuration (amount: the
     /// largest coordinate change).
     Jump,
-    /// An approach or retract tip off the hole's axis, or past the target (amount: m).
+    /// A cycle's tip off the hole's axis, or past the hole's bottom (amount: m).
     CycleOffAxis,
     /// The tool axis off the hole's direction during a drill cycle (amount: rad).
     CycleToolAxis,
-    /// A dwell sample off the target (amount: m, or rad for the axis).
+    /// A dwell sample off the hole's bottom or moving, or a dwell shorter than the cycle's
+    /// (amount: m, rad or s).
     Dwell,
-    /// A cycle's first approach or last retract sample off the pre-pose (amount: m).
+    /// A cycle's first or last sample off the pre-pose (amount: m).
     PrePose,
-    /// A visit's cycle not a contiguous approach → dwell → retract (amount: 1).
+    /// A visit's cycle not one contiguous run in, dwell, out (amount: 1).
     CycleShape,
+    /// The tip faster than the feed in the feed zone, or moving in there outside a `feed`
+    /// sample (amount: m/s over, or 1).
+    Feed,
     /// A target visited not exactly once, a visit without its sample, visits out of order (amount: 1).
     Visits,
     /// A visit's configuration that does not place the tool at its target (amount: m or rad).
@@ -84,10 +88,50 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Whether the sample is in visit `k`'s drill cycle (phase approach, dwell or retract).
+    /// Whether the sample is in visit `k`'s drill cycle (a phase of [`CYCLE_PHASES`]).
     pub fn cycle_visit(&self) -> Option<usize> {
-        matches!(self.phase.as_deref(), Some("approach" | "dwell" | "retract")).then_some(self.visit?)
+        CYCLE_PHASES.contains(&self.phase.as_deref()?).then_some(self.visit?)
     }
+}
+
+/// The phases of a drill cycle's samples.
+pub const CYCLE_PHASES: [&str; 5] = ["rapid_approach", "feed", "dwell", "retract", "feed_retract"];
+
+/// A visit's drill cycle as the plan names it (`visits[k].cycle`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VisitCycle {
+    /// `drill`, `dwell`, `peck` or `ream`.
+    pub kind: String,
+    /// The R-plane above the surface, m.
+    pub r_plane_m: f64,
+    /// The hole's depth below the surface, m.
+    pub depth_m: f64,
+    /// The feed, m/s.
+    pub feed_m_s: f64,
+    /// The dwell at the bottom, s.
+    pub dwell_s: f64,
+}
+
+/// Each visit's cycle (`None` where the visit names none).
+pub fn visit_cycles(plan: &Value) -> Vec<Option<VisitCycle>> {
+    let f = |c: &Value, k: &str| c[k].as_f64().expect("a cycle's number");
+    plan["visits"]
+        .as_array()
+        .map(|l| {
+            l.iter()
+                .map(|v| {
+                    let c = v.get("cycle")?;
+                    Some(VisitCycle {
+                        kind: c["kind"].as_str().expect("a cycle's kind").to_string(),
+                        r_plane_m: f(c, "r_plane_m"),
+                        depth_m: f(c, "depth_m"),
+                        feed_m_s: f(c, "feed_m_s"),
+                        dwell_s: f(c, "dwell_s"),
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// The trajectory's samples (empty when the plan has none).
@@ -209,7 +253,8 @@ pub const PAST_TARGET_TOL_M: f64 = 1e-4;
 /// samples. A point is exempt only in the drill cycle of visit `k` (phase approach / dwell /
 /// retract; for a sub-step, of the sample before it or else after it) and within
 /// `metrics.hole_radius_m` (default [`DEFAULT_HOLE_RADIUS_M`]) of target `k`'s axis and at most
-/// [`PAST_TARGET_TOL_M`] past it. Plans without phases have no exemption.
+/// [`PAST_TARGET_TOL_M`] past the hole's depth (its cycle's `depth_m`, 0 without). Plans without
+/// phases have no exemption.
 pub fn check_tip_clearance(
     plan: &Value,
     robot: &PlanRobot,
@@ -220,6 +265,8 @@ pub fn check_tip_clearance(
     let holes = holes(plan);
     let targets = visit_targets(plan);
     let radius = plan["metrics"]["hole_radius_m"].as_f64().unwrap_or(DEFAULT_HOLE_RADIUS_M);
+    let depth = |k: usize| visit_cycles(plan).get(k).cloned().flatten().map_or(0.0, |c| c.depth_m);
+    let depths: Vec<f64> = (0..targets.len()).map(depth).collect();
     let mut out = Vec::new();
     for (i, f, t, base, q) in dense(plan, &s, substeps) {
         let (tip, _) = robot.tip_and_axis(base, &q);
@@ -228,10 +275,11 @@ pub fn check_tip_clearance(
             continue;
         }
         let own = s[i].cycle_visit().or_else(|| if f > 0.0 { s[i + 1].cycle_visit() } else { None });
-        let exempt = own.and_then(|k| holes.get(*targets.get(k)?)).is_some_and(|hole| {
-            let (along, radial) = hole.axis_coordinates(tip);
-            radial <= radius && along <= PAST_TARGET_TOL_M
-        });
+        let exempt =
+            own.and_then(|k| Some((holes.get(*targets.get(k)?)?, depths[k]))).is_some_and(|(hole, depth)| {
+                let (along, radial) = hole.axis_coordinates(tip);
+                radial <= radius && along <= depth + PAST_TARGET_TOL_M
+            });
         if !exempt {
             out.push(Violation {
                 check: Check::TipInside,
@@ -357,13 +405,15 @@ pub const CYCLE_TOL_M: f64 = 1e-4;
 pub const CYCLE_TOL_RAD: f64 = 1e-3;
 
 /// Check 3 (plans with `phase` fields; nothing to check otherwise, unless `metrics.drill_cycle`
-/// is true, which then needs them): each visit's cycle is one contiguous run approach⁺ dwell⁺
-/// retract⁺ of samples marked with the visit; on approach and retract samples, and on
-/// `substeps − 1` interpolated points between consecutive samples of the cycle, the tip stays
-/// within [`CYCLE_TOL_M`] of the hole's axis and not past the target, the tool axis within
-/// [`CYCLE_TOL_RAD`] of the direction; dwell samples hold the tip at the target (and the axis)
-/// to the same tolerances; the first approach and the last retract sample are at the pre-pose,
-/// `position − standoff_m·direction`. With `metrics.drill_cycle` true every visit has a cycle.
+/// is true, which then needs them). Each visit's cycle is one contiguous run of samples marked
+/// with the visit in [`CYCLE_PHASES`]: moves in (`rapid_approach`, `feed`, and a peck's
+/// `retract` to the R-plane), one contiguous `dwell` run, moves out (`feed_retract`,
+/// `retract`). On every sample of the run and `substeps − 1` interpolated points between
+/// consecutive ones the tip stays within [`CYCLE_TOL_M`] of the hole's axis and at most the
+/// cycle's `depth_m` (+ the tolerance) past the target, the tool axis within [`CYCLE_TOL_RAD`] of
+/// the direction; the first and last samples are at the pre-pose, `position −
+/// standoff_m·direction`. Per visit naming its cycle ([`VisitCycle`]), [`check_cycle_motion`]
+/// too. With `metrics.drill_cycle` true every visit has a cycle.
 pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Vec<Violation> {
     let s = samples(plan);
     let mut out = Vec::new();
@@ -383,6 +433,7 @@ pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Ve
     }
     let holes = holes(plan);
     let targets = visit_targets(plan);
+    let cycles = visit_cycles(plan);
     let standoff = plan["standoff_m"].as_f64().unwrap_or(0.0);
     let mut runs: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
     for (i, x) in s.iter().enumerate() {
@@ -403,29 +454,16 @@ pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Ve
             out.push(viol(Check::CycleShape, 0, 0.0, 1.0, format!("visit {k} has no drill cycle")));
         }
     }
-    let rank = |p: &str| ["approach", "dwell", "retract"].iter().position(|x| *x == p).unwrap();
     for (&k, idx) in &runs {
         let Some(hole) = targets.get(k).and_then(|&t| holes.get(t)).copied() else {
             out.push(viol(Check::CycleShape, idx[0], 0.0, 1.0, format!("visit {k} does not exist")));
             continue;
         };
-        let phases: Vec<usize> = idx.iter().map(|&i| rank(s[i].phase.as_deref().unwrap())).collect();
-        let contiguous = idx.windows(2).all(|w| w[1] == w[0] + 1);
-        let ordered = phases.windows(2).all(|w| w[1] >= w[0]) && (0..3).all(|p| phases.contains(&p));
-        if !contiguous || !ordered {
-            out.push(viol(
-                Check::CycleShape,
-                idx[0],
-                0.0,
-                1.0,
-                format!(
-                    "visit {k}: cycle samples {}..={} not one run approach → dwell → retract",
-                    idx[0],
-                    idx[idx.len() - 1]
-                ),
-            ));
+        if let Some(detail) = cycle_shape(&s, idx) {
+            out.push(viol(Check::CycleShape, idx[0], 0.0, 1.0, format!("visit {k}: {detail}")));
         }
-        let pre = hole.position - standoff * hole.direction;
+        let cycle = cycles.get(k).cloned().flatten();
+        let depth = cycle.as_ref().map_or(0.0, |c| c.depth_m);
         for (n, &i) in idx.iter().enumerate() {
             let last = n + 1 == idx.len();
             let steps = if !last && idx[n + 1] == i + 1 { substeps.max(1) } else { 1 };
@@ -436,59 +474,144 @@ pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Ve
                 let (tip, axis) = robot.tip_and_axis(base, &q);
                 let angle = axis.angle_between(hole.direction);
                 if angle > CYCLE_TOL_RAD {
-                    out.push(viol(
-                        Check::CycleToolAxis,
-                        i,
-                        f,
-                        angle,
-                        format!("visit {k}: tool axis {angle:.2e} rad off"),
-                    ));
+                    let detail = format!("visit {k}: tool axis {angle:.2e} rad off");
+                    out.push(viol(Check::CycleToolAxis, i, f, angle, detail));
                 }
                 let (along, radial) = hole.axis_coordinates(tip);
-                if radial > CYCLE_TOL_M || along > CYCLE_TOL_M {
-                    let amount = radial.max(along);
-                    out.push(viol(
-                        Check::CycleOffAxis,
-                        i,
-                        f,
-                        amount,
-                        format!(
-                            "visit {k}: tip {:.3} mm off the axis, {:.3} mm past the target",
-                            radial * 1e3,
-                            along * 1e3
-                        ),
-                    ));
-                }
-                if step == 0 && s[i].phase.as_deref() == Some("dwell") {
-                    let e = tip.distance(hole.position);
-                    if e > CYCLE_TOL_M {
-                        out.push(viol(
-                            Check::Dwell,
-                            i,
-                            0.0,
-                            e,
-                            format!("visit {k}: dwell tip {:.3} mm from the target", e * 1e3),
-                        ));
-                    }
+                let past = along - depth;
+                if radial > CYCLE_TOL_M || past > CYCLE_TOL_M {
+                    let detail = format!(
+                        "visit {k}: tip {:.3} mm off the axis, {:.3} mm past the hole's bottom",
+                        radial * 1e3,
+                        past * 1e3
+                    );
+                    out.push(viol(Check::CycleOffAxis, i, f, radial.max(past), detail));
                 }
             }
         }
-        for (i, phase) in [(idx[0], "approach"), (idx[idx.len() - 1], "retract")] {
+        let pre = hole.position - standoff * hole.direction;
+        for i in [idx[0], idx[idx.len() - 1]] {
             let (tip, _) = robot.tip_and_axis(s[i].base, &s[i].joints);
             let e = tip.distance(pre);
-            if s[i].phase.as_deref() != Some(phase) || e > CYCLE_TOL_M {
-                out.push(viol(
-                    Check::PrePose,
-                    i,
-                    0.0,
-                    e,
-                    format!(
-                        "visit {k}: {phase} ends {:.3} mm from the pre-pose (phase {:?})",
-                        e * 1e3,
-                        s[i].phase
-                    ),
-                ));
+            if e > CYCLE_TOL_M {
+                let detail = format!("visit {k}: the cycle ends {:.3} mm from the pre-pose", e * 1e3);
+                out.push(viol(Check::PrePose, i, 0.0, e, detail));
             }
+        }
+        if let Some(c) = &cycle {
+            out.extend(check_cycle_motion(&s, idx, robot, (&hole, c), k));
+        }
+    }
+    out
+}
+
+/// Why the samples `idx` (a visit's, in order) are not one contiguous cycle: moves in, one
+/// dwell run, moves out (`None` when they are).
+fn cycle_shape(s: &[Sample], idx: &[usize]) -> Option<String> {
+    if !idx.windows(2).all(|w| w[1] == w[0] + 1) {
+        return Some(format!("cycle samples {}..={} not contiguous", idx[0], idx[idx.len() - 1]));
+    }
+    let phase = |i: usize| s[i].phase.as_deref().unwrap_or("");
+    let dwell: Vec<usize> = idx.iter().copied().filter(|&i| phase(i) == "dwell").collect();
+    let (Some(&first), Some(&last)) = (dwell.first(), dwell.last()) else {
+        return Some("no dwell sample at the hole".into());
+    };
+    if last - first + 1 != dwell.len() {
+        return Some("the dwell is not one run".into());
+    }
+    let wrong = idx.iter().copied().find(|&i| {
+        let p = phase(i);
+        (i < first && !matches!(p, "rapid_approach" | "feed" | "retract"))
+            || (i > last && !matches!(p, "retract" | "feed_retract"))
+    });
+    wrong.map(|i| format!("sample {i} in phase {:?} on the wrong side of the dwell", phase(i)))
+}
+
+/// Relative slack on the feed (the samples' rounding; TOPP-RA holds it at its grid points and
+/// the speed is monotone between them).
+pub const FEED_TOL: f64 = 1e-3;
+
+/// Check 3's motion of a visit's named cycle (samples `idx`): in the feed zone (from the
+/// R-plane, `r_plane_m` above the surface, to the bottom), the tip's mean speed between
+/// consecutive samples at most the feed × (1 + [`FEED_TOL`]) where it cuts (goes deeper than
+/// it has been in the cycle, from there), and where it moves out too for `ream`; every interval
+/// that cuts ends on a `feed` sample (or the dwell's first, which ends the feed); the dwell
+/// samples
+/// hold the tip at the bottom (`position + depth_m·direction`) in one configuration (1e-12 rad:
+/// at rest) for at least `dwell_s`.
+pub fn check_cycle_motion(
+    s: &[Sample],
+    idx: &[usize],
+    robot: &PlanRobot,
+    (hole, cycle): (&Hole, &VisitCycle),
+    k: usize,
+) -> Vec<Violation> {
+    let mut out = Vec::new();
+    let viol = |check, i: usize, amount: f64, detail: String| Violation {
+        check,
+        sample: i,
+        at: 0.0,
+        t: s[i].t,
+        amount,
+        detail,
+    };
+    let tips: Vec<(DVec3, f64)> = idx
+        .iter()
+        .map(|&i| {
+            let tip = robot.tip_and_axis(s[i].base, &s[i].joints).0;
+            (tip, hole.axis_coordinates(tip).0)
+        })
+        .collect();
+    let in_zone = |along: f64| along >= -cycle.r_plane_m - CYCLE_TOL_M;
+    // How deep the tip has been in this cycle (the R-plane at first): deeper is new material,
+    // fed; a peck goes back down to it at the joints' pace.
+    let mut deepest = -cycle.r_plane_m;
+    for n in 1..idx.len() {
+        let ((p0, a0), (p1, a1)) = (tips[n - 1], tips[n]);
+        let dt = s[idx[n]].t - s[idx[n - 1]].t;
+        if !(in_zone(a0) && in_zone(a1)) || dt <= 0.0 {
+            deepest = deepest.max(a1);
+            continue;
+        }
+        let speed = p0.distance(p1) / dt;
+        let cutting = a1 > deepest + CYCLE_TOL_M;
+        let limited = (cutting && a0 >= deepest - CYCLE_TOL_M) || (cycle.kind == "ream" && a1 < a0 - 1e-9);
+        if limited && speed > cycle.feed_m_s * (1.0 + FEED_TOL) {
+            let detail =
+                format!("visit {k}: tip at {:.4} m/s in the feed zone, feed {}", speed, cycle.feed_m_s);
+            out.push(viol(Check::Feed, idx[n], speed - cycle.feed_m_s, detail));
+        }
+        // The dwell's first sample is the feed's last.
+        if cutting && !matches!(s[idx[n]].phase.as_deref(), Some("feed" | "dwell")) {
+            let detail =
+                format!("visit {k}: cutting past {:.2} mm in phase {:?}", deepest * 1e3, s[idx[n]].phase);
+            out.push(viol(Check::Feed, idx[n], 1.0, detail));
+        }
+        deepest = deepest.max(a1);
+    }
+    let dwell: Vec<usize> = (0..idx.len()).filter(|&n| s[idx[n]].phase.as_deref() == Some("dwell")).collect();
+    let bottom = hole.position + cycle.depth_m * hole.direction;
+    for &n in &dwell {
+        let e = tips[n].0.distance(bottom);
+        let moved = s[idx[n]]
+            .joints
+            .iter()
+            .zip(&s[idx[dwell[0]]].joints)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if e > CYCLE_TOL_M || moved > 1e-12 {
+            let detail = format!(
+                "visit {k}: dwell tip {:.3} mm from the bottom, {moved:.1e} rad from the dwell's first",
+                e * 1e3
+            );
+            out.push(viol(Check::Dwell, idx[n], e.max(moved), detail));
+        }
+    }
+    if let (Some(&a), Some(&b)) = (dwell.first(), dwell.last()) {
+        let held = s[idx[b]].t - s[idx[a]].t;
+        if held < cycle.dwell_s - 1e-9 {
+            let detail = format!("visit {k}: dwells {held:.4} s of {} s", cycle.dwell_s);
+            out.push(viol(Check::Dwell, idx[a], cycle.dwell_s - held, detail));
         }
     }
     out
@@ -501,7 +624,7 @@ pub const VISIT_TOL_RAD: f64 = 1e-6;
 
 /// Check 4: every target not in `plan.unreachable` is visited exactly once, none of those is;
 /// the visits' markers run 0, 1, … in trajectory order; visit `k` has a sample (marked `k`, and
-/// in phase approach — the cycle's first sample, at the pre-pose — when phases exist) holding its joints (1e-9 rad) at its cluster's base pose
+/// in a cycle phase — the cycle's first sample, at the pre-pose — when phases exist) holding its joints (1e-9 rad) at its cluster's base pose
 /// (1e-9); that configuration puts the tool tip at `position − standoff_m·direction` (or, with
 /// phases, at the position itself) to [`VISIT_TOL_M`] with the tool axis along the direction to
 /// [`VISIT_TOL_RAD`] — by this module's forward kinematics; `metrics.min_clearance.*` is not
@@ -552,11 +675,17 @@ pub fn check_visits(plan: &Value, robot: &PlanRobot) -> Vec<Violation> {
         let base = [cb["x"].as_f64(), cb["y"].as_f64(), cb["yaw"].as_f64()];
         let holds = |x: &Sample| {
             x.visit == Some(k)
-                && (!phases || x.phase.as_deref() == Some("approach"))
+                && (!phases || x.cycle_visit() == Some(k))
                 && x.joints.iter().zip(&joints).all(|(a, b)| (a - b).abs() <= 1e-9)
                 && x.base.iter().zip(base).all(|(a, b)| b.is_some_and(|b| (a - b).abs() <= 1e-9))
         };
-        if !s.iter().any(holds) {
+        // With phases, the cycle's first sample holds it.
+        let held = if phases {
+            s.iter().find(|x| x.visit == Some(k)).is_some_and(holds)
+        } else {
+            s.iter().any(holds)
+        };
+        if !held {
             plan_level(
                 Check::Visits,
                 1.0,

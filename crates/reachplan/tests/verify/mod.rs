@@ -415,7 +415,7 @@ fn the_drill_cycle_checks_apply_to_phased_plans() {
     // axis turned.
     let mut bad = plan.clone();
     let a = marker(&bad, 7) + 2;
-    assert_eq!(bad["trajectory"][a]["phase"], "approach");
+    assert_eq!(bad["trajectory"][a]["phase"], "rapid_approach");
     let q = bad["trajectory"][a]["joints"][4].as_f64().unwrap();
     bad["trajectory"][a]["joints"][4] = (q + 0.01).into();
     let found = kinds(cycle(&bad));
@@ -432,13 +432,70 @@ fn the_drill_cycle_checks_apply_to_phased_plans() {
     let mut bad = plan.clone();
     let d =
         checks::samples(&bad).iter().position(|s| s.visit == Some(8) && s.phase.as_deref() == Some("dwell"));
-    bad["trajectory"][d.unwrap()]["phase"] = "approach".into();
+    bad["trajectory"][d.unwrap()]["phase"] = "feed".into();
     assert!(cycle(&bad).iter().any(|v| v.check == Check::CycleShape), "{:?}", cycle(&bad));
+    // Visit 9's first feed sample moved to the next one's configuration: the tip twice as fast
+    // over one interval; a feed sample named rapid; a dwell shorter than the cycle's.
+    let feeds: Vec<usize> = (0..bad["trajectory"].as_array().unwrap().len())
+        .filter(|&i| plan["trajectory"][i]["visit"] == 9 && plan["trajectory"][i]["phase"] == "feed")
+        .collect();
+    assert!(feeds.len() >= 2, "visit 9 feeds over {} samples", feeds.len());
+    let mut bad = plan.clone();
+    bad["trajectory"][feeds[0]]["joints"] = plan["trajectory"][feeds[0] + 1]["joints"].clone();
+    assert!(kinds(cycle(&bad)).contains(&(Check::Feed, feeds[0])), "{:?}", cycle(&bad));
+    let mut bad = plan.clone();
+    bad["trajectory"][feeds[1]]["phase"] = "rapid_approach".into();
+    assert!(kinds(cycle(&bad)).contains(&(Check::Feed, feeds[1])), "{:?}", cycle(&bad));
+    let mut bad = plan.clone();
+    bad["visits"][9]["cycle"]["dwell_s"] = 0.5.into();
+    assert!(cycle(&bad).iter().any(|v| v.check == Check::Dwell), "{:?}", cycle(&bad));
     let mut bad = plan.clone();
     for s in bad["trajectory"].as_array_mut().unwrap() {
         s.as_object_mut().unwrap().remove("phase");
     }
     assert!(cycle(&bad).iter().any(|v| v.check == Check::CycleShape));
+}
+
+/// Each canned cycle on a 96-target panel, 3 mm deep with a dwell: the verifier finds nothing
+/// (feed held from the R-plane in, on the axis, at rest for the dwell, the tip in its own hole
+/// only), and each cycle's time lies above its bound.
+#[test]
+fn every_canned_cycle_passes_the_verifier() {
+    use reachplan::motion::trajectory::{DrillCycle, MotionParams};
+    let task = scenarios::panel(96).unwrap();
+    let points: Vec<DVec3> = task.targets.iter().map(|t| t.position).collect();
+    let (v, t) = mesh::grid_sheet(&points, 12, |i| -task.targets[i].direction);
+    let mut times = Vec::new();
+    for cycle in [DrillCycle::Drill, DrillCycle::Dwell, DrillCycle::Peck, DrillCycle::Ream] {
+        let motion =
+            MotionParams { drill_cycle: cycle, depth_m: 0.003, dwell_s: 0.2, ..MotionParams::default() };
+        let config = PlanConfig { cache_dir: Some(cache_dir()), motion, ..PlanConfig::default() };
+        let p = Planned::of_robot(&drill_robot(), &task, &config, v.clone(), t.clone());
+        let found = p.verify(&p.plan);
+        assert!(found.is_empty(), "{cycle}: {:?}", &found[..found.len().min(3)]);
+        let visits = p.plan["visits"].as_array().unwrap();
+        assert!(visits.iter().all(|v| v["cycle"]["kind"] == cycle.name()), "{cycle}");
+        let phases: std::collections::BTreeSet<&str> =
+            p.plan["trajectory"].as_array().unwrap().iter().filter_map(|s| s["phase"].as_str()).collect();
+        assert_eq!(phases.contains("feed_retract"), cycle == DrillCycle::Ream, "{cycle}: {phases:?}");
+        let m = &p.plan["metrics"];
+        let (time, bound, feed) = (
+            m["motion_time_s"].as_f64().unwrap(),
+            m["motion_lower_bound_s"].as_f64().unwrap(),
+            m["feed_time_s"].as_f64().unwrap(),
+        );
+        // 8 mm of feed per hole at 0.1 m/s (16 mm reaming): the least the feed can take.
+        let fed = if cycle == DrillCycle::Ream { 0.016 } else { 0.008 } * visits.len() as f64 / 0.1;
+        assert!(
+            feed >= fed - 1e-9 && bound >= fed + 0.2 * visits.len() as f64 - 1e-9,
+            "{cycle}: {feed} {bound}"
+        );
+        assert!(bound <= time, "{cycle}: bound {bound} above {time}");
+        times.push(time);
+    }
+    // Pecking and reaming take longer than drilling; the dwell cycle dwells as drilling does.
+    assert!(times[2] > times[0] && times[3] > times[0], "{times:?}");
+    assert!((times[1] - times[0]).abs() < 1e-9, "{times:?}");
 }
 
 #[test]

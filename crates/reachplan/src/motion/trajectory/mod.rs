@@ -9,11 +9,14 @@
 //! - **The drilling cycle** ([`MotionParams::drill_cycle`], on by default): a visit's
 //!   configuration is its *pre-pose* (the tool tip on the hole's axis, the plan's `standoff_m`
 //!   before the target); transfers run pre-pose to pre-pose ([`SamplePhase::Transfer`]); at each
-//!   visit the tool moves straight along the axis to the hole ([`SamplePhase::Approach`], a
-//!   [`ApproachPath`] timed by TOPP-RA under the joint limits and
-//!   [`MotionParams::approach_speed_m_s`]), holds for `dwell_s` ([`SamplePhase::Dwell`], at
-//!   least one sample at the hole) and comes back the same way ([`SamplePhase::Retract`]).
-//!   Every sample of the cycle carries the visit's index. Off, a visit is the single
+//!   visit the tool runs a canned cycle ([`DrillCycle`]) along the hole's axis (its
+//!   [`ApproachPath`] from the pre-pose to the hole's bottom): rapid to the R-plane
+//!   ([`SamplePhase::RapidApproach`]), at no more than [`MotionParams::approach_speed_m_s`] to
+//!   the bottom ([`SamplePhase::Feed`]), holds for `dwell_s` ([`SamplePhase::Dwell`], at least
+//!   one sample at the bottom) and comes back ([`SamplePhase::Retract`]; reaming
+//!   [`SamplePhase::FeedRetract`] to the R-plane first; pecking back to the R-plane between
+//!   pecks), each stroke timed by TOPP-RA from rest to rest under the joint limits, the feed held
+//!   where the tip is past the R-plane. Every sample of the cycle carries the visit's index. Off, a visit is the single
 //!   configuration the sequence chose (the paper's composition), its sample and dwell in
 //!   [`SamplePhase::Dwell`].
 //! - **Legs** ([`MotionParams::whole_body`], on by default): the base path (straight, else the
@@ -56,6 +59,9 @@ use crate::robot::{BaseLimits, BasePose, Joints, RATES_NEEDED_BY, Robot};
 use crate::sequence::plan::Visit;
 use crate::task::Scene;
 
+pub use crate::task::cycle::{DrillCycle, VisitCycle};
+
+mod bound;
 mod pieces;
 mod plan;
 mod sampling;
@@ -76,6 +82,20 @@ crate::choice!(MotionLimits, "motion limits", {
     PaperCode => "paper_code" ["paper", "paper-code"]: "The paper's code: arm 10 % velocity, 1 rad/s²; base 0.3, 0.05 per axis x, y, yaw",
 });
 
+impl MotionParams {
+    /// The cycle every visit runs (`None` with the cycle off).
+    pub fn visit_cycle(&self) -> Option<VisitCycle> {
+        self.drill_cycle.is_on().then_some(VisitCycle {
+            kind: self.drill_cycle,
+            r_plane_m: self.r_plane_m,
+            depth_m: self.depth_m,
+            feed_m_s: self.approach_speed_m_s,
+            peck_m: (self.drill_cycle == DrillCycle::Peck).then_some(self.peck_m),
+            dwell_s: self.dwell_s,
+        })
+    }
+}
+
 /// Parameters of the motion stage.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -91,11 +111,19 @@ pub struct MotionParams {
     /// Write a plan whose unplannable moves are marked (and left without motion) instead of
     /// failing the run.
     pub allow_partial: bool,
-    /// The drilling cycle: pre-pose, straight approach to the hole, dwell, straight retract.
-    /// Off: point-to-point visits (the paper's composition).
-    pub drill_cycle: bool,
-    /// Tool-tip speed limit along the approach and retract, m/s.
+    /// The drilling cycle ([`DrillCycle`]; `true` and `false` are read as `drill` and `off`).
+    #[serde(deserialize_with = "crate::task::cycle::drill_cycle_or_bool")]
+    pub drill_cycle: DrillCycle,
+    /// The feed: the tool tip's speed limit from the R-plane to the hole's depth (and back, for
+    /// reaming), m/s.
     pub approach_speed_m_s: f64,
+    /// The R-plane's clearance above the surface, m: the feed starts there (at most the
+    /// standoff; a rapid covers the rest).
+    pub r_plane_m: f64,
+    /// The hole's depth below the surface, m (0: the target on the surface, as the paper's).
+    pub depth_m: f64,
+    /// Each peck's depth of a [`DrillCycle::Peck`], m.
+    pub peck_m: f64,
     /// How far the tool tip may leave the hole's axis on approach and retract, m.
     pub line_tolerance_m: f64,
     /// Between clusters, the base and the arm move together where that is collision-free
@@ -112,8 +140,11 @@ impl Default for MotionParams {
             sample_dt_s: 0.02,
             topp_grid_points: 100,
             allow_partial: false,
-            drill_cycle: true,
+            drill_cycle: DrillCycle::Drill,
             approach_speed_m_s: 0.1,
+            r_plane_m: 0.005,
+            depth_m: 0.0,
+            peck_m: 0.002,
             line_tolerance_m: 1e-4,
             whole_body: true,
         }
@@ -126,12 +157,18 @@ impl Default for MotionParams {
 pub enum SamplePhase {
     /// The arm moves between pre-poses (or home) with the base still.
     Transfer,
-    /// The tool moves straight along a hole's axis to the hole.
-    Approach,
-    /// At the hole (the visit's configuration), holding still.
+    /// The tool moves along a hole's axis towards it at the joints' pace: from the pre-pose to
+    /// the R-plane, or (pecking) from the R-plane down to the last peck's depth.
+    RapidApproach,
+    /// The tool moves along the axis into the hole at no more than the feed.
+    Feed,
+    /// At the hole's bottom (the visit's configuration with no cycle), holding still.
     Dwell,
-    /// The tool moves straight back along the axis to the pre-pose.
+    /// The tool moves back along the axis at the joints' pace (to the pre-pose, or pecking to
+    /// the R-plane).
     Retract,
+    /// The tool moves back along the axis out of the hole at no more than the feed (reaming).
+    FeedRetract,
     /// The base moves (the arm at its travel pose, home).
     Base,
     /// The base and the arm move together between clusters.
@@ -143,12 +180,26 @@ impl SamplePhase {
     pub fn name(self) -> &'static str {
         match self {
             SamplePhase::Transfer => "transfer",
-            SamplePhase::Approach => "approach",
+            SamplePhase::RapidApproach => "rapid_approach",
+            SamplePhase::Feed => "feed",
             SamplePhase::Dwell => "dwell",
             SamplePhase::Retract => "retract",
+            SamplePhase::FeedRetract => "feed_retract",
             SamplePhase::Base => "base",
             SamplePhase::WholeBody => "whole_body",
         }
+    }
+
+    /// Whether the phase is part of a visit's drilling cycle (the bit may enter its hole).
+    pub fn in_cycle(self) -> bool {
+        matches!(
+            self,
+            SamplePhase::RapidApproach
+                | SamplePhase::Feed
+                | SamplePhase::Dwell
+                | SamplePhase::Retract
+                | SamplePhase::FeedRetract
+        )
     }
 }
 
@@ -183,8 +234,13 @@ pub struct Trajectory {
     pub samples: Vec<Sample>,
     /// Arm motion time between visits (transfers), s.
     pub arm_time_s: f64,
-    /// Approach and retract time of the drilling cycle, s.
+    /// The drilling cycles' strokes (approach, pecks, retract), s.
     pub approach_time_s: f64,
+    /// Of `approach_time_s`, the time in the feed phases, s.
+    pub feed_time_s: f64,
+    /// A lower bound on the duration for these moves (per move its joints' and base's least
+    /// rest-to-rest time, per stroke that or its feed distance at the feed, the dwells), s.
+    pub lower_bound_s: f64,
     /// The largest distance of the tool tip from a hole's axis along the approach paths, m
     /// (measured on their splines).
     pub max_line_deviation_m: f64,
@@ -366,6 +422,9 @@ pub fn build(
     let stops = Stops::new(clusters, base_tour, visits, &home);
     let limits = (&vel, &acc, base_limits.as_ref());
     let plan = plan::plan_all(robot, scene, clusters, visits, &stops, limits, params, &planners)?;
+    let feed = (params.approach_speed_m_s, params.dwell_s);
+    let rates = (&vel[..], &acc[..], base_limits.as_ref());
+    let lower_bound = bound::lower_bound(&plan, &stops, &home, rates, feed, visits.len());
     let moves: usize = plan.arm_moves.iter().map(Vec::len).sum();
     let total = moves + stops.poses.len();
     let mut arm_moves = plan.arm_moves.into_iter().flatten();
@@ -378,5 +437,25 @@ pub fn build(
         let Some(&c) = base_tour.get(s) else { break };
         b.cluster(c, next, &plan.arm_stops[s], &mut arm_moves, (&plan.cycles, visits), params.dwell_s);
     }
-    b.finish(params.allow_partial)
+    b.finish(params.allow_partial, lower_bound)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_cycle_reads_from_its_name_or_from_the_boolean_of_older_files() {
+        let read = |text: &str| toml::from_str::<MotionParams>(text).map(|m| m.drill_cycle);
+        assert_eq!(read("drill_cycle = true").unwrap(), DrillCycle::Drill);
+        assert_eq!(read("drill_cycle = false").unwrap(), DrillCycle::Off);
+        assert_eq!(read("drill_cycle = \"peck\"").unwrap(), DrillCycle::Peck);
+        assert_eq!(read("drill_cycle = \"on\"").unwrap(), DrillCycle::Drill);
+        assert_eq!(read("").unwrap(), DrillCycle::Drill);
+        let e = read("drill_cycle = \"bore\"").unwrap_err().to_string();
+        assert!(e.contains("unknown drilling cycle `bore`"), "{e}");
+        // Written back by name.
+        let m = MotionParams { drill_cycle: DrillCycle::Ream, ..MotionParams::default() };
+        assert!(toml::to_string(&m).unwrap().contains("drill_cycle = \"ream\""));
+    }
 }

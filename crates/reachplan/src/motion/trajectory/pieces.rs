@@ -6,11 +6,11 @@
 //! May use the parent's output types, the [`Sampler`] and what [`super::plan`] planned (a
 //! [`Plan`](super::plan::Plan)); it plans nothing itself.
 
-use super::plan::{ArmMove, ArmStop, Cycle, Leg, PlannedCycle, PlannedMove};
+use super::plan::{ArmMove, ArmStop, Cycle, CycleStep, Leg, PlannedCycle, PlannedMove, Stroke};
 use super::sampling::{Motion, Sampler};
 use super::{Phase, SamplePhase, Trajectory, UnplannedMove};
 use crate::error::{Error, Result};
-use crate::motion::spline::{JointPath, JointSpline};
+use crate::motion::spline::{JointPath, JointSpline, Stretch};
 use crate::motion::topp;
 use crate::motion::whole_body::BodyPath;
 use crate::robot::{BaseLimits, BasePose, Home, Joints, wrap_angle};
@@ -25,6 +25,7 @@ pub(super) struct Builder {
     base_time: f64,
     dwell_time: f64,
     approach_time: f64,
+    feed_time: f64,
     whole_body_time: f64,
     max_line_deviation: f64,
     unplanned: Vec<UnplannedMove>,
@@ -43,6 +44,7 @@ impl Builder {
             base_time: 0.0,
             dwell_time: 0.0,
             approach_time: 0.0,
+            feed_time: 0.0,
             whole_body_time: 0.0,
             max_line_deviation: 0.0,
             unplanned: Vec::new(),
@@ -59,7 +61,7 @@ impl Builder {
 
     /// The trajectory, or [`Error::UnplannedMoves`] where a move could not be planned (unless
     /// `allow_partial`).
-    pub(super) fn finish(self, allow_partial: bool) -> Result<Trajectory> {
+    pub(super) fn finish(self, allow_partial: bool, lower_bound_s: f64) -> Result<Trajectory> {
         if !self.unplanned.is_empty() && !allow_partial {
             return Err(Error::UnplannedMoves {
                 moves: self.unplanned.iter().map(UnplannedMove::describe).collect(),
@@ -69,6 +71,8 @@ impl Builder {
             samples: self.out.samples,
             arm_time_s: self.arm_time,
             approach_time_s: self.approach_time,
+            feed_time_s: self.feed_time,
+            lower_bound_s,
             max_line_deviation_m: self.max_line_deviation,
             base_time_s: self.base_time,
             whole_body_time_s: self.whole_body_time,
@@ -229,8 +233,8 @@ impl Builder {
         self.arm_time += d;
     }
 
-    /// Visit `k` at its configuration `goal` (the pre-pose with a drilling cycle): approach,
-    /// dwell and retract where there is a cycle, else the dwell at `goal`; nothing but the
+    /// Visit `k` at its configuration `goal` (the pre-pose with a drilling cycle): the cycle's
+    /// strokes and dwell where there is a cycle, else the dwell at `goal`; nothing but the
     /// unplanned move `name` where the cycle could not be planned.
     fn drilling_cycle(
         &mut self,
@@ -242,43 +246,57 @@ impl Builder {
         dwell_s: f64,
     ) {
         let cycle = match cycle {
-            None => None,
-            Some(Ok(cycle)) => Some(cycle),
+            None => return self.dwell(at, k, goal, dwell_s),
+            Some(Ok(cycle)) => cycle,
             Some(Err(why)) => {
                 self.mark_unplanned(name(), why.clone());
                 return;
             }
         };
-        let hole = cycle.map_or(goal, |cy| cy.path.hole());
-        if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
-            self.approach(at, k, goal, spline, tp);
+        self.max_line_deviation = self.max_line_deviation.max(cycle.path.max_deviation_m);
+        let Some(spline) = &cycle.spline else { return self.dwell(at, k, cycle.path.hole(), dwell_s) };
+        let first = cycle.steps.iter().find_map(|s| match s {
+            CycleStep::Stroke(st) => Some(if st.switch > 0.0 { st.phases.0 } else { st.phases.1 }),
+            CycleStep::Dwell => None,
+        });
+        self.out.hold(at, goal, first.unwrap_or(SamplePhase::Dwell), Some(k));
+        for step in &cycle.steps {
+            match step {
+                CycleStep::Stroke(stroke) => self.stroke(at, k, spline, stroke),
+                CycleStep::Dwell => self.dwell(at, k, cycle.path.hole(), dwell_s),
+            }
         }
-        if let Some(cy) = cycle {
-            self.max_line_deviation = self.max_line_deviation.max(cy.path.max_deviation_m);
-        }
-        self.dwell(at, k, hole, dwell_s);
-        if let Some((spline, tp)) = cycle.and_then(|cy| cy.timed.as_ref()) {
-            self.retract(at, k, goal, spline, tp);
+        // The cycle ends exactly on its pre-pose.
+        if let Some(last) = self.out.samples.last_mut() {
+            last.joints = goal;
         }
     }
 
-    /// Straight to the hole from the pre-pose `goal` (the cycle's first sample), the spline's
-    /// end exactly at the end.
-    fn approach(
-        &mut self,
-        at: &BasePose,
-        k: usize,
-        goal: Joints,
-        spline: &JointSpline,
-        tp: &topp::Parameterisation,
-    ) {
-        self.out.hold(at, goal, SamplePhase::Approach, Some(k));
+    /// A stroke of visit `k`'s cycle along `spline`: its samples in its first phase until its
+    /// switch, in its second after, ending exactly on the spline's point at its end.
+    fn stroke(&mut self, at: &BasePose, k: usize, spline: &JointSpline, stroke: &Stroke) {
+        let stretch = Stretch::new(spline, stroke.from, stroke.to);
+        let tp = &stroke.tp;
         let d = tp.duration();
-        self.out.piece(d, SamplePhase::Approach, Some(k), |tau| {
-            let (s, sd, sdd) = tp.motion_at(tau);
-            let (p, dp, ddp) = spline.eval(s);
-            (*at, Motion::along(p, dp, ddp, (sd, sdd)))
-        });
+        let switch =
+            if stroke.switch >= stretch.length() { d } else { tp.time_at(stroke.switch).clamp(0.0, d) };
+        let at_time = |tau: f64| {
+            let (u, ud, udd) = tp.motion_at(tau);
+            let (p, dp, ddp) = stretch.eval(u);
+            (*at, Motion::along(p, dp, ddp, (ud, udd)))
+        };
+        let feeds = |p: SamplePhase| matches!(p, SamplePhase::Feed | SamplePhase::FeedRetract);
+        if switch > 0.0 {
+            self.out.piece(switch, stroke.phases.0, Some(k), at_time);
+            self.feed_time += if feeds(stroke.phases.0) { switch } else { 0.0 };
+        }
+        if d > switch {
+            self.out.piece(d - switch, stroke.phases.1, Some(k), |tau| at_time(switch + tau));
+            self.feed_time += if feeds(stroke.phases.1) { d - switch } else { 0.0 };
+        }
+        if let Some(last) = self.out.samples.last_mut() {
+            last.joints = stretch.eval(stretch.length()).0;
+        }
         self.approach_time += d;
     }
 
@@ -289,29 +307,6 @@ impl Builder {
             self.out.piece(dwell_s, SamplePhase::Dwell, Some(k), |_| (*at, Motion::at_rest(hole)));
             self.dwell_time += dwell_s;
         }
-    }
-
-    /// Back to the pre-pose `goal` the same way: the approach reversed in time, ending exactly
-    /// on `goal`.
-    fn retract(
-        &mut self,
-        at: &BasePose,
-        k: usize,
-        goal: Joints,
-        spline: &JointSpline,
-        tp: &topp::Parameterisation,
-    ) {
-        let d = tp.duration();
-        // Reversed in time: d/dτ s(d − τ) = −ṡ, d²/dτ² s(d − τ) = s̈.
-        self.out.piece_back(d, SamplePhase::Retract, Some(k), |sigma| {
-            let (s, sd, sdd) = tp.motion_at(sigma);
-            let (p, dp, ddp) = spline.eval(s);
-            (*at, Motion::along(p, dp, ddp, (-sd, sdd)))
-        });
-        if let Some(last) = self.out.samples.last_mut() {
-            last.joints = goal;
-        }
-        self.approach_time += d;
     }
 }
 

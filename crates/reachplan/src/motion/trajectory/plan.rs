@@ -9,22 +9,70 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use super::{ApproachPlanner, ArmPlanner, MotionParams, Planners};
+use super::{ApproachPlanner, ArmPlanner, DrillCycle, MotionParams, Planners, SamplePhase};
 use crate::cluster::Cluster;
 use crate::error::Result;
 use crate::motion::base_path;
 use crate::motion::drill::ApproachPath;
-use crate::motion::spline::JointSpline;
+use crate::motion::spline::{JointSpline, Stretch};
 use crate::motion::topp;
 use crate::motion::whole_body::BodyPath;
 use crate::robot::{BaseLimits, BasePose, Home, Joints, Robot};
 use crate::sequence::plan::Visit;
 use crate::task::Scene;
 
-/// One visit's drilling cycle, timed: the approach path, its spline and parameterisation.
+/// One visit's drilling cycle, timed: the approach path (pre-pose to the hole's bottom), its
+/// spline, and its steps in order.
 pub(super) struct Cycle {
     pub(super) path: ApproachPath,
-    pub(super) timed: Option<(JointSpline, topp::Parameterisation)>,
+    pub(super) spline: Option<JointSpline>,
+    pub(super) steps: Vec<CycleStep>,
+}
+
+/// A step of a drilling cycle.
+pub(super) enum CycleStep {
+    /// A straight stroke along the hole's axis, from rest to rest.
+    Stroke(Stroke),
+    /// The dwell at the bottom.
+    Dwell,
+}
+
+/// A stroke of a cycle: from `from` to `to` (the tip's distance from the pre-pose along the
+/// approach, m), timed by `tp` over the distance from `from`; in `phases.0` until the distance
+/// `switch` (where the feed zone starts or, out of the hole, ends), in `phases.1` after it.
+pub(super) struct Stroke {
+    pub(super) from: f64,
+    pub(super) to: f64,
+    pub(super) tp: topp::Parameterisation,
+    pub(super) switch: f64,
+    pub(super) phases: (SamplePhase, SamplePhase),
+}
+
+impl Stroke {
+    /// The distance it covers in a feed phase, m.
+    pub(super) fn feed_length(&self) -> f64 {
+        let length = (self.to - self.from).abs();
+        let feeds = |p: SamplePhase| matches!(p, SamplePhase::Feed | SamplePhase::FeedRetract);
+        let before = self.switch.clamp(0.0, length);
+        f64::from(u8::from(feeds(self.phases.0))) * before
+            + f64::from(u8::from(feeds(self.phases.1))) * (length - before)
+    }
+
+    /// The stroke from `from` to `to` along `spline`, the tip's speed at most `feed` where the
+    /// distance from `from` lies in `feed_zone`.
+    fn timed(
+        spline: &JointSpline,
+        (from, to): (f64, f64),
+        feed_zone: Option<(f64, (f64, f64))>,
+        switch: f64,
+        phases: (SamplePhase, SamplePhase),
+        (vel, acc, grid): (&[f64], &[f64], usize),
+    ) -> std::result::Result<Stroke, String> {
+        let stretch = Stretch::new(spline, from, to);
+        let tp = topp::parameterise_with_speed_in(&stretch, vel, acc, grid, feed_zone)
+            .map_err(|e| format!("the drilling cycle cannot be timed: {e}"))?;
+        Ok(Stroke { from, to, tp, switch, phases })
+    }
 }
 
 impl Cycle {
@@ -36,17 +84,55 @@ impl Cycle {
         params: &MotionParams,
     ) -> std::result::Result<Cycle, String> {
         let path = planner(at, visit)?;
-        let timed = match path.spline() {
-            None => None,
-            Some(spline) => {
-                let (grid, feed) = (params.topp_grid_points, Some(params.approach_speed_m_s));
-                let tp = topp::parameterise_with_speed(&spline, vel, acc, grid, feed)
-                    .map_err(|e| format!("the approach cannot be timed: {e}"))?;
-                Some((spline, tp))
-            }
-        };
-        Ok(Cycle { path, timed })
+        let Some(spline) = path.spline() else { return Ok(Cycle { path, spline: None, steps: vec![] }) };
+        let steps = cycle_steps(&spline, params, (vel, acc))?;
+        Ok(Cycle { path, spline: Some(spline), steps })
     }
+}
+
+/// The steps of `params.drill_cycle` along `spline` (pre-pose at 0, the hole's bottom at its
+/// end; the R-plane `r_plane_m + depth_m` before the end).
+fn cycle_steps(
+    spline: &JointSpline,
+    params: &MotionParams,
+    (vel, acc): (&[f64], &[f64]),
+) -> std::result::Result<Vec<CycleStep>, String> {
+    use SamplePhase::{Feed, FeedRetract, RapidApproach, Retract};
+    let bottom = spline.span();
+    let r = (bottom - params.depth_m - params.r_plane_m).max(0.0);
+    let feed = params.approach_speed_m_s;
+    let limits = (vel, acc, params.topp_grid_points);
+    // Down from `from` to `to`, the feed from `start` on.
+    let down = |from: f64, start: f64, to: f64| {
+        let zone = Some((feed, (start - from, to - from)));
+        Stroke::timed(spline, (from, to), zone, start - from, (RapidApproach, Feed), limits)
+    };
+    let rapid_up =
+        |from: f64, to: f64| Stroke::timed(spline, (from, to), None, from - to, (Retract, Retract), limits);
+    let mut steps = Vec::new();
+    match params.drill_cycle {
+        DrillCycle::Peck => {
+            let (mut depth, mut start) = (r, 0.0);
+            loop {
+                let next = (depth + params.peck_m).min(bottom);
+                steps.push(CycleStep::Stroke(down(start, depth, next)?));
+                if next >= bottom - 1e-12 {
+                    break;
+                }
+                steps.push(CycleStep::Stroke(rapid_up(next, r)?));
+                (depth, start) = (next, r);
+            }
+        }
+        _ => steps.push(CycleStep::Stroke(down(0.0, r, bottom)?)),
+    }
+    steps.push(CycleStep::Dwell);
+    steps.push(CycleStep::Stroke(if params.drill_cycle == DrillCycle::Ream {
+        let out = bottom - r;
+        Stroke::timed(spline, (bottom, 0.0), Some((feed, (0.0, out))), out, (FeedRetract, Retract), limits)?
+    } else {
+        rapid_up(bottom, 0.0)?
+    }));
+    Ok(steps)
 }
 
 /// How the robot goes from one stop (home, or a cluster's base pose with the arm at its last
@@ -383,6 +469,7 @@ fn plan_cycles(
         .map(|v| {
             params
                 .drill_cycle
+                .is_on()
                 .then(|| Cycle::plan(approach, &clusters[v.cluster].base, v, (vel, acc), params))
         })
         .collect()

@@ -55,37 +55,12 @@ impl Sampler {
         duration: f64,
         phase: SamplePhase,
         visit: Option<usize>,
-        f: impl FnMut(f64) -> (BasePose, Motion),
-    ) {
-        self.sampled(duration, phase, visit, false, f);
-    }
-
-    /// [`Sampler::piece`] backwards in time: sample `k` of `n` (at `τ = k·duration/n`) is
-    /// `f(σ)` at the forward piece's own sample point `σ = (n − k)·duration/n`, so a retract
-    /// passes through exactly the configurations its approach did.
-    pub(super) fn piece_back(
-        &mut self,
-        duration: f64,
-        phase: SamplePhase,
-        visit: Option<usize>,
-        f: impl FnMut(f64) -> (BasePose, Motion),
-    ) {
-        self.sampled(duration, phase, visit, true, f);
-    }
-
-    /// The `n` samples of a piece, `f` asked at the forward sample points in order or reversed.
-    fn sampled(
-        &mut self,
-        duration: f64,
-        phase: SamplePhase,
-        visit: Option<usize>,
-        back: bool,
         mut f: impl FnMut(f64) -> (BasePose, Motion),
     ) {
         let n = (duration / self.dt).ceil().max(1.0) as usize;
         let at = |k: usize| duration * k as f64 / n as f64;
         for k in 1..=n {
-            let (b, m) = f(at(if back { n - k } else { k }));
+            let (b, m) = f(at(k));
             self.push(self.t + at(k), &b, m, phase, visit);
         }
         self.t += duration;
