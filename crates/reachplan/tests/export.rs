@@ -119,10 +119,11 @@ fn the_velocities_and_accelerations_are_the_trajectorys_own_derivatives() {
     // smooth over the step (most steps), Δq = (v0 + v1)·dt/2 + (a0 − a1)·dt²/12 to rounding.
     let (mut steps, mut exact, mut worst) = (0usize, 0usize, 0.0f64);
     // The exact formula is asked of the moves between stops (straight joint pieces, whole-body
-    // and base paths), whose acceleration switches a few times per piece. A drilling cycle's
-    // strokes (a 35 mm rapid in about 0.15 s, on a path curved in joint space) switch it at
-    // every TOPP-RA grid segment, about every 1.5 ms: a 20 ms step sees many switches there
-    // (40–55 % of their steps are exact on the wing), and only the trapezoid bound applies.
+    // and base paths; this plan blends no transfer), whose acceleration switches a few times
+    // per piece. A drilling cycle's strokes (a 35 mm rapid in about 0.15 s, on a path curved in
+    // joint space) switch it at every TOPP-RA grid segment, about every 1.5 ms: a 20 ms step
+    // sees many switches there (40–55 % of their steps are exact on the wing), and only the
+    // trapezoid bound applies.
     let smooth = |p: reachplan::motion::trajectory::SamplePhase| {
         matches!(p.name(), "transfer" | "whole_body" | "base")
     };

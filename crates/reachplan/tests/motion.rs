@@ -229,7 +229,10 @@ mod trajectory {
             assert_eq!(order, (0..visits.len()).collect::<Vec<_>>());
             for (k, v) in visits.iter().enumerate() {
                 let first = s.iter().position(|x| x.visit == Some(k)).unwrap();
-                assert_eq!(s[first].joints, v.joints, "visit {k}");
+                // From rest at the pre-pose, or (a blended transfer) moving on from a transfer.
+                let blended_in =
+                    s[first - 1].phase == SamplePhase::Transfer && s[first - 1].joints != s[first].joints;
+                assert!(s[first].joints == v.joints || blended_in, "visit {k}");
                 assert_eq!(s[first].phase, SamplePhase::RapidApproach, "visit {k}");
                 // Rapid to the R-plane, feed to the hole, dwell, rapid back: in that order.
                 let phases: Vec<SamplePhase> =
@@ -239,7 +242,9 @@ mod trajectory {
                 use SamplePhase::{Dwell, Feed, RapidApproach, Retract};
                 assert_eq!(runs, [RapidApproach, Feed, Dwell, Retract], "visit {k}");
                 let last = s.iter().rposition(|x| x.visit == Some(k)).unwrap();
-                assert_eq!(s[last].joints, v.joints, "visit {k} ends at its pre-pose");
+                let blended_out =
+                    s[last + 1].phase == SamplePhase::Transfer && s[last + 1].joints != s[last].joints;
+                assert!(s[last].joints == v.joints || blended_out, "visit {k} ends at its pre-pose");
                 let c = &o.plan.clusters[v.cluster].base;
                 assert_eq!(s[first].base, [c.x, c.y, c.yaw]);
             }

@@ -47,6 +47,7 @@ pub const FLAG_KEYS: &[(&str, &[&[&str]])] = &[
     ("r_plane_m", &[&["motion", "r_plane_m"]]),
     ("depth_m", &[&["motion", "depth_m"]]),
     ("peck_m", &[&["motion", "peck_m"]]),
+    ("blend_transfers", &[&["motion", "blend_transfers"]]),
     ("margin_m", &[&["collision", "margin_m"]]),
     ("self_margin_m", &[&["collision", "self_margin_m"]]),
     ("base_margin_m", &[&["collision", "base_margin_m"]]),

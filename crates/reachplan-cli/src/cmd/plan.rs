@@ -115,6 +115,13 @@ pub struct Args {
     /// Each peck's depth of a `peck` cycle, m.
     #[arg(long, default_value_t = 0.002)]
     peck_m: f64,
+    /// Blended transfers: between two holes of a base pose, the retract, the transfer and the
+    /// next approach are one motion through a rounded corner above both R-planes, where that is
+    /// collision-free (the arm stops only at the holes; the wing's motion 166.6 s instead of
+    /// 203.7 s, its planning 1.3× longer). `off` (default): it stops at every pre-pose.
+    #[arg(long, default_value = "off", value_parser = clap::builder::BoolishValueParser::new(),
+          action = clap::ArgAction::Set, value_name = "on|off")]
+    blend_transfers: bool,
     /// Whole-body moves: between clusters the base and the arm move together where that is
     /// collision-free (else the arm goes home for the base move). `off`: the arm goes home for
     /// every base move (the paper's composition).
@@ -351,6 +358,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             r_plane_m: a.r_plane_m,
             depth_m: a.depth_m,
             peck_m: a.peck_m,
+            blend_transfers: a.blend_transfers,
             ..MotionParams::default()
         },
         collision: reachplan::motion::collision::CollisionParams {

@@ -284,12 +284,13 @@ pub fn parameterise_with_speed(
     grid_points: usize,
     speed: Option<f64>,
 ) -> Result<Parameterisation> {
-    let zone = speed.map(|v| (v, (0.0, path.length())));
-    parameterise_with_speed_in(path, velocity, acceleration, grid_points, zone)
+    let whole = [(0.0, path.length())];
+    parameterise_with_speed_in(path, velocity, acceleration, grid_points, speed.map(|v| (v, &whole[..])))
 }
 
-/// [`parameterise`] with the path speed `ṡ ≤ speed` wherever `s` lies in `[lo, hi]` (`zone`:
-/// `(speed, (lo, hi))`; a feed zone when `s` is the tool's distance along a line), the joints'
+/// [`parameterise`] with the path speed `ṡ ≤ speed` wherever `s` lies in one of the ranges
+/// `[lo, hi]` (`zone`: `(speed, ranges)`; feed zones when `s` is the tool's distance along a
+/// line), the joints'
 /// limits alone elsewhere. The bound is held at both ends of every grid segment that meets the
 /// zone; `ṡ` is monotone on a segment (`s̈` is constant there), so it holds all along the zone.
 /// Measured and slowed as [`parameterise_with_speed`] says (which only lowers `ṡ`).
@@ -298,7 +299,7 @@ pub fn parameterise_with_speed_in(
     velocity: &[f64],
     acceleration: &[f64],
     grid_points: usize,
-    zone: Option<(f64, (f64, f64))>,
+    zone: Option<(f64, &[(f64, f64)])>,
 ) -> Result<Parameterisation> {
     if let Some((v, _)) = zone
         && !(v.is_finite() && v > 0.0)
@@ -319,7 +320,9 @@ pub fn parameterise_with_speed_in(
     // A grid point is capped where a segment beside it meets the zone.
     let step = path.length() / (grid_points.max(2) - 1) as f64;
     let capped = |s: f64| {
-        zone.is_some_and(|(_, (lo, hi))| s >= lo - step * (1.0 + 1e-9) && s <= hi + step * (1.0 + 1e-9))
+        zone.is_some_and(|(_, ranges)| {
+            ranges.iter().any(|&(lo, hi)| s >= lo - step * (1.0 + 1e-9) && s <= hi + step * (1.0 + 1e-9))
+        })
     };
     // A straight line has the same constraints everywhere (two sets with a zone).
     let line = path.straight().map(|dq| {

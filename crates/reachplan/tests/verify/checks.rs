@@ -493,7 +493,15 @@ pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Ve
         for i in [idx[0], idx[idx.len() - 1]] {
             let (tip, _) = robot.tip_and_axis(s[i].base, &s[i].joints);
             let e = tip.distance(pre);
-            if e > CYCLE_TOL_M {
+            // A cycle entered or left through a blended transfer starts or ends on its axis
+            // (checked above) between the pre-pose and the R-plane.
+            let along = hole.axis_coordinates(tip).0;
+            let blended = cycle.as_ref().is_some_and(|c| {
+                along >= -standoff - CYCLE_TOL_M
+                    && along <= -c.r_plane_m + CYCLE_TOL_M
+                    && moving_across(&s, i, idx)
+            });
+            if e > CYCLE_TOL_M && !blended {
                 let detail = format!("visit {k}: the cycle ends {:.3} mm from the pre-pose", e * 1e3);
                 out.push(viol(Check::PrePose, i, 0.0, e, detail));
             }
@@ -503,6 +511,13 @@ pub fn check_drill_cycle(plan: &Value, robot: &PlanRobot, substeps: usize) -> Ve
         }
     }
     out
+}
+
+/// Whether the cycle of samples `idx` is entered (at its first, `i`) or left (at its last) by a
+/// transfer sample beside it with other joints: a blended transfer, which does not stop.
+fn moving_across(s: &[Sample], i: usize, idx: &[usize]) -> bool {
+    let other = if i == idx[0] { i.checked_sub(1) } else { Some(i + 1).filter(|&j| j < s.len()) };
+    other.is_some_and(|j| s[j].phase.as_deref() == Some("transfer") && s[j].joints != s[i].joints)
 }
 
 /// Why the samples `idx` (a visit's, in order) are not one contiguous cycle: moves in, one
@@ -679,11 +694,24 @@ pub fn check_visits(plan: &Value, robot: &PlanRobot) -> Vec<Violation> {
                 && x.joints.iter().zip(&joints).all(|(a, b)| (a - b).abs() <= 1e-9)
                 && x.base.iter().zip(base).all(|(a, b)| b.is_some_and(|b| (a - b).abs() <= 1e-9))
         };
-        // With phases, the cycle's first sample holds it.
-        let held = if phases {
-            s.iter().find(|x| x.visit == Some(k)).is_some_and(holds)
-        } else {
-            s.iter().any(holds)
+        // With phases, the cycle's first sample holds it where it is at the pre-pose; a blended
+        // transfer enters the cycle moving, past the pre-pose (check 3 then has the cycle on its
+        // axis from there).
+        let pre_of = |k: usize| {
+            let hole = targets.get(k).and_then(|&t| holes.get(t))?;
+            Some(hole.position - standoff * hole.direction)
+        };
+        let first = s.iter().position(|x| x.visit == Some(k));
+        let held = match (first, pre_of(k)) {
+            (Some(i), Some(pre)) if phases => {
+                let tip = robot.tip_and_axis(s[i].base, &s[i].joints).0;
+                holds(&s[i])
+                    || (tip.distance(pre) > CYCLE_TOL_M
+                        && i > 0
+                        && s[i - 1].phase.as_deref() == Some("transfer"))
+            }
+            (Some(i), None) if phases => holds(&s[i]),
+            _ => s.iter().any(holds),
         };
         if !held {
             plan_level(

@@ -394,9 +394,11 @@ fn broken_limits_and_visits_are_reported() {
     let mut bad = p.plan.clone();
     bad["visits"][1]["target"] = bad["visits"][0]["target"].clone();
     assert_eq!(has(&bad, Check::Visits).len(), 2, "visited twice and never");
+    // Visit 0 is entered from rest (after the leg), so its cycle's first sample holds its
+    // configuration (with blended transfers the others are entered moving, on their axes).
     let mut bad = p.plan.clone();
-    let q = bad["visits"][3]["joints"][0].as_f64().unwrap();
-    bad["visits"][3]["joints"][0] = (q + 0.01).into();
+    let q = bad["visits"][0]["joints"][0].as_f64().unwrap();
+    bad["visits"][0]["joints"][0] = (q + 0.01).into();
     assert!(!has(&bad, Check::VisitPose).is_empty());
     assert!(!has(&bad, Check::Visits).is_empty(), "no sample holds the changed configuration");
 }
@@ -422,9 +424,10 @@ fn the_drill_cycle_checks_apply_to_phased_plans() {
     for c in [Check::CycleOffAxis, Check::CycleToolAxis] {
         assert!(found.contains(&(c, a)), "{c:?} at {a} not in {found:?}");
     }
-    // The same on its first sample: not at the pre-pose either.
+    // The same on visit 0's first sample (entered from rest after the leg): not at the pre-pose
+    // either.
     let mut bad = plan.clone();
-    let a = marker(&bad, 7);
+    let a = marker(&bad, 0);
     let q = bad["trajectory"][a]["joints"][4].as_f64().unwrap();
     bad["trajectory"][a]["joints"][4] = (q + 0.01).into();
     assert!(kinds(cycle(&bad)).contains(&(Check::PrePose, a)));
@@ -496,6 +499,45 @@ fn every_canned_cycle_passes_the_verifier() {
     // Pecking and reaming take longer than drilling; the dwell cycle dwells as drilling does.
     assert!(times[2] > times[0] && times[3] > times[0], "{times:?}");
     assert!((times[1] - times[0]).abs() < 1e-9, "{times:?}");
+}
+
+/// Blended transfers on a 96-target panel: quicker than stopping at every pre-pose, most
+/// moves between holes blended (a transfer sample running into a moving approach), and both
+/// plans pass the verifier.
+#[test]
+fn blended_transfers_are_quicker_and_pass_the_verifier() {
+    use reachplan::motion::trajectory::MotionParams;
+    let task = scenarios::panel(96).unwrap();
+    let points: Vec<DVec3> = task.targets.iter().map(|t| t.position).collect();
+    let (v, t) = mesh::grid_sheet(&points, 12, |i| -task.targets[i].direction);
+    let plan = |blend: bool| {
+        let motion = MotionParams { blend_transfers: blend, ..MotionParams::default() };
+        let config = PlanConfig { cache_dir: Some(cache_dir()), motion, ..PlanConfig::default() };
+        Planned::of_robot(&drill_robot(), &task, &config, v.clone(), t.clone())
+    };
+    let (on, off) = (plan(true), plan(false));
+    // Visits whose cycle starts elsewhere than at rest at their configuration (the pre-pose).
+    let blended = |p: &Planned| {
+        let s = checks::samples(&p.plan);
+        let visits = p.plan["visits"].as_array().unwrap();
+        (0..visits.len())
+            .filter(|&k| {
+                let first = s.iter().find(|x| x.visit == Some(k)).unwrap();
+                let q: Vec<f64> =
+                    visits[k]["joints"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+                first.joints.iter().zip(&q).any(|(a, b)| (a - b).abs() > 1e-9)
+            })
+            .count()
+    };
+    let clusters = on.plan["clusters"].as_array().unwrap().len();
+    assert_eq!(blended(&off), 0);
+    assert!(blended(&on) * 10 >= (96 - clusters) * 9, "{} of {} moves blended", blended(&on), 96 - clusters);
+    let time = |p: &Planned| p.plan["metrics"]["motion_time_s"].as_f64().unwrap();
+    assert!(time(&on) < time(&off), "{} against {}", time(&on), time(&off));
+    for p in [&on, &off] {
+        let found = p.verify(&p.plan);
+        assert!(found.is_empty(), "{:?}", &found[..found.len().min(3)]);
+    }
 }
 
 #[test]

@@ -10,10 +10,13 @@
 //!   together) the arm's.
 //! - **A stroke of a drilling cycle** takes at least its joints' rest-to-rest time and its feed
 //!   distance over the feed; the dwells take their time.
+//! - **A blend** (a retract, a transfer and an approach as one path) takes at least its joints'
+//!   rest-to-rest time from its start to its end, and its feed distances over the feed.
 //!
 //! May use what [`super::plan`] planned; it plans and samples nothing.
 
-use super::plan::{CycleStep, Leg, Plan, Stops, Stroke};
+use super::blend::Blend;
+use super::plan::{Cycle, CycleStep, Leg, Plan, Stops, Stroke};
 use crate::motion::spline::{JointPath, JointSpline, Stretch};
 use crate::robot::{BaseLimits, BasePose, Home, Joints, wrap_angle};
 use crate::sequence::base_motion::trapezoid_time;
@@ -21,7 +24,7 @@ use crate::sequence::base_motion::trapezoid_time;
 /// The bound, s: the legs, the arm moves between the stops, the cycles' strokes and the dwells
 /// (`dwell_s` per visit).
 pub(super) fn lower_bound(
-    plan: &Plan,
+    (plan, blends): (&Plan, &[Vec<Option<Blend>>]),
     stops: &Stops,
     home: &Home,
     (vel, acc, base): (&[f64], &[f64], Option<&BaseLimits>),
@@ -60,7 +63,37 @@ pub(super) fn lower_bound(
             CycleStep::Dwell => 0.0,
         })
         .sum();
-    legs + moves + strokes + dwell_s * visits as f64
+    legs + moves + strokes + dwell_s * visits as f64 + blended((plan, blends), (vel, acc), feed)
+}
+
+/// What the blends change in the bound: each replaces its first visit's last stroke, the move
+/// and the next visit's first stroke (all from rest to rest) by one path from rest at the first
+/// hole to rest at the end of the next stroke, which takes at least its joints' rest-to-rest
+/// time and its feed distances at the feed.
+fn blended((plan, blends): (&Plan, &[Vec<Option<Blend>>]), (vel, acc): (&[f64], &[f64]), feed: f64) -> f64 {
+    let cycle = |k: Option<usize>| k.and_then(|k| plan.cycles[k].as_ref()?.as_ref().ok());
+    fn stroke(c: &Cycle, last: bool) -> Option<(&JointSpline, &Stroke)> {
+        let step = if last { c.steps.last() } else { c.steps.first() };
+        match (step, &c.spline) {
+            (Some(CycleStep::Stroke(s)), Some(spline)) => Some((spline, s)),
+            _ => None,
+        }
+    }
+    let mut change = 0.0;
+    for (seq, blends) in plan.arm_stops.iter().zip(blends) {
+        for (e, blend) in blends.iter().enumerate() {
+            let Some(blend) = blend else { continue };
+            let (Some(a), Some(b)) = (cycle(seq[e].0), cycle(seq[e + 1].0)) else { continue };
+            let (Some((sa, last)), Some((sb, first))) = (stroke(a, true), stroke(b, false)) else { continue };
+            let apart = stroke_time(sa, last, vel, acc, feed)
+                + rest_to_rest(&seq[e].1, &seq[e + 1].1, vel, acc)
+                + stroke_time(sb, first, vel, acc, feed);
+            let (q0, q1) = (blend.path.eval(0.0).0, blend.path.eval(blend.path.length()).0);
+            let fed = (last.feed_length() + first.feed_length()) / feed;
+            change += rest_to_rest(&q0, &q1, vel, acc).max(fed) - apart;
+        }
+    }
+    change
 }
 
 /// The least time of `stroke` along `spline`: its joints' rest-to-rest time, or its feed

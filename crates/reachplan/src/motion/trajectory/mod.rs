@@ -61,6 +61,7 @@ use crate::task::Scene;
 
 pub use crate::task::cycle::{DrillCycle, VisitCycle};
 
+mod blend;
 mod bound;
 mod pieces;
 mod plan;
@@ -124,6 +125,11 @@ pub struct MotionParams {
     pub depth_m: f64,
     /// Each peck's depth of a [`DrillCycle::Peck`], m.
     pub peck_m: f64,
+    /// Between two visits of a cluster, the retract, the transfer and the next approach are
+    /// timed as one path through a rounded corner above both R-planes, where that is free
+    /// (the arm then stops only at the holes). Off (the default until its planning time is
+    /// cut: it takes the wing's planning from 0.87 to 1.11 s): it stops at every pre-pose.
+    pub blend_transfers: bool,
     /// How far the tool tip may leave the hole's axis on approach and retract, m.
     pub line_tolerance_m: f64,
     /// Between clusters, the base and the arm move together where that is collision-free
@@ -145,6 +151,7 @@ impl Default for MotionParams {
             r_plane_m: 0.005,
             depth_m: 0.0,
             peck_m: 0.002,
+            blend_transfers: false,
             line_tolerance_m: 1e-4,
             whole_body: true,
         }
@@ -423,8 +430,10 @@ pub fn build(
     let limits = (&vel, &acc, base_limits.as_ref());
     let plan = plan::plan_all(robot, scene, clusters, visits, &stops, limits, params, &planners)?;
     let feed = (params.approach_speed_m_s, params.dwell_s);
+    let work = (&plan.arm_stops[..], &plan.arm_moves[..], &plan.cycles[..]);
+    let blends = blend::plan_blends(robot, work, &stops.poses, (&vel, &acc), params, &planners);
     let rates = (&vel[..], &acc[..], base_limits.as_ref());
-    let lower_bound = bound::lower_bound(&plan, &stops, &home, rates, feed, visits.len());
+    let lower_bound = bound::lower_bound((&plan, &blends), &stops, &home, rates, feed, visits.len());
     let moves: usize = plan.arm_moves.iter().map(Vec::len).sum();
     let total = moves + stops.poses.len();
     let mut arm_moves = plan.arm_moves.into_iter().flatten();
@@ -435,7 +444,8 @@ pub fn build(
         b.leg(&plan.legs[s], next, name, arm_after, base_limits.as_ref(), home.arm);
         (planners.progress)(moves + s + 1, total);
         let Some(&c) = base_tour.get(s) else { break };
-        b.cluster(c, next, &plan.arm_stops[s], &mut arm_moves, (&plan.cycles, visits), params.dwell_s);
+        let work = (&plan.cycles[..], visits, &blends[s][..]);
+        b.cluster(c, next, &plan.arm_stops[s], &mut arm_moves, work, params.dwell_s);
     }
     b.finish(params.allow_partial, lower_bound)
 }

@@ -6,6 +6,7 @@
 //! May use the parent's output types, the [`Sampler`] and what [`super::plan`] planned (a
 //! [`Plan`](super::plan::Plan)); it plans nothing itself.
 
+use super::blend::Blend;
 use super::plan::{ArmMove, ArmStop, Cycle, CycleStep, Leg, PlannedCycle, PlannedMove, Stroke};
 use super::sampling::{Motion, Sampler};
 use super::{Phase, SamplePhase, Trajectory, UnplannedMove};
@@ -178,18 +179,24 @@ impl Builder {
         at: &BasePose,
         seq: &[ArmStop],
         arm_moves: &mut impl Iterator<Item = PlannedMove>,
-        (cycles, visits): (&[PlannedCycle], &[Visit]),
+        (cycles, visits, blends): (&[PlannedCycle], &[Visit], &[Option<Blend>]),
         dwell_s: f64,
     ) {
         for (e, &(visit, goal)) in seq.iter().enumerate() {
+            let blend_in = e.checked_sub(1).and_then(|i| blends.get(i)?.as_ref());
+            let blend_out = blends.get(e).and_then(Option::as_ref);
             if e > 0 {
                 let previous = seq[e - 1].0;
                 let planned = arm_moves.next().expect("one plan per move");
-                self.arm_move(at, planned, || arm_move_name(previous, visit, c), goal);
+                match (blend_in, previous, visit) {
+                    (Some(blend), Some(a), Some(b)) => self.blend(at, blend, (a, b)),
+                    _ => self.arm_move(at, planned, || arm_move_name(previous, visit, c), goal),
+                }
             }
             let Some(k) = visit else { continue };
             let name = || approach_name(k, &visits[k], c);
-            self.drilling_cycle(at, k, goal, cycles[k].as_ref(), name, dwell_s);
+            let blended = (blend_in.is_some(), blend_out.is_some());
+            self.drilling_cycle(at, (k, goal), cycles[k].as_ref(), name, dwell_s, blended);
         }
         self.timeline.push(Phase {
             kind: "arm".into(),
@@ -198,6 +205,46 @@ impl Builder {
             end_s: self.out.t,
         });
         self.phase_start = self.out.t;
+    }
+
+    /// A blended transfer from visit `a`'s hole to the end of visit `b`'s first stroke: `a`'s
+    /// retract to its cut, the cubic (a transfer), `b`'s line from its cut, each in its phases.
+    fn blend(&mut self, at: &BasePose, blend: &Blend, (a, b): (usize, usize)) {
+        let tp = &blend.tp;
+        let d = tp.duration();
+        let (l1, h, _) = blend.parts();
+        let time = |s: f64| tp.time_at(s).clamp(0.0, d);
+        let (t_a, t1, t2) = (time(blend.first.2.min(l1)), time(l1), time(l1 + h));
+        let t_b = time(blend.next.2.max(l1 + h));
+        let at_time = |tau: f64| {
+            let (u, ud, udd) = tp.motion_at(tau);
+            let (p, dp, ddp) = blend.path.eval(u);
+            (*at, Motion::along(p, dp, ddp, (ud, udd)))
+        };
+        let parts = [
+            (0.0, t_a, blend.first.0, Some(a)),
+            (t_a, t1, blend.first.1, Some(a)),
+            (t1, t2, SamplePhase::Transfer, None),
+            (t2, t_b, blend.next.0, Some(b)),
+            (t_b, d, blend.next.1, Some(b)),
+        ];
+        for (start, end, phase, visit) in parts {
+            if end <= start {
+                continue;
+            }
+            self.out.piece(end - start, phase, visit, |tau| at_time(start + tau));
+            match phase {
+                SamplePhase::Transfer => self.arm_time += end - start,
+                SamplePhase::Feed | SamplePhase::FeedRetract => {
+                    self.feed_time += end - start;
+                    self.approach_time += end - start;
+                }
+                _ => self.approach_time += end - start,
+            }
+        }
+        if let Some(last) = self.out.samples.last_mut() {
+            last.joints = blend.path.eval(blend.path.length()).0;
+        }
     }
 
     /// An arm move at the base pose `at` to `goal`: its transfer pieces, or a jump over it where
@@ -239,11 +286,11 @@ impl Builder {
     fn drilling_cycle(
         &mut self,
         at: &BasePose,
-        k: usize,
-        goal: Joints,
+        (k, goal): (usize, Joints),
         cycle: Option<&std::result::Result<Cycle, String>>,
         name: impl FnOnce() -> String,
         dwell_s: f64,
+        (blended_in, blended_out): (bool, bool),
     ) {
         let cycle = match cycle {
             None => return self.dwell(at, k, goal, dwell_s),
@@ -259,15 +306,22 @@ impl Builder {
             CycleStep::Stroke(st) => Some(if st.switch > 0.0 { st.phases.0 } else { st.phases.1 }),
             CycleStep::Dwell => None,
         });
-        self.out.hold(at, goal, first.unwrap_or(SamplePhase::Dwell), Some(k));
-        for step in &cycle.steps {
+        // A blend before ran the first stroke, one after runs the last.
+        if !blended_in {
+            self.out.hold(at, goal, first.unwrap_or(SamplePhase::Dwell), Some(k));
+        }
+        let n = cycle.steps.len();
+        for (i, step) in cycle.steps.iter().enumerate() {
+            if (i == 0 && blended_in) || (i + 1 == n && blended_out) {
+                continue;
+            }
             match step {
                 CycleStep::Stroke(stroke) => self.stroke(at, k, spline, stroke),
                 CycleStep::Dwell => self.dwell(at, k, cycle.path.hole(), dwell_s),
             }
         }
         // The cycle ends exactly on its pre-pose.
-        if let Some(last) = self.out.samples.last_mut() {
+        if !blended_out && let Some(last) = self.out.samples.last_mut() {
             last.joints = goal;
         }
     }

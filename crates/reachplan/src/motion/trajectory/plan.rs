@@ -27,6 +27,8 @@ pub(super) struct Cycle {
     pub(super) path: ApproachPath,
     pub(super) spline: Option<JointSpline>,
     pub(super) steps: Vec<CycleStep>,
+    /// The R-plane's distance from the pre-pose along the approach, m.
+    pub(super) r_plane_at: f64,
 }
 
 /// A step of a drilling cycle.
@@ -46,6 +48,8 @@ pub(super) struct Stroke {
     pub(super) tp: topp::Parameterisation,
     pub(super) switch: f64,
     pub(super) phases: (SamplePhase, SamplePhase),
+    /// Where the feed holds, in the distance from `from` (none for a rapid stroke).
+    pub(super) zone: Option<(f64, f64)>,
 }
 
 impl Stroke {
@@ -69,9 +73,11 @@ impl Stroke {
         (vel, acc, grid): (&[f64], &[f64], usize),
     ) -> std::result::Result<Stroke, String> {
         let stretch = Stretch::new(spline, from, to);
-        let tp = topp::parameterise_with_speed_in(&stretch, vel, acc, grid, feed_zone)
-            .map_err(|e| format!("the drilling cycle cannot be timed: {e}"))?;
-        Ok(Stroke { from, to, tp, switch, phases })
+        let ranges: Vec<(f64, f64)> = feed_zone.map(|z| z.1).into_iter().collect();
+        let tp =
+            topp::parameterise_with_speed_in(&stretch, vel, acc, grid, feed_zone.map(|z| (z.0, &ranges[..])))
+                .map_err(|e| format!("the drilling cycle cannot be timed: {e}"))?;
+        Ok(Stroke { from, to, tp, switch, phases, zone: feed_zone.map(|z| z.1) })
     }
 }
 
@@ -84,9 +90,12 @@ impl Cycle {
         params: &MotionParams,
     ) -> std::result::Result<Cycle, String> {
         let path = planner(at, visit)?;
-        let Some(spline) = path.spline() else { return Ok(Cycle { path, spline: None, steps: vec![] }) };
+        let Some(spline) = path.spline() else {
+            return Ok(Cycle { path, spline: None, steps: vec![], r_plane_at: 0.0 });
+        };
         let steps = cycle_steps(&spline, params, (vel, acc))?;
-        Ok(Cycle { path, spline: Some(spline), steps })
+        let r_plane_at = (spline.span() - params.depth_m - params.r_plane_m).max(0.0);
+        Ok(Cycle { path, spline: Some(spline), steps, r_plane_at })
     }
 }
 
