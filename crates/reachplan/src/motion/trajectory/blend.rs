@@ -190,6 +190,9 @@ pub(super) fn plan_blends(
     params: &MotionParams,
     planners: &Planners,
 ) -> Vec<Vec<Option<Blend>>> {
+    if !params.blend_transfers {
+        return arm_moves.iter().map(|m| m.iter().map(|_| None).collect()).collect();
+    }
     let cycle = |k: Option<usize>| k.and_then(|k| cycles[k].as_ref()?.as_ref().ok());
     arm_stops
         .iter()
@@ -201,10 +204,7 @@ pub(super) fn plan_blends(
                 .map(|e| {
                     let (a, b) = (cycle(seq[e].0)?, cycle(seq[e + 1].0)?);
                     let arm = moves[e].as_ref().ok()?;
-                    let limits = (vel, acc);
-                    params
-                        .blend_transfers
-                        .then(|| plan_blend(robot, &poses[s], (a, arm, b), limits, params, planners))?
+                    plan_blend(robot, &poses[s], (a, arm, b), (vel, acc), params, planners)
                 })
                 .collect()
         })

@@ -197,6 +197,11 @@ impl SamplePhase {
         }
     }
 
+    /// Whether the tool moves at no more than the feed in this phase.
+    pub fn is_feed(self) -> bool {
+        matches!(self, SamplePhase::Feed | SamplePhase::FeedRetract)
+    }
+
     /// Whether the phase is part of a visit's drilling cycle (the bit may enter its hole).
     pub fn in_cycle(self) -> bool {
         matches!(

@@ -233,13 +233,11 @@ impl Builder {
                 continue;
             }
             self.out.piece(end - start, phase, visit, |tau| at_time(start + tau));
-            match phase {
-                SamplePhase::Transfer => self.arm_time += end - start,
-                SamplePhase::Feed | SamplePhase::FeedRetract => {
-                    self.feed_time += end - start;
-                    self.approach_time += end - start;
-                }
-                _ => self.approach_time += end - start,
+            if phase == SamplePhase::Transfer {
+                self.arm_time += end - start;
+            } else {
+                self.approach_time += end - start;
+                self.feed_time += if phase.is_feed() { end - start } else { 0.0 };
             }
         }
         if let Some(last) = self.out.samples.last_mut() {
@@ -339,14 +337,13 @@ impl Builder {
             let (p, dp, ddp) = stretch.eval(u);
             (*at, Motion::along(p, dp, ddp, (ud, udd)))
         };
-        let feeds = |p: SamplePhase| matches!(p, SamplePhase::Feed | SamplePhase::FeedRetract);
         if switch > 0.0 {
             self.out.piece(switch, stroke.phases.0, Some(k), at_time);
-            self.feed_time += if feeds(stroke.phases.0) { switch } else { 0.0 };
+            self.feed_time += if stroke.phases.0.is_feed() { switch } else { 0.0 };
         }
         if d > switch {
             self.out.piece(d - switch, stroke.phases.1, Some(k), |tau| at_time(switch + tau));
-            self.feed_time += if feeds(stroke.phases.1) { d - switch } else { 0.0 };
+            self.feed_time += if stroke.phases.1.is_feed() { d - switch } else { 0.0 };
         }
         if let Some(last) = self.out.samples.last_mut() {
             last.joints = stretch.eval(stretch.length()).0;

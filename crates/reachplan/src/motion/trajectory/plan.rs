@@ -56,10 +56,9 @@ impl Stroke {
     /// The distance it covers in a feed phase, m.
     pub(super) fn feed_length(&self) -> f64 {
         let length = (self.to - self.from).abs();
-        let feeds = |p: SamplePhase| matches!(p, SamplePhase::Feed | SamplePhase::FeedRetract);
         let before = self.switch.clamp(0.0, length);
-        f64::from(u8::from(feeds(self.phases.0))) * before
-            + f64::from(u8::from(feeds(self.phases.1))) * (length - before)
+        let of = |p: SamplePhase, d: f64| if p.is_feed() { d } else { 0.0 };
+        of(self.phases.0, before) + of(self.phases.1, length - before)
     }
 
     /// The stroke from `from` to `to` along `spline`, the tip's speed at most `feed` where the
