@@ -87,6 +87,34 @@ fn bench_scale_runs_each_size_in_a_child_and_reports_its_peak_memory() {
     assert_eq!(again["plan_digest"], rows[0]["plan_digest"]);
 }
 
+/// `bench scale --stage motion` runs `plan`'s defaults through motion: every target reached
+/// robustly, no unplanned move, and the plan the same run after run (the cover's work budget,
+/// not the clock, decides it).
+#[test]
+fn bench_scale_through_motion_plans_every_target_with_plans_defaults() {
+    let run = || {
+        let out = Command::new(env!("CARGO_BIN_EXE_reachplan"))
+            .args(["bench", "scale", "--stage", "motion", "--sizes", "1000", "--json"])
+            .env(
+                "REACHPLAN_CACHE_DIR",
+                std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli-cache"),
+            )
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let row = run();
+    assert_eq!(row["targets"], 1000);
+    assert_eq!(row["unreachable"], 0);
+    assert_eq!(row["robust_targets"], 1000, "{row}");
+    assert_eq!(row["unplanned_moves"], 0, "{row}");
+    assert!(row["motion_time_s"].as_f64().unwrap() > 0.0);
+    assert!(row["timing"]["motion_s"].as_f64().unwrap() > 0.0);
+    assert!(row["timing"]["robust_reach_s"].as_f64().unwrap() > 0.0);
+    assert_eq!(run()["plan_digest"], row["plan_digest"]);
+}
+
 /// `bench robot-files` plans the wing with each robot file of a folder at the defaults, after
 /// the VS-087 preset: a URDF arm with no home of its own (mount, tool, drill, base and
 /// accelerations only) plans every hole from a derived home; a file that cannot be read is a

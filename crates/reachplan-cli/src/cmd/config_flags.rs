@@ -28,6 +28,7 @@ pub const FLAG_KEYS: &[(&str, &[&[&str]])] = &[
     ("paper_region", &[&["bigraph", "mode"]]),
     ("solver", &[&["cluster", "solver"]]),
     ("cover_time_limit_s", &[&["cluster", "cover_time_limit_s"]]),
+    ("cover_work", &[&["cluster", "cover_work"]]),
     ("paper_split", &[&["cluster", "method"]]),
     ("refine", &[&["cluster", "refine"]]),
     ("maximise_margin", &[&["cluster", "maximise_margin"]]),

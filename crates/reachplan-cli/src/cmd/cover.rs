@@ -30,6 +30,11 @@ pub struct Args {
     /// Iteration limit (subgradient steps; nodes for exact).
     #[arg(long)]
     iteration_limit: Option<u64>,
+    /// Work budget in nonzeros visited, which makes the answer independent of the machine's
+    /// speed (lrg: subgradient steps and local-search steps scaled to the problem; 10⁹ is of the
+    /// order of a second). The plan sets one.
+    #[arg(long)]
+    work_limit: Option<u64>,
     /// Seed of the random choices.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -50,12 +55,16 @@ fn limits(
     solver: SolverKind,
     time_limit_s: Option<f64>,
     iteration_limit: Option<u64>,
+    work_limit: Option<u64>,
     seed: u64,
 ) -> anyhow::Result<Limits> {
     let mut l =
         Limits::default().with_time_limit_s(time_limit_s.unwrap_or(default_time(solver)))?.with_seed(seed);
     if let Some(n) = iteration_limit {
         l = l.with_iteration_limit(n)?;
+    }
+    if let Some(w) = work_limit {
+        l = l.with_work_limit(w)?;
     }
     Ok(l)
 }
@@ -68,7 +77,7 @@ fn load(file: &Path, format: &str, unicost: bool) -> anyhow::Result<CoverProblem
 
 /// Runs `reachplan cover`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let limits = limits(args.solver, args.time_limit_s, args.iteration_limit, args.seed)?;
+    let limits = limits(args.solver, args.time_limit_s, args.iteration_limit, args.work_limit, args.seed)?;
     let solver = args.solver.solver(limits);
     let p = load(&args.file, &args.format, args.unicost)?;
     let r = solver.solve(&p);
@@ -342,7 +351,7 @@ fn run_solver(args: &BenchArgs, s: SolverKind, name: &str, p: &CoverProblem) -> 
         SolverKind::Exact => args.exact_time_s,
         SolverKind::Greedy | SolverKind::Lpr => 60.0,
     };
-    let solver = s.solver(limits(s, Some(t), None, args.seed)?);
+    let solver = s.solver(limits(s, Some(t), None, None, args.seed)?);
     let r: CoverResult = solver.solve(p);
     anyhow::ensure!(p.is_cover(&r.columns), "{name}: {s} returned a non-cover (a bug)");
     Ok(r)

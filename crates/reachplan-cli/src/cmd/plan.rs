@@ -71,9 +71,13 @@ pub struct Args {
     /// Set-cover solver.
     #[arg(long, default_value = "lrg", value_parser = choice::<SolverKind>())]
     solver: SolverKind,
-    /// Set-cover time limit, s.
+    /// Set-cover time limit, s (a safety net: the work budget decides the cover).
     #[arg(long, default_value_t = 10.0)]
     cover_time_limit_s: f64,
+    /// The set cover's work budget, in nonzeros visited: it, not the clock, decides the cover,
+    /// so the plan is the same on any machine (10⁸ is about 0.6 s on a 10⁴-target problem).
+    #[arg(long, default_value_t = reachplan::plan::config::DEFAULT_COVER_WORK)]
+    cover_work: u64,
     /// Split sets by azimuth after the cover, as the paper does, instead of covering with
     /// (floor point, azimuth window) columns.
     #[arg(long)]
@@ -336,6 +340,7 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
             method: if a.paper_split { ClusterMethod::CoverThenSplit } else { ClusterMethod::AzimuthColumns },
             solver: a.solver,
             cover_time_limit_s: a.cover_time_limit_s,
+            cover_work: a.cover_work,
             refine: a.refine,
             maximise_margin: a.maximise_margin,
         },

@@ -1,5 +1,5 @@
-//! `reachplan bench scale`: the `panel` scenario at growing sizes through clustering and
-//! sequencing, with time per stage and peak memory per size.
+//! `reachplan bench scale`: the `panel` scenario at growing sizes through clustering,
+//! sequencing or motion, with time per stage and peak memory per size.
 //!
 //! Each size runs in a child process of the same binary (`bench scale --one N`), which prints
 //! one JSON line with its stage times and its own peak resident set size (`VmHWM` of
@@ -26,6 +26,11 @@ pub enum ScaleStage {
     Cluster,
     /// Also base tour, target tours, IK and configuration paths.
     Sequence,
+    /// Through motion with `plan`'s defaults (the IK-exact bigraph, robust placement, the
+    /// refinement, the configuration-space search, the drilling cycle, every move planned and
+    /// its clearances measured); `--grid-m`, `--solver` and `--cover-time-limit-s` are not
+    /// used.
+    Motion,
 }
 
 /// Arguments of `reachplan bench scale`.
@@ -40,8 +45,8 @@ pub struct Args {
     /// Floor grid spacing, m.
     #[arg(long, default_value_t = 0.05)]
     grid_m: f64,
-    /// Set-cover solver. The default `greedy` is deterministic; `lrg` stops at its wall-clock
-    /// limit on large panels, so its cover (and everything after) then depends on the load.
+    /// Set-cover solver (`plan`'s is `lrg`, which its work budget decides as the greedy's own
+    /// rule decides `greedy`).
     #[arg(long, default_value = "greedy", value_parser = choice::<SolverKind>())]
     solver: SolverKind,
     /// Set-cover time limit, s.
@@ -59,10 +64,13 @@ pub struct Args {
 }
 
 fn config(a: &Args) -> PlanConfig {
+    if a.stage == ScaleStage::Motion {
+        return PlanConfig { stage: plan::Stage::Motion, seed: a.seed, ..PlanConfig::default() };
+    }
     PlanConfig {
         stage: match a.stage {
             ScaleStage::Cluster => plan::Stage::Cluster,
-            ScaleStage::Sequence => plan::Stage::Sequence,
+            ScaleStage::Sequence | ScaleStage::Motion => plan::Stage::Sequence,
         },
         // The geometric bigraph without the tolerance or the refinement: the stages whose scaling
         // this measures (IK per edge and robust reach are `bench robust`'s, at 10⁴).
@@ -129,6 +137,8 @@ pub(crate) fn load_average() -> String {
 fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
     let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
     let task = scenarios::panel(n)?;
+    // The scene's home, as `plan --scenario panel` takes it.
+    let robot = reachplan::plan::config::resolve_home(robot, &task.scene, "panel", &Default::default())?;
     let o = plan::run(&robot, &task, &config(a), &CoverPlacement, &|_, _, _| {})?;
     let peak = peak_rss_bytes()?;
     let cpu = cpu_seconds()?;
@@ -144,6 +154,9 @@ fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
         "bigraph_edges": p.metrics.bigraph_edges,
         "configurations": seq.map(|s| s.configurations),
         "configuration_cost": seq.map(|s| s.configuration_cost),
+        "robust_targets": p.metrics.robustness.robust_targets,
+        "unplanned_moves": p.metrics.motion.as_ref().map(|m| m.unplanned_moves.len()),
+        "motion_time_s": p.metrics.motion.as_ref().map(|m| m.motion_time_s),
         "timing": {
             "floor_s": t.floor_s,
             "bigraph_s": t.bigraph_s,
@@ -153,6 +166,11 @@ fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
             "tours_s": t.tours_s,
             "ik_s": t.ik_s,
             "config_path_s": t.config_path_s,
+            "robust_reach_s": t.robust_reach_s,
+            "refine_s": t.refine_s,
+            "robustness_s": t.robustness_s,
+            "config_search_s": t.config_search_s,
+            "motion_s": t.motion_s,
             "planning_s": t.planning_s,
         },
         "peak_rss_bytes": peak,
@@ -183,20 +201,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let stage = match a.stage {
         ScaleStage::Cluster => "cluster",
         ScaleStage::Sequence => "sequence",
+        ScaleStage::Motion => "motion",
     };
     if !a.json {
+        let settings = if a.stage == ScaleStage::Motion {
+            "plan's defaults".to_string()
+        } else {
+            format!("grid {} m, solver {}", a.grid_m, a.solver)
+        };
         outln!(
-            "Panel scenario through {stage} (vs087-ridgeback-drill, grid {} m, solver {}, seed {}; {} threads; load average {} at the start)",
-            a.grid_m,
-            a.solver,
+            "Panel scenario through {stage} (vs087-ridgeback-drill, {settings}, seed {}; {} threads; load average {} at the start)",
             a.seed,
             rayon::current_num_threads(),
             load_average()
         );
         outln!(
-            "| targets | base poses | bigraph (s) | cover (s) | split + IK check (s) | tours (s) | IK (s) | configuration path (s) | total (s) | CPU (s) | peak memory (MiB) |"
+            "| targets | base poses | bigraph (s) | cover (s) | robust reach (s) | split + IK check (s) | tours (s) | IK (s) | configuration path (s) | motion (s) | total (s) | CPU (s) | peak memory (MiB) |"
         );
-        outln!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+        outln!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     }
     let mut rows = Vec::new();
     for &n in &a.sizes {
@@ -215,15 +237,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             let t = &v["timing"];
             let s = |k: &str| t[k].as_f64().unwrap_or(0.0);
             outln!(
-                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.0} |",
+                "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.0} |",
                 v["targets"],
                 v["base_poses"],
                 s("floor_s") + s("bigraph_s"),
                 s("cover_s"),
+                s("robust_reach_s"),
                 s("split_s") + s("ik_check_s"),
                 s("tours_s"),
                 s("ik_s"),
                 s("config_path_s"),
+                s("motion_s"),
                 s("planning_s"),
                 v["cpu_s"].as_f64().unwrap_or(0.0),
                 v["peak_rss_bytes"].as_f64().unwrap_or(0.0) / (1024.0 * 1024.0)

@@ -9,7 +9,7 @@ use std::f64::consts::TAU;
 use super::split::circular_range;
 use super::{Cluster, ClusterParams, Context, CoverSummary};
 use crate::bigraph::Csr;
-use crate::cover::{CoverProblem, CoverResult, Limits, SolverKind};
+use crate::cover::{CoverProblem, CoverResult, CoverSolver};
 use crate::error::{Error, Result};
 use crate::robot::BasePose;
 
@@ -65,14 +65,10 @@ pub(super) fn solve_sets<'a>(
     solve_problem(cx, &problem, &row_of)
 }
 
-/// As [`solve_sets`] with the sets given as the rows of `members`, which becomes the problem
-/// without a copy; also returns the targets of each chosen set (in the result's column order).
-pub(super) fn cover_columns(
-    cx: &Context,
-    members: Csr,
-    reachable: &[bool],
-    (solver, limits): (SolverKind, Limits),
-) -> Result<(CoverResult, Vec<Vec<u32>>)> {
+/// The unit-cost cover problem of the reachable targets by the sets given as the rows of
+/// `members`, which becomes the problem without a copy; with each target's row (`u32::MAX` for
+/// the unreachable).
+pub(super) fn columns_problem(members: Csr, reachable: &[bool]) -> Result<(CoverProblem, Vec<u32>)> {
     let (row_of, rows) = rows_of(reachable);
     let Csr { offsets, mut items } = members;
     let mut col_start = Vec::with_capacity(offsets.len());
@@ -90,9 +86,20 @@ pub(super) fn cover_columns(
     }
     items.truncate(k);
     let n_sets = col_start.len() - 1;
-    let problem = CoverProblem::from_compressed(rows, col_start, items, vec![1.0; n_sets])?;
-    let result = solve_with(cx, &problem, &row_of, solver, limits)?;
-    let mut target_of = vec![0u32; rows];
+    Ok((CoverProblem::from_compressed(rows, col_start, items, vec![1.0; n_sets])?, row_of))
+}
+
+/// The cover of [`columns_problem`] by `solver`; also returns the targets of each chosen set (in
+/// the result's column order).
+pub(super) fn cover_columns(
+    cx: &Context,
+    members: Csr,
+    reachable: &[bool],
+    solver: &dyn CoverSolver,
+) -> Result<(CoverResult, Vec<Vec<u32>>)> {
+    let (problem, row_of) = columns_problem(members, reachable)?;
+    let result = solve_with(cx, &problem, &row_of, solver)?;
+    let mut target_of = vec![0u32; problem.n_rows()];
     for (t, &r) in row_of.iter().enumerate() {
         if r != u32::MAX {
             target_of[r as usize] = t as u32;
@@ -108,18 +115,17 @@ pub(super) fn cover_columns(
 
 /// Runs the solver; an uncoverable row is an error naming its target.
 pub(super) fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result<CoverResult> {
-    solve_with(cx, problem, row_of, cx.params.solver, cx.params.limits)
+    solve_with(cx, problem, row_of, &*cx.params.solver.solver(cx.params.limits))
 }
 
-/// [`solve_problem`] with another solver and limits.
+/// [`solve_problem`] with another solver.
 pub(super) fn solve_with(
     cx: &Context,
     problem: &CoverProblem,
     row_of: &[u32],
-    solver: SolverKind,
-    limits: Limits,
+    solver: &dyn CoverSolver,
 ) -> Result<CoverResult> {
-    let result = solver.solver(limits).solve(problem);
+    let result = solver.solve(problem);
     if let crate::cover::Status::Infeasible { rows: bad } = &result.status {
         // Only the footprint (dropped windows, banned points) can make rows uncoverable.
         let names: Vec<String> = bad

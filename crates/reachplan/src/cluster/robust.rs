@@ -4,10 +4,11 @@
 
 use rayon::prelude::*;
 
-use super::columns::{Column, cover_columns};
+use super::columns::{Column, columns_problem, cover_columns};
 use super::{ClusterTimings, Context};
 use crate::bigraph::Csr;
-use crate::cover::{CoverResult, SolverKind};
+use crate::cover::lagrangian::lagrangian_bound;
+use crate::cover::{CoverResult, CoverSolver, FromCover, Limits, SolverKind, dual_ascent_bound};
 use crate::error::Result;
 use crate::robot::{BasePose, BaseTolerance};
 
@@ -58,8 +59,11 @@ pub(super) enum Known {
 /// column's own pose) asked lazily: an unchecked member counts as robust. The chosen columns'
 /// members are then checked, and every column of a target found fragile in one of them; this
 /// repeats until a cover uses checked members only. A target that no column reaches robustly
-/// keeps every column it had (it will be fragile: the tolerance never loses a target). The
-/// bound is the last solve's, which is a relaxation of the fully checked robust cover. Returns
+/// keeps every column it had (it will be fragile: the tolerance never loses a target). After
+/// the configured solver's rounds and [`OPTIMISTIC_ROUNDS`] more, a target known robust
+/// somewhere counts only its members known robust, so the rounds settle on checked columns.
+/// The bound is the last optimistic problem's (a relaxation of the fully checked robust cover):
+/// the last solve's, or a Lagrangian one where a local search or a sure round made the cover. Returns
 /// the
 /// cover, the chosen columns' targets and which targets are known to be reached robustly from
 /// every chosen column that holds them. Without a tolerance, one plain cover (and no target
@@ -74,7 +78,7 @@ pub(super) fn cover_robustly(
     let n = cx.targets.len();
     if cx.tolerance.is_zero() {
         let t = std::time::Instant::now();
-        let (cover, chosen) = cover_columns(cx, members, reachable, (cx.params.solver, cx.params.limits))?;
+        let (cover, chosen) = cover_columns(cx, members, reachable, &*configured_solver(cx))?;
         timings.cover_s += t.elapsed().as_secs_f64();
         return Ok((cover, chosen, vec![false; n]));
     }
@@ -110,23 +114,41 @@ pub(super) fn cover_robustly(
             .collect();
         lazy.record(&members, answers.into_iter());
     };
-    // A few rounds of the configured solver (each within its own time limit; fewer on large
-    // problems); then greedy rounds (cheap) until a cover of checked columns. Counted, not
-    // timed, so that the plan does not depend on the machine's speed.
+    // A few rounds of the configured solver (fewer on large problems), then rounds of RWLS each
+    // from the last round's cover with a share of the work budget (greedy rounds when greedy is
+    // the solver) until a cover of checked columns. Counted, not timed, so that the plan does
+    // not depend on the machine's speed.
     let solver_rounds = (ROBUST_SOLVER_WORK / members.items.len().max(1)).clamp(1, ROBUST_SOLVER_ROUNDS);
-    let rows = |lazy: &LazyReach| {
+    let rows = |lazy: &LazyReach, sure: bool| {
         let rows = (0..members.rows()).map(|j| {
             let span = members.offsets[j]..members.offsets[j + 1];
-            span.filter(|&i| lazy.counts(i, members.items[i] as usize)).map(|i| members.items[i]).collect()
+            span.filter(|&i| lazy.counts(i, members.items[i] as usize, sure))
+                .map(|i| members.items[i])
+                .collect()
         });
         Csr::from_rows(rows.collect())
     };
-    let mut round = 0;
+    let optimistic_rounds = solver_rounds as u64 + OPTIMISTIC_ROUNDS;
+    let mut round = 0u64;
+    let mut last: Vec<usize> = Vec::new();
     loop {
         round += 1;
         let t = std::time::Instant::now();
-        let solver = if round <= solver_rounds { cx.params.solver } else { SolverKind::Greedy };
-        let (mut cover, chosen) = cover_columns(cx, rows(&lazy), reachable, (solver, cx.params.limits))?;
+        let configured = round <= solver_rounds as u64 || cx.params.solver == SolverKind::Greedy;
+        // Later rounds count only what is known robust of a target known robust somewhere.
+        let sure = round > optimistic_rounds;
+        let (mut cover, chosen) = if configured {
+            cover_columns(cx, rows(&lazy, sure), reachable, &*configured_solver(cx))?
+        } else {
+            let limits = cx.params.limits;
+            let work = limits.work_limit.map(|w| (w / ROUND_WORK_SHARE).max(1));
+            let search = FromCover {
+                start: last,
+                limits: Limits { work_limit: work, seed: limits.seed ^ round, ..limits },
+            };
+            cover_columns(cx, rows(&lazy, sure), reachable, &search)?
+        };
+        last = cover.columns.clone();
         timings.cover_s += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         let unchecked: Vec<usize> = cover
@@ -137,18 +159,32 @@ pub(super) fn cover_robustly(
             .collect();
         if unchecked.is_empty() {
             timings.robust_reach_s += t.elapsed().as_secs_f64();
+            let t = std::time::Instant::now();
             // This last solve's bound holds for the robust cover: every target is now robust in
             // some checked column (its fragile members left out, as the fully checked cover
             // would) or checked everywhere (all its members in, as it would), and an unchecked
             // member only counts one more. (An earlier solve's need not: it leaves out the
-            // fragile members of a target that may yet keep them all.)
+            // fragile members of a target that may yet keep them all.) A local search's own
+            // bound is weak: a Lagrangian one is computed for it.
+            if sure {
+                // A sure round's problem leaves out unchecked members that the fully checked
+                // cover may use: its bound is not one. The optimistic problem's is.
+                cover.lower_bound = 0.0;
+            }
+            if !configured || sure {
+                let (problem, _) = columns_problem(rows(&lazy, false), reachable)?;
+                let lb = lagrangian_bound(&problem, &cx.params.limits, cover.cost);
+                cover.lower_bound =
+                    cover.lower_bound.max(lb).max(problem.round_bound(dual_ascent_bound(&problem)));
+            }
             cover.lower_bound = cover.lower_bound.min(cover.cost);
             cover.gap = if cover.cost > 0.0 { (cover.cost - cover.lower_bound) / cover.cost } else { 0.0 };
             if cover.gap <= 0.0 {
                 cover.status = crate::cover::Status::Optimal;
-            } else if solver != cx.params.solver {
+            } else if !configured {
                 cover.status = crate::cover::Status::IterationLimit;
             }
+            timings.cover_s += t.elapsed().as_secs_f64();
             return Ok((cover, chosen, lazy.robust));
         }
         check(&mut lazy, &unchecked);
@@ -167,9 +203,22 @@ pub(super) fn cover_robustly(
     }
 }
 
+/// The configured solver with the configured limits.
+fn configured_solver(cx: &Context) -> Box<dyn CoverSolver + Send + Sync> {
+    cx.params.solver.solver(cx.params.limits)
+}
+
+/// The rounds after the configured solver's in [`cover_robustly`] that count an unchecked
+/// member as robust; the later ones count only what is known robust of a target known robust
+/// somewhere, so that they converge on checked columns.
+const OPTIMISTIC_ROUNDS: u64 = 4;
+
+/// The later rounds of [`cover_robustly`] each search with this fraction of the work budget.
+const ROUND_WORK_SHARE: u64 = 4;
+
 /// The configured solver's rounds in [`cover_robustly`] before greedy ones: this much work
 /// (rounds × column members) …
-pub(super) const ROBUST_SOLVER_WORK: usize = 2_000_000;
+pub(super) const ROBUST_SOLVER_WORK: usize = 1_000_000;
 
 /// … and between 1 and this many rounds.
 pub(super) const ROBUST_SOLVER_ROUNDS: usize = 8;
@@ -196,8 +245,12 @@ impl LazyReach {
     }
 
     /// Whether member `i` (of target `t`) counts in the cover: unless known fragile, or when
-    /// every member of `t` is known fragile (it keeps them all).
-    pub(super) fn counts(&self, i: usize, t: usize) -> bool {
+    /// every member of `t` is known fragile (it keeps them all); when `sure`, only if known
+    /// robust where `t` is known robust somewhere.
+    pub(super) fn counts(&self, i: usize, t: usize, sure: bool) -> bool {
+        if sure && self.robust[t] {
+            return self.known[i] == Known::Robust;
+        }
         self.known[i] != Known::Fragile || (self.unchecked[t] == 0 && !self.robust[t])
     }
 }

@@ -77,6 +77,7 @@ fn branch_and_bound(p: &CoverProblem, solver: &Exact, start: Instant) -> (Vec<us
         iteration_limit: u64::MAX,
         relative_gap: 0.0,
         seed: limits.seed,
+        work_limit: limits.work_limit,
     };
     let heur = super::lagrangian::run(p, &Lagrangian::new(lrg_limits).with_restarts(0), start);
     let mut best = heur.cols;

@@ -59,13 +59,27 @@ impl PartialOrd for Entry {
 /// Greedy cover under `weights` (cost per column; ratio = weight / new rows). The problem must be
 /// coverable. Redundant columns are not removed.
 pub(crate) fn greedy_cover(p: &CoverProblem, weights: &[f64]) -> Vec<usize> {
+    greedy_cover_from(p, weights, &[])
+}
+
+/// [`greedy_cover`] that starts from the columns `start` (kept, in their order): the rows they
+/// leave uncovered are covered greedily.
+pub(crate) fn greedy_cover_from(p: &CoverProblem, weights: &[f64], start: &[usize]) -> Vec<usize> {
     let mut covered = vec![false; p.n_rows()];
     let mut uncovered = p.n_rows();
+    for &j in start {
+        for &i in p.column(j) {
+            if !covered[i as usize] {
+                covered[i as usize] = true;
+                uncovered -= 1;
+            }
+        }
+    }
     let mut heap: BinaryHeap<Entry> = (0..p.n_cols())
         .filter(|&j| !p.column(j).is_empty())
         .map(|j| Entry { key: weights[j] / p.column(j).len() as f64, col: j as u32 })
         .collect();
-    let mut chosen = Vec::new();
+    let mut chosen = start.to_vec();
     while uncovered > 0 {
         let Some(e) = heap.pop() else { break };
         let j = e.col as usize;

@@ -169,7 +169,9 @@ impl Ctx<'_> {
 
 /// The whole `lrg` schedule on a coverable problem.
 pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgOutcome {
-    let limits = solver.limits;
+    // A work budget turns into this problem's iteration and step counts.
+    let limits = Limits { iteration_limit: solver.limits.iterations_for(p), ..solver.limits };
+    let search_steps = limits.search_steps_for(p, solver.local_search_steps);
     let deadline = Deadline::after(start, limits.time_limit_s);
     let mut rng = ChaCha8Rng::seed_from_u64(limits.seed);
     let seeds = [rng.random::<u64>(), rng.random::<u64>()];
@@ -204,8 +206,7 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
             },
             || {
                 let mut i = inc.clone();
-                let cols =
-                    local_search::rwls(p, &i.cols, solver.local_search_steps, seeds[1], &search_deadline);
+                let cols = local_search::rwls(p, &i.cols, search_steps, seeds[1], &search_deadline);
                 i.offer(p, cols);
                 i
             },
@@ -237,7 +238,7 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
     let mut status = ctx.stop.clone().unwrap_or(Status::Completed);
     if local && !deadline.passed() && inc.cost - p.round_bound(lb) > 1e-9 {
         // Polish the final incumbent.
-        let cols = local_search::rwls(p, &inc.cols, solver.local_search_steps / 2, seeds[1] ^ 1, &deadline);
+        let cols = local_search::rwls(p, &inc.cols, search_steps / 2, seeds[1] ^ 1, &deadline);
         inc.offer(p, cols);
         if deadline.passed() && status == Status::Completed {
             status = Status::TimeLimit;
@@ -247,6 +248,21 @@ pub(crate) fn run(p: &CoverProblem, solver: &Lagrangian, start: Instant) -> LrgO
         status = Status::Optimal;
     }
     LrgOutcome { cols: inc.cols, lb, u: u_star, iters: ctx.iters, status }
+}
+
+/// A Lagrangian lower bound on `p` (rounded up for integral costs) by subgradient optimisation
+/// from CFT's start, for the steps `limits` allows (at most the root phase's 1500): a bound for
+/// a cover found by another method. `ub` is an upper bound on the optimum (a cover's cost).
+pub(crate) fn lagrangian_bound(p: &CoverProblem, limits: &Limits, ub: f64) -> f64 {
+    if p.n_rows() == 0 {
+        return 0.0;
+    }
+    let u0 = subgradient::initial_multipliers(p);
+    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    let opts = SgOptions { max_iter: limits.iterations_for(p).min(1500), core_nnz, ..SgOptions::default() };
+    let deadline = Deadline::after(Instant::now(), limits.time_limit_s);
+    let sg = subgradient::optimize(p, &u0, ub, &opts, &deadline, |_, _, _| None);
+    p.round_bound(sg.lb)
 }
 
 /// One refinement stream from `u_star`. On large problems it works on a core priced from `u_star`

@@ -12,8 +12,49 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{CoverProblem, remove_redundant};
+use std::time::Instant;
+
+use super::{
+    CoverProblem, CoverResult, CoverSolver, Limits, Status, dual_ascent_bound, remove_redundant,
+    solve_coverable,
+};
 use crate::deadline::Deadline;
+
+/// RWLS from a given start: the rows the start leaves uncovered are covered greedily, then RWLS
+/// searches from that cover for the steps the limits' work budget allows (of
+/// [`FromCover::STEPS`]; [`Limits::search_steps_for`]). Its bound is the dual-ascent one. It
+/// serves a sequence of covers of problems that change a little, each started from the last.
+#[derive(Debug, Clone)]
+pub struct FromCover {
+    /// The columns to start from (they need not cover; out-of-range ones are ignored).
+    pub start: Vec<usize>,
+    /// The limits (the time limit a safety net, the work budget the step count).
+    pub limits: Limits,
+}
+
+impl FromCover {
+    /// The most steps: the `lrg` local search's.
+    pub const STEPS: u64 = 200_000;
+}
+
+impl CoverSolver for FromCover {
+    fn name(&self) -> &'static str {
+        "rwls"
+    }
+
+    fn solve(&self, problem: &CoverProblem) -> CoverResult {
+        let t0 = Instant::now();
+        solve_coverable(problem, |p| {
+            let start: Vec<usize> = self.start.iter().copied().filter(|&j| j < p.n_cols()).collect();
+            let mut cols = super::greedy::greedy_cover_from(p, p.costs(), &start);
+            remove_redundant(p, &mut cols);
+            let steps = self.limits.search_steps_for(p, Self::STEPS);
+            let deadline = Deadline::after(t0, self.limits.time_limit_s);
+            let cols = rwls(p, &cols, steps, self.limits.seed, &deadline);
+            CoverResult::new(p, cols, dual_ascent_bound(p), steps, t0, Status::Completed)
+        })
+    }
+}
 
 struct State<'a> {
     p: &'a CoverProblem,
@@ -151,6 +192,13 @@ impl<'a> State<'a> {
         }
         best.map(|b| b.2)
     }
+}
+
+/// The work of one RWLS step on `p`, in nonzeros visited: a column's rows and their columns,
+/// `nnz/n · nnz/m` on average (at least 1).
+pub(crate) fn step_cost(p: &CoverProblem) -> u64 {
+    let nnz = p.nnz() as f64;
+    ((nnz / p.n_cols().max(1) as f64) * (nnz / p.n_rows().max(1) as f64)).ceil().max(1.0) as u64
 }
 
 /// Runs RWLS for `steps` steps from the cover `start`; returns the best cover seen (redundant

@@ -55,6 +55,7 @@ pub mod exact;
 pub mod greedy;
 pub mod lagrangian;
 mod local_search;
+pub use local_search::FromCover;
 pub mod lp_rounding;
 pub mod orlib;
 mod subgradient;
@@ -448,11 +449,18 @@ pub struct Limits {
     pub relative_gap: f64,
     /// Seed of the random choices.
     pub seed: u64,
+    /// A budget of work that makes the answer a function of the problem and the seed alone, in
+    /// nonzeros visited (`None`: the time limit alone). `lrg` takes at most `work / nnz`
+    /// subgradient steps and `work / (nnz² / (m n))` local-search steps (a step visits the rows
+    /// of a column and their columns), each a small multiple of a nanosecond: 10⁹ is of the
+    /// order of a second. Plans set it so that no clock decides them.
+    #[serde(default)]
+    pub work_limit: Option<u64>,
 }
 
 impl Default for Limits {
     fn default() -> Self {
-        Self { time_limit_s: 10.0, iteration_limit: u64::MAX, relative_gap: 0.0, seed: 0 }
+        Self { time_limit_s: 10.0, iteration_limit: u64::MAX, relative_gap: 0.0, seed: 0, work_limit: None }
     }
 }
 
@@ -488,6 +496,32 @@ impl Limits {
     pub fn with_seed(mut self, seed: u64) -> Self {
         self.seed = seed;
         self
+    }
+
+    /// The same limits with a work budget ([`Limits::work_limit`]); fails for 0.
+    pub fn with_work_limit(mut self, work: u64) -> Result<Self> {
+        if work == 0 {
+            return Err(Error::param("work_limit", "must be ≥ 1"));
+        }
+        self.work_limit = Some(work);
+        Ok(self)
+    }
+
+    /// The subgradient steps [`Limits::work_limit`] allows on `p` (the iteration limit without
+    /// one), at least 1.
+    pub fn iterations_for(&self, p: &CoverProblem) -> u64 {
+        match self.work_limit {
+            Some(w) => self.iteration_limit.min((w / p.nnz().max(1) as u64).max(1)),
+            None => self.iteration_limit,
+        }
+    }
+
+    /// The local-search steps of `wanted` that [`Limits::work_limit`] allows on `p`, at least 1.
+    pub fn search_steps_for(&self, p: &CoverProblem, wanted: u64) -> u64 {
+        match self.work_limit {
+            Some(w) => wanted.min((w / local_search::step_cost(p)).max(1)),
+            None => wanted,
+        }
     }
 }
 
@@ -652,5 +686,62 @@ mod tests {
         assert!(Limits::default().with_time_limit_s(f64::NAN).is_err());
         assert!(Limits::default().with_iteration_limit(0).is_err());
         assert!(Limits::default().with_relative_gap(1.0).is_err());
+        assert!(Limits::default().with_work_limit(0).is_err());
+    }
+
+    /// A random unit-cost problem: `m` rows, `n` columns, each row in 2–6 random columns.
+    fn random_unicost(m: usize, n: usize, seed: u64) -> CoverProblem {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let rows: Vec<Vec<usize>> =
+            (0..m).map(|_| (0..rng.random_range(2..=6)).map(|_| rng.random_range(0..n)).collect()).collect();
+        CoverProblem::from_rows(&rows, vec![1.0; n]).unwrap()
+    }
+
+    #[test]
+    fn a_work_budget_bounds_the_steps_and_decides_the_answer() {
+        for seed in 0..6 {
+            let p = random_unicost(300, 120, seed);
+            let work = 40 * p.nnz() as u64;
+            let limits = Limits::default().with_time_limit_s(1e6).unwrap().with_work_limit(work).unwrap();
+            assert_eq!(limits.iterations_for(&p), 40);
+            assert!(limits.search_steps_for(&p, u64::MAX) <= work);
+            let solver = SolverKind::Lrg.solver(limits);
+            let (a, b) = (solver.solve(&p), solver.solve(&p));
+            assert!(p.is_cover(&a.columns), "seed {seed}");
+            assert_eq!(a.columns, b.columns, "seed {seed}");
+            assert!(a.iterations <= 40, "seed {seed}: {} iterations", a.iterations);
+            // Without one, the iterations are the time limit's and the schedule's.
+            assert_eq!(Limits::default().iterations_for(&p), u64::MAX);
+        }
+    }
+
+    #[test]
+    fn the_search_from_a_cover_covers_improves_and_bounds_soundly() {
+        for seed in 0..8 {
+            let p = random_unicost(60, 30, 100 + seed);
+            let exact = SolverKind::Exact.solver(Limits::default()).solve(&p);
+            assert_eq!(exact.status, Status::Optimal, "seed {seed}");
+            let limits = Limits::default().with_work_limit(1_000_000).unwrap().with_seed(seed);
+            // From nothing, from a partial cover and from a redundant one.
+            let mut start_full: Vec<usize> = (0..p.n_cols()).collect();
+            for start in [vec![], vec![0, 1, 2], std::mem::take(&mut start_full)] {
+                let from = FromCover { start: start.clone(), limits };
+                let r = from.solve(&p);
+                assert!(p.is_cover(&r.columns), "seed {seed} start {start:?}");
+                let mut greedy = greedy::greedy_cover_from(&p, p.costs(), &start);
+                remove_redundant(&p, &mut greedy);
+                assert!(r.cost <= p.cover_cost(&greedy) + 1e-9, "seed {seed}: worse than its start");
+                assert!(r.cost >= exact.cost - 1e-9);
+                assert!(r.lower_bound <= exact.cost + 1e-9);
+                assert_eq!(r.columns, from.solve(&p).columns, "seed {seed}: not deterministic");
+            }
+            let lb = lagrangian::lagrangian_bound(&p, &limits, exact.cost);
+            assert!(lb <= exact.cost + 1e-9, "seed {seed}: bound {lb} above the optimum {}", exact.cost);
+            assert!(
+                lb >= dual_ascent_bound(&p).min(exact.cost) - 1.0,
+                "seed {seed}: bound {lb} far too weak"
+            );
+        }
     }
 }

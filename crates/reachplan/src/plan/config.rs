@@ -77,8 +77,12 @@ pub struct ClusterConfig {
     pub method: ClusterMethod,
     /// The set-cover solver.
     pub solver: SolverKind,
-    /// Set-cover time limit, s.
+    /// Set-cover time limit, s: a safety net. The work budget decides the cover.
     pub cover_time_limit_s: f64,
+    /// The cover's work budget, in nonzeros visited ([`crate::cover::Limits::work_limit`]): the
+    /// plan is the same on any machine. 10⁸ took 0.6–0.7 s on the 10⁴-hole panel's first cover
+    /// (10⁴ rows, 3262 columns, 990 143 nonzeros) on 2 cores.
+    pub cover_work: u64,
     /// After the cover, empty the smallest clusters into neighbours moved off the grid
     /// ([`crate::cluster::ClusterParams::refine`]).
     pub refine: bool,
@@ -94,11 +98,15 @@ impl Default for ClusterConfig {
             method: ClusterMethod::AzimuthColumns,
             solver: SolverKind::Lrg,
             cover_time_limit_s: 10.0,
+            cover_work: DEFAULT_COVER_WORK,
             refine: true,
             maximise_margin: false,
         }
     }
 }
+
+/// The default of [`ClusterConfig::cover_work`].
+pub const DEFAULT_COVER_WORK: u64 = 100_000_000;
 
 /// Sequencing (`[plan.sequence]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

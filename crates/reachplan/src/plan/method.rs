@@ -54,7 +54,10 @@ impl PlacementMethod for CoverPlacement {
         let params = ClusterParams {
             method: c.method,
             solver: c.solver,
-            limits: Limits::default().with_time_limit_s(c.cover_time_limit_s)?.with_seed(config.seed),
+            limits: Limits::default()
+                .with_time_limit_s(c.cover_time_limit_s)?
+                .with_work_limit(c.cover_work)?
+                .with_seed(config.seed),
             refine: c.refine,
             maximise_margin: c.maximise_margin,
         };

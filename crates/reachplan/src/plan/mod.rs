@@ -16,7 +16,6 @@
 //!   [`Error::InvalidParameter`] naming a parameter's path before anything is computed.
 
 use glam::DVec3;
-use std::collections::HashMap;
 use std::time::Instant;
 
 use crate::bigraph::{Bigraph, FloorGrid, Reach};
@@ -27,16 +26,16 @@ use crate::motion::collision::{
 };
 use crate::motion::drill;
 use crate::motion::rrt::{RrtStatus, rrt_connect};
-use crate::motion::trajectory::{self, ApproachPlanner, ArmPlanner, Phase, Planners, Sample, Trajectory};
+use crate::motion::trajectory::{self, ApproachPlanner, ArmPlanner, Phase, Planners, Trajectory};
 use crate::motion::whole_body::BodyState;
 use crate::reach::{self, ReachDatabase, ReachRegion, RegionParams, RobotFrame, file::CacheOutcome};
 use crate::robot::{BasePose, Joints, Robot};
 use crate::sequence::config_path::JointMetric;
-use crate::sequence::plan::Visit;
 use crate::sequence::plan::{self as seq, Sequence, SequenceParams};
 use crate::task::{Scene, Target, Task};
-use rayon::prelude::*;
+use clearances::{Clearances, NEAR_CAP_ABOVE_MARGIN_M, clearances};
 
+mod clearances;
 pub mod config;
 pub mod file;
 pub mod method;
@@ -571,183 +570,6 @@ fn states_free(model: &CollisionModel, inputs: &PlacementInputs, states: &[BodyS
         return true;
     }
     free(&all[0]) && free(&all[n - 1]) && interior_coarse_to_fine(n - 1, |i| free(&all[i]))
-}
-
-/// The smallest clearances along a trajectory, per pair class.
-#[derive(Debug, Clone, Copy)]
-struct Clearances {
-    at_samples: Clearance,
-    between_samples: Clearance,
-}
-
-/// The smallest clearance at every sample (the bit at its own hole left out during its cycle),
-/// and a lower bound between neighbouring samples: the smaller of their clearances less half the
-/// farthest a robot point moves from one to the other (the arm's swept bound plus the base's),
-/// the interval halved (joints and base interpolated linearly) where that bound falls below
-/// half a class's margin, up to [`BETWEEN_SAMPLES_DEPTH`] times. `near` is the cap the scene
-/// class is first measured to (the figures do not depend on it, only the time).
-fn clearances(
-    model: &CollisionModel,
-    samples: &[Sample],
-    visits: &[Visit],
-    targets: &[Target],
-    near: f64,
-) -> Clearances {
-    let hole = |s: &Sample| match (s.phase, s.visit) {
-        (phase, Some(k)) if phase.in_cycle() => Some(hole_of(&targets[visits[k].target], model)),
-        _ => None,
-    };
-    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
-    // Each distinct sample is measured once: a retract passes through its approach's
-    // configurations (and a dwell holds one), and the clearance is a function of the base,
-    // the joints and the hole.
-    let mut first: HashMap<(Option<usize>, Vec<u64>), usize> = HashMap::new();
-    let of: Vec<usize> = samples
-        .iter()
-        .enumerate()
-        .map(|(k, s)| {
-            let visit = hole(s).and(s.visit);
-            let bits = s.base.iter().chain(s.joints.iter()).map(|v| v.to_bits()).collect();
-            *first.entry((visit, bits)).or_insert(k)
-        })
-        .collect();
-    let distinct: Vec<usize> = (0..of.len()).filter(|&k| of[k] == k).collect();
-    let p = model.params();
-    let wanted =
-        Clearance { scene_m: 0.5 * p.margin_m, self_m: 0.5 * p.self_margin_m, base_m: 0.5 * p.base_margin_m };
-    let full = CLEARANCE_CAP_M;
-    // The scene class is measured first only up to a nearer cap: a workpiece part farther than
-    // it is refused at the hierarchy's first nodes. A capped value stands for one at least the
-    // cap; the figures are those of the full cap as long as every bound a capped value enters
-    // stays above half the margin (so that no interval is halved for it) and above the smallest
-    // bound (so that no minimum changes). The intervals where that cannot be shown are measured
-    // again with the full cap, their ends too, until none is left.
-    let measure = |ks: &[usize], cap: f64| -> Vec<Clearance> {
-        ks.par_iter()
-            .map(|&k| {
-                let s = &samples[k];
-                model.clearance_within(&pose(s.base), &s.joints, hole(s).as_ref(), cap)
-            })
-            .collect()
-    };
-    // Every sample takes the value of its first twin.
-    let mirror = |at: &mut [Clearance]| {
-        for k in 0..of.len() {
-            at[k] = at[of[k]];
-        }
-    };
-    let at_all = |cap: f64| {
-        let mut at = vec![Clearance::CAP; of.len()];
-        for (&k, c) in distinct.iter().zip(measure(&distinct, cap)) {
-            at[k] = c;
-        }
-        mirror(&mut at);
-        let smallest = at.iter().fold(Clearance::CAP, |a, c| a.min(*c));
-        (at, smallest)
-    };
-    let (mut at, mut at_samples) = at_all(near);
-    let mut near = near;
-    if at_samples.scene_m >= near {
-        // Nothing nearer than the near cap: all in full.
-        (at, at_samples) = at_all(full);
-        near = full;
-    }
-    // Whether a distinct sample's value is the full cap's.
-    let mut exact = vec![near >= full; of.len()];
-    let n = samples.len().saturating_sub(1);
-    let capped = |at: &[Clearance], exact: &[bool], k: usize| !exact[of[k]] && at[k].scene_m >= near;
-    let width: Vec<f64> = (0..n)
-        .into_par_iter()
-        .map(|k| {
-            let (a, b) = (&samples[k], &samples[k + 1]);
-            model.swept_bound_m(&a.joints, &b.joints) + model.base_swept_bound_m(&pose(a.base), &pose(b.base))
-        })
-        .collect();
-    let interval = |at: &[Clearance], k: usize, cap: f64| {
-        let (a, b) = (&samples[k], &samples[k + 1]);
-        // The hole of the interval: the one both ends share (none at a cycle's edge).
-        let h = hole(a).filter(|_| a.visit == b.visit);
-        interval_bound(
-            model,
-            (h.as_ref(), cap),
-            (a.base, a.joints, at[k]),
-            (b.base, b.joints, at[k + 1]),
-            &wanted,
-            0,
-        )
-    };
-    let mut cap_of = vec![near; n];
-    let mut bounds: Vec<(Clearance, bool)> = (0..n).into_par_iter().map(|k| interval(&at, k, near)).collect();
-    loop {
-        let smallest = bounds.iter().fold(at_samples, |a, (c, _)| a.min(*c));
-        let need = wanted.scene_m.max(smallest.scene_m);
-        let redo: Vec<usize> = (0..n)
-            .filter(|&k| {
-                let touched = bounds[k].1 || capped(&at, &exact, k) || capped(&at, &exact, k + 1);
-                touched && cap_of[k] < full && near - 0.5 * width[k] <= need
-            })
-            .collect();
-        if redo.is_empty() {
-            return Clearances { at_samples, between_samples: smallest };
-        }
-        // Their capped ends measured in full, and every interval either touches recomputed.
-        let mut ends: Vec<usize> =
-            redo.iter().flat_map(|&k| [of[k], of[k + 1]]).filter(|&d| capped(&at, &exact, d)).collect();
-        ends.sort_unstable();
-        ends.dedup();
-        for (&d, c) in ends.iter().zip(measure(&ends, full)) {
-            at[d] = c;
-            exact[d] = true;
-        }
-        mirror(&mut at);
-        for &k in &redo {
-            cap_of[k] = full;
-        }
-        let mut again: Vec<usize> = redo.clone();
-        again.extend(
-            (0..n).filter(|&k| ends.binary_search(&of[k]).is_ok() || ends.binary_search(&of[k + 1]).is_ok()),
-        );
-        again.sort_unstable();
-        again.dedup();
-        let fresh: Vec<(Clearance, bool)> = again.par_iter().map(|&k| interval(&at, k, cap_of[k])).collect();
-        for (&k, b) in again.iter().zip(fresh) {
-            bounds[k] = b;
-        }
-    }
-}
-
-/// How far above the scene margin the plan's [`clearances`] first measures the scene class, m.
-const NEAR_CAP_ABOVE_MARGIN_M: f64 = 0.02;
-
-/// How often [`clearances`] may halve an interval between samples.
-const BETWEEN_SAMPLES_DEPTH: u32 = 6;
-
-type State = ([f64; 3], Joints, Clearance);
-
-fn interval_bound(
-    model: &CollisionModel,
-    (hole, cap): (Option<&Hole>, f64),
-    (ba, qa, ca): State,
-    (bb, qb, cb): State,
-    wanted: &Clearance,
-    depth: u32,
-) -> (Clearance, bool) {
-    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
-    let d = model.swept_bound_m(&qa, &qb) + model.base_swept_bound_m(&pose(ba), &pose(bb));
-    let bound = ca.min(cb).less(0.5 * d);
-    let enough =
-        bound.scene_m >= wanted.scene_m && bound.self_m >= wanted.self_m && bound.base_m >= wanted.base_m;
-    if enough || depth >= BETWEEN_SAMPLES_DEPTH {
-        return (bound, false);
-    }
-    let bm =
-        [0.5 * (ba[0] + bb[0]), 0.5 * (ba[1] + bb[1]), ba[2] + 0.5 * crate::robot::wrap_angle(bb[2] - ba[2])];
-    let qm = lerp(&qa, &qb, 0.5);
-    let cm = model.clearance_within(&pose(bm), &qm, hole, cap);
-    let capped = cap < CLEARANCE_CAP_M && cm.scene_m >= cap;
-    let (l, x) = interval_bound(model, (hole, cap), (ba, qa, ca), (bm, qm, cm), wanted, depth + 1);
-    let (r, y) = interval_bound(model, (hole, cap), (bm, qm, cm), (bb, qb, cb), wanted, depth + 1);
-    (l.min(r), capped || x || y)
 }
 
 /// The plan file from the stages' outputs, and the trajectory's timeline.
