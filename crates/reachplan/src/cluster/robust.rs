@@ -63,11 +63,10 @@ pub(super) enum Known {
 /// the configured solver's rounds and [`OPTIMISTIC_ROUNDS`] more, a target known robust
 /// somewhere counts only its members known robust, so the rounds settle on checked columns.
 /// The bound is the last optimistic problem's (a relaxation of the fully checked robust cover):
-/// the last solve's, or a Lagrangian one where a local search or a sure round made the cover. Returns
-/// the
-/// cover, the chosen columns' targets and which targets are known to be reached robustly from
-/// every chosen column that holds them. Without a tolerance, one plain cover (and no target
-/// known robust).
+/// the last solve's, or a Lagrangian one where a local search or a sure round made the cover.
+/// Returns the cover, the chosen columns' targets and which targets are known to be reached
+/// robustly from every chosen column that holds them. Without a tolerance, one plain cover (and
+/// no target known robust).
 pub(super) fn cover_robustly(
     cx: &Context,
     columns: &[Column],
@@ -216,8 +215,8 @@ const OPTIMISTIC_ROUNDS: u64 = 4;
 /// The later rounds of [`cover_robustly`] each search with this fraction of the work budget.
 const ROUND_WORK_SHARE: u64 = 4;
 
-/// The configured solver's rounds in [`cover_robustly`] before greedy ones: this much work
-/// (rounds × column members) …
+/// The configured solver's rounds in [`cover_robustly`] before the local-search ones: this much
+/// work (rounds × column members) …
 pub(super) const ROBUST_SOLVER_WORK: usize = 1_000_000;
 
 /// … and between 1 and this many rounds.
