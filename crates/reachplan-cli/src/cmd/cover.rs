@@ -31,8 +31,8 @@ pub struct Args {
     #[arg(long)]
     iteration_limit: Option<u64>,
     /// Work budget in nonzeros visited, which makes the answer independent of the machine's
-    /// speed (lrg: subgradient steps and local-search steps scaled to the problem; 10⁹ is of the
-    /// order of a second). The plan sets one.
+    /// speed (lrg: subgradient steps and local-search steps scaled to the problem; 10⁸ took
+    /// 0.6–0.7 s on a problem of 10⁴ rows and 990 143 nonzeros). The plan sets one.
     #[arg(long)]
     work_limit: Option<u64>,
     /// Seed of the random choices.

@@ -137,8 +137,13 @@ pub(crate) fn load_average() -> String {
 fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
     let robot = reachplan::robot::presets::preset("vs087-ridgeback-drill")?;
     let task = scenarios::panel(n)?;
-    // The scene's home, as `plan --scenario panel` takes it.
-    let robot = reachplan::plan::config::resolve_home(robot, &task.scene, "panel", &Default::default())?;
+    // Through motion, the scene's home, as `plan --scenario panel` takes it (the trajectory
+    // starts there); the other stages keep the robot's own, as before.
+    let robot = if a.stage == ScaleStage::Motion {
+        reachplan::plan::config::resolve_home(robot, &task.scene, "panel", &Default::default())?
+    } else {
+        robot
+    };
     let o = plan::run(&robot, &task, &config(a), &CoverPlacement, &|_, _, _| {})?;
     let peak = peak_rss_bytes()?;
     let cpu = cpu_seconds()?;

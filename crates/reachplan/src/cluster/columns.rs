@@ -115,7 +115,7 @@ pub(super) fn cover_columns(
 
 /// Runs the solver; an uncoverable row is an error naming its target.
 pub(super) fn solve_problem(cx: &Context, problem: &CoverProblem, row_of: &[u32]) -> Result<CoverResult> {
-    solve_with(cx, problem, row_of, &*cx.params.solver.solver(cx.params.limits))
+    solve_with(cx, problem, row_of, &*cx.solver())
 }
 
 /// [`solve_problem`] with another solver.

@@ -182,6 +182,11 @@ impl Context<'_> {
         self.inputs.free_yaw(self.bigraph.floor.points[f as usize], start, width)
     }
 
+    /// The configured cover solver with the configured limits.
+    fn solver(&self) -> Box<dyn crate::cover::CoverSolver + Send + Sync> {
+        self.params.solver.solver(self.params.limits)
+    }
+
     /// Whether target `t`'s azimuth is within the reach `Δφ_max` of pose `p`'s heading, as in
     /// the cover's clusters.
     fn in_window(&self, p: &BasePose, t: usize) -> bool {

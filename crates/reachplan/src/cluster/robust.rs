@@ -8,7 +8,7 @@ use super::columns::{Column, columns_problem, cover_columns};
 use super::{ClusterTimings, Context};
 use crate::bigraph::Csr;
 use crate::cover::lagrangian::lagrangian_bound;
-use crate::cover::{CoverResult, CoverSolver, FromCover, Limits, SolverKind, dual_ascent_bound};
+use crate::cover::{CoverResult, FromCover, Limits, SolverKind, dual_ascent_bound};
 use crate::error::Result;
 use crate::robot::{BasePose, BaseTolerance};
 
@@ -77,7 +77,7 @@ pub(super) fn cover_robustly(
     let n = cx.targets.len();
     if cx.tolerance.is_zero() {
         let t = std::time::Instant::now();
-        let (cover, chosen) = cover_columns(cx, members, reachable, &*configured_solver(cx))?;
+        let (cover, chosen) = cover_columns(cx, members, reachable, &*cx.solver())?;
         timings.cover_s += t.elapsed().as_secs_f64();
         return Ok((cover, chosen, vec![false; n]));
     }
@@ -137,7 +137,7 @@ pub(super) fn cover_robustly(
         // Later rounds count only what is known robust of a target known robust somewhere.
         let sure = round > optimistic_rounds;
         let (mut cover, chosen) = if configured {
-            cover_columns(cx, rows(&lazy, sure), reachable, &*configured_solver(cx))?
+            cover_columns(cx, rows(&lazy, sure), reachable, &*cx.solver())?
         } else {
             let limits = cx.params.limits;
             let work = limits.work_limit.map(|w| (w / ROUND_WORK_SHARE).max(1));
@@ -200,11 +200,6 @@ pub(super) fn cover_robustly(
         check(&mut lazy, &rest);
         timings.robust_reach_s += t.elapsed().as_secs_f64();
     }
-}
-
-/// The configured solver with the configured limits.
-fn configured_solver(cx: &Context) -> Box<dyn CoverSolver + Send + Sync> {
-    cx.params.solver.solver(cx.params.limits)
 }
 
 /// The rounds after the configured solver's in [`cover_robustly`] that count an unchecked

@@ -258,7 +258,7 @@ pub(crate) fn lagrangian_bound(p: &CoverProblem, limits: &Limits, ub: f64) -> f6
         return 0.0;
     }
     let u0 = subgradient::initial_multipliers(p);
-    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    let core_nnz = root_core_nnz(p);
     let opts = SgOptions { max_iter: limits.iterations_for(p).min(1500), core_nnz, ..SgOptions::default() };
     let deadline = Deadline::after(Instant::now(), limits.time_limit_s);
     let sg = subgradient::optimize(p, &u0, ub, &opts, &deadline, |_, _, _| None);
@@ -305,13 +305,19 @@ fn refine_stream<'a>(
 /// the root phase eating the time of the heuristic one.
 const UNICOST_ROOT_CORE_NNZ: usize = 1_000_000;
 
+/// The nonzeros above which the root phase (and the bounds priced like it) work on a core:
+/// [`UNICOST_ROOT_CORE_NNZ`] with unit costs, the subgradient default otherwise.
+fn root_core_nnz(p: &CoverProblem) -> usize {
+    if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz }
+}
+
 /// Subgradient optimisation from CFT's start on the whole problem (or its priced core: past
 /// 120 000 nonzeros, past [`UNICOST_ROOT_CORE_NNZ`] with unit costs), with a Lagrangian greedy
 /// every 10 iterations. Returns the best multipliers.
 fn root_phase(ctx: &mut Ctx, inc: &mut Incumbent) -> Vec<f64> {
     let p = ctx.p;
     let u0 = subgradient::initial_multipliers(p);
-    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    let core_nnz = root_core_nnz(p);
     let opts = SgOptions { max_iter: ctx.budget(1500), core_nnz, ..SgOptions::default() };
     let root = subgradient::optimize(p, &u0, inc.cost, &opts, &ctx.deadline, |core, u, it| {
         if it > 50 && it.is_multiple_of(10) {
@@ -333,7 +339,7 @@ fn root_phase(ctx: &mut Ctx, inc: &mut Incumbent) -> Vec<f64> {
 /// status, when the bound proves the incumbent).
 fn bound_phase(ctx: &mut Ctx, inc: &Incumbent, u_star: &[f64]) {
     let p = ctx.p;
-    let core_nnz = if p.is_unicost() { UNICOST_ROOT_CORE_NNZ } else { SgOptions::default().core_nnz };
+    let core_nnz = root_core_nnz(p);
     if p.nnz() <= core_nnz || ctx.deadline.passed() || ctx.iters >= ctx.limits.iteration_limit {
         return;
     }

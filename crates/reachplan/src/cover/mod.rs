@@ -452,8 +452,8 @@ pub struct Limits {
     /// A budget of work that makes the answer a function of the problem and the seed alone, in
     /// nonzeros visited (`None`: the time limit alone). `lrg` takes at most `work / nnz`
     /// subgradient steps and `work / (nnz² / (m n))` local-search steps (a step visits the rows
-    /// of a column and their columns), each a small multiple of a nanosecond: 10⁹ is of the
-    /// order of a second. Plans set it so that no clock decides them.
+    /// of a column and their columns). 10⁸ took 0.6–0.7 s with `lrg` on a problem of 10⁴ rows
+    /// and 990 143 nonzeros (2 cores). Plans set it so that no clock decides them.
     #[serde(default)]
     pub work_limit: Option<u64>,
 }

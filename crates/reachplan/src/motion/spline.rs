@@ -305,12 +305,21 @@ impl<P: JointPath + ?Sized> JointPath for Stretch<'_, P> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_stretch_backwards_is_the_path_reversed() {
-        let f = |s: f64| 1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s;
+    /// The cubic both tests interpolate.
+    fn f(s: f64) -> f64 {
+        1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s
+    }
+
+    /// The not-a-knot spline through [`f`] at 7 knots 0.5 apart, on all 6 joints.
+    fn cubic_spline() -> JointSpline {
         let knots: Vec<f64> = (0..7).map(|i| i as f64 * 0.5).collect();
         let pts: Vec<Joints> = knots.iter().map(|&s| Joints::from([f(s); 6])).collect();
-        let sp = JointSpline::new(&knots, &pts).unwrap();
+        JointSpline::new(&knots, &pts).unwrap()
+    }
+
+    #[test]
+    fn a_stretch_backwards_is_the_path_reversed() {
+        let sp = cubic_spline();
         let back = Stretch::new(&sp, 2.5, 0.5);
         assert!((back.length() - 2.0).abs() < 1e-15);
         for k in 0..=20 {
@@ -329,10 +338,7 @@ mod tests {
     #[test]
     fn interpolates_and_reproduces_cubics() {
         // A cubic polynomial is reproduced exactly by a not-a-knot spline.
-        let f = |s: f64| 1.0 + 2.0 * s - 3.0 * s * s + 0.5 * s * s * s;
-        let knots: Vec<f64> = (0..7).map(|i| i as f64 * 0.5).collect();
-        let pts: Vec<Joints> = knots.iter().map(|&s| Joints::from([f(s); 6])).collect();
-        let sp = JointSpline::new(&knots, &pts).unwrap();
+        let sp = cubic_spline();
         for k in 0..60 {
             let s = k as f64 * 0.05;
             let (q, dq, ddq) = sp.eval(s);

@@ -115,8 +115,12 @@ pub(super) fn clearances(
         )
     };
     let mut cap_of = vec![near; n];
-    let bounds: Vec<(Clearance, bool)> = (0..n).into_par_iter().map(|k| interval(&at, k, near)).collect();
-    let (twins, ends_of) = twins_of(&of);
+    let mut bounds: Vec<(Clearance, bool)> = (0..n).into_par_iter().map(|k| interval(&at, k, near)).collect();
+    // Each distinct sample's twins (itself first): the samples that take its value.
+    let mut twins: Vec<Vec<usize>> = vec![Vec::new(); of.len()];
+    for (k, &d) in of.iter().enumerate() {
+        twins[d].push(k);
+    }
     // The intervals that may be redone (touched, not yet at the full cap), widest first: those
     // wide enough for the current need are a prefix.
     let touched = |at: &[Clearance], exact: &[bool], b: &(Clearance, bool), k: usize| {
@@ -126,7 +130,6 @@ pub(super) fn clearances(
     let mut open: BTreeSet<(std::cmp::Reverse<u64>, usize)> =
         (0..n).filter(|&k| touched(&at, &exact, &bounds[k], k)).map(key).collect();
     let mut smallest = MinTree::new(bounds.iter().map(|b| b.0).collect());
-    let mut bounds = bounds;
     loop {
         let smallest_now = at_samples.min(smallest.min());
         let need = wanted.scene_m.max(smallest_now.scene_m);
@@ -152,7 +155,9 @@ pub(super) fn clearances(
             cap_of[k] = full;
         }
         let mut again: Vec<usize> = redo.clone();
-        again.extend(ends.iter().flat_map(|&d| ends_of[d].iter().copied()));
+        // The intervals on both sides of each twin of a sample just measured.
+        let sides = |k: usize| [k.checked_sub(1), (k < n).then_some(k)];
+        again.extend(ends.iter().flat_map(|&d| twins[d].iter().flat_map(|&k| sides(k))).flatten());
         again.sort_unstable();
         again.dedup();
         let fresh: Vec<(Clearance, bool)> = again.par_iter().map(|&k| interval(&at, k, cap_of[k])).collect();
@@ -165,21 +170,6 @@ pub(super) fn clearances(
             }
         }
     }
-}
-
-/// Per distinct sample (`of[k]` is sample `k`'s first twin), its twins (itself first) and the
-/// intervals between neighbouring samples that they end.
-fn twins_of(of: &[usize]) -> (Vec<Vec<usize>>, Vec<Vec<usize>>) {
-    let mut twins: Vec<Vec<usize>> = vec![Vec::new(); of.len()];
-    for (k, &d) in of.iter().enumerate() {
-        twins[d].push(k);
-    }
-    let mut ends_of: Vec<Vec<usize>> = vec![Vec::new(); of.len()];
-    for k in 0..of.len().saturating_sub(1) {
-        ends_of[of[k]].push(k);
-        ends_of[of[k + 1]].push(k);
-    }
-    (twins, ends_of)
 }
 
 /// The component-wise minimum of a list of clearances under updates: a segment tree.
