@@ -142,6 +142,17 @@ pub enum Error {
         /// The target's name.
         target: String,
     },
+    /// A target none of whose accepted configurations passed the sequence's full test (its
+    /// drilling line planned and free).
+    #[error(
+        "target `{target}`: no configuration from its cluster's base has a drilling line the motion can take (the last refused: {why})"
+    )]
+    NoCheckedConfiguration {
+        /// The target's name.
+        target: String,
+        /// Why its last configuration was refused.
+        why: String,
+    },
     /// Moves of the motion stage that could not be planned collision-free (and the run does not
     /// allow a partial plan). Nothing that looks like a plan is written.
     #[error(

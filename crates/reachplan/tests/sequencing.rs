@@ -289,3 +289,84 @@ fn the_configuration_space_search_never_costs_more_than_its_seed_and_stays_above
         b.configuration_cost
     );
 }
+
+/// The sequence's full check (in a plan, the drilling line from each chosen configuration,
+/// planned and checked for collisions): a chosen configuration it refuses is replaced by
+/// another of its layer, every visit ends on one the check passed, the refusals are counted,
+/// and a target with every configuration refused is an error naming it.
+#[test]
+fn a_configuration_the_full_check_refuses_is_replaced_and_a_target_with_none_left_is_named() {
+    use reachplan::error::Error;
+    use reachplan::robot::{BasePose, Joints};
+    use reachplan::sequence::plan::{SequenceParams, sequence};
+    use std::collections::HashSet;
+    use std::sync::Mutex;
+
+    let task = scenarios::wing_one_side();
+    let config = config();
+    let o = run(&task, &config);
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    let tips = reachplan::plan::tool_tips(&task.targets, o.plan.standoff_m);
+    let s = &config.sequence;
+    let params = SequenceParams {
+        target_tour: s.target_tour,
+        h_scale: s.h_scale,
+        roll_step: config.roll_step().unwrap(),
+        roll_refine: s.roll_refine as usize,
+        metric: JointMetric::RestToRest {
+            velocity: robot.arm.velocity_limits.unwrap(),
+            acceleration: robot.arm.acceleration_limits.unwrap(),
+        },
+        seed: config.seed,
+        tour_kicks_per_node: s.tour_kicks_per_node,
+        config_search_per_target: s.config_search_per_target,
+    };
+    let clusters = &o.plan.clusters;
+    let key = |t: usize, q: &Joints| (t, q.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    let accept = |_: &BasePose, _: usize, _: &Joints| true;
+    let pass = |_: &BasePose, _: usize, _: &Joints| Ok(());
+    let (first, _) = sequence(&robot, &task.targets, &tips, clusters, &params, (&accept, &pass)).unwrap();
+    assert_eq!(first.metrics.refused_configurations, 0);
+    // Refuse what the first sequence chose for every third target; remember what passed.
+    let refused: HashSet<_> = first.visits.iter().step_by(3).map(|v| key(v.target, &v.joints)).collect();
+    let passed = Mutex::new(HashSet::new());
+    let check = |_: &BasePose, t: usize, q: &Joints| {
+        if refused.contains(&key(t, q)) {
+            return Err(format!("refused by the test at target {t}"));
+        }
+        passed.lock().unwrap().insert(key(t, q));
+        Ok(())
+    };
+    let (second, _) = sequence(&robot, &task.targets, &tips, clusters, &params, (&accept, &check)).unwrap();
+    let passed = passed.into_inner().unwrap();
+    assert_eq!(second.visits.len(), first.visits.len());
+    for v in &second.visits {
+        let k = key(v.target, &v.joints);
+        assert!(
+            !refused.contains(&k) && passed.contains(&k),
+            "target {}: an unchecked configuration",
+            v.target
+        );
+        let target = &task.targets[v.target];
+        let tool = robot.tool_pose(&clusters[v.cluster].base, &v.joints);
+        assert!((tool.translation - tips[v.target]).length() < 1e-4, "{}: tip off", target.name);
+        assert!(tool.z_axis().angle_between(target.direction) < 1e-3, "{}: direction off", target.name);
+    }
+    let n = refused.len();
+    assert!(
+        second.metrics.refused_configurations >= n,
+        "{} refusals counted, {n} made",
+        second.metrics.refused_configurations
+    );
+    // Every configuration of one target refused: an error naming it and the reason.
+    let victim = first.visits[0].target;
+    let none =
+        |_: &BasePose, t: usize, _: &Joints| if t == victim { Err("no line".to_string()) } else { Ok(()) };
+    match sequence(&robot, &task.targets, &tips, clusters, &params, (&accept, &none)) {
+        Err(Error::NoCheckedConfiguration { target, why }) => {
+            assert_eq!(target, task.targets[victim].name);
+            assert_eq!(why, "no line");
+        }
+        other => panic!("expected the target named, got {:?}", other.map(|_| ())),
+    }
+}

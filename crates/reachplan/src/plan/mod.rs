@@ -35,6 +35,7 @@ use crate::sequence::plan::{self as seq, Sequence, SequenceParams};
 use crate::task::{Scene, Target, Task};
 use clearances::{Clearances, NEAR_CAP_ABOVE_MARGIN_M, clearances};
 
+mod approach;
 mod clearances;
 pub mod config;
 pub mod file;
@@ -209,6 +210,9 @@ pub fn run(
     // sequence and the motion, sharing the cores with them.
     let clusters = &placement.clusters.clusters;
     let own_sequence = placement.sequence.take();
+    // Each visit's drilling line, checked in the sequence and taken by the motion stage.
+    let motion_params = (config.motion.depth_m, config.motion.line_tolerance_m);
+    let approaches = approach::Approaches::new(robot, &model, &task.targets, motion_params);
     let ((robustness, robustness_s), planned) = rayon::join(
         || {
             let mut s = 0.0;
@@ -229,11 +233,14 @@ pub fn run(
             let sequence = match (config.stage >= Stage::Sequence, own_sequence) {
                 (false, _) => None,
                 (true, Some(own)) => Some(own),
-                (true, None) => Some(sequence(&inputs, clusters, config, &mut timing)?),
+                (true, None) => {
+                    let verify = drill.then_some(&approaches);
+                    Some(sequence(&inputs, clusters, config, verify, &mut timing)?)
+                }
             };
             let trajectory = match (&sequence, config.stage >= Stage::Motion) {
                 (Some(s), true) => Some(timed(&mut timing.motion_s, || {
-                    let t = motion(&inputs, &model, clusters, s, config, progress)?;
+                    let t = motion(&inputs, (&model, &approaches), clusters, s, config, progress)?;
                     let near = (config.collision.margin_m + NEAR_CAP_ABOVE_MARGIN_M).min(CLEARANCE_CAP_M);
                     let c = clearances(&model, &t.samples, &s.visits, &task.targets, near);
                     Ok::<_, Error>((t, c))
@@ -443,6 +450,7 @@ fn sequence(
     inputs: &PlacementInputs,
     clusters: &[crate::cluster::Cluster],
     config: &PlanConfig,
+    approaches: Option<&approach::Approaches>,
     timing: &mut Timing,
 ) -> Result<Sequence> {
     let s = &config.sequence;
@@ -460,8 +468,9 @@ fn sequence(
         roll_refine: s.roll_refine as usize,
         config_search_per_target: s.config_search_per_target,
     };
+    let check = |base: &BasePose, t: usize, q: &Joints| approaches.map_or(Ok(()), |a| a.check(base, t, q));
     let (sequence, st) =
-        seq::sequence(inputs.robot, inputs.targets, inputs.tips, clusters, &params, inputs.accept)?;
+        seq::sequence(inputs.robot, inputs.targets, inputs.tips, clusters, &params, (inputs.accept, &check))?;
     timing.tours_s = st.tours_s;
     timing.ik_s = st.ik_s;
     timing.config_path_s = st.config_path_s;
@@ -473,13 +482,13 @@ fn sequence(
 /// parameterisation.
 fn motion(
     inputs: &PlacementInputs,
-    model: &CollisionModel,
+    (model, approaches): (&CollisionModel, &approach::Approaches),
     clusters: &[crate::cluster::Cluster],
     sequence: &Sequence,
     config: &PlanConfig,
     progress: Progress,
 ) -> Result<Trajectory> {
-    let (robot, scene, targets) = (inputs.robot, inputs.scene, inputs.targets);
+    let (robot, scene) = (inputs.robot, inputs.scene);
     let rrt = config.rrt;
     let planner: ArmPlanner = &|base, a, b| {
         let Some(hit) = model.first_collision_on_segment(base, a, b) else {
@@ -502,24 +511,7 @@ fn motion(
             RrtStatus::GoalOutOfLimits => Err("its goal is outside the joint limits".into()),
         }
     };
-    let tolerance = config.motion.line_tolerance_m;
-    let approach: ApproachPlanner = &|base, visit| {
-        let hole = hole_of(&targets[visit.target], model);
-        let bottom = hole.point + config.motion.depth_m * hole.direction;
-        let path = drill::approach_path(robot, base, &visit.joints, bottom, tolerance)?;
-        for (k, w) in path.joints.windows(2).enumerate() {
-            if !model.segment_is_free_at(base, &w[0], &w[1], Some(&hole)) {
-                let hit = (0..=8)
-                    .find_map(|i| model.collides_at(base, &lerp(&w[0], &w[1], i as f64 / 8.0), Some(&hole)))
-                    .map_or_else(|| "a sample between".to_string(), |c| model.describe(&c));
-                return Err(format!(
-                    "the straight approach collides {:.1} mm along the axis ({hit})",
-                    1e3 * path.knots[k + 1]
-                ));
-            }
-        }
-        Ok(path)
-    };
+    let approach: ApproachPlanner = &|base, visit| approaches.take(base, visit.target, &visit.joints);
     trajectory::build(
         robot,
         scene,

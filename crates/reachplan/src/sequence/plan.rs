@@ -26,7 +26,11 @@
 //!   cluster, [`super::config_tour::improve`] chooses the order and the configurations together
 //!   from that path (never costlier), while [`super::config_tour::lower_bound`], beside it, bounds
 //!   the cost of every order over every configuration of the layers.
-//! - **Failure**: a target with no accepted configuration is an error naming it.
+//! - **Checked**: each chosen configuration is tested in full by `check` (the drilling line
+//!   planned); one it refuses leaves its layer and the path is found again
+//!   ([`keep_checked`]).
+//! - **Failure**: a target with no accepted configuration, or none left that `check` passes, is
+//!   an error naming it.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -116,6 +120,14 @@ pub struct SequenceMetrics {
     /// sequence is within `configuration_cost − this` of the best possible.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub configuration_lower_bound: Option<f64>,
+    /// Chosen configurations that the full check refused (their drilling line collides or
+    /// cannot be followed), each replaced by another of its layer ([`keep_checked`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refused_configurations: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Wall time of sequencing's steps, s (for `timing.json`).
@@ -277,14 +289,19 @@ fn nearest_at_finer_rolls(
         .collect()
 }
 
-/// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones).
+/// The full test of a chosen configuration of a target at a base pose (in a plan through
+/// motion with a drilling cycle: its line to the hole planned and free), or why it is refused.
+pub type Check<'a> = &'a (dyn Fn(&BasePose, usize, &Joints) -> std::result::Result<(), String> + Sync);
+
+/// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones), and
+/// `check` tests those a path chooses (see [`keep_checked`]).
 pub fn sequence(
     robot: &Robot,
     targets: &[Target],
     tips: &[DVec3],
     clusters: &[Cluster],
     params: &SequenceParams,
-    accept: Accept,
+    (accept, check): (Accept, Check),
 ) -> Result<(Sequence, SequenceTimings)> {
     if !(params.h_scale.is_finite() && params.h_scale >= 1.0) {
         return Err(Error::param("h_scale", format!("must be ≥ 1, got {}", params.h_scale)));
@@ -325,7 +342,7 @@ pub fn sequence(
     // configuration of every target would take ~4 GB at 10⁶ targets); each cluster is computed
     // the same way whatever the chunking, so the result does not depend on it.
     let mut per_cluster: Vec<(Vec<Joints>, usize)> = Vec::with_capacity(order.len());
-    let mut lower_bound = 0.0;
+    let (mut lower_bound, mut refused) = (0.0, 0);
     let mut k = 0;
     while k < order.len() {
         let mut end = k;
@@ -358,24 +375,28 @@ pub fn sequence(
         // Per cluster, the search beside the bound (one cluster's search is sequential; the
         // bound is over the layers, whatever the search chooses from them).
         let t0 = std::time::Instant::now();
-        let bounds: Vec<f64> = layers
+        // (The bound holds after `keep_checked` too: it only takes configurations away.)
+        let bounds: Vec<(f64, usize)> = layers
             .par_iter_mut()
             .zip(paths.par_iter_mut())
             .zip(orders[k..end].par_iter_mut())
-            .map(|((inner, path), tour)| {
+            .zip(&order[k..end])
+            .map(|(((inner, path), tour), &c)| {
                 let (found, bound) = rayon::join(
                     || search_cluster(inner, &path.0, tour, tips, &home.arm, params),
                     || super::config_tour::lower_bound(inner, &path.0, &home.arm, &params.metric),
                 );
                 if let Some((visit, choice)) = found {
-                    *inner = visit.iter().map(|&l| std::mem::take(&mut inner[l])).collect();
-                    *tour = visit.iter().map(|&l| tour[l]).collect();
+                    reorder((inner, tour), &visit);
                     path.0 = choice;
                 }
-                bound
+                let task = (targets, tips, &clusters[c].base);
+                let refused = keep_checked((inner, &mut path.0, tour), task, (&home.arm, params), check)?;
+                Ok((bound, refused))
             })
-            .collect();
-        lower_bound += bounds.into_iter().sum::<f64>();
+            .collect::<Result<_>>()?;
+        lower_bound += bounds.iter().map(|b| b.0).sum::<f64>();
+        refused += bounds.iter().map(|b| b.1).sum::<usize>();
         timings.config_search_s += t0.elapsed().as_secs_f64();
         per_cluster.extend(layers.iter().zip(paths).map(|(inner, (choice, _))| {
             let size = inner.iter().map(Vec::len).sum::<usize>() + 2;
@@ -394,6 +415,7 @@ pub fn sequence(
     let mut metrics = sequence_metrics(robot, tips, clusters, &order, &visits, &params.metric);
     metrics.configurations = configurations;
     metrics.configuration_lower_bound = Some(lower_bound);
+    metrics.refused_configurations = refused;
     Ok((Sequence { base_tour: order, visits, metrics }, timings))
 }
 
@@ -416,6 +438,47 @@ fn search_cluster(
     let budget = (per.saturating_mul(tour.len() as u64), params.seed);
     let c = super::config_tour::improve(inner, choice, home, &params.metric, &points, budget);
     Some((c.order, c.choice))
+}
+
+/// The layers and the targets of a cluster put in the order `visit` (layer indices).
+fn reorder((inner, tour): (&mut Layers, &mut Vec<usize>), visit: &[usize]) {
+    *inner = visit.iter().map(|&l| std::mem::take(&mut inner[l])).collect();
+    *tour = visit.iter().map(|&l| tour[l]).collect();
+}
+
+/// Tests each chosen configuration of a cluster (`inner[l][choice[l]]` for the target
+/// `tour[l]`) with `check`. A refused one leaves its layer, and the configuration path and the
+/// search are done again over what is left, until every chosen configuration passes (each round
+/// takes one away at least, so this ends). Returns how many were refused; a layer left empty is
+/// an error naming its target and why its last configuration was refused.
+fn keep_checked(
+    (inner, choice, tour): (&mut Layers, &mut Vec<usize>, &mut Vec<usize>),
+    (targets, tips, base): (&[Target], &[DVec3], &BasePose),
+    (home, params): (&Joints, &SequenceParams),
+    check: Check,
+) -> Result<usize> {
+    let mut count = 0;
+    loop {
+        let refused: Vec<(usize, String)> = (0..tour.len())
+            .into_par_iter()
+            .filter_map(|l| check(base, tour[l], &inner[l][choice[l]].joints).err().map(|why| (l, why)))
+            .collect();
+        if refused.is_empty() {
+            return Ok(count);
+        }
+        count += refused.len();
+        for (l, why) in refused {
+            inner[l].remove(choice[l]);
+            if inner[l].is_empty() {
+                return Err(Error::NoCheckedConfiguration { target: targets[tour[l]].name.clone(), why });
+            }
+        }
+        *choice = shortest_inner(inner, *home, &params.metric).0;
+        if let Some((visit, found)) = search_cluster(inner, choice, tour, tips, home, params) {
+            reorder((inner, tour), &visit);
+            *choice = found;
+        }
+    }
 }
 
 /// With [`SequenceParams::roll_refine`] `r > 1`, at the rolls between each chosen
@@ -533,6 +596,7 @@ pub fn sequence_metrics(
         base_travel_s: 0.0,
         configurations: 0,
         configuration_lower_bound: None,
+        refused_configurations: 0,
     };
     // Visits come grouped by cluster.
     for group in visits.chunk_by(|a, b| a.cluster == b.cluster) {
