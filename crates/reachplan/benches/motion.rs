@@ -36,3 +36,20 @@ fn toppra(bencher: divan::Bencher, grid: usize) {
     let (path, v, a) = case();
     bencher.bench(|| topp::parameterise(&path, &v, &a, grid).unwrap().duration());
 }
+
+/// A drilling stroke as the cycle times it: a 60 mm line of the tool on 13 waypoints (a joint
+/// path close to straight, bent a little, as a straight tool line is in joint space), the feed
+/// speed held over its last 20 mm, on the default 100 grid points.
+#[divan::bench]
+fn stroke(bencher: divan::Bencher) {
+    let knots: Vec<f64> = (0..=12).map(|k| 0.005 * k as f64).collect();
+    let bent =
+        |s: f64, j: usize| 0.3 * j as f64 + (1.0 + 0.2 * j as f64) * s + 4.0 * s * s * (j as f64 - 2.5);
+    let waypoints: Vec<Joints> = knots.iter().map(|&s| Joints::from_fn(6, |j| bent(s, j))).collect();
+    let spline = JointSpline::new(&knots, &waypoints).unwrap();
+    let (v, a) = ([2.0, 2.0, 2.0, 3.0, 3.0, 3.0], [5.0, 5.0, 5.0, 8.0, 8.0, 8.0]);
+    let zone = [(0.04, 0.06)];
+    bencher.bench(|| {
+        topp::parameterise_with_speed_in(&spline, &v, &a, 100, Some((0.01, &zone[..]))).unwrap().duration()
+    });
+}

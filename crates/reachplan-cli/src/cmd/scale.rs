@@ -159,6 +159,7 @@ fn one(a: &Args, n: usize) -> anyhow::Result<serde_json::Value> {
         "bigraph_edges": p.metrics.bigraph_edges,
         "configurations": seq.map(|s| s.configurations),
         "configuration_cost": seq.map(|s| s.configuration_cost),
+        "refused_configurations": seq.map(|s| s.refused_configurations),
         "robust_targets": p.metrics.robustness.robust_targets,
         "unplanned_moves": p.metrics.motion.as_ref().map(|m| m.unplanned_moves.len()),
         "motion_time_s": p.metrics.motion.as_ref().map(|m| m.motion_time_s),

@@ -231,9 +231,10 @@ impl JointSpline {
         self.spline.knots()
     }
 
-    /// The joints of a padded coordinate vector.
+    /// The joints of a padded coordinate vector (the spline's coordinates beyond `dof` are
+    /// zero: it fits `dof` of them).
     fn cut(&self, v: [f64; MAX_JOINTS]) -> Joints {
-        Joints::from_slice(&v[..self.dof])
+        Joints::from_padded(v, self.dof)
     }
 }
 

@@ -22,7 +22,7 @@
 
 use super::spline::JointPath;
 use crate::error::{Error, Result};
-use crate::robot::Joints;
+use crate::robot::{Joints, MAX_JOINTS};
 
 /// A parameterisation of a path by time.
 #[derive(Debug, Clone, PartialEq)]
@@ -225,12 +225,12 @@ const X_CAP: f64 = 1e12;
 fn controllable(p: &Point, delta: f64, lo: f64, hi: f64, crossings: &mut Vec<f64>) -> Option<(f64, f64)> {
     let k = 1.0 / (2.0 * delta);
     let (lowest, highest) = (Line { a: lo * k, b: -k }, Line { a: hi * k, b: -k });
-    let lower = || p.lower.iter().chain(std::iter::once(&lowest));
-    let upper = || p.upper.iter().chain(std::iter::once(&highest));
     let tol = 1e-9;
+    // (The largest lower and smallest upper value by plain comparisons, which vectorise: the
+    // lines are finite, so they pick what `f64::max` and `f64::min` would.)
     let feasible = |x: f64| {
-        let l = lower().map(|l| l.at(x)).fold(f64::NEG_INFINITY, f64::max);
-        let u = upper().map(|l| l.at(x)).fold(f64::INFINITY, f64::min);
+        let l = p.lower.iter().map(|l| l.at(x)).fold(lowest.at(x), |m, v| if v > m { v } else { m });
+        let u = p.upper.iter().map(|l| l.at(x)).fold(highest.at(x), |m, v| if v < m { v } else { m });
         u - l >= -tol * (1.0 + x.abs())
     };
     // Every crossing lies strictly between 0 and x_max: those two are asked first, the crossings
@@ -240,8 +240,8 @@ fn controllable(p: &Point, delta: f64, lo: f64, hi: f64, crossings: &mut Vec<f64
         return Some((0.0, p.x_max));
     }
     crossings.clear();
-    for l in lower() {
-        for u in upper() {
+    for l in p.lower.iter().chain(std::iter::once(&lowest)) {
+        for u in p.upper.iter().chain(std::iter::once(&highest)) {
             let db = l.b - u.b;
             if db.abs() > 1e-300 {
                 let x = (u.a - l.a) / db;
@@ -252,8 +252,24 @@ fn controllable(p: &Point, delta: f64, lo: f64, hi: f64, crossings: &mut Vec<f64
         }
     }
     crossings.sort_unstable_by(f64::total_cmp);
-    let a = if at_zero { Some(0.0) } else { crossings.iter().copied().find(|&x| feasible(x)) };
-    let b = if at_max { Some(p.x_max) } else { crossings.iter().rev().copied().find(|&x| feasible(x)) };
+    // The feasible `x` form an interval (the gap less the tolerance is concave in `x`). With one
+    // end of `[0, x_max]` in it, the crossings are feasible from that end up to the interval's
+    // other end and not beyond: the boundary is found by bisection. With neither, the crossings
+    // are asked from each end inwards.
+    let a = if at_zero {
+        Some(0.0)
+    } else if at_max {
+        crossings.get(crossings.partition_point(|&x| !feasible(x))).copied()
+    } else {
+        crossings.iter().copied().find(|&x| feasible(x))
+    };
+    let b = if at_max {
+        Some(p.x_max)
+    } else if at_zero {
+        crossings.partition_point(|&x| feasible(x)).checked_sub(1).map(|i| crossings[i])
+    } else {
+        crossings.iter().rev().copied().find(|&x| feasible(x))
+    };
     match (a.or(at_max.then_some(p.x_max)), b.or(at_zero.then_some(0.0))) {
         (Some(a), Some(b)) if a <= b => Some((a, b)),
         _ => None,
@@ -369,15 +385,35 @@ pub fn peak_load(
         }
         return (pv, pa);
     }
+    // A load is a quotient by the limit. Its product by the limit's reciprocal is within 3 ulp of
+    // it, so only a product near the largest so far can be the largest quotient: only those
+    // divide (a division costs more than the rest of a point), and the largest quotient is the
+    // same bit for bit.
+    let inverse =
+        |l: &[f64]| std::array::from_fn::<f64, MAX_JOINTS, _>(|j| l.get(j).map_or(0.0, |v| 1.0 / v));
+    let (inv_v, inv_a) = (inverse(velocity), inverse(acceleration));
+    let (mut near_v, mut near_a) = (0.0f64, 0.0f64);
     for (s, sd, sdd) in tp.measured_points() {
         let (d1, d2) = path.derivatives(s);
         for j in 0..d1.len() {
-            pv = pv.max((d1[j] * sd).abs() / velocity[j]);
-            pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / acceleration[j]);
+            let v = (d1[j] * sd).abs();
+            if v * inv_v[j] >= near_v * NEAR_LARGEST {
+                pv = pv.max(v / velocity[j]);
+                near_v = near_v.max(v * inv_v[j]);
+            }
+            let a = (d1[j] * sdd + d2[j] * sd * sd).abs();
+            if a * inv_a[j] >= near_a * NEAR_LARGEST {
+                pa = pa.max(a / acceleration[j]);
+                near_a = near_a.max(a * inv_a[j]);
+            }
         }
     }
     (pv, pa)
 }
+
+/// How far below the largest product so far [`peak_load`] still divides (far more than the
+/// products' 3 ulp of rounding).
+const NEAR_LARGEST: f64 = 1.0 - 1e-12;
 
 /// An error unless every limit is finite and positive.
 pub fn check_limits<'a>(limits: impl IntoIterator<Item = &'a f64>) -> Result<()> {
@@ -479,6 +515,132 @@ mod tests {
     use super::*;
     use crate::motion::spline::JointSpline;
     use crate::robot::Joints;
+
+    /// [`controllable`] as it was before #38: every crossing sorted, each end the first feasible
+    /// crossing asked from that end inwards, the envelopes by `f64::max` and `f64::min`.
+    fn controllable_by_scan(p: &Point, delta: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+        let k = 1.0 / (2.0 * delta);
+        let (lowest, highest) = (Line { a: lo * k, b: -k }, Line { a: hi * k, b: -k });
+        let lower = || p.lower.iter().chain(std::iter::once(&lowest));
+        let upper = || p.upper.iter().chain(std::iter::once(&highest));
+        let feasible = |x: f64| {
+            let l = lower().map(|l| l.at(x)).fold(f64::NEG_INFINITY, f64::max);
+            let u = upper().map(|l| l.at(x)).fold(f64::INFINITY, f64::min);
+            u - l >= -1e-9 * (1.0 + x.abs())
+        };
+        let (at_zero, at_max) = (feasible(0.0), feasible(p.x_max));
+        if at_zero && at_max {
+            return Some((0.0, p.x_max));
+        }
+        let mut crossings = Vec::new();
+        for l in lower() {
+            for u in upper() {
+                let db = l.b - u.b;
+                if db.abs() > 1e-300 {
+                    let x = (u.a - l.a) / db;
+                    if x > 0.0 && x < p.x_max {
+                        crossings.push(x);
+                    }
+                }
+            }
+        }
+        crossings.sort_unstable_by(f64::total_cmp);
+        let a = if at_zero { Some(0.0) } else { crossings.iter().copied().find(|&x| feasible(x)) };
+        let b = if at_max { Some(p.x_max) } else { crossings.iter().rev().copied().find(|&x| feasible(x)) };
+        match (a.or(at_max.then_some(p.x_max)), b.or(at_zero.then_some(0.0))) {
+            (Some(a), Some(b)) if a <= b => Some((a, b)),
+            _ => None,
+        }
+    }
+
+    /// [`peak_load`] divides only near the largest load so far, and gives the largest quotient of
+    /// all, bit for bit: on random curved paths with random limits.
+    #[test]
+    fn the_peak_load_is_every_points_largest_quotient_to_the_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(380);
+        for case in 0..200 {
+            let n = rng.random_range(3..12);
+            let pts: Vec<Joints> =
+                (0..n).map(|_| Joints::from_fn(6, |_| rng.random_range(-1.0..1.0))).collect();
+            let path = JointSpline::uniform(&pts).unwrap();
+            let v: Vec<f64> = (0..6).map(|_| rng.random_range(0.3..3.0)).collect();
+            let a: Vec<f64> = (0..6).map(|_| rng.random_range(1.0..10.0)).collect();
+            let tp = parameterise_constrained(path.length(), 50, |s| {
+                // Half the limits, so that the loads measured on the full ones stay below 1 and
+                // vary.
+                let (dq, ddq) = path.derivatives(s);
+                let mut c = Constraints::default();
+                for j in 0..6 {
+                    c.coordinate(dq[j], ddq[j], 0.5 * v[j], 0.5 * a[j]);
+                }
+                c
+            })
+            .unwrap();
+            let (mut pv, mut pa) = (0.0f64, 0.0f64);
+            for (s, sd, sdd) in tp.measured_points() {
+                let (d1, d2) = path.derivatives(s);
+                for j in 0..6 {
+                    pv = pv.max((d1[j] * sd).abs() / v[j]);
+                    pa = pa.max((d1[j] * sdd + d2[j] * sd * sd).abs() / a[j]);
+                }
+            }
+            let (gv, ga) = peak_load(&path, &tp, &v, &a);
+            assert_eq!((gv.to_bits(), ga.to_bits()), (pv.to_bits(), pa.to_bits()), "case {case}");
+            assert!(pv > 0.0 && pa > 0.0);
+        }
+    }
+
+    /// The bisection (with plain comparisons) finds, bit for bit, the ends the scan of every
+    /// crossing found: on random
+    /// grid points of six joints (a point's constraints and the next one's, as the pass builds
+    /// them, the next often nearly the same) and random target intervals.
+    #[test]
+    fn the_controllable_set_by_bisection_is_the_one_by_scanning_every_crossing() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(38);
+        let (mut settled, mut bisected) = (0, 0);
+        for case in 0..20_000 {
+            let delta = rng.random_range(1e-4..1e-2);
+            let mut c = Constraints::default();
+            let mut next = Constraints::default();
+            for _ in 0..6 {
+                let (d1, d2) = (rng.random_range(-2.0..2.0), rng.random_range(-30.0..30.0));
+                let (v, a) = (rng.random_range(0.5..3.0), rng.random_range(1.0..10.0));
+                c.coordinate(d1, d2, v, a);
+                // Every other case, the next point nearly the same (a smooth path's).
+                let near = case % 2 == 0;
+                let jitter = |x: f64, rng: &mut rand_chacha::ChaCha8Rng| {
+                    if near {
+                        x * (1.0 + rng.random_range(-1e-6..1e-6))
+                    } else {
+                        rng.random_range(-30.0..30.0)
+                    }
+                };
+                next.coordinate(jitter(d1, &mut rng), jitter(d2, &mut rng), v, a);
+            }
+            for &[du, dx, bound] in &next.inequalities {
+                c.inequality(du + 2.0 * delta * dx, dx, bound);
+            }
+            let p = c.point();
+            let lo = if rng.random_bool(0.5) { 0.0 } else { rng.random_range(0.0..1.0) * p.x_max.min(10.0) };
+            let hi = lo + rng.random_range(0.0..2.0) * p.x_max.min(10.0);
+            let want = controllable_by_scan(&p, delta, lo, hi);
+            let got = controllable(&p, delta, lo, hi, &mut Vec::new());
+            assert_eq!(
+                got.map(|(a, b)| (a.to_bits(), b.to_bits())),
+                want.map(|(a, b)| (a.to_bits(), b.to_bits())),
+                "case {case}"
+            );
+            match want {
+                Some((a, b)) if a == 0.0 && b == p.x_max => settled += 1,
+                Some(_) => bisected += 1,
+                None => {}
+            }
+        }
+        // Most cases needed a crossing (the comparison above is not only of settled ends).
+        assert!(bisected > 5_000, "{bisected} bisected, {settled} settled at both ends");
+    }
 
     #[test]
     fn a_segment_at_rest_at_both_ends_takes_time_and_the_path_ends_where_it_should() {

@@ -216,17 +216,7 @@ pub fn run(
     let ((robustness, robustness_s), planned) = rayon::join(
         || {
             let mut s = 0.0;
-            let r = timed(&mut s, || {
-                let per_base = crate::cluster::robustness(&inputs, clusters, config.base_tolerance);
-                let targets = clusters.iter().map(|c| c.targets.len()).sum();
-                let fragile: usize = per_base.iter().map(|r| r.fragile_targets.len()).sum();
-                Robustness {
-                    tolerance: config.base_tolerance,
-                    robust_targets: targets - fragile,
-                    targets,
-                    per_base,
-                }
-            });
+            let r = timed(&mut s, || robustness(&inputs, clusters, config));
             (r, s)
         },
         || -> Result<_> {
@@ -443,6 +433,18 @@ fn unreachable_after_placement(
     all.sort_by_key(|(t, _)| *t);
     all.dedup_by_key(|(t, _)| *t);
     Ok(all)
+}
+
+/// How many of the clusters' targets are reached from every check pose of the tolerance.
+fn robustness(
+    inputs: &PlacementInputs,
+    clusters: &[crate::cluster::Cluster],
+    config: &PlanConfig,
+) -> Robustness {
+    let per_base = crate::cluster::robustness(inputs, clusters, config.base_tolerance);
+    let targets = clusters.iter().map(|c| c.targets.len()).sum();
+    let fragile: usize = per_base.iter().map(|r| r.fragile_targets.len()).sum();
+    Robustness { tolerance: config.base_tolerance, robust_targets: targets - fragile, targets, per_base }
 }
 
 /// ⑥ Base tour, target tours and configuration paths of the clusters.

@@ -37,6 +37,12 @@ impl Joints {
         out
     }
 
+    /// The first `n` of `values`, whose others are zero (as [`Joints::padded`] gives them).
+    pub(crate) fn from_padded(values: [f64; MAX_JOINTS], n: usize) -> Self {
+        debug_assert!(n <= MAX_JOINTS && values[n..].iter().all(|v| *v == 0.0));
+        Self { len: n as u8, values }
+    }
+
     /// `n` values `f(0)`, …, `f(n − 1)`.
     pub fn from_fn(n: usize, mut f: impl FnMut(usize) -> f64) -> Self {
         let mut out = Self::zeros(n);

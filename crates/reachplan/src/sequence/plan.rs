@@ -28,7 +28,7 @@
 //!   the cost of every order over every configuration of the layers.
 //! - **Checked**: each chosen configuration is tested in full by `check` (the drilling line
 //!   planned); one it refuses leaves its layer and the path is found again
-//!   ([`keep_checked`]).
+//!   (`keep_checked`).
 //! - **Failure**: a target with no accepted configuration, or none left that `check` passes, is
 //!   an error naming it.
 
@@ -121,7 +121,7 @@ pub struct SequenceMetrics {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub configuration_lower_bound: Option<f64>,
     /// Chosen configurations that the full check refused (their drilling line collides or
-    /// cannot be followed), each replaced by another of its layer ([`keep_checked`]).
+    /// cannot be followed), each replaced by another of its layer (`keep_checked`).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub refused_configurations: usize,
 }
@@ -294,7 +294,7 @@ fn nearest_at_finer_rolls(
 pub type Check<'a> = &'a (dyn Fn(&BasePose, usize, &Joints) -> std::result::Result<(), String> + Sync);
 
 /// Sequences the clusters. `accept` filters IK configurations (e.g. collision-free ones), and
-/// `check` tests those a path chooses (see [`keep_checked`]).
+/// `check` tests those a path chooses (see the module doc: `keep_checked`).
 pub fn sequence(
     robot: &Robot,
     targets: &[Target],
