@@ -12,7 +12,9 @@
 //!   and met the drill housing with the wrist 4.4 mm along the axis. The sequence now refuses
 //!   such a configuration before the motion stage is reached.
 //! - **Memory**: a line the sequence checked is kept until the motion stage takes it (each is
-//!   asked for once there), so the line is planned once per visit.
+//!   asked for once there), so the line is planned once per visit; the few lines of
+//!   configurations the sequence gave up after a refusal in their cluster stay until the plan
+//!   ends.
 
 use std::collections::HashMap;
 use std::sync::Mutex;
