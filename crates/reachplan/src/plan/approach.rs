@@ -19,7 +19,8 @@
 use std::collections::HashMap;
 use std::sync::Mutex;
 
-use crate::motion::collision::{CollisionModel, Hole, lerp};
+use super::hole_of;
+use crate::motion::collision::{CollisionModel, lerp};
 use crate::motion::drill::{self, ApproachPath};
 use crate::robot::{BasePose, Joints, MAX_JOINTS, Robot};
 use crate::task::Target;
@@ -75,8 +76,8 @@ impl<'a> Approaches<'a> {
 
     /// The line planned and checked (see the module doc).
     fn plan(&self, base: &BasePose, target: usize, q: &Joints) -> Result<ApproachPath, String> {
-        let (model, t) = (self.model, &self.targets[target]);
-        let hole = Hole { point: t.position, direction: t.direction, radius_m: model.params().hole_radius_m };
+        let model = self.model;
+        let hole = hole_of(&self.targets[target], model);
         let bottom = hole.point + self.depth_m * hole.direction;
         let path = drill::approach_path(self.robot, base, q, bottom, self.tolerance_m)?;
         for (k, w) in path.joints.windows(2).enumerate() {
