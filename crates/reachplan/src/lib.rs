@@ -69,6 +69,7 @@ pub mod cover;
 pub(crate) mod deadline;
 pub mod error;
 pub mod export;
+pub mod fleet;
 pub mod io;
 pub mod motion;
 pub mod plan;

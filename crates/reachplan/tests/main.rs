@@ -8,6 +8,7 @@ mod collision_mesh;
 mod common;
 mod cover;
 mod export;
+mod fleet;
 mod fuzz_seeds;
 mod gtsp;
 mod ik;

@@ -9,7 +9,7 @@ use parry3d_f64::shape::Cuboid;
 use super::CollisionModel;
 use super::shapes::{Aabb, Buf, Geom, Placed, buf};
 use crate::robot::geometry::FLANGE;
-use crate::robot::{Iso3, Joints};
+use crate::robot::{BasePose, Iso3, Joints};
 
 impl CollisionModel {
     /// The robot's shapes (margin included) in the frame `frame · arm root`.
@@ -80,5 +80,26 @@ impl CollisionModel {
     /// The shapes placed in the base frame (`local`) moved to the world frame at `base_iso`.
     pub(super) fn in_world(&self, local: &[Placed], base_iso: &Iso3) -> Buf {
         local.iter().zip(&self.shapes).map(|(p, s)| p.moved(base_iso, &s.geom)).collect()
+    }
+}
+
+impl CollisionModel {
+    /// The robot at base pose `base` and joints `q` as world capsules `(a, b, radius)`, one per
+    /// shape: a capsule shape itself, a box, cylinder or hull its enclosing capsule; each the
+    /// shape's own size (the scene margin taken off), so a distance between two robots' capsules
+    /// is at most the distance between their shapes. Robots on one clock are checked with them
+    /// ([`crate::fleet`]).
+    pub fn world_capsules(&self, base: &BasePose, q: &Joints) -> Vec<(DVec3, DVec3, f64)> {
+        let local = self.place(q, &self.mount);
+        let m = self.params.margin_m;
+        self.in_world(local.as_slice(), &base.iso()).iter().map(|p| (p.a, p.b, (p.r - m).max(0.0))).collect()
+    }
+
+    /// The base's box at base pose `base`: its centre's pose in the world and its half extents
+    /// (`None` for an arm on a fixed stand).
+    pub fn base_box_at(&self, base: &BasePose) -> Option<(Iso3, DVec3)> {
+        let (c, h) = self.base_box?;
+        let iso = base.iso();
+        Some((Iso3 { rotation: iso.rotation, translation: iso.transform_point(c) }, h))
     }
 }

@@ -180,6 +180,8 @@ pub enum SamplePhase {
     Base,
     /// The base and the arm move together between clusters.
     WholeBody,
+    /// Holding still for another robot of a fleet ([`crate::fleet`]).
+    Wait,
 }
 
 impl SamplePhase {
@@ -194,6 +196,7 @@ impl SamplePhase {
             SamplePhase::FeedRetract => "feed_retract",
             SamplePhase::Base => "base",
             SamplePhase::WholeBody => "whole_body",
+            SamplePhase::Wait => "wait",
         }
     }
 
