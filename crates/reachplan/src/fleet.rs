@@ -89,7 +89,8 @@ pub struct Conflict {
     pub t: f64,
     /// What came near.
     pub between: Between,
-    /// The distance held there, m (0 when overlapping).
+    /// The distance held there, m: 0 when overlapping at a grid time, below 0 where only the
+    /// bound between grid times is below the separation (they may overlap between them).
     pub distance_m: f64,
     /// What each robot was doing (its sample's phase and visit).
     pub doing: [(SamplePhase, Option<usize>); 2],
@@ -98,9 +99,9 @@ pub struct Conflict {
 /// The smallest distances met on the shared clock.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Separation {
-    /// Between two footprints, m (infinite for one robot).
+    /// Between two footprints, m (infinite for one robot; below 0 as [`Conflict::distance_m`]).
     pub footprint_m: f64,
-    /// Between two robots' bodies, m.
+    /// Between two robots' bodies, m (as `footprint_m`).
     pub body_m: f64,
     /// The first conflict, if any.
     pub conflict: Option<Conflict>,
