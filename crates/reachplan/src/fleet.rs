@@ -24,8 +24,8 @@
 //!   still) before that moment, [`WAIT_QUANTUM_S`] at a time, and at an earlier rest where
 //!   waiting at that one only holds it in the conflict; a conflict that no rest before it
 //!   clears within the others' whole time is an error naming both robots' moves.
-//! - **Complexity**: per grid time, one forward kinematics per robot and a capsule pair per
-//!   two shapes near each other (robots whose bounding spheres are apart cost one test).
+//! - **Complexity**: per grid time, one forward kinematics per robot, a distance per two
+//!   capsules of different robots and one per capsule and the other's base box.
 
 use glam::DVec3;
 use parry3d_f64::math::Pose;
@@ -112,8 +112,6 @@ struct State {
     capsules: Vec<(DVec3, DVec3, f64)>,
     base_box: Option<(crate::robot::Iso3, DVec3)>,
     corners: Option<[[f64; 2]; 4]>,
-    centre: DVec3,
-    radius: f64,
     doing: (SamplePhase, Option<usize>),
 }
 
@@ -122,55 +120,39 @@ pub fn state_at(samples: &[Sample], t: f64) -> Option<(BasePose, Joints, usize)>
     let first = samples.first()?;
     let last = samples.last()?;
     if t <= first.t {
-        return Some((pose(first.base), first.joints, 0));
+        return Some((first.base.into(), first.joints, 0));
     }
     if t >= last.t {
-        return Some((pose(last.base), last.joints, samples.len() - 1));
+        return Some((last.base.into(), last.joints, samples.len() - 1));
     }
     let i = samples.partition_point(|s| s.t <= t) - 1;
     let (a, b) = (&samples[i], &samples[i + 1]);
     let s = if b.t > a.t { (t - a.t) / (b.t - a.t) } else { 0.0 };
     // The yaw the short way round (a trajectory's yaw is wrapped to (−π, π]).
     let step = |k: usize| if k == 2 { wrap_angle(b.base[2] - a.base[2]) } else { b.base[k] - a.base[k] };
-    let base = std::array::from_fn(|k| a.base[k] + s * step(k));
+    let base: [f64; 3] = std::array::from_fn(|k| a.base[k] + s * step(k));
     let joints = Joints::from_fn(a.joints.len(), |k| a.joints[k] + s * (b.joints[k] - a.joints[k]));
-    Some((pose(base), joints, i))
-}
-
-fn pose(b: [f64; 3]) -> BasePose {
-    BasePose::new(b[0], b[1], b[2])
+    Some((base.into(), joints, i))
 }
 
 fn state(m: &Member, t: f64) -> Option<State> {
     let (base, q, i) = state_at(m.samples, t)?;
     let capsules = m.model.world_capsules(&base, &q);
     let base_box = m.model.base_box_at(&base);
-    let mut points: Vec<DVec3> = capsules.iter().flat_map(|c| [c.0, c.1]).collect();
-    if let Some((iso, h)) = base_box {
-        points.extend([-1.0, 1.0].into_iter().flat_map(|sx| {
-            [-1.0, 1.0].into_iter().flat_map(move |sy| {
-                [-1.0, 1.0].map(|sz| iso.transform_point(DVec3::new(sx * h.x, sy * h.y, sz * h.z)))
-            })
-        }));
-    }
-    let centre = DVec3::new(base.x, base.y, 0.0);
-    let radius = points
-        .iter()
-        .zip(capsules.iter().flat_map(|c| [c.2, c.2]).chain(std::iter::repeat(0.0)))
-        .map(|(p, r)| (*p - centre).length() + r)
-        .fold(0.0, f64::max);
     let corners = m.robot.base.as_ref().map(|b| b.footprint.corners(&base));
     let s = &m.samples[i];
-    Some(State { capsules, base_box, corners, centre, radius, doing: (s.phase, s.visit) })
+    Some(State { capsules, base_box, corners, doing: (s.phase, s.visit) })
 }
 
 /// The largest displacement of a capsule end or footprint corner between two states.
 fn displacement(a: &State, b: &State) -> f64 {
     let ends =
         a.capsules.iter().zip(&b.capsules).map(|(p, q)| (p.0 - q.0).length().max((p.1 - q.1).length()));
-    let corners = a.corners.iter().zip(&b.corners).flat_map(|(p, q)| {
-        p.iter().zip(q).map(|(u, v)| ((u[0] - v[0]).powi(2) + (u[1] - v[1]).powi(2)).sqrt())
-    });
+    let corners = a
+        .corners
+        .iter()
+        .zip(&b.corners)
+        .flat_map(|(p, q)| p.iter().zip(q).map(|(u, v)| (u[0] - v[0]).hypot(u[1] - v[1])));
     let boxes = a.base_box.iter().zip(&b.base_box).map(|(p, q)| {
         // A box corner moves at most its centre's move plus its turn times its half diagonal.
         let turn = p.0.rotation.angle_between(q.0.rotation);
@@ -207,11 +189,8 @@ fn footprint_distance(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> f64 {
     d
 }
 
-/// The distance between two robots' bodies, or `cap` when their bounding spheres are farther.
+/// The distance between two robots' bodies (at most `cap`).
 fn body_distance(a: &State, b: &State, cap: f64) -> f64 {
-    if (a.centre - b.centre).length() - a.radius - b.radius > cap {
-        return cap;
-    }
     let mut d = cap;
     for p in &a.capsules {
         for q in &b.capsules {
@@ -261,6 +240,7 @@ fn separation_of(
     for s in 0..steps {
         let t = (from + s as f64 * params.step_s).min(end);
         let Some(me) = state(&members[k], t) else { return out };
+        let moved = prev_k.as_ref().map(|pk| displacement(pk, &me));
         for (slot, &j) in others.iter().enumerate() {
             let Some(other) = state(&members[j], t) else { continue };
             let fd = match (&me.corners, &other.corners) {
@@ -269,9 +249,9 @@ fn separation_of(
             };
             let bd = body_distance(&me, &other, FAR_M);
             // Between this grid time and the one before.
-            let (fh, bh) = match (&prev[slot], &prev_k) {
-                (Some((po, pf, pb)), Some(pk)) => {
-                    let delta = displacement(pk, &me) + displacement(po, &other);
+            let (fh, bh) = match (&prev[slot], moved) {
+                (Some((po, pf, pb)), Some(moved)) => {
+                    let delta = moved + displacement(po, &other);
                     (((pf + fd - delta) / 2.0).min(fd), ((pb + bd - delta) / 2.0).min(bd))
                 }
                 _ => (fd, bd),

@@ -35,7 +35,7 @@ pub(super) fn clearances(
         (phase, Some(k)) if phase.in_cycle() => Some(hole_of(&targets[visits[k].target], model)),
         _ => None,
     };
-    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
+    let pose = BasePose::from;
     // Each distinct sample is measured once: a retract passes through its approach's
     // configurations (and a dwell holds one), and the clearance is a function of the base,
     // the joints and the hole.
@@ -220,7 +220,7 @@ fn interval_bound(
     wanted: &Clearance,
     depth: u32,
 ) -> (Clearance, bool) {
-    let pose = |b: [f64; 3]| BasePose::new(b[0], b[1], b[2]);
+    let pose = BasePose::from;
     let d = model.swept_bound_m(&qa, &qb) + model.base_swept_bound_m(&pose(ba), &pose(bb));
     let bound = ca.min(cb).less(0.5 * d);
     let enough =

@@ -443,7 +443,7 @@ fn replay_section(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         .iter()
         .map(|&i| {
             let s = &samples[i];
-            let base = crate::robot::BasePose::new(s.base[0], s.base[1], s.base[2]);
+            let base = crate::robot::BasePose::from(s.base);
             robot_view::robot_outlines(robot, &base, &s.joints, View::Top)
         })
         .collect();

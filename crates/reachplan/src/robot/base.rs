@@ -30,6 +30,13 @@ impl BasePose {
     }
 }
 
+impl From<[f64; 3]> for BasePose {
+    /// `[x, y, yaw]`, as a trajectory sample holds it.
+    fn from([x, y, yaw]: [f64; 3]) -> Self {
+        Self { x, y, yaw }
+    }
+}
+
 /// The rectangle the base occupies on the floor, in the base frame, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Footprint {
