@@ -75,12 +75,11 @@ impl MinMaxSolver for MinMaxExact {
 struct Routes {
     /// Per subset, the route's cost (travel and service).
     cost: Vec<f64>,
-    /// `path[S·c + j]`: the cheapest path from the depot through `S` ending at customer `j`.
-    path: Vec<f64>,
+    /// `before[S·c + j]`: the customer before `j` on the cheapest path from the depot through
+    /// `S` ending at `j` (`u8::MAX`: none, `j` comes first).
+    before: Vec<u8>,
     /// Per subset, the last customer of its cheapest route.
     last: Vec<usize>,
-    /// The distances of the customers and the depot (index `c`).
-    dist: Vec<f64>,
     c: usize,
 }
 
@@ -97,21 +96,23 @@ impl Routes {
         let d = |a: usize, b: usize| dist[a * (c + 1) + b];
         let full = (1usize << c) - 1;
         let mut path = vec![f64::INFINITY; (full + 1) * c.max(1)];
+        let mut before = vec![u8::MAX; (full + 1) * c.max(1)];
         let (mut cost, mut last) = (vec![0.0; full + 1], vec![usize::MAX; full + 1]);
         for s in 1..=full {
             let service: f64 = (0..c).filter(|&j| s >> j & 1 == 1).map(|j| p.service(cs[j])).sum();
             let mut best = (f64::INFINITY, usize::MAX);
             for j in (0..c).filter(|&j| s >> j & 1 == 1) {
                 let rest = s & !(1 << j);
-                let v = if rest == 0 {
-                    d(c, j)
+                let (v, from) = if rest == 0 {
+                    (d(c, j), u8::MAX)
                 } else {
-                    (0..c)
-                        .filter(|&i| rest >> i & 1 == 1)
-                        .map(|i| path[rest * c + i] + d(i, j))
-                        .fold(f64::INFINITY, f64::min)
+                    // The first cheapest predecessor.
+                    (0..c).filter(|&i| rest >> i & 1 == 1).fold((f64::INFINITY, u8::MAX), |best, i| {
+                        let v = path[rest * c + i] + d(i, j);
+                        if v < best.0 { (v, i as u8) } else { best }
+                    })
                 };
-                path[s * c + j] = v;
+                (path[s * c + j], before[s * c + j]) = (v, from);
                 let end = v + if p.closed() { d(j, c) } else { 0.0 };
                 if end < best.0 {
                     best = (end, j);
@@ -119,29 +120,18 @@ impl Routes {
             }
             (cost[s], last[s]) = (best.0 + service, best.1);
         }
-        Self { cost, path, last, dist, c }
+        Self { cost, before, last, c }
     }
 
     /// The customers of subset `s` in the order of its cheapest route.
     fn route(&self, mut s: usize) -> Vec<usize> {
-        let c = self.c;
-        let d = |a: usize, b: usize| self.dist[a * (c + 1) + b];
         let mut out = Vec::new();
         let mut j = if s == 0 { usize::MAX } else { self.last[s] };
         while s != 0 {
             out.push(j);
-            let rest = s & !(1 << j);
-            if rest != 0 {
-                let target = self.path[s * c + j];
-                j = (0..c)
-                    .filter(|&i| rest >> i & 1 == 1)
-                    .min_by(|&a, &b| {
-                        let (x, y) = (self.path[rest * c + a] + d(a, j), self.path[rest * c + b] + d(b, j));
-                        (x - target).abs().total_cmp(&(y - target).abs())
-                    })
-                    .expect("rest is not empty");
-            }
-            s = rest;
+            let from = self.before[s * self.c + j];
+            s &= !(1 << j);
+            j = usize::from(from);
         }
         out.reverse();
         out

@@ -152,18 +152,19 @@ impl<M: Metric> MinMaxProblem<M> {
     ///   travel is at least a minimum spanning tree of the nodes with the depots merged into one,
     ///   and their service is all the service.
     pub fn lower_bound(&self) -> f64 {
-        let m = &self.metric;
         let back = if self.closed { 2.0 } else { 1.0 };
         let farthest = self
             .customers
             .iter()
-            .map(|&v| {
-                let reach = self.depots.iter().map(|&d| m.dist(d, v)).fold(f64::INFINITY, f64::min);
-                back * reach + self.service[v]
-            })
+            .map(|&v| back * self.nearest_depot(v) + self.service[v])
             .fold(0.0, f64::max);
         let service: f64 = self.customers.iter().map(|&v| self.service[v]).sum();
         farthest.max((self.merged_spanning_tree() + service) / self.salesmen() as f64)
+    }
+
+    /// The distance from node `v` to its nearest depot.
+    fn nearest_depot(&self, v: usize) -> f64 {
+        self.depots.iter().map(|&d| self.metric.dist(d, v)).fold(f64::INFINITY, f64::min)
     }
 
     /// The weight of a minimum spanning tree of the customers and one node standing for all the
@@ -172,10 +173,7 @@ impl<M: Metric> MinMaxProblem<M> {
         let m = &self.metric;
         let c = &self.customers;
         // Distance of each customer to the tree, which starts as the merged depot.
-        let mut near: Vec<f64> = c
-            .iter()
-            .map(|&v| self.depots.iter().map(|&d| m.dist(d, v)).fold(f64::INFINITY, f64::min))
-            .collect();
+        let mut near: Vec<f64> = c.iter().map(|&v| self.nearest_depot(v)).collect();
         let mut done = vec![false; c.len()];
         let mut total = 0.0;
         for _ in 0..c.len() {
