@@ -258,6 +258,7 @@ fn plate_case() -> (Robot, Scene, BasePose, Joints, Joints) {
         name: "plate".into(),
         min: DVec3::new(0.55, -0.005, 0.6),
         max: DVec3::new(1.2, 0.005, 1.6),
+        yaw: 0.0,
     };
     let base = BasePose::default();
     let q0 = deg([-40.0, 30.0, 60.0, 0.0, 60.0, 0.0]);
@@ -421,8 +422,13 @@ fn degenerate_input_is_refused_or_reported_never_a_panic() {
     let m = CollisionModel::new(&robot, &mesh_scene(flat), CollisionParams::default()).unwrap();
     let _ = m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6]));
     let boxes = vec![
-        BoxObstacle { name: "inverted".into(), min: DVec3::splat(1.0), max: DVec3::splat(0.5) },
-        BoxObstacle { name: "flat".into(), min: DVec3::new(0.5, 0.5, 0.0), max: DVec3::new(0.5, 0.6, 0.1) },
+        BoxObstacle { name: "inverted".into(), min: DVec3::splat(1.0), max: DVec3::splat(0.5), yaw: 0.0 },
+        BoxObstacle {
+            name: "flat".into(),
+            min: DVec3::new(0.5, 0.5, 0.0),
+            max: DVec3::new(0.5, 0.6, 0.1),
+            yaw: 0.0,
+        },
     ];
     let m = CollisionModel::new(&robot, &box_scene(boxes), CollisionParams::default()).unwrap();
     let _ = m.collides(&BasePose::default(), &reachplan::robot::Joints::from([0.0; 6]));
@@ -666,7 +672,7 @@ fn a_robot_of_shapes_collides_where_its_shapes_meet_and_not_elsewhere() {
 }
 
 fn post_box() -> BoxObstacle {
-    BoxObstacle { name: "post".into(), min: DVec3::new(0.045, -0.02, 1.0), max: DVec3::new(0.2, 0.02, 1.1) }
+    BoxObstacle::new("post", DVec3::new(0.045, -0.02, 1.0), DVec3::new(0.2, 0.02, 1.1))
 }
 
 /// A robot whose one shape (of `kind`, at (1, 0, 1) in the arm root, turned by `turn`) faces a
@@ -680,6 +686,7 @@ fn margin_case(kind: ShapeKind, turn: reachplan::glam::DQuat, gap: f64, margin: 
         name: "wall".into(),
         min: DVec3::new(1.1 + gap, -0.05, 0.95),
         max: DVec3::new(1.3, 0.05, 1.05),
+        yaw: 0.0,
     };
     let m = CollisionModel::new(
         &robot,
@@ -729,6 +736,52 @@ fn every_shape_kind_keeps_its_margin_from_a_box() {
         }
         assert!(margin_case(kind.clone(), turn, -eps, 0.0).is_some(), "{name}: overlapping by ε");
     }
+}
+
+/// A 0.1 m sphere at (1, 0, 1) against a 0.30 × 0.04 × 0.2 m box whose near face is `gap`
+/// beyond x = 1.1 once the box is turned by `yaw` (a quarter turn stands it across the x axis):
+/// the clearance, and whether the model finds a collision.
+fn turned_box_case(yaw: f64, gap: f64) -> (f64, bool) {
+    let kind = ShapeKind::Sphere { radius_m: 0.1 };
+    let s = shape("probe", 0, DVec3::new(1.0, 0.0, 1.0), kind);
+    let (geometry, _) = RobotGeometry::from_shapes(frame_names(), vec![s], vec![], [0.05; 6]).unwrap();
+    let robot = Robot { geometry, ..shape_robot().0 };
+    let centre = DVec3::new(1.1 + gap + 0.02, 0.0, 1.0);
+    let half = DVec3::new(0.15, 0.02, 0.1);
+    let wall = BoxObstacle { yaw, ..BoxObstacle::new("wall", centre - half, centre + half) };
+    let params = CollisionParams { margin_m: 0.0, ..Default::default() };
+    let m = CollisionModel::new(&robot, &box_scene(vec![wall]), params).unwrap();
+    let (base, q) = (BasePose::default(), reachplan::robot::Joints::from([0.0; 6]));
+    (m.clearance(&base, &q, None).scene_m, m.collides(&base, &q).is_some())
+}
+
+#[test]
+fn a_turned_box_is_an_obstacle_where_it_stands_turned() {
+    let quarter = std::f64::consts::FRAC_PI_2;
+    // Turned, its near face is 1 cm from the sphere; unturned, its 0.3 m side would reach into it.
+    let (d, hit) = turned_box_case(quarter, 0.01);
+    assert!((d - 0.01).abs() < 1e-6 && !hit, "turned: clearance {d}, collides {hit}");
+    assert!(turned_box_case(0.0, 0.01).1, "the same box unturned reaches 0.13 m past the sphere's face");
+    assert!(turned_box_case(quarter, -0.005).1, "turned, overlapping by 5 mm");
+    // On the floor: a footprint beside the turned box's corner region is free where its
+    // axis-aligned bounds would block it.
+    let b = BoxObstacle {
+        yaw: std::f64::consts::FRAC_PI_4,
+        ..BoxObstacle::new("post", DVec3::new(-0.5, -0.5, 0.0), DVec3::new(0.5, 0.5, 1.0))
+    };
+    let (lo, hi) = b.bounds();
+    let r2 = std::f64::consts::SQRT_2 / 2.0;
+    assert!((hi.x - r2).abs() < 1e-12 && (lo.y + r2).abs() < 1e-12 && hi.z == 1.0);
+    let scene = box_scene(vec![b]);
+    let square = |x: f64, y: f64, h: f64| [[x - h, y - h], [x + h, y - h], [x + h, y + h], [x - h, y + h]];
+    // A 0.1 m square in the bounds' corner, 0.6 m out along both axes: outside the diamond.
+    assert_eq!(scene.footprint_collision(&square(0.6, 0.6, 0.05), 0.3), None);
+    assert_eq!(scene.footprint_collision(&square(0.3, 0.3, 0.05), 0.3), Some("post"));
+    // The scene file takes the turn, radians.
+    let text = r#"{"floor_region": {"x": [-1, 1], "y": [-1, 1], "grid_m": 0.1},
+        "obstacles_boxes": [{"name": "post", "min": [-0.5, -0.5, 0], "max": [0.5, 0.5, 1], "yaw": 0.7853981633974483}]}"#;
+    let parsed = Scene::parse(text, "s.json", std::path::Path::new(".")).unwrap();
+    assert_eq!(parsed.obstacles, scene.obstacles);
 }
 
 /// Points of a shape's core in its frame (corners, rim points, ends, centre).

@@ -578,6 +578,7 @@ fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
             name: "post".into(),
             min: centre - DVec3::splat(0.02),
             max: centre + DVec3::splat(0.02),
+            yaw: 0.0,
         }],
         workpiece: None,
         base_home: None,
@@ -717,6 +718,7 @@ mod home {
             name: "ceiling".into(),
             min: reachplan::glam::DVec3::new(home.x - 1.5, home.y - 1.5, 1.0),
             max: reachplan::glam::DVec3::new(home.x + 1.5, home.y + 1.5, 1.2),
+            yaw: 0.0,
         });
         let r = resolve_home(without_own_arm_home(&robot), &low, "s.json", &HomeOverride::default()).unwrap();
         assert_ne!(r.home.arm, reachplan::robot::Joints::zeros(6));

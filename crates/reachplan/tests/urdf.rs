@@ -789,6 +789,7 @@ fn a_robot_file_on_a_urdf_collides_with_the_urdfs_own_shapes() {
         name: "post".into(),
         min: DVec3::new(0.49, 0.057, 0.94),
         max: DVec3::new(0.51, 0.1, 0.96),
+        yaw: 0.0,
     };
     let scene = Scene {
         floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },

@@ -136,9 +136,7 @@ fn write_task_files(task: &Task, levels: u32, dir: &Path) -> anyhow::Result<usiz
         "floor_region": { "x": s.floor.x_m, "y": s.floor.y_m, "grid_m": s.floor.grid_m },
         "base_home": s.base_home,
         "arm_home_deg": s.arm_home.map(|q| q.iter().map(|v| v.to_degrees()).collect::<Vec<_>>()),
-        "obstacles_boxes": s.obstacles.iter().map(|b| serde_json::json!({
-            "name": b.name, "min": b.min.to_array(), "max": b.max.to_array(),
-        })).collect::<Vec<_>>(),
+        "obstacles_boxes": s.obstacles,
         "workpiece_mesh": { "file": "wing.stl" },
     });
     reachplan::io::write_atomic(&dir.join("scene.json"), serde_json::to_string_pretty(&scene)?.as_bytes())?;

@@ -245,8 +245,11 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker)
         }
     }
     for (k, b) in task.scene.obstacles.iter().enumerate() {
-        let mut m = marker("obstacles", k, 1, Vec::new(), (b.max - b.min).to_array(), [0.6, 0.6, 0.6, 0.5]);
-        m["pose"]["position"] = point(0.5 * (b.min + b.max));
+        let size = (2.0 * b.half_extents()).to_array();
+        let mut m = marker("obstacles", k, 1, Vec::new(), size, [0.6, 0.6, 0.6, 0.5]);
+        m["pose"]["position"] = point(b.centre());
+        let q = DQuat::from_rotation_z(b.yaw);
+        m["pose"]["orientation"] = json!({ "x": q.x, "y": q.y, "z": q.z, "w": q.w });
         out.push(m);
     }
     let colour = [0.75, 0.75, 0.8, 0.6];

@@ -19,7 +19,7 @@ use pathfinding::prelude::astar;
 use std::f64::consts::TAU;
 
 use crate::robot::{BasePose, MobileBase, wrap_angle};
-use crate::task::{FloorObstacles, Scene};
+use crate::task::{BoxObstacle, FloorObstacles, Scene};
 
 /// Lattice spacing, m.
 pub const LATTICE_M: f64 = 0.10;
@@ -87,9 +87,9 @@ pub fn search(
     // Lattice extent.
     let mut lo = [scene.floor.x_m[0].min(from.x).min(to.x), scene.floor.y_m[0].min(from.y).min(to.y)];
     let mut hi = [scene.floor.x_m[1].max(from.x).max(to.x), scene.floor.y_m[1].max(from.y).max(to.y)];
-    for o in &scene.obstacles {
-        lo = [lo[0].min(o.min.x), lo[1].min(o.min.y)];
-        hi = [hi[0].max(o.max.x), hi[1].max(o.max.y)];
+    for (o_lo, o_hi) in scene.obstacles.iter().map(BoxObstacle::bounds) {
+        lo = [lo[0].min(o_lo.x), lo[1].min(o_lo.y)];
+        hi = [hi[0].max(o_hi.x), hi[1].max(o_hi.y)];
     }
     let (lo, hi) = ([lo[0] - 1.5, lo[1] - 1.5], [hi[0] + 1.5, hi[1] + 1.5]);
     let nx = ((hi[0] - lo[0]) / LATTICE_M).ceil() as i32;

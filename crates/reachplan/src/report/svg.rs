@@ -38,9 +38,9 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         xs.push(t.position.x);
         ys.push(t.position.y);
     }
-    for o in &scene.obstacles {
-        xs.extend([o.min.x, o.max.x]);
-        ys.extend([o.min.y, o.max.y]);
+    for (lo, hi) in scene.obstacles.iter().map(crate::task::BoxObstacle::bounds) {
+        xs.extend([lo.x, hi.x]);
+        ys.extend([lo.y, hi.y]);
     }
     if plan.base_tour.is_some() {
         xs.push(robot.home.base.x);
@@ -95,13 +95,15 @@ pub fn clusters_svg(outcome: &Outcome, task: &Task, robot: &Robot) -> String {
         }));
         // Obstacles.
         for o in &scene.obstacles {
-            let _ = c.draw_series(std::iter::once(Rectangle::new(
-                [(o.min.x, o.min.y), (o.max.x, o.max.y)],
+            let corners = o.floor_corners().map(|[x, y]| (x, y));
+            let _ = c.draw_series(std::iter::once(Polygon::new(
+                corners.to_vec(),
                 RGBColor(120, 120, 120).mix(0.5).filled(),
             )));
+            let (lo, hi) = o.bounds();
             let _ = c.draw_series(std::iter::once(Text::new(
                 o.name.clone(),
-                (o.min.x + 0.02, o.max.y - 0.02),
+                (lo.x + 0.02, hi.y - 0.02),
                 ("sans-serif", 11),
             )));
         }

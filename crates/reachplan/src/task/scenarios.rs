@@ -84,6 +84,7 @@ pub fn wing_scene() -> Scene {
         name: name.into(),
         min: DVec3::from_array(min),
         max: DVec3::from_array(max),
+        yaw: 0.0,
     };
     Scene {
         floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.5, 0.5], grid_m: 0.10 },
@@ -258,6 +259,7 @@ pub fn panel(n: usize) -> Result<Task> {
             name: "stand".into(),
             min: DVec3::new(0.05, -half + 0.5, 0.0),
             max: DVec3::new(0.45, half - 0.5, 0.75),
+            yaw: 0.0,
         }],
         workpiece: None,
         base_home: Some(BasePose::new(-1.2, -half, 0.0)),

@@ -111,15 +111,56 @@ fn human_bytes(b: u64) -> String {
     format!("{v:.1} {}", UNITS[unit])
 }
 
-/// An axis-aligned box obstacle, m.
+/// A box obstacle, m: `min`..`max` along the world axes, then turned by `yaw` about the vertical
+/// through its centre (0, the default, for an axis-aligned box).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BoxObstacle {
     /// Name.
     pub name: String,
-    /// Minimum corner.
+    /// Minimum corner (before the turn).
     pub min: DVec3,
-    /// Maximum corner.
+    /// Maximum corner (before the turn).
     pub max: DVec3,
+    /// The turn about the vertical through the centre, rad.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub yaw: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+impl BoxObstacle {
+    /// An axis-aligned box.
+    pub fn new(name: impl Into<String>, min: DVec3, max: DVec3) -> Self {
+        BoxObstacle { name: name.into(), min, max, yaw: 0.0 }
+    }
+
+    /// Its centre.
+    pub fn centre(&self) -> DVec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    /// Its half sizes along its own axes.
+    pub fn half_extents(&self) -> DVec3 {
+        0.5 * (self.max - self.min).abs()
+    }
+
+    /// Its corners on the floor, counter-clockwise.
+    pub fn floor_corners(&self) -> [[f64; 2]; 4] {
+        let (c, h) = (self.centre(), self.half_extents());
+        let (s, k) = self.yaw.sin_cos();
+        let at = |x: f64, y: f64| [c.x + k * x - s * y, c.y + s * x + k * y];
+        [at(-h.x, -h.y), at(h.x, -h.y), at(h.x, h.y), at(-h.x, h.y)]
+    }
+
+    /// The world axis-aligned box around it: lowest and highest corners.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let (c, h) = (self.centre(), self.half_extents());
+        let (s, k) = self.yaw.sin_cos();
+        let e = DVec3::new(k.abs() * h.x + s.abs() * h.y, s.abs() * h.x + k.abs() * h.y, h.z);
+        (c - e, c + e)
+    }
 }
 
 /// The workpiece: a mesh in the world frame.
@@ -293,6 +334,9 @@ impl Scene {
             if !(b.min.is_finite() && b.max.is_finite()) {
                 return Err(Error::parse(loc, "corners must be finite"));
             }
+            if !b.yaw.is_finite() {
+                return Err(Error::parse(loc, "yaw must be finite"));
+            }
             if b.min.cmpgt(b.max).any() {
                 return Err(Error::parse(loc, "min exceeds max"));
             }
@@ -398,7 +442,7 @@ impl Scene {
     pub fn floor_obstacles(&self, height_m: f64) -> FloorObstacles<'_> {
         let rect = |lo: DVec3, hi: DVec3| [[lo.x, lo.y], [hi.x, lo.y], [hi.x, hi.y], [lo.x, hi.y]];
         let boxes = self.obstacles.iter().filter(|b| b.min.z < height_m && b.max.z > 0.0);
-        let mut rects: Vec<_> = boxes.map(|b| (b.name.as_str(), rect(b.min, b.max))).collect();
+        let mut rects: Vec<_> = boxes.map(|b| (b.name.as_str(), b.floor_corners())).collect();
         if let Some(w) = &self.workpiece
             && let Some((lo, hi)) = w.mesh.bounds()
             && lo.z < height_m

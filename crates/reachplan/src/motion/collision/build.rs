@@ -390,17 +390,16 @@ fn obstacle_boxes(scene: &Scene) -> Result<(Vec<SceneBox>, Aabb)> {
     let mut boxes = Vec::new();
     let mut scene_aabb = Aabb::EMPTY;
     for b in &scene.obstacles {
-        let lo = b.min.min(b.max);
-        let hi = b.min.max(b.max);
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Err(Error::param("obstacles", format!("box `{}` has non-finite corners", b.name)));
+        if !(b.min.is_finite() && b.max.is_finite() && b.yaw.is_finite()) {
+            return Err(Error::param("obstacles", format!("box `{}` has non-finite corners or yaw", b.name)));
         }
+        let (lo, hi) = b.bounds();
         let aabb = Aabb { lo, hi };
         scene_aabb = scene_aabb.union(&aabb);
         boxes.push(SceneBox {
             aabb,
-            pose: Pose::from_translation(0.5 * (lo + hi)),
-            shape: Cuboid::new(0.5 * (hi - lo)),
+            pose: Pose::from_parts(b.centre(), DQuat::from_rotation_z(b.yaw)),
+            shape: Cuboid::new(b.half_extents()),
         });
     }
     Ok((boxes, scene_aabb))
