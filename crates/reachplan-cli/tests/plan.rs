@@ -225,3 +225,43 @@ fn plan_compare_writes_table_ii_and_bench_compare_prints_it() {
     assert_eq!(rows.len(), 3);
     assert!(rows.iter().all(|r| r["paper"]["base_poses"].as_u64().is_some()));
 }
+
+#[test]
+fn plan_with_two_robots_writes_the_fleet_and_each_robot_s_files() {
+    let dir = temp_dir("plan-fleet");
+    let panel = ["--scenario", "panel", "--panel-targets", "200", "--robots", "2"];
+    let out = plan_in(&dir, "2", &panel);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("panel-200: 200 targets, 0 unreachable; 2 robots"), "{text}");
+    assert!(text.contains("makespan") && text.contains("separation   footprints at least"), "{text}");
+    let plan: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["format"], "reachplan.fleet/1");
+    let fleet = plan["fleet"].as_array().unwrap();
+    assert_eq!(fleet.len(), 2);
+    let shares: usize = fleet.iter().map(|e| e["task_targets"].as_array().unwrap().len()).sum();
+    assert_eq!(shares, 200);
+    for (k, entry) in fleet.iter().enumerate() {
+        for f in ["plan.json", "plan.mcap", "report.html", "robot.urdf", "trajectory.csv"] {
+            assert!(dir.join(format!("robot_{k}")).join(f).is_file(), "robot_{k}/{f} missing");
+        }
+        // The robot's own plan file holds its trajectory on the shared clock, waits included.
+        let own: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join(format!("robot_{k}/plan.json"))).unwrap())
+                .unwrap();
+        assert_eq!(own["trajectory"], entry["trajectory"], "robot {k}");
+    }
+    // The same run again writes the same fleet plan.
+    let again = temp_dir("plan-fleet-again");
+    assert!(plan_in(&again, "1", &panel).status.success());
+    assert_eq!(
+        std::fs::read(dir.join("plan.json")).unwrap(),
+        std::fs::read(again.join("plan.json")).unwrap()
+    );
+    // The fleet plans with reachplan's own method only.
+    let e = plan_in(&temp_dir("plan-fleet-method"), "2", &[&panel[..], &["--method", "baseline1"]].concat());
+    assert_user_error(&e, "--robots plans with reachplan's own method");
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&again);
+}

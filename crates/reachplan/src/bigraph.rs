@@ -116,7 +116,8 @@ pub struct FloorGrid {
 pub const FOOTPRINT_YAW_SAMPLES: usize = 72;
 
 impl FloorGrid {
-    /// Builds the grid; with a base, drops points where the footprint collides at every yaw.
+    /// Builds the grid; with a base, drops points where the footprint collides at every yaw
+    /// (with the obstacles or the keep-out areas).
     pub fn new(scene: &Scene, frame: &RobotFrame, base: Option<&MobileBase>) -> Result<Self> {
         scene.floor.validate("scene")?;
         let (nx, ny) = scene.floor.grid_dims();
@@ -125,7 +126,7 @@ impl FloorGrid {
             .flat_map(|j| (0..nx).map(move |i| (i, j)))
             .map(|(i, j)| scene.floor.point(i as u64, j as u64))
             .collect();
-        let obstacles = base.map(|b| (b, scene.floor_obstacles(b.height_m)));
+        let obstacles = base.map(|b| (b, scene.parking_obstacles(b.height_m)));
         let free: Vec<bool> = cells
             .par_iter()
             .map(|p| match &obstacles {

@@ -245,6 +245,7 @@ pub fn box_scene(obstacles: Vec<BoxObstacle>) -> Scene {
     Scene {
         floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
         obstacles,
+        keep_out: Vec::new(),
         workpiece: None,
         base_home: None,
         arm_home: None,

@@ -9,6 +9,7 @@ mod common;
 mod cover;
 mod export;
 mod fleet;
+mod fleet_plan;
 mod fuzz_seeds;
 mod gtsp;
 mod ik;

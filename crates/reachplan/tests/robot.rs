@@ -580,6 +580,7 @@ fn a_robot_file_geometry_section_is_what_the_collision_model_uses() {
             max: centre + DVec3::splat(0.02),
             yaw: 0.0,
         }],
+        keep_out: Vec::new(),
         workpiece: None,
         base_home: None,
         arm_home: None,

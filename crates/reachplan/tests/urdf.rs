@@ -794,6 +794,7 @@ fn a_robot_file_on_a_urdf_collides_with_the_urdfs_own_shapes() {
     let scene = Scene {
         floor: FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
         obstacles: vec![post],
+        keep_out: Vec::new(),
         workpiece: None,
         base_home: None,
         arm_home: None,

@@ -58,8 +58,20 @@ pub const FLAG_KEYS: &[(&str, &[&[&str]])] = &[
     ("rrt_step_rad", &[&["rrt", "step_rad"]]),
 ];
 
-/// Flags that mean the same with or without `--config` (output, the method, mesh folders).
-pub const BESIDE_CONFIG: &[&str] = &["config", "out", "json", "quiet", "compare", "method", "package_path"];
+/// Flags that mean the same with or without `--config` (output, the method, mesh folders, the
+/// fleet).
+pub const BESIDE_CONFIG: &[&str] = &[
+    "config",
+    "out",
+    "json",
+    "quiet",
+    "compare",
+    "method",
+    "package_path",
+    "robots",
+    "robot_separation_m",
+    "home_spacing_m",
+];
 
 /// `plan`'s arguments: each one's clap id and its flag (`grid_m` → `--grid-m`).
 fn plan_flags() -> Vec<(String, String)> {

@@ -18,6 +18,8 @@ use super::progress::Bar;
 use super::robot_args::RobotArgs;
 use crate::outln;
 
+mod fleet;
+
 /// Arguments of `reachplan plan`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -208,6 +210,21 @@ pub struct Args {
     /// Also run every method of Table II on the task: `compare.json` and a table in the report.
     #[arg(long)]
     compare: bool,
+    /// Robots working on the task at once, each a copy of the robot: the targets cut into equal
+    /// shares along the part, each robot planned with the base poses of those before it kept
+    /// out, each at its own home (the home moved `--home-spacing-m` to its right per robot), all
+    /// on one clock, kept apart by `--robot-separation-m` (timed waits where their moves would
+    /// meet; a meeting no wait clears is an error). Writes the fleet's `plan.json` and each
+    /// robot's files in `robot_K/`.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
+    robots: u32,
+    /// The smallest distance between two robots' footprints at any moment, m (with `--robots`).
+    #[arg(long, default_value_t = 0.3)]
+    robot_separation_m: f64,
+    /// The distance between neighbouring robots' homes, m (with `--robots`; default: the
+    /// footprint's diagonal plus the separation, so that each can turn at home).
+    #[arg(long)]
+    home_spacing_m: Option<f64>,
     /// Output folder.
     #[arg(long, default_value = "reachplan-out")]
     out: PathBuf,
@@ -387,6 +404,9 @@ fn config_from_flags(a: &Args) -> anyhow::Result<PlanConfig> {
 }
 
 fn finish(a: Args, run: Run) -> anyhow::Result<()> {
+    if a.robots > 1 {
+        return fleet::finish(a, run);
+    }
     let Run { robot, task, config, method, files, overrides } = run;
     let outcome = run_with_bars(&robot, &task, &config, method, a.quiet || a.json)
         .map_err(|e| attribute(e, &files, &robot))?;

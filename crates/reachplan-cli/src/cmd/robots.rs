@@ -127,6 +127,7 @@ fn folded(args: &Args, robot: reachplan::robot::Robot) -> reachplan::robot::Robo
     let empty = reachplan::task::Scene {
         floor: reachplan::task::FloorRegion { x_m: [-1.0, 1.0], y_m: [-1.0, 1.0], grid_m: 0.1 },
         obstacles: Vec::new(),
+        keep_out: Vec::new(),
         workpiece: None,
         base_home: None,
         arm_home: None,

@@ -126,6 +126,16 @@ pub struct PlanTarget {
     pub direction: [f64; 3],
 }
 
+impl From<&crate::task::Target> for PlanTarget {
+    fn from(t: &crate::task::Target) -> Self {
+        PlanTarget {
+            name: t.name.clone(),
+            position: t.position.to_array(),
+            direction: t.direction.to_array(),
+        }
+    }
+}
+
 /// Numbers about the plan (no wall-clock times: those go to [`Timing`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {

@@ -180,7 +180,8 @@ pub fn run(
                 drill::drills(robot, &model, base, q, &hole)
             })
     };
-    let floor_obstacles = scene.floor_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
+    // Base poses keep out of the keep-out areas too; base paths may cross them.
+    let floor_obstacles = scene.parking_obstacles(robot.base.as_ref().map_or(0.0, |b| b.height_m));
     let inputs = PlacementInputs {
         robot,
         targets: &task.targets,
@@ -623,15 +624,7 @@ fn assemble(
         task: task.name.clone(),
         robot: PlanRobot::of(robot),
         standoff_m: config.standoff_m,
-        targets: task
-            .targets
-            .iter()
-            .map(|t| PlanTarget {
-                name: t.name.clone(),
-                position: t.position.to_array(),
-                direction: t.direction.to_array(),
-            })
-            .collect(),
+        targets: task.targets.iter().map(PlanTarget::from).collect(),
         unreachable: unreachable.iter().map(|(t, _)| *t).collect(),
         unreachable_reasons: listed(task, &unreachable),
         regions,

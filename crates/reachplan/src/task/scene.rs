@@ -179,6 +179,10 @@ pub struct Scene {
     pub floor: FloorRegion,
     /// Obstacle boxes.
     pub obstacles: Vec<BoxObstacle>,
+    /// Floor areas where the base may drive but not stand to work (their floor rectangles; the
+    /// heights are not used): walkways, or the places other robots of a fleet work from.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keep_out: Vec<BoxObstacle>,
     /// The workpiece mesh, if any.
     pub workpiece: Option<Workpiece>,
     /// Home pose of the base, if the scene sets one.
@@ -203,6 +207,8 @@ struct SceneFile {
     arm_home_deg: Option<Vec<f64>>,
     #[serde(default)]
     obstacles_boxes: Vec<BoxObstacle>,
+    #[serde(default)]
+    keep_out: Vec<BoxObstacle>,
     #[serde(default)]
     workpiece_mesh: Option<MeshFile>,
 }
@@ -329,8 +335,11 @@ impl Scene {
         let floor =
             FloorRegion { x_m: f.floor_region.x, y_m: f.floor_region.y, grid_m: f.floor_region.grid_m };
         floor.validate(source)?;
-        for (i, b) in f.obstacles_boxes.iter().enumerate() {
-            let loc = Location::file(source).with_field(format!("obstacles_boxes[{i}] ({})", b.name));
+        let boxes = f.obstacles_boxes.iter().map(|b| ("obstacles_boxes", b)).enumerate();
+        let keep_out = f.keep_out.iter().map(|b| ("keep_out", b)).enumerate();
+        for (i, (list, b)) in boxes.chain(keep_out) {
+            let i = if list == "keep_out" { i - f.obstacles_boxes.len() } else { i };
+            let loc = Location::file(source).with_field(format!("{list}[{i}] ({})", b.name));
             if !(b.min.is_finite() && b.max.is_finite()) {
                 return Err(Error::parse(loc, "corners must be finite"));
             }
@@ -387,6 +396,7 @@ impl Scene {
         Ok(Scene {
             floor,
             obstacles: f.obstacles_boxes,
+            keep_out: f.keep_out,
             workpiece,
             base_home: f.base_home,
             arm_home: f.arm_home_deg.as_ref().map(|a| Joints::from_slice(a).map(f64::to_radians)),
@@ -450,6 +460,13 @@ impl Scene {
             rects.push(("workpiece", rect(lo, hi)));
         }
         FloorObstacles { rects }
+    }
+
+    /// [`Scene::floor_obstacles`] and the keep-out areas: where the base may not stand to work.
+    pub fn parking_obstacles(&self, height_m: f64) -> FloorObstacles<'_> {
+        let mut floor = self.floor_obstacles(height_m);
+        floor.rects.extend(self.keep_out.iter().map(|b| (b.name.as_str(), b.floor_corners())));
+        floor
     }
 
     /// The name of the first obstacle (or the workpiece) that a base footprint overlaps, given its

@@ -5,27 +5,31 @@
 //!   samples, their times on the shared clock — and [`SeparationParams`].
 //! - **Output**: [`separation`]: the smallest distance met between two robots' footprints and
 //!   between their bodies, and the first moment either is below its bound ([`Conflict`]);
-//!   [`resolve_waits`]: the later robots' trajectories with timed waits ([`SamplePhase::Wait`])
-//!   at moments they are at rest, so that none comes nearer an earlier robot than the bounds, or
-//!   an error naming the moves that still meet.
+//!   [`resolve_waits`]: the trajectories with timed waits ([`SamplePhase::Wait`]) at moments
+//!   the robots are at rest, so that no two come nearer than the bounds, or an error naming the
+//!   moves that still meet.
 //! - **What is measured**: footprints: the distance between the two rectangles on the floor
 //!   ([`Footprint`](crate::robot::Footprint) at the base pose); bodies: every shape of one
 //!   robot's arm and tool, as the capsule enclosing it
 //!   ([`CollisionModel::world_capsules`]), against every such capsule and the base box of the
-//!   other (so a distance is never more than the shapes' own). A robot stands at its first
-//!   sample before it and at its last after it (parked).
-//! - **Clock**: both robots' states on a grid of `step_s` (base and joints interpolated
-//!   linearly between samples, the yaw the short way round, as a controller replays them). Between two grid times the
-//!   distance is held to `(d₀ + d₁ − Δ) / 2`, where `Δ` is the sum of the two robots' largest
-//!   displacement of a capsule end or footprint corner over the step: a point moving at most
-//!   `Δ` in all closes a gap by at most that, from either end.
-//! - **Waits**: robots are taken in order; robot `k` is checked against robots `0..k` as they
-//!   stand (with their waits). At its first conflict it waits at its last rest (arm still, base
-//!   still) before that moment, [`WAIT_QUANTUM_S`] at a time, and at an earlier rest where
-//!   waiting at that one only holds it in the conflict; a conflict that no rest before it
-//!   clears within the others' whole time is an error naming both robots' moves.
-//! - **Complexity**: per grid time, one forward kinematics per robot, a distance per two
-//!   capsules of different robots and one per capsule and the other's base box.
+//!   other (so a distance is never more than the shapes' own). Robots whose bounding boxes are
+//!   more than [`BODY_EXACT_WITHIN_M`] apart are not measured shape by shape: the boxes' gap
+//!   stands for the distance (a lower bound). A robot stands at its first sample before it and
+//!   at its last after it (parked).
+//! - **Clock**: every robot's state on a grid of `step_s` (base and joints interpolated
+//!   linearly between samples, the yaw the short way round, as a controller replays them).
+//!   Between two grid times the distance is held to `(d₀ + d₁ − Δ) / 2`, where `Δ` is the sum
+//!   of the two robots' largest displacement of a capsule end or footprint corner over the
+//!   step: a point moving at most `Δ` in all closes a gap by at most that, from either end.
+//! - **Waits**: at the first conflict on the clock, the later robot of the two waits at its last
+//!   rest (arm still, base still) before that moment, [`WAIT_QUANTUM_S`] at a time, if frozen
+//!   there it is clear of every other robot at the conflict's time; else the earlier robot does.
+//!   The clock is then read again from that rest. A conflict that neither robot's last rest
+//!   clears (or after a robot has waited as long as the longest trajectory) is an error naming
+//!   both robots' moves.
+//! - **Complexity**: per grid time, one forward kinematics per robot and, for two robots within
+//!   [`BODY_EXACT_WITHIN_M`], a distance per two capsules of different robots and one per
+//!   capsule and the other's base box.
 
 use glam::DVec3;
 use parry3d_f64::math::Pose;
@@ -40,7 +44,7 @@ use crate::robot::{BasePose, Joints, Robot, wrap_angle};
 /// One wait is this long, s; waits grow by it until a conflict clears.
 pub const WAIT_QUANTUM_S: f64 = 0.25;
 
-/// The most waits [`resolve_waits`] inserts for one robot.
+/// The most waits [`resolve_waits`] inserts per robot.
 pub const MAX_WAITS: usize = 4000;
 
 /// One robot on the shared clock.
@@ -223,38 +227,82 @@ fn body_distance(a: &State, b: &State, cap: f64) -> f64 {
 /// Far enough not to matter, m.
 const FAR_M: f64 = 1e3;
 
-/// The separation of robot `k` from robots `others` over `[from, until]` (clipped to the last
-/// robot's end).
-fn separation_of(
+/// Bodies whose bounding boxes are farther apart than this are not measured shape by shape:
+/// the boxes' gap stands for their distance (never more than it), m.
+pub const BODY_EXACT_WITHIN_M: f64 = 0.5;
+
+/// The box around a state's capsules and base box.
+fn bounds(s: &State) -> (DVec3, DVec3) {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for c in &s.capsules {
+        lo = lo.min(c.0.min(c.1) - DVec3::splat(c.2));
+        hi = hi.max(c.0.max(c.1) + DVec3::splat(c.2));
+    }
+    if let Some((iso, h)) = &s.base_box {
+        let r = DVec3::splat(h.length());
+        lo = lo.min(iso.translation - r);
+        hi = hi.max(iso.translation + r);
+    }
+    (lo, hi)
+}
+
+/// The gap between two boxes (0 when they overlap).
+fn box_gap(a: (DVec3, DVec3), b: (DVec3, DVec3)) -> f64 {
+    (b.0 - a.1).max(a.0 - b.1).max(DVec3::ZERO).length()
+}
+
+/// Two robots' distances at a grid time: footprints, bodies (a lower bound past
+/// [`BODY_EXACT_WITHIN_M`]).
+fn distances(a: &State, b: &State) -> (f64, f64) {
+    let fd = match (&a.corners, &b.corners) {
+        (Some(p), Some(q)) => footprint_distance(p, q),
+        _ => FAR_M,
+    };
+    let gap = box_gap(bounds(a), bounds(b));
+    let bd = if gap > BODY_EXACT_WITHIN_M { gap } else { body_distance(a, b, FAR_M) };
+    (fd, bd)
+}
+
+/// The separation of the robot pairs `pairs` (`(j, k)`, `j < k`) over `[from, until]` (clipped
+/// to the last robot's end), every robot's state computed once per grid time; with `first`, it
+/// stops at the first conflict (the minima then cover the time up to it).
+fn scan(
     members: &[Member],
-    k: usize,
-    others: &[usize],
+    pairs: &[(usize, usize)],
     params: &SeparationParams,
     (from, until): (f64, f64),
+    first: bool,
 ) -> Separation {
     let end = members.iter().filter_map(|m| m.samples.last()).map(|s| s.t).fold(0.0, f64::max).min(until);
     let steps = ((end - from).max(0.0) / params.step_s).ceil() as usize + 1;
     let mut out = Separation { footprint_m: f64::INFINITY, body_m: f64::INFINITY, conflict: None };
-    let mut prev: Vec<Option<(State, f64, f64)>> = others.iter().map(|_| None).collect();
-    let mut prev_k: Option<State> = None;
+    let used: Vec<bool> = (0..members.len()).map(|r| pairs.iter().any(|&(j, k)| j == r || k == r)).collect();
+    // The grid time before: every robot's state, every pair's (footprint, body) distances.
+    let mut prev: Option<Grid> = None;
     for s in 0..steps {
         let t = (from + s as f64 * params.step_s).min(end);
-        let Some(me) = state(&members[k], t) else { return out };
-        let moved = prev_k.as_ref().map(|pk| displacement(pk, &me));
-        for (slot, &j) in others.iter().enumerate() {
-            let Some(other) = state(&members[j], t) else { continue };
-            let fd = match (&me.corners, &other.corners) {
-                (Some(a), Some(b)) => footprint_distance(a, b),
-                _ => FAR_M,
+        let now: Vec<Option<State>> =
+            members.iter().zip(&used).map(|(m, &u)| if u { state(m, t) } else { None }).collect();
+        let mut dist = Vec::with_capacity(pairs.len());
+        for (slot, &(j, k)) in pairs.iter().enumerate() {
+            let (Some(a), Some(b)) = (&now[j], &now[k]) else {
+                dist.push((FAR_M, FAR_M));
+                continue;
             };
-            let bd = body_distance(&me, &other, FAR_M);
+            let (fd, bd) = distances(a, b);
+            dist.push((fd, bd));
             // Between this grid time and the one before.
-            let (fh, bh) = match (&prev[slot], moved) {
-                (Some((po, pf, pb)), Some(moved)) => {
-                    let delta = moved + displacement(po, &other);
-                    (((pf + fd - delta) / 2.0).min(fd), ((pb + bd - delta) / 2.0).min(bd))
-                }
-                _ => (fd, bd),
+            let (fh, bh) = match &prev {
+                Some((states, d)) => match (&states[j], &states[k]) {
+                    (Some(pa), Some(pb)) => {
+                        let delta = displacement(pa, a) + displacement(pb, b);
+                        let (pf, pbd) = d[slot];
+                        (((pf + fd - delta) / 2.0).min(fd), ((pbd + bd - delta) / 2.0).min(bd))
+                    }
+                    _ => (fd, bd),
+                },
+                None => (fd, bd),
             };
             out.footprint_m = out.footprint_m.min(fh);
             out.body_m = out.body_m.min(bh);
@@ -267,65 +315,68 @@ fn separation_of(
                     None
                 };
                 if let Some((between, distance_m)) = between {
-                    let (robots, doing) = if j < k {
-                        ([j, k], [other.doing, me.doing])
-                    } else {
-                        ([k, j], [me.doing, other.doing])
-                    };
-                    out.conflict = Some(Conflict { robots, t, between, distance_m, doing });
+                    let doing = [a.doing, b.doing];
+                    out.conflict = Some(Conflict { robots: [j, k], t, between, distance_m, doing });
                 }
             }
-            prev[slot] = Some((other, fd, bd));
         }
-        prev_k = Some(me);
-        if t >= end {
+        if (first && out.conflict.is_some()) || t >= end {
             break;
         }
+        prev = Some((now, dist));
     }
     out
+}
+
+/// The robots' states at one grid time and each pair's distances (footprints, bodies).
+type Grid = (Vec<Option<State>>, Vec<(f64, f64)>);
+
+/// Every pair of `n` robots, the earlier first.
+fn all_pairs(n: usize) -> Vec<(usize, usize)> {
+    (0..n).flat_map(|k| (0..k).map(move |j| (j, k))).collect()
 }
 
 /// The smallest distances between every two robots on the shared clock, and the first conflict
 /// (the earliest robot pair first where two come at one time).
 pub fn separation(members: &[Member], params: &SeparationParams) -> Separation {
-    let mut out = Separation { footprint_m: f64::INFINITY, body_m: f64::INFINITY, conflict: None };
-    for k in 1..members.len() {
-        let others: Vec<usize> = (0..k).collect();
-        let s = separation_of(members, k, &others, params, (0.0, f64::INFINITY));
-        out.footprint_m = out.footprint_m.min(s.footprint_m);
-        out.body_m = out.body_m.min(s.body_m);
-        out.conflict = match (out.conflict, s.conflict) {
-            (Some(a), Some(b)) => Some(if b.t < a.t { b } else { a }),
-            (a, b) => a.or(b),
-        };
-    }
-    out
+    scan(members, &all_pairs(members.len()), params, (0.0, f64::INFINITY), false)
 }
 
-/// Whether sample `i` is at rest: the arm's joints still and the base where a neighbour has it.
+/// Whether sample `i` is at rest — the arm's joints still and the base where a neighbour has
+/// it — and outside a drilling cycle (a cycle's first or last sample counts as outside).
 fn at_rest(samples: &[Sample], i: usize) -> bool {
     let s = &samples[i];
     let still = |k: Option<usize>| k.and_then(|k| samples.get(k)).is_some_and(|o| o.base == s.base);
-    s.velocities.iter().all(|v| v.abs() < 1e-9)
+    let visit = |k: Option<usize>| k.and_then(|k| samples.get(k)).and_then(|o| o.visit);
+    let outside = s.visit.is_none() || visit(i.checked_sub(1)) != s.visit || visit(Some(i + 1)) != s.visit;
+    outside
+        && s.velocities.iter().all(|v| v.abs() < 1e-9)
         && (i == 0 || i + 1 == samples.len() || still(i.checked_sub(1)) || still(Some(i + 1)))
 }
 
-/// `samples` with a wait of `wait_s` after sample `i` (a copy of it, phase
-/// [`SamplePhase::Wait`], then every later sample that much later).
+/// `samples` with a wait of `wait_s` at sample `i`: a copy of it (phase [`SamplePhase::Wait`],
+/// no visit) held for `wait_s` before it, or after it where it ends a drilling cycle (so the
+/// cycle's samples stay together), and every later sample that much later.
 pub fn with_wait(samples: &[Sample], i: usize, wait_s: f64) -> Vec<Sample> {
-    let mut out = Vec::with_capacity(samples.len() + 1);
-    out.extend_from_slice(&samples[..=i]);
-    let mut hold = samples[i].clone();
-    hold.t += wait_s;
+    let s = &samples[i];
+    let ends_cycle = s.visit.is_some() && samples.get(i + 1).and_then(|n| n.visit) != s.visit;
+    let mut hold = s.clone();
     hold.phase = SamplePhase::Wait;
+    hold.visit = None;
     hold.accelerations = Joints::zeros(hold.joints.len());
+    let split = if ends_cycle { i + 1 } else { i };
+    if ends_cycle {
+        hold.t += wait_s;
+    }
+    let mut out = Vec::with_capacity(samples.len() + 1);
+    out.extend_from_slice(&samples[..split]);
     out.push(hold);
-    out.extend(samples[i + 1..].iter().map(|s| Sample { t: s.t + wait_s, ..s.clone() }));
+    out.extend(samples[split..].iter().map(|s| Sample { t: s.t + wait_s, ..s.clone() }));
     out
 }
 
 /// A wait inserted by [`resolve_waits`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wait {
     /// The robot.
     pub robot: usize,
@@ -335,8 +386,8 @@ pub struct Wait {
     pub wait_s: f64,
 }
 
-/// The trajectories with waits so that no robot comes nearer an earlier one than the bounds
-/// (see the module doc), and the waits; an error naming the conflict no wait clears.
+/// The trajectories with waits so that no two robots come nearer than the bounds (see the
+/// module doc), and the waits; an error naming the conflict no wait clears.
 pub fn resolve_waits(
     robots: &[(&Robot, &CollisionModel)],
     trajectories: &[Vec<Sample>],
@@ -344,44 +395,60 @@ pub fn resolve_waits(
 ) -> Result<(Vec<Vec<Sample>>, Vec<Wait>)> {
     let mut out: Vec<Vec<Sample>> = trajectories.to_vec();
     let mut waits: Vec<Wait> = Vec::new();
-    for k in 1..out.len() {
-        let others: Vec<usize> = (0..k).collect();
-        let horizon = others.iter().filter_map(|&j| out[j].last()).map(|s| s.t).fold(0.0, f64::max);
-        let mut from = 0.0;
-        for _ in 0..MAX_WAITS {
-            let members: Vec<Member> = robots
-                .iter()
-                .zip(&out)
-                .map(|(&(robot, model), samples)| Member { robot, model, samples })
-                .collect();
-            let Some(c) = separation_of(&members, k, &others, params, (from, f64::INFINITY)).conflict else {
-                break;
-            };
-            let samples = &out[k];
-            // The last rest before the conflict at which waiting does not hold the robot in it.
-            let before = samples.partition_point(|s| s.t < c.t).min(samples.len());
-            let pick = (0..before).rev().filter(|&i| at_rest(samples, i)).find(|&i| {
-                let frozen = Member { robot: robots[k].0, model: robots[k].1, samples: &samples[i..=i] };
-                let members: Vec<Member> = others
-                    .iter()
-                    .map(|&j| Member { robot: robots[j].0, model: robots[j].1, samples: &out[j] })
-                    .chain(std::iter::once(frozen))
-                    .collect();
-                separation_of(&members, others.len(), &others, params, (c.t, c.t)).conflict.is_none()
-            });
-            let total: f64 = waits.iter().filter(|w| w.robot == k).map(|w| w.wait_s).sum();
-            let Some(i) = pick.filter(|_| total <= horizon) else {
-                return Err(unresolved(&c));
-            };
-            out[k] = with_wait(&out[k], i, WAIT_QUANTUM_S);
-            match waits.last_mut() {
-                Some(w) if w.robot == k && (w.at_s - out[k][i].t).abs() < 1e-12 => w.wait_s += WAIT_QUANTUM_S,
-                _ => waits.push(Wait { robot: k, at_s: out[k][i].t, wait_s: WAIT_QUANTUM_S }),
-            }
-            from = out[k][i].t;
+    let horizon = out.iter().filter_map(|s| s.last()).map(|s| s.t).fold(0.0, f64::max);
+    let pairs = all_pairs(out.len());
+    let mut from = 0.0;
+    for _ in 0..MAX_WAITS * out.len().max(1) {
+        let members = members_of(robots, &out);
+        let Some(c) = scan(&members, &pairs, params, (from, f64::INFINITY), true).conflict else {
+            return Ok((out, waits));
+        };
+        // The later robot waits; where no rest of it clears the conflict, the earlier one.
+        let total = |r: usize| waits.iter().filter(|w| w.robot == r).map(|w| w.wait_s).sum::<f64>();
+        let choice = [c.robots[1], c.robots[0]]
+            .into_iter()
+            .filter(|&r| total(r) <= horizon)
+            .find_map(|r| rest_that_clears(robots, &out, r, &c, params).map(|i| (r, i)));
+        let Some((r, i)) = choice else { return Err(unresolved(&c)) };
+        out[r] = with_wait(&out[r], i, WAIT_QUANTUM_S);
+        match waits.iter_mut().rev().find(|w| w.robot == r) {
+            // A wait that goes on where the last one ended is the same wait.
+            Some(w) if (w.at_s + w.wait_s - out[r][i].t).abs() < 1e-9 => w.wait_s += WAIT_QUANTUM_S,
+            _ => waits.push(Wait { robot: r, at_s: out[r][i].t, wait_s: WAIT_QUANTUM_S }),
         }
+        // Nothing changed before this rest; every pair was clear up to the conflict.
+        from = out[r][i].t;
     }
-    Ok((out, waits))
+    let members = members_of(robots, &out);
+    match scan(&members, &pairs, params, (from, f64::INFINITY), true).conflict {
+        Some(c) => Err(unresolved(&c)),
+        None => Ok((out, waits)),
+    }
+}
+
+fn members_of<'a>(robots: &[(&'a Robot, &'a CollisionModel)], out: &'a [Vec<Sample>]) -> Vec<Member<'a>> {
+    robots.iter().zip(out).map(|(&(robot, model), samples)| Member { robot, model, samples }).collect()
+}
+
+/// Robot `r`'s last rest before conflict `c`, if waiting there does not hold it in the conflict:
+/// frozen there, it is clear of every other robot at the conflict's time and over the grid step
+/// before it (the bound between grid times included).
+fn rest_that_clears(
+    robots: &[(&Robot, &CollisionModel)],
+    out: &[Vec<Sample>],
+    r: usize,
+    c: &Conflict,
+    params: &SeparationParams,
+) -> Option<usize> {
+    let samples = &out[r];
+    let before = samples.partition_point(|s| s.t < c.t).min(samples.len());
+    let pairs: Vec<(usize, usize)> =
+        (0..out.len()).filter(|&j| j != r).map(|j| (j.min(r), j.max(r))).collect();
+    let i = (0..before).rev().find(|&i| at_rest(samples, i))?;
+    let mut members = members_of(robots, out);
+    members[r].samples = &samples[i..=i];
+    let from = (c.t - params.step_s).max(samples[i].t);
+    scan(&members, &pairs, params, (from, c.t), true).conflict.is_none().then_some(i)
 }
 
 fn unresolved(c: &Conflict) -> Error {
@@ -396,7 +463,7 @@ fn unresolved(c: &Conflict) -> Error {
     Error::param(
         "robots",
         format!(
-            "robots {} and {} meet at t = {:.2} s ({what} {:.3} m apart; robot {} in its {}, robot {} in its {}) and no wait of robot {} at a rest before clears it",
+            "robots {} and {} meet at t = {:.2} s ({what} {:.3} m apart; robot {} in its {}, robot {} in its {}) and no wait of either at a rest before clears it",
             c.robots[0],
             c.robots[1],
             c.t,
@@ -405,7 +472,6 @@ fn unresolved(c: &Conflict) -> Error {
             doing(c.doing[0]),
             c.robots[1],
             doing(c.doing[1]),
-            c.robots[1]
         ),
     )
 }

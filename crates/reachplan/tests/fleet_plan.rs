@@ -1,0 +1,156 @@
+//! A fleet's plan (`reachplan::fleet::plan`) on the built-in panel with two robots: every target
+//! in one share and reached, each robot's plan passing the independent verifier, the robots kept
+//! apart on a fine grid by the tests' own rectangle geometry, waits that hold still, a makespan
+//! under the one-robot motion time and above its own bound, and the same plan twice.
+
+use std::io::Write as _;
+use std::sync::OnceLock;
+
+use reachplan::fleet::{self, FleetOutcome, FleetParams};
+use reachplan::motion::trajectory::{Sample, SamplePhase};
+use reachplan::plan::{CoverPlacement, PlanConfig};
+use reachplan::robot::Robot;
+use reachplan::task::Task;
+use reachplan::{presets, scenarios};
+
+use crate::verify::checks;
+
+fn robot_on(task: &Task) -> Robot {
+    let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+    reachplan::plan::config::resolve_home(robot, &task.scene, "panel", &Default::default()).unwrap()
+}
+
+fn panel() -> &'static (Task, Vec<Robot>, FleetOutcome) {
+    static PLAN: OnceLock<(Task, Vec<Robot>, FleetOutcome)> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let task = scenarios::panel(200).unwrap();
+        let robot = robot_on(&task);
+        let robots = fleet::spaced_homes(&robot, 2, fleet::default_spacing(&robot, 0.3));
+        let out = fleet::plan(&robots, &task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {})
+            .expect("two robots plan the 200-hole panel");
+        (task, robots, out)
+    })
+}
+
+#[test]
+fn every_target_is_in_one_share_and_each_robot_plan_passes_the_verifier() {
+    let (task, robots, out) = panel();
+    let p = &out.plan;
+    assert!(p.unreachable.is_empty());
+    let mut seen = vec![0usize; task.targets.len()];
+    for (k, e) in p.fleet.iter().enumerate() {
+        for (local, &t) in e.task_targets.iter().enumerate() {
+            seen[t] += 1;
+            assert_eq!(e.plan.targets[local].name, task.targets[t].name, "robot {k}'s target {local}");
+        }
+        let visited: Vec<usize> = e.plan.visits.as_ref().unwrap().iter().map(|v| v.target).collect();
+        assert_eq!(visited.len(), e.task_targets.len(), "robot {k} visits each of its targets once");
+        let json = serde_json::to_value(&e.plan).unwrap();
+        let urdf = reachplan::export::urdf::robot_urdf(&robots[k]);
+        let violations = checks::verify(&json, &urdf, None, 4).unwrap();
+        assert!(violations.is_empty(), "robot {k}: {:?}", &violations[..violations.len().min(5)]);
+        // The robot starts and ends at its own home.
+        let t = e.plan.trajectory.as_ref().unwrap();
+        let home = robots[k].home.base;
+        for s in [&t[0], t.last().unwrap()] {
+            assert!((s.base[0] - home.x).abs() < 1e-9 && (s.base[1] - home.y).abs() < 1e-9, "{:?}", s.base);
+        }
+    }
+    assert!(seen.iter().all(|&n| n == 1), "each target in exactly one share");
+}
+
+/// The tests' own footprint distance: the two rectangles' corners against each other's edges,
+/// zero where a corner of one lies inside the other.
+fn rectangle_distance(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> f64 {
+    let inside = |w: [f64; 2], q: &[[f64; 2]; 4]| {
+        (0..4).all(|i| {
+            let (u, v) = (q[i], q[(i + 1) % 4]);
+            (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0]) >= 0.0
+        })
+    };
+    let edge = |w: [f64; 2], u: [f64; 2], v: [f64; 2]| {
+        let d = [v[0] - u[0], v[1] - u[1]];
+        let s = (((w[0] - u[0]) * d[0] + (w[1] - u[1]) * d[1]) / (d[0] * d[0] + d[1] * d[1])).clamp(0.0, 1.0);
+        (w[0] - u[0] - s * d[0]).hypot(w[1] - u[1] - s * d[1])
+    };
+    let mut best = f64::INFINITY;
+    for (p, q) in [(a, b), (b, a)] {
+        for &w in p {
+            if inside(w, q) {
+                return 0.0;
+            }
+            best = (0..4).map(|i| edge(w, q[i], q[(i + 1) % 4])).fold(best, f64::min);
+        }
+    }
+    best
+}
+
+#[test]
+fn the_robots_keep_apart_on_a_fine_grid_and_their_waits_hold_still() {
+    let (_, robots, out) = panel();
+    let p = &out.plan;
+    let t: Vec<&[Sample]> = p.fleet.iter().map(|e| e.plan.trajectory.as_deref().unwrap()).collect();
+    let footprint = &robots[0].base.as_ref().unwrap().footprint;
+    let end = t.iter().map(|s| s.last().unwrap().t).fold(0.0, f64::max);
+    let mut nearest = f64::INFINITY;
+    for k in 0..=((end / 0.005) as usize) {
+        let at = |s: &[Sample]| footprint.corners(&fleet::state_at(s, k as f64 * 0.005).unwrap().0);
+        nearest = nearest.min(rectangle_distance(&at(t[0]), &at(t[1])));
+    }
+    let m = &p.metrics;
+    assert!(nearest >= 0.3 - 1e-3, "footprints {nearest} m apart");
+    assert!(m.footprint_separation_m.unwrap() <= nearest + 1e-9, "the bound held is below the distance met");
+    assert!(m.body_separation_m.unwrap() >= 0.01 - 1e-12);
+    // Each wait sample holds still with the sample after it (a wait before a move) or the one
+    // before it (a wait after a drilling cycle), and those still spans add up to the waits.
+    for (k, samples) in t.iter().enumerate() {
+        let same = |a: &Sample, b: &Sample| a.base == b.base && a.joints == b.joints;
+        let mut held = 0.0;
+        for j in (0..samples.len()).filter(|&j| samples[j].phase == SamplePhase::Wait) {
+            let s = &samples[j];
+            match (samples.get(j + 1), j.checked_sub(1).map(|i| &samples[i])) {
+                (Some(next), _) if same(s, next) => held += next.t - s.t,
+                (_, Some(prev)) if same(s, prev) => held += s.t - prev.t,
+                _ => panic!("robot {k}'s wait at {} holds neither neighbour", s.t),
+            }
+        }
+        let waited = p.fleet[k].waits.iter().map(|w| w.wait_s).fold(0.0, |a, b| a + b);
+        assert!((held - waited).abs() < 1e-9, "robot {k}: held {held} s, waits {waited} s");
+    }
+    assert_eq!(m.wait_s, p.fleet.iter().flat_map(|e| &e.waits).map(|w| w.wait_s).fold(0.0, |a, b| a + b));
+}
+
+#[test]
+fn the_makespan_lies_between_its_bound_and_the_one_robot_motion_and_the_plan_is_deterministic() {
+    let (task, robots, out) = panel();
+    let m = &out.plan.metrics;
+    let makespan = m.makespan_s.unwrap();
+    let finish = out.plan.fleet.iter().map(|e| e.plan.trajectory.as_ref().unwrap().last().unwrap().t);
+    assert_eq!(makespan, finish.fold(0.0, f64::max));
+    assert!(m.makespan_lower_bound_s.unwrap() <= makespan && m.balanced_lower_bound_s.unwrap() <= makespan);
+    let one =
+        reachplan::plan::run(&robot_on(task), task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})
+            .unwrap();
+    let alone = one.plan.metrics.motion.unwrap().motion_time_s;
+    let _ = writeln!(
+        std::io::stderr().lock(),
+        "panel 200, two robots: makespan {makespan:.1} s, one robot {alone:.1} s"
+    );
+    assert!(makespan <= 0.6 * alone, "makespan {makespan} against {alone} for one robot");
+    let again =
+        fleet::plan(robots, task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {}).unwrap();
+    assert_eq!(again.plan.to_json(), out.plan.to_json());
+}
+
+#[test]
+fn a_fleet_without_robots_or_bases_is_refused() {
+    let (task, robots, _) = panel();
+    let config = PlanConfig::default();
+    let e = fleet::plan(&[], task, &config, &FleetParams::default(), &|_, _, _| {}).unwrap_err().to_string();
+    assert!(e.contains("a fleet needs 1 to 64 robots (at most 64, one target each at least), got 0"), "{e}");
+    let mut fixed = robots[0].clone();
+    fixed.base = None;
+    let e =
+        fleet::plan(&[fixed], task, &config, &FleetParams::default(), &|_, _, _| {}).unwrap_err().to_string();
+    assert!(e.contains("has no mobile base"), "{e}");
+}
