@@ -217,10 +217,11 @@ pub fn plan(
             outcomes.push(planned.map_err(|e| Error::param("robots", format!("robot {k} of {n}: {e}")))?);
             tasks.push(sub);
         }
-        match hand_over(&mut share, &outcomes, &mut refused) {
-            Some(first) => from = first,
-            None => break,
+        let moves = hand_overs(&share, &outcomes, &mut refused);
+        if moves.is_empty() || passes == MAX_PASSES {
+            break;
         }
+        from = apply(&mut share, moves);
     }
     let unreachable = unreachable_of(task, &share, &outcomes);
     if !config.allow_unreachable && !unreachable.is_empty() {
@@ -241,9 +242,9 @@ pub fn plan(
     Ok(assemble(task, (share, outcomes, tasks), unreachable, clocked, (passes, planning_s)))
 }
 
-/// Moves each robot's unreachable targets to the nearest robot that has not refused them yet
-/// (`refused`: a bit per robot); the first robot whose share changed, or `None`.
-fn hand_over(share: &mut [Vec<usize>], outcomes: &[Outcome], refused: &mut [u64]) -> Option<usize> {
+/// Where each robot's unreachable targets go: `(target, from, to)`, to the nearest robot that
+/// has not refused it yet (`refused`: a bit per robot, updated here).
+fn hand_overs(share: &[Vec<usize>], outcomes: &[Outcome], refused: &mut [u64]) -> Vec<(usize, usize, usize)> {
     let n = share.len();
     let mut moves = Vec::new();
     for (k, o) in outcomes.iter().enumerate() {
@@ -256,13 +257,18 @@ fn hand_over(share: &mut [Vec<usize>], outcomes: &[Outcome], refused: &mut [u64]
             }
         }
     }
-    let first = moves.iter().map(|&(_, k, to)| k.min(to)).min()?;
+    moves
+}
+
+/// `moves` (not empty) applied to the shares; the first robot whose share changed.
+fn apply(share: &mut [Vec<usize>], moves: Vec<(usize, usize, usize)>) -> usize {
+    let first = moves.iter().map(|&(_, k, to)| k.min(to)).min().unwrap_or(0);
     for (t, k, to) in moves {
         share[k].retain(|&x| x != t);
         share[to].push(t);
         share[to].sort_unstable();
     }
-    Some(first)
+    first
 }
 
 /// The targets left unreachable, by task index, with the reason their last robot gave.
@@ -332,6 +338,10 @@ fn assemble(
     (passes, planning_s): (usize, f64),
 ) -> FleetOutcome {
     let n = outcomes.len();
+    debug_assert!(
+        (0..n).all(|k| outcomes[k].plan.targets.len() == share[k].len()),
+        "shares planned as they are"
+    );
     let mut entries = Vec::with_capacity(n);
     for (k, o) in outcomes.iter_mut().enumerate() {
         let waits: Vec<Wait> = clocked
