@@ -63,11 +63,12 @@ pub struct FleetMetrics {
     pub balanced_lower_bound_s: Option<f64>,
     /// All waits, s.
     pub wait_s: f64,
-    /// The smallest distance met between two footprints on the shared clock, m (a value below
-    /// the separation's grid bound cannot occur: the check refuses it).
+    /// The smallest distance held between two footprints on the shared clock, m (at least the
+    /// separation: the check refuses a plan whose robots come nearer).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub footprint_separation_m: Option<f64>,
-    /// The smallest distance met between two robots' bodies (arm, tool and base), m.
+    /// The smallest distance held between two robots' bodies (arm, tool and base), m: exact
+    /// below [`BODY_EXACT_WITHIN_M`](super::clock::BODY_EXACT_WITHIN_M), a lower bound above.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub body_separation_m: Option<f64>,
     /// Planning passes (targets handed to a neighbour start another).
