@@ -247,8 +247,8 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker)
     for (k, b) in task.scene.obstacles.iter().enumerate() {
         let size = (2.0 * b.half_extents()).to_array();
         let mut m = marker("obstacles", k, 1, Vec::new(), size, [0.6, 0.6, 0.6, 0.5]);
-        m["pose"]["position"] = point(b.centre());
-        let q = DQuat::from_rotation_z(b.yaw);
+        let (at, q) = (b.pose().translation, b.pose().rotation);
+        m["pose"]["position"] = point(at);
         m["pose"]["orientation"] = json!({ "x": q.x, "y": q.y, "z": q.z, "w": q.w });
         out.push(m);
     }

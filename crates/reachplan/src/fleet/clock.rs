@@ -111,11 +111,13 @@ pub struct Separation {
     pub conflict: Option<Conflict>,
 }
 
-/// A robot's state at one time: base pose, capsules, footprint corners, the sample it is in.
+/// A robot's state at one time: capsules, base box, footprint corners, the box around its
+/// body, the sample it is in.
 struct State {
     capsules: Vec<(DVec3, DVec3, f64)>,
     base_box: Option<(crate::robot::Iso3, DVec3)>,
     corners: Option<[[f64; 2]; 4]>,
+    bounds: (DVec3, DVec3),
     doing: (SamplePhase, Option<usize>),
 }
 
@@ -145,7 +147,8 @@ fn state(m: &Member, t: f64) -> Option<State> {
     let base_box = m.model.base_box_at(&base);
     let corners = m.robot.base.as_ref().map(|b| b.footprint.corners(&base));
     let s = &m.samples[i];
-    Some(State { capsules, base_box, corners, doing: (s.phase, s.visit) })
+    let bounds = bounds(&capsules, base_box.as_ref());
+    Some(State { capsules, base_box, corners, bounds, doing: (s.phase, s.visit) })
 }
 
 /// The largest displacement of a capsule end or footprint corner between two states.
@@ -231,15 +234,18 @@ const FAR_M: f64 = 1e3;
 /// the boxes' gap stands for their distance (never more than it), m.
 pub const BODY_EXACT_WITHIN_M: f64 = 0.5;
 
-/// The box around a state's capsules and base box.
-fn bounds(s: &State) -> (DVec3, DVec3) {
+/// The box around capsules and a base box.
+fn bounds(
+    capsules: &[(DVec3, DVec3, f64)],
+    base_box: Option<&(crate::robot::Iso3, DVec3)>,
+) -> (DVec3, DVec3) {
     let mut lo = DVec3::splat(f64::INFINITY);
     let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for c in &s.capsules {
+    for c in capsules {
         lo = lo.min(c.0.min(c.1) - DVec3::splat(c.2));
         hi = hi.max(c.0.max(c.1) + DVec3::splat(c.2));
     }
-    if let Some((iso, h)) = &s.base_box {
+    if let Some((iso, h)) = base_box {
         let r = DVec3::splat(h.length());
         lo = lo.min(iso.translation - r);
         hi = hi.max(iso.translation + r);
@@ -259,7 +265,7 @@ fn distances(a: &State, b: &State) -> (f64, f64) {
         (Some(p), Some(q)) => footprint_distance(p, q),
         _ => FAR_M,
     };
-    let gap = box_gap(bounds(a), bounds(b));
+    let gap = box_gap(a.bounds, b.bounds);
     let bd = if gap > BODY_EXACT_WITHIN_M { gap } else { body_distance(a, b, FAR_M) };
     (fd, bd)
 }
@@ -284,6 +290,13 @@ fn scan(
         let t = (from + s as f64 * params.step_s).min(end);
         let now: Vec<Option<State>> =
             members.iter().zip(&used).map(|(m, &u)| if u { state(m, t) } else { None }).collect();
+        // Each robot's largest move since the grid time before, once per robot.
+        let moved: Vec<Option<f64>> = match &prev {
+            Some((states, _)) => {
+                states.iter().zip(&now).map(|(p, n)| Some(displacement(p.as_ref()?, n.as_ref()?))).collect()
+            }
+            None => vec![None; now.len()],
+        };
         let mut dist = Vec::with_capacity(pairs.len());
         for (slot, &(j, k)) in pairs.iter().enumerate() {
             let (Some(a), Some(b)) = (&now[j], &now[k]) else {
@@ -293,16 +306,12 @@ fn scan(
             let (fd, bd) = distances(a, b);
             dist.push((fd, bd));
             // Between this grid time and the one before.
-            let (fh, bh) = match &prev {
-                Some((states, d)) => match (&states[j], &states[k]) {
-                    (Some(pa), Some(pb)) => {
-                        let delta = displacement(pa, a) + displacement(pb, b);
-                        let (pf, pbd) = d[slot];
-                        (((pf + fd - delta) / 2.0).min(fd), ((pbd + bd - delta) / 2.0).min(bd))
-                    }
-                    _ => (fd, bd),
-                },
-                None => (fd, bd),
+            let (fh, bh) = match (&prev, moved[j], moved[k]) {
+                (Some((_, d)), Some(mj), Some(mk)) => {
+                    let (delta, (pf, pbd)) = (mj + mk, d[slot]);
+                    (((pf + fd - delta) / 2.0).min(fd), ((pbd + bd - delta) / 2.0).min(bd))
+                }
+                _ => (fd, bd),
             };
             out.footprint_m = out.footprint_m.min(fh);
             out.body_m = out.body_m.min(bh);

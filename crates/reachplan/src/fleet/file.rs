@@ -6,7 +6,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::clock::Wait;
-use crate::motion::trajectory::Phase;
 use crate::plan::{Plan, PlanTarget};
 use crate::task::Task;
 
@@ -115,20 +114,5 @@ impl FleetPlan {
     /// The plan as JSON, one line (deterministic).
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
-    }
-}
-
-/// `timeline` with `waits` (of one robot, in the order they were made) put in: what starts at or
-/// after a wait starts that much later, and what spans it lasts that much longer.
-pub fn shift_timeline(timeline: &mut [Phase], waits: &[Wait]) {
-    for w in waits {
-        for p in timeline.iter_mut() {
-            if p.start_s >= w.at_s - 1e-12 {
-                p.start_s += w.wait_s;
-            }
-            if p.end_s > w.at_s + 1e-12 {
-                p.end_s += w.wait_s;
-            }
-        }
     }
 }

@@ -7,7 +7,8 @@
 //!   equal count; robot 0 takes the far end of the axis.
 //! - **Where each robot may stand** (keep-out areas, [`Scene::keep_out`](crate::task::Scene::keep_out): a base may drive
 //!   through them, not stand in them to work): robot `k` keeps the separation (its footprint
-//!   grown by it) from every other robot's home and from every base pose of robots `0..k`; and,
+//!   grown by it) from every base pose of robots `0..k` (not from their homes: a robot parked
+//!   by another's home makes one of them wait at the start or the end); and,
 //!   but for the last robot, its footprint stays beyond the line `separation − w/2` past its
 //!   share's cut (`w` the footprint's narrower side: a base turned along the cut stands the
 //!   separation beyond it), which leaves room for the robots after it.
@@ -32,7 +33,7 @@ use super::clock::{Member, SeparationParams, Wait, resolve_waits, separation};
 use super::file::{FleetEntry, FleetMetrics, FleetPlan};
 use crate::error::{Error, Result, Unreachable, UnreachableTarget};
 use crate::motion::collision::CollisionModel;
-use crate::motion::trajectory::Sample;
+use crate::motion::trajectory::{Phase, Sample};
 use crate::plan::{self, CoverPlacement, Outcome, PlanConfig, Progress, Stage};
 use crate::robot::{BasePose, Robot};
 use crate::task::{BoxObstacle, Task};
@@ -131,9 +132,8 @@ fn sorted(mut v: Vec<usize>) -> Vec<usize> {
 fn footprint_area(name: String, robot: &Robot, pose: &BasePose, m: f64) -> Option<BoxObstacle> {
     let b = robot.base.as_ref()?;
     let f = b.footprint.grown(m);
-    let (cx, cy) = (0.5 * (f.x_m[0] + f.x_m[1]), 0.5 * (f.y_m[0] + f.y_m[1]));
-    let (s, c) = pose.yaw.sin_cos();
-    let centre = DVec3::new(pose.x + c * cx - s * cy, pose.y + s * cx + c * cy, 0.5 * b.height_m);
+    let mid = DVec3::new(0.5 * (f.x_m[0] + f.x_m[1]), 0.5 * (f.y_m[0] + f.y_m[1]), 0.5 * b.height_m);
+    let centre = pose.iso().transform_point(mid);
     let half = DVec3::new(0.5 * (f.x_m[1] - f.x_m[0]), 0.5 * (f.y_m[1] - f.y_m[0]), 0.5 * b.height_m);
     Some(BoxObstacle { yaw: pose.yaw, ..BoxObstacle::new(name, centre - half, centre + half) })
 }
@@ -334,7 +334,7 @@ fn assemble(
     task: &Task,
     (share, mut outcomes, tasks): (Vec<Vec<usize>>, Vec<Outcome>, Vec<Task>),
     unreachable: Vec<UnreachableTarget>,
-    clocked: Option<Clocked>,
+    mut clocked: Option<Clocked>,
     (passes, planning_s): (usize, f64),
 ) -> FleetOutcome {
     let n = outcomes.len();
@@ -348,12 +348,13 @@ fn assemble(
             .as_ref()
             .map(|c| c.waits.iter().filter(|w| w.robot == k).cloned().collect())
             .unwrap_or_default();
-        if let Some(c) = &clocked {
-            o.plan.trajectory = Some(c.trajectories[k].clone());
-            super::file::shift_timeline(&mut o.timeline, &waits);
+        if let Some(c) = clocked.as_mut() {
+            let samples = std::mem::take(&mut c.trajectories[k]);
+            shift_timeline(&mut o.timeline, &waits);
             if let Some(m) = o.plan.metrics.motion.as_mut() {
-                m.motion_time_s = c.trajectories[k].last().map_or(0.0, |s| s.t);
+                m.motion_time_s = samples.last().map_or(0.0, |s| s.t);
             }
+            o.plan.trajectory = Some(samples);
         }
         entries.push(FleetEntry { task_targets: share[k].clone(), waits, plan: o.plan.clone() });
     }
@@ -361,4 +362,19 @@ fn assemble(
     let metrics = FleetMetrics::of(&entries, clock, passes);
     let plan = FleetPlan::new(task, unreachable.iter().map(|u| u.target).collect(), entries, metrics);
     FleetOutcome { plan, outcomes, tasks, planning_s }
+}
+
+/// `timeline` with `waits` (of one robot, in the order they were made) put in: what starts at or
+/// after a wait starts that much later, and what spans it lasts that much longer.
+fn shift_timeline(timeline: &mut [Phase], waits: &[Wait]) {
+    for w in waits {
+        for p in timeline.iter_mut() {
+            if p.start_s >= w.at_s - 1e-12 {
+                p.start_s += w.wait_s;
+            }
+            if p.end_s > w.at_s + 1e-12 {
+                p.end_s += w.wait_s;
+            }
+        }
+    }
 }

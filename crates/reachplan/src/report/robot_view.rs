@@ -237,9 +237,10 @@ pub fn scene_outlines(scene: &Scene, view: View) -> Vec<(&'static str, Outline)>
     const MAX_TRIANGLES: usize = 6000;
     let mut out = Vec::new();
     for b in &scene.obstacles {
-        let pose = Iso3::new(glam::DQuat::from_rotation_z(b.yaw), b.centre());
-        let pts =
-            box_corners(&pose, DVec3::ZERO, b.half_extents()).into_iter().map(|p| view.project(p)).collect();
+        let pts = box_corners(&b.pose(), DVec3::ZERO, b.half_extents())
+            .into_iter()
+            .map(|p| view.project(p))
+            .collect();
         out.push(("so", Outline::Polygon(hull(pts))));
     }
     if let Some(w) = &scene.workpiece {

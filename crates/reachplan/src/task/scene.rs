@@ -146,12 +146,16 @@ impl BoxObstacle {
         0.5 * (self.max - self.min).abs()
     }
 
-    /// Its corners on the floor, counter-clockwise.
+    /// Its centre's pose in the world: at the centre, turned by `yaw`.
+    pub fn pose(&self) -> Iso3 {
+        Iso3::new(DQuat::from_rotation_z(self.yaw), self.centre())
+    }
+
+    /// Its corners on the floor, counter-clockwise (as a footprint of its size centred there).
     pub fn floor_corners(&self) -> [[f64; 2]; 4] {
         let (c, h) = (self.centre(), self.half_extents());
-        let (s, k) = self.yaw.sin_cos();
-        let at = |x: f64, y: f64| [c.x + k * x - s * y, c.y + s * x + k * y];
-        [at(-h.x, -h.y), at(h.x, -h.y), at(h.x, h.y), at(-h.x, h.y)]
+        let footprint = crate::robot::Footprint { x_m: [-h.x, h.x], y_m: [-h.y, h.y] };
+        footprint.corners(&BasePose::new(c.x, c.y, self.yaw))
     }
 
     /// The world axis-aligned box around it: lowest and highest corners.

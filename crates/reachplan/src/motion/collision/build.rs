@@ -398,7 +398,10 @@ fn obstacle_boxes(scene: &Scene) -> Result<(Vec<SceneBox>, Aabb)> {
         scene_aabb = scene_aabb.union(&aabb);
         boxes.push(SceneBox {
             aabb,
-            pose: Pose::from_parts(b.centre(), DQuat::from_rotation_z(b.yaw)),
+            pose: {
+                let p = b.pose();
+                Pose::from_parts(p.translation, p.rotation)
+            },
             shape: Cuboid::new(b.half_extents()),
         });
     }
