@@ -252,13 +252,12 @@ fn plan_with_two_robots_writes_the_fleet_and_each_robot_s_files() {
                 .unwrap();
         assert_eq!(own["trajectory"], entry["trajectory"], "robot {k}");
     }
-    // The same run again writes the same fleet plan.
+    // The same run again (on one thread) writes the same fleet plan and recording.
     let again = temp_dir("plan-fleet-again");
     assert!(plan_in(&again, "1", &panel).status.success());
-    assert_eq!(
-        std::fs::read(dir.join("plan.json")).unwrap(),
-        std::fs::read(again.join("plan.json")).unwrap()
-    );
+    for f in ["plan.json", "plan.mcap"] {
+        assert_eq!(std::fs::read(dir.join(f)).unwrap(), std::fs::read(again.join(f)).unwrap(), "{f}");
+    }
     // The fleet plans with reachplan's own method only.
     let e = plan_in(&temp_dir("plan-fleet-method"), "2", &[&panel[..], &["--method", "baseline1"]].concat());
     assert_user_error(&e, "--robots plans with reachplan's own method");

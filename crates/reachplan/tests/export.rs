@@ -173,6 +173,56 @@ fn bytes_count(bytes: &[u8]) -> u64 {
     mcap::MessageStream::new(bytes).unwrap().count() as u64
 }
 
+/// A transform message's pose.
+fn tf_iso(tf: &serde_json::Value) -> Iso3 {
+    let (t, r) = (&tf["transform"]["translation"], &tf["transform"]["rotation"]);
+    let g = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    Iso3::new(
+        DQuat::from_xyzw(g(r, "x"), g(r, "y"), g(r, "z"), g(r, "w")),
+        DVec3::new(g(t, "x"), g(t, "y"), g(t, "z")),
+    )
+}
+
+/// The transforms of `messages` (`tf2_msgs/TFMessage`s) as child → (parent, pose).
+pub fn tf_edges(messages: &[(u64, serde_json::Value)]) -> BTreeMap<String, (String, Iso3)> {
+    let mut edges = BTreeMap::new();
+    for (_, m) in messages {
+        for tf in m["transforms"].as_array().unwrap() {
+            edges.insert(
+                tf["child_frame_id"].as_str().unwrap().into(),
+                (tf["header"]["frame_id"].as_str().unwrap().into(), tf_iso(tf)),
+            );
+        }
+    }
+    edges
+}
+
+/// `frame`'s pose in `map`: `msg`'s transforms over `edges`.
+pub fn in_map(edges: &BTreeMap<String, (String, Iso3)>, msg: &serde_json::Value, frame: &str) -> Iso3 {
+    let mut e = edges.clone();
+    e.extend(tf_edges(&[(0, msg.clone())]));
+    let mut frame = frame.to_string();
+    let mut pose = Iso3::IDENTITY;
+    while frame != "map" {
+        let (parent, step) = e.get(&frame).unwrap_or_else(|| panic!("no transform to {frame}"));
+        pose = *step * pose;
+        frame = parent.clone();
+    }
+    pose
+}
+
+/// An MCAP file's messages decoded, by topic: (log time, message), in the file's order.
+pub fn decoded(bytes: &[u8]) -> BTreeMap<String, Vec<(u64, serde_json::Value)>> {
+    let mut by_topic: BTreeMap<String, Vec<(u64, serde_json::Value)>> = BTreeMap::new();
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+        let v = export::cdr::decode(&schema.name, &m.data).unwrap();
+        by_topic.entry(m.channel.topic.clone()).or_default().push((m.log_time, v));
+    }
+    by_topic
+}
+
 #[test]
 fn plan_mcap_replays_every_sample_and_its_transforms_put_the_tool_where_fk_does() {
     let (outcome, task, files) = planned();
@@ -231,21 +281,7 @@ fn plan_mcap_replays_every_sample_and_its_transforms_put_the_tool_where_fk_does(
     assert_eq!(count("workpiece"), usize::from(task.scene.workpiece.is_some()));
     assert!(by_topic["/robot_description"][0].1["data"].as_str().unwrap().contains("<robot"));
     // The transforms: every /tf, composed with /tf_static, gives the tool pose of FK.
-    let iso = |tf: &serde_json::Value| {
-        let (t, r) = (&tf["transform"]["translation"], &tf["transform"]["rotation"]);
-        let g = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
-        Iso3::new(
-            DQuat::from_xyzw(g(r, "x"), g(r, "y"), g(r, "z"), g(r, "w")),
-            DVec3::new(g(t, "x"), g(t, "y"), g(t, "z")),
-        )
-    };
-    let mut edges: BTreeMap<String, (String, Iso3)> = BTreeMap::new();
-    for tf in by_topic["/tf_static"][0].1["transforms"].as_array().unwrap() {
-        edges.insert(
-            tf["child_frame_id"].as_str().unwrap().into(),
-            (tf["header"]["frame_id"].as_str().unwrap().into(), iso(tf)),
-        );
-    }
+    let edges = tf_edges(&by_topic["/tf_static"]);
     let tfs = &by_topic["/tf"];
     // At most a period and a sample step apart, and at the first and last sample.
     assert_eq!(tfs[0].0, 0);
@@ -257,20 +293,7 @@ fn plan_mcap_replays_every_sample_and_its_transforms_put_the_tool_where_fk_does(
     let by_time: BTreeMap<u64, usize> =
         samples.iter().enumerate().map(|(i, s)| (export::nanoseconds(s.t), i)).collect();
     for (t, msg) in tfs {
-        let mut e = edges.clone();
-        for tf in msg["transforms"].as_array().unwrap() {
-            e.insert(
-                tf["child_frame_id"].as_str().unwrap().into(),
-                (tf["header"]["frame_id"].as_str().unwrap().into(), iso(tf)),
-            );
-        }
-        let mut frame = "tool_tip".to_string();
-        let mut pose = Iso3::IDENTITY;
-        while frame != "map" {
-            let (parent, step) = e.get(&frame).unwrap_or_else(|| panic!("no transform to {frame}"));
-            pose = *step * pose;
-            frame = parent.clone();
-        }
+        let pose = in_map(&edges, msg, "tool_tip");
         let s = &samples[by_time[t]];
         let base = reachplan::robot::BasePose::new(s.base[0], s.base[1], s.base[2]);
         let fk = robot.tool_pose(&base, &s.joints);

@@ -154,3 +154,56 @@ fn a_fleet_without_robots_or_bases_is_refused() {
         fleet::plan(&[fixed], task, &config, &FleetParams::default(), &|_, _, _| {}).unwrap_err().to_string();
     assert!(e.contains("has no mobile base"), "{e}");
 }
+
+#[test]
+fn the_fleet_recording_holds_each_robot_under_its_name_in_time_order_its_tool_where_fk_puts_it() {
+    use crate::export::{decoded, in_map, tf_edges};
+    let (task, robots, out) = panel();
+    let files =
+        reachplan::export::fleet_files(&out.plan, &task.scene, robots, std::path::Path::new("out")).unwrap();
+    let names: Vec<&str> = files.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["plan.json", "plan.mcap"]);
+    let bytes = &files[1].bytes;
+    // In time order across robots.
+    let times: Vec<u64> = mcap::MessageStream::new(bytes).unwrap().map(|m| m.unwrap().log_time).collect();
+    assert!(times.windows(2).all(|w| w[0] <= w[1]), "messages out of time order");
+    let by_topic = decoded(bytes);
+    let own = ["robot_description", "markers", "joint_states", "joint_trajectory", "base_path"];
+    let mut expected: Vec<String> = ["/markers", "/tf", "/tf_static"].map(String::from).to_vec();
+    expected.extend((0..2).flat_map(|k| own.map(|t| format!("/robot_{k}/{t}"))));
+    expected.sort();
+    assert_eq!(by_topic.keys().cloned().collect::<Vec<_>>(), expected);
+    // The scene once, each robot's targets and base poses under its own topic.
+    let count = |topic: &str, ns: &str| {
+        by_topic[topic][0].1["markers"].as_array().unwrap().iter().filter(|m| m["ns"] == ns).count()
+    };
+    assert_eq!(count("/markers", "obstacles"), task.scene.obstacles.len());
+    assert_eq!(count("/markers", "targets"), 0);
+    let edges = tf_edges(&by_topic["/tf_static"]);
+    for (k, e) in out.plan.fleet.iter().enumerate() {
+        let samples = e.plan.trajectory.as_ref().unwrap();
+        assert_eq!(count(&format!("/robot_{k}/markers"), "targets"), e.plan.targets.len());
+        assert_eq!(count(&format!("/robot_{k}/markers"), "base_poses"), e.plan.clusters.len());
+        let states = &by_topic[&format!("/robot_{k}/joint_states")];
+        assert_eq!(states.len(), samples.len(), "robot {k}: a joint state per sample");
+        for ((t, _), s) in states.iter().zip(samples) {
+            assert_eq!(*t, reachplan::export::nanoseconds(s.t));
+        }
+        // Robot k's transforms, its frames prefixed, put its tool where FK does.
+        let prefix = format!("robot_{k}/");
+        let by_time: std::collections::BTreeMap<u64, &Sample> =
+            samples.iter().map(|s| (reachplan::export::nanoseconds(s.t), s)).collect();
+        let mine: Vec<&(u64, serde_json::Value)> = by_topic["/tf"]
+            .iter()
+            .filter(|(_, m)| m["transforms"][0]["child_frame_id"].as_str().unwrap().starts_with(&prefix))
+            .collect();
+        assert!(mine.len() > samples.len() / 10, "robot {k}: {} transforms", mine.len());
+        for (t, msg) in mine {
+            let s = by_time[t];
+            let pose = in_map(&edges, msg, &format!("{prefix}tool_tip"));
+            let base = reachplan::robot::BasePose::new(s.base[0], s.base[1], s.base[2]);
+            let (dp, da) = pose.distance(&robots[k].tool_pose(&base, &s.joints));
+            assert!(dp < 1e-9 && da < 1e-9, "robot {k}'s recorded tool {dp} m, {da} rad from FK at {}", s.t);
+        }
+    }
+}

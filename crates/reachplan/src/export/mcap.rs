@@ -12,6 +12,11 @@
 //! | `/joint_trajectory` | `trajectory_msgs/msg/JointTrajectory` | at each segment's start: the segment of [`ros::segments`](super::ros::segments) as `trajectory.yaml` gives it |
 //! | `/base_path` | `nav_msgs/msg/Path` | at each segment's start: the base's poses over the segment |
 //!
+//! A fleet's recording ([`fleet_mcap`]) holds every robot: robot `k`'s own topics under
+//! `/robot_k` (`/robot_k/joint_states`, …, its targets and base poses in `/robot_k/markers`), its
+//! frames prefixed `robot_k/` in the shared `/tf` and `/tf_static`, the scene's obstacles and
+//! workpiece in `/markers`; the messages in time order.
+//!
 //! Log and publish times are the samples' times since the plan's start in nanoseconds (rounded
 //! once); a message's `header.stamp` is the same time. Chunks are not compressed (the `mcap`
 //! crate's LZ4 and Zstd codecs are C libraries, which the default build does not link).
@@ -133,7 +138,7 @@ fn cluster_rgb(c: usize) -> [f64; 3] {
 
 struct Recorder {
     writer: ::mcap::Writer<Cursor<Vec<u8>>>,
-    channels: BTreeMap<&'static str, (u16, u32, &'static str)>,
+    channels: BTreeMap<String, (u16, u32, &'static str)>,
 }
 
 /// The topics and their message types.
@@ -147,6 +152,13 @@ pub const TOPICS: [(&str, &str); 7] = [
     ("/base_path", "nav_msgs/msg/Path"),
 ];
 
+/// The topics shared by every robot of a fleet's recording: the transforms (each robot's frames
+/// prefixed) and the scene's markers.
+const SHARED: [&str; 3] = ["/tf_static", "/markers", "/tf"];
+
+/// The transforms' topics: shared in a fleet's recording, no robot's own.
+const TF: [&str; 2] = ["/tf_static", "/tf"];
+
 fn cdr_error(message: String) -> Error {
     Error::Export { file: FILE.into(), message }
 }
@@ -156,12 +168,13 @@ fn mcap_error(e: ::mcap::McapError) -> Error {
 }
 
 impl Recorder {
-    fn new(plan: &Plan) -> Result<Self> {
+    /// A recording of `topics` (name, message type, in channel order) with `metadata`.
+    fn new(topics: &[(String, &'static str)], metadata: BTreeMap<String, String>) -> Result<Self> {
         let options = ::mcap::WriteOptions::new().compression(None).profile("ros2");
         let mut writer = options.create(Cursor::new(Vec::new())).map_err(mcap_error)?;
         let mut ids: BTreeMap<&str, u16> = BTreeMap::new();
         let mut channels = BTreeMap::new();
-        for (topic, schema) in TOPICS {
+        for (topic, schema) in topics {
             let id = match ids.get(schema) {
                 Some(id) => *id,
                 None => {
@@ -172,21 +185,14 @@ impl Recorder {
                 }
             };
             let id = writer.add_channel(id, topic, "cdr", &BTreeMap::new()).map_err(mcap_error)?;
-            channels.insert(topic, (id, 0, schema));
+            channels.insert(topic.clone(), (id, 0, *schema));
         }
-        let metadata = ::mcap::records::Metadata {
-            name: "reachplan".into(),
-            metadata: BTreeMap::from([
-                ("format".to_string(), crate::plan::file::PLAN_FORMAT.to_string()),
-                ("task".to_string(), plan.task.clone()),
-                ("robot".to_string(), plan.robot.name.clone()),
-            ]),
-        };
+        let metadata = ::mcap::records::Metadata { name: "reachplan".into(), metadata };
         writer.write_metadata(&metadata).map_err(mcap_error)?;
         Ok(Self { writer, channels })
     }
 
-    fn write(&mut self, topic: &'static str, ns: u64, message: &Value) -> Result<()> {
+    fn write(&mut self, topic: &str, ns: u64, message: &Value) -> Result<()> {
         let (channel_id, sequence, schema) = self.channels.get_mut(topic).expect("every topic has a channel");
         let header = ::mcap::records::MessageHeader {
             channel_id: *channel_id,
@@ -205,8 +211,8 @@ impl Recorder {
     }
 }
 
-/// The markers: targets, base poses' footprints, obstacles, workpiece.
-fn markers(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker) -> Value {
+/// A robot's markers: its targets, its base poses' footprints.
+fn robot_markers(plan: &Plan, robot: &Robot) -> Vec<Value> {
     let mut out = Vec::new();
     let cluster_of: BTreeMap<usize, usize> = plan
         .clusters
@@ -244,7 +250,13 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker)
             out.push(marker("base_poses", c, 4, points, [0.01, 0.0, 0.0], [rgb[0], rgb[1], rgb[2], 1.0]));
         }
     }
-    for (k, b) in task.scene.obstacles.iter().enumerate() {
+    out
+}
+
+/// The scene's markers: the obstacles, the workpiece.
+fn scene_markers(scene: &Scene, workpiece: &WorkpieceMarker) -> Vec<Value> {
+    let mut out = Vec::new();
+    for (k, b) in scene.obstacles.iter().enumerate() {
         let size = (2.0 * b.half_extents()).to_array();
         let mut m = marker("obstacles", k, 1, Vec::new(), size, [0.6, 0.6, 0.6, 0.5]);
         let (at, q) = (b.pose().translation, b.pose().rotation);
@@ -269,7 +281,7 @@ fn markers(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker)
             out.push(m);
         }
     }
-    json!({ "markers": out })
+    out
 }
 
 /// A segment's `JointTrajectory` (times from its start) and the base's `Path` over it (one pose
@@ -306,38 +318,83 @@ fn segment_messages(part: &[Sample], seg: &super::ros::Segment, frames: &Frames)
     (trajectory, json!({ "header": header(t0, &frames.world), "poses": poses }))
 }
 
-/// `plan.mcap` for a plan with a trajectory (see the module's documentation), the workpiece shown
-/// as `workpiece` says.
-pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker) -> Result<Vec<u8>> {
-    let frames = Frames::of(robot);
-    let samples = plan.trajectory.as_deref().unwrap_or(&[]);
-    let mut rec = Recorder::new(plan)?;
-    let urdf = super::urdf::robot_urdf(robot);
-    rec.write("/robot_description", 0, &json!({ "data": urdf }))?;
-    let links = &frames.links;
-    let chain = &robot.arm.chain;
-    let statics = vec![
-        transform(0, &frames.base, &links[0], &robot.mount),
-        transform(0, &links[chain.dof()], &links[chain.dof() + 1], &chain.tip),
-        transform(0, &links[chain.dof() + 1], &frames.tool, &robot.tool),
-    ];
-    rec.write("/tf_static", 0, &json!({ "transforms": statics }))?;
-    rec.write("/markers", 0, &markers(plan, task, robot, workpiece))?;
-    let jumps: Vec<usize> = plan
-        .metrics
-        .motion
-        .as_ref()
-        .map_or_else(Vec::new, |m| m.unplanned_moves.iter().map(|u| u.sample).collect());
-    let mut last_tf: Option<f64> = None;
-    let segments = super::ros::segments(plan);
-    // The segments in the order they start (ros::segments gives them so).
-    let mut starting = segments.iter().peekable();
-    for (i, s) in samples.iter().enumerate() {
+/// One robot's part of a recording: its topics (`{topics}/joint_states`, …), its frames, and
+/// where its trajectory has got to.
+struct Stream<'a> {
+    topics: String,
+    robot: &'a Robot,
+    frames: Frames,
+    samples: &'a [Sample],
+    segments: Vec<super::ros::Segment>,
+    next_segment: usize,
+    jumps: Vec<usize>,
+    last_tf: Option<f64>,
+    next: usize,
+}
+
+impl<'a> Stream<'a> {
+    /// `plan`'s stream, its topics under `topics` (`""` for a plan's own), its frames prefixed by
+    /// `frame_prefix`.
+    fn new(plan: &'a Plan, robot: &'a Robot, topics: &str, frame_prefix: &str) -> Self {
+        Stream {
+            topics: topics.to_string(),
+            robot,
+            frames: Frames::of(robot).prefixed(frame_prefix),
+            samples: plan.trajectory.as_deref().unwrap_or(&[]),
+            segments: super::ros::segments(plan),
+            next_segment: 0,
+            jumps: plan
+                .metrics
+                .motion
+                .as_ref()
+                .map_or_else(Vec::new, |m| m.unplanned_moves.iter().map(|u| u.sample).collect()),
+            last_tf: None,
+            next: 0,
+        }
+    }
+
+    /// The messages at time 0: the description, the static transforms, the markers (with
+    /// `scene`'s before the robot's, or none when they go elsewhere).
+    fn write_start(&self, rec: &mut Recorder, plan: &Plan, scene: Option<Vec<Value>>) -> Result<()> {
+        let (topics, frames, robot) = (&self.topics, &self.frames, self.robot);
+        let urdf = super::urdf::robot_urdf(robot);
+        rec.write(&format!("{topics}/robot_description"), 0, &json!({ "data": urdf }))?;
+        let links = &frames.links;
+        let chain = &robot.arm.chain;
+        let statics = vec![
+            transform(0, &frames.base, &links[0], &robot.mount),
+            transform(0, &links[chain.dof()], &links[chain.dof() + 1], &chain.tip),
+            transform(0, &links[chain.dof() + 1], &frames.tool, &robot.tool),
+        ];
+        rec.write("/tf_static", 0, &json!({ "transforms": statics }))?;
+        let mut markers = robot_markers(plan, robot);
+        let markers_topic = match scene {
+            Some(s) => {
+                markers.extend(s);
+                "/markers".to_string()
+            }
+            None => format!("{topics}/markers"),
+        };
+        rec.write(&markers_topic, 0, &json!({ "markers": markers }))
+    }
+
+    /// When its next sample is, ns (`None` after its last).
+    fn next_ns(&self) -> Option<u64> {
+        self.samples.get(self.next).map(|s| nanoseconds(s.t))
+    }
+
+    /// Writes its next sample's messages: the segments starting there, the joint state, the
+    /// transforms when due.
+    fn write_next(&mut self, rec: &mut Recorder) -> Result<()> {
+        let (i, samples, frames, topics) = (self.next, self.samples, &self.frames, &self.topics);
+        let s = &samples[i];
         let ns = nanoseconds(s.t);
-        while let Some(seg) = starting.next_if(|g| g.first == i) {
-            let (trajectory, path) = segment_messages(&samples[seg.first..=seg.last], seg, &frames);
-            rec.write("/joint_trajectory", ns, &trajectory)?;
-            rec.write("/base_path", ns, &path)?;
+        // The segments in the order they start (ros::segments gives them so).
+        while let Some(seg) = self.segments.get(self.next_segment).filter(|g| g.first == i) {
+            let (trajectory, path) = segment_messages(&samples[seg.first..=seg.last], seg, frames);
+            rec.write(&format!("{topics}/joint_trajectory"), ns, &trajectory)?;
+            rec.write(&format!("{topics}/base_path"), ns, &path)?;
+            self.next_segment += 1;
         }
         let state = json!({
             "header": header(ns, ""),
@@ -346,11 +403,12 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceM
             "velocity": s.velocities,
             "effort": [],
         });
-        rec.write("/joint_states", ns, &state)?;
-        let due = last_tf.is_none_or(|t| s.t - t >= TF_PERIOD_S - 1e-9)
+        rec.write(&format!("{topics}/joint_states"), ns, &state)?;
+        let due = self.last_tf.is_none_or(|t| s.t - t >= TF_PERIOD_S - 1e-9)
             || i + 1 == samples.len()
-            || jumps.contains(&i);
+            || self.jumps.contains(&i);
         if due {
+            let (links, chain) = (&frames.links, &self.robot.arm.chain);
             let base = Iso3::new(DQuat::from_rotation_z(s.base[2]), DVec3::new(s.base[0], s.base[1], 0.0));
             let mut tfs = vec![transform(ns, &frames.world, &frames.base, &base)];
             for (j, (joint, &q)) in chain.joints.iter().zip(&s.joints).enumerate() {
@@ -358,8 +416,65 @@ pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceM
                 tfs.push(transform(ns, &links[j], &links[j + 1], &iso));
             }
             rec.write("/tf", ns, &json!({ "transforms": tfs }))?;
-            last_tf = Some(s.t);
+            self.last_tf = Some(s.t);
         }
+        self.next += 1;
+        Ok(())
+    }
+}
+
+/// `plan.mcap` for a plan with a trajectory (see the module's documentation), the workpiece shown
+/// as `workpiece` says.
+pub fn plan_mcap(plan: &Plan, task: &Task, robot: &Robot, workpiece: &WorkpieceMarker) -> Result<Vec<u8>> {
+    let topics: Vec<(String, &str)> = TOPICS.iter().map(|&(t, ty)| (t.to_string(), ty)).collect();
+    let metadata = BTreeMap::from([
+        ("format".to_string(), crate::plan::file::PLAN_FORMAT.to_string()),
+        ("task".to_string(), plan.task.clone()),
+        ("robot".to_string(), plan.robot.name.clone()),
+    ]);
+    let mut rec = Recorder::new(&topics, metadata)?;
+    let mut stream = Stream::new(plan, robot, "", "");
+    stream.write_start(&mut rec, plan, Some(scene_markers(&task.scene, workpiece)))?;
+    while stream.next_ns().is_some() {
+        stream.write_next(&mut rec)?;
+    }
+    rec.finish()
+}
+
+/// A fleet's `plan.mcap`: every robot's plan on the shared clock, robot `k`'s own topics under
+/// `/robot_k` (`/robot_k/joint_states`, `/robot_k/robot_description`, its targets and base
+/// poses in `/robot_k/markers`, …) and its frames prefixed `robot_k/` in the shared `/tf` and
+/// `/tf_static` (`map` shared); the scene's obstacles and workpiece in `/markers`. Messages are
+/// written in time order (robot order at one time).
+pub fn fleet_mcap(plans: &[(&Plan, &Robot)], scene: &Scene, workpiece: &WorkpieceMarker) -> Result<Vec<u8>> {
+    let names = |k: usize| (format!("/robot_{k}"), format!("robot_{k}/"));
+    // The transforms and the scene's markers shared; every other topic each robot's own.
+    let mut topics: Vec<(String, &str)> =
+        TOPICS.iter().filter(|(t, _)| SHARED.contains(t)).map(|&(t, ty)| (t.to_string(), ty)).collect();
+    for k in 0..plans.len() {
+        let own = TOPICS.iter().filter(|(t, _)| !TF.contains(t));
+        topics.extend(own.map(|&(t, ty)| (format!("{}{t}", names(k).0), ty)));
+    }
+    let robots: Vec<&str> = plans.iter().map(|(p, _)| p.robot.name.as_str()).collect();
+    let metadata = BTreeMap::from([
+        ("format".to_string(), crate::fleet::FLEET_FORMAT.to_string()),
+        ("task".to_string(), plans.first().map_or(String::new(), |(p, _)| p.task.clone())),
+        ("robots".to_string(), robots.join(", ")),
+    ]);
+    let mut rec = Recorder::new(&topics, metadata)?;
+    rec.write("/markers", 0, &json!({ "markers": scene_markers(scene, workpiece) }))?;
+    let mut streams: Vec<Stream> = Vec::with_capacity(plans.len());
+    for (k, &(plan, robot)) in plans.iter().enumerate() {
+        let (topics, frames) = names(k);
+        let stream = Stream::new(plan, robot, &topics, &frames);
+        stream.write_start(&mut rec, plan, None)?;
+        streams.push(stream);
+    }
+    // The stream whose next sample comes first (the lowest robot at a tie).
+    while let Some(k) =
+        (0..streams.len()).filter(|&k| streams[k].next_ns().is_some()).min_by_key(|&k| streams[k].next_ns())
+    {
+        streams[k].write_next(&mut rec)?;
     }
     rec.finish()
 }

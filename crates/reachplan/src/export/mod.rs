@@ -113,6 +113,26 @@ pub fn files(
     Ok(out)
 }
 
+/// The files of a fleet's folder, beside each robot's own in `robot_K/` ([`files`]): the
+/// fleet's `plan.json`, and with trajectories `plan.mcap`, every robot on the shared clock
+/// ([`mcap::fleet_mcap`]; a large workpiece named by `robot_0/workpiece.stl`).
+pub fn fleet_files(
+    fleet: &crate::fleet::FleetPlan,
+    scene: &crate::task::Scene,
+    robots: &[Robot],
+    folder: &Path,
+) -> Result<Vec<OutputFile>> {
+    let mut out = vec![OutputFile { name: "plan.json".into(), bytes: fleet.to_json().into_bytes() }];
+    if fleet.fleet.iter().any(|e| e.plan.trajectory.is_some()) {
+        let stl = absolute(folder)?.join("robot_0").join(WORKPIECE_FILE);
+        let workpiece = mcap::WorkpieceMarker::for_scene(scene, &stl);
+        let plans: Vec<(&crate::plan::Plan, &Robot)> =
+            fleet.fleet.iter().map(|e| &e.plan).zip(robots).collect();
+        out.push(OutputFile { name: mcap::FILE.into(), bytes: mcap::fleet_mcap(&plans, scene, &workpiece)? });
+    }
+    Ok(out)
+}
+
 /// `path` made absolute against the working folder (not resolved: a link stays a link).
 fn absolute(path: &Path) -> Result<PathBuf> {
     std::path::absolute(path).map_err(|e| Error::io(path, e))

@@ -11,5 +11,5 @@ pub mod file;
 pub mod split;
 
 pub use clock::*;
-pub use file::{FleetEntry, FleetMetrics, FleetPlan};
+pub use file::{FLEET_FORMAT, FleetEntry, FleetMetrics, FleetPlan};
 pub use split::{FleetOutcome, FleetParams, default_spacing, plan, spaced_homes};

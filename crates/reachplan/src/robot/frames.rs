@@ -38,4 +38,18 @@ impl Frames {
             links,
         }
     }
+
+    /// These frames with `prefix` before every frame of the robot's own (base, links, tool):
+    /// several robots in one `/tf` tree, `map` shared. Joint names stay as the description
+    /// names them (each robot's `joint_states` topic is its own).
+    pub fn prefixed(&self, prefix: &str) -> Self {
+        let p = |n: &String| format!("{prefix}{n}");
+        Self {
+            world: self.world.clone(),
+            base: p(&self.base),
+            links: self.links.iter().map(p).collect(),
+            tool: p(&self.tool),
+            joints: self.joints.clone(),
+        }
+    }
 }

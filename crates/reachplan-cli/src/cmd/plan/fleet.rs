@@ -1,7 +1,6 @@
 //! `reachplan plan --robots N`: a fleet of copies of the robot on one task ([`reachplan::fleet`]).
 
 use reachplan::compare::Method;
-use reachplan::export::OutputFile;
 use reachplan::fleet::{self, FleetOutcome, FleetParams, SeparationParams};
 
 use super::{Args, Run, StageBars, attribute, home_line};
@@ -26,8 +25,8 @@ pub(super) fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     bars.finish();
     let out = planned.map_err(|e| attribute(e, &files, &robot))?;
     // Everything is computed: now write, each file atomically, each robot's in its folder.
-    let plan_file = OutputFile { name: "plan.json".into(), bytes: out.plan.to_json().into_bytes() };
-    let mut written = vec![plan_file.name.clone()];
+    let fleet_files = reachplan::export::fleet_files(&out.plan, &task.scene, &robots, &a.out)?;
+    let mut written: Vec<String> = fleet_files.iter().map(|f| f.name.clone()).collect();
     for (k, (o, t)) in out.outcomes.iter().zip(&out.tasks).enumerate() {
         let dir = a.out.join(format!("robot_{k}"));
         let own = reachplan::export::files(o, t, &robots[k], None, &dir)?;
@@ -37,7 +36,7 @@ pub(super) fn finish(a: Args, run: Run) -> anyhow::Result<()> {
             own.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
         ));
     }
-    reachplan::export::write_all(&a.out, &[plan_file])?;
+    reachplan::export::write_all(&a.out, &fleet_files)?;
     if a.quiet && !a.json {
         return Ok(());
     }
