@@ -190,6 +190,26 @@ fn a_wait_clears_a_crossing_and_the_fine_grid_agrees() {
 }
 
 #[test]
+fn the_earlier_robot_waits_where_the_later_cannot() {
+    let (robot, model) = robot_and_model();
+    // The crossing the other way round: robot 1 stands at the origin until 10 s, then drives
+    // off; robot 0 comes within 0.2 m of it at 1–3 s. Robot 1 waiting clears nothing (it
+    // stands where robot 0 comes); robot 0 waiting at its start does.
+    let r1 = drive(&robot, [0.0, 0.0, 0.0], [5.0, 0.0, 0.0], (10.0, 15.0, 20.0));
+    let r0 = drive(&robot, [0.0, 3.0, 0.0], [0.0, 1.0, 0.0], (1.0, 3.0, 20.0));
+    let pair = [(&robot, &model), (&robot, &model)];
+    let params = SeparationParams::default();
+    let (out, waits) = fleet::resolve_waits(&pair, &[r0, r1.clone()], &params).unwrap();
+    assert_eq!(out[1], r1, "robot 1 never waits");
+    assert!(!waits.is_empty() && waits.iter().all(|w| w.robot == 0), "{waits:?}");
+    let m = [
+        Member { robot: &robot, model: &model, samples: &out[0] },
+        Member { robot: &robot, model: &model, samples: &out[1] },
+    ];
+    assert!(fleet::separation(&m, &params).conflict.is_none());
+}
+
+#[test]
 fn a_conflict_no_wait_clears_names_both_robots() {
     let (robot, model) = robot_and_model();
     // Both parked 0.5 m apart all day: nothing to wait for.

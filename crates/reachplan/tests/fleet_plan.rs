@@ -32,9 +32,28 @@ fn panel() -> &'static (Task, Vec<Robot>, FleetOutcome) {
     })
 }
 
+fn wing() -> &'static (Task, Vec<Robot>, FleetOutcome) {
+    static PLAN: OnceLock<(Task, Vec<Robot>, FleetOutcome)> = OnceLock::new();
+    PLAN.get_or_init(|| {
+        let task = scenarios::scenario("wing").unwrap();
+        let robot = presets::preset("vs087-ridgeback-drill").unwrap();
+        let robot =
+            reachplan::plan::config::resolve_home(robot, &task.scene, "wing", &Default::default()).unwrap();
+        let robots = fleet::spaced_homes(&robot, 2, fleet::default_spacing(&robot, 0.3));
+        let out = fleet::plan(&robots, &task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {})
+            .expect("two robots plan the wing");
+        (task, robots, out)
+    })
+}
+
 #[test]
 fn every_target_is_in_one_share_and_each_robot_plan_passes_the_verifier() {
     let (task, robots, out) = panel();
+    shares_and_verifier(task, robots, out);
+}
+
+/// Every target in one share, each robot's plan passing the verifier, each at its own home.
+fn shares_and_verifier(task: &Task, robots: &[Robot], out: &FleetOutcome) {
     let p = &out.plan;
     assert!(p.unreachable.is_empty());
     let mut seen = vec![0usize; task.targets.len()];
@@ -88,6 +107,12 @@ fn rectangle_distance(a: &[[f64; 2]; 4], b: &[[f64; 2]; 4]) -> f64 {
 #[test]
 fn the_robots_keep_apart_on_a_fine_grid_and_their_waits_hold_still() {
     let (_, robots, out) = panel();
+    apart_and_still(robots, out);
+}
+
+/// The footprints never nearer than the separation on a 5 ms grid, by the tests' geometry;
+/// each wait holds still.
+fn apart_and_still(robots: &[Robot], out: &FleetOutcome) {
     let p = &out.plan;
     let t: Vec<&[Sample]> = p.fleet.iter().map(|e| e.plan.trajectory.as_deref().unwrap()).collect();
     let footprint = &robots[0].base.as_ref().unwrap().footprint;
@@ -140,6 +165,30 @@ fn the_makespan_lies_between_its_bound_and_the_one_robot_motion_and_the_plan_is_
     let again =
         fleet::plan(robots, task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {}).unwrap();
     assert_eq!(again.plan.to_json(), out.plan.to_json());
+}
+
+#[test]
+fn the_wing_with_two_robots_keeps_them_apart_and_takes_at_most_0_6_of_one_robot_s_time() {
+    let (task, robots, out) = wing();
+    shares_and_verifier(task, robots, out);
+    apart_and_still(robots, out);
+    let makespan = out.plan.metrics.makespan_s.unwrap();
+    let one = reachplan::plan::run(&robots[0], task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})
+        .unwrap();
+    let alone = one.plan.metrics.motion.unwrap().motion_time_s;
+    let _ = writeln!(
+        std::io::stderr().lock(),
+        "wing, two robots: makespan {makespan:.1} s, one robot {alone:.1} s"
+    );
+    assert!(makespan <= 0.6 * alone, "makespan {makespan} against {alone} for one robot");
+    // The homes the other way round: the robots take each other's shares (their homes' nearest).
+    let left = fleet::spaced_homes(&robots[0], 2, -fleet::default_spacing(&robots[0], 0.3));
+    let swapped = fleet::plan(&left, task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {})
+        .expect("the homes to the left plan too");
+    let shares = |o: &FleetOutcome| o.plan.fleet.iter().map(|e| e.task_targets.clone()).collect::<Vec<_>>();
+    let (a, b) = (shares(out), shares(&swapped));
+    assert_eq!((a[0].clone(), a[1].clone()), (b[1].clone(), b[0].clone()), "the shares swap with the homes");
+    apart_and_still(&left, &swapped);
 }
 
 #[test]

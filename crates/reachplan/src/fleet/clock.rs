@@ -21,15 +21,23 @@
 //!   Between two grid times the distance is held to `(d₀ + d₁ − Δ) / 2`, where `Δ` is the sum
 //!   of the two robots' largest displacement of a capsule end or footprint corner over the
 //!   step: a point moving at most `Δ` in all closes a gap by at most that, from either end.
-//! - **Waits**: at the first conflict on the clock, the later robot of the two waits at its last
-//!   rest (arm still, base still) before that moment, [`WAIT_QUANTUM_S`] at a time, if frozen
-//!   there it is clear of every other robot at the conflict's time; else the earlier robot does.
-//!   The clock is then read again from that rest. A conflict that neither robot's last rest
-//!   clears (or after a robot has waited as long as the longest trajectory) is an error naming
-//!   both robots' moves.
+//! - **Waits**: the robots in an order of priority; each waits for those before it in the
+//!   order (their trajectories, with their own waits, fixed) and never for those after. At the
+//!   first conflict with one before it, the robot waits at its latest rest (arm still, base
+//!   still) before that moment where, frozen, it is clear of them at the conflict's time: the
+//!   fewest [`WAIT_QUANTUM_S`] after which that rest no longer answers the first conflict
+//!   (doubling, then halving), taken from its waits after that rest where it has them (it
+//!   still leaves those rests when it did, so what was clear after them stays clear). The
+//!   clock is then read again from that rest. Two orders are tried, the later robots first
+//!   (robot N − 1 never waits), then robot 0 first; the plan of the shorter makespan is kept
+//!   (the first at a tie; the second order gives up once it cannot be shorter). A conflict no
+//!   rest clears in either order (or after a robot has waited as long as those before it
+//!   take) is an error naming both robots' moves.
 //! - **Complexity**: per grid time, one forward kinematics per robot and, for two robots within
 //!   [`BODY_EXACT_WITHIN_M`], a distance per two capsules of different robots and one per
 //!   capsule and the other's base box.
+
+use std::collections::BTreeMap;
 
 use glam::DVec3;
 use parry3d_f64::math::Pose;
@@ -44,7 +52,7 @@ use crate::robot::{BasePose, Joints, Robot, wrap_angle};
 /// One wait is this long, s; waits grow by it until a conflict clears.
 pub const WAIT_QUANTUM_S: f64 = 0.25;
 
-/// The most waits [`resolve_waits`] inserts per robot.
+/// The most conflicts [`resolve_waits`] answers per robot and order, each with one wait.
 pub const MAX_WAITS: usize = 4000;
 
 /// One robot on the shared clock.
@@ -367,21 +375,7 @@ fn at_rest(samples: &[Sample], i: usize) -> bool {
 /// no visit) held for `wait_s` before it, or after it where it ends a drilling cycle (so the
 /// cycle's samples stay together), and every later sample that much later.
 pub fn with_wait(samples: &[Sample], i: usize, wait_s: f64) -> Vec<Sample> {
-    let s = &samples[i];
-    let ends_cycle = s.visit.is_some() && samples.get(i + 1).and_then(|n| n.visit) != s.visit;
-    let mut hold = s.clone();
-    hold.phase = SamplePhase::Wait;
-    hold.visit = None;
-    hold.accelerations = Joints::zeros(hold.joints.len());
-    let split = if ends_cycle { i + 1 } else { i };
-    if ends_cycle {
-        hold.t += wait_s;
-    }
-    let mut out = Vec::with_capacity(samples.len() + 1);
-    out.extend_from_slice(&samples[..split]);
-    out.push(hold);
-    out.extend(samples[split..].iter().map(|s| Sample { t: s.t + wait_s, ..s.clone() }));
-    out
+    with_waits(samples, &BTreeMap::from([(i, wait_s)])).0
 }
 
 /// A wait inserted by [`resolve_waits`].
@@ -402,62 +396,192 @@ pub fn resolve_waits(
     trajectories: &[Vec<Sample>],
     params: &SeparationParams,
 ) -> Result<(Vec<Vec<Sample>>, Vec<Wait>)> {
+    let n = trajectories.len();
+    let orders: Vec<Vec<usize>> = vec![(0..n).rev().collect(), (0..n).collect()];
+    let mut best: Option<(f64, Waited)> = None;
+    let mut error = None;
+    for order in orders.iter().take(if n < 2 { 1 } else { 2 }) {
+        let bound = best.as_ref().map_or(f64::INFINITY, |b| b.0);
+        match waits_in_order(robots, trajectories, params, order, bound) {
+            Ok(Some(w)) => best = Some((makespan(&w.0), w)),
+            Ok(None) => {}
+            Err(e) => {
+                error.get_or_insert(e);
+            }
+        }
+    }
+    match (best, error) {
+        (Some((_, w)), _) => Ok(w),
+        (None, Some(e)) => Err(e),
+        (None, None) => Ok((trajectories.to_vec(), Vec::new())),
+    }
+}
+
+/// The trajectories with their waits, and the waits.
+type Waited = (Vec<Vec<Sample>>, Vec<Wait>);
+
+/// The last robot's finish, s.
+fn makespan(out: &[Vec<Sample>]) -> f64 {
+    out.iter().filter_map(|s| s.last()).map(|s| s.t).fold(0.0, f64::max)
+}
+
+/// [`resolve_waits`] with the robots in `order`: each waits for those before it in the order,
+/// their trajectories fixed, and never for those after.
+fn waits_in_order(
+    robots: &[(&Robot, &CollisionModel)],
+    trajectories: &[Vec<Sample>],
+    params: &SeparationParams,
+    order: &[usize],
+    bound: f64,
+) -> Result<Option<Waited>> {
     let mut out: Vec<Vec<Sample>> = trajectories.to_vec();
     let mut waits: Vec<Wait> = Vec::new();
-    let horizon = out.iter().filter_map(|s| s.last()).map(|s| s.t).fold(0.0, f64::max);
-    let pairs = all_pairs(out.len());
-    let mut from = 0.0;
-    for _ in 0..MAX_WAITS * out.len().max(1) {
-        let members = members_of(robots, &out);
-        let Some(c) = scan(&members, &pairs, params, (from, f64::INFINITY), true).conflict else {
-            return Ok((out, waits));
+    if makespan(&out) >= bound {
+        return Ok(None);
+    }
+    for (slot, &k) in order.iter().enumerate().skip(1) {
+        let pairs: Vec<(usize, usize)> = order[..slot].iter().map(|&j| (j.min(k), j.max(k))).collect();
+        let Some(at) = waits_of(robots, &mut out, (k, &trajectories[k]), &pairs, (params, bound))? else {
+            return Ok(None);
         };
-        // The later robot waits; where no rest of it clears the conflict, the earlier one.
-        let total = |r: usize| waits.iter().filter(|w| w.robot == r).map(|w| w.wait_s).sum::<f64>();
-        let choice = [c.robots[1], c.robots[0]]
-            .into_iter()
-            .filter(|&r| total(r) <= horizon)
-            .find_map(|r| rest_that_clears(robots, &out, r, &c, params).map(|i| (r, i)));
-        let Some((r, i)) = choice else { return Err(unresolved(&c)) };
-        out[r] = with_wait(&out[r], i, WAIT_QUANTUM_S);
-        match waits.iter_mut().rev().find(|w| w.robot == r) {
-            // A wait that goes on where the last one ended is the same wait.
-            Some(w) if (w.at_s + w.wait_s - out[r][i].t).abs() < 1e-9 => w.wait_s += WAIT_QUANTUM_S,
-            _ => waits.push(Wait { robot: r, at_s: out[r][i].t, wait_s: WAIT_QUANTUM_S }),
+        let (_, held) = with_waits(&trajectories[k], &at);
+        for (&i, &wait_s) in &at {
+            let first = held.iter().position(|&h| h == i).expect("every sample is held");
+            waits.push(Wait { robot: k, at_s: out[k][first].t, wait_s });
         }
-        // Nothing changed before this rest; every pair was clear up to the conflict.
-        from = out[r][i].t;
     }
-    let members = members_of(robots, &out);
-    match scan(&members, &pairs, params, (from, f64::INFINITY), true).conflict {
-        Some(c) => Err(unresolved(&c)),
-        None => Ok((out, waits)),
+    waits.sort_by(|a, b| a.robot.cmp(&b.robot).then(a.at_s.total_cmp(&b.at_s)));
+    Ok(Some((out, waits)))
+}
+
+/// Robot `k`'s waits (seconds at its own samples, `own` its trajectory without them) against
+/// the robots of `pairs`, their trajectories in `out` fixed; `out[k]` left with them. At each
+/// conflict, the latest rest that clears it ([`rest_that_clears`]) waits the fewest quanta
+/// after which that rest no longer answers the first conflict (found by doubling, then
+/// halving), taken from the waits after it where it has them (the robot leaves those rests
+/// when it did, so what was clear after them stays clear).
+fn waits_of(
+    robots: &[(&Robot, &CollisionModel)],
+    out: &mut [Vec<Sample>],
+    (k, own): (usize, &[Sample]),
+    pairs: &[(usize, usize)],
+    (params, bound): (&SeparationParams, f64),
+) -> Result<Option<BTreeMap<usize, f64>>> {
+    let horizon = pairs.iter().map(|&(a, b)| if a == k { b } else { a });
+    let horizon = horizon.filter_map(|j| out[j].last()).map(|s| s.t).fold(0.0, f64::max);
+    let most = (horizon / WAIT_QUANTUM_S).ceil() as u32;
+    let seconds = |at: &BTreeMap<usize, u32>| -> BTreeMap<usize, f64> {
+        at.iter().map(|(&i, &q)| (i, f64::from(q) * WAIT_QUANTUM_S)).collect()
+    };
+    // Quanta at each of robot k's own samples.
+    let mut at: BTreeMap<usize, u32> = BTreeMap::new();
+    let mut from = 0.0;
+    // The first conflict with robot k as `at` has it, and the rest (own index) that clears it.
+    let first = |out: &mut [Vec<Sample>], at: &BTreeMap<usize, u32>, from: f64| {
+        let (samples, held) = with_waits(own, &seconds(at));
+        out[k] = samples;
+        let c = scan(&members_of(robots, out), pairs, params, (from, f64::INFINITY), true).conflict?;
+        let i = rest_that_clears(robots, out, k, pairs, &c, params);
+        Some((c, i.map(|i| (i, held[i]))))
+    };
+    for _ in 0..MAX_WAITS {
+        let Some((c, rest)) = first(out, &at, from) else { return Ok(Some(seconds(&at))) };
+        let Some((i, rest)) = rest.filter(|_| at.values().sum::<u32>() <= most) else {
+            return Err(unresolved(&c));
+        };
+        // No better than a plan already found: given up.
+        if own.last().map_or(0.0, |s| s.t) + f64::from(at.values().sum::<u32>()) * WAIT_QUANTUM_S >= bound {
+            return Ok(None);
+        }
+        // Nothing before this rest changes.
+        from = out[k][i].t;
+        let with = |extra: u32| {
+            let mut trial = at.clone();
+            *trial.entry(rest).or_insert(0) += extra;
+            let mut left = extra;
+            for (_, q) in trial.range_mut(rest + 1..) {
+                let d = left.min(*q);
+                (*q, left) = (*q - d, left - d);
+                if left == 0 {
+                    break;
+                }
+            }
+            trial.retain(|_, q| *q > 0);
+            trial
+        };
+        let mut again = |extra: u32| {
+            first(out, &with(extra), from).is_some_and(|(_, r)| r.is_some_and(|(_, j)| j == rest))
+        };
+        let (mut lo, mut hi) = (0, 1);
+        while again(hi) && hi < most {
+            (lo, hi) = (hi, 2 * hi);
+        }
+        while hi - lo > 1 {
+            let mid = (lo + hi) / 2;
+            if again(mid) { lo = mid } else { hi = mid }
+        }
+        at = with(hi);
     }
+    match first(out, &at, from) {
+        Some((c, _)) => Err(unresolved(&c)),
+        None => Ok(Some(seconds(&at))),
+    }
+}
+
+/// `samples` with the waits `at` (seconds at a sample's index), each as [`with_wait`] puts it;
+/// and for each sample of the result, the index of the sample it is or holds.
+fn with_waits(samples: &[Sample], at: &BTreeMap<usize, f64>) -> (Vec<Sample>, Vec<usize>) {
+    let mut out = Vec::with_capacity(samples.len() + at.len());
+    let mut held = Vec::with_capacity(samples.len() + at.len());
+    let mut shift = 0.0;
+    for (i, s) in samples.iter().enumerate() {
+        let Some(&wait_s) = at.get(&i) else {
+            out.push(Sample { t: s.t + shift, ..s.clone() });
+            held.push(i);
+            continue;
+        };
+        let ends_cycle = s.visit.is_some() && samples.get(i + 1).and_then(|n| n.visit) != s.visit;
+        let mut hold = s.clone();
+        hold.phase = SamplePhase::Wait;
+        hold.visit = None;
+        hold.accelerations = Joints::zeros(hold.joints.len());
+        if ends_cycle {
+            out.push(Sample { t: s.t + shift, ..s.clone() });
+            shift += wait_s;
+            out.push(Sample { t: s.t + shift, ..hold });
+        } else {
+            out.push(Sample { t: s.t + shift, ..hold });
+            shift += wait_s;
+            out.push(Sample { t: s.t + shift, ..s.clone() });
+        }
+        held.extend([i, i]);
+    }
+    (out, held)
 }
 
 fn members_of<'a>(robots: &[(&'a Robot, &'a CollisionModel)], out: &'a [Vec<Sample>]) -> Vec<Member<'a>> {
     robots.iter().zip(out).map(|(&(robot, model), samples)| Member { robot, model, samples }).collect()
 }
 
-/// Robot `r`'s last rest before conflict `c`, if waiting there does not hold it in the conflict:
-/// frozen there, it is clear of every other robot at the conflict's time and over the grid step
-/// before it (the bound between grid times included).
+/// Robot `r`'s latest rest before conflict `c` where waiting does not hold it in the conflict:
+/// frozen there, it is clear of the robots before it at the conflict's time and over the grid
+/// step before it (the bound between grid times included).
 fn rest_that_clears(
     robots: &[(&Robot, &CollisionModel)],
     out: &[Vec<Sample>],
     r: usize,
+    pairs: &[(usize, usize)],
     c: &Conflict,
     params: &SeparationParams,
 ) -> Option<usize> {
     let samples = &out[r];
     let before = samples.partition_point(|s| s.t < c.t).min(samples.len());
-    let pairs: Vec<(usize, usize)> =
-        (0..out.len()).filter(|&j| j != r).map(|j| (j.min(r), j.max(r))).collect();
-    let i = (0..before).rev().find(|&i| at_rest(samples, i))?;
     let mut members = members_of(robots, out);
-    members[r].samples = &samples[i..=i];
-    let from = (c.t - params.step_s).max(samples[i].t);
-    scan(&members, &pairs, params, (from, c.t), true).conflict.is_none().then_some(i)
+    (0..before).rev().filter(|&i| at_rest(samples, i)).find(|&i| {
+        members[r].samples = &samples[i..=i];
+        let from = (c.t - params.step_s).max(samples[i].t);
+        scan(&members, pairs, params, (from, c.t), true).conflict.is_none()
+    })
 }
 
 fn unresolved(c: &Conflict) -> Error {

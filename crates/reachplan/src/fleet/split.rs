@@ -2,24 +2,32 @@
 //! pipeline ([`crate::plan::run`]) with the places of the others kept out, then all of them on
 //! one clock ([`resolve_waits`]) and checked there ([`separation`]).
 //!
-//! - **Shares**: the targets ordered along their principal horizontal axis (the direction of
-//!   their positions' largest spread on the floor), cut into one contiguous share per robot of
-//!   equal count; robot 0 takes the far end of the axis.
+//! - **Shares**: the targets ordered by where one robot would stand for them — their cluster's
+//!   base pose in a one-robot plan to the cluster stage — projected on the targets' principal
+//!   horizontal axis (the direction of their positions' largest spread on the floor), then by
+//!   their own projection; cut into one contiguous share per robot of equal count. So a
+//!   cluster stays whole but for the one a cut runs through: on the wing, the far side's 48
+//!   holes go with the near side's nearer half, and no robot drives round the table while the
+//!   other works in its way.
+//! - **Which robot takes which share**: the assignment (Kuhn–Munkres) of least total distance
+//!   from the robots' homes to the middle of where one robot stands for each share; the shares
+//!   are planned in their order along the axis, far end first.
 //! - **Where each robot may stand** (keep-out areas, [`Scene::keep_out`](crate::task::Scene::keep_out): a base may drive
 //!   through them, not stand in them to work): robot `k` keeps the separation (its footprint
 //!   grown by it) from every base pose of robots `0..k` (not from their homes: a robot parked
 //!   by another's home makes one of them wait at the start or the end); and,
 //!   but for the last robot, its footprint stays beyond the line `separation − w/2` past its
 //!   share's cut (`w` the footprint's narrower side: a base turned along the cut stands the
-//!   separation beyond it), which leaves room for the robots after it.
+//!   separation beyond it), which leaves room for the robots after it; where that leaves it
+//!   nowhere to plan from, it is planned without that line.
 //! - **Passes**: a target that robot `k` cannot reach from where it may stand goes to the
 //!   nearest robot that has not refused it yet (robot `k − 1` first, robot 0's to robot 1), and
 //!   the robots from the first one changed are planned again, at most [`MAX_PASSES`] times. A
 //!   target every robot refused, or one still moving after the last pass, is unreachable:
 //!   [`Error::UnreachableTargets`] unless `allow_unreachable`.
-//! - **Clock**: through the motion stage, [`resolve_waits`] (at each conflict the later robot
-//!   waits, else the earlier); [`separation`] then checks the trajectories with their waits; a
-//!   conflict left is an error.
+//! - **Clock**: through the motion stage, [`resolve_waits`] (robots in an order of priority,
+//!   each waiting for those before it); [`separation`] then checks the trajectories with their
+//!   waits; a conflict left is an error.
 //! - **Lower bound**: the makespan is at least the largest of the robots' motion lower bounds
 //!   (`metrics.motion_lower_bound_s`: each robot's own moves, at its limits); and a split of the
 //!   same moves can do no better than their sum over the robot count.
@@ -111,15 +119,19 @@ fn principal_axis(task: &Task) -> [f64; 2] {
 }
 
 /// Each robot's share (task target indices, ascending) and the cut below each share but the
-/// last, along `axis`: robot 0 takes the largest projections.
-fn shares(task: &Task, n: usize, axis: [f64; 2]) -> (Vec<Vec<usize>>, Vec<f64>) {
-    let proj = |i: usize| axis[0] * task.targets[i].position.x + axis[1] * task.targets[i].position.y;
+/// last, along `axis`: the targets ordered by where one robot stands for them (`stands`, else
+/// the target itself), then by the target's own place, both projected on `axis`; robot 0 takes
+/// the largest. The cut is between the targets' own places on either side of it.
+fn shares(task: &Task, n: usize, axis: [f64; 2], stands: &[Option<[f64; 2]>]) -> (Vec<Vec<usize>>, Vec<f64>) {
+    let on_axis = |p: [f64; 2]| axis[0] * p[0] + axis[1] * p[1];
+    let own = |i: usize| on_axis([task.targets[i].position.x, task.targets[i].position.y]);
+    let stand = |i: usize| stands[i].map_or_else(|| own(i), on_axis);
     let mut order: Vec<usize> = (0..task.targets.len()).collect();
-    order.sort_by(|&a, &b| proj(b).total_cmp(&proj(a)).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| stand(b).total_cmp(&stand(a)).then(own(b).total_cmp(&own(a))).then(a.cmp(&b)));
     let m = order.len();
     let bounds: Vec<usize> = (0..=n).map(|k| k * m / n).collect();
     let shares = bounds.windows(2).map(|w| sorted(order[w[0]..w[1]].to_vec())).collect();
-    let cuts = bounds[1..n].iter().map(|&b| 0.5 * (proj(order[b - 1]) + proj(order[b]))).collect();
+    let cuts = bounds[1..n].iter().map(|&b| 0.5 * (own(order[b - 1]) + own(order[b]))).collect();
     (shares, cuts)
 }
 
@@ -200,28 +212,36 @@ pub fn plan(
         ));
     }
     let axis = principal_axis(task);
-    let (mut share, cuts) = shares(task, n, axis);
+    // Where one robot would stand for each target: its cluster's base pose in a one-robot plan.
+    let mut stands: Vec<Option<[f64; 2]>> = vec![None; task.targets.len()];
+    if n > 1 {
+        let alone = PlanConfig { stage: Stage::Cluster, allow_unreachable: true, ..config.clone() };
+        let one = plan::run(&robots[0], task, &alone, &CoverPlacement, progress)
+            .map_err(|e| Error::param("robots", format!("the one-robot clusters the shares follow: {e}")))?;
+        for c in &one.plan.clusters {
+            for &t in &c.targets {
+                stands[t] = Some([c.base.x, c.base.y]);
+            }
+        }
+    }
+    let (share, cuts) = shares(task, n, axis, &stands);
+    // Share s goes to robot by_share[s]: the nearest homes, all told (they do not cross).
+    let by_share = assign_homes(task, robots, &share, &stands);
+    let in_share_order: Vec<Robot> = by_share.iter().map(|&k| robots[k].clone()).collect();
     let sep = params.separation.footprint_m;
-    let sub_config = PlanConfig { allow_unreachable: true, ..config.clone() };
-    let mut refused = vec![0u64; task.targets.len()];
-    let (mut outcomes, mut tasks): (Vec<Outcome>, Vec<Task>) = (Vec::new(), Vec::new());
-    let mut from = 0;
-    let mut passes = 0;
-    while passes < MAX_PASSES {
-        passes += 1;
-        outcomes.truncate(from);
-        tasks.truncate(from);
-        for k in from..n {
-            let sub = sub_task(task, &share[k], keep_outs(k, robots, &outcomes, (axis, &cuts), sep));
-            let planned = plan::run(&robots[k], &sub, &sub_config, &CoverPlacement, progress);
-            outcomes.push(planned.map_err(|e| Error::param("robots", format!("robot {k} of {n}: {e}")))?);
-            tasks.push(sub);
-        }
-        let moves = hand_overs(&share, &outcomes, &mut refused);
-        if moves.is_empty() || passes == MAX_PASSES {
-            break;
-        }
-        from = apply(&mut share, moves);
+    let planned = plan_shares(&in_share_order, task, config, (share, (axis, &cuts)), (sep, progress));
+    let (share, outcomes, tasks, passes) =
+        planned.map_err(|(s, e)| Error::param("robots", format!("robot {} of {n}: {e}", by_share[s])))?;
+    // Back in the robots' own order.
+    let mut slots: Vec<Option<(Vec<usize>, Outcome, Task)>> = (0..n).map(|_| None).collect();
+    for (s, ((sh, o), t)) in share.into_iter().zip(outcomes).zip(tasks).enumerate() {
+        slots[by_share[s]] = Some((sh, o, t));
+    }
+    let (mut share, mut outcomes, mut tasks) = (Vec::new(), Vec::new(), Vec::new());
+    for (sh, o, t) in slots.into_iter().flatten() {
+        share.push(sh);
+        outcomes.push(o);
+        tasks.push(t);
     }
     let unreachable = unreachable_of(task, &share, &outcomes);
     if !config.allow_unreachable && !unreachable.is_empty() {
@@ -240,6 +260,86 @@ pub fn plan(
     };
     let planning_s = t0.elapsed().as_secs_f64();
     Ok(assemble(task, (share, outcomes, tasks), unreachable, clocked, (passes, planning_s)))
+}
+
+/// Which robot takes each share: the assignment (Kuhn–Munkres) of least total distance, mm,
+/// from a robot's home to the middle of where one robot stands for the share's targets
+/// (`stands`, else the targets themselves).
+fn assign_homes(
+    task: &Task,
+    robots: &[Robot],
+    share: &[Vec<usize>],
+    stands: &[Option<[f64; 2]>],
+) -> Vec<usize> {
+    let n = robots.len();
+    let middle = |sh: &[usize]| {
+        let m = sh.len().max(1) as f64;
+        sh.iter().fold([0.0, 0.0], |acc, &t| {
+            let p = stands[t].unwrap_or([task.targets[t].position.x, task.targets[t].position.y]);
+            [acc[0] + p[0] / m, acc[1] + p[1] / m]
+        })
+    };
+    let mut cost = Vec::with_capacity(n * n);
+    for sh in share {
+        let c = middle(sh);
+        for r in robots {
+            let h = r.home.base;
+            cost.push(((h.x - c[0]).hypot(h.y - c[1]) * 1e3).round() as i64);
+        }
+    }
+    match pathfinding::matrix::Matrix::from_vec(n, n, cost) {
+        Ok(m) => pathfinding::kuhn_munkres::kuhn_munkres_min(&m).1,
+        Err(_) => (0..n).collect(),
+    }
+}
+
+/// The robots' plans in share order (robot `s` takes share `s`, planned after those before it):
+/// the shares as planned, the plans, their tasks and the passes; or the share whose robot could
+/// not be planned and why.
+#[allow(clippy::type_complexity)]
+fn plan_shares(
+    robots: &[Robot],
+    task: &Task,
+    config: &PlanConfig,
+    (mut share, (axis, cuts)): (Vec<Vec<usize>>, ([f64; 2], &[f64])),
+    (sep, progress): (f64, Progress),
+) -> std::result::Result<(Vec<Vec<usize>>, Vec<Outcome>, Vec<Task>, usize), (usize, Error)> {
+    let n = robots.len();
+    let sub_config = PlanConfig { allow_unreachable: true, ..config.clone() };
+    let mut refused = vec![0u64; task.targets.len()];
+    let (mut outcomes, mut tasks): (Vec<Outcome>, Vec<Task>) = (Vec::new(), Vec::new());
+    let mut from = 0;
+    let mut passes = 0;
+    while passes < MAX_PASSES {
+        passes += 1;
+        outcomes.truncate(from);
+        tasks.truncate(from);
+        for k in from..n {
+            // On its side of its cut; where that leaves it nowhere to plan from, anywhere.
+            let mut planned = Err(Error::param("robots", "not planned"));
+            for side in [true, false].into_iter().take(if k + 1 < n { 2 } else { 1 }) {
+                let cut = if side { cuts } else { &[] };
+                let sub = sub_task(task, &share[k], keep_outs(k, robots, &outcomes, (axis, cut), sep));
+                match plan::run(&robots[k], &sub, &sub_config, &CoverPlacement, progress) {
+                    Ok(o) => {
+                        planned = Ok((o, sub));
+                        break;
+                    }
+                    Err(e) if side => planned = Err(e),
+                    Err(_) => {}
+                }
+            }
+            let (o, sub) = planned.map_err(|e| (k, e))?;
+            outcomes.push(o);
+            tasks.push(sub);
+        }
+        let moves = hand_overs(&share, &outcomes, &mut refused);
+        if moves.is_empty() || passes == MAX_PASSES {
+            break;
+        }
+        from = apply(&mut share, moves);
+    }
+    Ok((share, outcomes, tasks, passes))
 }
 
 /// Where each robot's unreachable targets go: `(target, from, to)`, to the nearest robot that

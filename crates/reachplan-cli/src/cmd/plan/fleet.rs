@@ -24,9 +24,9 @@ pub(super) fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     let planned = fleet::plan(&robots, &task, &config, &params, &|s, d, n| bars.update(s, d, n));
     bars.finish();
     let out = planned.map_err(|e| attribute(e, &files, &robot))?;
-    // Everything is computed: now write, each file atomically, each robot's in its folder.
-    let fleet_files = reachplan::export::fleet_files(&out.plan, &task.scene, &robots, &a.out)?;
-    let mut written: Vec<String> = fleet_files.iter().map(|f| f.name.clone()).collect();
+    // Everything is planned: now write, each file atomically, each robot's in its folder, one
+    // folder's files in memory at a time (at 10⁴ targets a robot's are hundreds of MB).
+    let mut written: Vec<String> = Vec::new();
     for (k, (o, t)) in out.outcomes.iter().zip(&out.tasks).enumerate() {
         let dir = a.out.join(format!("robot_{k}"));
         let own = reachplan::export::files(o, t, &robots[k], None, &dir)?;
@@ -36,7 +36,9 @@ pub(super) fn finish(a: Args, run: Run) -> anyhow::Result<()> {
             own.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
         ));
     }
+    let fleet_files = reachplan::export::fleet_files(&out.plan, &task.scene, &robots, &a.out)?;
     reachplan::export::write_all(&a.out, &fleet_files)?;
+    written.splice(0..0, fleet_files.iter().map(|f| f.name.clone()));
     if a.quiet && !a.json {
         return Ok(());
     }
