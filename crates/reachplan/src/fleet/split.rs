@@ -231,7 +231,14 @@ pub fn plan(
     let sep = params.separation.footprint_m;
     let planned = plan_shares(&in_share_order, task, config, (share, (axis, &cuts)), (sep, progress));
     let (share, outcomes, tasks, passes) =
-        planned.map_err(|(s, e)| Error::param("robots", format!("robot {} of {n}: {e}", by_share[s])))?;
+        planned.map_err(|(s, e)| {
+            let why = if s == 0 {
+                String::new()
+            } else {
+                format!(" (planned after {s} robot(s) whose base poses it keeps {sep} m clear of: fewer robots may fit)")
+            };
+            Error::param("robots", format!("robot {} of {n}: {e}{why}", by_share[s]))
+        })?;
     // Back in the robots' own order.
     let mut slots: Vec<Option<(Vec<usize>, Outcome, Task)>> = (0..n).map(|_| None).collect();
     for (s, ((sh, o), t)) in share.into_iter().zip(outcomes).zip(tasks).enumerate() {
