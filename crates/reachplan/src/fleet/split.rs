@@ -19,7 +19,9 @@
 //!   but for the last robot, its footprint stays beyond the line `separation − w/2` past its
 //!   share's cut (`w` the footprint's narrower side: a base turned along the cut stands the
 //!   separation beyond it), which leaves room for the robots after it; where that leaves it
-//!   nowhere to plan from, it is planned without that line.
+//!   nowhere to plan from, it is planned without that line. A robot before it left with
+//!   nothing to do stays home all along: its home (grown by the separation) is an obstacle,
+//!   neither stood in nor driven through.
 //! - **Passes**: a target that robot `k` cannot reach from where it may stand goes to the
 //!   nearest robot that has not refused it yet (robot `k − 1` first, robot 0's to robot 1), and
 //!   the robots from the first one changed are planned again, at most [`MAX_PASSES`] times. A
@@ -326,7 +328,13 @@ fn plan_shares(
             let mut planned = Err(Error::param("robots", "not planned"));
             for side in [true, false].into_iter().take(if k + 1 < n { 2 } else { 1 }) {
                 let cut = if side { cuts } else { &[] };
-                let sub = sub_task(task, &share[k], keep_outs(k, robots, &outcomes, (axis, cut), sep));
+                let mut sub = sub_task(task, &share[k], keep_outs(k, robots, &outcomes, (axis, cut), sep));
+                // A robot before it with nothing to do stays at home all along: an obstacle.
+                for (j, _) in outcomes.iter().enumerate().filter(|(_, o)| o.plan.clusters.is_empty()) {
+                    let home =
+                        footprint_area(format!("robot {j}'s home"), &robots[j], &robots[j].home.base, sep);
+                    sub.scene.obstacles.extend(home);
+                }
                 match plan::run(&robots[k], &sub, &sub_config, &CoverPlacement, progress) {
                     Ok(o) => {
                         planned = Ok((o, sub));
