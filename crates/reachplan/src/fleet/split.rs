@@ -159,10 +159,11 @@ fn half_plane(name: String, axis: [f64; 2], at: f64) -> BoxObstacle {
     BoxObstacle { yaw: axis[1].atan2(axis[0]), ..BoxObstacle::new(name, c - half, c + half) }
 }
 
-/// Robot `k`'s keep-out areas (see the module doc).
+/// Robot `k`'s keep-out areas (see the module doc); `robots` in share order, `ids` their numbers
+/// in the fleet (for the areas' names).
 fn keep_outs(
     k: usize,
-    robots: &[Robot],
+    (robots, ids): (&[Robot], &[usize]),
     before: &[Outcome],
     (axis, cuts): ([f64; 2], &[f64]),
     sep: f64,
@@ -170,13 +171,14 @@ fn keep_outs(
     let mut out = Vec::new();
     for (j, o) in before.iter().enumerate() {
         for (c, cl) in o.plan.clusters.iter().enumerate() {
-            out.extend(footprint_area(format!("robot {j}'s base pose {c}"), &robots[j], &cl.base, sep));
+            let name = format!("robot {}'s base pose {c}", ids[j]);
+            out.extend(footprint_area(name, &robots[j], &cl.base, sep));
         }
     }
     if let (Some(&cut), Some(b)) = (cuts.get(k), robots[k].base.as_ref()) {
         let f = &b.footprint;
         let half_width = 0.5 * (f.x_m[1] - f.x_m[0]).min(f.y_m[1] - f.y_m[0]);
-        out.push(half_plane(format!("robot {k}'s side"), axis, cut + sep - half_width));
+        out.push(half_plane(format!("robot {}'s side", ids[k]), axis, cut + sep - half_width));
     }
     out
 }
@@ -231,7 +233,8 @@ pub fn plan(
     let by_share = assign_homes(task, robots, &share, &stands);
     let in_share_order: Vec<Robot> = by_share.iter().map(|&k| robots[k].clone()).collect();
     let sep = params.separation.footprint_m;
-    let planned = plan_shares(&in_share_order, task, config, (share, (axis, &cuts)), (sep, progress));
+    let planned =
+        plan_shares((&in_share_order, &by_share), task, config, (share, (axis, &cuts)), (sep, progress));
     let (share, outcomes, tasks, passes) =
         planned.map_err(|(s, e)| {
             let why = if s == 0 {
@@ -302,12 +305,13 @@ fn assign_homes(
     }
 }
 
-/// The robots' plans in share order (robot `s` takes share `s`, planned after those before it):
+/// The robots' plans in share order (robot `s` takes share `s`, planned after those before it;
+/// `ids` their numbers in the fleet):
 /// the shares as planned, the plans, their tasks and the passes; or the share whose robot could
 /// not be planned and why.
 #[allow(clippy::type_complexity)]
 fn plan_shares(
-    robots: &[Robot],
+    (robots, ids): (&[Robot], &[usize]),
     task: &Task,
     config: &PlanConfig,
     (mut share, (axis, cuts)): (Vec<Vec<usize>>, ([f64; 2], &[f64])),
@@ -328,11 +332,12 @@ fn plan_shares(
             let mut planned = Err(Error::param("robots", "not planned"));
             for side in [true, false].into_iter().take(if k + 1 < n { 2 } else { 1 }) {
                 let cut = if side { cuts } else { &[] };
-                let mut sub = sub_task(task, &share[k], keep_outs(k, robots, &outcomes, (axis, cut), sep));
+                let mut sub =
+                    sub_task(task, &share[k], keep_outs(k, (robots, ids), &outcomes, (axis, cut), sep));
                 // A robot before it with nothing to do stays at home all along: an obstacle.
                 for (j, _) in outcomes.iter().enumerate().filter(|(_, o)| o.plan.clusters.is_empty()) {
-                    let home =
-                        footprint_area(format!("robot {j}'s home"), &robots[j], &robots[j].home.base, sep);
+                    let name = format!("robot {}'s home", ids[j]);
+                    let home = footprint_area(name, &robots[j], &robots[j].home.base, sep);
                     sub.scene.obstacles.extend(home);
                 }
                 match plan::run(&robots[k], &sub, &sub_config, &CoverPlacement, progress) {
