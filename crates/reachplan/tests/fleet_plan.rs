@@ -153,18 +153,22 @@ fn the_makespan_lies_between_its_bound_and_the_one_robot_motion_and_the_plan_is_
     let finish = out.plan.fleet.iter().map(|e| e.plan.trajectory.as_ref().unwrap().last().unwrap().t);
     assert_eq!(makespan, finish.fold(0.0, f64::max));
     assert!(m.makespan_lower_bound_s.unwrap() <= makespan && m.balanced_lower_bound_s.unwrap() <= makespan);
-    let one =
-        reachplan::plan::run(&robot_on(task), task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})
-            .unwrap();
-    let alone = one.plan.metrics.motion.unwrap().motion_time_s;
-    let _ = writeln!(
-        std::io::stderr().lock(),
-        "panel 200, two robots: makespan {makespan:.1} s, one robot {alone:.1} s"
-    );
-    assert!(makespan <= 0.6 * alone, "makespan {makespan} against {alone} for one robot");
+    at_most_0_6_of_one_robot("panel 200", task, &robot_on(task), makespan);
     let again =
         fleet::plan(robots, task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {}).unwrap();
     assert_eq!(again.plan.to_json(), out.plan.to_json());
+}
+
+/// Two robots' `makespan` at most 0.6 × the motion time of `robot` alone on `task`, planned now.
+fn at_most_0_6_of_one_robot(label: &str, task: &Task, robot: &Robot, makespan: f64) {
+    let one =
+        reachplan::plan::run(robot, task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {}).unwrap();
+    let alone = one.plan.metrics.motion.unwrap().motion_time_s;
+    let _ = writeln!(
+        std::io::stderr().lock(),
+        "{label}, two robots: makespan {makespan:.1} s, one robot {alone:.1} s"
+    );
+    assert!(makespan <= 0.6 * alone, "{label}: makespan {makespan} against {alone} for one robot");
 }
 
 #[test]
@@ -172,15 +176,7 @@ fn the_wing_with_two_robots_keeps_them_apart_and_takes_at_most_0_6_of_one_robot_
     let (task, robots, out) = wing();
     shares_and_verifier(task, robots, out);
     apart_and_still(robots, out);
-    let makespan = out.plan.metrics.makespan_s.unwrap();
-    let one = reachplan::plan::run(&robots[0], task, &PlanConfig::default(), &CoverPlacement, &|_, _, _| {})
-        .unwrap();
-    let alone = one.plan.metrics.motion.unwrap().motion_time_s;
-    let _ = writeln!(
-        std::io::stderr().lock(),
-        "wing, two robots: makespan {makespan:.1} s, one robot {alone:.1} s"
-    );
-    assert!(makespan <= 0.6 * alone, "makespan {makespan} against {alone} for one robot");
+    at_most_0_6_of_one_robot("wing", task, &robots[0], out.plan.metrics.makespan_s.unwrap());
     // The homes the other way round: the robots take each other's shares (their homes' nearest).
     let left = fleet::spaced_homes(&robots[0], 2, -fleet::default_spacing(&robots[0], 0.3));
     let swapped = fleet::plan(&left, task, &PlanConfig::default(), &FleetParams::default(), &|_, _, _| {})

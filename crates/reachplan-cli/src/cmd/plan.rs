@@ -211,11 +211,12 @@ pub struct Args {
     #[arg(long)]
     compare: bool,
     /// Robots working on the task at once, each a copy of the robot: the targets cut into equal
-    /// shares along the part, each robot planned with the base poses of those before it kept
-    /// out, each at its own home (the home moved `--home-spacing-m` to its right per robot), all
-    /// on one clock, kept apart by `--robot-separation-m` (timed waits where their moves would
-    /// meet; a meeting no wait clears is an error). Writes the fleet's `plan.json` and each
-    /// robot's files in `robot_K/`.
+    /// shares along the part (following where one robot would stand for them), each share to
+    /// the robot of the nearest home, each robot planned with the base poses of those before it
+    /// kept out, each at its own home (the home moved `--home-spacing-m` to its right per
+    /// robot), all on one clock, kept apart by `--robot-separation-m` (timed waits where their
+    /// moves would meet; a meeting no wait clears is an error). Writes the fleet's `plan.json`
+    /// and `plan.mcap` and each robot's files in `robot_K/`.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=64))]
     robots: u32,
     /// The smallest distance between two robots' footprints at any moment, m (with `--robots`).

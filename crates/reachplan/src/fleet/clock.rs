@@ -444,10 +444,11 @@ fn waits_in_order(
         let Some(at) = waits_of(robots, &mut out, (k, &trajectories[k]), &pairs, (params, bound))? else {
             return Ok(None);
         };
-        let (_, held) = with_waits(&trajectories[k], &at);
+        // A wait starts at its sample's time plus the waits before it.
+        let mut before = 0.0;
         for (&i, &wait_s) in &at {
-            let first = held.iter().position(|&h| h == i).expect("every sample is held");
-            waits.push(Wait { robot: k, at_s: out[k][first].t, wait_s });
+            waits.push(Wait { robot: k, at_s: trajectories[k][i].t + before, wait_s });
+            before += wait_s;
         }
     }
     waits.sort_by(|a, b| a.robot.cmp(&b.robot).then(a.at_s.total_cmp(&b.at_s)));
@@ -486,11 +487,12 @@ fn waits_of(
     };
     for _ in 0..MAX_WAITS {
         let Some((c, rest)) = first(out, &at, from) else { return Ok(Some(seconds(&at))) };
-        let Some((i, rest)) = rest.filter(|_| at.values().sum::<u32>() <= most) else {
+        let waited = at.values().sum::<u32>();
+        let Some((i, rest)) = rest.filter(|_| waited <= most) else {
             return Err(unresolved(&c));
         };
         // No better than a plan already found: given up.
-        if own.last().map_or(0.0, |s| s.t) + f64::from(at.values().sum::<u32>()) * WAIT_QUANTUM_S >= bound {
+        if own.last().map_or(0.0, |s| s.t) + f64::from(waited) * WAIT_QUANTUM_S >= bound {
             return Ok(None);
         }
         // Nothing before this rest changes.

@@ -17,7 +17,7 @@ pub(super) fn finish(a: Args, run: Run) -> anyhow::Result<()> {
     let sep = a.robot_separation_m;
     anyhow::ensure!(sep.is_finite() && sep >= 0.0, "--robot-separation-m must be ≥ 0, got {sep}");
     let spacing = a.home_spacing_m.unwrap_or_else(|| fleet::default_spacing(&robot, sep));
-    anyhow::ensure!(spacing.is_finite(), "--home-spacing-m must be ≥ 0, got {spacing}");
+    anyhow::ensure!(spacing.is_finite(), "--home-spacing-m must be a finite number, got {spacing}");
     let robots = fleet::spaced_homes(&robot, a.robots as usize, spacing);
     let params = FleetParams { separation: SeparationParams { footprint_m: sep, ..Default::default() } };
     let bars = StageBars { bars: std::sync::Mutex::new(Vec::new()), hidden: a.quiet || a.json };
